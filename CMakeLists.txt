@@ -1,0 +1,67 @@
+cmake_minimum_required(VERSION 3.16)
+project(swarm_teleop LANGUAGES C CXX)
+
+# ---------------------------------------------------------------------------------------
+# swarm_teleop: semiautonomous haptic teleoperation of multiple UAVs (Lee et al., T-Mech 2013).
+# Layers (see docs/architecture.md):
+#   swarm_teleop_core   ROS-free, LCM-free control library (Eigen + std only)   src/core
+#   adapters / nodes    ROS 1 + LCM wiring                                       src/, nodes/
+#   simulator           Bullet world, haptic device, scenario runner             sim/
+# ---------------------------------------------------------------------------------------
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+add_compile_options(-Wall -Wextra -Wpedantic)
+
+find_package(catkin REQUIRED COMPONENTS roscpp rospy)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+
+catkin_package(
+  INCLUDE_DIRS include
+  LIBRARIES swarm_teleop_core
+  CATKIN_DEPENDS roscpp rospy
+  DEPENDS EIGEN3
+)
+
+# ---------------------------------------------------------------- core library (ROS-free)
+# One small unit per paper concept, one .cpp per header (include/swarm_teleop/core/).
+# The list is globbed so adding a unit is adding its two files; test_core_is_ros_free
+# checks that none of them includes a ROS or LCM header.
+file(GLOB SWARM_TELEOP_CORE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/core/*.cpp)
+add_library(swarm_teleop_core ${SWARM_TELEOP_CORE_SOURCES})
+target_include_directories(swarm_teleop_core PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:include>)
+target_link_libraries(swarm_teleop_core PUBLIC Eigen3::Eigen)
+
+# ---------------------------------------------------------------- tools
+add_executable(core_demo src/tools/core_demo.cpp)
+target_link_libraries(core_demo swarm_teleop_core)
+
+install(TARGETS swarm_teleop_core
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
+install(TARGETS core_demo RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(DIRECTORY include/swarm_teleop/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
+install(DIRECTORY config launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+
+# ---------------------------------------------------------------- tests
+if(CATKIN_ENABLE_TESTING)
+  # Tier 1: core unit and property tests, one gtest binary per test/core/test_*.cpp.
+  file(GLOB SWARM_TELEOP_CORE_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/core/test_*.cpp)
+  foreach(test_src ${SWARM_TELEOP_CORE_TESTS})
+    get_filename_component(test_name ${test_src} NAME_WE)
+    catkin_add_gtest(${test_name} ${test_src} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+    target_link_libraries(${test_name} swarm_teleop_core gtest_main)
+    target_include_directories(${test_name} PRIVATE ${PROJECT_SOURCE_DIR}/test)
+  endforeach()
+
+  # The core must stay ROS-free and LCM-free (DESIGN.md section 2).
+  catkin_run_tests_target(script test_core_is_ros_free test_core_is_ros_free.xml
+    COMMAND "${PROJECT_SOURCE_DIR}/test/scripts/check_core_is_ros_free.sh ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_core_is_ros_free.xml")
+endif()

@@ -1,0 +1,37 @@
+# swarm_teleop -- top-level entry points. See README.md.
+#   make deps    install every Debian 12 package the project needs (idempotent)
+#   make build   colcon build of the catkin package swarm_teleop
+#   make test    deps + build + every test; prints "N passed, N failed"
+#   make demo    deps + build + the main job (see README.md)
+SHELL := /bin/bash
+PY    := /usr/bin/python3
+JOBS  ?= 2
+COLCON_BUILD_ARGS := --executor sequential \
+                     --cmake-args -DPYTHON_EXECUTABLE=$(PY) -DCMAKE_BUILD_TYPE=Release
+export ROS_HOSTNAME ?= localhost
+export ROS_MASTER_URI ?= http://localhost:11311
+
+.PHONY: deps build test demo clean help
+
+help:
+	@sed -n '2,6p' Makefile
+
+deps:
+	@bash scripts/deps.sh
+
+build: deps
+	@MAKEFLAGS=-j$(JOBS) colcon build $(COLCON_BUILD_ARGS)
+
+test: build
+	@rm -rf build/swarm_teleop/test_results
+	@rc=0; \
+	MAKEFLAGS=-j$(JOBS) colcon test --return-code-on-test-failure --event-handlers console_direct+ || rc=$$?; \
+	colcon test-result --verbose || true; \
+	$(PY) scripts/test_summary.py build/swarm_teleop/test_results || rc=1; \
+	exit $$rc
+
+demo: build
+	@bash scripts/demo.sh
+
+clean:
+	rm -rf build install log
