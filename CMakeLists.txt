@@ -20,10 +20,11 @@ add_compile_options(-Wall -Wextra -Wpedantic)
 
 find_package(catkin REQUIRED COMPONENTS roscpp rospy)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES swarm_teleop_core
+  LIBRARIES swarm_teleop_core swarm_teleop_config
   CATKIN_DEPENDS roscpp rospy
   DEPENDS EIGEN3
 )
@@ -39,11 +40,19 @@ target_include_directories(swarm_teleop_core PUBLIC
   $<INSTALL_INTERFACE:include>)
 target_link_libraries(swarm_teleop_core PUBLIC Eigen3::Eigen)
 
+# ---------------------------------------------------------------- configuration (YAML)
+# Strict YAML loading of formations, scenarios and gains into core parameter structs.
+file(GLOB SWARM_TELEOP_CONFIG_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/config/*.cpp)
+add_library(swarm_teleop_config ${SWARM_TELEOP_CONFIG_SOURCES})
+target_include_directories(swarm_teleop_config PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+target_link_libraries(swarm_teleop_config PUBLIC swarm_teleop_core ${YAML_CPP_LIBRARIES})
+
 # ---------------------------------------------------------------- tools
 add_executable(core_demo src/tools/core_demo.cpp)
 target_link_libraries(core_demo swarm_teleop_core)
 
-install(TARGETS swarm_teleop_core
+install(TARGETS swarm_teleop_core swarm_teleop_config
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 install(TARGETS core_demo RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -59,6 +68,14 @@ if(CATKIN_ENABLE_TESTING)
     catkin_add_gtest(${test_name} ${test_src} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
     target_link_libraries(${test_name} swarm_teleop_core gtest_main)
     target_include_directories(${test_name} PRIVATE ${PROJECT_SOURCE_DIR}/test)
+  endforeach()
+
+  # Configuration loading tests (yaml-cpp), one binary per test/config/test_*.cpp.
+  file(GLOB SWARM_TELEOP_CONFIG_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/config/test_*.cpp)
+  foreach(test_src ${SWARM_TELEOP_CONFIG_TESTS})
+    get_filename_component(test_name ${test_src} NAME_WE)
+    catkin_add_gtest(${test_name} ${test_src} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+    target_link_libraries(${test_name} swarm_teleop_config gtest_main)
   endforeach()
 
   # The core must stay ROS-free and LCM-free (DESIGN.md section 2).
