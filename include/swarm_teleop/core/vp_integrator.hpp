@@ -1,0 +1,158 @@
+// One kinematic virtual point (VP) of the VP control layer, eq. (10) (paper Section II-C):
+//
+//     p_dot_i = u^t_i + u^c_i + u^o_i                                              (10)
+//     u^c_i = - sum_{j in N_i} d phi^c_ij(||p_i - p_j||^2) / d p_i                 (11)
+//     u^o_i = - sum_{r in O_i} d phi^o_ir(||p_i - p^o_r||) / d p_i                 (12)
+//
+// "Each UAV numerically integrates this kinematic evolution equation (10) over the sampling
+// time (e.g. 150 Hz)": one VirtualPoint per UAV, fed its own u^t_i, the latest positions of
+// its neighbours on G only, and the obstacle list (only obstacles closer than the influence
+// distance d contribute: O_i).
+//
+// Integration (why not plain explicit Euler): near the barriers phi^c / phi^o are stiff
+// (|d^2 psi| up to ~200 1/s with the defaults) and their gradients are large (up to g_max =
+// 10 m/s = 6.7 cm per 150 Hz step), so one Euler step can jump over a barrier or chatter.
+// Each step therefore integrates eq. (10) with adaptive explicit-Euler sub-steps, neighbours
+// and obstacles frozen at their sampled values (as on the real system):
+//   * a sub-step moves the VP at most min(max_substep_m, substep_clearance_fraction * c),
+//     c = the smallest clearance to a barrier (edge: r - d_col and d_sep - r; obstacle:
+//     delta - r_c), floored at 1 mm; at most max_substeps sub-steps per step;
+//   * the path length of one step is capped at max_speed_mps * dt (a hard per-step
+//     displacement limit, which also bounds the "Jacobi" overshoot when two neighbours move
+//     toward each other's previous positions in the same step).
+// In nominal conditions (|p_dot| dt <= max_substep_m, away from barriers) this is exactly
+// one explicit Euler step, p(k+1) = p(k) + dt p_dot(k), and the reported dp equals eq. (10)
+// at p(k); then the Proposition 1 identity sum_i p_dot_i = N_t u^t holds for the realised
+// velocities too. Effect on Proposition 1: sub-steps resolve the same ODE more accurately
+// (same equilibria); the speed cap scales p_dot by a factor in (0, 1] (direction kept), which
+// keeps every V_dot term's sign but breaks the exact sum identity while active; the cap is
+// sized (6 m/s) above |u^t| + typical potential speeds so it only acts next to a barrier, and
+// each activation is counted (speedCapCount()). The eq. (10) value itself (ut + uc + uo in
+// VpState) always satisfies the identity to rounding.
+//
+// Smooth acceleration for the position controller (eq. 7 feed-forward): ddp is the finite
+// difference of dp over the step, clamped to max_raw_accel_mps2, passed through a first-order
+// low-pass with time constant accel_filter_tau_s, and clamped to max_accel_mps2 (NED, m/s^2).
+//
+// Bad input: non-finite u^t -> treated as zero (counted non_finite); |u^t| > max_ut_mps ->
+// scaled to max_ut_mps (counted out_of_range); non-finite neighbour position -> that neighbour
+// treated as absent this step (counted non_finite); non-finite / non-positive / too large dt
+// -> the step is skipped and the last state held (counted). The state is never NaN/Inf.
+#pragma once
+
+#include "swarm_teleop/core/common.hpp"
+#include "swarm_teleop/core/inter_vp_potential.hpp"
+#include "swarm_teleop/core/obstacle_potential.hpp"
+#include "swarm_teleop/core/obstacles.hpp"
+
+#include <cstddef>
+#include <vector>
+
+namespace swarm_teleop {
+namespace core {
+
+/// Parameters of one VP (same for all VPs of a team).
+struct VpParams {
+  InterVpParams inter_vp;      ///< phi^c of eq. (11)
+  ObstacleParams obstacle;     ///< phi^o of eq. (12)
+  double dt_s = 1.0 / 150.0;   ///< nominal step [s], (0, 1]: the paper's 150 Hz
+  /// Step sizes accepted by step() [s]: dt in (0, max_dt_s]; larger dt is rejected (hold).
+  double max_dt_s = 0.1;
+  /// Cap on the realised VP speed (path length per step / dt) [m/s], (0, 100]. Default 6.
+  double max_speed_mps = 6.0;
+  /// Largest displacement of one sub-step [m], (0, 1]. Default 0.02 (3 m/s at 150 Hz).
+  double max_substep_m = 0.02;
+  /// Sub-step displacement <= this fraction of the clearance to the nearest barrier, (0, 1].
+  double substep_clearance_fraction = 0.25;
+  /// Sub-steps per step, [1, 1000]; time left when reached is dropped (counted).
+  int max_substeps = 64;
+  /// |u^t| accepted [m/s], (0, 100]; larger commands are scaled down and counted.
+  double max_ut_mps = 10.0;
+  /// Time constant of the p_ddot low-pass [s], [0, 10] (0 = no filtering). Default 0.05.
+  double accel_filter_tau_s = 0.05;
+  /// Clamp of the raw finite-difference acceleration [m/s^2], (0, 1e4]. Default 50.
+  double max_raw_accel_mps2 = 50.0;
+  /// Bound of the output p_ddot [m/s^2], (0, 1e4]. Default 10.
+  double max_accel_mps2 = 10.0;
+
+  /// Throws ParamError naming "vp.<key>" (or "inter_vp.<key>", "obstacle_potential.<key>").
+  void validate() const;
+};
+
+/// A neighbour j in N_i: its agent id (for the coincident-VP tie-break) and d_des of (i, j).
+struct NeighbourSpec {
+  int id = 0;              ///< neighbour's agent index (!= own id)
+  double desired_m = 2.0;  ///< d_des [m] in (d_col, d_sep)
+};
+
+/// Output of one VP step. All NED, SI.
+struct VpState {
+  Vec3 p_ned_m = Vec3::Zero();       ///< VP position p_i(k+1) [m]
+  /// VP velocity over the last step [m/s] = (p(k+1) - p(k)) / dt; equals eq. (10) at p(k)
+  /// exactly when the step was a single unclamped Euler step. |.| <= max_speed_mps.
+  Vec3 dp_ned_mps = Vec3::Zero();
+  Vec3 ddp_ned_mps2 = Vec3::Zero();  ///< smoothed p_ddot [m/s^2], |.| <= max_accel_mps2
+  Vec3 ut_ned_mps = Vec3::Zero();    ///< u^t_i used (after rejection/clamping) [m/s]
+  Vec3 uc_ned_mps = Vec3::Zero();    ///< u^c_i of eq. (11) at p(k) [m/s]
+  Vec3 uo_ned_mps = Vec3::Zero();    ///< u^o_i of eq. (12) at p(k) [m/s]
+  int substeps = 0;                  ///< sub-steps of the last step (0 = held or at rest)
+  bool speed_capped = false;         ///< the per-step displacement cap acted
+};
+
+class VirtualPoint {
+ public:
+  /// `id`: own agent index; `p0_ned_m`: initial VP position (finite, else ParamError
+  /// "vp.p0_ned_m[k]"); `neighbours`: N_i with desired distances (each validated against
+  /// params.inter_vp: ParamError "inter_vp.desired_m" / "vp.neighbours[k].id").
+  VirtualPoint(const VpParams& params, int id, const Vec3& p0_ned_m,
+               std::vector<NeighbourSpec> neighbours);
+
+  /// One step of eq. (10). `neighbour_pos_ned_m[k]` is the latest position of neighbours()[k]
+  /// (n_neighbours must equal neighbours().size(); missing entries beyond n are treated as
+  /// absent and counted malformed). `obstacles` may be null when n_obstacles == 0.
+  /// Allocation-free. Returns the new state (also state()).
+  const VpState& step(double dt_s, const Vec3& u_t_ned_mps, const Vec3* neighbour_pos_ned_m,
+                      std::size_t n_neighbours, const Obstacle* obstacles,
+                      std::size_t n_obstacles);
+  const VpState& step(double dt_s, const Vec3& u_t_ned_mps,
+                      const std::vector<Vec3>& neighbour_pos_ned_m,
+                      const std::vector<Obstacle>& obstacles) {
+    return step(dt_s, u_t_ned_mps, neighbour_pos_ned_m.data(), neighbour_pos_ned_m.size(),
+                obstacles.data(), obstacles.size());
+  }
+
+    /// Right-hand side of eq. (10) at position p with the given (finite) u^t, neighbours
+  /// (entries with valid[k] == 0 skipped; valid may be null = all valid) and obstacles.
+  /// Writes u^c, u^o and the smallest barrier clearance [m] (+inf if none in range).
+  Vec3 field(const Vec3& p_ned_m, const Vec3& u_t_ned_mps, const Vec3* neighbour_pos_ned_m,
+             const unsigned char* valid, const Obstacle* obstacles, std::size_t n_obstacles,
+             Vec3* uc_out, Vec3* uo_out, double* clearance_out) const;
+
+  /// Re-initialises position, clears velocity/acceleration filter (health kept).
+  void reset(const Vec3& p0_ned_m);
+
+  const VpState& state() const { return state_; }
+  const InputHealth& health() const { return health_; }
+  const VpParams& params() const { return params_; }
+  int id() const { return id_; }
+  const std::vector<NeighbourSpec>& neighbours() const { return neighbours_; }
+  const InterVpPotential& edgePotential(std::size_t k) const { return edge_pot_[k]; }
+  const ObstaclePotential& obstaclePotential() const { return obs_pot_; }
+  std::uint64_t speedCapCount() const { return speed_caps_; }
+  std::uint64_t substepLimitCount() const { return substep_limits_; }
+
+ private:
+  VpParams params_;
+  int id_;
+  std::vector<NeighbourSpec> neighbours_;
+  std::vector<InterVpPotential> edge_pot_;
+  std::vector<unsigned char> valid_;  // per-step neighbour validity (preallocated)
+  ObstaclePotential obs_pot_;
+  VpState state_;
+  InputHealth health_;
+  std::uint64_t speed_caps_ = 0, substep_limits_ = 0;
+  bool have_prev_dp_ = false;
+};
+
+}  // namespace core
+}  // namespace swarm_teleop

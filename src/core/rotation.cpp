@@ -1,0 +1,96 @@
+#include "swarm_teleop/core/rotation.hpp"
+
+#include <algorithm>
+
+namespace swarm_teleop {
+namespace core {
+
+double wrapAngle(double a) {
+  if (!std::isfinite(a)) return a;
+  if (a > -kPi && a <= kPi) return a;
+  double w = std::fmod(a + kPi, 2.0 * kPi);  // in (-2pi, 2pi)
+  if (w <= 0.0) w += 2.0 * kPi;               // in (0, 2pi]
+  return w - kPi;                             // in (-pi, pi]
+}
+
+Mat3 skew(const Vec3& a) {
+  Mat3 S;
+  S << 0.0, -a.z(), a.y(),  //
+      a.z(), 0.0, -a.x(),   //
+      -a.y(), a.x(), 0.0;
+  return S;
+}
+
+Mat3 rotX(double phi) {
+  const double c = std::cos(phi), s = std::sin(phi);
+  Mat3 R;
+  R << 1, 0, 0, 0, c, -s, 0, s, c;
+  return R;
+}
+
+Mat3 rotY(double theta) {
+  const double c = std::cos(theta), s = std::sin(theta);
+  Mat3 R;
+  R << c, 0, s, 0, 1, 0, -s, 0, c;
+  return R;
+}
+
+Mat3 rotZ(double psi) {
+  const double c = std::cos(psi), s = std::sin(psi);
+  Mat3 R;
+  R << c, -s, 0, s, c, 0, 0, 0, 1;
+  return R;
+}
+
+Mat3 rotationFromEuler(const Vec3& eta) {
+  // After eq. (5): R(eta) = Re3(psi) Re2(theta) Re1(phi).
+  return rotZ(eta(2)) * rotY(eta(1)) * rotX(eta(0));
+}
+
+Vec3 eulerFromRotation(const Mat3& R) {
+  // R(2,0) = -sin(theta); R(2,1) = sin(phi)cos(theta); R(2,2) = cos(phi)cos(theta);
+  // R(1,0) = cos(theta)sin(psi); R(0,0) = cos(theta)cos(psi).
+  const double s_theta = std::clamp(-R(2, 0), -1.0, 1.0);
+  const double theta = std::asin(s_theta);
+  if (std::abs(s_theta) > 1.0 - 1e-12) {
+    // Gimbal lock: only psi -/+ phi is defined; choose phi = 0.
+    // With phi = 0: R(0,1) = -sin(psi), R(1,1) = cos(psi).
+    return Vec3(0.0, theta, wrapAngle(std::atan2(-R(0, 1), R(1, 1))));
+  }
+  const double phi = std::atan2(R(2, 1), R(2, 2));
+  const double psi = std::atan2(R(1, 0), R(0, 0));
+  return Vec3(wrapAngle(phi), theta, wrapAngle(psi));
+}
+
+Mat3 eulerRateMatrix(const Vec3& eta) {
+  const double sp = std::sin(eta(0)), cp = std::cos(eta(0));
+  double ct = std::cos(eta(1));
+  const double st = std::sin(eta(1));
+  // Singularity guard (see kMinCosPitch): keep the sign, bound the magnitude from below.
+  if (std::abs(ct) < kMinCosPitch) ct = (ct < 0.0 ? -kMinCosPitch : kMinCosPitch);
+  const double tt = st / ct;
+  Mat3 T;
+  T << 1.0, sp * tt, cp * tt,  //
+      0.0, cp, -sp,            //
+      0.0, sp / ct, cp / ct;
+  return T;
+}
+
+Mat3 eulerRateMatrixInverse(const Vec3& eta) {
+  const double sp = std::sin(eta(0)), cp = std::cos(eta(0));
+  const double st = std::sin(eta(1)), ct = std::cos(eta(1));
+  Mat3 Ti;
+  Ti << 1.0, 0.0, -st,  //
+      0.0, cp, sp * ct,  //
+      0.0, -sp, cp * ct;
+  return Ti;
+}
+
+Mat3 reorthonormalize(const Mat3& R) {
+  Eigen::Quaterniond q(R);
+  q.normalize();
+  return q.toRotationMatrix();
+}
+
+}  // namespace core
+}  // namespace swarm_teleop

@@ -1,0 +1,205 @@
+#include "swarm_teleop/core/vp_integrator.hpp"
+
+#include <algorithm>
+#include <limits>
+#include <sstream>
+#include <utility>
+
+namespace swarm_teleop {
+namespace core {
+
+void VpParams::validate() const {
+  inter_vp.validate();
+  obstacle.validate();
+  requireAbove("vp.dt_s", dt_s, 0.0, 1.0);
+  requireAbove("vp.max_dt_s", max_dt_s, 0.0, 10.0);
+  requireAbove("vp.max_speed_mps", max_speed_mps, 0.0, 100.0);
+  requireAbove("vp.max_substep_m", max_substep_m, 0.0, 1.0);
+  requireAbove("vp.substep_clearance_fraction", substep_clearance_fraction, 0.0, 1.0);
+  requireInRange("vp.max_substeps", max_substeps, 1, 1000);
+  requireAbove("vp.max_ut_mps", max_ut_mps, 0.0, 100.0);
+  requireInRange("vp.accel_filter_tau_s", accel_filter_tau_s, 0.0, 10.0);
+  requireAbove("vp.max_raw_accel_mps2", max_raw_accel_mps2, 0.0, 1e4);
+  requireAbove("vp.max_accel_mps2", max_accel_mps2, 0.0, 1e4);
+  if (dt_s > max_dt_s) {
+    std::ostringstream os;
+    os << "vp.dt_s = " << dt_s << " must be <= vp.max_dt_s = " << max_dt_s;
+    throw ParamError(os.str());
+  }
+}
+
+VirtualPoint::VirtualPoint(const VpParams& params, int id, const Vec3& p0_ned_m,
+                           std::vector<NeighbourSpec> neighbours)
+    : params_(params), id_(id), neighbours_(std::move(neighbours)), obs_pot_(params.obstacle) {
+  params_.validate();
+  requireAllInRange("vp.p0_ned_m", p0_ned_m, -1e6, 1e6);
+  edge_pot_.reserve(neighbours_.size());
+  for (std::size_t k = 0; k < neighbours_.size(); ++k) {
+    if (neighbours_[k].id == id_) {
+      throw ParamError("vp.neighbours[" + std::to_string(k) + "].id = " +
+                       std::to_string(id_) + " equals the VP's own id (self loop)");
+    }
+    edge_pot_.emplace_back(params_.inter_vp, neighbours_[k].desired_m);
+  }
+  valid_.assign(neighbours_.size(), 1);
+  state_.p_ned_m = p0_ned_m;
+}
+
+void VirtualPoint::reset(const Vec3& p0_ned_m) {
+  requireAllInRange("vp.p0_ned_m", p0_ned_m, -1e6, 1e6);
+  const InputHealth h = health_;
+  state_ = VpState{};
+  state_.p_ned_m = p0_ned_m;
+  health_ = h;
+  have_prev_dp_ = false;
+}
+
+Vec3 VirtualPoint::field(const Vec3& p, const Vec3& ut, const Vec3* nbr,
+                         const unsigned char* valid, const Obstacle* obstacles,
+                         std::size_t n_obstacles, Vec3* uc_out, Vec3* uo_out,
+                         double* clearance_out) const {
+  Vec3 uc = Vec3::Zero();
+  Vec3 uo = Vec3::Zero();
+  double clearance = std::numeric_limits<double>::infinity();
+  // eq. (11): neighbours on G only.
+  for (std::size_t k = 0; k < neighbours_.size(); ++k) {
+    if (valid != nullptr && !valid[k]) continue;
+    const Vec3 x = p - nbr[k];
+    const InterVpPotential& pot = edge_pot_[k];
+    // Coincident VPs: antisymmetric tie-break from the ids so that u^c still sums to zero.
+    const Vec3 tie = id_ < neighbours_[k].id ? Vec3(Vec3::UnitX()) : Vec3(-Vec3::UnitX());
+    uc -= pot.gradient(x, tie);
+    const double r = x.norm();
+    clearance = std::min(clearance, std::min(r - pot.collision_m(), pot.separation_m() - r));
+  }
+  // eq. (12): obstacles within the influence distance only (O_i).
+  const double d_infl = obs_pot_.influence_m();
+  for (std::size_t r = 0; r < n_obstacles; ++r) {
+    const ObstacleQuery q = obstacles[r].query(p);
+    if (!(q.distance_m < d_infl)) continue;
+    uo -= obs_pot_.gradient(q.distance_m, q.normal_ned);
+    clearance = std::min(clearance, q.distance_m - obs_pot_.margin_m());
+  }
+  if (uc_out) *uc_out = uc;
+  if (uo_out) *uo_out = uo;
+  if (clearance_out) *clearance_out = clearance;
+  return ut + uc + uo;  // eq. (10)
+}
+
+const VpState& VirtualPoint::step(double dt, const Vec3& u_t, const Vec3* nbr,
+                                  std::size_t n_nbr, const Obstacle* obstacles,
+                                  std::size_t n_obstacles) {
+  bool rejected = false;
+  if (!std::isfinite(dt)) {
+    health_.count(Rejection::kNonFinite);
+    state_.substeps = 0;
+    return state_;  // safe hold: last good state
+  }
+  if (dt <= 0.0 || dt > params_.max_dt_s) {
+    health_.count(Rejection::kOutOfRange);
+    state_.substeps = 0;
+    return state_;
+  }
+  if (obstacles == nullptr) n_obstacles = 0;
+
+  // u^t: non-finite -> 0; too large -> scaled down (direction kept).
+  Vec3 ut = u_t;
+  if (!ut.allFinite()) {
+    health_.count(Rejection::kNonFinite);
+    ut.setZero();
+    rejected = true;
+  } else if (ut.norm() > params_.max_ut_mps) {
+    health_.count(Rejection::kOutOfRange);
+    ut = clampNorm(ut, params_.max_ut_mps);
+    rejected = true;
+  }
+  // Neighbours: a non-finite (or missing) position -> neighbour absent this step.
+  for (std::size_t k = 0; k < neighbours_.size(); ++k) {
+    if (k >= n_nbr || nbr == nullptr) {
+      valid_[k] = 0;
+      health_.count(Rejection::kMalformed);
+      rejected = true;
+    } else if (!nbr[k].allFinite()) {
+      valid_[k] = 0;
+      health_.count(Rejection::kNonFinite);
+      rejected = true;
+    } else if (nbr[k].cwiseAbs().maxCoeff() > 1e6) {
+      valid_[k] = 0;
+      health_.count(Rejection::kOutOfRange);
+      rejected = true;
+    } else {
+      valid_[k] = 1;
+    }
+  }
+  if (n_nbr > neighbours_.size()) {
+    health_.count(Rejection::kMalformed);  // extra entries ignored
+    rejected = true;
+  }
+  if (!rejected) health_.count(Rejection::kNone);
+  const Vec3* nb = nbr;  // entries with valid_[k] == 0 are never read
+
+  const Vec3 p0 = state_.p_ned_m;
+  Vec3 uc, uo;
+  double clearance = 0.0;
+  Vec3 f = field(p0, ut, nb, valid_.data(), obstacles, n_obstacles, &uc, &uo, &clearance);
+  const Vec3 f0 = f;
+
+  // Adaptive sub-stepped explicit Euler with a path-length cap (see header).
+  const double max_path = params_.max_speed_mps * dt;
+  Vec3 p = p0;
+  double t_rem = dt, path = 0.0;
+  int n = 0;
+  bool capped = false;
+  while (t_rem > 0.0) {
+    const double speed = f.norm();
+    if (!(speed > 1e-12)) break;  // at rest in the frozen field
+    double allowed = params_.max_substep_m;
+    if (clearance > 0.0) {
+      allowed = std::min(allowed,
+                         std::max(1e-3, params_.substep_clearance_fraction * clearance));
+    }
+    double h = std::min(t_rem, allowed / speed);
+    if (path + speed * h >= max_path) {
+      h = std::max(0.0, (max_path - path) / speed);
+      capped = true;
+    }
+    p += h * f;
+    path += speed * h;
+    t_rem = (h >= t_rem) ? 0.0 : t_rem - h;
+    ++n;
+    if (capped || t_rem <= 0.0) break;
+    if (n >= params_.max_substeps) { ++substep_limits_; break; }
+    f = field(p, ut, nb, valid_.data(), obstacles, n_obstacles, nullptr, nullptr, &clearance);
+  }
+  if (capped) ++speed_caps_;
+  if (!p.allFinite()) p = p0;  // defensive; cannot happen with finite saturated fields
+
+  Vec3 dp;
+  if (n == 1 && !capped && t_rem <= 0.0) {
+    dp = f0;  // a single Euler step: the realised velocity is eq. (10) at p(k) exactly
+  } else {
+    dp = (p - p0) / dt;
+  }
+  // Smooth p_ddot: clamped finite difference through a first-order low-pass, clamped again.
+  Vec3 ddp = state_.ddp_ned_mps2;
+  if (have_prev_dp_) {
+    const Vec3 raw = clampNorm((dp - state_.dp_ned_mps) / dt, params_.max_raw_accel_mps2);
+    const double tau = params_.accel_filter_tau_s;
+    const double alpha = dt / (tau + dt);
+    ddp = clampNorm(ddp + alpha * (raw - ddp), params_.max_accel_mps2);
+  }
+  have_prev_dp_ = true;
+
+  state_.p_ned_m = p;
+  state_.dp_ned_mps = dp;
+  state_.ddp_ned_mps2 = ddp;
+  state_.ut_ned_mps = ut;
+  state_.uc_ned_mps = uc;
+  state_.uo_ned_mps = uo;
+  state_.substeps = n;
+  state_.speed_capped = capped;
+  return state_;
+}
+
+}  // namespace core
+}  // namespace swarm_teleop
