@@ -78,6 +78,11 @@ if(CATKIN_ENABLE_TESTING)
     target_link_libraries(${test_name} swarm_teleop_config gtest_main)
   endforeach()
 
+  # The whole core composed in closed loop: experiment 1 on the core's own models.
+  catkin_run_tests_target(script test_core_demo test_core_demo.xml
+    COMMAND "${PROJECT_SOURCE_DIR}/test/scripts/run_core_demo.sh $<TARGET_FILE:core_demo> ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_core_demo.xml"
+    DEPENDENCIES core_demo)
+
   # The core must stay ROS-free and LCM-free (DESIGN.md section 2).
   catkin_run_tests_target(script test_core_is_ros_free test_core_is_ros_free.xml
     COMMAND "${PROJECT_SOURCE_DIR}/test/scripts/check_core_is_ros_free.sh ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_core_is_ros_free.xml")
