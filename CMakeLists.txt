@@ -16,6 +16,9 @@ set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+# Executables in lib/swarm_teleop find the package's libraries in lib/ without sourcing a
+# setup file, so that tools run directly from the install space (DESIGN.md section 4).
+set(CMAKE_INSTALL_RPATH "$ORIGIN/..;$ORIGIN/../../lib")
 add_compile_options(-Wall -Wextra -Wpedantic)
 
 find_package(catkin REQUIRED COMPONENTS roscpp rospy)
