@@ -8,22 +8,13 @@
 
 #include "swarm_teleop/core/haptic_feedback.hpp"
 
+#include "test_support.hpp"
+
 using namespace swarm_teleop::core;
 
 namespace {
-template <typename F>
-void expectParamError(F&& f, const std::string& key) {
-  try {
-    f();
-    FAIL() << "no ParamError for " << key;
-  } catch (const ParamError& e) {
-    EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
-  }
-}
-Vec3 rnd(std::mt19937& rng, double a) {
-  std::uniform_real_distribution<double> u(-a, a);
-  return Vec3(u(rng), u(rng), u(rng));
-}
+using swarm_teleop::core::testing::expectParamError;
+Vec3 rnd(std::mt19937& rng, double a) { return swarm_teleop::core::testing::randomVec3(rng, a); }
 std::vector<int> randomSubset(std::mt19937& rng, int N, int min_size) {
   std::vector<int> ids;
   for (int i = 1; i <= N; ++i) ids.push_back(i);

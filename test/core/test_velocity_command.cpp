@@ -10,18 +10,12 @@
 #include "swarm_teleop/core/agent_sets.hpp"
 #include "swarm_teleop/core/velocity_command.hpp"
 
+#include "test_support.hpp"
+
 using namespace swarm_teleop::core;
 
 namespace {
-template <typename F>
-void expectParamError(F&& f, const std::string& key) {
-  try {
-    f();
-    FAIL() << "no ParamError for " << key;
-  } catch (const ParamError& e) {
-    EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
-  }
-}
+using swarm_teleop::core::testing::expectParamError;
 }  // namespace
 
 // u^t = lambda H[q(k)] with q(k) held between irregular receptions: compare with a reference
