@@ -24,10 +24,15 @@ add_compile_options(-Wall -Wextra -Wpedantic)
 find_package(catkin REQUIRED COMPONENTS roscpp rospy)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
+# Bullet in DOUBLE precision on purpose (bullet-float64.pc adds -DBT_USE_DOUBLE_PRECISION):
+# the core and the physics exchange states without narrowing. Every file that includes a
+# Bullet header is in swarm_teleop_sim and gets the definition from this target.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet-float64)
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES swarm_teleop_core swarm_teleop_config
+  LIBRARIES swarm_teleop_core swarm_teleop_config swarm_teleop_sim
   CATKIN_DEPENDS roscpp rospy
   DEPENDS EIGEN3
 )
@@ -51,15 +56,22 @@ target_include_directories(swarm_teleop_config PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_link_libraries(swarm_teleop_config PUBLIC swarm_teleop_core ${YAML_CPP_LIBRARIES})
 
+# ---------------------------------------------------------------- simulator (Bullet)
+file(GLOB SWARM_TELEOP_SIM_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/sim/src/*.cpp)
+add_library(swarm_teleop_sim ${SWARM_TELEOP_SIM_SOURCES})
+target_include_directories(swarm_teleop_sim PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/sim/include> $<INSTALL_INTERFACE:include>)
+target_link_libraries(swarm_teleop_sim PUBLIC swarm_teleop_core PRIVATE PkgConfig::BULLET)
+
 # ---------------------------------------------------------------- tools
 add_executable(core_demo src/tools/core_demo.cpp)
 target_link_libraries(core_demo swarm_teleop_core)
 
-install(TARGETS swarm_teleop_core swarm_teleop_config
+install(TARGETS swarm_teleop_core swarm_teleop_config swarm_teleop_sim
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 install(TARGETS core_demo RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-install(DIRECTORY include/swarm_teleop/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
+install(DIRECTORY include/swarm_teleop/ sim/include/swarm_teleop/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 install(DIRECTORY config launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 # ---------------------------------------------------------------- tests
@@ -79,6 +91,14 @@ if(CATKIN_ENABLE_TESTING)
     get_filename_component(test_name ${test_src} NAME_WE)
     catkin_add_gtest(${test_name} ${test_src} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
     target_link_libraries(${test_name} swarm_teleop_config gtest_main)
+  endforeach()
+
+  # Simulator tests (Bullet against the rigid-body equations, contacts, determinism).
+  file(GLOB SWARM_TELEOP_SIM_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/sim/test_*.cpp)
+  foreach(test_src ${SWARM_TELEOP_SIM_TESTS})
+    get_filename_component(test_name ${test_src} NAME_WE)
+    catkin_add_gtest(${test_name} ${test_src} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+    target_link_libraries(${test_name} swarm_teleop_sim gtest_main)
   endforeach()
 
   # The whole core composed in closed loop: experiment 1 on the core's own models.
