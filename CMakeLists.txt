@@ -76,30 +76,19 @@ install(DIRECTORY config launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 # ---------------------------------------------------------------- tests
 if(CATKIN_ENABLE_TESTING)
-  # Tier 1: core unit and property tests, one gtest binary per test/core/test_*.cpp.
-  file(GLOB SWARM_TELEOP_CORE_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/core/test_*.cpp)
-  foreach(test_src ${SWARM_TELEOP_CORE_TESTS})
-    get_filename_component(test_name ${test_src} NAME_WE)
-    catkin_add_gtest(${test_name} ${test_src} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-    target_link_libraries(${test_name} swarm_teleop_core gtest_main)
-    target_include_directories(${test_name} PRIVATE ${PROJECT_SOURCE_DIR}/test)
-  endforeach()
-
-  # Configuration loading tests (yaml-cpp), one binary per test/config/test_*.cpp.
-  file(GLOB SWARM_TELEOP_CONFIG_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/config/test_*.cpp)
-  foreach(test_src ${SWARM_TELEOP_CONFIG_TESTS})
-    get_filename_component(test_name ${test_src} NAME_WE)
-    catkin_add_gtest(${test_name} ${test_src} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-    target_link_libraries(${test_name} swarm_teleop_config gtest_main)
-  endforeach()
-
-  # Simulator tests (Bullet against the rigid-body equations, contacts, determinism).
-  file(GLOB SWARM_TELEOP_SIM_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/sim/test_*.cpp)
-  foreach(test_src ${SWARM_TELEOP_SIM_TESTS})
-    get_filename_component(test_name ${test_src} NAME_WE)
-    catkin_add_gtest(${test_name} ${test_src} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-    target_link_libraries(${test_name} swarm_teleop_sim gtest_main)
-  endforeach()
+  # One gtest binary per test/<dir>/test_*.cpp, linked with <library>.
+  function(swarm_teleop_add_gtests dir library)
+    file(GLOB test_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/${dir}/test_*.cpp)
+    foreach(test_src ${test_sources})
+      get_filename_component(test_name ${test_src} NAME_WE)
+      catkin_add_gtest(${test_name} ${test_src} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+      target_link_libraries(${test_name} ${library} gtest_main)
+      target_include_directories(${test_name} PRIVATE ${PROJECT_SOURCE_DIR}/test)
+    endforeach()
+  endfunction()
+  swarm_teleop_add_gtests(core swarm_teleop_core)      # tier 1: core unit and property tests
+  swarm_teleop_add_gtests(config swarm_teleop_config)  # YAML loading
+  swarm_teleop_add_gtests(sim swarm_teleop_sim)        # tier 2: Bullet vs eqs. (1)-(2)
 
   # The whole core composed in closed loop: experiment 1 on the core's own models.
   catkin_run_tests_target(script test_core_demo test_core_demo.xml
