@@ -18,7 +18,7 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 # Executables in lib/swarm_teleop find the package's libraries in lib/ without sourcing a
 # setup file, so that tools run directly from the install space (DESIGN.md section 4).
-set(CMAKE_INSTALL_RPATH "$ORIGIN/..;$ORIGIN/../../lib")
+set(CMAKE_INSTALL_RPATH "$ORIGIN;$ORIGIN/..;$ORIGIN/../../lib")  # $ORIGIN: libs find each other
 add_compile_options(-Wall -Wextra -Wpedantic)
 
 find_package(catkin REQUIRED COMPONENTS roscpp rospy)
@@ -61,7 +61,17 @@ file(GLOB SWARM_TELEOP_SIM_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/sim/s
 add_library(swarm_teleop_sim ${SWARM_TELEOP_SIM_SOURCES})
 target_include_directories(swarm_teleop_sim PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/sim/include> $<INSTALL_INTERFACE:include>)
-target_link_libraries(swarm_teleop_sim PUBLIC swarm_teleop_core PRIVATE PkgConfig::BULLET)
+target_link_libraries(swarm_teleop_sim PUBLIC swarm_teleop_core swarm_teleop_config PRIVATE PkgConfig::BULLET)
+
+# The deterministic scenario runner (DESIGN.md section 4): no ROS master, no LCM.
+add_executable(scenario_runner sim/tools/scenario_runner.cpp)
+target_link_libraries(scenario_runner swarm_teleop_sim)
+
+# LCM hardware links: message types (lcm-gen at build time), the LCM bridge and sim_node.
+option(SWARM_TELEOP_WITH_LCM "Build the LCM types, the LCM bridge and sim_node" ON)
+if(SWARM_TELEOP_WITH_LCM AND EXISTS ${PROJECT_SOURCE_DIR}/cmake/swarm_teleop_lcm.cmake)
+  include(${PROJECT_SOURCE_DIR}/cmake/swarm_teleop_lcm.cmake)
+endif()
 
 # ---------------------------------------------------------------- tools
 add_executable(core_demo src/tools/core_demo.cpp)
@@ -70,7 +80,7 @@ target_link_libraries(core_demo swarm_teleop_core)
 install(TARGETS swarm_teleop_core swarm_teleop_config swarm_teleop_sim
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
-install(TARGETS core_demo RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(TARGETS core_demo scenario_runner RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY include/swarm_teleop/ sim/include/swarm_teleop/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 install(DIRECTORY config launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 

@@ -1,0 +1,98 @@
+// The whole human-swarm loop of the paper in one deterministic process: the engine behind the
+// scenario_runner executable (DESIGN.md section 4, the contract). It composes exactly the core
+// objects that the ROS nodes run, around the simulated plant (plant.hpp):
+//
+//   master, master_hz (2.5 kHz): PSPM (16) -> device (3) <- hand model; y(k) from the uplink
+//     through the haptic feedback aggregator (15) or its variants;
+//   VP layer, vp_hz (150 Hz), per UAV: u_t of eq. (14) from the q(k) received over the downlink
+//     (control set N_t only), VP integration (10) with the potentials (11)-(12) of its
+//     neighbours on G (their VP positions of the previous VP step) and the obstacles; the UAV
+//     sends y_i = (x_dot_i, u^o_i) to the master (sensing set N_s only), the master sends its
+//     q(k) to every UAV at this rate;
+//   position loop, position_hz (120 Hz): motion capture pose -> velocity estimate -> eqs.
+//     (7)-(8) tracking (p, p_dot, p_ddot) of its VP;
+//   attitude loop, attitude_hz (500 Hz): IMU -> complementary filter (III-B) -> eq. (9) ->
+//     mixer -> rotor commands;
+//   physics, physics_hz (>= 1 kHz): Bullet.
+// Every loop runs on one integer base tick (the least common multiple of the rates), so each
+// rate is exact and the run is byte-for-byte reproducible. In a tick, the order is: network
+// deliveries, master, VP, position, attitude, physics, log.
+//
+// The master <-> UAV network: one NetworkLink per UAV and direction (delay, jitter, loss,
+// reordering, duplication), streams seeded from the scenario seed.
+#pragma once
+
+#include <cstdint>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "swarm_teleop/sim/scenario.hpp"
+
+namespace swarm_teleop {
+namespace sim {
+
+struct RunOptions {
+  /// Log rate [Hz], [0, physics rate]; 0 = no log.csv. Default 100 Hz.
+  double log_rate_hz = 100.0;
+  /// Where log.csv goes; nullptr = no log even if log_rate_hz > 0.
+  std::FILE* log = nullptr;
+  /// Progress line on this stream every progress_period_wall_s of wall time (nullptr = none).
+  std::FILE* progress = nullptr;
+  double progress_period_wall_s = 2.0;
+};
+
+/// Theorem 1 steady-state averages over [report.steady_from_s, end].
+struct SteadyState {
+  bool valid = false;
+  double from_s = 0.0;
+  core::Vec3 q_m = core::Vec3::Zero();              ///< mean device position
+  core::Vec3 f_N = core::Vec3::Zero();              ///< mean human force
+  core::Vec3 sum_xdot_mps = core::Vec3::Zero();     ///< mean sum_i x_dot_i (true)
+  core::Vec3 sum_uo_mps = core::Vec3::Zero();       ///< mean sum_i u^o_i
+  double max_speed_mps = 0.0;                       ///< max |x_dot_i| over the window
+  double max_qdot_mps = 0.0;                        ///< max |q_dot| over the window
+  double min_E_J = 0.0;                             ///< min E(k) over the window
+};
+
+struct RunSummary {
+  double sim_time_s = 0.0;
+  double wall_time_s = 0.0;
+  double uav_seconds_per_wall_second = 0.0;
+  int num_uavs = 0;
+  std::uint64_t collisions = 0, uav_uav_contacts = 0, uav_obstacle_contacts = 0;
+  double min_interdistance_m = 0.0;
+  double max_edge_distance_m = 0.0;
+  std::uint64_t separations = 0;
+  double min_obstacle_clearance_m = 0.0;
+  double max_tracking_error_m = 0.0;
+  double min_energy_reservoir_J = 0.0;
+  double master_energy_in_J = 0.0;
+  double cf_rms_error_deg = 0.0;
+  double cf_max_error_deg = 0.0;
+  double final_max_edge_error_m = 0.0;    ///< |d_ij - desired| at the end, over G
+  int uavs_past_line = -1;                ///< report.pass_line_north_m; -1 = not asked
+  double min_uav_altitude_m = 0.0;        ///< min -z over UAVs and time
+  SteadyState steady;
+  std::uint64_t pspm_passthrough = 0, pspm_modulated = 0;
+  std::uint64_t device_saturations = 0;
+  NetworkLinkCounts downlink, uplink;     ///< summed over UAVs
+  std::uint64_t rejected_inputs = 0;      ///< sum of every unit's InputHealth rejections
+  std::uint64_t ticks_master = 0, ticks_vp = 0, ticks_position = 0, ticks_attitude = 0,
+                ticks_physics = 0, log_rows = 0;
+  /// Wall time per layer [s] (where the time goes; measured with steady_clock per layer).
+  double wall_master_s = 0.0, wall_vp_s = 0.0, wall_position_s = 0.0, wall_attitude_s = 0.0,
+         wall_physics_s = 0.0, wall_log_s = 0.0, wall_figures_s = 0.0;
+};
+
+/// Runs the scenario to scenario.duration_s. Throws ScenarioError on an impossible schedule.
+RunSummary runScenario(const Scenario& scenario, const RunOptions& options);
+
+/// summary.json text: the contract's fields, the extras above and "params".
+std::string summaryJson(const Scenario& scenario, const RunSummary& summary);
+
+/// The log.csv header for N UAVs (contract column names), without the newline.
+std::string logHeader(int num_uavs);
+
+}  // namespace sim
+}  // namespace swarm_teleop
