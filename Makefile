@@ -3,6 +3,7 @@
 #   make build   colcon build of the catkin package swarm_teleop
 #   make test    deps + build + every test; prints "N passed, N failed"
 #   make demo    deps + build + the main job (see README.md)
+#   make bench   deps + build + the scenario-runner benchmark (prints figures, never fails on time)
 SHELL := /bin/bash
 PY    := /usr/bin/python3
 JOBS  ?= 2
@@ -11,10 +12,10 @@ COLCON_BUILD_ARGS := --executor sequential \
 export ROS_HOSTNAME ?= localhost
 export ROS_MASTER_URI ?= http://localhost:11311
 
-.PHONY: deps build test demo clean help
+.PHONY: deps build test demo bench clean help
 
 help:
-	@sed -n '2,6p' Makefile
+	@sed -n '2,7p' Makefile
 
 deps:
 	@bash scripts/deps.sh
@@ -32,6 +33,9 @@ test: build
 
 demo: build
 	@bash scripts/demo.sh
+
+bench: build
+	@bash scripts/bench_runner.sh install/swarm_teleop/lib/swarm_teleop/scenario_runner
 
 clean:
 	rm -rf build install log
