@@ -105,6 +105,11 @@ if(CATKIN_ENABLE_TESTING)
     COMMAND "${PROJECT_SOURCE_DIR}/test/scripts/run_core_demo.sh $<TARGET_FILE:core_demo> ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_core_demo.xml"
     DEPENDENCIES core_demo)
 
+  # The scenario_runner contract (DESIGN.md section 4): columns, determinism, summary, errors.
+  catkin_run_tests_target(script test_scenario_runner_cli test_scenario_runner_cli.xml
+    COMMAND "/usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/scripts/test_scenario_runner_cli.py $<TARGET_FILE:scenario_runner> ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_scenario_runner_cli.xml"
+    DEPENDENCIES scenario_runner)
+
   # The core must stay ROS-free and LCM-free (DESIGN.md section 2).
   catkin_run_tests_target(script test_core_is_ros_free test_core_is_ros_free.xml
     COMMAND "${PROJECT_SOURCE_DIR}/test/scripts/check_core_is_ros_free.sh ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_core_is_ros_free.xml")

@@ -1,0 +1,101 @@
+#!/usr/bin/env bash
+# Speed benchmark of scenario_runner (docs/benchmarks.md). Prints figures; never fails on time.
+#
+#   scripts/bench_runner.sh PATH_TO_scenario_runner
+#   env: BENCH_DURATION (simulated seconds per run, default 10)
+#        BENCH_COUNTS   (team sizes on config/scenarios/swarm.yaml, default "4 16 64 256")
+#
+# Each run is `scenario_runner --scenario config/scenarios/swarm.yaml --set uavs.count=N
+# --log-rate 0 --duration D --quiet`, pinned to CPU 1 with `taskset -c 1` when available (one
+# core, no migration between cores). Figures come from the run's summary.json: sim_time_s,
+# wall_time_s (the simulation loop, logging included, start-up excluded),
+# uav_seconds_per_wall_second and wall_time_by_layer_s. One more row runs square_passage at its
+# default log rate (100 Hz log.csv) to show the cost of logging.
+# The table is printed and written to out/bench_runner.txt (relative to the package root).
+set -u
+
+if [ $# -lt 1 ]; then
+  echo "usage: $0 PATH_TO_scenario_runner" >&2
+  exit 2
+fi
+RUNNER=$1
+if [ ! -x "$RUNNER" ]; then
+  echo "bench_runner: $RUNNER is not an executable" >&2
+  exit 2
+fi
+PKG_DIR=$(cd "$(dirname "$0")/.." && pwd)
+DURATION=${BENCH_DURATION:-10}
+COUNTS=${BENCH_COUNTS:-"4 16 64 256"}
+OUT_DIR="$PKG_DIR/out"
+mkdir -p "$OUT_DIR"
+TABLE="$OUT_DIR/bench_runner.txt"
+WORK=$(mktemp -d /tmp/bench_runner.XXXXXX)
+trap 'rm -rf "$WORK"' EXIT
+
+PIN=()
+PIN_NOTE="not pinned (taskset unavailable)"
+if command -v taskset >/dev/null 2>&1 && taskset -c 1 true >/dev/null 2>&1; then
+  PIN=(taskset -c 1)
+  PIN_NOTE="pinned to CPU 1 (taskset -c 1)"
+fi
+
+# Formats one summary.json as a table row: label, N, sim s, wall s, UAV-s/wall-s,
+# us per UAV-s, then the per-layer share of wall time in %.
+row() {
+  python3 - "$1" "$2" <<'EOF'
+import json, sys
+label, path = sys.argv[1], sys.argv[2]
+s = json.load(open(path))
+n = s.get("num_uavs") or len(s["params"]["sets"]["control"])
+wall = s["wall_time_s"]
+sim = s["sim_time_s"]
+layers = s.get("wall_time_by_layer_s", {})
+share = lambda k: 100.0 * layers.get(k, float("nan")) / wall if wall > 0 else float("nan")
+us_per_uav_s = 1e6 * wall / (n * sim) if sim > 0 else float("nan")
+cells = [share(k) for k in ("master", "vp", "position", "attitude", "physics", "log", "figures")]
+print("%-15s %5d %6.1f %8.3f %10.1f %9.1f " % (label, n, sim, wall, s["uav_seconds_per_wall_second"], us_per_uav_s)
+      + " ".join("%6.1f" % c for c in cells))
+EOF
+}
+
+HEADER=$(printf "%-15s %5s %6s %8s %10s %9s %6s %6s %6s %6s %6s %6s %6s" \
+  "scenario" "N" "sim_s" "wall_s" "UAV-s/s" "us/UAV-s" "mast%" "vp%" "pos%" "att%" "phys%" "log%" "fig%")
+
+failed=0
+COST=""
+{
+  echo "# scenario_runner benchmark: $(date -u +%Y-%m-%dT%H:%M:%SZ), $(nproc) cores, $PIN_NOTE"
+  echo "# CPU: $(grep -m1 'model name' /proc/cpuinfo 2>/dev/null | cut -d: -f2 | sed 's/^ *//')"
+  echo "# swarm.yaml rows: --log-rate 0 --duration $DURATION; square_passage: default log rate (100 Hz)"
+  echo "# shares: wall_time_by_layer_s / wall_time_s; us/UAV-s = 1e6 * wall_s / (N * sim_s)"
+  echo "$HEADER"
+} | tee "$TABLE"
+
+for N in $COUNTS; do
+  d="$WORK/swarm_$N"
+  if "${PIN[@]}" "$RUNNER" --scenario "$PKG_DIR/config/scenarios/swarm.yaml" --out "$d" \
+      --set uavs.count="$N" --log-rate 0 --duration "$DURATION" --quiet >"$WORK/stdout_$N" 2>"$WORK/stderr_$N"; then
+    line=$(row swarm "$d/summary.json")
+    echo "$line" | tee -a "$TABLE"
+    COST="$COST  N=$N: $(echo "$line" | awk '{print $6}') us"
+  else
+    echo "bench_runner: swarm N=$N failed:" >&2
+    cat "$WORK/stderr_$N" >&2
+    failed=1
+  fi
+done
+
+echo "# cost per UAV-second (constant = linear growth of wall time in N):$COST" | tee -a "$TABLE"
+
+d="$WORK/square_passage"
+if "${PIN[@]}" "$RUNNER" --scenario "$PKG_DIR/config/scenarios/square_passage.yaml" --out "$d" \
+    --duration "$DURATION" --quiet >"$WORK/stdout_sq" 2>"$WORK/stderr_sq"; then
+  row "square+log" "$d/summary.json" | tee -a "$TABLE"
+  echo "# square_passage log.csv: $(wc -l <"$d/log.csv") lines, $(du -k "$d/log.csv" | cut -f1) KiB" | tee -a "$TABLE"
+else
+  echo "bench_runner: square_passage failed:" >&2
+  cat "$WORK/stderr_sq" >&2
+  failed=1
+fi
+echo "# written to $TABLE"
+exit $failed
