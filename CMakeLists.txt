@@ -32,7 +32,7 @@ pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet-float64)
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES swarm_teleop_core swarm_teleop_config swarm_teleop_sim
+  LIBRARIES swarm_teleop_core swarm_teleop_config swarm_teleop_sim swarm_teleop_sim_lcm
   CATKIN_DEPENDS roscpp rospy
   DEPENDS EIGEN3
 )
@@ -69,7 +69,7 @@ target_link_libraries(scenario_runner swarm_teleop_sim)
 
 # LCM hardware links: message types (lcm-gen at build time), the LCM bridge and sim_node.
 option(SWARM_TELEOP_WITH_LCM "Build the LCM types, the LCM bridge and sim_node" ON)
-if(SWARM_TELEOP_WITH_LCM AND EXISTS ${PROJECT_SOURCE_DIR}/cmake/swarm_teleop_lcm.cmake)
+if(SWARM_TELEOP_WITH_LCM)
   include(${PROJECT_SOURCE_DIR}/cmake/swarm_teleop_lcm.cmake)
 endif()
 

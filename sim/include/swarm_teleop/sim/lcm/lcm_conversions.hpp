@@ -1,0 +1,210 @@
+// Conversions between the LCM types of the hardware links (msg/*.lcm, package swarm_teleop_lcm)
+// and the simulator's / core's plain structs, with validation of everything received.
+//
+// Outbound (toLcm): a sim struct becomes a message; times [s] become utime [us] (rounded to the
+// nearest microsecond), 0-based UAV indices are the caller's business: every message carries the
+// 1-based uav_id given by the caller.
+//
+// Inbound (fromLcm): a message is checked in this order and the first failure is the verdict
+//   1. non-finite value anywhere                         -> Rejection::kNonFinite
+//   2. wrong uav_id (!= expected), seq < 1, unknown flag  -> Rejection::kMalformed
+//   3. utime < 0 or a value outside its *Limits          -> Rejection::kOutOfRange
+// and on any failure the output is not touched: a rejected message is never applied. The caller
+// counts the verdict (core::InputHealth::count), typically through an Inbox, which also rejects
+// duplicated / reordered messages by seq (Rejection::kStale, see SeqFilter) and answers "is the
+// newest value fresh?" for the watchdogs.
+//
+// Frames and units are the messages' (msg/README.md): body frame for the IMU, NED world for the
+// mocap pose, the device frame (x North, y East, z Down) for the haptic device; SI units.
+#pragma once
+
+#include <cstdint>
+
+#include "swarm_teleop/core/common.hpp"
+#include "swarm_teleop/core/quadrotor_params.hpp"
+#include "swarm_teleop/sim/imu_model.hpp"
+#include "swarm_teleop/sim/mocap_model.hpp"
+
+#include "swarm_teleop_lcm/haptic_force_t.hpp"
+#include "swarm_teleop_lcm/haptic_state_t.hpp"
+#include "swarm_teleop_lcm/imu_t.hpp"
+#include "swarm_teleop_lcm/mocap_t.hpp"
+#include "swarm_teleop_lcm/rotor_command_t.hpp"
+
+namespace swarm_teleop {
+namespace sim {
+namespace lcm_link {
+
+// ---------------------------------------------------------------- plain structs of the links
+
+/// Rotor force command of one UAV (rotor_command_t).
+struct RotorCommand {
+  double stamp_s = 0.0;                             ///< sender's time [s], >= 0
+  core::Vec4 rotor_force_N = core::Vec4::Zero();    ///< f_1..f_4 [N], '+' rotor numbering
+  std::uint64_t seq = 0;                            ///< 1, 2, ...
+};
+
+/// State of the haptic device (haptic_state_t).
+struct HapticDeviceState {
+  double stamp_s = 0.0;                              ///< device time [s], >= 0
+  core::Vec3 q_m = core::Vec3::Zero();               ///< tip position [m], device frame
+  core::Vec3 qdot_mps = core::Vec3::Zero();          ///< tip velocity [m/s], device frame
+  core::Vec3 human_force_N = core::Vec3::Zero();     ///< hand force f [N] (simulation truth)
+  core::Vec3 applied_force_N = core::Vec3::Zero();   ///< tau applied over the step [N]
+  std::uint64_t seq = 0;                             ///< 1, 2, ...
+};
+
+/// Force command to the haptic device (haptic_force_t).
+struct HapticForceCommand {
+  double stamp_s = 0.0;                           ///< sender's time [s], >= 0
+  core::Vec3 force_N = core::Vec3::Zero();        ///< tau [N], device frame
+  std::uint64_t seq = 0;                          ///< 1, 2, ...
+};
+
+// ---------------------------------------------------------------- acceptance limits
+
+/// IMU acceptance: |accel| <= accel_range + accel_resolution per axis (quantising a clamped
+/// value may exceed the range by half a step), likewise for the gyro.
+struct ImuLimits {
+  double accel_range_mps2 = 2.0 * core::kGravity_mps2;       ///< (0, 1000]
+  double accel_resolution_mps2 = 0.0039 * core::kGravity_mps2;  ///< (0, 1]
+  double gyro_range_rps = 300.0 * core::kPi / 180.0;         ///< (0, 100]
+  double gyro_resolution_rps = 0.586 * core::kPi / 180.0;    ///< (0, 1]
+  /// The limits of a sensor with these parameters.
+  static ImuLimits from(const ImuParams& p);
+};
+
+/// Rotor command acceptance: each force in [min_N - tolerance_N, max_N + tolerance_N]; an
+/// accepted force is then clamped to [min_N, max_N] (the tolerance absorbs rounding in the
+/// sender's mixer, a larger excess is a broken sender).
+struct RotorLimits {
+  double min_N = 0.0;            ///< rotor_force_min_N
+  double max_N = 9.0;            ///< rotor_force_max_N (Section III-A: 9.0 N)
+  double tolerance_N = 1e-6;     ///< [0, 1]
+  static RotorLimits from(const core::QuadrotorParams& p);
+};
+
+/// Mocap acceptance: |position| <= max_abs_pos_m per axis, |angle| <= max_abs_angle_rad.
+struct MocapLimits {
+  double max_abs_pos_m = 1.0e4;
+  double max_abs_angle_rad = 2.0 * core::kPi;  ///< noise is added without re-wrapping
+};
+
+/// Haptic state acceptance (per axis).
+struct HapticStateLimits {
+  double max_abs_q_m = 1.0;
+  double max_abs_qdot_mps = 100.0;
+  double max_abs_force_N = 1.0e3;
+};
+
+/// Haptic force command acceptance: |force| <= max_abs_force_N per axis (10x the Omega.3's
+/// ~10 N: a bigger command is a broken sender, a smaller one is saturated by the device).
+struct HapticForceLimits {
+  double max_abs_force_N = 100.0;
+};
+
+// ---------------------------------------------------------------- time
+
+/// t [s] -> utime [us], rounded to nearest. Non-finite or negative -> 0; huge values saturate.
+std::int64_t toUtime(double t_s);
+/// utime [us] -> t [s].
+inline double fromUtime(std::int64_t utime) { return static_cast<double>(utime) * 1e-6; }
+
+// ---------------------------------------------------------------- outbound
+
+/// IMU sample of UAV `uav_id` (1-based). Flags: saturation bits from the sample,
+/// FLAG_REPEATED when !sample.valid (the model rejected its input and repeats its last sample).
+swarm_teleop_lcm::imu_t toLcm(const ImuSample& sample, int uav_id);
+/// Mocap sample of UAV `uav_id`; utime = sample.stamp_s (the sampling time, not the delivery).
+swarm_teleop_lcm::mocap_t toLcm(const MocapSample& sample, int uav_id);
+swarm_teleop_lcm::rotor_command_t toLcm(const RotorCommand& cmd, int uav_id);
+swarm_teleop_lcm::haptic_state_t toLcm(const HapticDeviceState& state);
+swarm_teleop_lcm::haptic_force_t toLcm(const HapticForceCommand& cmd);
+
+// ---------------------------------------------------------------- inbound (validated)
+// Each returns Rejection::kNone and writes *out when the message is accepted; otherwise returns
+// the reason and leaves *out untouched.
+
+core::Rejection fromLcm(const swarm_teleop_lcm::imu_t& msg, int expected_uav_id,
+                        const ImuLimits& limits, ImuSample* out);
+/// out->deliver_s is set to out->stamp_s (the delivery time is the receiver's knowledge).
+core::Rejection fromLcm(const swarm_teleop_lcm::mocap_t& msg, int expected_uav_id,
+                        const MocapLimits& limits, MocapSample* out);
+/// The accepted forces are clamped to [limits.min_N, limits.max_N].
+core::Rejection fromLcm(const swarm_teleop_lcm::rotor_command_t& msg, int expected_uav_id,
+                        const RotorLimits& limits, RotorCommand* out);
+core::Rejection fromLcm(const swarm_teleop_lcm::haptic_state_t& msg,
+                        const HapticStateLimits& limits, HapticDeviceState* out);
+core::Rejection fromLcm(const swarm_teleop_lcm::haptic_force_t& msg,
+                        const HapticForceLimits& limits, HapticForceCommand* out);
+
+/// Decodes an LCM payload into `msg`; false when the payload is not a valid encoding of the
+/// type (wrong fingerprint, truncated): the caller counts it as Rejection::kMalformed.
+template <typename Msg>
+bool decodeLcm(const void* data, std::uint32_t size, Msg* msg) {
+  return msg->decode(data, 0, static_cast<int>(size)) == static_cast<int>(size);
+}
+
+// ---------------------------------------------------------------- streams
+
+/// Sequence-number check of one stream: accepts seq > last accepted; a duplicate or a seq
+/// behind the last one by at most kReorderWindow is stale (a late, reordered or repeated
+/// datagram); a jump back by more is a restarted sender and accepted (counted in restarts()).
+class SeqFilter {
+ public:
+  static constexpr std::uint64_t kReorderWindow = 1000;
+  core::Rejection check(std::uint64_t seq);
+  std::uint64_t last() const { return last_; }
+  std::uint64_t restarts() const { return restarts_; }
+
+ private:
+  bool has_ = false;
+  std::uint64_t last_ = 0;
+  std::uint64_t restarts_ = 0;
+};
+
+/// The receiving end of one stream (the RealtimeBuffer pattern of DESIGN.md section 2, single
+/// threaded): keeps only the newest accepted value and the time it was received, counts every
+/// verdict in health(). The loop reads it without waiting.
+template <typename T>
+class Inbox {
+ public:
+  /// Offers a candidate with the verdict of its validation. When accepted by validation and by
+  /// the seq filter, it becomes the newest value, received at now_s [s]. Returns the final
+  /// verdict (also counted).
+  core::Rejection offer(core::Rejection validation, std::uint64_t seq, const T& value,
+                        double now_s) {
+    core::Rejection r = validation;
+    if (r == core::Rejection::kNone) r = seq_.check(seq);
+    health_.count(r);
+    if (r == core::Rejection::kNone) {
+      value_ = value;
+      received_s_ = now_s;
+      has_ = true;
+    }
+    return r;
+  }
+  /// Counts a payload that did not decode.
+  void countMalformed() { health_.count(core::Rejection::kMalformed); }
+
+  bool has() const { return has_; }
+  /// True when a value was received and now_s - received time <= timeout_s.
+  bool fresh(double now_s, double timeout_s) const {
+    return has_ && now_s - received_s_ <= timeout_s;
+  }
+  const T& value() const { return value_; }
+  double receivedAt_s() const { return received_s_; }
+  const core::InputHealth& health() const { return health_; }
+  const SeqFilter& seqFilter() const { return seq_; }
+
+ private:
+  T value_{};
+  bool has_ = false;
+  double received_s_ = 0.0;
+  SeqFilter seq_;
+  core::InputHealth health_;
+};
+
+}  // namespace lcm_link
+}  // namespace sim
+}  // namespace swarm_teleop

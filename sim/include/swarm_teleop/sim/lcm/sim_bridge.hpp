@@ -1,0 +1,144 @@
+// The simulator's side of the hardware links: runs a sim::Plant on an exact multi-rate schedule
+// and speaks only LCM (what sim_node does, minus the command line and the wall clock).
+//
+// Schedule: one integer base tick of lcm(physics_hz, master_hz) Hz (5 kHz for 1000 / 2500), so
+// that every loop is exact. Each physics tick (time t = plant.time_s()):
+//   1. rotors: per UAV, the newest valid UAV{i}_ROTOR_CMD is applied (setRotorCommands);
+//      - before the UAV's first command: the plant's initial rotor forces are kept (the vehicle
+//        is handed over hovering, so that controllers may start after the simulator);
+//      - a command older than rotor_timeout_s (simulation time since its receipt; default 0.1 s):
+//        the rotors are commanded to ZERO, which is what a real ESC watchdog does on a lost
+//        command link (the motors stop; with no ground in the world the UAV falls). Counted per
+//        trip (rotorTimeouts) and per UAV-step (rotorTimeoutSteps). Commands resume the rotors.
+//   2. every physics_hz / imu_hz ticks: plant.sampleImu(i) -> UAV{i}_IMU (stamp t);
+//   3. plant.stepPhysics() (t -> t + dt);
+//   4. per UAV, a mocap sample due by t + dt -> UAV{i}_MOCAP (utime = its sampling time).
+// Each device tick (rates.master_hz): the newest valid HAPTIC_FORCE is applied when it is at most
+// haptic_timeout_s old (default 0.05 s), else zero force (counted in hapticStaleSteps once a
+// command has been seen); plant.stepDevice(tau); then HAPTIC_STATE (after the step).
+//
+// Receiving: service() drains LCM without blocking (handleTimeout(0)); the handlers only decode,
+// validate (lcm_conversions.hpp) and store the newest value in an Inbox stamped with the current
+// simulation time. Messages with a wrong uav_id, NaN/Inf, out-of-range values, a bad encoding or
+// an old seq are rejected and counted, never applied. A rotor command on the channel of a UAV
+// that does not exist is counted in unknownChannel.
+//
+// Consistency with the plant is checked at construction (core::ParamError naming the key):
+// physics_hz == 1 / plant.physics_dt_s, imu.rate_hz an integer dividing physics_hz,
+// master_hz == 1 / device.dt_s.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "swarm_teleop/core/common.hpp"
+#include "swarm_teleop/sim/lcm/lcm_conversions.hpp"
+#include "swarm_teleop/sim/plant.hpp"
+
+namespace lcm {
+class LCM;
+class Subscription;
+struct ReceiveBuffer;
+}  // namespace lcm
+
+namespace swarm_teleop {
+namespace sim {
+namespace lcm_link {
+
+struct SimBridgeParams {
+  /// Physics rate [Hz], [1000, 10000]; must equal 1 / plant.physics_dt_s (rates.physics_hz).
+  int physics_hz = 1000;
+  /// Device servo rate [Hz], [100, 10000]; must equal 1 / device.dt_s (rates.master_hz).
+  int master_hz = 2500;
+  /// Rotor command watchdog [s, simulation time], (0, 10]. Default 0.1.
+  double rotor_timeout_s = 0.1;
+  /// Haptic force staleness [s, simulation time], (0, 10]. Default 0.05.
+  double haptic_timeout_s = 0.05;
+  /// Throws core::ParamError naming the key ("sim_node.<field>").
+  void validate() const;
+};
+
+struct SimBridgeStats {
+  std::uint64_t physics_steps = 0;
+  std::uint64_t device_steps = 0;
+  std::uint64_t imu_out = 0;
+  std::uint64_t mocap_out = 0;
+  std::uint64_t haptic_state_out = 0;
+  std::uint64_t publish_errors = 0;
+  std::uint64_t messages_in = 0;          ///< every message handled on a subscribed channel
+  std::uint64_t unknown_channel = 0;      ///< rotor command for a UAV id outside 1..N
+  std::uint64_t rotor_rejected = 0;       ///< rotor commands rejected (all UAVs, all reasons)
+  std::uint64_t force_rejected = 0;       ///< HAPTIC_FORCE commands rejected
+  core::Rejection last_rotor_rejection = core::Rejection::kNone;
+  core::Rejection last_force_rejection = core::Rejection::kNone;
+  std::uint64_t startup_hold_steps = 0;   ///< UAV-steps before the UAV's first command
+  std::uint64_t rotor_timeouts = 0;       ///< watchdog trips (fresh -> stale), all UAVs
+  std::uint64_t rotor_timeout_steps = 0;  ///< UAV-steps with rotors at zero by the watchdog
+  std::uint64_t haptic_timeouts = 0;      ///< HAPTIC_FORCE trips (fresh -> stale)
+  std::uint64_t haptic_stale_steps = 0;   ///< device steps at zero force after a command was seen
+};
+
+class SimBridge {
+ public:
+  /// Subscribes UAV*_ROTOR_CMD and HAPTIC_FORCE on `lcm` (which must be good). `plant` and `lcm`
+  /// must outlive the bridge. Throws core::ParamError on an inconsistent schedule.
+  SimBridge(Plant& plant, lcm::LCM& lcm, const SimBridgeParams& params);
+  ~SimBridge();  ///< unsubscribes
+  SimBridge(const SimBridge&) = delete;
+  SimBridge& operator=(const SimBridge&) = delete;
+
+  /// Dispatches every message already received, without blocking (at most max_messages).
+  /// Returns the number handled, or -1 on an LCM error.
+  int service(int max_messages = 100000);
+
+  /// Simulation time of the next event [s] (the wall deadline of runNextEvents()).
+  double nextEventTime_s() const;
+  /// Runs every event (physics and/or device tick) due at nextEventTime_s().
+  void runNextEvents();
+  /// Simulation time reached [s] (the last event's time; 0 at start).
+  double time_s() const { return static_cast<double>(tick_) / static_cast<double>(base_hz_); }
+
+  /// Base tick rate [Hz] = lcm(physics_hz, master_hz).
+  std::int64_t baseHz() const { return base_hz_; }
+  int imuDivider() const { return imu_div_; }
+
+  const SimBridgeStats& stats() const { return stats_; }
+  const Inbox<RotorCommand>& rotorInbox(int i) const { return rotor_[static_cast<std::size_t>(i)]; }
+  const Inbox<HapticForceCommand>& hapticInbox() const { return haptic_; }
+  /// True while UAV i's rotors are stopped by the watchdog (0-based i).
+  bool rotorTimedOut(int i) const { return rotor_timed_out_[static_cast<std::size_t>(i)] != 0; }
+  /// Sum of the rotor inboxes' health over all UAVs.
+  core::InputHealth rotorHealth() const;
+  const SimBridgeParams& params() const { return p_; }
+
+ private:
+  void physicsTick();
+  void deviceTick();
+  void onRotorCommand(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  void onHapticForce(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+
+  Plant& plant_;
+  lcm::LCM& lcm_;
+  SimBridgeParams p_;
+  int num_uavs_ = 0;
+  std::int64_t base_hz_ = 0, physics_period_ = 0, device_period_ = 0;
+  int imu_div_ = 1;
+  std::int64_t tick_ = 0, next_physics_ = 0, next_device_ = 0;
+  std::uint64_t physics_index_ = 0, haptic_seq_ = 0;
+
+  std::vector<std::string> imu_channel_, mocap_channel_;
+  std::string haptic_state_channel_;
+  std::vector<Inbox<RotorCommand>> rotor_;
+  std::vector<char> rotor_timed_out_;
+  Inbox<HapticForceCommand> haptic_;
+  bool haptic_timed_out_ = false;
+  RotorLimits rotor_limits_;
+  HapticForceLimits force_limits_;
+  std::vector<lcm::Subscription*> subs_;
+  SimBridgeStats stats_;
+};
+
+}  // namespace lcm_link
+}  // namespace sim
+}  // namespace swarm_teleop

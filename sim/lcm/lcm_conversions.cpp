@@ -1,0 +1,234 @@
+// LCM <-> sim struct conversions with validation (lcm_conversions.hpp).
+#include "swarm_teleop/sim/lcm/lcm_conversions.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace swarm_teleop {
+namespace sim {
+namespace lcm_link {
+
+using core::Rejection;
+namespace msg = swarm_teleop_lcm;
+
+namespace {
+
+template <std::size_t N>
+bool finite(const double (&a)[N]) {
+  for (double v : a) {
+    if (!std::isfinite(v)) return false;
+  }
+  return true;
+}
+template <std::size_t N>
+bool withinAbs(const double (&a)[N], double limit) {
+  for (double v : a) {
+    if (!(std::fabs(v) <= limit)) return false;
+  }
+  return true;
+}
+template <typename Vec, std::size_t N>
+void copyOut(const Vec& v, double (&a)[N]) {
+  for (std::size_t i = 0; i < N; ++i) a[i] = v(static_cast<Eigen::Index>(i));
+}
+template <std::size_t N>
+Eigen::Matrix<double, static_cast<int>(N), 1> copyIn(const double (&a)[N]) {
+  Eigen::Matrix<double, static_cast<int>(N), 1> v;
+  for (std::size_t i = 0; i < N; ++i) v(static_cast<Eigen::Index>(i)) = a[i];
+  return v;
+}
+
+constexpr std::int8_t kKnownImuFlags = msg::imu_t::FLAG_ACCEL_SATURATED |
+                                       msg::imu_t::FLAG_GYRO_SATURATED |
+                                       msg::imu_t::FLAG_REPEATED;
+
+}  // namespace
+
+ImuLimits ImuLimits::from(const ImuParams& p) {
+  ImuLimits l;
+  l.accel_range_mps2 = p.accel_range_mps2;
+  l.accel_resolution_mps2 = p.accel_resolution_mps2;
+  l.gyro_range_rps = p.gyro_range_rps;
+  l.gyro_resolution_rps = p.gyro_resolution_rps;
+  return l;
+}
+
+RotorLimits RotorLimits::from(const core::QuadrotorParams& p) {
+  RotorLimits l;
+  l.min_N = p.rotor_force_min_N;
+  l.max_N = p.rotor_force_max_N;
+  return l;
+}
+
+std::int64_t toUtime(double t_s) {
+  if (!std::isfinite(t_s) || t_s <= 0.0) return 0;
+  const double us = std::round(t_s * 1e6);
+  // 9.2e18 us is ~292000 years: saturate rather than overflow.
+  if (us >= 9.0e18) return static_cast<std::int64_t>(9.0e18);
+  return static_cast<std::int64_t>(us);
+}
+
+// ---------------------------------------------------------------- outbound
+
+msg::imu_t toLcm(const ImuSample& s, int uav_id) {
+  msg::imu_t m{};
+  m.utime = toUtime(s.stamp_s);
+  m.uav_id = uav_id;
+  m.seq = static_cast<std::int64_t>(s.seq);
+  copyOut(s.accel_body_mps2, m.accel_body_mps2);
+  copyOut(s.gyro_body_rps, m.gyro_body_rps);
+  m.flags = static_cast<std::int8_t>((s.accel_saturated ? msg::imu_t::FLAG_ACCEL_SATURATED : 0) |
+                                     (s.gyro_saturated ? msg::imu_t::FLAG_GYRO_SATURATED : 0) |
+                                     (s.valid ? 0 : msg::imu_t::FLAG_REPEATED));
+  return m;
+}
+
+msg::mocap_t toLcm(const MocapSample& s, int uav_id) {
+  msg::mocap_t m{};
+  m.utime = toUtime(s.stamp_s);
+  m.uav_id = uav_id;
+  m.seq = static_cast<std::int64_t>(s.seq);
+  copyOut(s.pos_ned_m, m.pos_ned_m);
+  copyOut(s.rpy_rad, m.rpy_rad);
+  return m;
+}
+
+msg::rotor_command_t toLcm(const RotorCommand& c, int uav_id) {
+  msg::rotor_command_t m{};
+  m.utime = toUtime(c.stamp_s);
+  m.uav_id = uav_id;
+  m.seq = static_cast<std::int64_t>(c.seq);
+  copyOut(c.rotor_force_N, m.rotor_force_N);
+  return m;
+}
+
+msg::haptic_state_t toLcm(const HapticDeviceState& s) {
+  msg::haptic_state_t m{};
+  m.utime = toUtime(s.stamp_s);
+  m.seq = static_cast<std::int64_t>(s.seq);
+  copyOut(s.q_m, m.q_m);
+  copyOut(s.qdot_mps, m.qdot_mps);
+  copyOut(s.human_force_N, m.human_force_N);
+  copyOut(s.applied_force_N, m.applied_force_N);
+  return m;
+}
+
+msg::haptic_force_t toLcm(const HapticForceCommand& c) {
+  msg::haptic_force_t m{};
+  m.utime = toUtime(c.stamp_s);
+  m.seq = static_cast<std::int64_t>(c.seq);
+  copyOut(c.force_N, m.force_N);
+  return m;
+}
+
+// ---------------------------------------------------------------- inbound
+
+Rejection fromLcm(const msg::imu_t& m, int expected_uav_id, const ImuLimits& l, ImuSample* out) {
+  if (!finite(m.accel_body_mps2) || !finite(m.gyro_body_rps)) return Rejection::kNonFinite;
+  if (m.uav_id != expected_uav_id || m.seq < 1 || (m.flags & ~kKnownImuFlags) != 0) {
+    return Rejection::kMalformed;
+  }
+  if (m.utime < 0 || !withinAbs(m.accel_body_mps2, l.accel_range_mps2 + l.accel_resolution_mps2) ||
+      !withinAbs(m.gyro_body_rps, l.gyro_range_rps + l.gyro_resolution_rps)) {
+    return Rejection::kOutOfRange;
+  }
+  ImuSample s;
+  s.stamp_s = fromUtime(m.utime);
+  s.accel_body_mps2 = copyIn(m.accel_body_mps2);
+  s.gyro_body_rps = copyIn(m.gyro_body_rps);
+  s.accel_saturated = (m.flags & msg::imu_t::FLAG_ACCEL_SATURATED) != 0;
+  s.gyro_saturated = (m.flags & msg::imu_t::FLAG_GYRO_SATURATED) != 0;
+  s.valid = (m.flags & msg::imu_t::FLAG_REPEATED) == 0;
+  s.seq = static_cast<std::uint64_t>(m.seq);
+  *out = s;
+  return Rejection::kNone;
+}
+
+Rejection fromLcm(const msg::mocap_t& m, int expected_uav_id, const MocapLimits& l,
+                  MocapSample* out) {
+  if (!finite(m.pos_ned_m) || !finite(m.rpy_rad)) return Rejection::kNonFinite;
+  if (m.uav_id != expected_uav_id || m.seq < 1) return Rejection::kMalformed;
+  if (m.utime < 0 || !withinAbs(m.pos_ned_m, l.max_abs_pos_m) ||
+      !withinAbs(m.rpy_rad, l.max_abs_angle_rad)) {
+    return Rejection::kOutOfRange;
+  }
+  MocapSample s;
+  s.stamp_s = fromUtime(m.utime);
+  s.deliver_s = s.stamp_s;
+  s.pos_ned_m = copyIn(m.pos_ned_m);
+  s.rpy_rad = copyIn(m.rpy_rad);
+  s.seq = static_cast<std::uint64_t>(m.seq);
+  *out = s;
+  return Rejection::kNone;
+}
+
+Rejection fromLcm(const msg::rotor_command_t& m, int expected_uav_id, const RotorLimits& l,
+                  RotorCommand* out) {
+  if (!finite(m.rotor_force_N)) return Rejection::kNonFinite;
+  if (m.uav_id != expected_uav_id || m.seq < 1) return Rejection::kMalformed;
+  if (m.utime < 0) return Rejection::kOutOfRange;
+  for (double f : m.rotor_force_N) {
+    if (f < l.min_N - l.tolerance_N || f > l.max_N + l.tolerance_N) return Rejection::kOutOfRange;
+  }
+  RotorCommand c;
+  c.stamp_s = fromUtime(m.utime);
+  for (int i = 0; i < 4; ++i) c.rotor_force_N(i) = std::clamp(m.rotor_force_N[i], l.min_N, l.max_N);
+  c.seq = static_cast<std::uint64_t>(m.seq);
+  *out = c;
+  return Rejection::kNone;
+}
+
+Rejection fromLcm(const msg::haptic_state_t& m, const HapticStateLimits& l,
+                  HapticDeviceState* out) {
+  if (!finite(m.q_m) || !finite(m.qdot_mps) || !finite(m.human_force_N) ||
+      !finite(m.applied_force_N)) {
+    return Rejection::kNonFinite;
+  }
+  if (m.seq < 1) return Rejection::kMalformed;
+  if (m.utime < 0 || !withinAbs(m.q_m, l.max_abs_q_m) || !withinAbs(m.qdot_mps, l.max_abs_qdot_mps) ||
+      !withinAbs(m.human_force_N, l.max_abs_force_N) ||
+      !withinAbs(m.applied_force_N, l.max_abs_force_N)) {
+    return Rejection::kOutOfRange;
+  }
+  HapticDeviceState s;
+  s.stamp_s = fromUtime(m.utime);
+  s.q_m = copyIn(m.q_m);
+  s.qdot_mps = copyIn(m.qdot_mps);
+  s.human_force_N = copyIn(m.human_force_N);
+  s.applied_force_N = copyIn(m.applied_force_N);
+  s.seq = static_cast<std::uint64_t>(m.seq);
+  *out = s;
+  return Rejection::kNone;
+}
+
+Rejection fromLcm(const msg::haptic_force_t& m, const HapticForceLimits& l,
+                  HapticForceCommand* out) {
+  if (!finite(m.force_N)) return Rejection::kNonFinite;
+  if (m.seq < 1) return Rejection::kMalformed;
+  if (m.utime < 0 || !withinAbs(m.force_N, l.max_abs_force_N)) return Rejection::kOutOfRange;
+  HapticForceCommand c;
+  c.stamp_s = fromUtime(m.utime);
+  c.force_N = copyIn(m.force_N);
+  c.seq = static_cast<std::uint64_t>(m.seq);
+  *out = c;
+  return Rejection::kNone;
+}
+
+// ---------------------------------------------------------------- streams
+
+Rejection SeqFilter::check(std::uint64_t seq) {
+  if (!has_ || seq > last_) {
+    has_ = true;
+    last_ = seq;
+    return Rejection::kNone;
+  }
+  if (last_ - seq <= kReorderWindow) return Rejection::kStale;  // duplicate or reordered
+  ++restarts_;  // far behind: the sender restarted its counter
+  last_ = seq;
+  return Rejection::kNone;
+}
+
+}  // namespace lcm_link
+}  // namespace sim
+}  // namespace swarm_teleop

@@ -1,0 +1,244 @@
+// Plant <-> LCM on an exact multi-rate schedule (sim_bridge.hpp).
+#include "swarm_teleop/sim/lcm/sim_bridge.hpp"
+
+#include <lcm/lcm-cpp.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <sstream>
+
+#include "swarm_teleop/sim/lcm/lcm_link.hpp"
+
+namespace swarm_teleop {
+namespace sim {
+namespace lcm_link {
+
+namespace msg = swarm_teleop_lcm;
+using core::Rejection;
+
+void SimBridgeParams::validate() const {
+  core::requireInRange("sim_node.physics_hz", physics_hz, 1000, 10000);
+  core::requireInRange("sim_node.master_hz", master_hz, 100, 10000);
+  core::requireAbove("sim_node.rotor_timeout_s", rotor_timeout_s, 0.0, 10.0);
+  core::requireAbove("sim_node.haptic_timeout_s", haptic_timeout_s, 0.0, 10.0);
+}
+
+namespace {
+
+void requireRate(const std::string& key, double period_s, int rate_hz, const std::string& rate_key) {
+  // 1 / period must be the integer rate (relative 1e-9: 1e-3 and 4e-4 are not exact doubles).
+  if (!(std::fabs(period_s * rate_hz - 1.0) <= 1e-9)) {
+    std::ostringstream os;
+    os << key << " = " << period_s << " s does not match " << rate_key << " = " << rate_hz
+       << " Hz (needs " << key << " = 1 / " << rate_key << ")";
+    throw core::ParamError(os.str());
+  }
+}
+
+}  // namespace
+
+SimBridge::SimBridge(Plant& plant, lcm::LCM& lcm, const SimBridgeParams& params)
+    : plant_(plant), lcm_(lcm), p_(params) {
+  p_.validate();
+  const PlantParams& pp = plant_.params();
+  requireRate("plant.physics_dt_s", pp.physics_dt_s, p_.physics_hz, "rates.physics_hz");
+  requireRate("device.dt_s", pp.device.dt_s, p_.master_hz, "rates.master_hz");
+  const double imu_hz = pp.imu.rate_hz;
+  const long imu_hz_int = std::lround(imu_hz);
+  if (std::fabs(imu_hz - static_cast<double>(imu_hz_int)) > 1e-9 || imu_hz_int < 1 ||
+      p_.physics_hz % imu_hz_int != 0) {
+    std::ostringstream os;
+    os << "imu.rate_hz = " << imu_hz << " must be an integer dividing rates.physics_hz = "
+       << p_.physics_hz << " (the IMU samples the physics state)";
+    throw core::ParamError(os.str());
+  }
+  imu_div_ = static_cast<int>(p_.physics_hz / imu_hz_int);
+  base_hz_ = std::lcm(static_cast<std::int64_t>(p_.physics_hz), static_cast<std::int64_t>(p_.master_hz));
+  physics_period_ = base_hz_ / p_.physics_hz;
+  device_period_ = base_hz_ / p_.master_hz;
+
+  num_uavs_ = plant_.numUavs();
+  rotor_.resize(static_cast<std::size_t>(num_uavs_));
+  rotor_timed_out_.assign(static_cast<std::size_t>(num_uavs_), 0);
+  for (int i = 0; i < num_uavs_; ++i) {
+    imu_channel_.push_back(channelName(Link::kImu, i + 1));
+    mocap_channel_.push_back(channelName(Link::kMocap, i + 1));
+  }
+  haptic_state_channel_ = channelName(Link::kHapticState);
+  rotor_limits_ = RotorLimits::from(pp.quadrotor.vehicle);
+
+  // One regex subscription for all UAVs: LCM matches every message against every
+  // subscription, so N per-UAV subscriptions would cost O(N) per message.
+  subs_.push_back(lcm_.subscribe(channelRegex(Link::kRotorCommand), &SimBridge::onRotorCommand, this));
+  subs_.push_back(lcm_.subscribe(channelName(Link::kHapticForce), &SimBridge::onHapticForce, this));
+}
+
+SimBridge::~SimBridge() {
+  for (lcm::Subscription* s : subs_) {
+    if (s != nullptr) lcm_.unsubscribe(s);
+  }
+}
+
+int SimBridge::service(int max_messages) {
+  int n = 0;
+  while (n < max_messages) {
+    const int r = lcm_.handleTimeout(0);
+    if (r < 0) return -1;
+    if (r == 0) break;
+    ++n;
+  }
+  return n;
+}
+
+void SimBridge::onRotorCommand(const lcm::ReceiveBuffer* rbuf, const std::string& channel) {
+  ++stats_.messages_in;
+  const int id = uavIdFromChannel(channel, Link::kRotorCommand);
+  if (id < 1 || id > num_uavs_) {
+    ++stats_.unknown_channel;
+    return;
+  }
+  Inbox<RotorCommand>& inbox = rotor_[static_cast<std::size_t>(id - 1)];
+  msg::rotor_command_t m;
+  if (!decodeLcm(rbuf->data, rbuf->data_size, &m)) {
+    inbox.countMalformed();
+    ++stats_.rotor_rejected;
+    stats_.last_rotor_rejection = Rejection::kMalformed;
+    return;
+  }
+  RotorCommand cmd;
+  const Rejection r = inbox.offer(fromLcm(m, id, rotor_limits_, &cmd),
+                                  static_cast<std::uint64_t>(std::max<std::int64_t>(m.seq, 0)), cmd, time_s());
+  if (r != Rejection::kNone) {
+    ++stats_.rotor_rejected;
+    stats_.last_rotor_rejection = r;
+  }
+}
+
+void SimBridge::onHapticForce(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
+  ++stats_.messages_in;
+  msg::haptic_force_t m;
+  if (!decodeLcm(rbuf->data, rbuf->data_size, &m)) {
+    haptic_.countMalformed();
+    ++stats_.force_rejected;
+    stats_.last_force_rejection = Rejection::kMalformed;
+    return;
+  }
+  HapticForceCommand cmd;
+  const Rejection r = haptic_.offer(fromLcm(m, force_limits_, &cmd),
+                                    static_cast<std::uint64_t>(std::max<std::int64_t>(m.seq, 0)), cmd, time_s());
+  if (r != Rejection::kNone) {
+    ++stats_.force_rejected;
+    stats_.last_force_rejection = r;
+  }
+}
+
+double SimBridge::nextEventTime_s() const {
+  return static_cast<double>(std::min(next_physics_, next_device_)) / static_cast<double>(base_hz_);
+}
+
+void SimBridge::runNextEvents() {
+  tick_ = std::min(next_physics_, next_device_);
+  if (next_physics_ == tick_) {
+    physicsTick();
+    next_physics_ += physics_period_;
+  }
+  if (next_device_ == tick_) {
+    deviceTick();
+    next_device_ += device_period_;
+  }
+}
+
+void SimBridge::physicsTick() {
+  const double now = time_s();
+  const core::Vec4 zero = core::Vec4::Zero();
+  for (int i = 0; i < num_uavs_; ++i) {
+    const std::size_t k = static_cast<std::size_t>(i);
+    const Inbox<RotorCommand>& inbox = rotor_[k];
+    if (!inbox.has()) {
+      ++stats_.startup_hold_steps;  // keep the initial (hover) rotor forces
+    } else if (inbox.fresh(now, p_.rotor_timeout_s)) {
+      rotor_timed_out_[k] = 0;
+      plant_.setRotorCommands(i, inbox.value().rotor_force_N);
+    } else {
+      if (!rotor_timed_out_[k]) {
+        rotor_timed_out_[k] = 1;
+        ++stats_.rotor_timeouts;
+      }
+      ++stats_.rotor_timeout_steps;
+      plant_.setRotorCommands(i, zero);  // ESC watchdog: motors off
+    }
+  }
+  if (physics_index_ % static_cast<std::uint64_t>(imu_div_) == 0) {
+    for (int i = 0; i < num_uavs_; ++i) {
+      const msg::imu_t m = toLcm(plant_.sampleImu(i), i + 1);
+      if (lcm_.publish(imu_channel_[static_cast<std::size_t>(i)], &m) == 0) {
+        ++stats_.imu_out;
+      } else {
+        ++stats_.publish_errors;
+      }
+    }
+  }
+  plant_.stepPhysics();
+  ++physics_index_;
+  ++stats_.physics_steps;
+  MocapSample s;
+  for (int i = 0; i < num_uavs_; ++i) {
+    if (!plant_.pollMocap(i, &s)) continue;
+    const msg::mocap_t m = toLcm(s, i + 1);
+    if (lcm_.publish(mocap_channel_[static_cast<std::size_t>(i)], &m) == 0) {
+      ++stats_.mocap_out;
+    } else {
+      ++stats_.publish_errors;
+    }
+  }
+}
+
+void SimBridge::deviceTick() {
+  const double now = time_s();
+  core::Vec3 tau = core::Vec3::Zero();
+  if (haptic_.fresh(now, p_.haptic_timeout_s)) {
+    haptic_timed_out_ = false;
+    tau = haptic_.value().force_N;
+  } else if (haptic_.has()) {
+    if (!haptic_timed_out_) {
+      haptic_timed_out_ = true;
+      ++stats_.haptic_timeouts;
+    }
+    ++stats_.haptic_stale_steps;
+  }
+  plant_.stepDevice(tau);
+  ++stats_.device_steps;
+  const core::HapticDeviceModel& dev = plant_.device();
+  HapticDeviceState st;
+  st.stamp_s = dev.time_s();
+  st.q_m = dev.q_m();
+  st.qdot_mps = dev.qdot_mps();
+  st.human_force_N = plant_.handForce_N();
+  st.applied_force_N = dev.appliedTau_N();
+  st.seq = ++haptic_seq_;
+  const msg::haptic_state_t m = toLcm(st);
+  if (lcm_.publish(haptic_state_channel_, &m) == 0) {
+    ++stats_.haptic_state_out;
+  } else {
+    ++stats_.publish_errors;
+  }
+}
+
+core::InputHealth SimBridge::rotorHealth() const {
+  core::InputHealth h;
+  for (const auto& in : rotor_) {
+    const core::InputHealth& x = in.health();
+    h.accepted += x.accepted;
+    h.non_finite += x.non_finite;
+    h.out_of_range += x.out_of_range;
+    h.stale += x.stale;
+    h.malformed += x.malformed;
+    if (x.last != Rejection::kNone) h.last = x.last;
+  }
+  return h;
+}
+
+}  // namespace lcm_link
+}  // namespace sim
+}  // namespace swarm_teleop

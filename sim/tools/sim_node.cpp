@@ -1,0 +1,325 @@
+// sim_node: the simulated test bed (Bullet world, IMUs, motion capture, haptic device and the
+// operator's hand) in scaled real time, speaking only LCM -- it stands where the hardware links
+// stand (DESIGN.md section 1): UAV{i}_IMU, UAV{i}_MOCAP and HAPTIC_STATE out, UAV{i}_ROTOR_CMD and
+// HAPTIC_FORCE in (msg/README.md).
+//
+//   sim_node --scenario FILE [--set k=v]... [--rtf X] [--duration S] [--lcm-url URL]
+//            [--no-preflight] [--stats-period S] [--rotor-timeout S] [--haptic-timeout S]
+//
+// The schedule and the watchdogs are SimBridge's (sim/lcm/sim_bridge.hpp); the wall-clock pacing
+// is RealTimePacer's (absolute deadlines, clock_nanosleep). This file is only the command line,
+// the signals and the statistics.
+//
+// Exit codes: 0 done (duration reached, SIGINT or SIGTERM), 1 LCM failure while running,
+// 2 bad arguments / scenario / parameters, 3 LCM unusable (open or preflight failed).
+#include <lcm/lcm-cpp.hpp>
+
+#include <sys/resource.h>
+
+#include <cerrno>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <sstream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "swarm_teleop/core/common.hpp"
+#include "swarm_teleop/sim/lcm/lcm_link.hpp"
+#include "swarm_teleop/sim/lcm/real_time_pacer.hpp"
+#include "swarm_teleop/sim/lcm/sim_bridge.hpp"
+#include "swarm_teleop/sim/plant.hpp"
+#include "swarm_teleop/sim/scenario.hpp"
+
+namespace st = swarm_teleop;
+namespace ll = swarm_teleop::sim::lcm_link;
+
+namespace {
+
+volatile std::sig_atomic_t g_stop_signal = 0;
+extern "C" void onStopSignal(int sig) { g_stop_signal = sig; }
+
+const char* kUsage =
+    "usage: sim_node --scenario FILE [--set key=value]... [--rtf X] [--duration S]\n"
+    "                [--lcm-url URL] [--no-preflight] [--stats-period S]\n"
+    "                [--rotor-timeout S] [--haptic-timeout S]\n"
+    "  --scenario FILE      scenario YAML (config/scenarios/); its plant and rates are used\n"
+    "  --set key=value      override a scenario value by dotted key (repeatable)\n"
+    "  --rtf X              real-time factor in [0.001, 1000] (default 1; 0.5 = half speed)\n"
+    "  --duration S         stop after S s of simulation time (default: run until SIGINT/SIGTERM)\n"
+    "  --lcm-url URL        LCM URL (default: $LCM_DEFAULT_URL, else " "udpm://239.255.76.67:7667?ttl=0)\n"
+    "  --no-preflight       skip the check that LCM multicast delivers our own messages\n"
+    "  --stats-period S     statistics line on stderr every S wall seconds (default 5, 0 = off)\n"
+    "  --rotor-timeout S    rotor command watchdog, simulation s (default 0.1): motors to zero\n"
+    "  --haptic-timeout S   HAPTIC_FORCE staleness, simulation s (default 0.05): zero force\n";
+
+struct Options {
+  std::string scenario;
+  std::vector<std::string> overrides;
+  double rtf = 1.0;
+  double duration_s = 0.0;  // 0 = until a signal
+  std::string lcm_url;
+  bool preflight = true;
+  double stats_period_s = 5.0;
+  double rotor_timeout_s = 0.1;
+  double haptic_timeout_s = 0.05;
+};
+
+[[noreturn]] void usageError(const std::string& what) {
+  std::fprintf(stderr, "sim_node: error: %s\n%s", what.c_str(), kUsage);
+  std::exit(2);
+}
+
+double parseNumber(const std::string& opt, const std::string& text, double lo, double hi) {
+  char* end = nullptr;
+  errno = 0;
+  const double v = std::strtod(text.c_str(), &end);
+  if (text.empty() || end == nullptr || *end != '\0' || errno != 0 || !(v >= lo && v <= hi)) {
+    std::ostringstream os;
+    os << opt << " " << text << ": expected a number in [" << lo << ", " << hi << "]";
+    usageError(os.str());
+  }
+  return v;
+}
+
+Options parseArgs(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) usageError(a + " needs a value");
+      return argv[++i];
+    };
+    if (a == "-h" || a == "--help") {
+      std::fputs(kUsage, stdout);
+      std::exit(0);
+    } else if (a == "--scenario") {
+      o.scenario = value();
+    } else if (a == "--set") {
+      const std::string kv = value();
+      if (kv.find('=') == std::string::npos || kv.front() == '=') {
+        usageError("--set " + kv + ": expected key=value");
+      }
+      o.overrides.push_back(kv);
+    } else if (a == "--rtf") {
+      o.rtf = parseNumber(a, value(), 1e-3, 1e3);
+    } else if (a == "--duration") {
+      o.duration_s = parseNumber(a, value(), 0.0, 1e7);
+    } else if (a == "--lcm-url") {
+      o.lcm_url = value();
+      if (o.lcm_url.empty()) usageError("--lcm-url needs a non-empty URL");
+    } else if (a == "--no-preflight") {
+      o.preflight = false;
+    } else if (a == "--stats-period") {
+      o.stats_period_s = parseNumber(a, value(), 0.0, 1e6);
+    } else if (a == "--rotor-timeout") {
+      o.rotor_timeout_s = parseNumber(a, value(), 1e-4, 10.0);
+    } else if (a == "--haptic-timeout") {
+      o.haptic_timeout_s = parseNumber(a, value(), 1e-4, 10.0);
+    } else {
+      usageError("unknown argument " + a);
+    }
+  }
+  if (o.scenario.empty()) usageError("--scenario FILE is required");
+  return o;
+}
+
+double cpuSeconds() {
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  return static_cast<double>(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+}
+
+std::string healthText(const st::core::InputHealth& h) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "%llu ok, %llu rejected (nonfinite %llu, range %llu, stale %llu, malformed %llu)",
+                static_cast<unsigned long long>(h.accepted), static_cast<unsigned long long>(h.rejected()),
+                static_cast<unsigned long long>(h.non_finite), static_cast<unsigned long long>(h.out_of_range),
+                static_cast<unsigned long long>(h.stale), static_cast<unsigned long long>(h.malformed));
+  return buf;
+}
+
+struct Snapshot {
+  double wall_s = 0.0, sim_s = 0.0, cpu_s = 0.0;
+  std::uint64_t imu_out = 0;
+};
+
+void printStats(const char* tag, const ll::SimBridge& b, const ll::RealTimePacer& pacer,
+                int num_uavs, const Snapshot& prev, const Snapshot& now) {
+  const ll::SimBridgeStats& s = b.stats();
+  const double dwall = now.wall_s - prev.wall_s;
+  const double rtf = dwall > 0.0 ? (now.sim_s - prev.sim_s) / dwall : 0.0;
+  const double imu_hz = dwall > 0.0 ? static_cast<double>(now.imu_out - prev.imu_out) / num_uavs / dwall : 0.0;
+  const double cpu = dwall > 0.0 ? 100.0 * (now.cpu_s - prev.cpu_s) / dwall : 0.0;
+  const st::core::InputHealth rh = b.rotorHealth();
+  const st::core::InputHealth& fh = b.hapticInbox().health();
+  std::fprintf(stderr,
+               "sim_node: %s t=%.3f s rtf=%.3f (asked %.3f) | out imu=%llu (%.1f Hz/UAV wall) mocap=%llu "
+               "haptic=%llu | in msgs=%llu rotor %s; force %s; unknown=%llu | watchdog trips=%llu "
+               "(%llu UAV-steps) force stale=%llu steps | late=%llu max_late=%.2f ms rebases=%llu | cpu=%.0f%%\n",
+               tag, now.sim_s, rtf, pacer.params().rtf, static_cast<unsigned long long>(s.imu_out), imu_hz,
+               static_cast<unsigned long long>(s.mocap_out), static_cast<unsigned long long>(s.haptic_state_out),
+               static_cast<unsigned long long>(s.messages_in), healthText(rh).c_str(), healthText(fh).c_str(),
+               static_cast<unsigned long long>(s.unknown_channel), static_cast<unsigned long long>(s.rotor_timeouts),
+               static_cast<unsigned long long>(s.rotor_timeout_steps),
+               static_cast<unsigned long long>(s.haptic_stale_steps),
+               static_cast<unsigned long long>(pacer.lateEvents()), pacer.maxLate_s() * 1e3,
+               static_cast<unsigned long long>(pacer.rebases()), cpu);
+}
+
+// One line on stderr when something changes that an operator must know at once: a watchdog
+// trip or the first rejected command of a kind (later ones are only counted in the statistics).
+struct EventLog {
+  std::uint64_t rotor_trips = 0, force_trips = 0, rotor_rejected = 0, force_rejected = 0;
+  void report(const ll::SimBridge& b, int num_uavs) {
+    const ll::SimBridgeStats& s = b.stats();
+    if (s.rotor_timeouts != rotor_trips) {
+      rotor_trips = s.rotor_timeouts;
+      std::string ids;
+      int shown = 0;
+      for (int i = 0; i < num_uavs && shown < 8; ++i) {
+        if (b.rotorTimedOut(i)) {
+          ids += (shown++ ? "," : "") + std::to_string(i + 1);
+        }
+      }
+      std::fprintf(stderr,
+                   "sim_node: t=%.3f s: rotor watchdog: no fresh UAV{i}_ROTOR_CMD for %.3f s, motors "
+                   "stopped (UAV %s%s; %llu trips so far)\n",
+                   b.time_s(), b.params().rotor_timeout_s, ids.c_str(), shown == 8 ? ",..." : "",
+                   static_cast<unsigned long long>(rotor_trips));
+    }
+    if (s.haptic_timeouts != force_trips) {
+      force_trips = s.haptic_timeouts;
+      std::fprintf(stderr, "sim_node: t=%.3f s: HAPTIC_FORCE older than %.3f s: device force zero (%llu times so far)\n",
+                   b.time_s(), b.params().haptic_timeout_s, static_cast<unsigned long long>(force_trips));
+    }
+    if (s.rotor_rejected != rotor_rejected) {
+      if (rotor_rejected == 0) {
+        std::fprintf(stderr, "sim_node: t=%.3f s: rejected a rotor command (%s); further rejections are counted\n",
+                     b.time_s(), st::core::toString(s.last_rotor_rejection));
+      }
+      rotor_rejected = s.rotor_rejected;
+    }
+    if (s.force_rejected != force_rejected) {
+      if (force_rejected == 0) {
+        std::fprintf(stderr, "sim_node: t=%.3f s: rejected a HAPTIC_FORCE command (%s); further rejections are counted\n",
+                     b.time_s(), st::core::toString(s.last_force_rejection));
+      }
+      force_rejected = s.force_rejected;
+    }
+  }
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Options opt = parseArgs(argc, argv);
+
+  st::sim::Scenario scenario;
+  try {
+    scenario = st::sim::loadScenario(opt.scenario, opt.overrides);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "sim_node: error: %s\n", e.what());
+    return 2;
+  }
+
+  const std::string url = ll::resolveLcmUrl(opt.lcm_url);
+  lcm::LCM lcm(url);
+  if (opt.preflight) {
+    std::string err;
+    if (!ll::lcmMulticastPreflight(lcm, url, 2.0, &err)) {
+      std::fprintf(stderr, "sim_node: error: %s\n", err.c_str());
+      return 3;
+    }
+  } else if (!lcm.good()) {
+    std::fprintf(stderr, "sim_node: error: LCM could not be opened on %s\n", url.c_str());
+    return 3;
+  }
+
+  std::unique_ptr<st::sim::Plant> plant;
+  std::unique_ptr<ll::SimBridge> bridge;
+  std::unique_ptr<ll::RealTimePacer> pacer;
+  try {
+    plant = std::make_unique<st::sim::Plant>(scenario.plant);
+    ll::SimBridgeParams bp;
+    bp.physics_hz = scenario.rates.physics_hz;
+    bp.master_hz = scenario.rates.master_hz;
+    bp.rotor_timeout_s = opt.rotor_timeout_s;
+    bp.haptic_timeout_s = opt.haptic_timeout_s;
+    bridge = std::make_unique<ll::SimBridge>(*plant, lcm, bp);
+    ll::RealTimePacerParams pp;
+    pp.rtf = opt.rtf;
+    pacer = std::make_unique<ll::RealTimePacer>(pp);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "sim_node: error: %s: %s\n", opt.scenario.c_str(), e.what());
+    return 2;
+  }
+
+  struct sigaction sa {};
+  sa.sa_handler = onStopSignal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = 0;  // no SA_RESTART: the pacer's sleep returns EINTR at once
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+
+  const int n = plant->numUavs();
+  char duration_buf[64];
+  std::snprintf(duration_buf, sizeof duration_buf, "duration %g s", opt.duration_s);
+  const std::string duration_text = opt.duration_s > 0.0 ? duration_buf : "until SIGINT/SIGTERM";
+  std::fprintf(stderr,
+               "sim_node: scenario '%s' (%s): %d UAV(s), physics %d Hz, IMU %.0f Hz, mocap %.0f Hz, "
+               "device %d Hz, rtf %.3f, %s, LCM %s%s\n",
+               scenario.name.c_str(), opt.scenario.c_str(), n, scenario.rates.physics_hz,
+               scenario.plant.imu.rate_hz, scenario.plant.mocap.rate_hz, scenario.rates.master_hz, opt.rtf,
+               duration_text.c_str(), url.c_str(),
+               ll::isMemqUrl(url) ? " (in-process)" : opt.preflight ? " (preflight ok)" : " (no preflight)");
+
+  pacer->start(0.0);
+  const double cpu0 = cpuSeconds();
+  Snapshot prev{0.0, 0.0, cpu0, 0};
+  const std::int64_t stats_period_ns = static_cast<std::int64_t>(opt.stats_period_s * 1e9);
+  const std::int64_t wall_start_ns = ll::monotonicNow_ns();
+  std::int64_t next_stats_ns = wall_start_ns + stats_period_ns;
+  int rc = 0;
+  const char* reason = "duration reached";
+  EventLog events;
+
+  while (true) {
+    if (g_stop_signal != 0) {
+      reason = g_stop_signal == SIGINT ? "SIGINT" : "SIGTERM";
+      break;
+    }
+    const double t_next = bridge->nextEventTime_s();
+    if (opt.duration_s > 0.0 && t_next > opt.duration_s + 1e-12) break;
+    if (!pacer->waitUntil(t_next)) continue;  // interrupted by a signal: re-check the flag
+    if (bridge->service() < 0) {
+      std::fprintf(stderr, "sim_node: error: LCM failed while receiving on %s\n", url.c_str());
+      rc = 1;
+      reason = "LCM error";
+      break;
+    }
+    bridge->runNextEvents();
+    events.report(*bridge, n);
+    if (stats_period_ns > 0) {
+      const std::int64_t now_ns = ll::monotonicNow_ns();
+      if (now_ns >= next_stats_ns) {
+        const Snapshot cur{static_cast<double>(now_ns - wall_start_ns) * 1e-9, bridge->time_s(), cpuSeconds(),
+                           bridge->stats().imu_out};
+        printStats("stats", *bridge, *pacer, n, prev, cur);
+        prev = cur;
+        next_stats_ns += stats_period_ns;
+        if (next_stats_ns <= now_ns) next_stats_ns = now_ns + stats_period_ns;
+      }
+    }
+  }
+
+  const double wall_s = static_cast<double>(ll::monotonicNow_ns() - wall_start_ns) * 1e-9;
+  const Snapshot start{0.0, 0.0, cpu0, 0};
+  const Snapshot end{wall_s, bridge->time_s(), cpuSeconds(), bridge->stats().imu_out};
+  std::fprintf(stderr, "sim_node: stopped (%s) after %.3f s simulated in %.3f s wall\n", reason, end.sim_s, wall_s);
+  printStats("summary", *bridge, *pacer, n, start, end);
+  return rc;
+}
