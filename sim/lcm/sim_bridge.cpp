@@ -1,6 +1,8 @@
 // Plant <-> LCM on an exact multi-rate schedule (sim_bridge.hpp).
 #include "swarm_teleop/sim/lcm/sim_bridge.hpp"
 
+#include <cerrno>
+
 #include <lcm/lcm-cpp.hpp>
 
 #include <algorithm>
@@ -84,6 +86,7 @@ int SimBridge::service(int max_messages) {
   int n = 0;
   while (n < max_messages) {
     const int r = lcm_.handleTimeout(0);
+    if (r < 0 && errno == EINTR) break;  // interrupted by a signal: the caller decides
     if (r < 0) return -1;
     if (r == 0) break;
     ++n;

@@ -7,17 +7,6 @@ namespace sim {
 
 namespace {
 
-// Independent, reproducible random streams per part and UAV from one scenario seed
-// (splitmix64 of seed, part and index), so adding a UAV does not change the others' noise.
-std::uint64_t streamSeed(std::uint64_t seed, std::uint64_t part, std::uint64_t index) {
-  std::uint64_t z = seed + 0x9E3779B97F4A7C15ULL * (1 + part * 4099 + index * 7919);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-  return z ^ (z >> 31);
-}
-
-enum Stream : std::uint64_t { kImuStream = 1, kMocapStream = 2, kWindStream = 3 };
-
 const PlantParams& validated(const PlantParams& p) {
   p.validate();
   return p;
@@ -49,9 +38,9 @@ Plant::Plant(const PlantParams& params)
   uavs_.reserve(p_.initial_states.size());
   for (std::size_t i = 0; i < p_.initial_states.size(); ++i) {
     uavs_.push_back(Uav{std::make_unique<BulletQuadrotor>(*world_, p_.quadrotor, p_.initial_states[i]),
-                        ImuModel(p_.imu, streamSeed(p_.seed, kImuStream, i)),
-                        MocapModel(p_.mocap, streamSeed(p_.seed, kMocapStream, i)),
-                        WindModel(p_.wind, streamSeed(p_.seed, kWindStream, i))});
+                        ImuModel(p_.imu, deriveSeed(p_.seed, kImuStream, i)),
+                        MocapModel(p_.mocap, deriveSeed(p_.seed, kMocapStream, i)),
+                        WindModel(p_.wind, deriveSeed(p_.seed, kWindStream, i))});
     uavs_.back().mocap.observe(0.0, p_.initial_states[i]);
   }
 }

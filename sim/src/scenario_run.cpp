@@ -65,13 +65,6 @@ struct UavStack {
 
 long long gcdll(long long a, long long b) { return b == 0 ? a : gcdll(b, a % b); }
 
-std::uint64_t linkSeed(std::uint64_t seed, int uav, int dir) {
-  std::uint64_t z = seed * 0x9E3779B97F4A7C15ULL + 0xD1B54A32D192ED03ULL * (2 * uav + dir + 1);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-  return z ^ (z >> 31);
-}
-
 /// Appends v in the shortest %.9g-like form (std::to_chars: exact, locale-free, fast).
 inline void put(std::string* s, double v) {
   char buf[32];
@@ -142,8 +135,8 @@ RunSummary runScenario(const Scenario& sc, const RunOptions& opt) {
                             core::Mixer(sc.plant.quadrotor.vehicle), core::PositionController(sc.position),
                             core::MocapTracker(mv), core::VirtualPoint(sc.vp, i, p0, ns),
                             core::VelocityCommand(sc.teleop),
-                            NetworkLink<DownMsg>(sc.network, linkSeed(sc.seed, i, 0)),
-                            NetworkLink<UpMsg>(sc.network, linkSeed(sc.seed, i, 1)),
+                            NetworkLink<DownMsg>(sc.network, deriveSeed(sc.seed, kDownlinkStream, i)),
+                            NetworkLink<UpMsg>(sc.network, deriveSeed(sc.seed, kUplinkStream, i)),
                             core::AttitudeSetpoint{}, core::RollPitchEstimate{}, p0, Vec3::Zero(), {}, {}, 0});
     UavStack& u = uavs.back();
     u.setpoint.thrust_N = sc.plant.quadrotor.vehicle.hoverThrust_N();

@@ -296,6 +296,9 @@ int main(int argc, char** argv) {
     if (opt.duration_s > 0.0 && t_next > opt.duration_s + 1e-12) break;
     if (!pacer->waitUntil(t_next)) continue;  // interrupted by a signal: re-check the flag
     if (bridge->service() < 0) {
+      // A signal arriving inside LCM's select() makes handleTimeout fail with EINTR: that
+      // is a stop request, not an LCM failure.
+      if (g_stop_signal != 0) continue;
       std::fprintf(stderr, "sim_node: error: LCM failed while receiving on %s\n", url.c_str());
       rc = 1;
       reason = "LCM error";
