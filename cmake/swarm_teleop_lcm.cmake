@@ -91,14 +91,18 @@ install(PROGRAMS ${SWARM_TELEOP_LCM_ROOT}/scripts/netns_run.sh DESTINATION ${CAT
 
 # ------------------------------------------------------------ tests
 if(CATKIN_ENABLE_TESTING)
-  # Conversions, validation, channels, URL, preflight (memq:// and private namespaces),
-  # SimBridge on memq:// with the real Plant, the pacer.
-  catkin_add_gtest(test_lcm_conversions ${SWARM_TELEOP_LCM_ROOT}/test/lcm/test_lcm_conversions.cpp
-    WORKING_DIRECTORY ${SWARM_TELEOP_LCM_ROOT})
-  if(TARGET test_lcm_conversions)
-    target_link_libraries(test_lcm_conversions swarm_teleop_sim_lcm gtest_main)
-    target_include_directories(test_lcm_conversions PRIVATE ${SWARM_TELEOP_LCM_ROOT}/test)
-  endif()
+  # test/lcm/test_*.cpp: conversions, validation, channels, URL (test_lcm_conversions);
+  # preflight (memq:// and private namespaces), the pacer, SimBridge on memq:// with the real
+  # Plant (test_lcm_bridge).
+  file(GLOB _lcm_tests CONFIGURE_DEPENDS ${SWARM_TELEOP_LCM_ROOT}/test/lcm/test_*.cpp)
+  foreach(_src ${_lcm_tests})
+    get_filename_component(_name ${_src} NAME_WE)
+    catkin_add_gtest(${_name} ${_src} WORKING_DIRECTORY ${SWARM_TELEOP_LCM_ROOT})
+    if(TARGET ${_name})
+      target_link_libraries(${_name} swarm_teleop_sim_lcm gtest_main)
+      target_include_directories(${_name} PRIVATE ${SWARM_TELEOP_LCM_ROOT}/test)
+    endif()
+  endforeach()
 
   # The LCM client of the integration test: built with the tests only (colcon builds the
   # 'tests' target of catkin packages), never installed.

@@ -56,7 +56,6 @@ struct UavStack {
   NetworkLink<UpMsg> uplink;
   core::AttitudeSetpoint setpoint;
   core::RollPitchEstimate estimate;
-  Vec3 mocap_pos_ned_m = Vec3::Zero();
   Vec3 mocap_rpy_rad = Vec3::Zero();
   std::vector<int> neighbour_ids;      // 0-based
   std::vector<Vec3> neighbour_pos;     // their VP positions as last received
@@ -137,7 +136,7 @@ RunSummary runScenario(const Scenario& sc, const RunOptions& opt) {
                             core::VelocityCommand(sc.teleop),
                             NetworkLink<DownMsg>(sc.network, deriveSeed(sc.seed, kDownlinkStream, i)),
                             NetworkLink<UpMsg>(sc.network, deriveSeed(sc.seed, kUplinkStream, i)),
-                            core::AttitudeSetpoint{}, core::RollPitchEstimate{}, p0, Vec3::Zero(), {}, {}, 0});
+                            core::AttitudeSetpoint{}, core::RollPitchEstimate{}, Vec3::Zero(), {}, {}, 0});
     UavStack& u = uavs.back();
     u.setpoint.thrust_N = sc.plant.quadrotor.vehicle.hoverThrust_N();
     for (const auto& n : nbr[i]) {
@@ -243,7 +242,6 @@ RunSummary runScenario(const Scenario& sc, const RunOptions& opt) {
         UavStack& u = uavs[i];
         MocapSample m;
         if (plant.pollMocap(i, &m)) {
-          u.mocap_pos_ned_m = m.pos_ned_m;
           u.mocap_rpy_rad = m.rpy_rad;
           u.mocap_velocity.update(m.stamp_s, m.pos_ned_m);
         }

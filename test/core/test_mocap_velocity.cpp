@@ -8,25 +8,22 @@
 #include <limits>
 #include <random>
 
+#include "core/mocap_test_support.hpp"
 #include "core/test_support.hpp"
 #include "swarm_teleop/core/mocap_velocity.hpp"
 
 using namespace swarm_teleop::core;
 using swarm_teleop::core::testing::expectParamError;
 using swarm_teleop::core::testing::randomVec3;
+using swarm_teleop::core::testing::kMocapDt_s;
+using swarm_teleop::core::testing::kMocapNoise_m;
+using swarm_teleop::core::testing::kMocapRate_hz;
+using swarm_teleop::core::testing::Quadratic;
 
 namespace {
 
-constexpr double kRate = 120.0;          // position loop / tracker rate (Section III-B)
-constexpr double kDt = 1.0 / kRate;
-constexpr double kMocapNoise_m = 0.0005;  // sim::MocapParams::position_noise_std_m default
-
-// Quadratic trajectory p(t) = p0 + v0 t + a t^2 / 2 (a = 0: constant velocity).
-struct Quadratic {
-  Vec3 p0, v0, a;
-  Vec3 pos(double t) const { return p0 + v0 * t + 0.5 * a * t * t; }
-  Vec3 vel(double t) const { return v0 + a * t; }
-};
+constexpr double kRate = kMocapRate_hz;
+constexpr double kDt = kMocapDt_s;
 
 // alpha of the estimator for a given dt, tau (mirrors the documented formula).
 double alphaOf(double dt, double tau) { return tau > 0.0 ? 1.0 - std::exp(-dt / tau) : 1.0; }
