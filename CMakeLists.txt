@@ -21,7 +21,9 @@ set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 set(CMAKE_INSTALL_RPATH "$ORIGIN;$ORIGIN/..;$ORIGIN/../../lib")  # $ORIGIN: libs find each other
 add_compile_options(-Wall -Wextra -Wpedantic)
 
-find_package(catkin REQUIRED COMPONENTS roscpp rospy)
+set(SWARM_TELEOP_ROS_DEPS roscpp rospy std_msgs geometry_msgs nav_msgs visualization_msgs
+    diagnostic_msgs diagnostic_updater tf2 tf2_ros)
+find_package(catkin REQUIRED COMPONENTS ${SWARM_TELEOP_ROS_DEPS} message_generation)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 # Bullet in DOUBLE precision on purpose (bullet-float64.pc adds -DBT_USE_DOUBLE_PRECISION):
@@ -30,10 +32,19 @@ find_package(yaml-cpp REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet-float64)
 
+# ROS messages and services between the project's own layers (ENU on every topic; msg/*.lcm are
+# the hardware links, generated separately by cmake/swarm_teleop_lcm.cmake).
+add_message_files(DIRECTORY msg FILES
+  VpState.msg HapticFeedback.msg MasterCommand.msg MasterState.msg AttitudeSetpoint.msg SafeStatus.msg
+  Heartbeat.msg)
+add_service_files(DIRECTORY srv FILES SetAgentSets.srv SetFeedbackMode.srv SafeCommand.srv)
+generate_messages(DEPENDENCIES std_msgs geometry_msgs)
+
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES swarm_teleop_core swarm_teleop_config swarm_teleop_sim swarm_teleop_sim_lcm
-  CATKIN_DEPENDS roscpp rospy
+            swarm_teleop_adapters
+  CATKIN_DEPENDS ${SWARM_TELEOP_ROS_DEPS} message_runtime
   DEPENDS EIGEN3
 )
 
@@ -63,6 +74,15 @@ target_include_directories(swarm_teleop_sim PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/sim/include> $<INSTALL_INTERFACE:include>)
 target_link_libraries(swarm_teleop_sim PUBLIC swarm_teleop_core swarm_teleop_config PRIVATE PkgConfig::BULLET)
 
+# ---------------------------------------------------------------- adapters (ROS <-> core)
+# The one place where ROS messages (ENU/FLU) meet the core's structs (NED/FRD).
+file(GLOB SWARM_TELEOP_ADAPTER_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/adapters/*.cpp)
+add_library(swarm_teleop_adapters ${SWARM_TELEOP_ADAPTER_SOURCES})
+target_include_directories(swarm_teleop_adapters PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> ${catkin_INCLUDE_DIRS} ${CATKIN_DEVEL_PREFIX}/include)
+target_link_libraries(swarm_teleop_adapters PUBLIC swarm_teleop_core ${catkin_LIBRARIES})
+add_dependencies(swarm_teleop_adapters ${PROJECT_NAME}_generate_messages_cpp)
+
 # The deterministic scenario runner (DESIGN.md section 4): no ROS master, no LCM.
 add_executable(scenario_runner sim/tools/scenario_runner.cpp)
 target_link_libraries(scenario_runner swarm_teleop_sim)
@@ -77,7 +97,7 @@ endif()
 add_executable(core_demo src/tools/core_demo.cpp)
 target_link_libraries(core_demo swarm_teleop_core)
 
-install(TARGETS swarm_teleop_core swarm_teleop_config swarm_teleop_sim
+install(TARGETS swarm_teleop_core swarm_teleop_config swarm_teleop_sim swarm_teleop_adapters
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 install(TARGETS core_demo scenario_runner RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -99,6 +119,7 @@ if(CATKIN_ENABLE_TESTING)
   swarm_teleop_add_gtests(core swarm_teleop_core)      # tier 1: core unit and property tests
   swarm_teleop_add_gtests(config swarm_teleop_config)  # YAML loading
   swarm_teleop_add_gtests(sim swarm_teleop_sim)        # tier 2: Bullet vs eqs. (1)-(2)
+  swarm_teleop_add_gtests(adapters swarm_teleop_adapters)  # frames and ROS conversions
 
   # The whole core composed in closed loop: experiment 1 on the core's own models.
   catkin_run_tests_target(script test_core_demo test_core_demo.xml
