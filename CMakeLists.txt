@@ -43,7 +43,7 @@ generate_messages(DEPENDENCIES std_msgs geometry_msgs)
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES swarm_teleop_core swarm_teleop_config swarm_teleop_sim swarm_teleop_sim_lcm
-            swarm_teleop_adapters
+            swarm_teleop_adapters swarm_teleop_ros
   CATKIN_DEPENDS ${SWARM_TELEOP_ROS_DEPS} message_runtime
   DEPENDS EIGEN3
 )
@@ -83,6 +83,13 @@ target_include_directories(swarm_teleop_adapters PUBLIC
 target_link_libraries(swarm_teleop_adapters PUBLIC swarm_teleop_core ${catkin_LIBRARIES})
 add_dependencies(swarm_teleop_adapters ${PROJECT_NAME}_generate_messages_cpp)
 
+# ---------------------------------------------------------------- ROS real-time infrastructure
+# Periodic loops with absolute deadlines on ROS time, loop diagnostics, strict rosparams.
+add_library(swarm_teleop_ros src/ros/periodic_loop.cpp src/ros/loop_diagnostics.cpp src/ros/params.cpp)
+target_include_directories(swarm_teleop_ros PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> ${catkin_INCLUDE_DIRS})
+target_link_libraries(swarm_teleop_ros PUBLIC swarm_teleop_core ${catkin_LIBRARIES})
+
 # The deterministic scenario runner (DESIGN.md section 4): no ROS master, no LCM.
 add_executable(scenario_runner sim/tools/scenario_runner.cpp)
 target_link_libraries(scenario_runner swarm_teleop_sim)
@@ -97,7 +104,25 @@ endif()
 add_executable(core_demo src/tools/core_demo.cpp)
 target_link_libraries(core_demo swarm_teleop_core)
 
-install(TARGETS swarm_teleop_core swarm_teleop_config swarm_teleop_sim swarm_teleop_adapters
+# ---------------------------------------------------------------- ROS nodes (nodes/)
+# One thin roscpp main per layer over the core (Section III-C, Fig. 5); see nodes/README.md.
+if(SWARM_TELEOP_WITH_LCM)
+  add_library(swarm_teleop_node_support src/ros/node_support.cpp)
+  target_link_libraries(swarm_teleop_node_support PUBLIC swarm_teleop_ros swarm_teleop_adapters
+    swarm_teleop_sim swarm_teleop_sim_lcm)
+  set(SWARM_TELEOP_NODES attitude_node position_node safe_module_node vp_node pspm_master_node)
+  foreach(node ${SWARM_TELEOP_NODES})
+    if(EXISTS ${PROJECT_SOURCE_DIR}/nodes/${node}.cpp)
+      add_executable(${node} nodes/${node}.cpp)
+      target_link_libraries(${node} swarm_teleop_node_support)
+      add_dependencies(${node} ${PROJECT_NAME}_generate_messages_cpp)
+      install(TARGETS ${node} RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+    endif()
+  endforeach()
+  install(TARGETS swarm_teleop_node_support LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
+endif()
+
+install(TARGETS swarm_teleop_core swarm_teleop_config swarm_teleop_sim swarm_teleop_adapters swarm_teleop_ros
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 install(TARGETS core_demo scenario_runner RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -130,6 +155,16 @@ if(CATKIN_ENABLE_TESTING)
   catkin_run_tests_target(script test_scenario_runner_cli test_scenario_runner_cli.xml
     COMMAND "/usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/scripts/test_scenario_runner_cli.py $<TARGET_FILE:scenario_runner> ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_scenario_runner_cli.xml"
     DEPENDENCIES scenario_runner)
+
+  # The ROS real-time infrastructure, with a real ROS master (rostest).
+  find_package(rostest REQUIRED)
+  add_rostest_gtest(test_periodic_loop test/ros/periodic_loop.test test/ros/test_periodic_loop.cpp)
+  target_link_libraries(test_periodic_loop swarm_teleop_ros)
+  add_rostest(test/ros/periodic_loop_sim.test DEPENDENCIES test_periodic_loop)
+  add_rostest_gtest(test_params test/ros/params.test test/ros/test_params.cpp)
+  target_link_libraries(test_params swarm_teleop_ros)
+  catkin_add_gtest(test_realtime_buffer test/ros/test_realtime_buffer.cpp)
+  target_link_libraries(test_realtime_buffer swarm_teleop_ros gtest_main)
 
   # The core must stay ROS-free and LCM-free (DESIGN.md section 2).
   catkin_run_tests_target(script test_core_is_ros_free test_core_is_ros_free.xml

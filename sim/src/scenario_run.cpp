@@ -19,6 +19,7 @@
 #include "swarm_teleop/core/rotation.hpp"
 #include "swarm_teleop/core/velocity_command.hpp"
 #include "swarm_teleop/core/vp_integrator.hpp"
+#include "swarm_teleop/sim/flight_figures.hpp"
 #include "swarm_teleop/sim/plant.hpp"
 
 namespace swarm_teleop {
@@ -154,15 +155,12 @@ RunSummary runScenario(const Scenario& sc, const RunOptions& opt) {
   // ---- figures
   RunSummary S;
   S.num_uavs = N;
-  S.min_interdistance_m = std::numeric_limits<double>::infinity();
-  S.min_obstacle_clearance_m = std::numeric_limits<double>::infinity();
   S.min_energy_reservoir_J = pspm.E_J();
-  S.min_uav_altitude_m = std::numeric_limits<double>::infinity();
   double cf_sq = 0.0, cf_max = 0.0;
   std::uint64_t cf_n = 0;
-  std::vector<unsigned char> edge_separated(sc.formation.edges.size(), 0);
+  FlightFigures figures(sc.formation, sc.obstacles, sc.vp.inter_vp.separation_distance_m,
+                        sc.report.pass_line_north_m);
   std::vector<Vec3> x_now(N, Vec3::Zero());  // true positions at the figure tick
-  const double d_sep = sc.vp.inter_vp.separation_distance_m;
   const bool steady_on = std::isfinite(sc.report.steady_from_s);
   long steady_n = 0;
   SteadyState st;
@@ -291,24 +289,9 @@ RunSummary runScenario(const Scenario& sc, const RunOptions& opt) {
     if (tick % figures_div == 0) {
       const auto w0 = Clock::now();
       for (int i = 0; i < N; ++i) x_now[i] = plant.truth(i).pos_ned_m;
-      for (std::size_t e = 0; e < sc.formation.edges.size(); ++e) {
-        const auto& ed = sc.formation.edges[e];
-        const double d = (x_now[ed.i] - x_now[ed.j]).norm();
-        S.max_edge_distance_m = std::max(S.max_edge_distance_m, d);
-        const bool sep = d > d_sep;
-        if (sep && !edge_separated[e]) ++S.separations;
-        edge_separated[e] = sep;
-      }
-      double min_sq = S.min_interdistance_m * S.min_interdistance_m;
-      for (int i = 0; i < N; ++i) {
-        const Vec3& xi = x_now[i];
-        for (int j = i + 1; j < N; ++j) min_sq = std::min(min_sq, (xi - x_now[j]).squaredNorm());
-        for (const auto& o : sc.obstacles)
-          S.min_obstacle_clearance_m = std::min(S.min_obstacle_clearance_m, o.distance_m(xi));
-        S.max_tracking_error_m = std::max(S.max_tracking_error_m, (uavs[i].vp.state().p_ned_m - xi).norm());
-        S.min_uav_altitude_m = std::min(S.min_uav_altitude_m, -xi.z());
-      }
-      S.min_interdistance_m = std::sqrt(min_sq);
+      figures.observe(x_now);
+      for (int i = 0; i < N; ++i)
+        S.max_tracking_error_m = std::max(S.max_tracking_error_m, (uavs[i].vp.state().p_ned_m - x_now[i]).norm());
       if (steady_on && t >= sc.report.steady_from_s) {
         Vec3 sx = Vec3::Zero(), so = Vec3::Zero();
         for (int i = 0; i < N; ++i) {
@@ -386,18 +369,17 @@ RunSummary runScenario(const Scenario& sc, const RunOptions& opt) {
   S.uav_uav_contacts = cc.uav_uav_events;
   S.uav_obstacle_contacts = cc.uav_obstacle_events;
   S.collisions = cc.uav_uav_events + cc.uav_obstacle_events;
-  if (N < 2) S.min_interdistance_m = std::numeric_limits<double>::quiet_NaN();
-  if (sc.obstacles.empty()) S.min_obstacle_clearance_m = std::numeric_limits<double>::quiet_NaN();
+  for (int i = 0; i < N; ++i) x_now[i] = plant.truth(i).pos_ned_m;
+  figures.finish(x_now);
+  S.min_interdistance_m = figures.minInterdistance_m();
+  S.max_edge_distance_m = figures.maxEdgeDistance_m();
+  S.separations = figures.separations();
+  S.min_obstacle_clearance_m = figures.minObstacleClearance_m();
+  S.min_uav_altitude_m = figures.minAltitude_m();
+  S.uavs_past_line = figures.uavsPastLine();
+  S.final_max_edge_error_m = figures.finalMaxEdgeError_m();
   S.cf_rms_error_deg = cf_n ? std::sqrt(cf_sq / cf_n) * kRadToDeg : 0.0;
   S.cf_max_error_deg = cf_max * kRadToDeg;
-  for (const auto& e : sc.formation.edges) {
-    const double d = (plant.truth(e.i).pos_ned_m - plant.truth(e.j).pos_ned_m).norm();
-    S.final_max_edge_error_m = std::max(S.final_max_edge_error_m, std::abs(d - e.desired_m));
-  }
-  if (std::isfinite(sc.report.pass_line_north_m)) {
-    S.uavs_past_line = 0;
-    for (int i = 0; i < N; ++i) S.uavs_past_line += plant.truth(i).pos_ned_m.x() > sc.report.pass_line_north_m;
-  }
   if (steady_on && steady_n > 0) {
     st.valid = true;
     st.from_s = sc.report.steady_from_s;

@@ -25,11 +25,13 @@
 #include <memory>
 #include <string>
 #include <vector>
+#include <cmath>
 
 #include "swarm_teleop/core/common.hpp"
 #include "swarm_teleop/sim/lcm/lcm_link.hpp"
 #include "swarm_teleop/sim/lcm/real_time_pacer.hpp"
 #include "swarm_teleop/sim/lcm/sim_bridge.hpp"
+#include "swarm_teleop/sim/flight_figures.hpp"
 #include "swarm_teleop/sim/plant.hpp"
 #include "swarm_teleop/sim/scenario.hpp"
 
@@ -49,6 +51,7 @@ const char* kUsage =
     "  --set key=value      override a scenario value by dotted key (repeatable)\n"
     "  --rtf X              real-time factor in [0.001, 1000] (default 1; 0.5 = half speed)\n"
     "  --duration S         stop after S s of simulation time (default: run until SIGINT/SIGTERM)\n"
+    "  --truth-out FILE     write the ground-truth figures (contacts, distances) as JSON at exit\n"
     "  --lcm-url URL        LCM URL (default: $LCM_DEFAULT_URL, else " "udpm://239.255.76.67:7667?ttl=0)\n"
     "  --no-preflight       skip the check that LCM multicast delivers our own messages\n"
     "  --stats-period S     statistics line on stderr every S wall seconds (default 5, 0 = off)\n"
@@ -60,6 +63,7 @@ struct Options {
   std::vector<std::string> overrides;
   double rtf = 1.0;
   double duration_s = 0.0;  // 0 = until a signal
+  std::string truth_out;    // ground-truth figures (JSON) written at exit
   std::string lcm_url;
   bool preflight = true;
   double stats_period_s = 5.0;
@@ -110,6 +114,8 @@ Options parseArgs(int argc, char** argv) {
     } else if (a == "--lcm-url") {
       o.lcm_url = value();
       if (o.lcm_url.empty()) usageError("--lcm-url needs a non-empty URL");
+    } else if (a == "--truth-out") {
+      o.truth_out = value();
     } else if (a == "--no-preflight") {
       o.preflight = false;
     } else if (a == "--stats-period") {
@@ -277,6 +283,15 @@ int main(int argc, char** argv) {
                duration_text.c_str(), url.c_str(),
                ll::isMemqUrl(url) ? " (in-process)" : opt.preflight ? " (preflight ok)" : " (no preflight)");
 
+  // Ground truth for the tests and the demo summary (what a real flight cannot know).
+  st::sim::FlightFigures figures(scenario.formation, scenario.obstacles,
+                                 scenario.vp.inter_vp.separation_distance_m, scenario.report.pass_line_north_m);
+  std::vector<st::core::Vec3> x_now(static_cast<std::size_t>(plant->numUavs()));
+  double next_figures_s = 0.0;
+  auto sampleTruth = [&] {
+    for (int i = 0; i < plant->numUavs(); ++i) x_now[static_cast<std::size_t>(i)] = plant->truth(i).pos_ned_m;
+  };
+
   pacer->start(0.0);
   const double cpu0 = cpuSeconds();
   Snapshot prev{0.0, 0.0, cpu0, 0};
@@ -305,6 +320,11 @@ int main(int argc, char** argv) {
       break;
     }
     bridge->runNextEvents();
+    if (bridge->time_s() >= next_figures_s) {  // 100 Hz of simulated time
+      sampleTruth();
+      figures.observe(x_now);
+      next_figures_s += 0.01;
+    }
     events.report(*bridge, n);
     if (stats_period_ns > 0) {
       const std::int64_t now_ns = ll::monotonicNow_ns();
@@ -324,5 +344,28 @@ int main(int argc, char** argv) {
   const Snapshot end{wall_s, bridge->time_s(), cpuSeconds(), bridge->stats().imu_out};
   std::fprintf(stderr, "sim_node: stopped (%s) after %.3f s simulated in %.3f s wall\n", reason, end.sim_s, wall_s);
   printStats("summary", *bridge, *pacer, n, start, end);
+  if (!opt.truth_out.empty()) {
+    sampleTruth();
+    figures.finish(x_now);
+    const auto& c = plant->contacts();
+    auto num = [](double v) { return std::isfinite(v) ? std::to_string(v) : std::string("null"); };
+    std::string j = "{\n  \"scenario\": \"" + scenario.name + "\",\n  \"sim_time_s\": " + num(bridge->time_s()) +
+                    ",\n  \"wall_time_s\": " + num(wall_s) + ",\n  \"num_uavs\": " + std::to_string(n) +
+                    ",\n  \"collisions\": " + std::to_string(c.uav_uav_events + c.uav_obstacle_events) +
+                    ",\n  \"uav_uav_contacts\": " + std::to_string(c.uav_uav_events) +
+                    ",\n  \"uav_obstacle_contacts\": " + std::to_string(c.uav_obstacle_events) +
+                    ",\n  \"min_interdistance_m\": " + num(figures.minInterdistance_m()) +
+                    ",\n  \"max_edge_distance_m\": " + num(figures.maxEdgeDistance_m()) +
+                    ",\n  \"separations\": " + std::to_string(figures.separations()) +
+                    ",\n  \"min_obstacle_clearance_m\": " + num(figures.minObstacleClearance_m()) +
+                    ",\n  \"min_uav_altitude_m\": " + num(figures.minAltitude_m()) +
+                    ",\n  \"uavs_past_line\": " + std::to_string(figures.uavsPastLine()) +
+                    ",\n  \"final_max_edge_error_m\": " + num(figures.finalMaxEdgeError_m()) + "\n}\n";
+    std::FILE* f = std::fopen(opt.truth_out.c_str(), "wb");
+    if (!f || std::fwrite(j.data(), 1, j.size(), f) != j.size() || std::fclose(f) != 0) {
+      std::fprintf(stderr, "sim_node: error: cannot write %s\n", opt.truth_out.c_str());
+      return rc == 0 ? 1 : rc;
+    }
+  }
   return rc;
 }

@@ -1,0 +1,298 @@
+// Safe Module of Section III-C (Fig. 5): a small, well-tested process that sits between the
+// position controller (eqs. (7)-(8), ~120 Hz, on-board computer) and the attitude controller
+// (eq. (9), 500 Hz, microcontroller), forwards the attitude setpoints while everything is healthy
+// and "takes full control of the UAV in the case of detection of some malfunctioning (e.g.,
+// erroneous frequencies, excessive jitter, etc.)". This is the ROS-free logic; the node feeds it
+// time-stamped receptions and calls update() at the attitude rate.
+//
+// Inputs (all times t_s [s] on ONE monotonic clock, the time of reception, not necessarily from 0):
+//   observeSetpoint(t, sp)   every AttitudeSetpoint coming from the position controller;
+//   observeMocap(t, state)   every motion-capture sample (NED position/velocity, roll/pitch/yaw);
+//   observeImuHeartbeat(t)   the attitude side reporting that its IMU/filter loop is alive;
+//   trigger(t, reason)       an operator / service request to take over (kManual);
+//   update(t) -> SafeOutput  at the attitude rate (500 Hz): what the attitude controller gets.
+//
+// Verdicts (each counted on its rising edge in verdictCount(); every bad setpoint is one count):
+//   kSetpointNonFinite   a setpoint with a NaN/Inf field;
+//   kSetpointOutOfRange  thrust outside [hover_controller.min_thrust_N, max_thrust_N] or tilt
+//                        acos(cos(roll) cos(pitch)) > hover_controller.max_tilt_rad (+1e-6 rounding
+//                        slack). The position controller clamps to exactly these limits, so a
+//                        healthy controller can never produce such a value;
+//   kSetpointStale       t - (last good setpoint reception) > setpoint_timeout_s; before the first
+//                        setpoint: no setpoint within startup_grace_s of the first update();
+//   kSetpointRateLow     fewer than min_rate_fraction * rate_window_s * setpoint_nominal_rate_hz
+//                        setpoints received in (t_end - rate_window_s, t_end], with
+//                        t_end = min(t, last good reception + 1/setpoint_nominal_rate_hz): the
+//                        window slides while the next setpoint is merely due and then stops, so
+//                        a stream that stops altogether is kSetpointStale (its own timeout), not
+//                        "rate low" after a few periods;
+//   kSetpointJitter      p99 over the last jitter_window_samples inter-arrival times of
+//                        (gap - 1/setpoint_nominal_rate_hz) > max_jitter_s. Evaluated exactly and
+//                        in O(1) by counting exceedances: with n gaps, r = ceil(0.99 n), the r-th
+//                        smallest exceeds the threshold iff at least n - r + 1 gaps do (n = 120:
+//                        2 gaps, so one isolated late message is tolerated, sustained jitter not);
+//   kMocapStale          t - (last valid mocap reception) > mocap_timeout_s (never received:
+//                        startup_grace_s after the first update());
+//   kMocapFrozen         the last received sample has exactly (bitwise) the same position as the
+//                        previous ones and t - (reception of the first sample with that value)
+//                        >= mocap_frozen_s: the tracker keeps sending a dead value;
+//   kImuStale            t - (last heartbeat) > imu_timeout_s (never: startup_grace_s after the
+//                        first update());
+//   kManual              trigger().
+// Rate and jitter give no verdict before startup_grace_s (and rate_window_s) after the first
+// setpoint: the windows must be full of real data first.
+//
+// Modes (transitions only forward, takeover latched; there is no automatic return):
+//   kWaitingForSetpoints  from construction / reset() until the first valid setpoint. The sim
+//                         (and a hand-launched vehicle) starts hovering in the air, so the module
+//                         already flies it: hover_controller holding the position of the first
+//                         valid mocap sample (zero velocity, yaw of that sample); without any mocap
+//                         yet: level attitude, hover thrust m g, yaw 0. motors_enabled = true.
+//   kPassThrough          the newest valid setpoint, unchanged (held between receptions).
+//   kHover                takeover with healthy mocap: hover_controller tracks the mocap position
+//                         captured at takeover with zero velocity/acceleration reference, yaw =
+//                         the last valid setpoint yaw (else the mocap yaw), for hover_s; then
+//   kLanding              the reference descends from the hover point at landing_speed_mps (NED z
+//                         increasing, p_dot = (0, 0, v) as feed-forward), x/y held, until the
+//                         mocap z >= -land_altitude_m, or until the descent has lasted
+//                         (distance to -land_altitude_m)/landing_speed_mps + landing_extra_s (the
+//                         vehicle is then resting on something that is higher than the expected
+//                         ground and would otherwise push down at minimum thrust forever); then
+//   kLanded               motors_enabled = false, thrust 0, level attitude. Terminal until reset().
+//   kBlindDescent         takeover (or, from kHover/kLanding, a later mocap verdict) while the
+//                         mocap is stale/frozen/absent: no position feedback, so level attitude
+//                         (roll = pitch = 0; the attitude side has its own roll/pitch estimate),
+//                         the last known yaw, thrust = blind_descent_thrust_fraction m g, i.e. a
+//                         constant (1 - fraction) g descent acceleration; after blind_descent_max_s
+//                         -> kLanded. The vertical speed is thus bounded by
+//                         (1 - fraction) g blind_descent_max_s (2.9 m/s with the defaults) plus the
+//                         speed at takeover. Mocap coming back does not end it (latched).
+//   kImuStale policy: the module cannot fix the attitude side; if that side is still running on
+//   stale data a controlled hover + landing is the best it can do, so it is handled like a
+//   setpoint fault (kHover/kLanding or kBlindDescent when mocap is also bad).
+// When several verdicts fire in the same update(), the reported reason is the first in this
+// priority: bad setpoint (non-finite, out of range; in order of reception), mocap stale, mocap
+// frozen, IMU stale, setpoint stale, rate, jitter, manual. Every one is still counted.
+//
+// Bad setpoints NEVER pass: observeSetpoint() validates and flags; the very next update() takes
+// over and outputs the takeover command instead, so the attitude side never sees the bad value.
+// Staleness latency = timeout + at most one update period. Detection latency is exposed:
+// status().detection_latency_s = t_takeover - fault time estimate, where the estimate is: the last
+// good setpoint reception (stale), the bad setpoint's reception (non-finite/out of range),
+// t_end - rate_window_s (rate low: the onset inside the window is not observable; an upper bound of
+// the latency), the start of the oldest over-threshold gap in the window (jitter), the last mocap
+// / heartbeat reception (stale), the reception of the first frozen-value sample (frozen), the
+// trigger time (manual).
+//
+// Bad inputs (counted in setpointHealth() / mocapHealth() / timeHealth()): non-finite times,
+// times going backwards (older than the previous reception of that source) and, for mocap,
+// non-finite or implausible states (|pos| > hover_controller.max_position_m, |vel| >
+// max_velocity_mps) are ignored (a missing sample; persistent loss becomes kMocapStale).
+// update() with a non-finite or backward time returns the previous output unchanged.
+// The output is always finite and inside the setpoint limits (a final check falls back to the
+// level hover / blind-descent value if the controller ever produced a non-finite number).
+//
+// reset(): re-arms (back to kWaitingForSetpoints, all windows/timers cleared, the startup grace
+// restarts at the next update(); verdict counters and health counters are cumulative) and is only
+// accepted from kLanded (after an emergency landing, by an operator) and from
+// kWaitingForSetpoints/kPassThrough (clears the statistics, e.g. after a planned restart of the
+// position node). It is refused (returns false) in kHover/kLanding/kBlindDescent: the fault may
+// persist and re-arming mid-emergency would hand the airborne vehicle back to a faulty source.
+//
+// Memory: fixed-size rings (kMaxRing entries), no allocation after construction.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+
+#include "swarm_teleop/core/attitude_control.hpp"
+#include "swarm_teleop/core/common.hpp"
+#include "swarm_teleop/core/position_control.hpp"
+
+namespace swarm_teleop {
+namespace core {
+
+enum class SafeMode : std::uint8_t {
+  kWaitingForSetpoints = 0,
+  kPassThrough,
+  kHover,
+  kLanding,
+  kBlindDescent,
+  kLanded
+};
+
+enum class SafeReason : std::uint8_t {
+  kNone = 0,
+  kSetpointStale,
+  kSetpointNonFinite,
+  kSetpointOutOfRange,
+  kSetpointRateLow,
+  kSetpointJitter,
+  kMocapStale,
+  kMocapFrozen,
+  kImuStale,
+  kManual
+};
+constexpr std::size_t kNumSafeReasons = 10;
+
+const char* toString(SafeMode m);
+const char* toString(SafeReason r);
+
+struct SafeModuleParams {
+  /// Max age of the last good setpoint [s], (0, 10]. 0.05 = 6 periods of the 120 Hz position loop.
+  double setpoint_timeout_s = 0.05;
+  /// Expected setpoint rate [Hz], (0, 10000].
+  double setpoint_nominal_rate_hz = 120.0;
+  /// Minimum fraction of the nominal rate over rate_window_s, (0, 1].
+  double min_rate_fraction = 0.8;
+  /// Rate window [s], (0, 10]; rate_window_s * setpoint_nominal_rate_hz must be in [4, kMaxRing/2].
+  /// Default 0.2 s (refined from 0.5 s): 24 periods, so the rate verdict needs >= 5 missing
+  /// setpoints in the window, which a single hole only reaches at 6 periods = the 50 ms timeout
+  /// (consistent with it), and a 60 Hz stream is caught ~70-80 ms after it starts (a 0.5 s
+  /// window would take ~0.2 s, beyond the 100 ms reaction budget).
+  double rate_window_s = 0.2;
+  /// p99 threshold of (inter-arrival - nominal period) [s], (0, 10].
+  double max_jitter_s = 0.02;
+  /// Number of inter-arrival gaps in the jitter window, [16, kMaxRing]. 120 = 1 s at 120 Hz.
+  int jitter_window_samples = 120;
+  /// Max age of the last valid mocap sample [s], (0, 10].
+  double mocap_timeout_s = 0.06;
+  /// Identical positions for this long = frozen tracker [s], (0, 10]. Default 0.08 s (refined
+  /// from 0.1 s: ~10 samples at 120 Hz) so that frozen_s + one update period stays within the
+  /// 100 ms reaction budget.
+  double mocap_frozen_s = 0.08;
+  /// Max age of the attitude side's IMU heartbeat [s], (0, 10]. 0.02 = 10 periods at 500 Hz.
+  double imu_timeout_s = 0.02;
+  /// No rate/jitter verdicts before this long after the first setpoint; no "never received"
+  /// verdicts (setpoint, mocap, IMU) before this long after the first update() [s], [0, 60].
+  double startup_grace_s = 1.0;
+  /// Hover time after a takeover before landing [s], [0, 600].
+  double hover_s = 2.0;
+  /// Descent speed of the landing reference [m/s], (0, 5].
+  double landing_speed_mps = 0.3;
+  /// NED z >= -land_altitude_m is "landed" (motors off) [m], [0, 10].
+  double land_altitude_m = 0.1;
+  /// Extra landing time beyond the nominal descent before motors off anyway [s], (0, 600].
+  double landing_extra_s = 3.0;
+  /// Blind descent thrust as a fraction of m g, [0.5, 1).
+  double blind_descent_thrust_fraction = 0.9;
+  /// Blind descent duration before motors off [s], (0, 60].
+  double blind_descent_max_s = 3.0;
+  /// Controller used to hover / land, and the setpoint limits (max_tilt_rad, min/max_thrust_N,
+  /// plausibility limits of mocap states); vehicle parameters in hover_controller.quad.
+  PositionControlParams hover_controller;
+
+  /// Throws ParamError naming the key ("safe_module.<field>", or "position.<field>" /
+  /// "quadrotor.<field>" for hover_controller).
+  void validate() const;
+};
+
+struct SafeOutput {
+  SafeMode mode = SafeMode::kWaitingForSetpoints;
+  AttitudeSetpoint setpoint;    ///< always finite; thrust 0 when motors are disabled
+  bool motors_enabled = true;   ///< false only in kLanded
+  SafeReason reason = SafeReason::kNone;  ///< the latched takeover reason (kNone before)
+};
+
+struct SafeStatus {
+  SafeMode mode = SafeMode::kWaitingForSetpoints;
+  SafeReason takeover_reason = SafeReason::kNone;
+  bool taken_over = false;
+  double t_takeover_s = 0.0;         ///< update() time of the takeover
+  double t_fault_estimate_s = 0.0;   ///< see header comment
+  double detection_latency_s = 0.0;  ///< t_takeover_s - t_fault_estimate_s
+  double t_mode_entered_s = 0.0;     ///< when the current mode was entered
+  SafeReason blind_reason = SafeReason::kNone;  ///< mocap verdict that caused kBlindDescent
+  Vec3 hover_point_ned_m = Vec3::Zero();        ///< captured at takeover (kHover/kLanding)
+};
+
+class SafeModule {
+ public:
+  static constexpr std::size_t kMaxRing = 512;
+
+  /// Validates params (throws ParamError).
+  explicit SafeModule(const SafeModuleParams& params);
+
+  void observeSetpoint(double t_s, const AttitudeSetpoint& sp);
+  void observeMocap(double t_s, const UavState& state);
+  void observeImuHeartbeat(double t_s);
+  /// Requests a takeover at the next update() (reason != kNone, normally kManual). Returns false
+  /// (and does nothing) for kNone or a non-finite time.
+  bool trigger(double t_s, SafeReason reason = SafeReason::kManual);
+  /// One attitude-rate step. Never returns non-finite values.
+  SafeOutput update(double t_s);
+  /// Re-arm; see header comment. Returns false when refused.
+  bool reset();
+
+  const SafeStatus& status() const { return status_; }
+  std::uint64_t verdictCount(SafeReason r) const { return verdicts_[static_cast<std::size_t>(r)]; }
+  /// p99 of (gap - nominal period) over the jitter window [s] (0 with < 1 gap). Sorts a copy:
+  /// diagnostics only, not for the hot path.
+  double jitterP99_s() const;
+  /// Setpoints received in the rate window ending at the last update().
+  int setpointsInRateWindow() const { return last_rate_count_; }
+  const InputHealth& setpointHealth() const { return sp_health_; }
+  const InputHealth& mocapHealth() const { return mocap_health_; }
+  const InputHealth& timeHealth() const { return time_health_; }
+  const SafeModuleParams& params() const { return p_; }
+
+ private:
+  void clearRuntime();
+  bool setpointValid(const AttitudeSetpoint& sp, SafeReason* why) const;
+  bool mocapHealthy(double t) const;
+  void edge(SafeReason r, bool active);
+  void takeOver(double t, SafeReason r, double t_fault);
+  void enterMode(SafeMode m, double t);
+  AttitudeSetpoint hoverCommand(const Vec3& p, const Vec3& dp, double yaw_rad);
+  AttitudeSetpoint levelCommand(double thrust_N) const;
+  AttitudeSetpoint sanitize(const AttitudeSetpoint& sp, double fallback_thrust_N) const;
+  double jitterFaultStart() const;
+
+  SafeModuleParams p_;
+  PositionController ctrl_;
+  double period_s_;
+  double rate_threshold_;  // min_rate_fraction * rate_window_s * nominal rate [setpoints]
+
+  // Timing.
+  bool started_ = false;
+  double t0_ = 0.0, t_last_update_ = 0.0;
+  // Setpoints.
+  bool have_sp_ = false;
+  AttitudeSetpoint last_sp_;
+  double t_first_sp_ = 0.0, t_last_sp_ = 0.0, t_last_rx_any_sp_ = 0.0;
+  bool have_rx_any_sp_ = false;
+  std::array<double, kMaxRing> arrivals_{};
+  std::size_t arr_head_ = 0, arr_count_ = 0;
+  std::array<double, kMaxRing> gaps_{};       // gap - nominal period
+  std::array<double, kMaxRing> gap_start_{};  // reception time that opened the gap
+  std::size_t gap_head_ = 0, gap_count_ = 0, gap_exceed_ = 0;
+  int last_rate_count_ = 0;
+  // Pending verdicts from observe*/trigger (bad setpoints, manual): first one wins.
+  bool pending_ = false;
+  SafeReason pending_reason_ = SafeReason::kNone;
+  double pending_t_ = 0.0;
+  // Mocap.
+  bool have_mocap_ = false;
+  UavState mocap_;
+  double t_mocap_ = 0.0, t_mocap_change_ = 0.0;
+  bool mocap_repeated_ = false;
+  // IMU heartbeat.
+  bool have_imu_ = false;
+  double t_imu_ = 0.0;
+  // Waiting-mode hold point.
+  bool have_wait_point_ = false;
+  Vec3 wait_point_ = Vec3::Zero();
+  double wait_yaw_ = 0.0;
+  // Takeover state.
+  double hold_yaw_ = 0.0;
+  double landing_deadline_s_ = 0.0;
+  SafeStatus status_;
+  SafeOutput out_;
+  std::array<bool, kNumSafeReasons> active_{};
+  std::array<std::uint64_t, kNumSafeReasons> verdicts_{};
+  InputHealth sp_health_, mocap_health_, time_health_;
+};
+
+}  // namespace core
+}  // namespace swarm_teleop

@@ -1,0 +1,95 @@
+// diagnostic_updater tasks for PeriodicLoop (DESIGN.md section 2, periodic-loop statistics;
+// section 3: bad timing is a counted, named diagnostic).
+//
+// Per loop one DiagnosticStatus "loop <name>" with key/values:
+//   nominal rate [Hz], achieved rate [Hz] (iterations per ROS-time second since the previous
+//   report; the LoopStats window rate on the first report), wake latency p50/p99/max [us],
+//   exec max [us], iterations, overruns, missed deadlines, realtime (FIFO / memory locked).
+// Levels (thresholds are fractions of the nominal rate, in (0, 1], warn >= error):
+//   OK    achieved >= warn_rate_fraction * nominal         (default 0.95)
+//   WARN  error_rate_fraction * nominal <= achieved < warn (default 0.80), or no iterations
+//         yet, or not running
+//   ERROR achieved < error_rate_fraction * nominal, or stats not refreshed for
+//         stale_timeout_s of ROS time while the loop claims to run (stalled body).
+// Times: ROS time (simulated under use_sim_time), like the loop itself.
+//
+// Threading: the tasks read PeriodicLoop::stats(), a mutex-protected copy that the loop
+// only try_locks, so diagnostics never delay the RT loop. Run Updater::update() from a
+// NON-RT thread: LoopDiagnosticsPublisher owns a private callback queue + one-thread
+// AsyncSpinner + 1 Hz WallTimer, so even a node whose RT body calls
+// ros::getGlobalCallbackQueue()->callAvailable() does not execute diagnostics in the loop.
+#pragma once
+
+#include <diagnostic_updater/diagnostic_updater.h>
+#include <ros/callback_queue.h>
+#include <ros/ros.h>
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "swarm_teleop/ros/periodic_loop.hpp"
+
+namespace swarm_teleop {
+namespace ros_util {
+
+struct LoopDiagnosticsThresholds {
+  double warn_rate_fraction = 0.95;   ///< WARN below this fraction of nominal, (0, 1]
+  double error_rate_fraction = 0.80;  ///< ERROR below this fraction, (0, warn]
+  double stale_timeout_s = 2.0;       ///< ERROR if the stats copy is older [s], (0, 3600]
+  void validate() const;              ///< throws core::ParamError ("loop_diagnostics.*")
+};
+
+/// Pure level rule (testable without ROS): diagnostic_msgs::DiagnosticStatus::OK/WARN/ERROR.
+unsigned char loopRateLevel(double achieved_rate_hz, double nominal_rate_hz,
+                            const LoopDiagnosticsThresholds& th);
+
+/// diagnostic_updater task for one loop. The loop must outlive the task.
+class LoopDiagnosticTask : public diagnostic_updater::DiagnosticTask {
+ public:
+  LoopDiagnosticTask(const PeriodicLoop& loop, const LoopDiagnosticsThresholds& th = {});
+  void run(diagnostic_updater::DiagnosticStatusWrapper& stat) override;
+
+ private:
+  const PeriodicLoop& loop_;
+  LoopDiagnosticsThresholds th_;
+  std::uint64_t last_iterations_ = 0;
+  ros::Time last_stamp_;
+};
+
+/// Adds a LoopDiagnosticTask for `loop` to `updater` (the updater keeps a reference: the
+/// returned task must be kept alive as long as the updater runs).
+std::shared_ptr<LoopDiagnosticTask> addLoopDiagnostics(diagnostic_updater::Updater& updater,
+                                                       const PeriodicLoop& loop,
+                                                       const LoopDiagnosticsThresholds& th = {});
+
+/// Publishes /diagnostics at 1/period_s Hz from its own thread. Usage in a node:
+///   LoopDiagnosticsPublisher diag(ros::NodeHandle("~"), "uav1");
+///   diag.add(loop); diag.start();
+///   loop.run(body);
+class LoopDiagnosticsPublisher {
+ public:
+  /// hardware_id: DiagnosticStatus.hardware_id (non-empty, e.g. "uav1" or "none");
+  /// period_s in [0.1, 60].
+  LoopDiagnosticsPublisher(const ros::NodeHandle& private_nh, const std::string& hardware_id,
+                           double period_s = 1.0);
+  ~LoopDiagnosticsPublisher();
+  void add(const PeriodicLoop& loop, const LoopDiagnosticsThresholds& th = {});
+  /// Starts the timer and the spinner thread (idempotent).
+  void start();
+  void stop();
+  diagnostic_updater::Updater& updater() { return *updater_; }
+
+ private:
+  ros::CallbackQueue queue_;
+  ros::NodeHandle nh_;
+  ros::NodeHandle pnh_;
+  std::unique_ptr<diagnostic_updater::Updater> updater_;
+  std::unique_ptr<ros::AsyncSpinner> spinner_;
+  ros::WallTimer timer_;
+  double period_s_;
+  std::vector<std::shared_ptr<LoopDiagnosticTask>> tasks_;
+};
+
+}  // namespace ros_util
+}  // namespace swarm_teleop

@@ -1,0 +1,50 @@
+// What every swarm_teleop node does the same way: read its scenario (the one YAML file that the
+// scenario runner, sim_node and all nodes share, loaded and validated once), its UAV id, open
+// LCM with the multicast preflight, and service its inputs without blocking.
+//
+// Private parameters common to the nodes:
+//   ~scenario   (string, required)  path of config/scenarios/<name>.yaml
+//   ~set        (list of strings)   overrides "key=value", as scenario_runner --set
+//   ~id         (int, per-UAV nodes) 1-based UAV id in [1, N]
+//   ~lcm_url    (string)            LCM URL (default: $LCM_DEFAULT_URL or udpm ttl=0)
+//   ~realtime   (bool, default true) try SCHED_FIFO + mlockall for the loop thread
+// Unknown private parameters are refused (typo protection), as are missing or out-of-range ones.
+#pragma once
+
+#include <ros/ros.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "swarm_teleop/sim/scenario.hpp"
+
+namespace lcm {
+class LCM;
+}
+
+namespace swarm_teleop {
+namespace ros_util {
+
+/// Loads ~scenario with ~set overrides. Throws (ParamLoadError / sim::ScenarioError) naming the key.
+sim::Scenario loadNodeScenario(const ros::NodeHandle& pnh);
+/// ~id in [1, N].
+int loadUavId(const ros::NodeHandle& pnh, int num_uavs);
+/// Opens LCM on ~lcm_url (or the default) and runs the multicast preflight; throws
+/// std::runtime_error with the preflight's advice on failure.
+std::unique_ptr<lcm::LCM> openLcm(const ros::NodeHandle& pnh);
+/// Handles every LCM message already received, never waits. Returns how many (-1 on error).
+int drainLcm(lcm::LCM& lcm);
+/// Calls every ROS callback already queued on the global queue, never waits.
+void drainRos();
+/// Seconds of ROS time since `t0` (the loops' time base: small numbers keep full precision).
+inline double since(const ros::Time& t, const ros::Time& t0) { return (t - t0).toSec(); }
+/// The private parameters every node accepts, plus `extra`, for rejectUnknownParams.
+std::vector<std::string> commonParams(std::vector<std::string> extra);
+
+/// Runs `main_body` and turns any exception into a ROS_FATAL naming the node and exit code 2.
+int runNode(const char* name, int (*main_body)(ros::NodeHandle& nh, ros::NodeHandle& pnh),
+            int argc, char** argv);
+
+}  // namespace ros_util
+}  // namespace swarm_teleop

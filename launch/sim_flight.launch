@@ -1,0 +1,47 @@
+<!-- The 4-UAV simulated flight (issue 4): the Bullet simulator over LCM, the PSPM master and one
+     uav.launch per UAV in its own namespace (uavs.launch includes itself N times: no copy-paste).
+     roslaunch swarm_teleop sim_flight.launch scenario:=square_passage [num_uavs:=4] [rtf:=1.0]
+       [headless:=true] [record:=false] [rviz:=false] [duration:=0 (run until stopped)]
+     Frames: ENU "world" on every topic and in tf; the paper's NED as the static frame "world_ned". -->
+<launch>
+  <arg name="scenario" default="square_passage"/>
+  <arg name="scenario_file" default="$(find swarm_teleop)/config/scenarios/$(arg scenario).yaml"/>
+  <arg name="num_uavs" default="4"/>
+  <arg name="rtf" default="1.0"/>
+  <arg name="duration" default="0"/>
+  <arg name="headless" default="true"/>
+  <arg name="record" default="false"/>
+  <arg name="bag" default="$(env PWD)/out/flight.bag"/>
+  <arg name="rviz" default="false"/>
+  <arg name="realtime" default="true"/>
+  <arg name="lcm_url" default=""/>
+
+  <param name="/use_sim_time" value="false"/>
+
+  <!-- The hardware stand-in: Bullet world, sensors, the Omega.3 and the operator's hand. -->
+  <node pkg="swarm_teleop" type="sim_node" name="sim" output="screen" required="true"
+        args="--scenario $(arg scenario_file) --rtf $(arg rtf) --duration $(arg duration) --stats-period 5"/>
+
+  <!-- The master (2.5 kHz PSPM loop). -->
+  <node pkg="swarm_teleop" type="pspm_master_node" name="master" output="screen" required="true">
+    <param name="scenario" value="$(arg scenario_file)"/>
+    <param name="realtime" value="$(arg realtime)"/>
+    <param name="lcm_url" value="$(arg lcm_url)"/>
+  </node>
+
+  <include file="$(find swarm_teleop)/launch/uavs.launch">
+    <arg name="id" value="$(arg num_uavs)"/>
+    <arg name="scenario_file" value="$(arg scenario_file)"/>
+    <arg name="realtime" value="$(arg realtime)"/>
+    <arg name="lcm_url" value="$(arg lcm_url)"/>
+  </include>
+
+  <!-- The paper's NED frame, for whoever wants to read the core's numbers in rviz. -->
+  <node pkg="tf2_ros" type="static_transform_publisher" name="world_ned"
+        args="0 0 0 1.5707963267948966 0 3.141592653589793 world world_ned"/>
+
+  <node if="$(arg record)" pkg="rosbag" type="record" name="record" output="screen"
+        args="-O $(arg bag) /tf /tf_static /master/state /master/q /diagnostics -e '/uav[0-9]+/(vp|odom|setpoint|safe_setpoint|safe_status|feedback)'"/>
+
+  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find swarm_teleop)/config/swarm_teleop.rviz"/>
+</launch>

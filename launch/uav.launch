@@ -1,0 +1,32 @@
+<!-- One UAV's layers in namespace uav<id> (Section III-C, Fig. 5):
+     vp_node (150 Hz) -> position_node (120 Hz) -> safe_module -> attitude_node (500 Hz). -->
+<launch>
+  <arg name="id"/>
+  <arg name="scenario_file"/>
+  <arg name="realtime" default="true"/>
+  <arg name="lcm_url" default=""/>
+  <group ns="uav$(arg id)">
+    <node pkg="swarm_teleop" type="vp_node" name="vp_node" output="screen" required="true">
+      <param name="scenario" value="$(arg scenario_file)"/>
+      <param name="id" value="$(arg id)"/>
+      <param name="realtime" value="$(arg realtime)"/>
+    </node>
+    <node pkg="swarm_teleop" type="position_node" name="position_node" output="screen" required="true">
+      <param name="scenario" value="$(arg scenario_file)"/>
+      <param name="id" value="$(arg id)"/>
+      <param name="realtime" value="$(arg realtime)"/>
+      <param name="lcm_url" value="$(arg lcm_url)"/>
+    </node>
+    <node pkg="swarm_teleop" type="safe_module_node" name="safe_module" output="screen" required="true">
+      <param name="scenario" value="$(arg scenario_file)"/>
+      <param name="id" value="$(arg id)"/>
+      <param name="realtime" value="$(arg realtime)"/>
+    </node>
+    <node pkg="swarm_teleop" type="attitude_node" name="attitude_node" output="screen" required="true">
+      <param name="scenario" value="$(arg scenario_file)"/>
+      <param name="id" value="$(arg id)"/>
+      <param name="realtime" value="$(arg realtime)"/>
+      <param name="lcm_url" value="$(arg lcm_url)"/>
+    </node>
+  </group>
+</launch>

@@ -1,0 +1,19 @@
+<!-- UAVs id, id-1, ..., 1: one uav.launch each, by recursion (N UAVs are data, not copies). -->
+<launch>
+  <arg name="id"/>
+  <arg name="scenario_file"/>
+  <arg name="realtime" default="true"/>
+  <arg name="lcm_url" default=""/>
+  <include file="$(find swarm_teleop)/launch/uav.launch">
+    <arg name="id" value="$(arg id)"/>
+    <arg name="scenario_file" value="$(arg scenario_file)"/>
+    <arg name="realtime" value="$(arg realtime)"/>
+    <arg name="lcm_url" value="$(arg lcm_url)"/>
+  </include>
+  <include if="$(eval arg('id') > 1)" file="$(find swarm_teleop)/launch/uavs.launch">
+    <arg name="id" value="$(eval arg('id') - 1)"/>
+    <arg name="scenario_file" value="$(arg scenario_file)"/>
+    <arg name="realtime" value="$(arg realtime)"/>
+    <arg name="lcm_url" value="$(arg lcm_url)"/>
+  </include>
+</launch>

@@ -1,0 +1,162 @@
+// attitude_node (per UAV, 500 Hz): the microcontroller's loop of Section III-C.
+//   IMU (LCM "UAV<i>_IMU") -> complementary filter (III-B) -> eq. (9) -> mixer -> rotor commands
+//   (LCM "UAV<i>_ROTOR_CMD"); setpoint from the Safe Module (ROS "safe_setpoint"), yaw and the
+//   filter's acceleration aid from position_node ("odom", "accel").
+// Last-resort behaviour of its own (the Safe Module is the real watchdog): without a fresh
+// safe_setpoint (0.25 s) it levels the vehicle at 0.9 m g for 3 s, then stops the motors; without
+// a fresh IMU sample (20 ms) it cannot stabilise and sends equal rotor forces at 0.9 m g / 4.
+// Publishes a Heartbeat at 50 Hz for the Safe Module and loop diagnostics at 1 Hz.
+#include <geometry_msgs/AccelStamped.h>
+#include <nav_msgs/Odometry.h>
+#include <ros/ros.h>
+
+#include <lcm/lcm-cpp.hpp>
+
+#include "swarm_teleop/AttitudeSetpoint.h"
+#include "swarm_teleop/Heartbeat.h"
+#include "swarm_teleop/adapters/ros_conversions.hpp"
+#include "swarm_teleop/core/attitude_control.hpp"
+#include "swarm_teleop/core/complementary_filter.hpp"
+#include "swarm_teleop/core/mixer.hpp"
+#include "swarm_teleop/ros/loop_diagnostics.hpp"
+#include "swarm_teleop/ros/node_support.hpp"
+#include "swarm_teleop/ros/params.hpp"
+#include "swarm_teleop/ros/periodic_loop.hpp"
+#include "swarm_teleop/sim/lcm/lcm_conversions.hpp"
+#include "swarm_teleop/sim/lcm/lcm_link.hpp"
+#include "swarm_teleop_lcm/imu_t.hpp"
+
+namespace st = swarm_teleop;
+namespace ll = swarm_teleop::sim::lcm_link;
+using st::core::Vec3;
+using st::core::Vec4;
+
+namespace {
+
+constexpr double kSetpointTimeout_s = 0.25, kImuTimeout_s = 0.02, kBlindMax_s = 3.0;
+
+int attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
+  const st::sim::Scenario sc = st::ros_util::loadNodeScenario(pnh);
+  const int id = st::ros_util::loadUavId(pnh, sc.formation.num_agents);
+  const bool realtime = st::ros_util::optionalBoolParam(pnh, "realtime", true);
+  st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({}));
+  const st::core::QuadrotorParams& quad = sc.plant.quadrotor.vehicle;
+
+  st::core::ComplementaryFilter filter(sc.filter);
+  st::core::AttitudeController attitude(sc.attitude);
+  st::core::Mixer mixer(quad);
+  auto lcm = st::ros_util::openLcm(pnh);
+
+  // ---- inputs: callbacks only store the newest value (single thread: drained in the loop).
+  ll::Inbox<st::sim::ImuSample> imu_in;
+  const ll::ImuLimits imu_limits = ll::ImuLimits::from(sc.plant.imu);
+  ros::Time t0 = ros::Time::now();
+  struct ImuHandler {
+    ll::Inbox<st::sim::ImuSample>* in;
+    const ll::ImuLimits* limits;
+    int id;
+    const ros::Time* t0;
+    void handle(const lcm::ReceiveBuffer* rb, const std::string&) {
+      swarm_teleop_lcm::imu_t m;
+      st::sim::ImuSample s;
+      if (!ll::decodeLcm(rb->data, rb->data_size, &m)) return in->countMalformed();
+      const auto r = ll::fromLcm(m, id, *limits, &s);
+      in->offer(r, static_cast<std::uint64_t>(m.seq), s, st::ros_util::since(ros::Time::now(), *t0));
+    }
+  } imu_handler{&imu_in, &imu_limits, id, &t0};
+  lcm->subscribe(ll::channelName(ll::Link::kImu, id), &ImuHandler::handle, &imu_handler);
+
+  st::core::AttitudeSetpoint sp;
+  sp.thrust_N = quad.hoverThrust_N();
+  bool motors_enabled = true;
+  double sp_rx_s = -1e9;
+  st::core::InputHealth sp_health, odom_health;
+  double yaw_rad = 0.0;
+  Vec3 accel_ned = Vec3::Zero();
+  ros::Subscriber sub_sp = nh.subscribe<st::AttitudeSetpoint>(
+      "safe_setpoint", 4, [&](const st::AttitudeSetpoint::ConstPtr& m) {
+        st::core::AttitudeSetpoint v;
+        bool en = false;
+        const auto r = st::adapters::fromMsg(*m, &v, &en);
+        sp_health.count(r);
+        if (r != st::core::Rejection::kNone) return;
+        sp = v;
+        motors_enabled = en;
+        sp_rx_s = st::ros_util::since(ros::Time::now(), t0);
+      }, ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
+  ros::Subscriber sub_odom = nh.subscribe<nav_msgs::Odometry>("odom", 2, [&](const nav_msgs::Odometry::ConstPtr& m) {
+    st::core::UavState s;
+    const auto r = st::adapters::fromOdometry(*m, &s);
+    odom_health.count(r);
+    if (r == st::core::Rejection::kNone) yaw_rad = s.yaw_rad;
+  }, ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
+  ros::Subscriber sub_acc = nh.subscribe<geometry_msgs::AccelStamped>("accel", 2, [&](const geometry_msgs::AccelStamped::ConstPtr& m) {
+    const Vec3 a = st::adapters::fromEnu(m->accel.linear);
+    if (a.allFinite()) accel_ned = a;
+  }, ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
+  ros::Publisher pub_hb = nh.advertise<st::Heartbeat>("attitude_status", 4);
+
+  st::ros_util::PeriodicLoop loop({"attitude", static_cast<double>(sc.rates.attitude_hz), realtime, 80});
+  st::ros_util::LoopDiagnosticsPublisher diag(pnh, "uav" + std::to_string(id));
+  diag.add(loop);
+  diag.start();
+
+  std::uint64_t seq = 0, no_imu = 0, blind = 0, iter = 0;
+  double blind_since_s = -1.0;
+  const int hb_div = std::max(1, sc.rates.attitude_hz / 50);
+  ROS_INFO("attitude_node uav%d: %d Hz, LCM %s, filter %s", id, sc.rates.attitude_hz,
+           ll::channelName(ll::Link::kImu, id).c_str(), sc.filter_aided ? "aided" : "paper");
+  t0 = ros::Time::now();
+  loop.run([&](const ros::Time&, const ros::Time& now) {
+    if (st::ros_util::drainLcm(*lcm) < 0) ROS_ERROR_THROTTLE(1.0, "uav%d: LCM receive error", id);
+    st::ros_util::drainRos();
+    const double t = st::ros_util::since(now, t0);
+    const bool imu_fresh = imu_in.fresh(t, kImuTimeout_s);
+    Vec4 f_cmd;
+    if (!imu_fresh) {
+      f_cmd = Vec4::Constant(0.9 * quad.hoverThrust_N() / 4.0);  // cannot stabilise: level-ish descent
+      ++no_imu;
+    } else {
+      const st::sim::ImuSample& s = imu_in.value();
+      const auto est = sc.filter_aided
+                           ? filter.updateCompensated(s.gyro_body_rps, s.accel_body_mps2, accel_ned, yaw_rad)
+                           : filter.update(s.gyro_body_rps, s.accel_body_mps2);
+      st::core::AttitudeSetpoint use = sp;
+      bool enabled = motors_enabled;
+      if (t - sp_rx_s > kSetpointTimeout_s) {  // no Safe Module output: blind, level descent
+        if (blind_since_s < 0) blind_since_s = t;
+        ++blind;
+        use = st::core::AttitudeSetpoint{0.9 * quad.hoverThrust_N(), 0.0, 0.0, yaw_rad};
+        enabled = t - blind_since_s < kBlindMax_s;
+      } else {
+        blind_since_s = -1.0;
+      }
+      const auto c = attitude.update(use, {est.roll_rad, est.pitch_rad, yaw_rad, s.gyro_body_rps});
+      f_cmd = enabled ? Vec4(mixer.mix(c.thrust_N, c.torque_body_Nm).rotor_force_N) : Vec4::Zero();
+    }
+    ll::RotorCommand cmd;
+    cmd.stamp_s = imu_in.has() ? imu_in.value().stamp_s : 0.0;
+    cmd.seq = ++seq;
+    cmd.rotor_force_N = f_cmd;
+    const auto out = ll::toLcm(cmd, id);
+    lcm->publish(ll::channelName(ll::Link::kRotorCommand, id), &out);
+    if (++iter % hb_div == 0) {
+      st::Heartbeat hb;
+      hb.header.stamp = now;
+      hb.id = static_cast<std::uint32_t>(id);
+      hb.imu_fresh = imu_fresh;
+      hb.imu_age_s = imu_in.has() ? t - imu_in.receivedAt_s() : 1e9;
+      hb.loop_rate_hz = loop.snapshot().achieved_rate_hz;
+      pub_hb.publish(hb);
+    }
+  });
+  ROS_INFO("attitude_node uav%d: stopped; IMU rejected %llu, no-IMU iterations %llu, blind %llu, "
+           "setpoints rejected %llu", id, static_cast<unsigned long long>(imu_in.health().rejected()),
+           static_cast<unsigned long long>(no_imu), static_cast<unsigned long long>(blind),
+           static_cast<unsigned long long>(sp_health.rejected()));
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) { return st::ros_util::runNode("attitude_node", attitudeMain, argc, argv); }

@@ -1,0 +1,157 @@
+// position_node (per UAV, ~120 Hz): the on-board computer's outer loop of Section III-C.
+//   motion capture (LCM "UAV<i>_MOCAP") -> core::MocapTracker (x, x_dot, x_ddot)
+//   VP reference (ROS "vp": p, p_dot, p_ddot) -> eqs. (7)-(8) -> "setpoint" (to the Safe Module)
+// and the tracked state for everyone else: "odom" (nav_msgs, world ENU), "accel" (filter aid)
+// the raw pose as received ("mocap", for the Safe Module) and tf world -> uav<i>/base_link. A stale VP (0.2 s) is replaced by a hold of its last
+// position with zero velocity and acceleration (counted); the Safe Module watches this node.
+#include <geometry_msgs/AccelStamped.h>
+#include <geometry_msgs/PoseStamped.h>
+#include <geometry_msgs/TransformStamped.h>
+#include <nav_msgs/Odometry.h>
+#include <ros/ros.h>
+#include <tf2_ros/transform_broadcaster.h>
+
+#include <lcm/lcm-cpp.hpp>
+
+#include "swarm_teleop/AttitudeSetpoint.h"
+#include "swarm_teleop/VpState.h"
+#include "swarm_teleop/adapters/ros_conversions.hpp"
+#include "swarm_teleop/core/mocap_tracker.hpp"
+#include "swarm_teleop/core/position_control.hpp"
+#include "swarm_teleop/core/rotation.hpp"
+#include "swarm_teleop/ros/loop_diagnostics.hpp"
+#include "swarm_teleop/ros/node_support.hpp"
+#include "swarm_teleop/ros/params.hpp"
+#include "swarm_teleop/ros/periodic_loop.hpp"
+#include "swarm_teleop/sim/lcm/lcm_conversions.hpp"
+#include "swarm_teleop/sim/lcm/lcm_link.hpp"
+#include "swarm_teleop_lcm/mocap_t.hpp"
+
+namespace st = swarm_teleop;
+namespace ll = swarm_teleop::sim::lcm_link;
+using st::core::Vec3;
+
+namespace {
+
+constexpr double kVpTimeout_s = 0.2;
+
+int positionMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
+  const st::sim::Scenario sc = st::ros_util::loadNodeScenario(pnh);
+  const int id = st::ros_util::loadUavId(pnh, sc.formation.num_agents);
+  const bool realtime = st::ros_util::optionalBoolParam(pnh, "realtime", true);
+  st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({}));
+
+  st::core::PositionController position(sc.position);
+  st::core::MocapTrackerParams tp;
+  tp.theta = sc.mocap_tracker_theta;
+  tp.latency_s = sc.plant.mocap.latency_s;
+  st::core::MocapTracker tracker(tp);
+  auto lcm = st::ros_util::openLcm(pnh);
+
+  ros::Time t0 = ros::Time::now();
+  // ---- mocap: every accepted sample goes into the tracker at once (sampling stamps).
+  ll::MocapLimits mocap_limits;
+  st::core::InputHealth mocap_health;
+  Vec3 rpy_ned = Vec3::Zero();
+  std::uint64_t last_seq = 0;
+  // The raw tracker pose as received (for the Safe Module's stale / frozen checks and rviz).
+  ros::Publisher pub_mocap = nh.advertise<geometry_msgs::PoseStamped>("mocap", 8);
+  struct MocapHandler {
+    std::function<void(const lcm::ReceiveBuffer*)> f;
+    void handle(const lcm::ReceiveBuffer* rb, const std::string&) { f(rb); }
+  } mocap_handler{[&](const lcm::ReceiveBuffer* rb) {
+    swarm_teleop_lcm::mocap_t m;
+    st::sim::MocapSample s;
+    if (!ll::decodeLcm(rb->data, rb->data_size, &m)) return mocap_health.count(st::core::Rejection::kMalformed);
+    auto r = ll::fromLcm(m, id, mocap_limits, &s);
+    if (r == st::core::Rejection::kNone && s.seq <= last_seq) r = st::core::Rejection::kStale;
+    if (r == st::core::Rejection::kNone && !tracker.update(s.stamp_s, s.pos_ned_m)) r = tracker.health().last;
+    mocap_health.count(r);
+    if (r != st::core::Rejection::kNone) return;
+    last_seq = s.seq;
+    rpy_ned = s.rpy_rad;
+    geometry_msgs::PoseStamped pose;
+    pose.header.stamp = ros::Time::now();
+    pose.header.frame_id = st::adapters::kWorldFrame;
+    pose.pose.position = st::adapters::toPointEnu(s.pos_ned_m);
+    const Eigen::Quaterniond q = st::adapters::quaternionEnuFlu(st::core::rotationFromEuler(s.rpy_rad));
+    pose.pose.orientation.w = q.w();
+    pose.pose.orientation.x = q.x();
+    pose.pose.orientation.y = q.y();
+    pose.pose.orientation.z = q.z();
+    pub_mocap.publish(pose);
+  }};
+  lcm->subscribe(ll::channelName(ll::Link::kMocap, id), &MocapHandler::handle, &mocap_handler);
+
+  // ---- the VP reference.
+  st::core::PositionReference ref;
+  ref.p_ned_m = sc.plant.initial_states[id - 1].pos_ned_m;
+  double vp_rx_s = -1e9;
+  st::core::InputHealth vp_health;
+  ros::Subscriber sub_vp = nh.subscribe<st::VpState>("vp", 4, [&](const st::VpState::ConstPtr& m) {
+    st::core::PositionReference r;
+    const auto v = st::adapters::fromMsg(*m, &r);
+    vp_health.count(v);
+    if (v != st::core::Rejection::kNone) return;
+    ref = r;
+    vp_rx_s = st::ros_util::since(ros::Time::now(), t0);
+  }, ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
+
+  ros::Publisher pub_sp = nh.advertise<st::AttitudeSetpoint>("setpoint", 4);
+  ros::Publisher pub_odom = nh.advertise<nav_msgs::Odometry>("odom", 4);
+  ros::Publisher pub_acc = nh.advertise<geometry_msgs::AccelStamped>("accel", 4);
+  tf2_ros::TransformBroadcaster tf;
+
+  st::ros_util::PeriodicLoop loop({"position", static_cast<double>(sc.rates.position_hz), realtime, 70});
+  st::ros_util::LoopDiagnosticsPublisher diag(pnh, "uav" + std::to_string(id));
+  diag.add(loop);
+  diag.start();
+  std::uint64_t vp_holds = 0, no_mocap = 0;
+  bool holding = false;
+  const std::string base_frame = st::adapters::uavFrame(id, "base_link");
+  ROS_INFO("position_node uav%d: %d Hz, mocap on %s", id, sc.rates.position_hz,
+           ll::channelName(ll::Link::kMocap, id).c_str());
+  t0 = ros::Time::now();
+  loop.run([&](const ros::Time&, const ros::Time& now) {
+    if (st::ros_util::drainLcm(*lcm) < 0) ROS_ERROR_THROTTLE(1.0, "uav%d: LCM receive error", id);
+    st::ros_util::drainRos();
+    const double t = st::ros_util::since(now, t0);
+    if (!tracker.valid()) {  // nothing to control with yet: publish nothing (the Safe Module waits)
+      ++no_mocap;
+      return;
+    }
+    if (t - vp_rx_s > kVpTimeout_s) {
+      if (!holding) ref.dp_ned_mps.setZero(), ref.ddp_ned_mps2.setZero();
+      holding = true;
+      ++vp_holds;
+    } else {
+      holding = false;
+    }
+    const st::core::UavState x{tracker.position_ned_m(), tracker.velocity_ned_mps(), rpy_ned.x(), rpy_ned.y(), rpy_ned.z()};
+    const st::core::AttitudeSetpoint sp = position.update(ref, x, 0.0);
+    pub_sp.publish(st::adapters::toMsg(sp, true, now));
+    const st::core::Mat3 R = st::core::rotationFromEuler(rpy_ned);
+    const nav_msgs::Odometry odom = st::adapters::toOdometry(x.pos_ned_m, x.vel_ned_mps, R, id, now);
+    pub_odom.publish(odom);
+    geometry_msgs::AccelStamped acc;
+    acc.header = odom.header;
+    acc.accel.linear = st::adapters::toVector3Enu(tracker.acceleration_ned_mps2());
+    pub_acc.publish(acc);
+    geometry_msgs::TransformStamped tr;
+    tr.header = odom.header;
+    tr.child_frame_id = base_frame;
+    tr.transform.translation.x = odom.pose.pose.position.x;
+    tr.transform.translation.y = odom.pose.pose.position.y;
+    tr.transform.translation.z = odom.pose.pose.position.z;
+    tr.transform.rotation = odom.pose.pose.orientation;
+    tf.sendTransform(tr);
+  });
+  ROS_INFO("position_node uav%d: stopped; mocap rejected %llu, VP rejected %llu, VP-hold iterations %llu",
+           id, static_cast<unsigned long long>(mocap_health.rejected()),
+           static_cast<unsigned long long>(vp_health.rejected()), static_cast<unsigned long long>(vp_holds));
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) { return st::ros_util::runNode("position_node", positionMain, argc, argv); }

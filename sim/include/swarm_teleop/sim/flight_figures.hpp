@@ -1,0 +1,54 @@
+// The ground-truth outcome figures of a flight (the summary.json fields of the scenario runner
+// and sim_node's --truth-out), computed from the true UAV positions sampled by the caller
+// (100 Hz in both): minimum inter-UAV distance over all pairs, maximum distance over the edges
+// of G, separation episodes (an edge longer than d_s), minimum distance of a UAV centre to an
+// obstacle surface, minimum altitude, and at the end the UAVs past a line and the formation's
+// edge error. NED, SI.
+#pragma once
+
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include "swarm_teleop/core/formation.hpp"
+#include "swarm_teleop/core/obstacles.hpp"
+
+namespace swarm_teleop {
+namespace sim {
+
+class FlightFigures {
+ public:
+  /// separation_distance_m: d_s of eq. (11); pass_line_north_m: NaN = not reported.
+  FlightFigures(const core::Formation& formation, const std::vector<core::Obstacle>& obstacles,
+                double separation_distance_m, double pass_line_north_m);
+
+  /// One sample of the true positions (formation order, NED).
+  void observe(const std::vector<core::Vec3>& x_ned_m);
+  /// The final positions: UAVs past the line and the formation's edge error.
+  void finish(const std::vector<core::Vec3>& x_ned_m);
+
+  double minInterdistance_m() const;       ///< NaN with fewer than 2 UAVs
+  double maxEdgeDistance_m() const { return max_edge_m_; }
+  std::uint64_t separations() const { return separations_; }
+  double minObstacleClearance_m() const;   ///< NaN without obstacles
+  double minAltitude_m() const { return min_altitude_m_; }
+  int uavsPastLine() const { return past_line_; }   ///< -1 when no line was given
+  double finalMaxEdgeError_m() const { return final_edge_error_m_; }
+  std::uint64_t samples() const { return samples_; }
+
+ private:
+  core::Formation formation_;
+  std::vector<core::Obstacle> obstacles_;
+  double d_sep_m_, pass_line_m_;
+  std::vector<unsigned char> separated_;
+  double min_sq_ = std::numeric_limits<double>::infinity();
+  double max_edge_m_ = 0.0;
+  double min_clearance_m_ = std::numeric_limits<double>::infinity();
+  double min_altitude_m_ = std::numeric_limits<double>::infinity();
+  std::uint64_t separations_ = 0, samples_ = 0;
+  int past_line_ = -1;
+  double final_edge_error_m_ = 0.0;
+};
+
+}  // namespace sim
+}  // namespace swarm_teleop

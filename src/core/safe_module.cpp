@@ -1,0 +1,483 @@
+#include "swarm_teleop/core/safe_module.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+namespace swarm_teleop {
+namespace core {
+
+const char* toString(SafeMode m) {
+  switch (m) {
+    case SafeMode::kWaitingForSetpoints: return "waiting_for_setpoints";
+    case SafeMode::kPassThrough: return "pass_through";
+    case SafeMode::kHover: return "hover";
+    case SafeMode::kLanding: return "landing";
+    case SafeMode::kBlindDescent: return "blind_descent";
+    case SafeMode::kLanded: return "landed";
+  }
+  return "unknown";
+}
+
+const char* toString(SafeReason r) {
+  switch (r) {
+    case SafeReason::kNone: return "none";
+    case SafeReason::kSetpointStale: return "setpoint_stale";
+    case SafeReason::kSetpointNonFinite: return "setpoint_non_finite";
+    case SafeReason::kSetpointOutOfRange: return "setpoint_out_of_range";
+    case SafeReason::kSetpointRateLow: return "setpoint_rate_low";
+    case SafeReason::kSetpointJitter: return "setpoint_jitter";
+    case SafeReason::kMocapStale: return "mocap_stale";
+    case SafeReason::kMocapFrozen: return "mocap_frozen";
+    case SafeReason::kImuStale: return "imu_stale";
+    case SafeReason::kManual: return "manual";
+  }
+  return "unknown";
+}
+
+namespace {
+constexpr double kLimitSlack = 1e-6;  // rounding slack on the setpoint limits
+
+std::size_t idx(SafeReason r) { return static_cast<std::size_t>(r); }
+
+// Exceedances needed for the p99 of n samples to exceed the threshold: the r-th smallest with
+// r = ceil(0.99 n) exceeds it iff at least n - r + 1 samples do.
+std::size_t exceedancesForP99(std::size_t n) {
+  const auto r = static_cast<std::size_t>(std::ceil(0.99 * static_cast<double>(n) - 1e-9));
+  return n - r + 1;
+}
+}  // namespace
+
+void SafeModuleParams::validate() const {
+  hover_controller.validate();
+  requireAbove("safe_module.setpoint_timeout_s", setpoint_timeout_s, 0.0, 10.0);
+  requireAbove("safe_module.setpoint_nominal_rate_hz", setpoint_nominal_rate_hz, 0.0, 1e4);
+  requireAbove("safe_module.min_rate_fraction", min_rate_fraction, 0.0, 1.0);
+  requireAbove("safe_module.rate_window_s", rate_window_s, 0.0, 10.0);
+  {
+    // The window must hold a few setpoints and fit in the arrival ring (with 2x headroom so a
+    // faster-than-nominal stream still fills the count).
+    const double n = rate_window_s * setpoint_nominal_rate_hz;
+    if (n < 4.0 || n > static_cast<double>(SafeModule::kMaxRing) / 2.0) {
+      std::ostringstream os;
+      os << "safe_module.rate_window_s * safe_module.setpoint_nominal_rate_hz = " << n
+         << " is out of range [4, " << SafeModule::kMaxRing / 2 << "]";
+      throw ParamError(os.str());
+    }
+  }
+  requireAbove("safe_module.max_jitter_s", max_jitter_s, 0.0, 10.0);
+  requireInRange("safe_module.jitter_window_samples", jitter_window_samples, 16.0,
+                 static_cast<double>(SafeModule::kMaxRing));
+  requireAbove("safe_module.mocap_timeout_s", mocap_timeout_s, 0.0, 10.0);
+  requireAbove("safe_module.mocap_frozen_s", mocap_frozen_s, 0.0, 10.0);
+  requireAbove("safe_module.imu_timeout_s", imu_timeout_s, 0.0, 10.0);
+  requireInRange("safe_module.startup_grace_s", startup_grace_s, 0.0, 60.0);
+  requireInRange("safe_module.hover_s", hover_s, 0.0, 600.0);
+  requireAbove("safe_module.landing_speed_mps", landing_speed_mps, 0.0, 5.0);
+  requireInRange("safe_module.land_altitude_m", land_altitude_m, 0.0, 10.0);
+  requireAbove("safe_module.landing_extra_s", landing_extra_s, 0.0, 600.0);
+  requireInRange("safe_module.blind_descent_thrust_fraction", blind_descent_thrust_fraction, 0.5,
+                 0.999);
+  requireAbove("safe_module.blind_descent_max_s", blind_descent_max_s, 0.0, 60.0);
+  const double mg = hover_controller.quad.hoverThrust_N();
+  // The level commands (waiting without mocap, blind descent) must be inside the setpoint limits.
+  requireInRange("safe_module.hover_controller (m g vs position.min/max_thrust_N)", mg,
+                 hover_controller.min_thrust_N, hover_controller.max_thrust_N);
+  requireInRange("safe_module.blind_descent_thrust_fraction (* m g, vs position.min_thrust_N)",
+                 blind_descent_thrust_fraction * mg, hover_controller.min_thrust_N,
+                 hover_controller.max_thrust_N);
+}
+
+SafeModule::SafeModule(const SafeModuleParams& params)
+    : p_(params), ctrl_((params.validate(), params.hover_controller)) {
+  period_s_ = 1.0 / p_.setpoint_nominal_rate_hz;
+  rate_threshold_ = p_.min_rate_fraction * p_.rate_window_s * p_.setpoint_nominal_rate_hz;
+  clearRuntime();
+}
+
+void SafeModule::clearRuntime() {
+  ctrl_ = PositionController(p_.hover_controller);
+  started_ = false;
+  t0_ = t_last_update_ = 0.0;
+  have_sp_ = false;
+  last_sp_ = AttitudeSetpoint{};
+  t_first_sp_ = t_last_sp_ = t_last_rx_any_sp_ = 0.0;
+  have_rx_any_sp_ = false;
+  arr_head_ = arr_count_ = 0;
+  gap_head_ = gap_count_ = gap_exceed_ = 0;
+  last_rate_count_ = 0;
+  pending_ = false;
+  pending_reason_ = SafeReason::kNone;
+  pending_t_ = 0.0;
+  have_mocap_ = false;
+  mocap_ = UavState{};
+  t_mocap_ = t_mocap_change_ = 0.0;
+  mocap_repeated_ = false;
+  have_imu_ = false;
+  t_imu_ = 0.0;
+  have_wait_point_ = false;
+  wait_point_ = Vec3::Zero();
+  wait_yaw_ = 0.0;
+  hold_yaw_ = 0.0;
+  landing_deadline_s_ = 0.0;
+  status_ = SafeStatus{};
+  active_.fill(false);
+  out_ = SafeOutput{};
+  out_.setpoint = levelCommand(p_.hover_controller.quad.hoverThrust_N());
+}
+
+bool SafeModule::setpointValid(const AttitudeSetpoint& sp, SafeReason* why) const {
+  if (!std::isfinite(sp.thrust_N) || !std::isfinite(sp.roll_rad) ||
+      !std::isfinite(sp.pitch_rad) || !std::isfinite(sp.yaw_rad)) {
+    *why = SafeReason::kSetpointNonFinite;
+    return false;
+  }
+  const PositionControlParams& h = p_.hover_controller;
+  const double tilt = std::acos(std::clamp(std::cos(sp.roll_rad) * std::cos(sp.pitch_rad), -1.0, 1.0));
+  if (sp.thrust_N < h.min_thrust_N - kLimitSlack || sp.thrust_N > h.max_thrust_N + kLimitSlack ||
+      tilt > h.max_tilt_rad + kLimitSlack) {
+    *why = SafeReason::kSetpointOutOfRange;
+    return false;
+  }
+  *why = SafeReason::kNone;
+  return true;
+}
+
+void SafeModule::observeSetpoint(double t_s, const AttitudeSetpoint& sp) {
+  if (!std::isfinite(t_s)) {
+    time_health_.count(Rejection::kNonFinite);
+    return;
+  }
+  if (have_rx_any_sp_ && t_s < t_last_rx_any_sp_) {
+    time_health_.count(Rejection::kMalformed);
+    return;
+  }
+  have_rx_any_sp_ = true;
+  t_last_rx_any_sp_ = t_s;
+
+  SafeReason why = SafeReason::kNone;
+  if (!setpointValid(sp, &why)) {
+    sp_health_.count(why == SafeReason::kSetpointNonFinite ? Rejection::kNonFinite
+                                                           : Rejection::kOutOfRange);
+    ++verdicts_[idx(why)];
+    // Flag for the next update(): the bad value itself is never stored, so it cannot pass.
+    if (!status_.taken_over && !pending_) {
+      pending_ = true;
+      pending_reason_ = why;
+      pending_t_ = t_s;
+    }
+    return;
+  }
+  sp_health_.count(Rejection::kNone);
+
+  // Jitter ring: gap since the previous good setpoint, minus the nominal period.
+  if (have_sp_) {
+    const auto cap = static_cast<std::size_t>(p_.jitter_window_samples);
+    if (gap_count_ == cap) {
+      const std::size_t oldest = (gap_head_ + kMaxRing - cap) % kMaxRing;
+      if (gaps_[oldest] > p_.max_jitter_s) --gap_exceed_;
+      --gap_count_;
+    }
+    const double excess = (t_s - t_last_sp_) - period_s_;
+    gaps_[gap_head_] = excess;
+    gap_start_[gap_head_] = t_last_sp_;
+    gap_head_ = (gap_head_ + 1) % kMaxRing;
+    ++gap_count_;
+    if (excess > p_.max_jitter_s) ++gap_exceed_;
+  } else {
+    t_first_sp_ = t_s;
+  }
+  arrivals_[arr_head_] = t_s;
+  arr_head_ = (arr_head_ + 1) % kMaxRing;
+  arr_count_ = std::min(arr_count_ + 1, kMaxRing);
+
+  have_sp_ = true;
+  last_sp_ = sp;
+  t_last_sp_ = t_s;
+}
+
+void SafeModule::observeMocap(double t_s, const UavState& s) {
+  if (!std::isfinite(t_s)) {
+    time_health_.count(Rejection::kNonFinite);
+    return;
+  }
+  if (have_mocap_ && t_s < t_mocap_) {
+    time_health_.count(Rejection::kMalformed);
+    return;
+  }
+  const PositionControlParams& h = p_.hover_controller;
+  if (!allFinite(s.pos_ned_m) || !allFinite(s.vel_ned_mps) || !std::isfinite(s.roll_rad) ||
+      !std::isfinite(s.pitch_rad) || !std::isfinite(s.yaw_rad)) {
+    mocap_health_.count(Rejection::kNonFinite);
+    return;
+  }
+  if (s.pos_ned_m.norm() > h.max_position_m || s.vel_ned_mps.norm() > h.max_velocity_mps) {
+    mocap_health_.count(Rejection::kOutOfRange);
+    return;
+  }
+  mocap_health_.count(Rejection::kNone);
+  // Exact comparison on purpose: a live tracker never repeats a position bit for bit (noise),
+  // a dead one re-sends its last buffer.
+  if (have_mocap_ && s.pos_ned_m == mocap_.pos_ned_m) {
+    mocap_repeated_ = true;
+  } else {
+    mocap_repeated_ = false;
+    t_mocap_change_ = t_s;
+  }
+  mocap_ = s;
+  t_mocap_ = t_s;
+  have_mocap_ = true;
+  if (!have_wait_point_) {
+    have_wait_point_ = true;
+    wait_point_ = s.pos_ned_m;
+    wait_yaw_ = s.yaw_rad;
+  }
+}
+
+void SafeModule::observeImuHeartbeat(double t_s) {
+  if (!std::isfinite(t_s)) {
+    time_health_.count(Rejection::kNonFinite);
+    return;
+  }
+  if (have_imu_ && t_s < t_imu_) {
+    time_health_.count(Rejection::kMalformed);
+    return;
+  }
+  have_imu_ = true;
+  t_imu_ = t_s;
+}
+
+bool SafeModule::trigger(double t_s, SafeReason reason) {
+  if (reason == SafeReason::kNone || !std::isfinite(t_s)) return false;
+  ++verdicts_[idx(reason)];
+  if (!status_.taken_over && !pending_) {
+    pending_ = true;
+    pending_reason_ = reason;
+    pending_t_ = t_s;
+  }
+  return true;
+}
+
+bool SafeModule::mocapHealthy(double t) const {
+  return have_mocap_ && (t - t_mocap_ <= p_.mocap_timeout_s) &&
+         !(mocap_repeated_ && t - t_mocap_change_ >= p_.mocap_frozen_s);
+}
+
+void SafeModule::edge(SafeReason r, bool active) {
+  if (active && !active_[idx(r)]) ++verdicts_[idx(r)];
+  active_[idx(r)] = active;
+}
+
+void SafeModule::enterMode(SafeMode m, double t) {
+  status_.mode = m;
+  status_.t_mode_entered_s = t;
+  if (m == SafeMode::kLanding) {
+    // Nominal descent time from the hover point to the landed altitude, plus a margin.
+    const double dist = std::max(0.0, -p_.land_altitude_m - status_.hover_point_ned_m.z());
+    landing_deadline_s_ = t + dist / p_.landing_speed_mps + p_.landing_extra_s;
+  }
+}
+
+void SafeModule::takeOver(double t, SafeReason r, double t_fault) {
+  status_.taken_over = true;
+  status_.takeover_reason = r;
+  status_.t_takeover_s = t;
+  status_.t_fault_estimate_s = t_fault;
+  status_.detection_latency_s = t - t_fault;
+  // Keep the heading the position loop last asked for (no yaw jump), else the measured one.
+  hold_yaw_ = have_sp_ ? last_sp_.yaw_rad : (have_mocap_ ? mocap_.yaw_rad : 0.0);
+  pending_ = false;
+  if (mocapHealthy(t)) {
+    status_.hover_point_ned_m = mocap_.pos_ned_m;
+    enterMode(SafeMode::kHover, t);
+  } else {
+    status_.blind_reason = active_[idx(SafeReason::kMocapFrozen)] ? SafeReason::kMocapFrozen
+                                                                   : SafeReason::kMocapStale;
+    enterMode(SafeMode::kBlindDescent, t);
+  }
+}
+
+AttitudeSetpoint SafeModule::levelCommand(double thrust_N) const {
+  AttitudeSetpoint sp;
+  sp.thrust_N = thrust_N;
+  sp.roll_rad = 0.0;
+  sp.pitch_rad = 0.0;
+  sp.yaw_rad = hold_yaw_;
+  return sp;
+}
+
+AttitudeSetpoint SafeModule::hoverCommand(const Vec3& p, const Vec3& dp, double yaw_rad) {
+  PositionReference ref;
+  ref.p_ned_m = p;
+  ref.dp_ned_mps = dp;
+  ref.ddp_ned_mps2 = Vec3::Zero();
+  return ctrl_.update(ref, mocap_, yaw_rad);
+}
+
+AttitudeSetpoint SafeModule::sanitize(const AttitudeSetpoint& sp, double fallback_thrust_N) const {
+  if (!std::isfinite(sp.thrust_N) || !std::isfinite(sp.roll_rad) ||
+      !std::isfinite(sp.pitch_rad) || !std::isfinite(sp.yaw_rad)) {
+    AttitudeSetpoint f = levelCommand(fallback_thrust_N);
+    if (!std::isfinite(f.yaw_rad)) f.yaw_rad = 0.0;
+    return f;
+  }
+  return sp;
+}
+
+double SafeModule::jitterFaultStart() const {
+  for (std::size_t k = gap_count_; k > 0; --k) {  // oldest first
+    const std::size_t i = (gap_head_ + kMaxRing - k) % kMaxRing;
+    if (gaps_[i] > p_.max_jitter_s) return gap_start_[i];
+  }
+  return t_last_sp_;
+}
+
+double SafeModule::jitterP99_s() const {
+  if (gap_count_ == 0) return 0.0;
+  std::array<double, kMaxRing> tmp{};
+  for (std::size_t k = 0; k < gap_count_; ++k) tmp[k] = gaps_[(gap_head_ + kMaxRing - 1 - k) % kMaxRing];
+  const std::size_t r = static_cast<std::size_t>(
+      std::ceil(0.99 * static_cast<double>(gap_count_) - 1e-9));  // 1-based rank
+  auto nth = tmp.begin() + static_cast<std::ptrdiff_t>(r - 1);
+  std::nth_element(tmp.begin(), nth, tmp.begin() + static_cast<std::ptrdiff_t>(gap_count_));
+  return *nth;
+}
+
+SafeOutput SafeModule::update(double t) {
+  if (!std::isfinite(t) || (started_ && t < t_last_update_)) {
+    time_health_.count(!std::isfinite(t) ? Rejection::kNonFinite : Rejection::kMalformed);
+    return out_;
+  }
+  if (!started_) {
+    started_ = true;
+    t0_ = t;
+  }
+  t_last_update_ = t;
+  const double mg = p_.hover_controller.quad.hoverThrust_N();
+  const bool after_grace = t - t0_ > p_.startup_grace_s;
+
+  // --- Verdicts (evaluated every call, counted on rising edges). ---
+  const bool mocap_stale = have_mocap_ ? (t - t_mocap_ > p_.mocap_timeout_s) : after_grace;
+  const bool mocap_frozen =
+      have_mocap_ && mocap_repeated_ && (t - t_mocap_change_ >= p_.mocap_frozen_s);
+  const bool imu_stale = have_imu_ ? (t - t_imu_ > p_.imu_timeout_s) : after_grace;
+  const bool sp_stale = have_sp_ ? (t - t_last_sp_ > p_.setpoint_timeout_s) : after_grace;
+  bool rate_low = false;
+  // The rate window ends at min(t, last reception + one period): it slides while the next
+  // setpoint is merely due, then stops, so a stream that stops altogether is reported as stale
+  // (by its own timeout) and not as "rate low" after a few missing periods; a hole of m missing
+  // setpoints shows up as m missing in the window only once the stream resumes.
+  const double t_end = std::min(t, t_last_sp_ + period_s_);
+  if (have_sp_ && t_end - t_first_sp_ >= std::max(p_.startup_grace_s, p_.rate_window_s)) {
+    int n = 0;
+    const double since = t_end - p_.rate_window_s;
+    for (std::size_t k = 1; k <= arr_count_; ++k) {
+      if (arrivals_[(arr_head_ + kMaxRing - k) % kMaxRing] <= since) break;
+      ++n;
+    }
+    last_rate_count_ = n;
+    rate_low = static_cast<double>(n) < rate_threshold_;
+  }
+  const bool jitter = have_sp_ && t - t_first_sp_ >= p_.startup_grace_s && gap_count_ > 0 &&
+                      gap_exceed_ >= exceedancesForP99(gap_count_);
+  edge(SafeReason::kMocapStale, mocap_stale);
+  edge(SafeReason::kMocapFrozen, mocap_frozen);
+  edge(SafeReason::kImuStale, imu_stale);
+  edge(SafeReason::kSetpointStale, sp_stale);
+  edge(SafeReason::kSetpointRateLow, rate_low);
+  edge(SafeReason::kSetpointJitter, jitter);
+
+  // --- Takeover (latched), by priority. ---
+  if (!status_.taken_over) {
+    const bool pending_bad = pending_ && (pending_reason_ == SafeReason::kSetpointNonFinite ||
+                                          pending_reason_ == SafeReason::kSetpointOutOfRange);
+    if (pending_bad) {
+      takeOver(t, pending_reason_, pending_t_);
+    } else if (mocap_stale) {
+      takeOver(t, SafeReason::kMocapStale, have_mocap_ ? t_mocap_ : t0_);
+    } else if (mocap_frozen) {
+      takeOver(t, SafeReason::kMocapFrozen, t_mocap_change_);
+    } else if (imu_stale) {
+      takeOver(t, SafeReason::kImuStale, have_imu_ ? t_imu_ : t0_);
+    } else if (sp_stale) {
+      takeOver(t, SafeReason::kSetpointStale, have_sp_ ? t_last_sp_ : t0_);
+    } else if (rate_low) {
+      takeOver(t, SafeReason::kSetpointRateLow, t_end - p_.rate_window_s);
+    } else if (jitter) {
+      takeOver(t, SafeReason::kSetpointJitter, jitterFaultStart());
+    } else if (pending_) {
+      takeOver(t, pending_reason_, pending_t_);
+    }
+  }
+
+  // --- Mode machine. Forward transitions may chain within one call. ---
+  const bool mocap_ok = mocapHealthy(t);
+  if (status_.mode == SafeMode::kWaitingForSetpoints && !status_.taken_over && have_sp_) {
+    enterMode(SafeMode::kPassThrough, t);
+  }
+  if ((status_.mode == SafeMode::kHover || status_.mode == SafeMode::kLanding) && !mocap_ok) {
+    status_.blind_reason = mocap_frozen ? SafeReason::kMocapFrozen : SafeReason::kMocapStale;
+    enterMode(SafeMode::kBlindDescent, t);
+  }
+  if (status_.mode == SafeMode::kHover && t - status_.t_mode_entered_s >= p_.hover_s) {
+    enterMode(SafeMode::kLanding, t);
+  }
+  if (status_.mode == SafeMode::kLanding &&
+      (mocap_.pos_ned_m.z() >= -p_.land_altitude_m || t >= landing_deadline_s_)) {
+    enterMode(SafeMode::kLanded, t);
+  }
+  if (status_.mode == SafeMode::kBlindDescent &&
+      t - status_.t_mode_entered_s >= p_.blind_descent_max_s) {
+    enterMode(SafeMode::kLanded, t);
+  }
+
+  SafeOutput o;
+  o.mode = status_.mode;
+  o.reason = status_.takeover_reason;
+  o.motors_enabled = true;
+  const double blind_thrust = p_.blind_descent_thrust_fraction * mg;
+  switch (status_.mode) {
+    case SafeMode::kWaitingForSetpoints:
+      if (have_wait_point_ && mocap_ok) {
+        o.setpoint = sanitize(hoverCommand(wait_point_, Vec3::Zero(), wait_yaw_), mg);
+      } else {
+        o.setpoint = levelCommand(mg);
+        o.setpoint.yaw_rad = wait_yaw_;
+      }
+      break;
+    case SafeMode::kPassThrough:
+      o.setpoint = last_sp_;  // validated on reception
+      break;
+    case SafeMode::kHover:
+      o.setpoint = sanitize(hoverCommand(status_.hover_point_ned_m, Vec3::Zero(), hold_yaw_), mg);
+      break;
+    case SafeMode::kLanding: {
+      const double dt = t - status_.t_mode_entered_s;
+      const Vec3 p = status_.hover_point_ned_m + Vec3(0.0, 0.0, p_.landing_speed_mps * dt);
+      o.setpoint =
+          sanitize(hoverCommand(p, Vec3(0.0, 0.0, p_.landing_speed_mps), hold_yaw_), blind_thrust);
+      break;
+    }
+    case SafeMode::kBlindDescent:
+      o.setpoint = levelCommand(blind_thrust);
+      break;
+    case SafeMode::kLanded:
+      o.setpoint = levelCommand(0.0);
+      o.motors_enabled = false;
+      break;
+  }
+  out_ = o;
+  return out_;
+}
+
+bool SafeModule::reset() {
+  if (status_.mode == SafeMode::kHover || status_.mode == SafeMode::kLanding ||
+      status_.mode == SafeMode::kBlindDescent) {
+    return false;
+  }
+  clearRuntime();
+  return true;
+}
+
+}  // namespace core
+}  // namespace swarm_teleop

@@ -1,0 +1,64 @@
+#include "swarm_teleop/ros/node_support.hpp"
+
+#include <ros/callback_queue.h>
+
+#include <lcm/lcm-cpp.hpp>
+
+#include <cerrno>
+#include <stdexcept>
+
+#include "swarm_teleop/ros/params.hpp"
+#include "swarm_teleop/sim/lcm/lcm_link.hpp"
+
+namespace swarm_teleop {
+namespace ros_util {
+
+sim::Scenario loadNodeScenario(const ros::NodeHandle& pnh) {
+  const std::string file = requireStringParam(pnh, "scenario");
+  std::vector<std::string> sets;
+  if (pnh.hasParam("set") && !pnh.getParam("set", sets))
+    throw ParamLoadError(pnh.resolveName("set") + ": expected a list of \"key=value\" strings");
+  return sim::loadScenario(file, sets);
+}
+
+int loadUavId(const ros::NodeHandle& pnh, int num_uavs) { return requireIntParam(pnh, "id", 1, num_uavs); }
+
+std::unique_ptr<lcm::LCM> openLcm(const ros::NodeHandle& pnh) {
+  const std::string url = sim::lcm_link::resolveLcmUrl(optionalStringParam(pnh, "lcm_url", ""));
+  auto lcm = std::make_unique<lcm::LCM>(url);
+  if (!lcm->good()) throw std::runtime_error("cannot open LCM on " + url);
+  std::string err;
+  if (!sim::lcm_link::lcmMulticastPreflight(*lcm, url, 1.0, &err)) throw std::runtime_error(err);
+  return lcm;
+}
+
+int drainLcm(lcm::LCM& lcm) {
+  int n = 0;
+  for (;;) {
+    const int r = lcm.handleTimeout(0);
+    if (r < 0) return errno == EINTR ? n : -1;
+    if (r == 0) return n;
+    ++n;
+  }
+}
+
+void drainRos() { ros::getGlobalCallbackQueue()->callAvailable(ros::WallDuration(0)); }
+
+std::vector<std::string> commonParams(std::vector<std::string> extra) {
+  for (const char* k : {"scenario", "set", "id", "lcm_url", "realtime"}) extra.emplace_back(k);
+  return extra;
+}
+
+int runNode(const char* name, int (*main_body)(ros::NodeHandle&, ros::NodeHandle&), int argc, char** argv) {
+  ros::init(argc, argv, name);
+  ros::NodeHandle nh, pnh("~");
+  try {
+    return main_body(nh, pnh);
+  } catch (const std::exception& e) {
+    ROS_FATAL("%s: %s", ros::this_node::getName().c_str(), e.what());
+    return 2;
+  }
+}
+
+}  // namespace ros_util
+}  // namespace swarm_teleop

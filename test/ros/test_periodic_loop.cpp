@@ -1,0 +1,284 @@
+// PeriodicLoop / LoopDiagnostics tests (rostest gtest: needs a ROS master).
+// One binary, two launch files: periodic_loop.test runs it on wall time (the PeriodicLoopWall
+// tests run, the sim test skips) and periodic_loop_sim.test sets /use_sim_time=true before
+// the node starts (roscpp reads it once in ros::start), where only PeriodicLoopSim runs.
+// Can also be run by hand against a roscore: `test_periodic_loop` (wall) and, after
+// `rosparam set /use_sim_time true`, again for sim time.
+#include <gtest/gtest.h>
+
+#include <diagnostic_msgs/DiagnosticArray.h>
+#include <ros/callback_queue.h>
+#include <ros/ros.h>
+#include <rosgraph_msgs/Clock.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <thread>
+#include <vector>
+
+#include "swarm_teleop/ros/loop_diagnostics.hpp"
+#include "swarm_teleop/ros/periodic_loop.hpp"
+
+using swarm_teleop::ros_util::LoopDiagnosticsPublisher;
+using swarm_teleop::ros_util::LoopDiagnosticsThresholds;
+using swarm_teleop::ros_util::PeriodicLoop;
+using swarm_teleop::ros_util::PeriodicLoopParams;
+using swarm_teleop::ros_util::loopRateLevel;
+
+namespace {
+
+struct Tick {
+  std::int64_t deadline_ns;
+  std::int64_t now_ns;
+};
+
+PeriodicLoopParams params(const std::string& name, double rate_hz) {
+  PeriodicLoopParams p;
+  p.name = name;
+  p.rate_hz = rate_hz;
+  p.realtime = true;  // exercises enableRealtime(); EPERM just warns
+  p.fifo_priority = 80;
+  return p;
+}
+
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<std::size_t>(p * static_cast<double>(v.size())))];
+}
+
+#define SKIP_UNLESS_WALL()                                                  \
+  do {                                                                      \
+    if (ros::Time::isSimTime()) GTEST_SKIP() << "wall-time test, use_sim_time is set"; \
+  } while (0)
+
+}  // namespace
+
+TEST(PeriodicLoopParamsTest, InvalidParamsNameTheKey) {
+  PeriodicLoopParams p = params("x", 0.0);
+  try {
+    PeriodicLoop loop(p);
+    FAIL() << "rate 0 accepted";
+  } catch (const swarm_teleop::core::ParamError& e) {
+    EXPECT_NE(std::string(e.what()).find("loop.rate_hz"), std::string::npos) << e.what();
+  }
+  p = params("x", 100.0);
+  p.fifo_priority = 120;
+  EXPECT_THROW(PeriodicLoop loop(p), swarm_teleop::core::ParamError);
+  p = params("", 100.0);
+  EXPECT_THROW(PeriodicLoop loop(p), swarm_teleop::core::ParamError);
+}
+
+TEST(LoopDiagnosticsLevel, ThresholdsAt95And80Percent) {
+  const LoopDiagnosticsThresholds th;
+  EXPECT_EQ(loopRateLevel(500.0, 500.0, th), diagnostic_msgs::DiagnosticStatus::OK);
+  EXPECT_EQ(loopRateLevel(0.951 * 500.0, 500.0, th), diagnostic_msgs::DiagnosticStatus::OK);
+  EXPECT_EQ(loopRateLevel(0.949 * 500.0, 500.0, th), diagnostic_msgs::DiagnosticStatus::WARN);
+  EXPECT_EQ(loopRateLevel(0.801 * 500.0, 500.0, th), diagnostic_msgs::DiagnosticStatus::WARN);
+  EXPECT_EQ(loopRateLevel(0.799 * 500.0, 500.0, th), diagnostic_msgs::DiagnosticStatus::ERROR);
+  EXPECT_EQ(loopRateLevel(std::nan(""), 500.0, th), diagnostic_msgs::DiagnosticStatus::ERROR);
+}
+
+// 500 Hz for 3 s of wall time: achieved rate within 1 % and every deadline exactly on the
+// grid start + k*period (integer ns), k strictly increasing.
+TEST(PeriodicLoopWall, RateWithinOnePercentAndNoDrift) {
+  SKIP_UNLESS_WALL();
+  PeriodicLoop loop(params("wall_500", 500.0));
+  ASSERT_EQ(loop.periodNs(), 2000000);
+  std::vector<Tick> ticks;
+  ticks.reserve(4000);
+  const auto wall0 = std::chrono::steady_clock::now();
+  loop.run([&](const ros::Time& deadline, const ros::Time& now) {
+    ros::getGlobalCallbackQueue()->callAvailable();
+    ticks.push_back({static_cast<std::int64_t>(deadline.toNSec()), static_cast<std::int64_t>(now.toNSec())});
+    if (now.toNSec() - loop.start().toNSec() >= 3000000000ULL) loop.requestStop();
+  });
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  ASSERT_GT(ticks.size(), 100u);
+  const auto s = loop.snapshot();
+  const std::int64_t start = static_cast<std::int64_t>(loop.start().toNSec());
+  std::int64_t prev_k = -1;
+  std::size_t off_grid = 0;
+  std::vector<double> lat_us;
+  for (const Tick& t : ticks) {
+    const std::int64_t rel = t.deadline_ns - start;
+    if (rel % loop.periodNs() != 0) ++off_grid;
+    const std::int64_t k = rel / loop.periodNs();
+    EXPECT_GT(k, prev_k);
+    prev_k = k;
+    lat_us.push_back(1e-3 * static_cast<double>(t.now_ns - t.deadline_ns));
+  }
+  const double span_s = 1e-9 * static_cast<double>(ticks.back().now_ns - ticks.front().now_ns);
+  const double rate_measured = static_cast<double>(ticks.size() - 1) / span_s;
+  std::printf("[wall 500 Hz] wall %.3f s, iterations %zu, last grid index %lld, missed %llu, "
+              "overruns %llu\n  rate: LoopStats %.3f Hz, measured %.3f Hz (%.3f %% off)\n"
+              "  wake latency p50 %.1f us p99 %.1f us max %.1f us, exec max %.1f us, off-grid %zu\n"
+              "  realtime: %s\n",
+              wall_s, ticks.size(), static_cast<long long>(prev_k),
+              static_cast<unsigned long long>(s.missed_deadlines),
+              static_cast<unsigned long long>(s.overruns), s.achieved_rate_hz, rate_measured,
+              100.0 * (rate_measured - 500.0) / 500.0, percentile(lat_us, 0.5),
+              percentile(lat_us, 0.99), s.latency_max_s * 1e6, s.exec_max_s * 1e6, off_grid,
+              loop.realtimeStatus().message.c_str());
+  EXPECT_EQ(off_grid, 0u);
+  EXPECT_NEAR(rate_measured, 500.0, 5.0);
+  EXPECT_NEAR(s.achieved_rate_hz, 500.0, 5.0);
+  EXPECT_EQ(s.iterations, ticks.size());
+  // Bookkeeping invariant: every grid point up to the last is either run or counted missed.
+  EXPECT_EQ(static_cast<std::uint64_t>(prev_k + 1), s.iterations + s.missed_deadlines);
+  EXPECT_NEAR(wall_s, 3.0, 0.1);
+}
+
+// A 50 ms stall inside one iteration at 500 Hz skips ~25 deadlines: they are counted, the grid
+// index jumps by exactly missed+1 and the loop wakes on the grid again afterwards.
+TEST(PeriodicLoopWall, StallCountsMissedDeadlinesAndRealigns) {
+  SKIP_UNLESS_WALL();
+  PeriodicLoop loop(params("wall_stall", 500.0));
+  std::vector<Tick> ticks;
+  ticks.reserve(2000);
+  const std::size_t stall_at = 200;
+  loop.run([&](const ros::Time& deadline, const ros::Time& now) {
+    ticks.push_back({static_cast<std::int64_t>(deadline.toNSec()), static_cast<std::int64_t>(now.toNSec())});
+    if (ticks.size() == stall_at) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    if (ticks.size() >= stall_at + 300) loop.requestStop();
+  });
+  const auto s = loop.snapshot();
+  const std::int64_t start = static_cast<std::int64_t>(loop.start().toNSec());
+  const std::int64_t P = loop.periodNs();
+  std::vector<std::int64_t> k;
+  for (const Tick& t : ticks) {
+    EXPECT_EQ((t.deadline_ns - start) % P, 0) << "deadline off the grid";
+    k.push_back((t.deadline_ns - start) / P);
+  }
+  const std::int64_t jump = k[stall_at] - k[stall_at - 1] - 1;  // deadlines skipped at the stall
+  std::int64_t other_skips = 0;
+  for (std::size_t i = 1; i < k.size(); ++i)
+    if (i != stall_at) other_skips += k[i] - k[i - 1] - 1;
+  std::vector<double> lat_after_us;
+  for (std::size_t i = stall_at + 1; i < ticks.size(); ++i)
+    lat_after_us.push_back(1e-3 * static_cast<double>(ticks[i].now_ns - ticks[i].deadline_ns));
+  const double first_after_ms = 1e-6 * static_cast<double>(ticks[stall_at].now_ns - ticks[stall_at].deadline_ns);
+  const std::uint64_t missed_after = s.missed_deadlines;
+  std::printf("[stall 50 ms @500 Hz] missed counted %llu (grid jump %lld, other skips %lld), "
+              "overruns %llu\n  first wake after stall %.3f ms after its deadline; "
+              "later wakes latency p50 %.1f us p99 %.1f us\n",
+              static_cast<unsigned long long>(missed_after), static_cast<long long>(jump),
+              static_cast<long long>(other_skips), static_cast<unsigned long long>(s.overruns),
+              first_after_ms, percentile(lat_after_us, 0.5), percentile(lat_after_us, 0.99));
+  EXPECT_GE(jump, 24);
+  EXPECT_LE(jump, 26);
+  EXPECT_EQ(static_cast<std::int64_t>(s.missed_deadlines), jump + other_skips);
+  EXPECT_EQ(static_cast<std::uint64_t>(k.back() + 1), s.iterations + s.missed_deadlines);
+  EXPECT_GE(s.overruns, 1u);
+  // Re-aligned: the first iteration after the stall is the next future grid point, so it is
+  // woken less than one period late, and the loop keeps its grid afterwards.
+  EXPECT_LT(first_after_ms, 2.0);
+  EXPECT_LT(percentile(lat_after_us, 0.5), 1000.0);
+}
+
+// Diagnostics arrive on /diagnostics from the publisher's own thread, OK at full rate.
+TEST(PeriodicLoopWall, DiagnosticsPublishedAndOk) {
+  SKIP_UNLESS_WALL();
+  PeriodicLoop loop(params("diag_test", 200.0));
+  ros::NodeHandle nh;
+  std::vector<diagnostic_msgs::DiagnosticStatus> seen;
+  std::mutex m;
+  ros::Subscriber sub = nh.subscribe<diagnostic_msgs::DiagnosticArray>(
+      "/diagnostics", 10, [&](const diagnostic_msgs::DiagnosticArray::ConstPtr& msg) {
+        std::lock_guard<std::mutex> lk(m);
+        // Skip the Updater's own "Node starting up" broadcast from its constructor.
+        for (const auto& st : msg->status)
+          if (st.message != "Node starting up") seen.push_back(st);
+      });
+  LoopDiagnosticsPublisher diag(ros::NodeHandle("~"), "none", 0.5);
+  diag.add(loop);
+  diag.start();
+  loop.run([&](const ros::Time&, const ros::Time& now) {
+    ros::getGlobalCallbackQueue()->callAvailable();  // our /diagnostics subscriber
+    if ((now - loop.start()).toSec() >= 2.6) loop.requestStop();
+  });
+  diag.stop();
+  std::lock_guard<std::mutex> lk(m);
+  ASSERT_GE(seen.size(), 3u);
+  const auto& last_running = seen[seen.size() - 1];
+  std::printf("[diagnostics] %zu statuses; last: level %d '%s' '%s'\n", seen.size(),
+              static_cast<int>(last_running.level), last_running.name.c_str(),
+              last_running.message.c_str());
+  int ok_count = 0;
+  for (const auto& st : seen) {
+    EXPECT_NE(st.name.find("loop diag_test"), std::string::npos) << st.name;
+    bool has_missed = false, has_p99 = false;
+    for (const auto& kv : st.values) {
+      has_missed |= kv.key == "missed deadlines";
+      has_p99 |= kv.key == "wake latency p99 [us]";
+    }
+    EXPECT_TRUE(has_missed && has_p99);
+    if (st.level == diagnostic_msgs::DiagnosticStatus::OK) ++ok_count;
+    std::printf("  level %d: %s\n", static_cast<int>(st.level), st.message.c_str());
+  }
+  EXPECT_GE(ok_count, 2);
+}
+
+// use_sim_time: the test publishes /clock at 10x real time (10 ms of sim time per 1 ms of
+// wall time); a 20 Hz loop over 20 s of sim time must run 20*20 (+-1) iterations in ~2 s of
+// wall time, i.e. follow /clock, not the wall clock.
+TEST(PeriodicLoopSim, FollowsClockAtTenTimesSpeed) {
+  if (!ros::Time::isSimTime()) GTEST_SKIP() << "needs /use_sim_time=true (periodic_loop_sim.test)";
+  ros::NodeHandle nh;
+  ros::Publisher clock_pub = nh.advertise<rosgraph_msgs::Clock>("/clock", 100);
+  std::atomic<bool> stop_clock{false};
+  std::thread clock_thread([&] {
+    std::int64_t sim_ns = 100LL * 1000000000LL;  // sim time starts at 100 s
+    auto next = std::chrono::steady_clock::now();
+    while (!stop_clock.load() && ros::ok()) {
+      rosgraph_msgs::Clock c;
+      c.clock.fromNSec(static_cast<std::uint64_t>(sim_ns));
+      clock_pub.publish(c);
+      sim_ns += 10000000;  // +10 ms sim
+      next += std::chrono::milliseconds(1);  // every 1 ms wall => 10x
+      std::this_thread::sleep_until(next);
+    }
+  });
+  PeriodicLoop loop(params("sim_20", 20.0));
+  std::vector<Tick> ticks;
+  ticks.reserve(1000);
+  const double sim_duration_s = 20.0;
+  const auto wall0 = std::chrono::steady_clock::now();
+  loop.run([&](const ros::Time& deadline, const ros::Time& now) {
+    ticks.push_back({static_cast<std::int64_t>(deadline.toNSec()), static_cast<std::int64_t>(now.toNSec())});
+    if ((now - loop.start()).toSec() >= sim_duration_s) loop.requestStop();
+  });
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  stop_clock.store(true);
+  clock_thread.join();
+  const auto s = loop.snapshot();
+  const double sim_span_s = 1e-9 * static_cast<double>(ticks.back().deadline_ns - ticks.front().deadline_ns);
+  std::vector<double> lat_ms;
+  for (const Tick& t : ticks) lat_ms.push_back(1e-6 * static_cast<double>(t.now_ns - t.deadline_ns));
+  std::printf("[sim 20 Hz, /clock 10x] iterations %zu over %.3f s sim (expected %.0f +-1), "
+              "wall %.3f s (sim/wall %.2f), missed %llu\n"
+              "  sim-time wake latency p50 %.1f ms max %.1f ms, LoopStats rate %.3f Hz\n",
+              ticks.size(), sim_span_s, sim_duration_s * 20.0, wall_s, sim_span_s / wall_s,
+              static_cast<unsigned long long>(s.missed_deadlines), percentile(lat_ms, 0.5),
+              percentile(lat_ms, 1.0), s.achieved_rate_hz);
+  ASSERT_FALSE(ticks.empty());
+  EXPECT_EQ(ticks.front().deadline_ns, static_cast<std::int64_t>(loop.start().toNSec()));
+  EXPECT_GE(loop.start().toSec(), 100.0);  // anchored on /clock, not on wall time
+  for (const Tick& t : ticks) EXPECT_EQ((t.deadline_ns - ticks.front().deadline_ns) % loop.periodNs(), 0);
+  // Iterations == sim duration * rate +- 1 (the loop stops at the first wake >= 20 s).
+  EXPECT_NEAR(static_cast<double>(ticks.size()), sim_duration_s * 20.0, 1.0);
+  const std::int64_t last_k = (ticks.back().deadline_ns - ticks.front().deadline_ns) / loop.periodNs();
+  EXPECT_EQ(static_cast<std::uint64_t>(last_k + 1), s.iterations + s.missed_deadlines);
+  // It followed the 10x clock: 20 s of sim time took ~2 s of wall time.
+  EXPECT_GT(wall_s, 1.5);
+  EXPECT_LT(wall_s, 3.0);
+}
+
+int main(int argc, char** argv) {
+  testing::InitGoogleTest(&argc, argv);
+  ros::init(argc, argv, "test_periodic_loop");
+  ros::NodeHandle nh;  // ros::start(): reads /use_sim_time, subscribes /clock if set
+  return RUN_ALL_TESTS();
+}
