@@ -120,6 +120,7 @@ if(SWARM_TELEOP_WITH_LCM)
     endif()
   endforeach()
   install(TARGETS swarm_teleop_node_support LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
+  catkin_install_python(PROGRAMS nodes/world_frames.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 endif()
 
 install(TARGETS swarm_teleop_core swarm_teleop_config swarm_teleop_sim swarm_teleop_adapters swarm_teleop_ros

@@ -15,12 +15,17 @@
   <arg name="rviz" default="false"/>
   <arg name="realtime" default="true"/>
   <arg name="lcm_url" default=""/>
+  <!-- The simulator starts after the nodes are up (20 processes take seconds on 2 cores), so that
+       simulated time 0 finds every loop running; the Safe Modules wait for their first setpoint. -->
+  <arg name="sim_delay" default="5"/>
+  <arg name="truth_out" default="$(env PWD)/out/flight_truth.json"/>
 
   <param name="/use_sim_time" value="false"/>
 
   <!-- The hardware stand-in: Bullet world, sensors, the Omega.3 and the operator's hand. -->
   <node pkg="swarm_teleop" type="sim_node" name="sim" output="screen" required="true"
-        args="--scenario $(arg scenario_file) --rtf $(arg rtf) --duration $(arg duration) --stats-period 5"/>
+        launch-prefix="bash -c 'sleep $(arg sim_delay); exec $0 $@'"
+        args="--scenario $(arg scenario_file) --rtf $(arg rtf) --duration $(arg duration) --stats-period 5 --truth-out $(arg truth_out)"/>
 
   <!-- The master (2.5 kHz PSPM loop). -->
   <node pkg="swarm_teleop" type="pspm_master_node" name="master" output="screen" required="true">
@@ -37,8 +42,7 @@
   </include>
 
   <!-- The paper's NED frame, for whoever wants to read the core's numbers in rviz. -->
-  <node pkg="tf2_ros" type="static_transform_publisher" name="world_ned"
-        args="0 0 0 1.5707963267948966 0 3.141592653589793 world world_ned"/>
+  <node pkg="swarm_teleop" type="world_frames.py" name="world_frames"/>
 
   <node if="$(arg record)" pkg="rosbag" type="record" name="record" output="screen"
         args="-O $(arg bag) /tf /tf_static /master/state /master/q /diagnostics -e '/uav[0-9]+/(vp|odom|setpoint|safe_setpoint|safe_status|feedback)'"/>

@@ -5,10 +5,12 @@
 // Last-resort behaviour of its own (the Safe Module is the real watchdog): without a fresh
 // safe_setpoint (0.25 s) it levels the vehicle at 0.9 m g for 3 s, then stops the motors; without
 // a fresh IMU sample (20 ms) it cannot stabilise and sends equal rotor forces at 0.9 m g / 4.
-// Publishes a Heartbeat at 50 Hz for the Safe Module and loop diagnostics at 1 Hz.
+// Publishes a Heartbeat at 100 Hz for the Safe Module and loop diagnostics at 1 Hz.
 #include <geometry_msgs/AccelStamped.h>
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
+
+#include <cstdio>
 
 #include <lcm/lcm-cpp.hpp>
 
@@ -103,7 +105,7 @@ int attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
 
   std::uint64_t seq = 0, no_imu = 0, blind = 0, iter = 0;
   double blind_since_s = -1.0;
-  const int hb_div = std::max(1, sc.rates.attitude_hz / 50);
+  const int hb_div = std::max(1, sc.rates.attitude_hz / 100);  // heartbeat at 100 Hz
   ROS_INFO("attitude_node uav%d: %d Hz, LCM %s, filter %s", id, sc.rates.attitude_hz,
            ll::channelName(ll::Link::kImu, id).c_str(), sc.filter_aided ? "aided" : "paper");
   t0 = ros::Time::now();
@@ -150,8 +152,8 @@ int attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
       pub_hb.publish(hb);
     }
   });
-  ROS_INFO("attitude_node uav%d: stopped; IMU rejected %llu, no-IMU iterations %llu, blind %llu, "
-           "setpoints rejected %llu", id, static_cast<unsigned long long>(imu_in.health().rejected()),
+  std::fprintf(stderr, "attitude_node uav%d: stopped; IMU rejected %llu, no-IMU iterations %llu, blind %llu, "
+           "setpoints rejected %llu\n", id, static_cast<unsigned long long>(imu_in.health().rejected()),
            static_cast<unsigned long long>(no_imu), static_cast<unsigned long long>(blind),
            static_cast<unsigned long long>(sp_health.rejected()));
   return 0;

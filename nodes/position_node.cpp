@@ -9,6 +9,8 @@
 #include <geometry_msgs/TransformStamped.h>
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
+
+#include <cstdio>
 #include <tf2_ros/transform_broadcaster.h>
 
 #include <lcm/lcm-cpp.hpp>
@@ -146,7 +148,7 @@ int positionMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
     tr.transform.rotation = odom.pose.pose.orientation;
     tf.sendTransform(tr);
   });
-  ROS_INFO("position_node uav%d: stopped; mocap rejected %llu, VP rejected %llu, VP-hold iterations %llu",
+  std::fprintf(stderr, "position_node uav%d: stopped; mocap rejected %llu, VP rejected %llu, VP-hold iterations %llu\n",
            id, static_cast<unsigned long long>(mocap_health.rejected()),
            static_cast<unsigned long long>(vp_health.rejected()), static_cast<unsigned long long>(vp_holds));
   return 0;

@@ -33,11 +33,17 @@ int safeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   const int id = st::ros_util::loadUavId(pnh, sc.formation.num_agents);
   const bool realtime = st::ros_util::optionalBoolParam(pnh, "realtime", true);
   const double rate_hz = st::ros_util::optionalParam(pnh, "safe_rate_hz", 250.0, 50.0, 2000.0);
-  st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({"safe_rate_hz"}));
+  // A launch of ~20 processes on 2 cores takes seconds: wait that long for the first setpoint
+  // (the module holds the UAV with its own hover controller meanwhile).
+  const double grace_s = st::ros_util::optionalParam(pnh, "startup_grace_s", 15.0, 0.1, 120.0);
+  st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({"safe_rate_hz", "startup_grace_s", "imu_timeout_s"}));
 
   st::core::SafeModuleParams sp_params;
   sp_params.setpoint_nominal_rate_hz = sc.rates.position_hz;
   sp_params.hover_controller = sc.position;
+  sp_params.startup_grace_s = grace_s;
+  // The IMU is watched through attitude_node's 100 Hz heartbeat (ROS, jittery): 5 periods.
+  sp_params.imu_timeout_s = st::ros_util::optionalParam(pnh, "imu_timeout_s", 0.05, 0.01, 1.0);
   st::core::SafeModule safe(sp_params);
   st::core::MocapTrackerParams tp;
   tp.theta = sc.mocap_tracker_theta;

@@ -22,7 +22,7 @@ PKGS=(
   libeigen3-dev libyaml-cpp-dev
   # tests, headless display, real-time measurement, plots
   libgtest-dev libgmock-dev googletest xvfb x11-utils rt-tests python3-matplotlib python3-numpy
-  python3-yaml iproute2 procps
+  python3-yaml iproute2 procps python3-nav-msgs
 )
 missing=()
 for p in "${PKGS[@]}"; do

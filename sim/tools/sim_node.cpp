@@ -92,6 +92,8 @@ Options parseArgs(int argc, char** argv) {
   Options o;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
+    // roslaunch appends ROS remapping arguments (__name:=sim, __log:=...): not ours, skip them.
+    if (a.find(":=") != std::string::npos) continue;
     auto value = [&]() -> std::string {
       if (i + 1 >= argc) usageError(a + " needs a value");
       return argv[++i];

@@ -24,7 +24,11 @@ sim::Scenario loadNodeScenario(const ros::NodeHandle& pnh) {
 int loadUavId(const ros::NodeHandle& pnh, int num_uavs) { return requireIntParam(pnh, "id", 1, num_uavs); }
 
 std::unique_ptr<lcm::LCM> openLcm(const ros::NodeHandle& pnh) {
-  const std::string url = sim::lcm_link::resolveLcmUrl(optionalStringParam(pnh, "lcm_url", ""));
+  // An absent or empty ~lcm_url means: $LCM_DEFAULT_URL, else the ttl=0 default.
+  std::string cli;
+  if (pnh.hasParam("lcm_url") && !pnh.getParam("lcm_url", cli))
+    throw ParamLoadError(pnh.resolveName("lcm_url") + ": expected a string (an LCM URL)");
+  const std::string url = sim::lcm_link::resolveLcmUrl(cli);
   auto lcm = std::make_unique<lcm::LCM>(url);
   if (!lcm->good()) throw std::runtime_error("cannot open LCM on " + url);
   std::string err;

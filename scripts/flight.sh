@@ -1,0 +1,51 @@
+#!/usr/bin/env bash
+# The ROS flight, headless: a private ROS master, roslaunch of launch/sim_flight.launch, and
+# (as root) everything inside a private network namespace so that no LCM or ROS traffic can
+# leave it; otherwise on the host with LCM ttl=0 and ROS on localhost.
+#   scripts/flight.sh [--scenario NAME] [--duration S] [--out DIR] [--record] [--rtf X] [-- roslaunch args]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root=$PWD
+scenario=square_passage duration=32 out=out/flight record=false rtf=1.0 inside=0
+extra=()
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --scenario) scenario=$2; shift 2 ;;
+    --duration) duration=$2; shift 2 ;;
+    --out) out=$2; shift 2 ;;
+    --record) record=true; shift ;;
+    --rtf) rtf=$2; shift 2 ;;
+    --inside) inside=1; shift ;;
+    --) shift; extra=("$@"); break ;;
+    *) echo "flight.sh: unknown argument $1" >&2; exit 2 ;;
+  esac
+done
+[ -f install/setup.sh ] || { echo "flight.sh: install/ missing -- run 'make build' first" >&2; exit 1; }
+mkdir -p "$out"
+out=$(cd "$out" && pwd)
+
+if [ "$inside" = 0 ] && [ "$(id -u)" = 0 ] && ip netns list >/dev/null 2>&1; then
+  args=(--inside --scenario "$scenario" --duration "$duration" --out "$out" --rtf "$rtf")
+  [ "$record" = true ] && args+=(--record)
+  exec "$root/scripts/netns_run.sh" -- "$root/scripts/flight.sh" "${args[@]}" -- "${extra[@]}"
+fi
+[ "$inside" = 1 ] && echo "flight.sh: inside a private network namespace" || \
+  echo "flight.sh: on the host (not root or no ip netns): LCM ttl=0, ROS on localhost"
+
+set +u
+# shellcheck disable=SC1091
+COLCON_CURRENT_PREFIX=$root/install . install/setup.sh
+set -u
+export ROS_HOSTNAME=localhost ROS_MASTER_URI=http://localhost:11311 ROS_LOG_DIR="$out/ros_logs"
+roscore -p 11311 > "$out/roscore.log" 2>&1 &
+core=$!
+trap 'kill $core 2>/dev/null; wait $core 2>/dev/null || true' EXIT
+for _ in $(seq 100); do rosparam list >/dev/null 2>&1 && break; sleep 0.1; done
+rm -f "$out/flight_truth.json"
+rc=0
+roslaunch --wait swarm_teleop sim_flight.launch scenario:="$scenario" duration:="$duration" rtf:="$rtf" \
+  record:="$record" bag:="$out/flight.bag" truth_out:="$out/flight_truth.json" "${extra[@]}" \
+  > "$out/roslaunch.log" 2>&1 || rc=$?
+echo "flight.sh: roslaunch exited $rc; logs in $out"
+[ -f "$out/flight_truth.json" ] || { echo "flight.sh: no ground truth written (sim_node failed?)" >&2; tail -30 "$out/roslaunch.log" >&2; exit 1; }
+cat "$out/flight_truth.json"
