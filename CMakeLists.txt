@@ -120,7 +120,10 @@ if(SWARM_TELEOP_WITH_LCM)
     endif()
   endforeach()
   install(TARGETS swarm_teleop_node_support LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
-  catkin_install_python(PROGRAMS nodes/world_frames.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+  catkin_install_python(PROGRAMS nodes/world_frames.py nodes/flight_monitor.py
+    DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+  install(FILES test/ros/flight_clean.test test/ros/flight_faults.test
+    DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/test/ros)
 endif()
 
 install(TARGETS swarm_teleop_core swarm_teleop_config swarm_teleop_sim swarm_teleop_adapters swarm_teleop_ros
@@ -166,6 +169,14 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_params swarm_teleop_ros)
   catkin_add_gtest(test_realtime_buffer test/ros/test_realtime_buffer.cpp)
   target_link_libraries(test_realtime_buffer swarm_teleop_ros gtest_main)
+
+  # The ROS flight (tier 3): rostest in a private network namespace, from the install space.
+  if(SWARM_TELEOP_WITH_LCM)
+    foreach(flight flight_clean flight_faults)
+      catkin_run_tests_target(script test_ros_${flight} test_ros_${flight}.xml
+        COMMAND "${PROJECT_SOURCE_DIR}/test/scripts/test_ros_flight.sh ${PROJECT_SOURCE_DIR} ${flight}.test ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_ros_${flight}.xml")
+    endforeach()
+  endif()
 
   # The core must stay ROS-free and LCM-free (DESIGN.md section 2).
   catkin_run_tests_target(script test_core_is_ros_free test_core_is_ros_free.xml

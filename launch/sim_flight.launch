@@ -15,6 +15,10 @@
   <arg name="rviz" default="false"/>
   <arg name="realtime" default="true"/>
   <arg name="lcm_url" default=""/>
+  <!-- required: a dying node ends the flight (false in the fault-injection tests). -->
+  <arg name="required" default="true"/>
+  <!-- Extra sim_node arguments, e.g. the fault injection "-\-freeze-mocap 4:8.0". -->
+  <arg name="sim_args" default=""/>
   <!-- The simulator starts after the nodes are up (20 processes take seconds on 2 cores), so that
        simulated time 0 finds every loop running; the Safe Modules wait for their first setpoint. -->
   <arg name="sim_delay" default="5"/>
@@ -23,12 +27,12 @@
   <param name="/use_sim_time" value="false"/>
 
   <!-- The hardware stand-in: Bullet world, sensors, the Omega.3 and the operator's hand. -->
-  <node pkg="swarm_teleop" type="sim_node" name="sim" output="screen" required="true"
+  <node pkg="swarm_teleop" type="sim_node" name="sim" output="screen" required="$(arg required)"
         launch-prefix="bash -c 'sleep $(arg sim_delay); exec $0 $@'"
-        args="--scenario $(arg scenario_file) --rtf $(arg rtf) --duration $(arg duration) --stats-period 5 --truth-out $(arg truth_out)"/>
+        args="--scenario $(arg scenario_file) --rtf $(arg rtf) --duration $(arg duration) --stats-period 5 --truth-out $(arg truth_out) $(arg sim_args)"/>
 
   <!-- The master (2.5 kHz PSPM loop). -->
-  <node pkg="swarm_teleop" type="pspm_master_node" name="master" output="screen" required="true">
+  <node pkg="swarm_teleop" type="pspm_master_node" name="master" output="screen" required="$(arg required)">
     <param name="scenario" value="$(arg scenario_file)"/>
     <param name="realtime" value="$(arg realtime)"/>
     <param name="lcm_url" value="$(arg lcm_url)"/>
@@ -39,6 +43,7 @@
     <arg name="scenario_file" value="$(arg scenario_file)"/>
     <arg name="realtime" value="$(arg realtime)"/>
     <arg name="lcm_url" value="$(arg lcm_url)"/>
+    <arg name="required" value="$(arg required)"/>
   </include>
 
   <!-- The paper's NED frame, for whoever wants to read the core's numbers in rviz. -->
@@ -46,6 +51,18 @@
 
   <node if="$(arg record)" pkg="rosbag" type="record" name="record" output="screen"
         args="-O $(arg bag) /tf /tf_static /master/state /master/q /diagnostics -e '/uav[0-9]+/(vp|odom|setpoint|safe_setpoint|safe_status|feedback)'"/>
+
+  <!-- The observer of make demo: judges the flight from its topics and the simulator's ground
+       truth, prints the summary; when it ends the flight ends. -->
+  <arg name="monitor" default="false"/>
+  <arg name="report" default="$(env PWD)/out/flight_report.json"/>
+  <node if="$(arg monitor)" pkg="swarm_teleop" type="flight_monitor.py" name="flight_monitor" output="screen"
+        required="true">
+    <param name="truth_file" value="$(arg truth_out)"/>
+    <param name="report" value="$(arg report)"/>
+    <param name="fault_after_s" value="0"/>
+    <param name="timeout_s" value="$(eval float(arg('duration')) + 60)"/>
+  </node>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find swarm_teleop)/config/swarm_teleop.rviz"/>
 </launch>

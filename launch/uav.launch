@@ -5,24 +5,26 @@
   <arg name="scenario_file"/>
   <arg name="realtime" default="true"/>
   <arg name="lcm_url" default=""/>
+  <arg name="required" default="true"/>
   <group ns="uav$(arg id)">
-    <node pkg="swarm_teleop" type="vp_node" name="vp_node" output="screen" required="true">
+    <node pkg="swarm_teleop" type="vp_node" name="vp_node" output="screen" required="$(arg required)">
       <param name="scenario" value="$(arg scenario_file)"/>
       <param name="id" value="$(arg id)"/>
       <param name="realtime" value="$(arg realtime)"/>
     </node>
-    <node pkg="swarm_teleop" type="position_node" name="position_node" output="screen" required="true">
+    <node pkg="swarm_teleop" type="position_node" name="position_node" output="screen" required="$(arg required)">
       <param name="scenario" value="$(arg scenario_file)"/>
       <param name="id" value="$(arg id)"/>
       <param name="realtime" value="$(arg realtime)"/>
       <param name="lcm_url" value="$(arg lcm_url)"/>
     </node>
-    <node pkg="swarm_teleop" type="safe_module_node" name="safe_module" output="screen" required="true">
+    <node pkg="swarm_teleop" type="safe_module_node" name="safe_module" output="screen" required="$(arg required)">
       <param name="scenario" value="$(arg scenario_file)"/>
       <param name="id" value="$(arg id)"/>
       <param name="realtime" value="$(arg realtime)"/>
+      <param name="lcm_url" value="$(arg lcm_url)"/>
     </node>
-    <node pkg="swarm_teleop" type="attitude_node" name="attitude_node" output="screen" required="true">
+    <node pkg="swarm_teleop" type="attitude_node" name="attitude_node" output="screen" required="$(arg required)">
       <param name="scenario" value="$(arg scenario_file)"/>
       <param name="id" value="$(arg id)"/>
       <param name="realtime" value="$(arg realtime)"/>

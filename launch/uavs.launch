@@ -4,16 +4,19 @@
   <arg name="scenario_file"/>
   <arg name="realtime" default="true"/>
   <arg name="lcm_url" default=""/>
+  <arg name="required" default="true"/>
   <include file="$(find swarm_teleop)/launch/uav.launch">
     <arg name="id" value="$(arg id)"/>
     <arg name="scenario_file" value="$(arg scenario_file)"/>
     <arg name="realtime" value="$(arg realtime)"/>
     <arg name="lcm_url" value="$(arg lcm_url)"/>
+    <arg name="required" value="$(arg required)"/>
   </include>
   <include if="$(eval arg('id') > 1)" file="$(find swarm_teleop)/launch/uavs.launch">
     <arg name="id" value="$(eval arg('id') - 1)"/>
     <arg name="scenario_file" value="$(arg scenario_file)"/>
     <arg name="realtime" value="$(arg realtime)"/>
     <arg name="lcm_url" value="$(arg lcm_url)"/>
+    <arg name="required" value="$(arg required)"/>
   </include>
 </launch>

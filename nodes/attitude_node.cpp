@@ -47,7 +47,7 @@ int attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   st::core::ComplementaryFilter filter(sc.filter);
   st::core::AttitudeController attitude(sc.attitude);
   st::core::Mixer mixer(quad);
-  auto lcm = st::ros_util::openLcm(pnh);
+  auto lcm = st::ros_util::openLcm(pnh, ll::Link::kImu, id);
 
   // ---- inputs: callbacks only store the newest value (single thread: drained in the loop).
   ll::Inbox<st::sim::ImuSample> imu_in;

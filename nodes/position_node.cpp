@@ -48,7 +48,7 @@ int positionMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   tp.theta = sc.mocap_tracker_theta;
   tp.latency_s = sc.plant.mocap.latency_s;
   st::core::MocapTracker tracker(tp);
-  auto lcm = st::ros_util::openLcm(pnh);
+  auto lcm = st::ros_util::openLcm(pnh, ll::Link::kMocap, id);
 
   ros::Time t0 = ros::Time::now();
   // ---- mocap: every accepted sample goes into the tracker at once (sampling stamps).

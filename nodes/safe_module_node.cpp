@@ -1,14 +1,17 @@
 // safe_module (per UAV): the paper's Safe Module between position and attitude control
 // (Section III-C), a thin node over core::SafeModule (include/swarm_teleop/core/safe_module.hpp).
-//   in:  "setpoint" (position_node), "mocap" (raw tracker pose), "attitude_status" (IMU heartbeat)
+//   in:  "setpoint" (position_node), the tracker (LCM "UAV<i>_MOCAP", its own subscription, so that
+//        it still sees the UAV when the position node is dead), "attitude_status" (IMU heartbeat)
 //   out: "safe_setpoint" (to attitude_node) at ~safe_rate_hz (default 250 Hz),
 //        "safe_status" (10 Hz and on every change), service "~command" ("land", "reset").
 // A setpoint message that fails validation (NaN/Inf) is handed to the core as the non-finite
 // value it is, so that the takeover happens in the same iteration; nothing bad is passed on.
-#include <geometry_msgs/PoseStamped.h>
 #include <ros/ros.h>
 
+#include <functional>
 #include <limits>
+
+#include <lcm/lcm-cpp.hpp>
 
 #include "swarm_teleop/AttitudeSetpoint.h"
 #include "swarm_teleop/Heartbeat.h"
@@ -22,8 +25,12 @@
 #include "swarm_teleop/ros/node_support.hpp"
 #include "swarm_teleop/ros/params.hpp"
 #include "swarm_teleop/ros/periodic_loop.hpp"
+#include "swarm_teleop/sim/lcm/lcm_conversions.hpp"
+#include "swarm_teleop/sim/lcm/lcm_link.hpp"
+#include "swarm_teleop_lcm/mocap_t.hpp"
 
 namespace st = swarm_teleop;
+namespace ll = swarm_teleop::sim::lcm_link;
 using st::core::Vec3;
 
 namespace {
@@ -36,7 +43,7 @@ int safeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   // A launch of ~20 processes on 2 cores takes seconds: wait that long for the first setpoint
   // (the module holds the UAV with its own hover controller meanwhile).
   const double grace_s = st::ros_util::optionalParam(pnh, "startup_grace_s", 15.0, 0.1, 120.0);
-  st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({"safe_rate_hz", "startup_grace_s", "imu_timeout_s"}));
+  st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({"safe_rate_hz", "startup_grace_s", "imu_timeout_s", "max_jitter_s", "rate_window_s"}));
 
   st::core::SafeModuleParams sp_params;
   sp_params.setpoint_nominal_rate_hz = sc.rates.position_hz;
@@ -44,6 +51,15 @@ int safeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   sp_params.startup_grace_s = grace_s;
   // The IMU is watched through attitude_node's 100 Hz heartbeat (ROS, jittery): 5 periods.
   sp_params.imu_timeout_s = st::ros_util::optionalParam(pnh, "imu_timeout_s", 0.05, 0.01, 1.0);
+  // Setpoints cross TCPROS between two processes: on a loaded 2-core machine their arrival jitter
+  // reaches tens of ms without anything being wrong (measured: p99 above 20 ms in a clean flight
+  // with rosbag and the monitor running). 40 ms still catches a stalled position loop long
+  // before the 50 ms staleness timeout would matter for flight.
+  sp_params.max_jitter_s = st::ros_util::optionalParam(pnh, "max_jitter_s", 0.04, 0.001, 1.0);
+  // Likewise the rate verdict: over the core's 0.2 s window a single 40 ms transport stall reads
+  // as "rate low"; over 0.5 s a genuinely slow position loop (e.g. 60 Hz) is still caught, in
+  // ~0.2-0.5 s (a stopped one is caught by the 50 ms staleness timeout).
+  sp_params.rate_window_s = st::ros_util::optionalParam(pnh, "rate_window_s", 0.5, 0.05, 5.0);
   st::core::SafeModule safe(sp_params);
   st::core::MocapTrackerParams tp;
   tp.theta = sc.mocap_tracker_theta;
@@ -60,16 +76,26 @@ int safeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
     }
     safe.observeSetpoint(now_s(), v);
   }, ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
-  ros::Subscriber sub_mocap = nh.subscribe<geometry_msgs::PoseStamped>("mocap", 8, [&](const geometry_msgs::PoseStamped::ConstPtr& m) {
+  // Motion capture straight from the tracker's link (LCM "UAV<i>_MOCAP"), like position_node:
+  // the Safe Module must still see the UAV when the position node is dead.
+  auto lcm = st::ros_util::openLcm(pnh, ll::Link::kMocap, id);
+  const ll::MocapLimits mocap_limits;
+  std::uint64_t last_seq = 0;
+  struct MocapHandler {
+    std::function<void(const lcm::ReceiveBuffer*)> f;
+    void handle(const lcm::ReceiveBuffer* rb, const std::string&) { f(rb); }
+  } mocap_handler{[&](const lcm::ReceiveBuffer* rb) {
+    swarm_teleop_lcm::mocap_t m;
+    st::sim::MocapSample smp;
+    if (!ll::decodeLcm(rb->data, rb->data_size, &m)) return;
+    if (ll::fromLcm(m, id, mocap_limits, &smp) != st::core::Rejection::kNone || smp.seq <= last_seq) return;
+    last_seq = smp.seq;  // a bad or repeated sample is simply not news: the core sees it as stale
     const double t = now_s();
-    const auto& o = m->pose.orientation;
-    const Eigen::Quaterniond q(o.w, o.x, o.y, o.z);
-    const Vec3 p = st::adapters::fromEnu(m->pose.position);
-    if (!p.allFinite() || !std::isfinite(q.norm())) return;  // counted by the core as stale
-    tracker.update(t, p);
-    const Vec3 rpy = st::core::eulerFromRotation(st::adapters::rotationNedFrdFromQuaternion(q));
-    safe.observeMocap(t, st::core::UavState{p, tracker.velocity_ned_mps(), rpy.x(), rpy.y(), rpy.z()});
-  }, ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
+    tracker.update(smp.stamp_s, smp.pos_ned_m);
+    const Vec3& r = smp.rpy_rad;
+    safe.observeMocap(t, st::core::UavState{smp.pos_ned_m, tracker.velocity_ned_mps(), r.x(), r.y(), r.z()});
+  }};
+  lcm->subscribe(ll::channelName(ll::Link::kMocap, id), &MocapHandler::handle, &mocap_handler);
   ros::Subscriber sub_hb = nh.subscribe<st::Heartbeat>("attitude_status", 8, [&](const st::Heartbeat::ConstPtr& m) {
     if (m->imu_fresh) safe.observeImuHeartbeat(now_s());
   });
@@ -97,6 +123,7 @@ int safeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   st::core::SafeMode last_mode = st::core::SafeMode::kWaitingForSetpoints;
   int status_div = std::max(1, static_cast<int>(rate_hz / 10.0)), iter = 0;
   loop.run([&](const ros::Time&, const ros::Time& now) {
+    if (st::ros_util::drainLcm(*lcm) < 0) ROS_ERROR_THROTTLE(1.0, "uav%d: LCM receive error", id);
     st::ros_util::drainRos();
     const st::core::SafeOutput out = safe.update(st::ros_util::since(now, t0));
     pub_sp.publish(st::adapters::toMsg(out.setpoint, out.motors_enabled, now));

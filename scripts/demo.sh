@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# make demo: the main job. Today: experiment 1 in the Bullet simulator through the
-# deterministic scenario runner (sensors, network, the three control layers, PSPM), then the
-# same flight on the core's own models (core_demo). The ROS flight replaces it with issue 4.
+# make demo: the main job. The 4-UAV ROS flight through the passage (every layer a separate
+# node, real ROS master, real LCM, the Bullet simulator; in a private network namespace when
+# root), recorded to out/flight/flight.bag and judged by flight_monitor; before it, the same
+# experiment in the deterministic scenario runner and on the core's own models.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 mkdir -p out
@@ -24,3 +25,8 @@ PY
 echo
 echo "demo: the same flight on the core's own models (no Bullet, ideal sensors)"
 "$bin/core_demo" --duration 30 --delay-ms 20 | tee out/core_demo_summary.txt
+
+echo
+echo "demo: the ROS flight: sim_node + pspm_master_node + 4 x (vp, position, safe_module, attitude)"
+scripts/flight.sh --record --out out/flight
+echo "demo: bag out/flight/flight.bag, summary out/flight/summary.txt"

@@ -41,11 +41,13 @@ roscore -p 11311 > "$out/roscore.log" 2>&1 &
 core=$!
 trap 'kill $core 2>/dev/null; wait $core 2>/dev/null || true' EXIT
 for _ in $(seq 100); do rosparam list >/dev/null 2>&1 && break; sleep 0.1; done
-rm -f "$out/flight_truth.json"
+rm -f "$out/flight_truth.json" "$out/flight_report.json"
 rc=0
 roslaunch --wait swarm_teleop sim_flight.launch scenario:="$scenario" duration:="$duration" rtf:="$rtf" \
-  record:="$record" bag:="$out/flight.bag" truth_out:="$out/flight_truth.json" "${extra[@]}" \
-  > "$out/roslaunch.log" 2>&1 || rc=$?
+  record:="$record" bag:="$out/flight.bag" truth_out:="$out/flight_truth.json" \
+  monitor:=true required:=false report:="$out/flight_report.json" "${extra[@]}" > "$out/roslaunch.log" 2>&1 || rc=$?
 echo "flight.sh: roslaunch exited $rc; logs in $out"
 [ -f "$out/flight_truth.json" ] || { echo "flight.sh: no ground truth written (sim_node failed?)" >&2; tail -30 "$out/roslaunch.log" >&2; exit 1; }
-cat "$out/flight_truth.json"
+# The monitor's verdict and summary (printed into the roslaunch log).
+sed -n '/^flight_monitor: /,$p' "$out/roslaunch.log" | grep -E '^(flight_monitor|  )' | sed 's/\x1b\[[0-9;]*m//g' | tee "$out/summary.txt"
+grep -q '^flight_monitor: OK' "$out/summary.txt"

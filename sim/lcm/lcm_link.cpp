@@ -4,10 +4,13 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include <arpa/inet.h>
+#include <poll.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
+#include <climits>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -233,6 +236,196 @@ bool lcmMulticastPreflight(const std::string& url, double timeout_s, std::string
   if (isMemqUrl(url)) return true;
   lcm::LCM lcm(url);
   return lcmMulticastPreflight(lcm, url, timeout_s, error);
+}
+
+// ---------------------------------------------------------------- per-link URLs
+
+std::string linkUrl(const std::string& base_url, Link link, int uav_id) {
+  int offset = 0;
+  if (isPerUav(link)) {
+    if (uav_id < 1 || uav_id > kMaxUavId) {
+      throw std::invalid_argument("lcm_link::linkUrl(" + base_url + "): uav_id = " +
+                                  std::to_string(uav_id) + " is out of range [1, " +
+                                  std::to_string(kMaxUavId) + "]");
+    }
+    offset = uav_id;
+  }
+  // Only udpm is addressed by a port; every other provider keeps its URL (memq: one in-process
+  // bus, which the links must share to talk at all).
+  if (base_url.rfind("udpm://", 0) != 0) return base_url;
+  const std::string rest = base_url.substr(7);
+  const std::size_t q = rest.find('?');
+  const std::string addr = rest.substr(0, q);                      // HOST[:PORT]
+  const std::string query = q == std::string::npos ? "" : rest.substr(q);  // "?ttl=0..." or ""
+  const std::size_t colon = addr.rfind(':');
+  std::string host = colon == std::string::npos ? addr : addr.substr(0, colon);
+  long port = 7667;  // LCM's default when the URL gives none
+  if (colon != std::string::npos) {
+    const std::string digits = addr.substr(colon + 1);
+    bool ok = !digits.empty() && digits.size() <= 5;
+    for (char c : digits) ok = ok && c >= '0' && c <= '9';
+    port = ok ? std::strtol(digits.c_str(), nullptr, 10) : -1;
+    if (!ok || port < 1 || port > 65535) {
+      throw std::invalid_argument("lcm_link::linkUrl: bad port '" + digits + "' in LCM URL " +
+                                  base_url + " (expected udpm://GROUP:PORT[?options], PORT in [1, 65535])");
+    }
+  }
+  if (host.find('/') != std::string::npos) {
+    throw std::invalid_argument("lcm_link::linkUrl: malformed LCM URL " + base_url +
+                                " (expected udpm://GROUP:PORT[?options])");
+  }
+  if (host.empty()) host = "239.255.76.67";  // LCM's default group
+  const long out = port + offset;
+  if (out > 65535) {
+    throw std::invalid_argument("lcm_link::linkUrl: LCM URL " + base_url + ": port " +
+                                std::to_string(port) + " + " + std::to_string(offset) + " (" +
+                                channelName(link, uav_id) + ") exceeds 65535");
+  }
+  return "udpm://" + host + ":" + std::to_string(out) + query;
+}
+
+// ---------------------------------------------------------------- LcmLinks
+
+int LcmLinks::indexFor(const std::string& url) {
+  for (std::size_t k = 0; k < instances_.size(); ++k) {
+    if (instances_[k].url == url) return static_cast<int>(k);
+  }
+  auto inst = std::make_unique<lcm::LCM>(url);
+  if (!inst->good()) {
+    std::string why;
+    if (isMulticastUdpmUrl(url) && multicastRouteInterface(url).empty()) {
+      why = " (no multicast route: " + fixAdvice() + ")";
+    }
+    throw std::runtime_error("LCM could not be opened on " + url + why);
+  }
+  instances_.push_back({url, inst.get()});
+  fds_.push_back(inst->getFileno());
+  owned_.push_back(std::move(inst));
+  return static_cast<int>(instances_.size()) - 1;
+}
+
+LcmLinks::LcmLinks(const std::string& base_url, int num_uavs) : num_uavs_(num_uavs) {
+  if (num_uavs < 0 || num_uavs > kMaxUavId) {
+    throw std::invalid_argument("LcmLinks(" + base_url + "): num_uavs = " + std::to_string(num_uavs) +
+                                " is out of range [0, " + std::to_string(kMaxUavId) + "]");
+  }
+  // All URLs first (a bad URL throws before anything is opened), then the instances.
+  const std::string dev = linkUrl(base_url, Link::kHapticState);
+  std::vector<std::string> uav_urls;
+  for (int i = 1; i <= num_uavs; ++i) uav_urls.push_back(linkUrl(base_url, Link::kImu, i));
+  indexFor(dev);
+  for (const std::string& u : uav_urls) uav_instance_.push_back(indexFor(u));
+}
+
+LcmLinks::LcmLinks(lcm::LCM& shared, const std::string& label) : num_uavs_(0), any_uav_(true) {
+  instances_.push_back({label, &shared});
+  fds_.push_back(shared.getFileno());
+}
+
+LcmLinks::~LcmLinks() = default;
+
+lcm::LCM& LcmLinks::device() { return *instances_[0].lcm; }
+
+lcm::LCM& LcmLinks::uav(int id) {
+  if (any_uav_ && id >= 1) return *instances_[0].lcm;
+  if (id < 1 || id > num_uavs_) {
+    throw std::out_of_range("LcmLinks::uav: id = " + std::to_string(id) + " is out of range [1, " +
+                            std::to_string(num_uavs_) + "]");
+  }
+  return *instances_[static_cast<std::size_t>(uav_instance_[static_cast<std::size_t>(id - 1)])].lcm;
+}
+
+lcm::LCM& LcmLinks::forLink(Link link, int uav_id) { return isPerUav(link) ? uav(uav_id) : device(); }
+
+const std::string& LcmLinks::deviceUrl() const { return instances_[0].url; }
+
+const std::string& LcmLinks::uavUrl(int id) const {
+  if (any_uav_ && id >= 1) return instances_[0].url;
+  if (id < 1 || id > num_uavs_) {
+    throw std::out_of_range("LcmLinks::uavUrl: id = " + std::to_string(id) + " is out of range [1, " +
+                            std::to_string(num_uavs_) + "]");
+  }
+  return instances_[static_cast<std::size_t>(uav_instance_[static_cast<std::size_t>(id - 1)])].url;
+}
+
+std::vector<std::string> LcmLinks::urls() const {
+  std::vector<std::string> out;
+  for (const Instance& i : instances_) out.push_back(i.url);
+  return out;
+}
+
+namespace {
+
+// handleTimeout(0) until the instance has nothing queued. Returns false on an LCM error (*n
+// keeps the count); *interrupted is set on EINTR.
+bool drainOne(lcm::LCM& lcm, int max_messages, int* n, bool* interrupted) {
+  while (*n < max_messages) {
+    const int r = lcm.handleTimeout(0);
+    if (r < 0) {
+      if (errno == EINTR) {
+        *interrupted = true;
+        return true;
+      }
+      return false;
+    }
+    if (r == 0) return true;
+    ++*n;
+  }
+  return true;
+}
+
+}  // namespace
+
+int LcmLinks::handleAllNonBlocking(int max_messages) {
+  int n = 0;
+  bool interrupted = false;
+  if (instances_.size() == 1) {
+    return drainOne(*instances_[0].lcm, max_messages, &n, &interrupted) ? n : -1;
+  }
+  // Several instances: one poll() tells which have data, so that an idle link costs nothing
+  // (handleTimeout(0) on each would be one select() per instance per call, i.e. per event at
+  // 5 kHz in sim_node).
+  const bool all_fds = std::all_of(fds_.begin(), fds_.end(), [](int fd) { return fd >= 0; });
+  if (!all_fds) {
+    for (Instance& inst : instances_) {
+      if (!drainOne(*inst.lcm, max_messages, &n, &interrupted)) return -1;
+      if (interrupted || n >= max_messages) break;
+    }
+    return n;
+  }
+  // A fixed small array: no allocation per call (the number of links is small; beyond 64 the
+  // remaining instances are polled on the next round of the loop).
+  constexpr std::size_t kBatch = 64;
+  pollfd pfd[kBatch];
+  for (std::size_t first = 0; first < instances_.size() && !interrupted && n < max_messages; first += kBatch) {
+    const std::size_t count = std::min(kBatch, instances_.size() - first);
+    for (std::size_t k = 0; k < count; ++k) pfd[k] = pollfd{fds_[first + k], POLLIN, 0};
+    const int r = ::poll(pfd, static_cast<nfds_t>(count), 0);
+    if (r < 0) {
+      if (errno == EINTR) break;
+      return -1;
+    }
+    if (r == 0) continue;
+    for (std::size_t k = 0; k < count && !interrupted && n < max_messages; ++k) {
+      if ((pfd[k].revents & (POLLIN | POLLERR | POLLHUP)) == 0) continue;
+      if (!drainOne(*instances_[first + k].lcm, max_messages, &n, &interrupted)) return -1;
+    }
+  }
+  return n;
+}
+
+bool LcmLinks::preflight(double timeout_s, std::string* error) {
+  for (Instance& inst : instances_) {
+    std::string err;
+    if (!lcmMulticastPreflight(*inst.lcm, inst.url, timeout_s, &err)) {
+      if (error) {
+        // The preflight's messages name the URL already; make sure a caller's wording does too.
+        *error = err.find(inst.url) == std::string::npos ? "LCM link " + inst.url + ": " + err : err;
+      }
+      return false;
+    }
+  }
+  return true;
 }
 
 }  // namespace lcm_link

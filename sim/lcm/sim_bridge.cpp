@@ -1,7 +1,6 @@
 // Plant <-> LCM on an exact multi-rate schedule (sim_bridge.hpp).
 #include "swarm_teleop/sim/lcm/sim_bridge.hpp"
 
-#include <cerrno>
 
 #include <lcm/lcm-cpp.hpp>
 
@@ -24,6 +23,8 @@ void SimBridgeParams::validate() const {
   core::requireInRange("sim_node.master_hz", master_hz, 100, 10000);
   core::requireAbove("sim_node.rotor_timeout_s", rotor_timeout_s, 0.0, 10.0);
   core::requireAbove("sim_node.haptic_timeout_s", haptic_timeout_s, 0.0, 10.0);
+  core::requireInRange("sim_node.freeze_mocap_uav", freeze_mocap_uav, 0, 4096);
+  core::requireInRange("sim_node.freeze_mocap_from_s", freeze_mocap_from_s, 0.0, 1e7);
 }
 
 namespace {
@@ -40,8 +41,8 @@ void requireRate(const std::string& key, double period_s, int rate_hz, const std
 
 }  // namespace
 
-SimBridge::SimBridge(Plant& plant, lcm::LCM& lcm, const SimBridgeParams& params)
-    : plant_(plant), lcm_(lcm), p_(params) {
+SimBridge::SimBridge(Plant& plant, LcmLinks& links, const SimBridgeParams& params)
+    : plant_(plant), links_(links), p_(params) {
   p_.validate();
   const PlantParams& pp = plant_.params();
   requireRate("plant.physics_dt_s", pp.physics_dt_s, p_.physics_hz, "rates.physics_hz");
@@ -66,32 +67,37 @@ SimBridge::SimBridge(Plant& plant, lcm::LCM& lcm, const SimBridgeParams& params)
   for (int i = 0; i < num_uavs_; ++i) {
     imu_channel_.push_back(channelName(Link::kImu, i + 1));
     mocap_channel_.push_back(channelName(Link::kMocap, i + 1));
+    uav_lcm_.push_back(&links_.uav(i + 1));  // throws when links_ serves fewer UAVs
   }
+  device_lcm_ = &links_.device();
   haptic_state_channel_ = channelName(Link::kHapticState);
   rotor_limits_ = RotorLimits::from(pp.quadrotor.vehicle);
 
-  // One regex subscription for all UAVs: LCM matches every message against every
-  // subscription, so N per-UAV subscriptions would cost O(N) per message.
-  subs_.push_back(lcm_.subscribe(channelRegex(Link::kRotorCommand), &SimBridge::onRotorCommand, this));
-  subs_.push_back(lcm_.subscribe(channelName(Link::kHapticForce), &SimBridge::onHapticForce, this));
+  if (links_.shared()) {
+    // One instance for everything: one regex subscription for all UAVs, since LCM matches every
+    // message against every subscription (N exact ones would cost O(N) per message).
+    subs_.emplace_back(device_lcm_, device_lcm_->subscribe(channelRegex(Link::kRotorCommand),
+                                                           &SimBridge::onRotorCommand, this));
+  } else {
+    // One port per UAV: each instance carries only its UAV's links, subscribe the exact channel.
+    for (int i = 0; i < num_uavs_; ++i) {
+      lcm::LCM* l = uav_lcm_[static_cast<std::size_t>(i)];
+      subs_.emplace_back(l, l->subscribe(channelName(Link::kRotorCommand, i + 1), &SimBridge::onRotorCommand, this));
+    }
+  }
+  subs_.emplace_back(device_lcm_, device_lcm_->subscribe(channelName(Link::kHapticForce),
+                                                         &SimBridge::onHapticForce, this));
 }
 
 SimBridge::~SimBridge() {
-  for (lcm::Subscription* s : subs_) {
-    if (s != nullptr) lcm_.unsubscribe(s);
+  for (const auto& s : subs_) {
+    if (s.second != nullptr) s.first->unsubscribe(s.second);
   }
 }
 
 int SimBridge::service(int max_messages) {
-  int n = 0;
-  while (n < max_messages) {
-    const int r = lcm_.handleTimeout(0);
-    if (r < 0 && errno == EINTR) break;  // interrupted by a signal: the caller decides
-    if (r < 0) return -1;
-    if (r == 0) break;
-    ++n;
-  }
-  return n;
+  // An EINTR ends the drain early (the caller decides what a signal means).
+  return links_.handleAllNonBlocking(max_messages);
 }
 
 void SimBridge::onRotorCommand(const lcm::ReceiveBuffer* rbuf, const std::string& channel) {
@@ -175,7 +181,7 @@ void SimBridge::physicsTick() {
   if (physics_index_ % static_cast<std::uint64_t>(imu_div_) == 0) {
     for (int i = 0; i < num_uavs_; ++i) {
       const msg::imu_t m = toLcm(plant_.sampleImu(i), i + 1);
-      if (lcm_.publish(imu_channel_[static_cast<std::size_t>(i)], &m) == 0) {
+      if (uav_lcm_[static_cast<std::size_t>(i)]->publish(imu_channel_[static_cast<std::size_t>(i)], &m) == 0) {
         ++stats_.imu_out;
       } else {
         ++stats_.publish_errors;
@@ -188,8 +194,16 @@ void SimBridge::physicsTick() {
   MocapSample s;
   for (int i = 0; i < num_uavs_; ++i) {
     if (!plant_.pollMocap(i, &s)) continue;
+    if (p_.freeze_mocap_uav == i + 1 && s.stamp_s >= p_.freeze_mocap_from_s) {
+      if (!frozen_valid_) {
+        frozen_ = s;
+        frozen_valid_ = true;
+      }
+      s.pos_ned_m = frozen_.pos_ned_m;  // fault injection: the values stop changing
+      s.rpy_rad = frozen_.rpy_rad;
+    }
     const msg::mocap_t m = toLcm(s, i + 1);
-    if (lcm_.publish(mocap_channel_[static_cast<std::size_t>(i)], &m) == 0) {
+    if (uav_lcm_[static_cast<std::size_t>(i)]->publish(mocap_channel_[static_cast<std::size_t>(i)], &m) == 0) {
       ++stats_.mocap_out;
     } else {
       ++stats_.publish_errors;
@@ -221,7 +235,7 @@ void SimBridge::deviceTick() {
   st.applied_force_N = dev.appliedTau_N();
   st.seq = ++haptic_seq_;
   const msg::haptic_state_t m = toLcm(st);
-  if (lcm_.publish(haptic_state_channel_, &m) == 0) {
+  if (device_lcm_->publish(haptic_state_channel_, &m) == 0) {
     ++stats_.haptic_state_out;
   } else {
     ++stats_.publish_errors;

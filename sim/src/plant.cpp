@@ -83,6 +83,8 @@ core::Vec3 Plant::trueSpecificForceBody_mps2(int i) const {
 
 const ContactCounts& Plant::contacts() const { return world_->contacts(); }
 
+const std::vector<ContactEvent>& Plant::newContactEvents() const { return world_->newContactEventsLastStep(); }
+
 double Plant::stepDevice(const core::Vec3& tau_N) {
   const core::Vec3 q0 = device_.q_m();
   hand_force_N_ = hand_.force_N(device_.time_s(), q0, device_.qdot_mps());

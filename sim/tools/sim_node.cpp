@@ -7,7 +7,9 @@
 //            [--no-preflight] [--stats-period S] [--rotor-timeout S] [--haptic-timeout S]
 //
 // The schedule and the watchdogs are SimBridge's (sim/lcm/sim_bridge.hpp); the wall-clock pacing
-// is RealTimePacer's (absolute deadlines, clock_nanosleep). This file is only the command line,
+// is RealTimePacer's (absolute deadlines, clock_nanosleep). The links are LcmLinks (one multicast
+// port per link group: device on the base port, UAV i on base port + i; printed at start-up).
+// This file is only the command line,
 // the signals and the statistics.
 //
 // Exit codes: 0 done (duration reached, SIGINT or SIGTERM), 1 LCM failure while running,
@@ -21,6 +23,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
+#include <stdexcept>
 #include <sstream>
 #include <memory>
 #include <string>
@@ -52,7 +55,9 @@ const char* kUsage =
     "  --rtf X              real-time factor in [0.001, 1000] (default 1; 0.5 = half speed)\n"
     "  --duration S         stop after S s of simulation time (default: run until SIGINT/SIGTERM)\n"
     "  --truth-out FILE     write the ground-truth figures (contacts, distances) as JSON at exit\n"
-    "  --lcm-url URL        LCM URL (default: $LCM_DEFAULT_URL, else " "udpm://239.255.76.67:7667?ttl=0)\n"
+    "  --freeze-mocap I:T   fault injection: UAV I's mocap repeats its last pose from T s on\n"
+    "  --lcm-url URL        LCM base URL (default: $LCM_DEFAULT_URL, else " "udpm://239.255.76.67:7667?ttl=0);\n"
+    "                       device links on its port, UAV i's on port + i (memq://: one bus)\n"
     "  --no-preflight       skip the check that LCM multicast delivers our own messages\n"
     "  --stats-period S     statistics line on stderr every S wall seconds (default 5, 0 = off)\n"
     "  --rotor-timeout S    rotor command watchdog, simulation s (default 0.1): motors to zero\n"
@@ -64,6 +69,8 @@ struct Options {
   double rtf = 1.0;
   double duration_s = 0.0;  // 0 = until a signal
   std::string truth_out;    // ground-truth figures (JSON) written at exit
+  int freeze_uav = 0;       // fault injection: frozen mocap of this UAV (0 = off)
+  double freeze_from_s = 0.0;
   std::string lcm_url;
   bool preflight = true;
   double stats_period_s = 5.0;
@@ -116,6 +123,12 @@ Options parseArgs(int argc, char** argv) {
     } else if (a == "--lcm-url") {
       o.lcm_url = value();
       if (o.lcm_url.empty()) usageError("--lcm-url needs a non-empty URL");
+    } else if (a == "--freeze-mocap") {  // fault injection: UAV:T
+      const std::string v = value();
+      const auto c = v.find(':');
+      if (c == std::string::npos) usageError("--freeze-mocap " + v + ": expected UAV:T (1-based id, seconds)");
+      o.freeze_uav = static_cast<int>(parseNumber(a, v.substr(0, c), 1, 4096));
+      o.freeze_from_s = parseNumber(a, v.substr(c + 1), 0.0, 1e7);
     } else if (a == "--truth-out") {
       o.truth_out = value();
     } else if (a == "--no-preflight") {
@@ -234,17 +247,25 @@ int main(int argc, char** argv) {
     return 2;
   }
 
+  // One LCM instance per link group (lcm_link.hpp): the device's links on the base URL's port,
+  // UAV i's on base port + i, so that no process receives another link's traffic.
   const std::string url = ll::resolveLcmUrl(opt.lcm_url);
-  lcm::LCM lcm(url);
+  std::unique_ptr<ll::LcmLinks> links;
+  try {
+    links = std::make_unique<ll::LcmLinks>(url, static_cast<int>(scenario.plant.initial_states.size()));
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "sim_node: error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "sim_node: error: %s\n", e.what());
+    return 3;
+  }
   if (opt.preflight) {
     std::string err;
-    if (!ll::lcmMulticastPreflight(lcm, url, 2.0, &err)) {
+    if (!links->preflight(2.0, &err)) {
       std::fprintf(stderr, "sim_node: error: %s\n", err.c_str());
       return 3;
     }
-  } else if (!lcm.good()) {
-    std::fprintf(stderr, "sim_node: error: LCM could not be opened on %s\n", url.c_str());
-    return 3;
   }
 
   std::unique_ptr<st::sim::Plant> plant;
@@ -257,7 +278,9 @@ int main(int argc, char** argv) {
     bp.master_hz = scenario.rates.master_hz;
     bp.rotor_timeout_s = opt.rotor_timeout_s;
     bp.haptic_timeout_s = opt.haptic_timeout_s;
-    bridge = std::make_unique<ll::SimBridge>(*plant, lcm, bp);
+    bp.freeze_mocap_uav = opt.freeze_uav;
+    bp.freeze_mocap_from_s = opt.freeze_from_s;
+    bridge = std::make_unique<ll::SimBridge>(*plant, *links, bp);
     ll::RealTimePacerParams pp;
     pp.rtf = opt.rtf;
     pacer = std::make_unique<ll::RealTimePacer>(pp);
@@ -284,12 +307,24 @@ int main(int argc, char** argv) {
                scenario.plant.imu.rate_hz, scenario.plant.mocap.rate_hz, scenario.rates.master_hz, opt.rtf,
                duration_text.c_str(), url.c_str(),
                ll::isMemqUrl(url) ? " (in-process)" : opt.preflight ? " (preflight ok)" : " (no preflight)");
+  if (links->shared()) {
+    std::fprintf(stderr, "sim_node: LCM links: all on %s\n", links->deviceUrl().c_str());
+  } else {
+    std::fprintf(stderr, "sim_node: LCM links: device (HAPTIC_STATE, HAPTIC_FORCE) on %s\n",
+                 links->deviceUrl().c_str());
+    for (int i = 1; i <= n && i <= 16; ++i) {
+      std::fprintf(stderr, "sim_node: LCM links: UAV%d (IMU, ROTOR_CMD, MOCAP) on %s\n", i,
+                   links->uavUrl(i).c_str());
+    }
+    if (n > 16) std::fprintf(stderr, "sim_node: LCM links: ... UAV%d on %s\n", n, links->uavUrl(n).c_str());
+  }
 
   // Ground truth for the tests and the demo summary (what a real flight cannot know).
   st::sim::FlightFigures figures(scenario.formation, scenario.obstacles,
                                  scenario.vp.inter_vp.separation_distance_m, scenario.report.pass_line_north_m);
   std::vector<st::core::Vec3> x_now(static_cast<std::size_t>(plant->numUavs()));
   double next_figures_s = 0.0;
+  std::uint64_t touchdowns = 0, last_physics_steps = 0;
   auto sampleTruth = [&] {
     for (int i = 0; i < plant->numUavs(); ++i) x_now[static_cast<std::size_t>(i)] = plant->truth(i).pos_ned_m;
   };
@@ -322,6 +357,21 @@ int main(int argc, char** argv) {
       break;
     }
     bridge->runNextEvents();
+    const bool stepped = bridge->stats().physics_steps != last_physics_steps;
+    last_physics_steps = bridge->stats().physics_steps;
+    if (stepped) {
+      for (const auto& e : plant->newContactEvents()) {
+        const bool obstacle = e.tag_b == st::sim::BodyTag::kObstacle && e.id_b >= 0 &&
+                              e.id_b < static_cast<int>(scenario.obstacles.size());
+        // A UAV on the floor (a plane obstacle) is a touchdown, not a collision.
+        const bool floor = obstacle &&
+                           scenario.obstacles[static_cast<std::size_t>(e.id_b)].kind() == st::core::ObstacleKind::kPlane;
+        if (floor) ++touchdowns;
+        std::fprintf(stderr, "sim_node: t=%.3f s %s: uav%d - %s %d\n", e.time_s, floor ? "touchdown" : "CONTACT",
+                     e.id_a + 1, e.tag_b == st::sim::BodyTag::kUav ? "uav" : "obstacle",
+                     e.tag_b == st::sim::BodyTag::kUav ? e.id_b + 1 : e.id_b);
+      }
+    }
     if (bridge->time_s() >= next_figures_s) {  // 100 Hz of simulated time
       sampleTruth();
       figures.observe(x_now);
@@ -353,7 +403,8 @@ int main(int argc, char** argv) {
     auto num = [](double v) { return std::isfinite(v) ? std::to_string(v) : std::string("null"); };
     std::string j = "{\n  \"scenario\": \"" + scenario.name + "\",\n  \"sim_time_s\": " + num(bridge->time_s()) +
                     ",\n  \"wall_time_s\": " + num(wall_s) + ",\n  \"num_uavs\": " + std::to_string(n) +
-                    ",\n  \"collisions\": " + std::to_string(c.uav_uav_events + c.uav_obstacle_events) +
+                    ",\n  \"collisions\": " + std::to_string(c.uav_uav_events + c.uav_obstacle_events - touchdowns) +
+                    ",\n  \"touchdowns\": " + std::to_string(touchdowns) +
                     ",\n  \"uav_uav_contacts\": " + std::to_string(c.uav_uav_events) +
                     ",\n  \"uav_obstacle_contacts\": " + std::to_string(c.uav_obstacle_events) +
                     ",\n  \"min_interdistance_m\": " + num(figures.minInterdistance_m()) +

@@ -23,12 +23,13 @@ sim::Scenario loadNodeScenario(const ros::NodeHandle& pnh) {
 
 int loadUavId(const ros::NodeHandle& pnh, int num_uavs) { return requireIntParam(pnh, "id", 1, num_uavs); }
 
-std::unique_ptr<lcm::LCM> openLcm(const ros::NodeHandle& pnh) {
+std::unique_ptr<lcm::LCM> openLcm(const ros::NodeHandle& pnh, sim::lcm_link::Link link, int uav_id) {
   // An absent or empty ~lcm_url means: $LCM_DEFAULT_URL, else the ttl=0 default.
   std::string cli;
   if (pnh.hasParam("lcm_url") && !pnh.getParam("lcm_url", cli))
     throw ParamLoadError(pnh.resolveName("lcm_url") + ": expected a string (an LCM URL)");
-  const std::string url = sim::lcm_link::resolveLcmUrl(cli);
+  // The link group's own port: the node never sees the other UAVs' or the device's traffic.
+  const std::string url = sim::lcm_link::linkUrl(sim::lcm_link::resolveLcmUrl(cli), link, uav_id);
   auto lcm = std::make_unique<lcm::LCM>(url);
   if (!lcm->good()) throw std::runtime_error("cannot open LCM on " + url);
   std::string err;

@@ -19,7 +19,11 @@
 //                     reports the commanded force as applied;
 // writes a JUnit XML file (testsuite/testcase, errors="0") and exits 1 when a check fails
 // (2 on bad arguments, 3 when LCM is unusable).
+// Links as sim_node's (lcm_link.hpp, linkUrl): UAV{uav}'s on the base URL's port + uav, the
+// device's on the base port; one LCM instance each.
 #include <lcm/lcm-cpp.hpp>
+
+#include <poll.h>
 
 #include <algorithm>
 #include <chrono>
@@ -27,6 +31,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -175,7 +180,7 @@ double meanOver(const std::vector<Sample>& s, double t0, double t1, int* n = nul
 
 class Client {
  public:
-  Client(const Options& o, lcm::LCM& lcm) : o_(o), lcm_(lcm) {
+  Client(const Options& o, lcm::LCM& uav_lcm, lcm::LCM& device_lcm) : o_(o), lcm_(uav_lcm), dev_(device_lcm) {
     imu_ch_ = ll::channelName(ll::Link::kImu, o.uav);
     mocap_ch_ = ll::channelName(ll::Link::kMocap, o.uav);
     rotor_ch_ = ll::channelName(ll::Link::kRotorCommand, o.uav);
@@ -185,7 +190,7 @@ class Client {
     imu_limits_.gyro_resolution_rps = o.gyro_res;
     lcm_.subscribe(imu_ch_, &Client::onImu, this);
     lcm_.subscribe(mocap_ch_, &Client::onMocap, this);
-    lcm_.subscribe(ll::channelName(ll::Link::kHapticState), &Client::onHaptic, this);
+    dev_.subscribe(ll::channelName(ll::Link::kHapticState), &Client::onHaptic, this);
   }
 
   double endTime_s() const { return o_.hover_s + o_.climb_s; }
@@ -276,7 +281,7 @@ class Client {
     f.utime = m.utime;
     f.seq = ++force_seq_;
     f.force_N[0] = on ? o_.force_N : 0.0;
-    lcm_.publish(force_ch_, &f);
+    dev_.publish(force_ch_, &f);
   }
 
   std::vector<Check> evaluate() const {
@@ -344,7 +349,8 @@ class Client {
 
  private:
   Options o_;
-  lcm::LCM& lcm_;
+  lcm::LCM& lcm_;  // UAV{uav}'s links
+  lcm::LCM& dev_;  // the device's links
   std::string imu_ch_, mocap_ch_, rotor_ch_, force_ch_;
   double hover_N_ = 0.0;
   ll::ImuLimits imu_limits_;
@@ -362,20 +368,42 @@ class Client {
 int main(int argc, char** argv) {
   const Options o = parse(argc, argv);
   const auto t_start = Clock::now();
-  const std::string url = ll::resolveLcmUrl(o.lcm_url);
-  lcm::LCM lcm(url);
+  const std::string base = ll::resolveLcmUrl(o.lcm_url);
+  std::string uav_url, dev_url;
+  try {
+    uav_url = ll::linkUrl(base, ll::Link::kImu, o.uav);
+    dev_url = ll::linkUrl(base, ll::Link::kHapticState);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "lcm_test_client: %s\n", e.what());
+    return 2;
+  }
+  const std::string url = uav_url;  // named in the "no IMU" message
+  lcm::LCM uav_lcm(uav_url);
+  std::unique_ptr<lcm::LCM> dev_owned;
+  if (dev_url != uav_url) dev_owned = std::make_unique<lcm::LCM>(dev_url);
+  lcm::LCM& dev_lcm = dev_owned ? *dev_owned : uav_lcm;  // memq: one bus
   std::string err;
-  if (!ll::lcmMulticastPreflight(lcm, url, 2.0, &err)) {
+  if (!ll::lcmMulticastPreflight(uav_lcm, uav_url, 2.0, &err) ||
+      (dev_owned && !ll::lcmMulticastPreflight(dev_lcm, dev_url, 2.0, &err))) {
     std::fprintf(stderr, "lcm_test_client: %s\n", err.c_str());
     writeXml(o.xml, {{"lcm_preflight", false, err}}, 0.0);
     return 3;
   }
-  Client client(o, lcm);
+  std::printf("lcm_test_client: UAV%d links on %s, device links on %s\n", o.uav, uav_url.c_str(), dev_url.c_str());
+  Client client(o, uav_lcm, dev_lcm);
   const double sim_span = client.endTime_s() + 0.3;
   // Wall budget: waiting for the first sample, then the flight at the real-time factor, x2.
   const double budget_s = o.wait_s + 2.0 * sim_span / o.rtf + 2.0;
   while (true) {
-    lcm.handleTimeout(20);
+    if (dev_owned) {  // wait up to 20 ms for either link, then drain both
+      pollfd pfd[2] = {{uav_lcm.getFileno(), POLLIN, 0}, {dev_lcm.getFileno(), POLLIN, 0}};
+      if (::poll(pfd, 2, 20) > 0) {
+        if (pfd[0].revents != 0) while (uav_lcm.handleTimeout(0) > 0) {}
+        if (pfd[1].revents != 0) while (dev_lcm.handleTimeout(0) > 0) {}
+      }
+    } else {
+      uav_lcm.handleTimeout(20);
+    }
     const double wall = std::chrono::duration<double>(Clock::now() - t_start).count();
     if (!client.started() && wall > o.wait_s) {
       const std::string m = "no message on " + ll::channelName(ll::Link::kImu, o.uav) + " within " +

@@ -13,6 +13,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <limits>
+#include <map>
+#include <stdexcept>
 #include <random>
 #include <string>
 #include <vector>
@@ -176,7 +178,8 @@ TEST(SimBridge, ScheduleCountsOnMemq) {
   lcm::LCM lcm("memq://");
   ASSERT_TRUE(lcm.good());
   st::sim::Plant plant(twoUavPlant());
-  ll::SimBridge bridge(plant, lcm, ll::SimBridgeParams{});
+  ll::LcmLinks links(lcm);  // memq: every link on the one bus
+  ll::SimBridge bridge(plant, links, ll::SimBridgeParams{});
   EXPECT_EQ(bridge.baseHz(), 5000);
   EXPECT_EQ(bridge.imuDivider(), 2);
   Sink sink;
@@ -213,7 +216,8 @@ TEST(SimBridge, ScheduleCountsOnMemq) {
 TEST(SimBridge, BadCommandsAreRejectedCountedAndNeverApplied) {
   lcm::LCM lcm("memq://");
   st::sim::Plant plant(twoUavPlant());
-  ll::SimBridge bridge(plant, lcm, ll::SimBridgeParams{});
+  ll::LcmLinks links(lcm);  // memq: every link on the one bus
+  ll::SimBridge bridge(plant, links, ll::SimBridgeParams{});
   const double hover = plant.params().quadrotor.vehicle.hoverThrust_N() / 4.0;
   std::int64_t seq = 0;
   auto sendRotor = [&](int id, const std::string& channel, double f, std::int64_t s) {
@@ -277,7 +281,8 @@ TEST(SimBridge, BadCommandsAreRejectedCountedAndNeverApplied) {
 TEST(SimBridge, HapticForceAppliedThenStaleGivesZero) {
   lcm::LCM lcm("memq://");
   st::sim::Plant plant(twoUavPlant());
-  ll::SimBridge bridge(plant, lcm, ll::SimBridgeParams{});
+  ll::LcmLinks links(lcm);  // memq: every link on the one bus
+  ll::SimBridge bridge(plant, links, ll::SimBridgeParams{});
   Sink sink;
   lcm.subscribe("HAPTIC_STATE", &Sink::onHaptic, &sink);
   std::int64_t seq = 0;
@@ -315,15 +320,208 @@ TEST(SimBridge, HapticForceAppliedThenStaleGivesZero) {
 TEST(SimBridge, InconsistentScheduleIsRefusedNamingTheKey) {
   lcm::LCM lcm("memq://");
   st::sim::Plant plant(twoUavPlant());
+  ll::LcmLinks links(lcm);
   ll::SimBridgeParams p;
   p.master_hz = 2000;  // device.dt_s is 1/2500
   try {
-    ll::SimBridge b(plant, lcm, p);
+    ll::SimBridge b(plant, links, p);
     FAIL() << "no ParamError";
   } catch (const st::core::ParamError& e) {
     EXPECT_NE(std::string(e.what()).find("device.dt_s"), std::string::npos) << e.what();
   }
   p = ll::SimBridgeParams{};
   p.rotor_timeout_s = 0.0;
-  EXPECT_THROW(ll::SimBridge(plant, lcm, p), st::core::ParamError);
+  EXPECT_THROW(ll::SimBridge(plant, links, p), st::core::ParamError);
+}
+
+// ---------------------------------------------------------------- LcmLinks: one port per link group
+
+TEST(LcmLinks, MemqIsOneSharedInstanceAndTheBridgeRunsOnIt) {
+  ll::LcmLinks links("memq://", 2);
+  EXPECT_TRUE(links.shared());
+  ASSERT_EQ(links.urls().size(), 1u);
+  EXPECT_EQ(&links.uav(1), &links.device());
+  EXPECT_EQ(&links.uav(2), &links.device());
+  EXPECT_EQ(&links.forLink(ll::Link::kMocap, 2), &links.device());
+  EXPECT_THROW(links.uav(3), std::out_of_range);
+  std::string err;
+  EXPECT_TRUE(links.preflight(0.1, &err)) << err;
+  st::sim::Plant plant(twoUavPlant());
+  ll::SimBridge bridge(plant, links, ll::SimBridgeParams{});
+  Sink sink;
+  links.device().subscribe("UAV[0-9]+_IMU", &Sink::onImu, &sink);
+  links.device().subscribe("HAPTIC_STATE", &Sink::onHaptic, &sink);
+  runUntil(bridge, 0.1 - 1e-9);
+  links.handleAllNonBlocking();
+  std::printf("memq LcmLinks: %d IMU, %d HAPTIC_STATE received in 0.1 s simulated\n", sink.imu, sink.haptic);
+  EXPECT_EQ(sink.imu, 2 * 50);
+  EXPECT_EQ(sink.haptic, 250);
+}
+
+TEST(LcmLinks, AnUnopenableUrlIsARuntimeErrorNamingIt) {
+  const std::string bad = "udpm://300.1.2.3:7667?ttl=0";
+  try {
+    ll::LcmLinks links(bad, 2);
+    FAIL() << "no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(bad), std::string::npos) << e.what();
+    std::printf("open error: %s\n", e.what());
+  }
+}
+
+namespace {
+
+// Counts every message of every channel an instance receives (the preflight probes aside).
+struct ChannelCounter {
+  std::map<std::string, int> n;
+  void on(const lcm::ReceiveBuffer*, const std::string& channel) {
+    if (channel.rfind("SWARM_TELEOP_PREFLIGHT_", 0) != 0) ++n[channel];
+  }
+  int get(const std::string& c) const {
+    const auto it = n.find(c);
+    return it == n.end() ? 0 : it->second;
+  }
+  int total() const {
+    int t = 0;
+    for (const auto& kv : n) t += kv.second;
+    return t;
+  }
+};
+
+struct SplitResult {
+  int rc = 99;  // 0 ran, 1 LCM failure (err), 77 no namespace
+  int uav2_imu = 0, uav2_mocap = 0, uav2_uav1_imu = 0, uav2_haptic = 0, uav2_total = 0;
+  int dev_haptic = 0, dev_total = 0;
+  int imu_sent_per_uav = 0, haptic_sent = 0;
+  int rotor2_accepted = 0, rotor1_accepted = 0, bridge_messages_in = 0;
+  int num_urls = 0;
+  char err[1024] = {0};
+};
+
+// In a fresh network namespace with a multicast route on lo: a SimBridge on LcmLinks over udpm
+// (2 UAVs), paced in real time for 0.2 s simulated, with the listeners of a UAV2 loop (on UAV 2's
+// port) and of the master loop (on the device's port), both subscribed to EVERY channel; UAV 2
+// rotor commands sent on UAV 2's port and, wrongly, on UAV 1's port.
+SplitResult runSplitLinksInPrivateNetns() {
+  SplitResult res;
+  int fds[2];
+  if (pipe(fds) != 0) return res;
+  const pid_t pid = fork();
+  if (pid == 0) {
+    close(fds[0]);
+    SplitResult r;
+    auto finish = [&](int rc) {
+      r.rc = rc;
+      if (write(fds[1], &r, sizeof r) < 0) _exit(79);
+      _exit(0);
+    };
+    if (unshare(CLONE_NEWNET) != 0) finish(77);
+    if (std::system("ip link set lo up && ip link set lo multicast on && ip route add 224.0.0.0/4 dev lo") != 0) {
+      finish(77);
+    }
+    try {
+      const std::string base = ll::kDefaultLcmUrl;
+      ll::LcmLinks links(base, 2);
+      r.num_urls = static_cast<int>(links.urls().size());
+      std::string e;
+      if (!links.preflight(0.5, &e)) {
+        std::snprintf(r.err, sizeof r.err, "%s", e.c_str());
+        finish(1);
+      }
+      st::sim::Plant plant(twoUavPlant());
+      ll::SimBridge bridge(plant, links, ll::SimBridgeParams{});
+      lcm::LCM uav2(ll::linkUrl(base, ll::Link::kImu, 2));
+      lcm::LCM uav1(ll::linkUrl(base, ll::Link::kImu, 1));
+      lcm::LCM dev(ll::linkUrl(base, ll::Link::kHapticState));
+      ChannelCounter c2, cd;
+      uav2.subscribe(".*", &ChannelCounter::on, &c2);
+      dev.subscribe(".*", &ChannelCounter::on, &cd);
+      // Wait until both listeners' sockets are up (LCM opens them on the first subscription).
+      if (!ll::lcmMulticastPreflight(uav2, ll::linkUrl(base, ll::Link::kImu, 2), 0.5, &e) ||
+          !ll::lcmMulticastPreflight(dev, ll::linkUrl(base, ll::Link::kHapticState), 0.5, &e)) {
+        std::snprintf(r.err, sizeof r.err, "%s", e.c_str());
+        finish(1);
+      }
+      const double hover = plant.params().quadrotor.vehicle.hoverThrust_N() / 4.0;
+      auto rotor = [&](lcm::LCM& l, std::int64_t seq) {
+        msg::rotor_command_t m{};
+        m.uav_id = 2;
+        m.seq = seq;
+        for (double& x : m.rotor_force_N) x = hover;
+        l.publish(ll::channelName(ll::Link::kRotorCommand, 2), &m);
+      };
+      for (int k = 1; k <= 5; ++k) rotor(uav1, 100 + k);  // the wrong wire: must not arrive
+      for (int k = 1; k <= 3; ++k) rotor(uav2, k);        // UAV 2's wire
+      ll::RealTimePacer pacer(ll::RealTimePacerParams{});
+      pacer.start(0.0);
+      while (bridge.nextEventTime_s() < 0.2 - 1e-9) {
+        while (!pacer.waitUntil(bridge.nextEventTime_s())) {
+        }
+        if (bridge.service() < 0) throw std::runtime_error("bridge service failed");
+        bridge.runNextEvents();
+        while (uav2.handleTimeout(0) > 0) {
+        }
+        while (dev.handleTimeout(0) > 0) {
+        }
+      }
+      for (int k = 0; k < 20; ++k) {  // 200 ms for the last datagrams
+        bridge.service();
+        uav2.handleTimeout(5);
+        dev.handleTimeout(5);
+      }
+      r.uav2_imu = c2.get("UAV2_IMU");
+      r.uav2_mocap = c2.get("UAV2_MOCAP");
+      r.uav2_uav1_imu = c2.get("UAV1_IMU");
+      r.uav2_haptic = c2.get("HAPTIC_STATE");
+      r.uav2_total = c2.total();
+      r.dev_haptic = cd.get("HAPTIC_STATE");
+      r.dev_total = cd.total();
+      r.imu_sent_per_uav = static_cast<int>(bridge.stats().imu_out / 2);
+      r.haptic_sent = static_cast<int>(bridge.stats().haptic_state_out);
+      r.rotor2_accepted = static_cast<int>(bridge.rotorInbox(1).health().accepted);
+      r.rotor1_accepted = static_cast<int>(bridge.rotorInbox(0).health().accepted);
+      r.bridge_messages_in = static_cast<int>(bridge.stats().messages_in);
+      finish(0);
+    } catch (const std::exception& ex) {
+      std::snprintf(r.err, sizeof r.err, "%s", ex.what());
+      finish(1);
+    }
+  }
+  close(fds[1]);
+  SplitResult got;
+  const ssize_t n = read(fds[0], &got, sizeof got);
+  close(fds[0]);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  if (n == static_cast<ssize_t>(sizeof got)) return got;
+  return res;
+}
+
+}  // namespace
+
+TEST(LcmLinks, UdpmEachUavHearsOnlyItsOwnLinks) {
+  const SplitResult r = runSplitLinksInPrivateNetns();
+  if (r.rc == 77) GTEST_SKIP() << "cannot create a network namespace with a multicast route (not root?)";
+  ASSERT_EQ(r.rc, 0) << r.err;
+  std::printf("udpm, %d instances: UAV2 listener got UAV2_IMU %d/%d, UAV2_MOCAP %d, UAV1_IMU %d, HAPTIC_STATE %d "
+              "(total %d); device listener got HAPTIC_STATE %d/%d (total %d); bridge: UAV2 rotor accepted %d/3, "
+              "UAV1 rotor accepted %d, messages in %d\n",
+              r.num_urls, r.uav2_imu, r.imu_sent_per_uav, r.uav2_mocap, r.uav2_uav1_imu, r.uav2_haptic, r.uav2_total,
+              r.dev_haptic, r.haptic_sent, r.dev_total, r.rotor2_accepted, r.rotor1_accepted, r.bridge_messages_in);
+  EXPECT_EQ(r.num_urls, 3);  // device + 2 UAVs
+  ASSERT_EQ(r.imu_sent_per_uav, 100);
+  // UAV 2's port carries UAV 2's links and nothing else.
+  EXPECT_GE(r.uav2_imu, 95);  // loopback multicast; a handful of drops would not be this test's point
+  EXPECT_LE(r.uav2_imu, r.imu_sent_per_uav);
+  EXPECT_GT(r.uav2_mocap, 15);  // 120 Hz x 0.2 s = 24
+  EXPECT_EQ(r.uav2_uav1_imu, 0);
+  EXPECT_EQ(r.uav2_haptic, 0);
+  EXPECT_EQ(r.uav2_total, r.uav2_imu + r.uav2_mocap + 3);  // + the 3 rotor commands sent on it
+  // The device's port carries the device's links only.
+  EXPECT_GE(r.dev_haptic, r.haptic_sent * 95 / 100);
+  EXPECT_EQ(r.dev_total, r.dev_haptic);
+  // The bridge hears UAV 2's commands on UAV 2's port only.
+  EXPECT_EQ(r.rotor2_accepted, 3);
+  EXPECT_EQ(r.rotor1_accepted, 0);
+  EXPECT_EQ(r.bridge_messages_in, 3);
 }

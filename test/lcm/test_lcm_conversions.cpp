@@ -14,6 +14,8 @@
 #include <cstdlib>
 #include <limits>
 #include <random>
+#include <set>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -384,3 +386,76 @@ TEST(LcmLink, UrlPrecedenceCliThenEnvironmentThenDefault) {
   unsetenv("LCM_DEFAULT_URL");
 }
 
+
+// ---------------------------------------------------------------- per-link URLs (one port per link group)
+
+TEST(LcmLink, LinkUrlPortArithmeticKeepsHostAndQuery) {
+  using ll::Link;
+  const std::string base = ll::kDefaultLcmUrl;  // udpm://239.255.76.67:7667?ttl=0
+  EXPECT_EQ(ll::linkUrl(base, Link::kHapticState), base);
+  EXPECT_EQ(ll::linkUrl(base, Link::kHapticForce, 3), base);  // device links ignore the id
+  EXPECT_EQ(ll::linkUrl(base, Link::kImu, 1), "udpm://239.255.76.67:7668?ttl=0");
+  EXPECT_EQ(ll::linkUrl(base, Link::kRotorCommand, 2), "udpm://239.255.76.67:7669?ttl=0");
+  EXPECT_EQ(ll::linkUrl(base, Link::kMocap, 4), "udpm://239.255.76.67:7671?ttl=0");
+  // A UAV's three links share its port; the ports of UAVs 1..N and the device are all distinct.
+  std::set<std::string> urls{ll::linkUrl(base, Link::kHapticState)};
+  for (int id = 1; id <= 4096; ++id) {
+    const std::string u = ll::linkUrl(base, Link::kImu, id);
+    ASSERT_EQ(u, ll::linkUrl(base, Link::kRotorCommand, id));
+    ASSERT_EQ(u, ll::linkUrl(base, Link::kMocap, id));
+    urls.insert(u);
+  }
+  EXPECT_EQ(urls.size(), 4097u);
+  // Every option and another group/port are kept verbatim.
+  const std::string opts = "udpm://239.255.1.2:9000?ttl=0&recv_buf_size=2097152";
+  EXPECT_EQ(ll::linkUrl(opts, Link::kImu, 7), "udpm://239.255.1.2:9007?ttl=0&recv_buf_size=2097152");
+  EXPECT_EQ(ll::linkUrl("udpm://239.255.1.2:9000", Link::kImu, 2), "udpm://239.255.1.2:9002");
+  // LCM's defaults when the URL omits the port or the group.
+  EXPECT_EQ(ll::linkUrl("udpm://239.255.76.67?ttl=0", Link::kMocap, 2), "udpm://239.255.76.67:7669?ttl=0");
+  EXPECT_EQ(ll::linkUrl("udpm://?ttl=0", Link::kImu, 1), "udpm://239.255.76.67:7668?ttl=0");
+  EXPECT_EQ(ll::linkUrl("udpm://239.255.1.2:65534?ttl=0", Link::kImu, 1), "udpm://239.255.1.2:65535?ttl=0");
+  std::printf("UAV2 links: %s; device links: %s; 4096 UAVs -> %zu distinct URLs\n",
+              ll::linkUrl(base, Link::kImu, 2).c_str(), ll::linkUrl(base, Link::kHapticState).c_str(), urls.size());
+}
+
+TEST(LcmLink, LinkUrlLeavesOtherProvidersUnchanged) {
+  using ll::Link;
+  for (const char* u : {"memq://", "memq://?x=1", "file:///tmp/log.lcm?mode=w", "tcpq://127.0.0.1:7700"}) {
+    for (Link l : {Link::kImu, Link::kRotorCommand, Link::kMocap, Link::kHapticState, Link::kHapticForce}) {
+      EXPECT_EQ(ll::linkUrl(u, l, 3), u) << u;
+    }
+  }
+}
+
+TEST(LcmLink, LinkUrlBadPortOrOverflowIsAnErrorNamingTheUrl) {
+  using ll::Link;
+  for (const char* bad : {"udpm://239.255.76.67:notaport?ttl=0", "udpm://239.255.76.67:?ttl=0",
+                          "udpm://239.255.76.67:0?ttl=0", "udpm://239.255.76.67:70000?ttl=0",
+                          "udpm://239.255.76.67:-5?ttl=0", "udpm://239.255.76.67:7667/x?ttl=0"}) {
+    try {
+      (void)ll::linkUrl(bad, Link::kHapticState);
+      ADD_FAILURE() << "no error for " << bad;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(bad), std::string::npos) << e.what();
+    }
+  }
+  const std::string top = "udpm://239.255.76.67:65535?ttl=0";
+  EXPECT_EQ(ll::linkUrl(top, Link::kHapticState), top);  // the device stays on the base port
+  try {
+    (void)ll::linkUrl(top, Link::kImu, 1);
+    ADD_FAILURE() << "no overflow error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find(top), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("65535"), std::string::npos) << e.what();
+    std::printf("overflow message: %s\n", e.what());
+  }
+  EXPECT_THROW(ll::linkUrl(ll::kDefaultLcmUrl, Link::kImu, 0), std::invalid_argument);
+  EXPECT_THROW(ll::linkUrl("memq://", Link::kImu, 0), std::invalid_argument);
+  // LcmLinks refuses a bad base URL before opening anything.
+  try {
+    ll::LcmLinks links("udpm://239.255.76.67:x?ttl=0", 2);
+    ADD_FAILURE() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("udpm://239.255.76.67:x?ttl=0"), std::string::npos) << e.what();
+  }
+}

@@ -6,7 +6,8 @@
 //   ~scenario   (string, required)  path of config/scenarios/<name>.yaml
 //   ~set        (list of strings)   overrides "key=value", as scenario_runner --set
 //   ~id         (int, per-UAV nodes) 1-based UAV id in [1, N]
-//   ~lcm_url    (string)            LCM URL (default: $LCM_DEFAULT_URL or udpm ttl=0)
+//   ~lcm_url    (string)            LCM base URL (default: $LCM_DEFAULT_URL or udpm ttl=0);
+//                                   each node opens its link group's port (openLcm)
 //   ~realtime   (bool, default true) try SCHED_FIFO + mlockall for the loop thread
 // Unknown private parameters are refused (typo protection), as are missing or out-of-range ones.
 #pragma once
@@ -17,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "swarm_teleop/sim/lcm/lcm_link.hpp"
 #include "swarm_teleop/sim/scenario.hpp"
 
 namespace lcm {
@@ -30,9 +32,13 @@ namespace ros_util {
 sim::Scenario loadNodeScenario(const ros::NodeHandle& pnh);
 /// ~id in [1, N].
 int loadUavId(const ros::NodeHandle& pnh, int num_uavs);
-/// Opens LCM on ~lcm_url (or the default) and runs the multicast preflight; throws
-/// std::runtime_error with the preflight's advice on failure.
-std::unique_ptr<lcm::LCM> openLcm(const ros::NodeHandle& pnh);
+/// Opens LCM for `link` of UAV `uav_id` (1-based; ignored for the device links) on
+/// sim::lcm_link::linkUrl(base, link, uav_id), base = ~lcm_url (or the default): the link
+/// group's own multicast port (UAV i: base port + i; device: the base port), so the node
+/// receives only its link group's traffic. Every link of the group (e.g. UAV i's IMU and rotor
+/// commands) is on the returned instance. Runs the multicast preflight; throws
+/// std::runtime_error with the preflight's advice on failure, std::invalid_argument on a bad URL.
+std::unique_ptr<lcm::LCM> openLcm(const ros::NodeHandle& pnh, sim::lcm_link::Link link, int uav_id);
 /// Handles every LCM message already received, never waits. Returns how many (-1 on error).
 int drainLcm(lcm::LCM& lcm);
 /// Calls every ROS callback already queued on the global queue, never waits.

@@ -92,6 +92,8 @@ class Plant {
   /// True specific force of UAV i over the last physics step [m/s^2, body].
   core::Vec3 trueSpecificForceBody_mps2(int i) const;
   const ContactCounts& contacts() const;
+  /// The contact episodes that started in the last physics step.
+  const std::vector<ContactEvent>& newContactEvents() const;
   const BulletQuadrotor& quadrotor(int i) const { return *uavs_[i].body; }
   const ImuModel& imu(int i) const { return uavs_[i].imu; }
   const MocapModel& mocap(int i) const { return uavs_[i].mocap; }

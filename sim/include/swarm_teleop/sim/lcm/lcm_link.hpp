@@ -16,12 +16,25 @@
 // URL: kDefaultLcmUrl (UDP multicast, ttl=0: never leaves the host). resolveLcmUrl() gives the
 // precedence command line > environment LCM_DEFAULT_URL > kDefaultLcmUrl.
 //
+// One multicast port per link group (linkUrl, LcmLinks). The real system has a separate wire per
+// UAV and one USB link for the device, so no process ever sees another link's traffic. With a
+// single udpm group/port every LCM process would receive every message (4 x (500 IMU + 500
+// rotor + 120 mocap) + 2 x 2500 haptic = ~9500 msg/s, each a socket read and a pipe round trip
+// in LCM's receive thread) only to drop most of them by channel name in user space. So each
+// group gets its own port on the same multicast group, and the kernel does the filtering:
+//   device links (HAPTIC_STATE, HAPTIC_FORCE)          base port         (7667 by default)
+//   UAV i's links (UAV{i}_IMU, _ROTOR_CMD, _MOCAP)     base port + i     (7668, 7669, ...)
+// Query options (?ttl=0, ...) are kept. memq:// (in-process) and other providers are not
+// network-addressed: their URL is unchanged and LcmLinks shares ONE instance among all links.
+//
 // Multicast pitfall (DESIGN.md section 6): on a host whose loopback has no multicast route, LCM's
 // udpm provider opens fine and then silently receives nothing. lcmMulticastPreflight() detects
 // that at start-up and says how to fix it (scripts/netns_run.sh, or a route on lo).
 #pragma once
 
+#include <memory>
 #include <string>
+#include <vector>
 
 namespace lcm {
 class LCM;
@@ -80,6 +93,73 @@ bool lcmMulticastPreflight(lcm::LCM& lcm, const std::string& url, double timeout
 /// /proc/net/route: the interface name ("lo", "eth0", ...) or "" when there is no route (or the
 /// URL is not udpm). Used to word the preflight's error message.
 std::string multicastRouteInterface(const std::string& url);
+
+/// The URL of a link group derived from `base_url` (see the table above). For a udpm:// URL
+/// "udpm://HOST[:PORT][?QUERY]" (PORT defaults to LCM's 7667, HOST to LCM's 239.255.76.67): the
+/// port is PORT for a device link and PORT + uav_id for a per-UAV link, HOST and QUERY are kept
+/// verbatim ("udpm://239.255.76.67:7667?ttl=0", kImu, 2 -> "udpm://239.255.76.67:7669?ttl=0").
+/// Any other provider (memq://, file://, tcpq://, ...): `base_url` unchanged.
+/// uav_id: 1-based, [1, 99999] for a per-UAV link (ignored for a device link).
+/// Throws std::invalid_argument naming the URL for a PORT that is not a decimal in [1, 65535],
+/// a resulting port above 65535, or a bad uav_id.
+std::string linkUrl(const std::string& base_url, Link link, int uav_id = 0);
+
+/// The LCM instances of a process, one per link group (linkUrl): device() for HAPTIC_STATE /
+/// HAPTIC_FORCE, uav(i) for UAV i's IMU, rotor and mocap links. Links whose URLs coincide
+/// (memq://, other non-udpm providers) share one instance. Not thread-safe (like lcm::LCM).
+class LcmLinks {
+ public:
+  /// Opens the device instance and one instance per UAV 1..num_uavs (num_uavs in [0, 99999]),
+  /// each on its linkUrl(base_url, ...), one instance per distinct URL (so a single one for
+  /// memq://). Throws std::invalid_argument (bad URL / num_uavs, see linkUrl) or
+  /// std::runtime_error naming the URL when an instance is not good().
+  LcmLinks(const std::string& base_url, int num_uavs);
+  /// Non-owning: every link on `shared` (which must outlive this), any uav id >= 1 accepted.
+  /// For in-process tests on memq://. `label` is the URL used in messages.
+  explicit LcmLinks(lcm::LCM& shared, const std::string& label = "memq://");
+  ~LcmLinks();
+  LcmLinks(const LcmLinks&) = delete;
+  LcmLinks& operator=(const LcmLinks&) = delete;
+
+  lcm::LCM& device();
+  /// UAV `id`'s instance (1-based); std::out_of_range outside [1, numUavs()] (owning mode).
+  lcm::LCM& uav(int id);
+  /// device() for a device link, uav(uav_id) for a per-UAV link.
+  lcm::LCM& forLink(Link link, int uav_id = 0);
+  /// The URL of device() / uav(id) (as above).
+  const std::string& deviceUrl() const;
+  const std::string& uavUrl(int id) const;
+
+  /// UAVs served (0 for the non-owning constructor: any id).
+  int numUavs() const { return num_uavs_; }
+  /// True when one instance serves every link (memq://, the non-owning constructor).
+  bool shared() const { return instances_.size() == 1; }
+  /// The distinct instances' URLs, device first.
+  std::vector<std::string> urls() const;
+
+  /// Dispatches every message already received on any instance, never blocking (at most
+  /// max_messages): handleTimeout(0) on each instance with data until it has none. Stops early
+  /// (returning the count so far) when interrupted by a signal (EINTR). Returns the number of
+  /// messages handled, or -1 on an LCM error.
+  int handleAllNonBlocking(int max_messages = 1 << 30);
+
+  /// lcmMulticastPreflight on each distinct instance; on the first failure returns false with
+  /// *error (when not null) naming that instance's URL.
+  bool preflight(double timeout_s, std::string* error);
+
+ private:
+  struct Instance {
+    std::string url;
+    lcm::LCM* lcm = nullptr;
+  };
+  int indexFor(const std::string& url);
+  std::vector<std::unique_ptr<lcm::LCM>> owned_;
+  std::vector<Instance> instances_;  // distinct; [0] serves the device links
+  std::vector<int> uav_instance_;    // uav_instance_[id - 1] = index into instances_
+  std::vector<int> fds_;             // getFileno() per instance (-1: unknown)
+  int num_uavs_ = 0;
+  bool any_uav_ = false;             // non-owning constructor: every id on the one instance
+};
 
 }  // namespace lcm_link
 }  // namespace sim

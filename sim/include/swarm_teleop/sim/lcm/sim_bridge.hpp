@@ -17,11 +17,18 @@
 // haptic_timeout_s old (default 0.05 s), else zero force (counted in hapticStaleSteps once a
 // command has been seen); plant.stepDevice(tau); then HAPTIC_STATE (after the step).
 //
-// Receiving: service() drains LCM without blocking (handleTimeout(0)); the handlers only decode,
+// Links (lcm_link.hpp, LcmLinks): UAV i's IMU and mocap are published and its rotor commands
+// received on links.uav(i) (its own multicast port; the exact channel UAV{i}_ROTOR_CMD), the
+// device's HAPTIC_STATE / HAPTIC_FORCE on links.device(). When one instance serves every link
+// (memq://, LcmLinks(lcm)) one regex subscription covers all UAVs, as every message is matched
+// against every subscription of an instance (N exact ones would cost O(N) per message).
+//
+// Receiving: service() drains every link without blocking (handleTimeout(0)); the handlers only decode,
 // validate (lcm_conversions.hpp) and store the newest value in an Inbox stamped with the current
 // simulation time. Messages with a wrong uav_id, NaN/Inf, out-of-range values, a bad encoding or
 // an old seq are rejected and counted, never applied. A rotor command on the channel of a UAV
-// that does not exist is counted in unknownChannel.
+// that does not exist is counted in unknown_channel (only seen on a shared instance: with one
+// port per UAV such a command never reaches the bridge, as on the real wires).
 //
 // Consistency with the plant is checked at construction (core::ParamError naming the key):
 // physics_hz == 1 / plant.physics_dt_s, imu.rate_hz an integer dividing physics_hz,
@@ -30,9 +37,11 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "swarm_teleop/core/common.hpp"
+#include "swarm_teleop/sim/lcm/lcm_link.hpp"
 #include "swarm_teleop/sim/lcm/lcm_conversions.hpp"
 #include "swarm_teleop/sim/plant.hpp"
 
@@ -55,6 +64,11 @@ struct SimBridgeParams {
   double rotor_timeout_s = 0.1;
   /// Haptic force staleness [s, simulation time], (0, 10]. Default 0.05.
   double haptic_timeout_s = 0.05;
+  /// Fault injection for the Safe Module tests: from freeze_mocap_from_s [s, simulation time] on,
+  /// UAV freeze_mocap_uav's (1-based; 0 = off) tracker keeps sending its last pose (a frozen
+  /// motion-capture feed: new seq and stamps, the same values).
+  int freeze_mocap_uav = 0;
+  double freeze_mocap_from_s = 0.0;
   /// Throws core::ParamError naming the key ("sim_node.<field>").
   void validate() const;
 };
@@ -81,14 +95,17 @@ struct SimBridgeStats {
 
 class SimBridge {
  public:
-  /// Subscribes UAV*_ROTOR_CMD and HAPTIC_FORCE on `lcm` (which must be good). `plant` and `lcm`
-  /// must outlive the bridge. Throws core::ParamError on an inconsistent schedule.
-  SimBridge(Plant& plant, lcm::LCM& lcm, const SimBridgeParams& params);
+  /// Subscribes UAV{i}_ROTOR_CMD on links.uav(i) for i = 1..plant.numUavs() and HAPTIC_FORCE on
+  /// links.device() (instances must be good). `plant` and `links` must outlive the bridge.
+  /// Throws core::ParamError on an inconsistent schedule, std::out_of_range when `links` serves
+  /// fewer UAVs than the plant has.
+  SimBridge(Plant& plant, LcmLinks& links, const SimBridgeParams& params);
   ~SimBridge();  ///< unsubscribes
   SimBridge(const SimBridge&) = delete;
   SimBridge& operator=(const SimBridge&) = delete;
 
-  /// Dispatches every message already received, without blocking (at most max_messages).
+  /// Dispatches every message already received on every link, without blocking (at most
+  /// max_messages; an EINTR ends it early with the count so far).
   /// Returns the number handled, or -1 on an LCM error.
   int service(int max_messages = 100000);
 
@@ -119,8 +136,12 @@ class SimBridge {
   void onHapticForce(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
 
   Plant& plant_;
-  lcm::LCM& lcm_;
+  LcmLinks& links_;
+  std::vector<lcm::LCM*> uav_lcm_;  // links_.uav(i + 1), cached for the publishing hot path
+  lcm::LCM* device_lcm_ = nullptr;
   SimBridgeParams p_;
+  MocapSample frozen_;         // fault injection (freeze_mocap_uav)
+  bool frozen_valid_ = false;
   int num_uavs_ = 0;
   std::int64_t base_hz_ = 0, physics_period_ = 0, device_period_ = 0;
   int imu_div_ = 1;
@@ -135,7 +156,7 @@ class SimBridge {
   bool haptic_timed_out_ = false;
   RotorLimits rotor_limits_;
   HapticForceLimits force_limits_;
-  std::vector<lcm::Subscription*> subs_;
+  std::vector<std::pair<lcm::LCM*, lcm::Subscription*>> subs_;
   SimBridgeStats stats_;
 };
 

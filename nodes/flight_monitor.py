@@ -1,0 +1,218 @@
+#!/usr/bin/python3
+"""flight_monitor: watches the ROS flight (issue 4) and judges it; the observer of `make demo`
+and, with --rostest, the rostest of test/ros/flight_*.test.
+
+Watches the flight from outside as a user would (topics only), optionally injects faults into
+chosen UAVs, waits for sim_node's ground truth (written when its --duration ends), and asserts:
+  * clean UAVs: no Safe Module takeover, VP-UAV tracking error (VP vs odom) bounded;
+  * every loop's achieved rate (from /diagnostics) >= min_rate_fraction of nominal;
+  * faulted UAVs: takeover for the right reason within 100 ms, then landed (motors off);
+  * ground truth: no UAV-UAV contact, no collision (floor touchdowns are counted apart), and
+    for a clean flight all UAVs through the passage with no separation.
+Figures are printed and written to ~report (JSON).
+Faults (~faults, a list of "uav:kind"): kill_position (rosnode kill of its position_node),
+nan_setpoint (a NaN attitude setpoint published on its setpoint topic), freeze_mocap (injected
+by sim_node --freeze-mocap; listed here so that it is checked).
+"""
+import json
+import math
+import os
+import sys
+import threading
+import time
+import unittest
+
+import rosnode
+import rospy
+import rostest
+from diagnostic_msgs.msg import DiagnosticArray
+from nav_msgs.msg import Odometry
+from swarm_teleop.msg import AttitudeSetpoint, SafeStatus, VpState
+
+EXPECTED_REASON = {"kill_position": "setpoint_stale", "nan_setpoint": "setpoint_non_finite",
+                   "freeze_mocap": "mocap_frozen"}
+
+
+class FlightCheck(unittest.TestCase):
+    def setUp(self):
+        self.setUpObserver()
+
+    def setUpObserver(self):
+        self.n = rospy.get_param("~num_uavs", 4)
+        self.truth_file = rospy.get_param("~truth_file")
+        self.report_file = rospy.get_param("~report", "")
+        self.fault_after = rospy.get_param("~fault_after_s", 10.0)
+        self.timeout = rospy.get_param("~timeout_s", 120.0)
+        self.max_tracking = rospy.get_param("~max_tracking_error_m", 0.15)
+        self.min_rate_fraction = rospy.get_param("~min_rate_fraction", 0.95)
+        self.expect_through = rospy.get_param("~expect_through", True)
+        self.faults = {}
+        for f in rospy.get_param("~faults", []):
+            uav, kind = f.split(":")
+            self.faults[int(uav)] = kind
+        self.lock = threading.Lock()
+        self.vp = {}
+        self.tracking = {i: 0.0 for i in range(1, self.n + 1)}
+        self.tracking_samples = 0
+        self.first_odom = None
+        self.last_odom = None
+        self.status = {}
+        self.takeovers = {}
+        self.rates = {}
+        self.nominal = {}
+        self.injected = {}
+        for i in range(1, self.n + 1):
+            rospy.Subscriber("/uav%d/vp" % i, VpState, self.on_vp, i, tcp_nodelay=True)
+            rospy.Subscriber("/uav%d/odom" % i, Odometry, self.on_odom, i, tcp_nodelay=True)
+            rospy.Subscriber("/uav%d/safe_status" % i, SafeStatus, self.on_status, i)
+        rospy.Subscriber("/diagnostics", DiagnosticArray, self.on_diag)
+        self.nan_pub = {i: rospy.Publisher("/uav%d/setpoint" % i, AttitudeSetpoint, queue_size=1)
+                        for i, k in self.faults.items() if k == "nan_setpoint"}
+
+    # ---- callbacks
+    def on_vp(self, m, i):
+        with self.lock:
+            self.vp[i] = (time.time(), m.position)
+
+    def on_odom(self, m, i):
+        now = time.time()
+        with self.lock:
+            if self.first_odom is None:
+                self.first_odom = now
+            self.last_odom = now
+            if i in self.faults and i in self.injected:
+                return  # a faulted UAV is no longer tracking its VP by design
+            if i in self.vp and now - self.vp[i][0] < 0.05 and now - self.first_odom > 1.0:
+                p, x = self.vp[i][1], m.pose.pose.position
+                e = math.sqrt((p.x - x.x) ** 2 + (p.y - x.y) ** 2 + (p.z - x.z) ** 2)
+                self.tracking[i] = max(self.tracking[i], e)
+                self.tracking_samples += 1
+
+    def on_status(self, m, i):
+        if os.path.exists(self.truth_file):
+            return  # the simulator has stopped: the takeovers that follow are expected
+        with self.lock:
+            self.status[i] = m
+            if m.reason != "none" and i not in self.takeovers:
+                self.takeovers[i] = (m.reason, m.takeover_time, m.reaction_time_s, time.time())
+
+    def on_diag(self, m):
+        with self.lock:
+            flying = self.first_odom is not None and time.time() - self.first_odom > 3.0 and \
+                not os.path.exists(self.truth_file)
+            for s in m.status:
+                if "loop " not in s.name:
+                    continue
+                vals = {kv.key: kv.value for kv in s.values}
+                if "achieved rate [Hz]" not in vals:
+                    continue
+                key = "%s %s" % (s.hardware_id, s.name.split("loop ")[-1])
+                self.nominal[key] = float(vals["nominal rate [Hz]"])
+                if flying:
+                    self.rates.setdefault(key, []).append(float(vals["achieved rate [Hz]"]))
+
+    # ---- the test
+    def test_flight(self):
+        t_end = time.time() + self.timeout
+        while self.first_odom is None and time.time() < t_end and not rospy.is_shutdown():
+            time.sleep(0.05)
+        self.assertIsNotNone(self.first_odom, "no odometry from any UAV: the flight did not start")
+        while time.time() < self.first_odom + self.fault_after and not rospy.is_shutdown():
+            time.sleep(0.01)
+        for i, kind in sorted(self.faults.items()):
+            if kind == "kill_position":
+                self.injected[i] = rospy.get_time()
+                rosnode.kill_nodes(["/uav%d/position_node" % i])
+            elif kind == "nan_setpoint":
+                m = AttitudeSetpoint()
+                m.header.stamp = rospy.Time.now()
+                m.thrust_N = float("nan")
+                m.motors_enabled = True
+                self.injected[i] = rospy.get_time()
+                self.nan_pub[i].publish(m)
+            elif kind == "freeze_mocap":
+                self.injected[i] = rospy.get_time()  # sim_node freezes it at the same sim time
+        while not os.path.exists(self.truth_file) and time.time() < t_end and not rospy.is_shutdown():
+            time.sleep(0.1)
+        self.assertTrue(os.path.exists(self.truth_file), "sim_node wrote no ground truth within the timeout")
+        time.sleep(0.5)
+        with open(self.truth_file) as f:
+            truth = json.load(f)
+
+        with self.lock:
+            rate_summary = {k: (min(v), sum(v) / len(v), self.nominal[k]) for k, v in self.rates.items() if v}
+            report = {"truth": truth, "tracking_error_m": self.tracking, "tracking_samples": self.tracking_samples,
+                      "loop_rates_hz": {k: {"min": a, "mean": b, "nominal": c} for k, (a, b, c) in rate_summary.items()},
+                      "takeovers": {str(i): {"reason": r, "reaction_s": rt, "takeover_time": tt,
+                                             "after_injection_s": (tt - self.injected[i]) if i in self.injected else None}
+                                    for i, (r, tt, rt, _) in self.takeovers.items()},
+                      "final_modes": {str(i): s.mode for i, s in self.status.items()},
+                      "faults": {str(i): k for i, k in self.faults.items()}}
+        if "--rostest" in sys.argv:
+            print(json.dumps(report, indent=1, sort_keys=True))
+        if self.report_file:
+            with open(self.report_file, "w") as f:
+                json.dump(report, f, indent=1, sort_keys=True)
+
+        # ---- ground truth
+        self.assertEqual(truth["uav_uav_contacts"], 0, "UAV-UAV contact")
+        self.assertEqual(truth["collisions"], 0, "UAV-obstacle collision (touchdowns excluded)")
+        if not self.faults and self.expect_through:
+            self.assertEqual(truth["uavs_past_line"], truth["num_uavs"], "not all UAVs through the passage")
+            self.assertEqual(truth["separations"], 0)
+        # ---- loop rates
+        self.assertGreater(len(rate_summary), 0, "no loop diagnostics received")
+        for k, (lo, mean, nom) in sorted(rate_summary.items()):
+            self.assertGreaterEqual(mean, self.min_rate_fraction * nom,
+                                    "loop %s: mean achieved %.1f Hz < %.0f %% of %.0f Hz" %
+                                    (k, mean, 100 * self.min_rate_fraction, nom))
+        # ---- clean UAVs: no takeover while flying, tracking bounded
+        for i in range(1, self.n + 1):
+            if i in self.faults:
+                continue
+            self.assertNotIn(i, self.takeovers, "uav%d: takeover in a clean flight" % i)
+            self.assertLess(self.tracking[i], self.max_tracking, "uav%d: tracking error %.3f m" % (i, self.tracking[i]))
+        self.assertGreater(self.tracking_samples, 100, "too few VP/odometry pairs")
+        # ---- faulted UAVs: right reason, within 100 ms, landed
+        for i, kind in self.faults.items():
+            self.assertIn(i, self.takeovers, "uav%d: no takeover after %s" % (i, kind))
+            r, tt, rt, _ = self.takeovers[i]
+            self.assertEqual(r, EXPECTED_REASON[kind], "uav%d: takeover reason" % i)
+            reaction = rt if kind == "freeze_mocap" else tt - self.injected[i]
+            self.assertLessEqual(reaction, 0.1, "uav%d: %s took %.0f ms" % (i, kind, 1e3 * reaction))
+            self.assertEqual(self.status[i].mode, "landed", "uav%d did not land (mode %s)" % (i, self.status[i].mode))
+
+
+def print_summary(report):
+    t = report["truth"]
+    print("flight_monitor: %s, %d UAVs, %.1f s simulated" % (t["scenario"], t["num_uavs"], t["sim_time_s"]))
+    print("  through the passage              %s / %d" % (t["uavs_past_line"], t["num_uavs"]))
+    print("  collisions / UAV-UAV / touchdowns %d / %d / %d" % (t["collisions"], t["uav_uav_contacts"], t["touchdowns"]))
+    print("  separations                      %d" % t["separations"])
+    print("  min inter-UAV distance           %.3f m" % t["min_interdistance_m"])
+    print("  min UAV-obstacle distance        %s m" % t["min_obstacle_clearance_m"])
+    print("  worst VP-UAV tracking error      %.3f m (VP vs odometry)" % max(report["tracking_error_m"].values()))
+    for k, v in sorted(report["loop_rates_hz"].items()):
+        print("  loop %-22s %7.1f Hz mean, %7.1f min (nominal %.0f, %.1f %%)" %
+              (k, v["mean"], v["min"], v["nominal"], 100.0 * v["mean"] / v["nominal"]))
+    for i, tk in sorted(report["takeovers"].items()):
+        print("  Safe Module uav%s: %s, reaction %.1f ms" % (i, tk["reason"], 1e3 * tk["reaction_s"]))
+
+
+if __name__ == "__main__":
+    rospy.init_node("flight_monitor")
+    if "--rostest" in sys.argv:
+        rostest.rosrun("swarm_teleop", "flight_check", FlightCheck, [a for a in sys.argv if a != "--rostest"])
+    else:  # the demo: same observation and verdicts, a printed summary, exit status 0/1
+        case = FlightCheck("test_flight")
+        result = unittest.TestResult()
+        case.run(result)
+        if os.path.exists(case.report_file):
+            with open(case.report_file) as f:
+                print_summary(json.load(f))
+        for _, tb in result.failures + result.errors:
+            print("flight_monitor: FAILED: " + tb.strip().splitlines()[-1])
+        ok = result.wasSuccessful()
+        print("flight_monitor: %s" % ("OK" if ok else "FAILED"))
+        rospy.signal_shutdown("done")
+        sys.exit(0 if ok else 1)
