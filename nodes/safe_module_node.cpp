@@ -49,8 +49,10 @@ int safeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   sp_params.setpoint_nominal_rate_hz = sc.rates.position_hz;
   sp_params.hover_controller = sc.position;
   sp_params.startup_grace_s = grace_s;
-  // The IMU is watched through attitude_node's 100 Hz heartbeat (ROS, jittery): 5 periods.
-  sp_params.imu_timeout_s = st::ros_util::optionalParam(pnh, "imu_timeout_s", 0.05, 0.01, 1.0);
+  // The IMU is watched second-hand, through attitude_node's 100 Hz heartbeat over TCPROS, whose
+  // delivery (roscpp's non-real-time threads) stalls by tens of ms when the real-time loops load
+  // both cores: 100 ms. The attitude node itself reacts to a missing IMU sample within 20 ms.
+  sp_params.imu_timeout_s = st::ros_util::optionalParam(pnh, "imu_timeout_s", 0.1, 0.01, 1.0);
   // Setpoints cross TCPROS between two processes: on a loaded 2-core machine their arrival jitter
   // reaches tens of ms without anything being wrong (measured: p99 above 20 ms in a clean flight
   // with rosbag and the monitor running). 40 ms still catches a stalled position loop long
