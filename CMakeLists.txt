@@ -110,7 +110,7 @@ if(SWARM_TELEOP_WITH_LCM)
   add_library(swarm_teleop_node_support src/ros/node_support.cpp)
   target_link_libraries(swarm_teleop_node_support PUBLIC swarm_teleop_ros swarm_teleop_adapters
     swarm_teleop_sim swarm_teleop_sim_lcm)
-  set(SWARM_TELEOP_NODES attitude_node position_node safe_module_node vp_node pspm_master_node)
+  set(SWARM_TELEOP_NODES attitude_node position_node safe_module_node vp_node pspm_master_node viz_node)
   foreach(node ${SWARM_TELEOP_NODES})
     if(EXISTS ${PROJECT_SOURCE_DIR}/nodes/${node}.cpp)
       add_executable(${node} nodes/${node}.cpp)

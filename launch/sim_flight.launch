@@ -1,7 +1,7 @@
 <!-- The 4-UAV simulated flight (issue 4): the Bullet simulator over LCM, the PSPM master and one
      uav.launch per UAV in its own namespace (uavs.launch includes itself N times: no copy-paste).
      roslaunch swarm_teleop sim_flight.launch scenario:=square_passage [num_uavs:=4] [rtf:=1.0]
-       [headless:=true] [record:=false] [rviz:=false] [duration:=0 (run until stopped)]
+       [headless:=true] [record:=false] [rviz:=false] [viz:=true] [duration:=0 (run until stopped)]
      Frames: ENU "world" on every topic and in tf; the paper's NED as the static frame "world_ned". -->
 <launch>
   <arg name="scenario" default="square_passage"/>
@@ -13,6 +13,8 @@
   <arg name="record" default="false"/>
   <arg name="bag" default="$(env PWD)/out/flight.bag"/>
   <arg name="rviz" default="false"/>
+  <!-- viz_node: the rviz markers (/viz/markers, 20 Hz), also recorded so that a replay needs no node. -->
+  <arg name="viz" default="true"/>
   <arg name="realtime" default="true"/>
   <arg name="lcm_url" default=""/>
   <!-- required: a dying node ends the flight (false in the fault-injection tests). -->
@@ -49,8 +51,13 @@
   <!-- The paper's NED frame, for whoever wants to read the core's numbers in rviz. -->
   <node pkg="swarm_teleop" type="world_frames.py" name="world_frames"/>
 
+  <!-- The rviz view: markers built from the topics and the scenario (not real-time, 20 Hz). -->
+  <node if="$(arg viz)" pkg="swarm_teleop" type="viz_node" name="viz" output="screen">
+    <param name="scenario" value="$(arg scenario_file)"/>
+  </node>
+
   <node if="$(arg record)" pkg="rosbag" type="record" name="record" output="screen"
-        args="-O $(arg bag) /tf /tf_static /master/state /master/q /diagnostics -e '/uav[0-9]+/(vp|odom|setpoint|safe_setpoint|safe_status|feedback)'"/>
+        args="-O $(arg bag) /tf /tf_static /master/state /master/q /diagnostics /viz/markers -e '/uav[0-9]+/(vp|odom|setpoint|safe_setpoint|safe_status|feedback)'"/>
 
   <!-- The observer of make demo: judges the flight from its topics and the simulator's ground
        truth, prints the summary; when it ends the flight ends. -->

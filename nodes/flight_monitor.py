@@ -14,6 +14,7 @@ Faults (~faults, a list of "uav:kind"): kill_position (rosnode kill of its posit
 nan_setpoint (a NaN attitude setpoint published on its setpoint topic), freeze_mocap (injected
 by sim_node --freeze-mocap; listed here so that it is checked).
 """
+import collections
 import json
 import math
 import os
@@ -71,8 +72,8 @@ class FlightCheck(unittest.TestCase):
 
     # ---- callbacks
     def on_vp(self, m, i):
-        with self.lock:
-            self.vp[i] = (time.time(), m.position)
+        with self.lock:  # by header stamp: what the VP was when it was published
+            self.vp.setdefault(i, collections.deque(maxlen=64)).append((m.header.stamp.to_sec(), m.position))
 
     def on_odom(self, m, i):
         now = time.time()
@@ -82,8 +83,12 @@ class FlightCheck(unittest.TestCase):
             self.last_odom = now
             if i in self.faults and i in self.injected:
                 return  # a faulted UAV is no longer tracking its VP by design
-            if i in self.vp and now - self.vp[i][0] < 0.05 and now - self.first_odom > 1.0:
-                p, x = self.vp[i][1], m.pose.pose.position
+            # Pair the odometry with the VP published closest to it (header stamps, both ROS time
+            # at publication), so that this observer's own delivery delays do not count.
+            stamp = m.header.stamp.to_sec()
+            best = min(self.vp.get(i, []), key=lambda v: abs(v[0] - stamp), default=None)
+            if best is not None and abs(best[0] - stamp) < 0.01 and now - self.first_odom > 1.0:
+                p, x = best[1], m.pose.pose.position
                 e = math.sqrt((p.x - x.x) ** 2 + (p.y - x.y) ** 2 + (p.z - x.z) ** 2)
                 self.tracking[i] = max(self.tracking[i], e)
                 self.tracking_samples += 1

@@ -28,6 +28,9 @@
 #include <memory>
 #include <string>
 #include <vector>
+
+#include <sched.h>
+#include <sys/mman.h>
 #include <cmath>
 
 #include "swarm_teleop/core/common.hpp"
@@ -55,6 +58,7 @@ const char* kUsage =
     "  --rtf X              real-time factor in [0.001, 1000] (default 1; 0.5 = half speed)\n"
     "  --duration S         stop after S s of simulation time (default: run until SIGINT/SIGTERM)\n"
     "  --truth-out FILE     write the ground-truth figures (contacts, distances) as JSON at exit\n"
+    "  --no-realtime        do not try SCHED_FIFO (priority 90, above the nodes) and mlockall\n"
     "  --freeze-mocap I:T   fault injection: UAV I's mocap repeats its last pose from T s on\n"
     "  --lcm-url URL        LCM base URL (default: $LCM_DEFAULT_URL, else " "udpm://239.255.76.67:7667?ttl=0);\n"
     "                       device links on its port, UAV i's on port + i (memq://: one bus)\n"
@@ -69,6 +73,7 @@ struct Options {
   double rtf = 1.0;
   double duration_s = 0.0;  // 0 = until a signal
   std::string truth_out;    // ground-truth figures (JSON) written at exit
+  bool realtime = true;     // SCHED_FIFO 90 + mlockall when permitted
   int freeze_uav = 0;       // fault injection: frozen mocap of this UAV (0 = off)
   double freeze_from_s = 0.0;
   std::string lcm_url;
@@ -129,6 +134,8 @@ Options parseArgs(int argc, char** argv) {
       if (c == std::string::npos) usageError("--freeze-mocap " + v + ": expected UAV:T (1-based id, seconds)");
       o.freeze_uav = static_cast<int>(parseNumber(a, v.substr(0, c), 1, 4096));
       o.freeze_from_s = parseNumber(a, v.substr(c + 1), 0.0, 1e7);
+    } else if (a == "--no-realtime") {
+      o.realtime = false;
     } else if (a == "--truth-out") {
       o.truth_out = value();
     } else if (a == "--no-preflight") {
@@ -328,6 +335,17 @@ int main(int argc, char** argv) {
   auto sampleTruth = [&] {
     for (int i = 0; i < plant->numUavs(); ++i) x_now[static_cast<std::size_t>(i)] = plant->truth(i).pos_ned_m;
   };
+
+  // The simulator is the physical world: it must not be starved by the controllers' SCHED_FIFO
+  // loops (a 141 ms stall was measured without this), so it runs above them when permitted.
+  if (opt.realtime) {
+    const bool locked = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
+    sched_param sp{};
+    sp.sched_priority = 90;
+    const bool fifo = sched_setscheduler(0, SCHED_FIFO, &sp) == 0;
+    std::fprintf(stderr, "sim_node: %s, %s\n", fifo ? "SCHED_FIFO priority 90" : "SCHED_FIFO not permitted: SCHED_OTHER",
+                 locked ? "memory locked" : "memory not locked");
+  }
 
   pacer->start(0.0);
   const double cpu0 = cpuSeconds();

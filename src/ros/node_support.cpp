@@ -5,6 +5,9 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include <cerrno>
+#include <cstdlib>
+
+#include <sched.h>
 #include <stdexcept>
 
 #include "swarm_teleop/ros/params.hpp"
@@ -55,6 +58,16 @@ std::vector<std::string> commonParams(std::vector<std::string> extra) {
 }
 
 int runNode(const char* name, int (*main_body)(ros::NodeHandle&, ros::NodeHandle&), int argc, char** argv) {
+  // roscpp's own threads (TCPROS I/O, XML-RPC) are created by ros::init and the first
+  // NodeHandle and inherit the creating thread's policy. As SCHED_OTHER they were starved for
+  // > 50 ms by the SCHED_FIFO loops of the other nodes on 2 cores, delaying setpoints past the
+  // Safe Module's timeout. So the whole process starts at SCHED_FIFO 50 when permitted (the loop
+  // thread then raises itself to its own priority); SWARM_TELEOP_NO_RT=1 disables it.
+  if (std::getenv("SWARM_TELEOP_NO_RT") == nullptr) {
+    sched_param sp{};
+    sp.sched_priority = 50;
+    (void)sched_setscheduler(0, SCHED_FIFO, &sp);  // refused: PeriodicLoop warns once, runs on
+  }
   ros::init(argc, argv, name);
   ros::NodeHandle nh, pnh("~");
   try {
