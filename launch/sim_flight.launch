@@ -13,7 +13,7 @@
   <arg name="record" default="false"/>
   <arg name="bag" default="$(env PWD)/out/flight.bag"/>
   <arg name="rviz" default="false"/>
-  <!-- viz_node: the rviz markers (/viz/markers, 20 Hz), also recorded so that a replay needs no node. -->
+  <!-- viz_node: the rviz markers (/viz/markers, 10 Hz), also recorded so that a replay needs no node. -->
   <arg name="viz" default="true"/>
   <arg name="realtime" default="true"/>
   <arg name="lcm_url" default=""/>
@@ -54,6 +54,10 @@
   <!-- The rviz view: markers built from the topics and the scenario (not real-time, 20 Hz). -->
   <node if="$(arg viz)" pkg="swarm_teleop" type="viz_node" name="viz" output="screen">
     <param name="scenario" value="$(arg scenario_file)"/>
+    <!-- 10 Hz and 60-point trails keep the recorded markers near 0.3 MB/s (20 Hz x 200 points
+         was 2 MB/s, a load the 2-core machine felt during the flight). -->
+    <param name="rate_hz" value="10"/>
+    <param name="trail_length" value="60"/>
   </node>
 
   <node if="$(arg record)" pkg="rosbag" type="record" name="record" output="screen"
