@@ -53,20 +53,14 @@ int attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   ll::Inbox<st::sim::ImuSample> imu_in;
   const ll::ImuLimits imu_limits = ll::ImuLimits::from(sc.plant.imu);
   ros::Time t0 = ros::Time::now();
-  struct ImuHandler {
-    ll::Inbox<st::sim::ImuSample>* in;
-    const ll::ImuLimits* limits;
-    int id;
-    const ros::Time* t0;
-    void handle(const lcm::ReceiveBuffer* rb, const std::string&) {
-      swarm_teleop_lcm::imu_t m;
-      st::sim::ImuSample s;
-      if (!ll::decodeLcm(rb->data, rb->data_size, &m)) return in->countMalformed();
-      const auto r = ll::fromLcm(m, id, *limits, &s);
-      in->offer(r, static_cast<std::uint64_t>(m.seq), s, st::ros_util::since(ros::Time::now(), *t0));
-    }
-  } imu_handler{&imu_in, &imu_limits, id, &t0};
-  lcm->subscribe(ll::channelName(ll::Link::kImu, id), &ImuHandler::handle, &imu_handler);
+  st::ros_util::LcmHandler imu_handler = [&](const lcm::ReceiveBuffer* rb) {
+    swarm_teleop_lcm::imu_t m;
+    st::sim::ImuSample s;
+    if (!ll::decodeLcm(rb->data, rb->data_size, &m)) return imu_in.countMalformed();
+    const auto r = ll::fromLcm(m, id, imu_limits, &s);
+    imu_in.offer(r, static_cast<std::uint64_t>(m.seq), s, st::ros_util::since(ros::Time::now(), t0));
+  };
+  st::ros_util::subscribeLcm(*lcm, ll::channelName(ll::Link::kImu, id), &imu_handler);
 
   st::core::AttitudeSetpoint sp;
   sp.thrust_N = quad.hoverThrust_N();

@@ -2,7 +2,7 @@
 //   motion capture (LCM "UAV<i>_MOCAP") -> core::MocapTracker (x, x_dot, x_ddot)
 //   VP reference (ROS "vp": p, p_dot, p_ddot) -> eqs. (7)-(8) -> "setpoint" (to the Safe Module)
 // and the tracked state for everyone else: "odom" (nav_msgs, world ENU), "accel" (filter aid)
-// the raw pose as received ("mocap", for the Safe Module) and tf world -> uav<i>/base_link. A stale VP (0.2 s) is replaced by a hold of its last
+// the raw pose as received ("mocap", for rviz and the bag) and tf world -> uav<i>/base_link. A stale VP (0.2 s) is replaced by a hold of its last
 // position with zero velocity and acceleration (counted); the Safe Module watches this node.
 #include <geometry_msgs/AccelStamped.h>
 #include <geometry_msgs/PoseStamped.h>
@@ -27,7 +27,6 @@
 #include "swarm_teleop/ros/periodic_loop.hpp"
 #include "swarm_teleop/sim/lcm/lcm_conversions.hpp"
 #include "swarm_teleop/sim/lcm/lcm_link.hpp"
-#include "swarm_teleop_lcm/mocap_t.hpp"
 
 namespace st = swarm_teleop;
 namespace ll = swarm_teleop::sim::lcm_link;
@@ -55,22 +54,15 @@ int positionMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   ll::MocapLimits mocap_limits;
   st::core::InputHealth mocap_health;
   Vec3 rpy_ned = Vec3::Zero();
-  std::uint64_t last_seq = 0;
-  // The raw tracker pose as received (for the Safe Module's stale / frozen checks and rviz).
+  ll::SeqFilter mocap_seq;
+  // The raw tracker pose as received (for rviz and the recording).
   ros::Publisher pub_mocap = nh.advertise<geometry_msgs::PoseStamped>("mocap", 8);
-  struct MocapHandler {
-    std::function<void(const lcm::ReceiveBuffer*)> f;
-    void handle(const lcm::ReceiveBuffer* rb, const std::string&) { f(rb); }
-  } mocap_handler{[&](const lcm::ReceiveBuffer* rb) {
-    swarm_teleop_lcm::mocap_t m;
+  st::ros_util::LcmHandler mocap_handler = [&](const lcm::ReceiveBuffer* rb) {
     st::sim::MocapSample s;
-    if (!ll::decodeLcm(rb->data, rb->data_size, &m)) return mocap_health.count(st::core::Rejection::kMalformed);
-    auto r = ll::fromLcm(m, id, mocap_limits, &s);
-    if (r == st::core::Rejection::kNone && s.seq <= last_seq) r = st::core::Rejection::kStale;
+    auto r = ll::receiveMocap(rb->data, rb->data_size, id, mocap_limits, &mocap_seq, &s);
     if (r == st::core::Rejection::kNone && !tracker.update(s.stamp_s, s.pos_ned_m)) r = tracker.health().last;
     mocap_health.count(r);
     if (r != st::core::Rejection::kNone) return;
-    last_seq = s.seq;
     rpy_ned = s.rpy_rad;
     geometry_msgs::PoseStamped pose;
     pose.header.stamp = ros::Time::now();
@@ -82,8 +74,8 @@ int positionMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
     pose.pose.orientation.y = q.y();
     pose.pose.orientation.z = q.z();
     pub_mocap.publish(pose);
-  }};
-  lcm->subscribe(ll::channelName(ll::Link::kMocap, id), &MocapHandler::handle, &mocap_handler);
+  };
+  st::ros_util::subscribeLcm(*lcm, ll::channelName(ll::Link::kMocap, id), &mocap_handler);
 
   // ---- the VP reference.
   st::core::PositionReference ref;

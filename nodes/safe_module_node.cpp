@@ -27,7 +27,6 @@
 #include "swarm_teleop/ros/periodic_loop.hpp"
 #include "swarm_teleop/sim/lcm/lcm_conversions.hpp"
 #include "swarm_teleop/sim/lcm/lcm_link.hpp"
-#include "swarm_teleop_lcm/mocap_t.hpp"
 
 namespace st = swarm_teleop;
 namespace ll = swarm_teleop::sim::lcm_link;
@@ -82,22 +81,17 @@ int safeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   // the Safe Module must still see the UAV when the position node is dead.
   auto lcm = st::ros_util::openLcm(pnh, ll::Link::kMocap, id);
   const ll::MocapLimits mocap_limits;
-  std::uint64_t last_seq = 0;
-  struct MocapHandler {
-    std::function<void(const lcm::ReceiveBuffer*)> f;
-    void handle(const lcm::ReceiveBuffer* rb, const std::string&) { f(rb); }
-  } mocap_handler{[&](const lcm::ReceiveBuffer* rb) {
-    swarm_teleop_lcm::mocap_t m;
+  ll::SeqFilter mocap_seq;
+  st::ros_util::LcmHandler mocap_handler = [&](const lcm::ReceiveBuffer* rb) {
     st::sim::MocapSample smp;
-    if (!ll::decodeLcm(rb->data, rb->data_size, &m)) return;
-    if (ll::fromLcm(m, id, mocap_limits, &smp) != st::core::Rejection::kNone || smp.seq <= last_seq) return;
-    last_seq = smp.seq;  // a bad or repeated sample is simply not news: the core sees it as stale
+    // A bad or repeated sample is simply not news: the core sees the feed as stale.
+    if (ll::receiveMocap(rb->data, rb->data_size, id, mocap_limits, &mocap_seq, &smp) != st::core::Rejection::kNone) return;
     const double t = now_s();
     tracker.update(smp.stamp_s, smp.pos_ned_m);
     const Vec3& r = smp.rpy_rad;
     safe.observeMocap(t, st::core::UavState{smp.pos_ned_m, tracker.velocity_ned_mps(), r.x(), r.y(), r.z()});
-  }};
-  lcm->subscribe(ll::channelName(ll::Link::kMocap, id), &MocapHandler::handle, &mocap_handler);
+  };
+  st::ros_util::subscribeLcm(*lcm, ll::channelName(ll::Link::kMocap, id), &mocap_handler);
   ros::Subscriber sub_hb = nh.subscribe<st::Heartbeat>("attitude_status", 8, [&](const st::Heartbeat::ConstPtr& m) {
     if (m->imu_fresh) safe.observeImuHeartbeat(now_s());
   });

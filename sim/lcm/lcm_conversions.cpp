@@ -217,6 +217,17 @@ Rejection fromLcm(const msg::haptic_force_t& m, const HapticForceLimits& l,
 
 // ---------------------------------------------------------------- streams
 
+Rejection receiveMocap(const void* data, std::uint32_t size, int uav_id, const MocapLimits& limits,
+                       SeqFilter* seq, MocapSample* out) {
+  swarm_teleop_lcm::mocap_t m;
+  if (!decodeLcm(data, size, &m)) return Rejection::kMalformed;
+  MocapSample s;
+  Rejection r = fromLcm(m, uav_id, limits, &s);
+  if (r == Rejection::kNone) r = seq->check(s.seq);
+  if (r == Rejection::kNone) *out = s;
+  return r;
+}
+
 Rejection SeqFilter::check(std::uint64_t seq) {
   if (!has_ || seq > last_) {
     has_ = true;

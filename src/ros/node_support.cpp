@@ -40,6 +40,11 @@ std::unique_ptr<lcm::LCM> openLcm(const ros::NodeHandle& pnh, sim::lcm_link::Lin
   return lcm;
 }
 
+void subscribeLcm(lcm::LCM& lcm, const std::string& channel, LcmHandler* handler) {
+  lcm.subscribeFunction(
+      channel, +[](const lcm::ReceiveBuffer* rb, const std::string&, LcmHandler* h) { (*h)(rb); }, handler);
+}
+
 int drainLcm(lcm::LCM& lcm) {
   int n = 0;
   for (;;) {

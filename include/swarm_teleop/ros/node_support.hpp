@@ -14,6 +14,7 @@
 
 #include <ros/ros.h>
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -23,6 +24,7 @@
 
 namespace lcm {
 class LCM;
+struct ReceiveBuffer;
 }
 
 namespace swarm_teleop {
@@ -39,6 +41,10 @@ int loadUavId(const ros::NodeHandle& pnh, int num_uavs);
 /// commands) is on the returned instance. Runs the multicast preflight; throws
 /// std::runtime_error with the preflight's advice on failure, std::invalid_argument on a bad URL.
 std::unique_ptr<lcm::LCM> openLcm(const ros::NodeHandle& pnh, sim::lcm_link::Link link, int uav_id);
+/// A raw LCM message handler (the node decodes with sim/lcm/lcm_conversions.hpp).
+using LcmHandler = std::function<void(const lcm::ReceiveBuffer*)>;
+/// Subscribes `handler` (which must outlive the subscription) to `channel`.
+void subscribeLcm(lcm::LCM& lcm, const std::string& channel, LcmHandler* handler);
 /// Handles every LCM message already received, never waits. Returns how many (-1 on error).
 int drainLcm(lcm::LCM& lcm);
 /// Calls every ROS callback already queued on the global queue, never waits.

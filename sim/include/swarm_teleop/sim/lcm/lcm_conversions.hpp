@@ -163,6 +163,12 @@ class SeqFilter {
   std::uint64_t restarts_ = 0;
 };
 
+/// One received mocap message of UAV `uav_id`: decoded, validated (fromLcm) and sequence-checked
+/// by `seq` (a duplicate or reordered sample is kStale). *out is written only when accepted.
+/// Shared by every receiver of the tracker's link (position_node, safe_module).
+core::Rejection receiveMocap(const void* data, std::uint32_t size, int uav_id, const MocapLimits& limits,
+                             SeqFilter* seq, MocapSample* out);
+
 /// The receiving end of one stream (the RealtimeBuffer pattern of DESIGN.md section 2, single
 /// threaded): keeps only the newest accepted value and the time it was received, counts every
 /// verdict in health(). The loop reads it without waiting.
