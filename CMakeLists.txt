@@ -22,7 +22,7 @@ set(CMAKE_INSTALL_RPATH "$ORIGIN;$ORIGIN/..;$ORIGIN/../../lib")  # $ORIGIN: libs
 add_compile_options(-Wall -Wextra -Wpedantic)
 
 set(SWARM_TELEOP_ROS_DEPS roscpp rospy std_msgs geometry_msgs nav_msgs visualization_msgs
-    diagnostic_msgs diagnostic_updater tf2 tf2_ros)
+    diagnostic_msgs diagnostic_updater dynamic_reconfigure tf2 tf2_ros)
 find_package(catkin REQUIRED COMPONENTS ${SWARM_TELEOP_ROS_DEPS} message_generation)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
@@ -39,6 +39,8 @@ add_message_files(DIRECTORY msg FILES
   Heartbeat.msg)
 add_service_files(DIRECTORY srv FILES SetAgentSets.srv SetFeedbackMode.srv SafeCommand.srv)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
+# Runtime gains (dynamic_reconfigure): cfg/*.cfg -> swarm_teleop/<Name>Config.h, before catkin_package.
+generate_dynamic_reconfigure_options(cfg/PositionGains.cfg cfg/AttitudeGains.cfg)
 
 catkin_package(
   INCLUDE_DIRS include
@@ -115,7 +117,7 @@ if(SWARM_TELEOP_WITH_LCM)
     if(EXISTS ${PROJECT_SOURCE_DIR}/nodes/${node}.cpp)
       add_executable(${node} nodes/${node}.cpp)
       target_link_libraries(${node} swarm_teleop_node_support)
-      add_dependencies(${node} ${PROJECT_NAME}_generate_messages_cpp)
+      add_dependencies(${node} ${PROJECT_NAME}_generate_messages_cpp ${PROJECT_NAME}_gencfg)
       install(TARGETS ${node} RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
     endif()
   endforeach()
@@ -172,6 +174,8 @@ if(CATKIN_ENABLE_TESTING)
 
   # The ROS flight (tier 3): rostest in a private network namespace, from the install space.
   if(SWARM_TELEOP_WITH_LCM)
+    # Runtime gains (dynamic_reconfigure) on the real nodes; LCM on memq://, no network.
+    add_rostest(test/ros/reconfigure.test DEPENDENCIES position_node attitude_node)
     foreach(flight flight_clean flight_faults)
       catkin_run_tests_target(script test_ros_${flight} test_ros_${flight}.xml
         COMMAND "${PROJECT_SOURCE_DIR}/test/scripts/test_ros_flight.sh ${PROJECT_SOURCE_DIR} ${flight}.test ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_ros_${flight}.xml")

@@ -14,12 +14,14 @@
 
 #include <lcm/lcm-cpp.hpp>
 
+#include "swarm_teleop/AttitudeGainsConfig.h"
 #include "swarm_teleop/AttitudeSetpoint.h"
 #include "swarm_teleop/Heartbeat.h"
 #include "swarm_teleop/adapters/ros_conversions.hpp"
 #include "swarm_teleop/core/attitude_control.hpp"
 #include "swarm_teleop/core/complementary_filter.hpp"
 #include "swarm_teleop/core/mixer.hpp"
+#include "swarm_teleop/ros/gain_reconfigure.hpp"
 #include "swarm_teleop/ros/loop_diagnostics.hpp"
 #include "swarm_teleop/ros/node_support.hpp"
 #include "swarm_teleop/ros/params.hpp"
@@ -46,6 +48,17 @@ int attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
 
   st::core::ComplementaryFilter filter(sc.filter);
   st::core::AttitudeController attitude(sc.attitude);
+  // Runtime gains of eq. (9) (dynamic_reconfigure, cfg/AttitudeGains.cfg): roll = pitch.
+  swarm_teleop::AttitudeGainsConfig gains0;
+  gains0.kp_roll_pitch = sc.attitude.kp_A.x(), gains0.kp_yaw = sc.attitude.kp_A.z();
+  gains0.kd_roll_pitch = sc.attitude.kd_A.x(), gains0.kd_yaw = sc.attitude.kd_A.z();
+  if (sc.attitude.kp_A.x() != sc.attitude.kp_A.y() || sc.attitude.kd_A.x() != sc.attitude.kd_A.y())
+    ROS_WARN("attitude_node: roll and pitch gains differ; a runtime change sets both to the roll_pitch value");
+  st::ros_util::GainReconfigure<swarm_teleop::AttitudeGainsConfig> gains(
+      pnh, gains0, [&](const swarm_teleop::AttitudeGainsConfig& c) {
+        attitude.setGains(Vec3(c.kp_roll_pitch, c.kp_roll_pitch, c.kp_yaw),
+                          Vec3(c.kd_roll_pitch, c.kd_roll_pitch, c.kd_yaw));
+      });
   st::core::Mixer mixer(quad);
   auto lcm = st::ros_util::openLcm(pnh, ll::Link::kImu, id);
 
@@ -147,9 +160,10 @@ int attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
     }
   });
   std::fprintf(stderr, "attitude_node uav%d: stopped; IMU rejected %llu, no-IMU iterations %llu, blind %llu, "
-           "setpoints rejected %llu\n", id, static_cast<unsigned long long>(imu_in.health().rejected()),
+           "setpoints rejected %llu, gain changes %llu (refused %llu)\n", id, static_cast<unsigned long long>(imu_in.health().rejected()),
            static_cast<unsigned long long>(no_imu), static_cast<unsigned long long>(blind),
-           static_cast<unsigned long long>(sp_health.rejected()));
+           static_cast<unsigned long long>(sp_health.rejected()), static_cast<unsigned long long>(gains.applied()),
+           static_cast<unsigned long long>(gains.refused()));
   return 0;
 }
 

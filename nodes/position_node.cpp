@@ -16,11 +16,13 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include "swarm_teleop/AttitudeSetpoint.h"
+#include "swarm_teleop/PositionGainsConfig.h"
 #include "swarm_teleop/VpState.h"
 #include "swarm_teleop/adapters/ros_conversions.hpp"
 #include "swarm_teleop/core/mocap_tracker.hpp"
 #include "swarm_teleop/core/position_control.hpp"
 #include "swarm_teleop/core/rotation.hpp"
+#include "swarm_teleop/ros/gain_reconfigure.hpp"
 #include "swarm_teleop/ros/loop_diagnostics.hpp"
 #include "swarm_teleop/ros/node_support.hpp"
 #include "swarm_teleop/ros/params.hpp"
@@ -43,6 +45,16 @@ int positionMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({}));
 
   st::core::PositionController position(sc.position);
+  // Runtime gains of eqs. (7)-(8) (dynamic_reconfigure, cfg/PositionGains.cfg): horizontal x = y.
+  swarm_teleop::PositionGainsConfig gains0;
+  gains0.kp_xy = sc.position.kp_p.x(), gains0.kp_z = sc.position.kp_p.z();
+  gains0.kd_xy = sc.position.kd_p.x(), gains0.kd_z = sc.position.kd_p.z();
+  if (sc.position.kp_p.x() != sc.position.kp_p.y() || sc.position.kd_p.x() != sc.position.kd_p.y())
+    ROS_WARN("position_node: x and y gains differ; a runtime change sets both to kp_xy / kd_xy");
+  st::ros_util::GainReconfigure<swarm_teleop::PositionGainsConfig> gains(
+      pnh, gains0, [&](const swarm_teleop::PositionGainsConfig& c) {
+        position.setGains(Vec3(c.kp_xy, c.kp_xy, c.kp_z), Vec3(c.kd_xy, c.kd_xy, c.kd_z));
+      });
   st::core::MocapTrackerParams tp;
   tp.theta = sc.mocap_tracker_theta;
   tp.latency_s = sc.plant.mocap.latency_s;
@@ -140,9 +152,11 @@ int positionMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
     tr.transform.rotation = odom.pose.pose.orientation;
     tf.sendTransform(tr);
   });
-  std::fprintf(stderr, "position_node uav%d: stopped; mocap rejected %llu, VP rejected %llu, VP-hold iterations %llu\n",
+  std::fprintf(stderr, "position_node uav%d: stopped; mocap rejected %llu, VP rejected %llu, VP-hold iterations %llu, "
+               "gain changes %llu (refused %llu)\n",
            id, static_cast<unsigned long long>(mocap_health.rejected()),
-           static_cast<unsigned long long>(vp_health.rejected()), static_cast<unsigned long long>(vp_holds));
+           static_cast<unsigned long long>(vp_health.rejected()), static_cast<unsigned long long>(vp_holds),
+           static_cast<unsigned long long>(gains.applied()), static_cast<unsigned long long>(gains.refused()));
   return 0;
 }
 

@@ -22,6 +22,14 @@ AttitudeController::AttitudeController(const AttitudeControlParams& params)
   last_cmd_.thrust_N = p_.quad.hoverThrust_N();
 }
 
+void AttitudeController::setGains(const Vec3& kp_A, const Vec3& kd_A) {
+  AttitudeControlParams next = p_;  // validate the whole set before touching the running gains
+  next.kp_A = kp_A;
+  next.kd_A = kd_A;
+  next.validate();
+  p_ = next;
+}
+
 Vec3 AttitudeController::torqueLaw(const Vec3& eta, const Vec3& eta_d, const Vec3& w) const {
   // eq. (4): eta_dot = T(eta) w (T guarded near cos(theta) = 0).
   const Vec3 eta_dot = eulerRateMatrix(eta) * w;

@@ -29,6 +29,14 @@ PositionController::PositionController(const PositionControlParams& params) : p_
   p_.validate();
 }
 
+void PositionController::setGains(const Vec3& kp_p, const Vec3& kd_p) {
+  PositionControlParams next = p_;  // validate the whole set before touching the running gains
+  next.kp_p = kp_p;
+  next.kd_p = kd_p;
+  next.validate();
+  p_ = next;
+}
+
 Rejection PositionController::checkReference(const PositionReference& r) const {
   if (!allFinite(r.p_ned_m) || !allFinite(r.dp_ned_mps) || !allFinite(r.ddp_ned_mps2)) {
     return Rejection::kNonFinite;

@@ -294,3 +294,28 @@ TEST(AttitudeControl, ParamErrorsNameTheKey) {
   q.rotor_force_max_N = -1;
   EXPECT_THROW(Mixer m(q), ParamError);
 }
+
+// Runtime retuning (dynamic_reconfigure): eq. (9) uses the new gains; a bad set is refused as a
+// whole, names the key, and leaves the running gains untouched.
+TEST(AttitudeControl, SetGainsRetunesAndRejectsBadSetsWhole) {
+  AttitudeControlParams p;
+  AttitudeController ctl(p);
+  const Vec3 eta(0.1, -0.05, 0.2), eta_d(0.0, 0.1, 0.0), rate(0.3, -0.2, 0.1);
+  const Vec3 kp(50.0, 55.0, 12.0), kd(10.0, 11.0, 6.0);
+  ctl.setGains(kp, kd);
+  Vec3 e = eta_d - eta;
+  const Vec3 expect = p.quad.inertia() * eulerRateMatrix(eta).inverse() *
+                      (-kd.cwiseProduct(eulerRateMatrix(eta) * rate) + kp.cwiseProduct(e));
+  EXPECT_LT((ctl.torqueLaw(eta, eta_d, rate) - expect).norm(), 1e-12);
+  for (const double bad : {-1.0, 0.0, 2e4, static_cast<double>(NAN)}) {
+    try {
+      ctl.setGains(Vec3(bad, 40.0, 10.0), Vec3(9.0, 9.0, 5.0));
+      ADD_FAILURE() << "no throw for kp_A[0] = " << bad;
+    } catch (const ParamError& e2) {
+      EXPECT_NE(std::string(e2.what()).find("attitude.kp_A[0]"), std::string::npos) << e2.what();
+    }
+    EXPECT_EQ(ctl.params().kp_A, kp);
+    EXPECT_EQ(ctl.params().kd_A, kd);
+  }
+  std::printf("  retuned torque matches eq. (9) with the new gains; 4 bad sets refused whole\n");
+}

@@ -217,3 +217,33 @@ TEST(PositionControl, ParamErrorsNameTheKey) {
   p.quad.arm_length_m = -0.25;
   expectKey(p, "quadrotor.arm_length_m");
 }
+
+// Runtime retuning (dynamic_reconfigure): the new gains are the ones eq. (7)-(8) uses; a bad
+// set is refused as a whole, names the key, and leaves the running gains untouched.
+TEST(PositionControl, SetGainsRetunesAndRejectsBadSetsWhole) {
+  PositionControlParams p;
+  PositionController c(p);
+  PositionReference ref;
+  ref.p_ned_m = Vec3(0.3, -0.2, -1.0);
+  UavState x;
+  x.pos_ned_m = Vec3(0.0, 0.0, -1.1);
+  x.vel_ned_mps = Vec3(0.1, 0.05, 0.0);
+  const Vec3 kp(6.0, 7.0, 9.0), kd(4.0, 4.5, 5.0);
+  c.setGains(kp, kd);
+  const Vec3 expect = kd.cwiseProduct(ref.dp_ned_mps - x.vel_ned_mps) + kp.cwiseProduct(ref.p_ned_m - x.pos_ned_m);
+  const Vec3 a = c.desiredAcceleration(ref, x);
+  std::printf("  retuned a = (%.4f, %.4f, %.4f) m/s^2, expected (%.4f, %.4f, %.4f)\n", a.x(), a.y(), a.z(),
+              expect.x(), expect.y(), expect.z());
+  EXPECT_LT((a - expect).norm(), 1e-12);
+  for (const double bad : {-1.0, 0.0, 1e4, static_cast<double>(NAN), static_cast<double>(INFINITY)}) {
+    try {
+      c.setGains(Vec3(5.0, 5.0, 5.0), Vec3(3.0, 3.0, bad));  // the good kp must NOT be applied
+      ADD_FAILURE() << "no throw for kd_p[2] = " << bad;
+    } catch (const ParamError& e) {
+      EXPECT_NE(std::string(e.what()).find("position.kd_p[2]"), std::string::npos) << e.what();
+    }
+    EXPECT_EQ(c.params().kp_p, kp);
+    EXPECT_EQ(c.params().kd_p, kd);
+  }
+  EXPECT_LT((c.desiredAcceleration(ref, x) - expect).norm(), 1e-12);
+}

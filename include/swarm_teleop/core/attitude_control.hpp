@@ -78,6 +78,11 @@ class AttitudeController {
   /// Pure eq. (9) (no saturation, no input checks): gamma [N m] for eta, eta_d [rad], w [rad/s].
   Vec3 torqueLaw(const Vec3& eta_rad, const Vec3& eta_d_rad, const Vec3& rate_body_rps) const;
 
+  /// Runtime retuning of eq. (9) (dynamic_reconfigure): k_pA in (0, 1e4] and k_dA in (0, 1e3] per
+  /// Euler axis. Validated first; on a bad value throws ParamError naming the key
+  /// ("attitude.kp_A[0] = ...") and keeps the gains it had. The controller state is kept.
+  void setGains(const Vec3& kp_A, const Vec3& kd_A);
+
   const InputHealth& health() const { return health_; }
   const AttitudeControlParams& params() const { return p_; }
 

@@ -99,6 +99,11 @@ class PositionController {
   Vec3 desiredAcceleration(const PositionReference& ref, const UavState& state,
                            bool* saturated = nullptr) const;
 
+  /// Runtime retuning of eqs. (7)-(8) (dynamic_reconfigure): k_pp and k_dp per NED axis, each in
+  /// (0, 1000]. Validated first; on a bad value throws ParamError naming the key
+  /// ("position.kp_p[0] = ...") and keeps the gains it had. The controller state is kept.
+  void setGains(const Vec3& kp_p, const Vec3& kd_p);
+
   const PositionControlStatus& status() const { return status_; }
   const InputHealth& health() const { return health_; }
   const PositionControlParams& params() const { return p_; }
