@@ -24,6 +24,9 @@ namespace {
 constexpr std::int64_t kNsPerS = 1000000000LL;
 // Longest single sleep: bounds the reaction time to requestStop()/shutdown for slow loops.
 constexpr std::int64_t kMaxSleepChunkNs = 100000000LL;  // 100 ms
+// On simulated time the loop runs every grid point up to the present /clock value as long as it
+// is at most this far behind (see the header: a coarse /clock step covers several periods).
+constexpr std::int64_t kSimMaxBacklogNs = 50000000LL;  // 50 ms of simulated time
 // The shared stats copy is refreshed this often (ROS time), i.e. ~10 Hz.
 constexpr std::int64_t kPublishIntervalNs = 100000000LL;
 
@@ -234,6 +237,7 @@ void PeriodicLoop::run(const Body& body) {
     return static_cast<double>(t_ns - stats_epoch_ns_) * 1e-9;
   };
 
+  const bool sim_time = ros::Time::isSimTime();
   std::int64_t k = 0;
   while (ros::ok() && !stop_requested_.load()) {
     std::int64_t deadline_ns = start_ns + k * period_ns_;
@@ -260,11 +264,15 @@ void PeriodicLoop::run(const Body& body) {
     stats_.recordEnd(statsTime(end_ns));
     publishStats(end, false);
 
-    // Next grid index. More than one period behind (deadline k+2 already passed)? Then skip to
-    // the first future grid point instead of bursting through the backlog: a burst would feed
-    // the controller stale inputs at several times its design rate.
+    // Next grid index. Wall time: more than one period behind (deadline k+2 already passed)?
+    // Then skip to the first future grid point instead of bursting through the backlog: a burst
+    // would feed the controller stale inputs at several times its design rate. Simulated time
+    // advances in /clock steps (sim_node: 1 ms) that can be longer than the period (2.5 kHz:
+    // 0.4 ms), so there the loop runs every grid point the clock has passed, back to back, up to
+    // kSimMaxBacklogNs behind; only a longer gap (paused simulator, /clock outage) is skipped.
     std::int64_t next = k + 1;
-    if (end_ns >= start_ns + (next + 1) * period_ns_) {
+    const std::int64_t backlog_ns = sim_time ? std::max(period_ns_, kSimMaxBacklogNs) : period_ns_;
+    if (end_ns >= start_ns + next * period_ns_ + backlog_ns) {
       const std::int64_t realigned = (end_ns - start_ns) / period_ns_ + 1;
       stats_.recordMissed(static_cast<std::uint64_t>(realigned - next));
       next = realigned;

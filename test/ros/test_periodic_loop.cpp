@@ -276,6 +276,64 @@ TEST(PeriodicLoopSim, FollowsClockAtTenTimesSpeed) {
   EXPECT_LT(wall_s, 3.0);
 }
 
+// use_sim_time with a COARSE clock, as sim_node publishes it: /clock steps of 1 ms simulated
+// time every 2 ms of wall time (rtf 0.5). A 2.5 kHz loop (the master's rate, 0.4 ms period)
+// must run every grid point the clock passes (bursts of 2-3 per step), missing none; a jump of
+// the clock by 300 ms (simulator paused, /clock outage) is skipped and counted, not burst.
+TEST(PeriodicLoopSim, RunsEveryGridPointOfCoarseClockStepsAndSkipsLongGaps) {
+  if (!ros::Time::isSimTime()) GTEST_SKIP() << "needs /use_sim_time=true (periodic_loop_sim.test)";
+  ros::NodeHandle nh;
+  ros::Publisher clock_pub = nh.advertise<rosgraph_msgs::Clock>("/clock", 100);
+  std::atomic<bool> stop_clock{false};
+  const std::int64_t t0_ns = 1000LL * 1000000000LL;  // after the other sim test's clock
+  const std::int64_t jump_at_ns = t0_ns + 1000000000LL, jump_ns = 300000000LL;
+  std::thread clock_thread([&] {
+    std::int64_t sim_ns = t0_ns;
+    auto next = std::chrono::steady_clock::now();
+    while (!stop_clock.load() && ros::ok()) {
+      rosgraph_msgs::Clock c;
+      c.clock.fromNSec(static_cast<std::uint64_t>(sim_ns));
+      clock_pub.publish(c);
+      sim_ns += 1000000;                          // +1 ms sim per step
+      if (sim_ns == jump_at_ns) sim_ns += jump_ns;  // one long gap
+      next += std::chrono::milliseconds(2);       // every 2 ms wall => rtf 0.5
+      std::this_thread::sleep_until(next);
+    }
+  });
+  // The previous test's clock may still be the latest: wait for this one.
+  while (ros::Time::now().toNSec() < static_cast<std::uint64_t>(t0_ns) && ros::ok())
+    ros::WallDuration(0.001).sleep();
+  PeriodicLoop loop(params("sim_2500", 2500.0));
+  std::uint64_t iterations = 0, missed_before_jump = 0, late_bodies = 0;
+  std::int64_t first_deadline = -1, last_deadline = -1;
+  const double sim_duration_s = 2.0;
+  loop.run([&](const ros::Time& deadline, const ros::Time& now) {
+    if (first_deadline < 0) first_deadline = static_cast<std::int64_t>(deadline.toNSec());
+    last_deadline = static_cast<std::int64_t>(deadline.toNSec());
+    ++iterations;
+    if (now < deadline) ++late_bodies;  // would be a body running before its time
+    if (last_deadline < jump_at_ns - 10000000) missed_before_jump = loop.snapshot().missed_deadlines;
+    if ((now - loop.start()).toSec() >= sim_duration_s) loop.requestStop();
+  });
+  stop_clock.store(true);
+  clock_thread.join();
+  const auto s = loop.snapshot();
+  const std::int64_t last_k = (last_deadline - first_deadline) / loop.periodNs();
+  std::printf("[sim 2500 Hz, /clock 1 ms steps at rtf 0.5, one 300 ms gap] iterations %llu, missed %llu "
+              "(before the gap %llu), grid points %lld, LoopStats rate %.1f Hz\n",
+              static_cast<unsigned long long>(iterations), static_cast<unsigned long long>(s.missed_deadlines),
+              static_cast<unsigned long long>(missed_before_jump), static_cast<long long>(last_k + 1),
+              s.achieved_rate_hz);
+  EXPECT_EQ(missed_before_jump, 0u);  // every 0.4 ms grid point of each 1 ms step ran
+  EXPECT_EQ(late_bodies, 0u);
+  // The gap: the clock goes from J - 1 ms straight to J + 300 ms, so the grid points in those
+  // 301 ms (301 / 0.4 = 752.5) are skipped, not burst (+-2 for the grid phase).
+  EXPECT_NEAR(static_cast<double>(s.missed_deadlines), 752.5, 2.0);
+  EXPECT_EQ(static_cast<std::uint64_t>(last_k + 1), iterations + s.missed_deadlines);
+  // 2 s of simulated time minus the skipped 0.301 s, every other grid point ran: 1.699 s * 2500.
+  EXPECT_NEAR(static_cast<double>(iterations), 1.699 * 2500.0, 3.0);
+}
+
 int main(int argc, char** argv) {
   testing::InitGoogleTest(&argc, argv);
   ros::init(argc, argv, "test_periodic_loop");

@@ -18,7 +18,11 @@
 //   - use_sim_time (ros::Time::isSimTime()): waits for the first /clock, then sleeps with
 //     ros::Time::sleepUntil(), which polls /clock (1 ms wall granularity) and returns when
 //     ROS shuts down. If simulated time jumps backwards (simulator reset) the grid is
-//     re-anchored at the new time.
+//     re-anchored at the new time. Simulated time moves in /clock steps (sim_node publishes
+//     one per physics step, 1 ms), which can be longer than the period (the 2.5 kHz master:
+//     0.4 ms); so on simulated time the loop runs every grid point the clock has passed, back to
+//     back, while it is at most 50 ms (simulated) behind, and only skips (and counts) beyond
+//     that. Its rate in simulated time is then exact, and each body sees now >= deadline.
 //   - wall time: ros::Time::now() is CLOCK_REALTIME, so the loop sleeps with
 //     clock_nanosleep(CLOCK_REALTIME, TIMER_ABSTIME): an absolute sleep on the same clock,
 //     no conversion error. A backwards step of the wall clock (NTP) larger than 2 periods
