@@ -22,7 +22,7 @@ set(CMAKE_INSTALL_RPATH "$ORIGIN;$ORIGIN/..;$ORIGIN/../../lib")  # $ORIGIN: libs
 add_compile_options(-Wall -Wextra -Wpedantic)
 
 set(SWARM_TELEOP_ROS_DEPS roscpp rospy std_msgs geometry_msgs nav_msgs visualization_msgs
-    diagnostic_msgs diagnostic_updater dynamic_reconfigure tf2 tf2_ros)
+    diagnostic_msgs diagnostic_updater dynamic_reconfigure tf2 tf2_ros rosgraph_msgs sensor_msgs)
 find_package(catkin REQUIRED COMPONENTS ${SWARM_TELEOP_ROS_DEPS} message_generation)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
@@ -112,7 +112,8 @@ if(SWARM_TELEOP_WITH_LCM)
   add_library(swarm_teleop_node_support src/ros/node_support.cpp)
   target_link_libraries(swarm_teleop_node_support PUBLIC swarm_teleop_ros swarm_teleop_adapters
     swarm_teleop_sim swarm_teleop_sim_lcm)
-  set(SWARM_TELEOP_NODES attitude_node position_node safe_module_node vp_node pspm_master_node viz_node)
+  set(SWARM_TELEOP_NODES attitude_node position_node safe_module_node vp_node pspm_master_node viz_node
+      sim_clock_node operator_node link_emulator_node)
   foreach(node ${SWARM_TELEOP_NODES})
     if(EXISTS ${PROJECT_SOURCE_DIR}/nodes/${node}.cpp)
       add_executable(${node} nodes/${node}.cpp)
@@ -124,7 +125,7 @@ if(SWARM_TELEOP_WITH_LCM)
   install(TARGETS swarm_teleop_node_support LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
   catkin_install_python(PROGRAMS nodes/world_frames.py nodes/flight_monitor.py
     DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-  install(FILES test/ros/flight_clean.test test/ros/flight_faults.test
+  install(FILES test/ros/flight_clean.test test/ros/flight_faults.test test/ros/flight_impaired.test
     DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/test/ros)
 endif()
 
@@ -171,12 +172,14 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_params swarm_teleop_ros)
   catkin_add_gtest(test_realtime_buffer test/ros/test_realtime_buffer.cpp)
   target_link_libraries(test_realtime_buffer swarm_teleop_ros gtest_main)
+  catkin_add_gtest(test_latency_histogram test/ros/test_latency_histogram.cpp)
+  target_link_libraries(test_latency_histogram swarm_teleop_ros gtest_main)
 
   # The ROS flight (tier 3): rostest in a private network namespace, from the install space.
   if(SWARM_TELEOP_WITH_LCM)
     # Runtime gains (dynamic_reconfigure) on the real nodes; LCM on memq://, no network.
     add_rostest(test/ros/reconfigure.test DEPENDENCIES position_node attitude_node)
-    foreach(flight flight_clean flight_faults)
+    foreach(flight flight_clean flight_faults flight_impaired)
       catkin_run_tests_target(script test_ros_${flight} test_ros_${flight}.xml
         COMMAND "${PROJECT_SOURCE_DIR}/test/scripts/test_ros_flight.sh ${PROJECT_SOURCE_DIR} ${flight}.test ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_ros_${flight}.xml")
     endforeach()

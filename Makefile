@@ -4,6 +4,7 @@
 #   make test    deps + build + every test; prints "N passed, N failed"
 #   make demo    deps + build + the main job (see README.md)
 #   make bench   deps + build + the scenario-runner benchmark (prints figures, never fails on time)
+#   make bench-flight  the ROS flight beside cyclictest: latency, CPU, memory (needs make build; root)
 SHELL := /bin/bash
 PY    := /usr/bin/python3
 JOBS  ?= 2
@@ -12,7 +13,7 @@ COLCON_BUILD_ARGS := --executor sequential \
 export ROS_HOSTNAME ?= localhost
 export ROS_MASTER_URI ?= http://localhost:11311
 
-.PHONY: deps build test demo bench clean help
+.PHONY: deps build test demo bench bench-flight clean help
 
 help:
 	@sed -n '2,7p' Makefile
@@ -36,6 +37,10 @@ demo: build
 
 bench: build
 	@bash scripts/bench_runner.sh install/swarm_teleop/lib/swarm_teleop/scenario_runner
+
+# No prerequisites on purpose (not part of make test): run make build first.
+bench-flight:
+	@bash scripts/bench_flight.sh
 
 clean:
 	rm -rf build install log

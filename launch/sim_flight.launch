@@ -2,6 +2,12 @@
      uav.launch per UAV in its own namespace (uavs.launch includes itself N times: no copy-paste).
      roslaunch swarm_teleop sim_flight.launch scenario:=square_passage [num_uavs:=4] [rtf:=1.0]
        [headless:=true] [record:=false] [rviz:=false] [viz:=true] [duration:=0 (run until stopped)]
+       [sim_time:=false] [link:=false link_delay_ms:=20 link_jitter_ms:=0 link_loss:=0]
+     sim_time:=true  every node runs on the simulator's clock (/use_sim_time, /clock from
+                     sim_clock_node); with rtf:=0.5 a loaded machine gets twice the wall time per
+                     simulated second. See docs/ros.md "Simulated time".
+     link:=true      master <-> UAV traffic through link_emulator_node (delay, jitter, loss of
+                     Section II-D, the runner's model), to show PSPM under imperfect links.
      Frames: ENU "world" on every topic and in tf; the paper's NED as the static frame "world_ned". -->
 <launch>
   <arg name="scenario" default="square_passage"/>
@@ -26,7 +32,26 @@
   <arg name="sim_delay" default="5"/>
   <arg name="truth_out" default="$(env PWD)/out/flight_truth.json"/>
 
-  <param name="/use_sim_time" value="false"/>
+  <!-- Simulated time: sim_node's SIM_CLOCK (1 kHz, every physics step) becomes /clock. -->
+  <arg name="sim_time" default="false"/>
+  <param name="/use_sim_time" value="$(arg sim_time)"/>
+  <node if="$(arg sim_time)" pkg="swarm_teleop" type="sim_clock_node" name="sim_clock" output="screen"
+        required="$(arg required)">
+    <param name="lcm_url" value="$(arg lcm_url)"/>
+  </node>
+
+  <!-- The master <-> UAV network (optional): one seeded link per UAV and direction. The three
+       args override the scenario's network section (defaults = the runner's defaults). -->
+  <arg name="link" default="false"/>
+  <arg name="link_delay_ms" default="20"/>
+  <arg name="link_jitter_ms" default="0"/>
+  <arg name="link_loss" default="0"/>
+  <node if="$(arg link)" pkg="swarm_teleop" type="link_emulator_node" name="link" output="screen"
+        required="$(arg required)">
+    <param name="scenario" value="$(arg scenario_file)"/>
+    <param name="realtime" value="$(arg realtime)"/>
+    <rosparam param="set" subst_value="true">["network.delay_ms=$(arg link_delay_ms)", "network.jitter_ms=$(arg link_jitter_ms)", "network.loss=$(arg link_loss)"]</rosparam>
+  </node>
 
   <!-- The hardware stand-in: Bullet world, sensors, the Omega.3 and the operator's hand. -->
   <node pkg="swarm_teleop" type="sim_node" name="sim" output="screen" required="$(arg required)"
@@ -46,6 +71,7 @@
     <arg name="realtime" value="$(arg realtime)"/>
     <arg name="lcm_url" value="$(arg lcm_url)"/>
     <arg name="required" value="$(arg required)"/>
+    <arg name="link" value="$(arg link)"/>
   </include>
 
   <!-- The paper's NED frame, for whoever wants to read the core's numbers in rviz. -->
@@ -61,7 +87,7 @@
   </node>
 
   <node if="$(arg record)" pkg="rosbag" type="record" name="record" output="screen"
-        args="-O $(arg bag) /tf /tf_static /master/state /master/q /diagnostics /viz/markers -e '/uav[0-9]+/(vp|odom|setpoint|safe_setpoint|safe_status|feedback)'"/>
+        args="-O $(arg bag) /tf /tf_static /master/state /master/q /diagnostics /viz/markers -e '/uav[0-9]+/(vp|odom|setpoint|safe_setpoint|safe_status|feedback|link/q)'"/>
 
   <!-- The observer of make demo: judges the flight from its topics and the simulator's ground
        truth, prints the summary; when it ends the flight ends. -->
@@ -72,7 +98,7 @@
     <param name="truth_file" value="$(arg truth_out)"/>
     <param name="report" value="$(arg report)"/>
     <param name="fault_after_s" value="0"/>
-    <param name="timeout_s" value="$(eval float(arg('duration')) + 60)"/>
+    <param name="timeout_s" value="$(eval float(arg('duration')) / float(arg('rtf')) + 60)"/>
   </node>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find swarm_teleop)/config/swarm_teleop.rviz"/>

@@ -6,11 +6,16 @@
   <arg name="realtime" default="true"/>
   <arg name="lcm_url" default=""/>
   <arg name="required" default="true"/>
+  <!-- link: the master <-> UAV traffic goes through link_emulator_node (sim_flight.launch link:=true):
+       q(k) comes from /uav<id>/link/q, y_i goes out on feedback_tx. -->
+  <arg name="link" default="false"/>
   <group ns="uav$(arg id)">
     <node pkg="swarm_teleop" type="vp_node" name="vp_node" output="screen" required="$(arg required)">
       <param name="scenario" value="$(arg scenario_file)"/>
       <param name="id" value="$(arg id)"/>
       <param name="realtime" value="$(arg realtime)"/>
+      <remap if="$(arg link)" from="/master/q" to="/uav$(arg id)/link/q"/>
+      <remap if="$(arg link)" from="feedback" to="feedback_tx"/>
     </node>
     <node pkg="swarm_teleop" type="position_node" name="position_node" output="screen" required="$(arg required)">
       <param name="scenario" value="$(arg scenario_file)"/>

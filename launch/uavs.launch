@@ -5,12 +5,14 @@
   <arg name="realtime" default="true"/>
   <arg name="lcm_url" default=""/>
   <arg name="required" default="true"/>
+  <arg name="link" default="false"/>
   <include file="$(find swarm_teleop)/launch/uav.launch">
     <arg name="id" value="$(arg id)"/>
     <arg name="scenario_file" value="$(arg scenario_file)"/>
     <arg name="realtime" value="$(arg realtime)"/>
     <arg name="lcm_url" value="$(arg lcm_url)"/>
     <arg name="required" value="$(arg required)"/>
+    <arg name="link" value="$(arg link)"/>
   </include>
   <include if="$(eval arg('id') > 1)" file="$(find swarm_teleop)/launch/uavs.launch">
     <arg name="id" value="$(eval arg('id') - 1)"/>
@@ -18,5 +20,6 @@
     <arg name="realtime" value="$(arg realtime)"/>
     <arg name="lcm_url" value="$(arg lcm_url)"/>
     <arg name="required" value="$(arg required)"/>
+    <arg name="link" value="$(arg link)"/>
   </include>
 </launch>

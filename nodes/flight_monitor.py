@@ -8,7 +8,10 @@ chosen UAVs, waits for sim_node's ground truth (written when its --duration ends
   * every loop's achieved rate (from /diagnostics) >= min_rate_fraction of nominal;
   * faulted UAVs: takeover for the right reason within 100 ms, then landed (motors off);
   * ground truth: no UAV-UAV contact, no collision (floor touchdowns are counted apart), and
-    for a clean flight all UAVs through the passage with no separation.
+    for a clean flight all UAVs through the passage with no separation;
+  * passivity (Theorem 1 via PSPM, eq. (16)): the master's energy reservoir E(k) >= 0 in every
+    /master/state sample (min E, the PSPM pass/modulate counts and int f^T q_dot are reported).
+Times: ROS time (simulated with sim_time:=true) for stamps and injections; the timeouts are wall.
 Figures are printed and written to ~report (JSON).
 Faults (~faults, a list of "uav:kind"): kill_position (rosnode kill of its position_node),
 nan_setpoint (a NaN attitude setpoint published on its setpoint topic), freeze_mocap (injected
@@ -28,7 +31,7 @@ import rospy
 import rostest
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
-from swarm_teleop.msg import AttitudeSetpoint, SafeStatus, VpState
+from swarm_teleop.msg import AttitudeSetpoint, MasterState, SafeStatus, VpState
 
 EXPECTED_REASON = {"kill_position": "setpoint_stale", "nan_setpoint": "setpoint_non_finite",
                    "freeze_mocap": "mocap_frozen"}
@@ -67,6 +70,9 @@ class FlightCheck(unittest.TestCase):
             rospy.Subscriber("/uav%d/odom" % i, Odometry, self.on_odom, i, tcp_nodelay=True)
             rospy.Subscriber("/uav%d/safe_status" % i, SafeStatus, self.on_status, i)
         rospy.Subscriber("/diagnostics", DiagnosticArray, self.on_diag)
+        self.master = {"samples": 0, "min_energy_J": float("inf"), "energy_in_J": 0.0, "passthrough": 0,
+                       "modulated": 0}
+        rospy.Subscriber("/master/state", MasterState, self.on_master)
         self.nan_pub = {i: rospy.Publisher("/uav%d/setpoint" % i, AttitudeSetpoint, queue_size=1)
                         for i, k in self.faults.items() if k == "nan_setpoint"}
 
@@ -92,6 +98,13 @@ class FlightCheck(unittest.TestCase):
                 e = math.sqrt((p.x - x.x) ** 2 + (p.y - x.y) ** 2 + (p.z - x.z) ** 2)
                 self.tracking[i] = max(self.tracking[i], e)
                 self.tracking_samples += 1
+
+    def on_master(self, m):
+        with self.lock:
+            self.master["samples"] += 1
+            self.master["min_energy_J"] = min(self.master["min_energy_J"], m.energy_J)
+            self.master["energy_in_J"] = m.energy_in_J
+            self.master["passthrough"], self.master["modulated"] = m.passthrough, m.modulated
 
     def on_status(self, m, i):
         if os.path.exists(self.truth_file):
@@ -152,6 +165,7 @@ class FlightCheck(unittest.TestCase):
                                              "after_injection_s": (tt - self.injected[i]) if i in self.injected else None}
                                     for i, (r, tt, rt, _) in self.takeovers.items()},
                       "final_modes": {str(i): s.mode for i, s in self.status.items()},
+                      "master": dict(self.master),
                       "faults": {str(i): k for i, k in self.faults.items()}}
         if "--rostest" in sys.argv:
             print(json.dumps(report, indent=1, sort_keys=True))
@@ -165,6 +179,9 @@ class FlightCheck(unittest.TestCase):
         if not self.faults and self.expect_through:
             self.assertEqual(truth["uavs_past_line"], truth["num_uavs"], "not all UAVs through the passage")
             self.assertEqual(truth["separations"], 0)
+        # ---- passivity: E(k) >= 0 throughout (PSPM's guarantee, whatever the links do)
+        self.assertGreater(self.master["samples"], 100, "too few /master/state samples")
+        self.assertGreaterEqual(self.master["min_energy_J"], 0.0, "energy reservoir went negative")
         # ---- loop rates
         self.assertGreater(len(rate_summary), 0, "no loop diagnostics received")
         for k, (lo, mean, nom) in sorted(rate_summary.items()):
@@ -207,6 +224,10 @@ def print_summary(report):
     for k, v in sorted(report["loop_rates_hz"].items()):
         print("  loop %-22s %7.1f Hz mean, %7.1f min (nominal %.0f, %.1f %%)" %
               (k, v["mean"], v["min"], v["nominal"], 100.0 * v["mean"] / v["nominal"]))
+    m = report.get("master")
+    if m:
+        print("  PSPM: min E %.3f J, int f^T q_dot %.3f J, passed %d, modulated %d" %
+              (m["min_energy_J"], m["energy_in_J"], m["passthrough"], m["modulated"]))
     for i, tk in sorted(report["takeovers"].items()):
         print("  Safe Module uav%s: %s, reaction %.1f ms" % (i, tk["reason"], 1e3 * tk["reaction_s"]))
 

@@ -104,19 +104,26 @@ int masterMain(ros::NodeHandle&, ros::NodeHandle& pnh) {
   lcm->subscribe(ll::channelName(ll::Link::kHapticState), &HapticHandler::handle, &haptic_handler);
 
   // ---- y_i of every UAV (the aggregator filters N_s, duplicates, order and staleness).
+  // Hop latency VP -> master of the accepted y_i (bench_flight, docs/benchmarks.md): header
+  // stamp (the VP loop's wake) to roscpp's receipt (transport), and to this loop's handling.
+  st::ros_util::LatencyHistogram hop_fb_rx, hop_fb_loop;
   st::core::InputHealth fb_health;
   std::vector<ros::Subscriber> sub_fb;
   for (int i = 1; i <= N; ++i) {
-    sub_fb.push_back(mh.subscribe<st::HapticFeedback>(
-        "/uav" + std::to_string(i) + "/feedback", 8,
-        [&, i](const st::HapticFeedback::ConstPtr& m) {
+    const boost::function<void(const ros::MessageEvent<st::HapticFeedback const>&)> on_fb =
+        [&, i](const ros::MessageEvent<st::HapticFeedback const>& ev) {
+          const st::HapticFeedback::ConstPtr m = ev.getConstMessage();
           st::core::HapticFeedbackSample y;
           Rejection r = st::adapters::fromMsg(*m, N, &y);
           if (r == Rejection::kNone && y.id != i) r = Rejection::kMalformed;  // wrong sender on the topic
           fb_health.count(r);
-          if (r == Rejection::kNone) feedback.receive(t_loop, y);
-        },
-        ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay()));
+          if (r != Rejection::kNone) return;
+          hop_fb_rx.record((ev.getReceiptTime() - m->header.stamp).toSec());
+          hop_fb_loop.record((ros::Time::now() - m->header.stamp).toSec());
+          feedback.receive(t_loop, y);
+        };
+    sub_fb.push_back(mh.subscribe<st::HapticFeedback>("/uav" + std::to_string(i) + "/feedback", 8, on_fb,
+                                                      ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay()));
   }
 
   // ---- runtime changes of N_t / N_s and of the feedback form.
@@ -160,6 +167,12 @@ int masterMain(ros::NodeHandle&, ros::NodeHandle& pnh) {
   st::ros_util::PeriodicLoop loop({"pspm_master", static_cast<double>(sc.rates.master_hz), realtime, 85});
   st::ros_util::LoopDiagnosticsPublisher diag(pnh, "master");
   diag.add(loop);
+  // Wake latency (now - deadline) while the device state is fresh, i.e. while sim_node runs:
+  // the flight's whole-run percentiles, beside cyclictest (bench_flight).
+  st::ros_util::LatencyHistogram wake_flight;
+  diag.addLatency("wake latency in flight", wake_flight);
+  diag.addLatency("hop feedback->master receipt", hop_fb_rx);
+  diag.addLatency("hop feedback->master loop", hop_fb_loop);
   diag.start();
 
   bool pspm_started = false;
@@ -170,12 +183,13 @@ int masterMain(ros::NodeHandle&, ros::NodeHandle& pnh) {
            ll::channelName(ll::Link::kHapticState).c_str(), ll::channelName(ll::Link::kHapticForce).c_str(),
            sc.rates.vp_hz);
   const ros::Time t0 = ros::Time::now();
-  loop.run([&](const ros::Time&, const ros::Time& now) {
+  loop.run([&](const ros::Time& deadline, const ros::Time& now) {
     t_loop = st::ros_util::since(now, t0);
     const double t = t_loop;
     if (st::ros_util::drainLcm(*lcm) < 0) ROS_ERROR_THROTTLE(1.0, "pspm_master: LCM receive error");
     st::ros_util::drainRos();
     const bool fresh = haptic_in.fresh(t, kHapticTimeout_s);
+    if (fresh) wake_flight.record((now - deadline).toSec());
     if (haptic_in.has()) {
       q = haptic_in.value().q_m;
       qdot = haptic_in.value().qdot_mps;

@@ -114,7 +114,14 @@ int vpMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   SeqCheck q_seq;
   st::core::InputHealth q_health;
   std::uint64_t q_received = 0;
-  ros::Subscriber sub_q = nh.subscribe<st::MasterCommand>("/master/q", 4, [&](const st::MasterCommand::ConstPtr& m) {
+  // Hop latency master -> VP of the accepted q(k) while odom is fresh (in flight; bench_flight,
+  // docs/benchmarks.md): header stamp (the master loop's wake) to roscpp's receipt
+  // (transport), and to this loop's handling.
+  st::ros_util::LatencyHistogram hop_q_rx, hop_q_loop;
+  double odom_rx_s = -1e9;  // (used below by odom and y_i)
+  const boost::function<void(const ros::MessageEvent<st::MasterCommand const>&)> on_q =
+      [&](const ros::MessageEvent<st::MasterCommand const>& ev) {
+    const st::MasterCommand::ConstPtr m = ev.getConstMessage();
     Vec3 q;
     Rejection r = st::adapters::fromMsg(*m, &q);
     if (r == Rejection::kNone) {
@@ -128,6 +135,10 @@ int vpMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
     if (r == Rejection::kNone) r = q_seq.check(m->seq);
     q_health.count(r);
     if (r != Rejection::kNone) return;
+    if (t_loop - odom_rx_s <= kOdomTimeout_s) {
+      hop_q_rx.record((ev.getReceiptTime() - m->header.stamp).toSec());
+      hop_q_loop.record((ros::Time::now() - m->header.stamp).toSec());
+    }
     const bool was_control = in_control, was_sensing = in_sensing;
     in_control = std::find(m->control.begin(), m->control.end(), id) != m->control.end();
     in_sensing = std::find(m->sensing.begin(), m->sensing.end(), id) != m->sensing.end();
@@ -136,11 +147,12 @@ int vpMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
                in_sensing ? "in" : "not in");
     // eq. (14): only members of N_t are teledriven (the runner sends q(k) to N_t only).
     if (in_control && command.receive(t_loop, q)) ++q_received;
-  }, ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
+  };
+  ros::Subscriber sub_q =
+      nh.subscribe<st::MasterCommand>("/master/q", 4, on_q, ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
 
   // ---- own velocity x_dot_i (position_node's tracker).
   Vec3 xdot_ned = Vec3::Zero();
-  double odom_rx_s = -1e9;
   st::core::InputHealth odom_health;
   ros::Subscriber sub_odom = nh.subscribe<nav_msgs::Odometry>("odom", 2, [&](const nav_msgs::Odometry::ConstPtr& m) {
     st::core::UavState s;
@@ -158,6 +170,8 @@ int vpMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   st::ros_util::PeriodicLoop loop({"vp", static_cast<double>(sc.rates.vp_hz), realtime, 65});
   st::ros_util::LoopDiagnosticsPublisher diag(pnh, "uav" + std::to_string(id));
   diag.add(loop);
+  diag.addLatency("hop /master/q->vp receipt", hop_q_rx);
+  diag.addLatency("hop /master/q->vp loop", hop_q_loop);
   diag.start();
   const double dt_s = 1.0 / sc.rates.vp_hz;
   std::uint64_t vp_seq = 0, y_seq = 0, y_withheld = 0;

@@ -13,7 +13,7 @@ PKGS=(
   python3-rosnode python3-rosservice python3-rosparam python3-rosgraph
   libtf2-ros-dev libtf2-eigen-dev python3-tf2-ros libtf2-geometry-msgs-dev
   rviz librviz-dev ros-visualization-msgs libvisualization-msgs-dev
-  libgeometry-msgs-dev libstd-msgs-dev libsensor-msgs-dev libnav-msgs-dev
+  libgeometry-msgs-dev libstd-msgs-dev libsensor-msgs-dev libnav-msgs-dev libros-rosgraph-msgs-dev
   libdynamic-reconfigure-config-init-mutex-dev python3-dynamic-reconfigure
   libdiagnostic-updater-dev python3-diagnostic-updater
   ros-message-generation ros-message-runtime libroscpp-dev

@@ -2,6 +2,10 @@
 
 #include <diagnostic_msgs/DiagnosticStatus.h>
 
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
 #include "swarm_teleop/core/common.hpp"
 
 namespace swarm_teleop {
@@ -22,6 +26,62 @@ unsigned char loopRateLevel(double achieved_rate_hz, double nominal_rate_hz,
   if (achieved_rate_hz < th.error_rate_fraction * nominal_rate_hz) return DiagnosticStatus::ERROR;
   if (achieved_rate_hz < th.warn_rate_fraction * nominal_rate_hz) return DiagnosticStatus::WARN;
   return DiagnosticStatus::OK;
+}
+
+LatencyHistogram::LatencyHistogram() {
+  for (auto& b : bins_) b.store(0, std::memory_order_relaxed);
+}
+
+void LatencyHistogram::record(double latency_s) {
+  if (!std::isfinite(latency_s)) {
+    invalid_.store(invalid_.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
+    return;
+  }
+  if (latency_s < 0.0) {
+    negative_.store(negative_.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
+    latency_s = 0.0;
+  }
+  const double us = latency_s * 1e6;
+  int bin;
+  if (us < kFineBins) {
+    bin = static_cast<int>(us);
+  } else if (us < kFineBins + 100.0 * kCoarseBins) {
+    bin = kFineBins + static_cast<int>((us - kFineBins) / 100.0);
+  } else {
+    bin = kBins - 1;
+  }
+  // One writer: load + store instead of fetch_add (no locked instruction in the RT path).
+  auto& b = bins_[static_cast<std::size_t>(bin)];
+  b.store(b.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
+  if (latency_s > max_s_.load(std::memory_order_relaxed)) max_s_.store(latency_s, std::memory_order_relaxed);
+  count_.store(count_.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
+}
+
+LatencyHistogram::Summary LatencyHistogram::summary() const {
+  Summary s;
+  std::array<std::uint64_t, kBins> c;
+  std::uint64_t n = 0;
+  for (std::size_t k = 0; k < c.size(); ++k) n += (c[k] = bins_[k].load(std::memory_order_relaxed));
+  s.count = n;
+  s.max_s = max_s_.load(std::memory_order_relaxed);
+  if (n == 0) return s;
+  // Nearest rank: the ceil(q * n)-th smallest sample; reported as its bin's upper edge.
+  auto percentile = [&](double q) {
+    const std::uint64_t rank = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::ceil(q * n)));
+    std::uint64_t cum = 0;
+    for (int k = 0; k < kBins; ++k) {
+      cum += c[static_cast<std::size_t>(k)];
+      if (cum >= rank) {
+        if (k == kBins - 1) return s.max_s;
+        const double upper_us = k < kFineBins ? k + 1.0 : kFineBins + 100.0 * (k - kFineBins + 1);
+        return std::min(upper_us * 1e-6, s.max_s);
+      }
+    }
+    return s.max_s;
+  };
+  s.p50_s = percentile(0.50);
+  s.p99_s = percentile(0.99);
+  return s;
 }
 
 LoopDiagnosticTask::LoopDiagnosticTask(const PeriodicLoop& loop, const LoopDiagnosticsThresholds& th)
@@ -74,6 +134,13 @@ void LoopDiagnosticTask::run(diagnostic_updater::DiagnosticStatusWrapper& stat) 
   stat.add("missed deadlines", s.missed_deadlines);
   stat.add("SCHED_FIFO", rt.fifo ? "yes (priority " + std::to_string(rt.priority) + ")" : std::string("no"));
   stat.add("memory locked", rt.memory_locked ? "yes" : "no");
+  for (const auto& l : latencies_) {
+    const LatencyHistogram::Summary h = l.second->summary();
+    stat.add(l.first + " p50 [us]", h.p50_s * 1e6);
+    stat.add(l.first + " p99 [us]", h.p99_s * 1e6);
+    stat.add(l.first + " max [us]", h.max_s * 1e6);
+    stat.add(l.first + " samples", h.count);
+  }
 }
 
 std::shared_ptr<LoopDiagnosticTask> addLoopDiagnostics(diagnostic_updater::Updater& updater,
@@ -103,6 +170,13 @@ LoopDiagnosticsPublisher::~LoopDiagnosticsPublisher() { stop(); }
 
 void LoopDiagnosticsPublisher::add(const PeriodicLoop& loop, const LoopDiagnosticsThresholds& th) {
   tasks_.push_back(addLoopDiagnostics(*updater_, loop, th));
+}
+
+void LoopDiagnosticsPublisher::addLatency(const std::string& label, const LatencyHistogram& h) {
+  if (tasks_.empty() || spinner_)
+    throw std::logic_error("LoopDiagnosticsPublisher::addLatency('" + label +
+                           "'): call add(loop) first, before start()");
+  tasks_.back()->addLatency(label, h);
 }
 
 void LoopDiagnosticsPublisher::start() {

@@ -13,6 +13,10 @@
 //         stale_timeout_s of ROS time while the loop claims to run (stalled body).
 // Times: ROS time (simulated under use_sim_time), like the loop itself.
 //
+// Extra latency key/values (LatencyHistogram, e.g. message hops, issue 4 item 9):
+//   addLatency(label, histogram) appends to the loop's status
+//   "<label> p50 [us]", "<label> p99 [us]", "<label> max [us]", "<label> samples".
+//
 // Threading: the tasks read PeriodicLoop::stats(), a mutex-protected copy that the loop
 // only try_locks, so diagnostics never delay the RT loop. Run Updater::update() from a
 // NON-RT thread: LoopDiagnosticsPublisher owns a private callback queue + one-thread
@@ -24,8 +28,12 @@
 #include <ros/callback_queue.h>
 #include <ros/ros.h>
 
+#include <array>
+#include <atomic>
 #include <cstdint>
 #include <memory>
+#include <utility>
+#include <vector>
 #include <string>
 
 #include "swarm_teleop/ros/periodic_loop.hpp"
@@ -44,14 +52,53 @@ struct LoopDiagnosticsThresholds {
 unsigned char loopRateLevel(double achieved_rate_hz, double nominal_rate_hz,
                             const LoopDiagnosticsThresholds& th);
 
+/// Latency histogram over a whole run (e.g. stamp -> receipt of a message, wake latency during
+/// the flight), for percentiles that cover every sample, not only a recent window.
+/// record() is O(1), allocation- and lock-free (relaxed atomics): ONE writer thread (the RT
+/// loop or the thread that runs the callbacks); summary() may run on any thread at any time
+/// (a summary taken during a record() may miss that one sample).
+/// Bins: 1 us wide on [0, 1 ms), 100 us wide on [1 ms, 100 ms), one overflow bin above;
+/// percentiles are the upper edge of the bin holding the nearest-rank sample (capped at the
+/// exact max), i.e. resolution 1 us below 1 ms and 100 us above (overflow: the max).
+/// Inputs [s]: a negative value (clock step, stamp in the future) counts as 0 and is counted
+/// in negative(); NaN / Inf are ignored and counted in invalid().
+class LatencyHistogram {
+ public:
+  struct Summary {
+    std::uint64_t count = 0;  ///< samples recorded
+    double p50_s = 0.0;       ///< median [s] (0 without samples)
+    double p99_s = 0.0;       ///< 99th percentile [s]
+    double max_s = 0.0;       ///< exact maximum [s]
+  };
+  LatencyHistogram();
+  void record(double latency_s);
+  Summary summary() const;
+  std::uint64_t negative() const { return negative_.load(std::memory_order_relaxed); }
+  std::uint64_t invalid() const { return invalid_.load(std::memory_order_relaxed); }
+
+  static constexpr int kFineBins = 1000;    // 1 us bins up to 1 ms
+  static constexpr int kCoarseBins = 990;   // 100 us bins from 1 ms up to 100 ms
+  static constexpr int kBins = kFineBins + kCoarseBins + 1;  // + overflow
+
+ private:
+  std::array<std::atomic<std::uint64_t>, kBins> bins_;
+  std::atomic<std::uint64_t> count_{0};
+  std::atomic<std::uint64_t> negative_{0};
+  std::atomic<std::uint64_t> invalid_{0};
+  std::atomic<double> max_s_{0.0};
+};
+
 /// diagnostic_updater task for one loop. The loop must outlive the task.
 class LoopDiagnosticTask : public diagnostic_updater::DiagnosticTask {
  public:
   LoopDiagnosticTask(const PeriodicLoop& loop, const LoopDiagnosticsThresholds& th = {});
   void run(diagnostic_updater::DiagnosticStatusWrapper& stat) override;
+  /// Appends the four "<label> ..." keys of `h` (which must outlive the task) to the status.
+  void addLatency(const std::string& label, const LatencyHistogram& h) { latencies_.emplace_back(label, &h); }
 
  private:
   const PeriodicLoop& loop_;
+  std::vector<std::pair<std::string, const LatencyHistogram*>> latencies_;
   LoopDiagnosticsThresholds th_;
   std::uint64_t last_iterations_ = 0;
   ros::Time last_stamp_;
@@ -75,6 +122,9 @@ class LoopDiagnosticsPublisher {
                            double period_s = 1.0);
   ~LoopDiagnosticsPublisher();
   void add(const PeriodicLoop& loop, const LoopDiagnosticsThresholds& th = {});
+  /// Extra latency keys on the status of the loop added last (call add() first, before start();
+  /// throws std::logic_error otherwise). `h` must outlive this publisher.
+  void addLatency(const std::string& label, const LatencyHistogram& h);
   /// Starts the timer and the spinner thread (idempotent).
   void start();
   void stop();

@@ -1,0 +1,113 @@
+// link_emulator_node (optional, 1 kHz): the master <-> UAV "Internet" of Section II-D for the
+// ROS flight, so the ROS flight can show PSPM (eq. (16), Theorem 1) under imperfect
+// communication. The same model as the scenario runner: one sim::NetworkLink per UAV and
+// direction (delay, jitter, loss, reordering, duplication; sim/include/.../network_link.hpp),
+// parameters from the scenario's `network` section (network.delay_ms, ...; --set / ~set
+// overrides), seeds derived from the scenario seed exactly as the runner derives them.
+//
+//   downlink i:  "/master/q"            -> link i -> "/uav<i>/link/q"    (vp_node remapped to it)
+//   uplink i:    "/uav<i>/feedback_tx"  -> link i -> "/uav<i>/feedback"  (vp_node publishes _tx)
+//
+// launch/sim_flight.launch link:=true starts it and adds the two remaps in launch/uav.launch;
+// without it nothing changes (the real ROS transport is the only link). Messages are relayed
+// unchanged, header stamps included, so every receiver's hop latency (docs/benchmarks.md)
+// includes the emulated delay. Delivery granularity: the 1 kHz loop (1 ms). Time: ROS time, so
+// on use_sim_time the delays are in simulated seconds, like the runner's. On exit it prints
+// the per-direction counts (sent, lost, reordered, duplicated, delivered).
+#include <ros/ros.h>
+
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "swarm_teleop/HapticFeedback.h"
+#include "swarm_teleop/MasterCommand.h"
+#include "swarm_teleop/ros/loop_diagnostics.hpp"
+#include "swarm_teleop/ros/node_support.hpp"
+#include "swarm_teleop/ros/params.hpp"
+#include "swarm_teleop/ros/periodic_loop.hpp"
+#include "swarm_teleop/sim/network_link.hpp"
+#include "swarm_teleop/sim/plant.hpp"
+
+namespace st = swarm_teleop;
+
+namespace {
+
+constexpr double kLoopHz = 1000.0;
+
+// One direction of one UAV's link: what goes in on `in` comes out on `out` after the link.
+template <class Msg>
+struct Relay {
+  Relay(const st::sim::NetworkLinkParams& p, std::uint64_t seed) : link(p, seed) {}
+  st::sim::NetworkLink<Msg> link;
+  ros::Publisher out;
+  void deliver(double t_s) {
+    link.poll(t_s, [this](const Msg& m) { out.publish(m); });
+  }
+};
+
+void printCounts(const char* dir, int id, const st::sim::NetworkLinkCounts& c) {
+  std::fprintf(stderr, "  uav%d %s: sent %llu lost %llu reordered %llu duplicated %llu delivered %llu\n", id, dir,
+               static_cast<unsigned long long>(c.sent), static_cast<unsigned long long>(c.lost),
+               static_cast<unsigned long long>(c.reordered), static_cast<unsigned long long>(c.duplicated),
+               static_cast<unsigned long long>(c.delivered));
+}
+
+int linkMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
+  const st::sim::Scenario sc = st::ros_util::loadNodeScenario(pnh);
+  const bool realtime = st::ros_util::optionalBoolParam(pnh, "realtime", true);
+  st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({}));
+  const int N = sc.formation.num_agents;
+  namespace sim = st::sim;
+
+  // Relays live in unique_ptrs: the subscription callbacks hold their addresses.
+  std::vector<std::unique_ptr<Relay<st::MasterCommand>>> down;
+  std::vector<std::unique_ptr<Relay<st::HapticFeedback>>> up;
+  std::vector<ros::Subscriber> subs;
+  for (int i = 1; i <= N; ++i) {
+    const std::string ns = "/uav" + std::to_string(i);
+    down.push_back(std::make_unique<Relay<st::MasterCommand>>(
+        sc.network, sim::deriveSeed(sc.seed, sim::kDownlinkStream, static_cast<std::uint64_t>(i - 1))));
+    up.push_back(std::make_unique<Relay<st::HapticFeedback>>(
+        sc.network, sim::deriveSeed(sc.seed, sim::kUplinkStream, static_cast<std::uint64_t>(i - 1))));
+    down.back()->out = nh.advertise<st::MasterCommand>(ns + "/link/q", 8);
+    up.back()->out = nh.advertise<st::HapticFeedback>(ns + "/feedback", 8);
+    Relay<st::HapticFeedback>* u = up.back().get();
+    subs.push_back(nh.subscribe<st::HapticFeedback>(
+        ns + "/feedback_tx", 16, [u](const st::HapticFeedback::ConstPtr& m) {
+          u->link.send(ros::Time::now().toSec(), *m);
+        }, ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay()));
+  }
+  // q(k) once from the master, into every UAV's own downlink (independent losses and delays).
+  subs.push_back(nh.subscribe<st::MasterCommand>(
+      "/master/q", 16, [&down](const st::MasterCommand::ConstPtr& m) {
+        const double now = ros::Time::now().toSec();
+        for (auto& d : down) d->link.send(now, *m);
+      }, ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay()));
+
+  st::ros_util::PeriodicLoop loop({"link", kLoopHz, realtime, 60});
+  st::ros_util::LoopDiagnosticsPublisher diag(pnh, "link");
+  diag.add(loop);
+  diag.start();
+  const auto& p = sc.network;
+  ROS_INFO("link_emulator_node: %d UAVs, each direction delay %.1f ms + jitter %.1f ms, loss %.3f, reorder %.3f, "
+           "duplicate %.3f (seed %llu)", N, 1e3 * p.delay_s, 1e3 * p.jitter_s, p.loss, p.reorder, p.duplicate,
+           static_cast<unsigned long long>(sc.seed));
+  loop.run([&](const ros::Time&, const ros::Time& now) {
+    st::ros_util::drainRos();
+    const double t_s = now.toSec();
+    for (auto& d : down) d->deliver(t_s);
+    for (auto& u : up) u->deliver(t_s);
+  });
+  std::fprintf(stderr, "link_emulator_node: stopped\n");
+  for (int i = 0; i < N; ++i) {
+    printCounts("master->uav", i + 1, down[static_cast<std::size_t>(i)]->link.counts());
+    printCounts("uav->master", i + 1, up[static_cast<std::size_t>(i)]->link.counts());
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) { return st::ros_util::runNode("link_emulator_node", linkMain, argc, argv); }
