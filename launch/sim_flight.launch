@@ -3,6 +3,7 @@
      roslaunch swarm_teleop sim_flight.launch scenario:=square_passage [num_uavs:=4] [rtf:=1.0]
        [headless:=true] [record:=false] [rviz:=false] [viz:=true] [duration:=0 (run until stopped)]
        [sim_time:=false] [link:=false link_delay_ms:=20 link_jitter_ms:=0 link_loss:=0]
+       [operator:=none|joy|script|keyboard (keyboard: in an xterm)]
      sim_time:=true  every node runs on the simulator's clock (/use_sim_time, /clock from
                      sim_clock_node); with rtf:=0.5 a loaded machine gets twice the wall time per
                      simulated second. See docs/ros.md "Simulated time".
@@ -73,6 +74,19 @@
     <arg name="required" value="$(arg required)"/>
     <arg name="link" value="$(arg link)"/>
   </include>
+
+  <!-- Fly it yourself (docs/operator.md): operator:=joy (a joystick driver publishing
+       sensor_msgs/Joy on /joy) or operator:=script operator_script:='0:0,0,0;2:0.03,0,0;...'.
+       The keyboard needs a terminal of its own: rosrun swarm_teleop operator_node. -->
+  <arg name="operator" default="none"/>
+  <arg name="operator_script" default=""/>
+  <node if="$(eval arg('operator') in ('joy', 'script', 'keyboard'))" pkg="swarm_teleop" type="operator_node"
+        name="operator" output="screen" launch-prefix="$(eval 'xterm -e' if arg('operator') == 'keyboard' else '')">
+    <param name="input" value="$(arg operator)"/>
+    <param name="scenario" value="$(arg scenario_file)"/>
+    <param name="lcm_url" value="$(arg lcm_url)"/>
+    <param if="$(eval arg('operator') == 'script')" name="script" value="$(arg operator_script)"/>
+  </node>
 
   <!-- The paper's NED frame, for whoever wants to read the core's numbers in rviz. -->
   <node pkg="swarm_teleop" type="world_frames.py" name="world_frames"/>

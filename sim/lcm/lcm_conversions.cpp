@@ -122,6 +122,31 @@ msg::haptic_force_t toLcm(const HapticForceCommand& c) {
   return m;
 }
 
+msg::sim_clock_t toLcm(const SimClockSample& c) {
+  msg::sim_clock_t m{};
+  m.sim_time_ns = c.sim_time_ns;
+  m.seq = static_cast<std::int64_t>(c.seq);
+  return m;
+}
+
+msg::hand_target_t toLcm(const HandTarget& t) {
+  msg::hand_target_t m{};
+  m.utime = toUtime(t.stamp_s);
+  m.seq = static_cast<std::int64_t>(t.seq);
+  copyOut(t.target_m, m.target_m);
+  m.active = t.active ? 1 : 0;
+  return m;
+}
+
+std::int64_t tickTime_ns(std::int64_t tick, std::int64_t base_hz) {
+  if (tick <= 0 || base_hz <= 0) return 0;
+  // Whole seconds and the remainder separately: tick * 1e9 would overflow int64 beyond
+  // ~9.2e9 ticks (~21 days at 5 kHz); r * 1e9 < base_hz * 1e9 <= 1e18 does not.
+  constexpr std::int64_t kNsPerS = 1000000000;
+  const std::int64_t whole = tick / base_hz, r = tick % base_hz;
+  return whole * kNsPerS + (r * kNsPerS + base_hz / 2) / base_hz;
+}
+
 // ---------------------------------------------------------------- inbound
 
 Rejection fromLcm(const msg::imu_t& m, int expected_uav_id, const ImuLimits& l, ImuSample* out) {
@@ -212,6 +237,27 @@ Rejection fromLcm(const msg::haptic_force_t& m, const HapticForceLimits& l,
   c.force_N = copyIn(m.force_N);
   c.seq = static_cast<std::uint64_t>(m.seq);
   *out = c;
+  return Rejection::kNone;
+}
+
+Rejection fromLcm(const msg::sim_clock_t& m, SimClockSample* out) {
+  if (m.seq < 1) return Rejection::kMalformed;
+  if (m.sim_time_ns < 0) return Rejection::kOutOfRange;
+  out->sim_time_ns = m.sim_time_ns;
+  out->seq = static_cast<std::uint64_t>(m.seq);
+  return Rejection::kNone;
+}
+
+Rejection fromLcm(const msg::hand_target_t& m, const HandTargetLimits& l, HandTarget* out) {
+  if (!finite(m.target_m)) return Rejection::kNonFinite;
+  if (m.seq < 1 || (m.active != 0 && m.active != 1)) return Rejection::kMalformed;
+  if (m.utime < 0 || !withinAbs(m.target_m, l.max_abs_m)) return Rejection::kOutOfRange;
+  HandTarget t;
+  t.stamp_s = fromUtime(m.utime);
+  t.target_m = copyIn(m.target_m);
+  t.active = m.active == 1;
+  t.seq = static_cast<std::uint64_t>(m.seq);
+  *out = t;
   return Rejection::kNone;
 }
 

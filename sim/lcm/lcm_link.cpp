@@ -45,6 +45,8 @@ const char* suffix(Link link) {
     case Link::kMocap: return "_MOCAP";
     case Link::kHapticState: return "HAPTIC_STATE";
     case Link::kHapticForce: return "HAPTIC_FORCE";
+    case Link::kSimClock: return "SIM_CLOCK";
+    case Link::kHandTarget: return "HAND_TARGET";
   }
   return "";
 }

@@ -25,6 +25,23 @@ void SimBridgeParams::validate() const {
   core::requireAbove("sim_node.haptic_timeout_s", haptic_timeout_s, 0.0, 10.0);
   core::requireInRange("sim_node.freeze_mocap_uav", freeze_mocap_uav, 0, 4096);
   core::requireInRange("sim_node.freeze_mocap_from_s", freeze_mocap_from_s, 0.0, 1e7);
+  core::requireInRange("sim_node.clock_hz", clock_hz, 0, physics_hz);
+  if (clock_hz > 0 && physics_hz % clock_hz != 0) {
+    std::ostringstream os;
+    os << "sim_node.clock_hz = " << clock_hz << " must divide rates.physics_hz = " << physics_hz
+       << " (SIM_CLOCK is sent every physics_hz / clock_hz physics steps; 0 = off)";
+    throw core::ParamError(os.str());
+  }
+  core::requireAbove("sim_node.hand_timeout_s", hand_timeout_s, 0.0, 10.0);
+}
+
+const char* toString(HandMode mode) {
+  switch (mode) {
+    case HandMode::kScript: return "script";
+    case HandMode::kLive: return "live";
+    case HandMode::kHold: return "hold";
+  }
+  return "?";
 }
 
 namespace {
@@ -71,6 +88,12 @@ SimBridge::SimBridge(Plant& plant, LcmLinks& links, const SimBridgeParams& param
   }
   device_lcm_ = &links_.device();
   haptic_state_channel_ = channelName(Link::kHapticState);
+  clock_channel_ = channelName(Link::kSimClock);
+  clock_div_ = p_.clock_hz > 0 ? p_.physics_hz / p_.clock_hz : 0;
+  // Only the hand's target override is touched (HAND_TARGET), never its dynamics.
+  hand_model_ = &plant_.hand();
+  // The device workspace, within the hand model's own target range.
+  hand_limits_.max_abs_m = std::min(pp.device.half_edge_m, 0.2);
   rotor_limits_ = RotorLimits::from(pp.quadrotor.vehicle);
 
   if (links_.shared()) {
@@ -87,6 +110,8 @@ SimBridge::SimBridge(Plant& plant, LcmLinks& links, const SimBridgeParams& param
   }
   subs_.emplace_back(device_lcm_, device_lcm_->subscribe(channelName(Link::kHapticForce),
                                                          &SimBridge::onHapticForce, this));
+  subs_.emplace_back(device_lcm_, device_lcm_->subscribe(channelName(Link::kHandTarget),
+                                                         &SimBridge::onHandTarget, this));
 }
 
 SimBridge::~SimBridge() {
@@ -142,6 +167,51 @@ void SimBridge::onHapticForce(const lcm::ReceiveBuffer* rbuf, const std::string&
   }
 }
 
+void SimBridge::onHandTarget(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
+  ++stats_.messages_in;
+  msg::hand_target_t m;
+  if (!decodeLcm(rbuf->data, rbuf->data_size, &m)) {
+    hand_.countMalformed();
+    ++stats_.hand_rejected;
+    stats_.last_hand_rejection = Rejection::kMalformed;
+    return;
+  }
+  HandTarget t;
+  const Rejection r = hand_.offer(fromLcm(m, hand_limits_, &t),
+                                  static_cast<std::uint64_t>(std::max<std::int64_t>(m.seq, 0)), t, time_s());
+  if (r != Rejection::kNone) {
+    ++stats_.hand_rejected;
+    stats_.last_hand_rejection = r;
+  }
+}
+
+void SimBridge::updateHand(double now_s) {
+  HandMode mode = HandMode::kScript;
+  if (hand_.has() && hand_.value().active) {
+    mode = hand_.fresh(now_s, p_.hand_timeout_s) ? HandMode::kLive : HandMode::kHold;
+  }
+  if (mode != hand_mode_) {
+    if (mode == HandMode::kLive) ++stats_.hand_overrides;
+    if (mode == HandMode::kHold) ++stats_.hand_timeouts;
+    if (mode == HandMode::kScript) ++stats_.hand_releases;
+    hand_mode_ = mode;
+  }
+  switch (mode) {
+    case HandMode::kScript:
+      hand_model_->clearTargetOverride();
+      break;
+    case HandMode::kLive:
+      // Validated on receipt (within the workspace, finite): cannot be refused here.
+      hand_model_->setTargetOverride(hand_.value().target_m);
+      ++stats_.hand_live_steps;
+      break;
+    case HandMode::kHold:
+      hand_model_->setTargetOverride(core::Vec3::Zero());
+      ++stats_.hand_hold_steps;
+      break;
+  }
+}
+
 double SimBridge::nextEventTime_s() const {
   return static_cast<double>(std::min(next_physics_, next_device_)) / static_cast<double>(base_hz_);
 }
@@ -161,6 +231,18 @@ void SimBridge::runNextEvents() {
 void SimBridge::physicsTick() {
   const double now = time_s();
   const core::Vec4 zero = core::Vec4::Zero();
+  // The clock first: the time the pacer has just reached, before anything stamped with it.
+  if (clock_div_ > 0 && physics_index_ % static_cast<std::uint64_t>(clock_div_) == 0) {
+    SimClockSample c;
+    c.sim_time_ns = tickTime_ns(tick_, base_hz_);
+    c.seq = ++clock_seq_;
+    const msg::sim_clock_t m = toLcm(c);
+    if (device_lcm_->publish(clock_channel_, &m) == 0) {
+      ++stats_.clock_out;
+    } else {
+      ++stats_.publish_errors;
+    }
+  }
   for (int i = 0; i < num_uavs_; ++i) {
     const std::size_t k = static_cast<std::size_t>(i);
     const Inbox<RotorCommand>& inbox = rotor_[k];
@@ -224,6 +306,7 @@ void SimBridge::deviceTick() {
     }
     ++stats_.haptic_stale_steps;
   }
+  updateHand(now);
   plant_.stepDevice(tau);
   ++stats_.device_steps;
   const core::HapticDeviceModel& dev = plant_.device();

@@ -45,7 +45,22 @@ std::size_t HumanHand::segment(double t_s) const {
   return static_cast<std::size_t>(it - p_.script.begin()) - 1;
 }
 
+bool HumanHand::setTargetOverride(const core::Vec3& target_m) {
+  if (!core::allFinite(target_m)) {
+    health_.count(core::Rejection::kNonFinite);
+    return false;
+  }
+  if (!(target_m.cwiseAbs().maxCoeff() <= 0.2)) {
+    health_.count(core::Rejection::kOutOfRange);
+    return false;
+  }
+  override_m_ = target_m;
+  overridden_ = true;
+  return true;
+}
+
 core::Vec3 HumanHand::target_m(double t_s) const {
+  if (overridden_) return override_m_;
   if (p_.script.empty()) return core::Vec3::Zero();
   // NaN: the first keyframe (a defined, in-range value; force_N refuses NaN times anyway).
   if (std::isnan(t_s) || t_s <= p_.script.front().t_s) return p_.script.front().target_m;
@@ -59,6 +74,7 @@ core::Vec3 HumanHand::target_m(double t_s) const {
 }
 
 bool HumanHand::released(double t_s) const {
+  if (overridden_) return false;  // a live operator holds the handle
   if (p_.script.empty() || std::isnan(t_s) || t_s < p_.script.front().t_s) return false;
   return p_.script[segment(t_s)].released;
 }

@@ -5,6 +5,11 @@
 //
 //   sim_node --scenario FILE [--set k=v]... [--rtf X] [--duration S] [--lcm-url URL]
 //            [--no-preflight] [--stats-period S] [--rotor-timeout S] [--haptic-timeout S]
+//            [--clock-hz HZ] [--hand-timeout S]
+//
+// Also on the device link: SIM_CLOCK out (the simulation time, for sim_clock_node's /clock) and
+// HAND_TARGET in (a live operator's target for the simulated hand, operator_node; see
+// docs/operator.md and sim_bridge.hpp for the script / live / hold modes).
 //
 // The schedule and the watchdogs are SimBridge's (sim/lcm/sim_bridge.hpp); the wall-clock pacing
 // is RealTimePacer's (absolute deadlines, clock_nanosleep). The links are LcmLinks (one multicast
@@ -52,7 +57,7 @@ extern "C" void onStopSignal(int sig) { g_stop_signal = sig; }
 const char* kUsage =
     "usage: sim_node --scenario FILE [--set key=value]... [--rtf X] [--duration S]\n"
     "                [--lcm-url URL] [--no-preflight] [--stats-period S]\n"
-    "                [--rotor-timeout S] [--haptic-timeout S]\n"
+    "                [--rotor-timeout S] [--haptic-timeout S] [--clock-hz HZ] [--hand-timeout S]\n"
     "  --scenario FILE      scenario YAML (config/scenarios/); its plant and rates are used\n"
     "  --set key=value      override a scenario value by dotted key (repeatable)\n"
     "  --rtf X              real-time factor in [0.001, 1000] (default 1; 0.5 = half speed)\n"
@@ -65,7 +70,11 @@ const char* kUsage =
     "  --no-preflight       skip the check that LCM multicast delivers our own messages\n"
     "  --stats-period S     statistics line on stderr every S wall seconds (default 5, 0 = off)\n"
     "  --rotor-timeout S    rotor command watchdog, simulation s (default 0.1): motors to zero\n"
-    "  --haptic-timeout S   HAPTIC_FORCE staleness, simulation s (default 0.05): zero force\n";
+    "  --haptic-timeout S   HAPTIC_FORCE staleness, simulation s (default 0.05): zero force\n"
+    "  --clock-hz HZ        SIM_CLOCK rate (default 1000 = every step at 1 kHz physics); must divide\n"
+    "                       rates.physics_hz; 0 = off\n"
+    "  --hand-timeout S     HAND_TARGET staleness, simulation s (default 0.5): the hand then holds\n"
+    "                       the device centre until a fresh target (docs/operator.md)\n";
 
 struct Options {
   std::string scenario;
@@ -81,6 +90,8 @@ struct Options {
   double stats_period_s = 5.0;
   double rotor_timeout_s = 0.1;
   double haptic_timeout_s = 0.05;
+  int clock_hz = 1000;          // SIM_CLOCK rate, 0 = off (divisibility checked by SimBridgeParams)
+  double hand_timeout_s = 0.5;  // HAND_TARGET staleness
 };
 
 [[noreturn]] void usageError(const std::string& what) {
@@ -146,6 +157,13 @@ Options parseArgs(int argc, char** argv) {
       o.rotor_timeout_s = parseNumber(a, value(), 1e-4, 10.0);
     } else if (a == "--haptic-timeout") {
       o.haptic_timeout_s = parseNumber(a, value(), 1e-4, 10.0);
+    } else if (a == "--clock-hz") {
+      const std::string v = value();
+      const double hz = parseNumber(a, v, 0.0, 10000.0);
+      if (hz != std::floor(hz)) usageError("--clock-hz " + v + ": expected an integer rate in [0, 10000] Hz");
+      o.clock_hz = static_cast<int>(hz);
+    } else if (a == "--hand-timeout") {
+      o.hand_timeout_s = parseNumber(a, value(), 1e-3, 10.0);
     } else {
       usageError("unknown argument " + a);
     }
@@ -176,7 +194,8 @@ struct Snapshot {
 };
 
 void printStats(const char* tag, const ll::SimBridge& b, const ll::RealTimePacer& pacer,
-                int num_uavs, const Snapshot& prev, const Snapshot& now) {
+                int num_uavs, const Snapshot& prev, const Snapshot& now, const st::core::Vec3& q_m) {
+  const st::core::Vec3 q_mm = 1e3 * q_m;
   const ll::SimBridgeStats& s = b.stats();
   const double dwall = now.wall_s - prev.wall_s;
   const double rtf = dwall > 0.0 ? (now.sim_s - prev.sim_s) / dwall : 0.0;
@@ -184,10 +203,13 @@ void printStats(const char* tag, const ll::SimBridge& b, const ll::RealTimePacer
   const double cpu = dwall > 0.0 ? 100.0 * (now.cpu_s - prev.cpu_s) / dwall : 0.0;
   const st::core::InputHealth rh = b.rotorHealth();
   const st::core::InputHealth& fh = b.hapticInbox().health();
+  const st::core::InputHealth& hh = b.handInbox().health();
   std::fprintf(stderr,
                "sim_node: %s t=%.3f s rtf=%.3f (asked %.3f) | out imu=%llu (%.1f Hz/UAV wall) mocap=%llu "
                "haptic=%llu | in msgs=%llu rotor %s; force %s; unknown=%llu | watchdog trips=%llu "
-               "(%llu UAV-steps) force stale=%llu steps | late=%llu max_late=%.2f ms rebases=%llu | cpu=%.0f%%\n",
+               "(%llu UAV-steps) force stale=%llu steps | late=%llu max_late=%.2f ms rebases=%llu | cpu=%.0f%% | "
+               "clock out=%llu | hand %s: target %s; overrides=%llu timeouts=%llu releases=%llu live=%llu "
+               "hold=%llu steps; q=(%.2f, %.2f, %.2f) mm\n",
                tag, now.sim_s, rtf, pacer.params().rtf, static_cast<unsigned long long>(s.imu_out), imu_hz,
                static_cast<unsigned long long>(s.mocap_out), static_cast<unsigned long long>(s.haptic_state_out),
                static_cast<unsigned long long>(s.messages_in), healthText(rh).c_str(), healthText(fh).c_str(),
@@ -195,15 +217,45 @@ void printStats(const char* tag, const ll::SimBridge& b, const ll::RealTimePacer
                static_cast<unsigned long long>(s.rotor_timeout_steps),
                static_cast<unsigned long long>(s.haptic_stale_steps),
                static_cast<unsigned long long>(pacer.lateEvents()), pacer.maxLate_s() * 1e3,
-               static_cast<unsigned long long>(pacer.rebases()), cpu);
+               static_cast<unsigned long long>(pacer.rebases()), cpu, static_cast<unsigned long long>(s.clock_out),
+               ll::toString(b.handMode()), healthText(hh).c_str(), static_cast<unsigned long long>(s.hand_overrides),
+               static_cast<unsigned long long>(s.hand_timeouts), static_cast<unsigned long long>(s.hand_releases),
+               static_cast<unsigned long long>(s.hand_live_steps), static_cast<unsigned long long>(s.hand_hold_steps),
+               q_mm.x(), q_mm.y(), q_mm.z());
 }
 
 // One line on stderr when something changes that an operator must know at once: a watchdog
 // trip or the first rejected command of a kind (later ones are only counted in the statistics).
 struct EventLog {
-  std::uint64_t rotor_trips = 0, force_trips = 0, rotor_rejected = 0, force_rejected = 0;
+  std::uint64_t rotor_trips = 0, force_trips = 0, rotor_rejected = 0, force_rejected = 0, hand_rejected = 0;
+  ll::HandMode hand_mode = ll::HandMode::kScript;
   void report(const ll::SimBridge& b, int num_uavs) {
     const ll::SimBridgeStats& s = b.stats();
+    if (b.handMode() != hand_mode) {
+      hand_mode = b.handMode();
+      const st::core::Vec3 t = 1e3 * b.handInbox().value().target_m;
+      switch (hand_mode) {
+        case ll::HandMode::kLive:
+          std::fprintf(stderr, "sim_node: t=%.3f s: HAND_TARGET: a live operator moves the hand (target %.1f, %.1f, %.1f mm)\n",
+                       b.time_s(), t.x(), t.y(), t.z());
+          break;
+        case ll::HandMode::kHold:
+          std::fprintf(stderr, "sim_node: t=%.3f s: HAND_TARGET older than %.3f s: the hand holds the device centre\n",
+                       b.time_s(), b.params().hand_timeout_s);
+          break;
+        case ll::HandMode::kScript:
+          std::fprintf(stderr, "sim_node: t=%.3f s: HAND_TARGET inactive: the hand follows the scenario's script\n",
+                       b.time_s());
+          break;
+      }
+    }
+    if (s.hand_rejected != hand_rejected) {
+      if (hand_rejected == 0) {
+        std::fprintf(stderr, "sim_node: t=%.3f s: rejected a HAND_TARGET (%s); further rejections are counted\n",
+                     b.time_s(), st::core::toString(s.last_hand_rejection));
+      }
+      hand_rejected = s.hand_rejected;
+    }
     if (s.rotor_timeouts != rotor_trips) {
       rotor_trips = s.rotor_timeouts;
       std::string ids;
@@ -287,6 +339,8 @@ int main(int argc, char** argv) {
     bp.haptic_timeout_s = opt.haptic_timeout_s;
     bp.freeze_mocap_uav = opt.freeze_uav;
     bp.freeze_mocap_from_s = opt.freeze_from_s;
+    bp.clock_hz = opt.clock_hz;
+    bp.hand_timeout_s = opt.hand_timeout_s;
     bridge = std::make_unique<ll::SimBridge>(*plant, *links, bp);
     ll::RealTimePacerParams pp;
     pp.rtf = opt.rtf;
@@ -314,10 +368,16 @@ int main(int argc, char** argv) {
                scenario.plant.imu.rate_hz, scenario.plant.mocap.rate_hz, scenario.rates.master_hz, opt.rtf,
                duration_text.c_str(), url.c_str(),
                ll::isMemqUrl(url) ? " (in-process)" : opt.preflight ? " (preflight ok)" : " (no preflight)");
+  if (opt.clock_hz > 0) {
+    std::fprintf(stderr, "sim_node: SIM_CLOCK at %d Hz of simulation time (every %d physics step(s)); "
+                 "HAND_TARGET staleness %.3f s\n", opt.clock_hz, bridge->clockDivider(), opt.hand_timeout_s);
+  } else {
+    std::fprintf(stderr, "sim_node: SIM_CLOCK off; HAND_TARGET staleness %.3f s\n", opt.hand_timeout_s);
+  }
   if (links->shared()) {
     std::fprintf(stderr, "sim_node: LCM links: all on %s\n", links->deviceUrl().c_str());
   } else {
-    std::fprintf(stderr, "sim_node: LCM links: device (HAPTIC_STATE, HAPTIC_FORCE) on %s\n",
+    std::fprintf(stderr, "sim_node: LCM links: device (HAPTIC_STATE, HAPTIC_FORCE, SIM_CLOCK, HAND_TARGET) on %s\n",
                  links->deviceUrl().c_str());
     for (int i = 1; i <= n && i <= 16; ++i) {
       std::fprintf(stderr, "sim_node: LCM links: UAV%d (IMU, ROTOR_CMD, MOCAP) on %s\n", i,
@@ -401,7 +461,7 @@ int main(int argc, char** argv) {
       if (now_ns >= next_stats_ns) {
         const Snapshot cur{static_cast<double>(now_ns - wall_start_ns) * 1e-9, bridge->time_s(), cpuSeconds(),
                            bridge->stats().imu_out};
-        printStats("stats", *bridge, *pacer, n, prev, cur);
+        printStats("stats", *bridge, *pacer, n, prev, cur, plant->device().q_m());
         prev = cur;
         next_stats_ns += stats_period_ns;
         if (next_stats_ns <= now_ns) next_stats_ns = now_ns + stats_period_ns;
@@ -413,7 +473,7 @@ int main(int argc, char** argv) {
   const Snapshot start{0.0, 0.0, cpu0, 0};
   const Snapshot end{wall_s, bridge->time_s(), cpuSeconds(), bridge->stats().imu_out};
   std::fprintf(stderr, "sim_node: stopped (%s) after %.3f s simulated in %.3f s wall\n", reason, end.sim_s, wall_s);
-  printStats("summary", *bridge, *pacer, n, start, end);
+  printStats("summary", *bridge, *pacer, n, start, end, plant->device().q_m());
   if (!opt.truth_out.empty()) {
     sampleTruth();
     figures.finish(x_now);

@@ -17,6 +17,14 @@
 //                     specific force z drops by ~ (climb_factor - 1) g;
 //   haptic_responds   the device tip moves > 2 mm along +x under the force and the state
 //                     reports the commanded force as applied;
+// with --clock-hz HZ (sim_node's --clock-hz; 0 = not checked):
+//   sim_clock         SIM_CLOCK (device link) at HZ x rtf per wall second within 10 %, strictly
+//                     increasing, consecutive messages exactly 1/HZ apart, seq gaps <= 1 %;
+// with --hand-target-m X (0 = off): HAND_TARGET (device link) at 50 Hz of simulated time, target
+// (X, 0, 0) during [--hand-at-s, +--hand-s), then (0, 0, 0) for 1 s, then ONE NaN target
+// (which sim_node must reject and count: test_sim_node_netns.sh reads its summary), then silence:
+//   hand_follows      q_x rises above X / 2 within 1 s of the target's start;
+//   hand_returns      q_x falls below X / 4 within 1 s of the target's return to the centre.
 // writes a JUnit XML file (testsuite/testcase, errors="0") and exits 1 when a check fails
 // (2 on bad arguments, 3 when LCM is unusable).
 // Links as sim_node's (lcm_link.hpp, linkUrl): UAV{uav}'s on the base URL's port + uav, the
@@ -63,12 +71,17 @@ struct Options {
   double accel_res = 0.0039 * st::core::kGravity_mps2;
   double gyro_res = 0.586 * st::core::kPi / 180.0;
   double wait_s = 15.0;
+  int clock_hz = 0;            // SIM_CLOCK check (0 = off)
+  double hand_target_m = 0.0;  // HAND_TARGET phase (0 = off)
+  double hand_at_s = 3.0;
+  double hand_s = 1.5;
 };
 
 const char* kUsage =
     "usage: lcm_test_client --xml FILE [--lcm-url URL] [--uav ID] [--rtf X] [--imu-rate HZ]\n"
     "        [--mass-kg M] [--hover-s S] [--climb-s S] [--climb-factor F] [--force-N F]\n"
-    "        [--force-at-s S] [--force-s S] [--accel-res R] [--gyro-res R] [--wait-s S]\n";
+    "        [--force-at-s S] [--force-s S] [--accel-res R] [--gyro-res R] [--wait-s S]\n"
+    "        [--clock-hz HZ] [--hand-target-m X] [--hand-at-s S] [--hand-s S]\n";
 
 Options parse(int argc, char** argv) {
   Options o;
@@ -108,6 +121,10 @@ Options parse(int argc, char** argv) {
     else if (a == "--accel-res") o.accel_res = need(1e-9, 1);
     else if (a == "--gyro-res") o.gyro_res = need(1e-9, 1);
     else if (a == "--wait-s") o.wait_s = need(0.1, 600);
+    else if (a == "--clock-hz") o.clock_hz = static_cast<int>(need(0, 10000));
+    else if (a == "--hand-target-m") o.hand_target_m = need(0, 0.06);
+    else if (a == "--hand-at-s") o.hand_at_s = need(0.3, 1e3);
+    else if (a == "--hand-s") o.hand_s = need(0.3, 1e3);
     else {
       std::fprintf(stderr, "lcm_test_client: unknown argument %s\n%s", a.c_str(), kUsage);
       std::exit(2);
@@ -191,6 +208,56 @@ class Client {
     lcm_.subscribe(imu_ch_, &Client::onImu, this);
     lcm_.subscribe(mocap_ch_, &Client::onMocap, this);
     dev_.subscribe(ll::channelName(ll::Link::kHapticState), &Client::onHaptic, this);
+    hand_ch_ = ll::channelName(ll::Link::kHandTarget);
+    if (o.clock_hz > 0) dev_.subscribe(ll::channelName(ll::Link::kSimClock), &Client::onClock, this);
+  }
+
+  void onClock(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+    const auto wall = Clock::now();
+    msg::sim_clock_t m;
+    ll::SimClockSample c;
+    if (!ll::decodeLcm(rbuf->data, rbuf->data_size, &m) || ll::fromLcm(m, &c) != st::core::Rejection::kNone) {
+      ++clock_bad_;
+      return;
+    }
+    if (clock_n_ == 0) clock_wall0_ = wall;
+    const double wall_s = std::chrono::duration<double>(wall - clock_wall0_).count();
+    if (clock_n_ > 0) {
+      if (c.sim_time_ns <= clock_last_ns_) ++clock_backwards_;
+      if (c.seq == clock_last_seq_ + 1) {
+        if (c.sim_time_ns - clock_last_ns_ != 1000000000LL / o_.clock_hz) ++clock_bad_step_;
+      } else if (c.seq > clock_last_seq_) {
+        clock_gaps_ += c.seq - clock_last_seq_ - 1;
+      }
+    }
+    clock_last_ns_ = c.sim_time_ns;
+    clock_last_seq_ = c.seq;
+    ++clock_n_;
+    // The rate over the wall clock, from 0.5 s after the first message on, during the flight.
+    if (wall_s >= 0.5 && started_ && t_last_ < endTime_s()) {
+      if (clock_rate_n_ == 0) clock_rate_w0_ = wall_s;
+      clock_rate_w1_ = wall_s;
+      ++clock_rate_n_;
+    }
+  }
+
+  // The "operator": HAND_TARGET at 50 Hz of simulated time (every 0.02 s of device time).
+  void sendHand(double t) {
+    if (o_.hand_target_m <= 0.0 || t < o_.hand_at_s || nan_sent_) return;
+    if (t < next_hand_s_) return;
+    next_hand_s_ = t + 0.02;
+    msg::hand_target_t h{};
+    h.utime = 0;
+    h.seq = ++hand_seq_;
+    h.active = 1;
+    const double t_back = o_.hand_at_s + o_.hand_s;
+    if (t < t_back) {
+      h.target_m[0] = o_.hand_target_m;
+    } else if (t >= t_back + 1.0) {
+      h.target_m[0] = std::nan("");  // must be rejected, counted, never applied
+      nan_sent_ = true;
+    }
+    dev_.publish(hand_ch_, &h);
   }
 
   double endTime_s() const { return o_.hover_s + o_.climb_s; }
@@ -269,6 +336,7 @@ class Client {
     const double t = ll::fromUtime(m.utime - utime0_);
     ++haptic_n_;
     q_x_.push_back({t, s.q_m.x()});
+    sendHand(t);
     const bool on = t >= o_.force_at_s && t < o_.force_at_s + o_.force_s;
     // Applied force as reported, once the command had 50 ms to arrive.
     if (t >= o_.force_at_s + 0.05 && t < o_.force_at_s + o_.force_s) {
@@ -344,6 +412,40 @@ class Client {
                     haptic_n_, haptic_bad_, o_.force_N, dq * 1e3, q_before * 1e3, q_during * 1e3, 100.0 * frac);
       out.push_back({"haptic_responds", ok, buf});
     }
+    if (o_.clock_hz > 0) {  // sim_clock
+      const double window = clock_rate_w1_ - clock_rate_w0_;
+      const double achieved = window > 0 ? (clock_rate_n_ - 1) / window : 0.0;
+      const double expected = o_.clock_hz * o_.rtf;
+      const bool ok = clock_rate_n_ > 10 && std::fabs(achieved - expected) <= 0.10 * expected && clock_bad_ == 0 &&
+                      clock_backwards_ == 0 && clock_bad_step_ == 0 && clock_gaps_ <= static_cast<std::uint64_t>(clock_n_ / 100);
+      std::snprintf(buf, sizeof buf, "SIM_CLOCK: %d msgs, %.1f Hz over %.2f s wall, expected %.1f Hz (%d x rtf %.3f) +-10%%; "
+                    "%d rejected, %d not increasing, %d consecutive steps != %lld ns, %lld lost by seq; last t = %.3f s",
+                    clock_n_, achieved, window, expected, o_.clock_hz, o_.rtf, clock_bad_, clock_backwards_, clock_bad_step_,
+                    1000000000LL / o_.clock_hz, static_cast<long long>(clock_gaps_), 1e-9 * static_cast<double>(clock_last_ns_));
+      out.push_back({"sim_clock", ok, buf});
+    }
+    if (o_.hand_target_m > 0.0) {  // hand_follows, hand_returns
+      const double x = o_.hand_target_m, t_on = o_.hand_at_s, t_back = o_.hand_at_s + o_.hand_s;
+      const double q_before = meanOver(q_x_, t_on - 0.3, t_on);
+      double t_up = -1.0, t_down = -1.0, q_max = -1.0;
+      for (const Sample& q : q_x_) {
+        if (q.t >= t_on && q.t < t_back) {
+          q_max = std::max(q_max, q.v);
+          if (t_up < 0 && q.v > 0.5 * x) t_up = q.t - t_on;
+        }
+        if (q.t >= t_back && t_down < 0 && q.v < 0.25 * x) t_down = q.t - t_back;
+      }
+      const double q_end = meanOver(q_x_, t_back + 0.7, t_back + 1.0);
+      bool ok = t_up >= 0 && t_up < 1.0 && std::fabs(q_before) < 0.25 * x;
+      std::snprintf(buf, sizeof buf, "HAND_TARGET x = %.1f mm from t = %.2f s: q_x %.2f mm before, above half (%.1f mm) after "
+                    "%.3f s (need < 1 s), max %.2f mm", 1e3 * x, t_on, 1e3 * q_before, 0.5e3 * x, t_up, 1e3 * q_max);
+      out.push_back({"hand_follows", ok, buf});
+      ok = t_down >= 0 && t_down < 1.0 && std::fabs(q_end) < 0.25 * x;
+      std::snprintf(buf, sizeof buf, "HAND_TARGET back to 0 at t = %.2f s: q_x below a quarter (%.1f mm) after %.3f s "
+                    "(need < 1 s), %.2f mm at +0.7..1.0 s; %lld targets sent, then one NaN",
+                    t_back, 0.25e3 * x, t_down, 1e3 * q_end, static_cast<long long>(hand_seq_));
+      out.push_back({"hand_returns", ok, buf});
+    }
     return out;
   }
 
@@ -361,6 +463,15 @@ class Client {
   int imu_n_ = 0, imu_bad_ = 0, imu_stamp_gaps_ = 0, off_grid_ = 0, rate_n_ = 0;
   int mocap_bad_ = 0, haptic_bad_ = 0, haptic_n_ = 0, applied_window_ = 0, applied_ok_ = 0;
   std::vector<Sample> accel_z_, mocap_z_, q_x_;
+  std::string hand_ch_;
+  std::int64_t hand_seq_ = 0;
+  double next_hand_s_ = 0.0;
+  bool nan_sent_ = false;
+  int clock_n_ = 0, clock_bad_ = 0, clock_backwards_ = 0, clock_bad_step_ = 0, clock_rate_n_ = 0;
+  std::int64_t clock_last_ns_ = 0;
+  std::uint64_t clock_last_seq_ = 0, clock_gaps_ = 0;
+  Clock::time_point clock_wall0_;
+  double clock_rate_w0_ = 0.0, clock_rate_w1_ = 0.0;
 };
 
 }  // namespace

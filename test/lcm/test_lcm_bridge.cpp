@@ -391,8 +391,8 @@ struct ChannelCounter {
 struct SplitResult {
   int rc = 99;  // 0 ran, 1 LCM failure (err), 77 no namespace
   int uav2_imu = 0, uav2_mocap = 0, uav2_uav1_imu = 0, uav2_haptic = 0, uav2_total = 0;
-  int dev_haptic = 0, dev_total = 0;
-  int imu_sent_per_uav = 0, haptic_sent = 0;
+  int dev_haptic = 0, dev_clock = 0, dev_total = 0;
+  int imu_sent_per_uav = 0, haptic_sent = 0, clock_sent = 0;
   int rotor2_accepted = 0, rotor1_accepted = 0, bridge_messages_in = 0;
   int num_urls = 0;
   char err[1024] = {0};
@@ -475,7 +475,9 @@ SplitResult runSplitLinksInPrivateNetns() {
       r.uav2_haptic = c2.get("HAPTIC_STATE");
       r.uav2_total = c2.total();
       r.dev_haptic = cd.get("HAPTIC_STATE");
+      r.dev_clock = cd.get("SIM_CLOCK");
       r.dev_total = cd.total();
+      r.clock_sent = static_cast<int>(bridge.stats().clock_out);
       r.imu_sent_per_uav = static_cast<int>(bridge.stats().imu_out / 2);
       r.haptic_sent = static_cast<int>(bridge.stats().haptic_state_out);
       r.rotor2_accepted = static_cast<int>(bridge.rotorInbox(1).health().accepted);
@@ -504,10 +506,10 @@ TEST(LcmLinks, UdpmEachUavHearsOnlyItsOwnLinks) {
   if (r.rc == 77) GTEST_SKIP() << "cannot create a network namespace with a multicast route (not root?)";
   ASSERT_EQ(r.rc, 0) << r.err;
   std::printf("udpm, %d instances: UAV2 listener got UAV2_IMU %d/%d, UAV2_MOCAP %d, UAV1_IMU %d, HAPTIC_STATE %d "
-              "(total %d); device listener got HAPTIC_STATE %d/%d (total %d); bridge: UAV2 rotor accepted %d/3, "
+              "(total %d); device listener got HAPTIC_STATE %d/%d, SIM_CLOCK %d/%d (total %d); bridge: UAV2 rotor accepted %d/3, "
               "UAV1 rotor accepted %d, messages in %d\n",
               r.num_urls, r.uav2_imu, r.imu_sent_per_uav, r.uav2_mocap, r.uav2_uav1_imu, r.uav2_haptic, r.uav2_total,
-              r.dev_haptic, r.haptic_sent, r.dev_total, r.rotor2_accepted, r.rotor1_accepted, r.bridge_messages_in);
+              r.dev_haptic, r.haptic_sent, r.dev_clock, r.clock_sent, r.dev_total, r.rotor2_accepted, r.rotor1_accepted, r.bridge_messages_in);
   EXPECT_EQ(r.num_urls, 3);  // device + 2 UAVs
   ASSERT_EQ(r.imu_sent_per_uav, 100);
   // UAV 2's port carries UAV 2's links and nothing else.
@@ -517,9 +519,11 @@ TEST(LcmLinks, UdpmEachUavHearsOnlyItsOwnLinks) {
   EXPECT_EQ(r.uav2_uav1_imu, 0);
   EXPECT_EQ(r.uav2_haptic, 0);
   EXPECT_EQ(r.uav2_total, r.uav2_imu + r.uav2_mocap + 3);  // + the 3 rotor commands sent on it
-  // The device's port carries the device's links only.
+  // The device's port carries the device's links only (HAPTIC_STATE and the simulator's clock).
   EXPECT_GE(r.dev_haptic, r.haptic_sent * 95 / 100);
-  EXPECT_EQ(r.dev_total, r.dev_haptic);
+  EXPECT_EQ(r.clock_sent, 200);  // 1 kHz x 0.2 s
+  EXPECT_GE(r.dev_clock, r.clock_sent * 95 / 100);
+  EXPECT_EQ(r.dev_total, r.dev_haptic + r.dev_clock);
   // The bridge hears UAV 2's commands on UAV 2's port only.
   EXPECT_EQ(r.rotor2_accepted, 3);
   EXPECT_EQ(r.rotor1_accepted, 0);

@@ -25,6 +25,11 @@
 // with `released = true` makes f = 0 from its time until the next keyframe (for ever if it is
 // the last). Segments are half-open [t_i, t_{i+1}): at t_{i+1} keyframe i+1 applies.
 //
+// Live target (a person flying it, docs/operator.md): setTargetOverride(q) replaces the script's
+// target by the constant q (and ignores the script's releases: the person holds the handle) until
+// clearTargetOverride(); the spring-damper and its passivity are unchanged, only the target moves
+// (now by the person's input instead of the script). SimBridge drives it from HAND_TARGET.
+//
 // Device frame: the Omega.3's x, y, z as mapped to NED by the master (x North, y East, z Down).
 #pragma once
 
@@ -63,10 +68,20 @@ class HumanHand {
  public:
   explicit HumanHand(const HumanHandParams& params);  ///< validates (throws core::ParamError)
 
-  /// Target tip position at t_s [m] (a NaN time gives the first keyframe's target).
+  /// Target tip position at t_s [m] (a NaN time gives the first keyframe's target); the
+  /// override while one is set.
   core::Vec3 target_m(double t_s) const;
-  /// True when the hand is released at t_s.
+  /// True when the hand is released at t_s (never while a target override is set).
   bool released(double t_s) const;
+
+  /// Live target [m], device frame, each component in [-0.2, 0.2] (the script's range): used
+  /// instead of the script from the next force_N() on. A non-finite or out-of-range target is
+  /// refused (counted in health() as kNonFinite / kOutOfRange; returns false) and the previous
+  /// target (override or script) stays.
+  bool setTargetOverride(const core::Vec3& target_m);
+  /// Back to the script.
+  void clearTargetOverride() { overridden_ = false; }
+  bool targetOverridden() const { return overridden_; }
   /// The hand's force on the device at t_s for tip state (q, q_dot) [N], |f| <= max_force_N;
   /// zero while released.
   /// Non-finite t_s or state: returns zero (counted in health() as kNonFinite).
@@ -81,6 +96,8 @@ class HumanHand {
 
   HumanHandParams p_;
   core::InputHealth health_;
+  bool overridden_ = false;
+  core::Vec3 override_m_ = core::Vec3::Zero();
 };
 
 }  // namespace sim

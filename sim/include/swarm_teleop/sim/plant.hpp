@@ -105,6 +105,8 @@ class Plant {
   double stepDevice(const core::Vec3& tau_N);
   const core::HapticDeviceModel& device() const { return device_; }
   const HumanHand& hand() const { return hand_; }
+  /// The operator's hand, for a live target override (sim_node's HAND_TARGET, SimBridge).
+  HumanHand& hand() { return hand_; }
   /// The hand's force applied in the last stepDevice [N].
   const core::Vec3& handForce_N() const { return hand_force_N_; }
 

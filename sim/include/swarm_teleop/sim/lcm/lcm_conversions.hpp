@@ -25,11 +25,13 @@
 #include "swarm_teleop/sim/imu_model.hpp"
 #include "swarm_teleop/sim/mocap_model.hpp"
 
+#include "swarm_teleop_lcm/hand_target_t.hpp"
 #include "swarm_teleop_lcm/haptic_force_t.hpp"
 #include "swarm_teleop_lcm/haptic_state_t.hpp"
 #include "swarm_teleop_lcm/imu_t.hpp"
 #include "swarm_teleop_lcm/mocap_t.hpp"
 #include "swarm_teleop_lcm/rotor_command_t.hpp"
+#include "swarm_teleop_lcm/sim_clock_t.hpp"
 
 namespace swarm_teleop {
 namespace sim {
@@ -59,6 +61,20 @@ struct HapticForceCommand {
   double stamp_s = 0.0;                           ///< sender's time [s], >= 0
   core::Vec3 force_N = core::Vec3::Zero();        ///< tau [N], device frame
   std::uint64_t seq = 0;                          ///< 1, 2, ...
+};
+
+/// The simulator's clock (sim_clock_t).
+struct SimClockSample {
+  std::int64_t sim_time_ns = 0;  ///< simulation time [ns], >= 0
+  std::uint64_t seq = 0;         ///< 1, 2, ...
+};
+
+/// A live operator's target for the simulated hand (hand_target_t).
+struct HandTarget {
+  double stamp_s = 0.0;                          ///< sender's time [s], >= 0 (informational)
+  core::Vec3 target_m = core::Vec3::Zero();      ///< target tip position [m], device frame
+  bool active = true;                            ///< false: back to the scenario's script
+  std::uint64_t seq = 0;                         ///< 1, 2, ...
 };
 
 // ---------------------------------------------------------------- acceptance limits
@@ -103,6 +119,13 @@ struct HapticForceLimits {
   double max_abs_force_N = 100.0;
 };
 
+/// Hand target acceptance: each |component| <= max_abs_m, the device workspace's half-edge
+/// (core::HapticDeviceParams::half_edge_m, default 0.06 m): a target outside the workspace is a
+/// broken sender (the walls would stop the tip anyway).
+struct HandTargetLimits {
+  double max_abs_m = 0.06;  ///< (0, 1]
+};
+
 // ---------------------------------------------------------------- time
 
 /// t [s] -> utime [us], rounded to nearest. Non-finite or negative -> 0; huge values saturate.
@@ -120,6 +143,14 @@ swarm_teleop_lcm::mocap_t toLcm(const MocapSample& sample, int uav_id);
 swarm_teleop_lcm::rotor_command_t toLcm(const RotorCommand& cmd, int uav_id);
 swarm_teleop_lcm::haptic_state_t toLcm(const HapticDeviceState& state);
 swarm_teleop_lcm::haptic_force_t toLcm(const HapticForceCommand& cmd);
+swarm_teleop_lcm::sim_clock_t toLcm(const SimClockSample& clock);
+/// utime = toUtime(target.stamp_s); active as 1 / 0.
+swarm_teleop_lcm::hand_target_t toLcm(const HandTarget& target);
+
+/// Simulation time of base tick `tick` at `base_hz` ticks per second [ns], rounded to the
+/// nearest ns, exact integer arithmetic (no overflow for any tick >= 0 and base_hz in
+/// [1, 1e9]); non-positive tick or base_hz -> 0.
+std::int64_t tickTime_ns(std::int64_t tick, std::int64_t base_hz);
 
 // ---------------------------------------------------------------- inbound (validated)
 // Each returns Rejection::kNone and writes *out when the message is accepted; otherwise returns
@@ -137,6 +168,13 @@ core::Rejection fromLcm(const swarm_teleop_lcm::haptic_state_t& msg,
                         const HapticStateLimits& limits, HapticDeviceState* out);
 core::Rejection fromLcm(const swarm_teleop_lcm::haptic_force_t& msg,
                         const HapticForceLimits& limits, HapticForceCommand* out);
+/// seq < 1 -> kMalformed; sim_time_ns < 0 -> kOutOfRange (no ordering check: the caller's).
+core::Rejection fromLcm(const swarm_teleop_lcm::sim_clock_t& msg, SimClockSample* out);
+/// Non-finite target -> kNonFinite; seq < 1 or active not in {0, 1} -> kMalformed; utime < 0 or
+/// a component beyond limits.max_abs_m -> kOutOfRange. An inactive message is validated the same
+/// way (its target is not used).
+core::Rejection fromLcm(const swarm_teleop_lcm::hand_target_t& msg, const HandTargetLimits& limits,
+                        HandTarget* out);
 
 /// Decodes an LCM payload into `msg`; false when the payload is not a valid encoding of the
 /// type (wrong fingerprint, truncated): the caller counts it as Rejection::kMalformed.

@@ -12,6 +12,8 @@
 //   UAV{i}_MOCAP      mocap_t          sim_node -> position loop
 //   HAPTIC_STATE      haptic_state_t   sim_node -> master (PSPM) loop
 //   HAPTIC_FORCE      haptic_force_t   master (PSPM) loop -> sim_node
+//   SIM_CLOCK         sim_clock_t      sim_node -> sim_clock_node (/clock)
+//   HAND_TARGET       hand_target_t    operator_node -> sim_node (the simulated hand's target)
 //
 // URL: kDefaultLcmUrl (UDP multicast, ttl=0: never leaves the host). resolveLcmUrl() gives the
 // precedence command line > environment LCM_DEFAULT_URL > kDefaultLcmUrl.
@@ -22,7 +24,8 @@
 // rotor + 120 mocap) + 2 x 2500 haptic = ~9500 msg/s, each a socket read and a pipe round trip
 // in LCM's receive thread) only to drop most of them by channel name in user space. So each
 // group gets its own port on the same multicast group, and the kernel does the filtering:
-//   device links (HAPTIC_STATE, HAPTIC_FORCE)          base port         (7667 by default)
+//   device links (HAPTIC_STATE, HAPTIC_FORCE,
+//                 SIM_CLOCK, HAND_TARGET)              base port         (7667 by default)
 //   UAV i's links (UAV{i}_IMU, _ROTOR_CMD, _MOCAP)     base port + i     (7668, 7669, ...)
 // Query options (?ttl=0, ...) are kept. memq:// (in-process) and other providers are not
 // network-addressed: their URL is unchanged and LcmLinks shares ONE instance among all links.
@@ -52,14 +55,15 @@ constexpr const char* kDefaultLcmUrl = "udpm://239.255.76.67:7667?ttl=0";
 /// set and non-empty, else kDefaultLcmUrl.
 std::string resolveLcmUrl(const std::string& cli_url);
 
-/// The five hardware links.
-enum class Link { kImu, kRotorCommand, kMocap, kHapticState, kHapticForce };
+/// The five hardware links, plus the simulator's own device-group links: its clock and the
+/// live operator's hand target (both on the device port).
+enum class Link { kImu, kRotorCommand, kMocap, kHapticState, kHapticForce, kSimClock, kHandTarget };
 
 /// True for the per-UAV links (kImu, kRotorCommand, kMocap).
 bool isPerUav(Link link);
 
 /// The channel name of a link: "UAV{uav_id}_IMU", "UAV{uav_id}_ROTOR_CMD", "UAV{uav_id}_MOCAP",
-/// "HAPTIC_STATE", "HAPTIC_FORCE". uav_id is 1-based; for a per-UAV link it must be in
+/// "HAPTIC_STATE", "HAPTIC_FORCE", "SIM_CLOCK", "HAND_TARGET". uav_id is 1-based; for a per-UAV link it must be in
 /// [1, 99999] (else std::invalid_argument); for a device link it is ignored.
 std::string channelName(Link link, int uav_id = 0);
 

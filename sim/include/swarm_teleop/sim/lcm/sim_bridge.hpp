@@ -15,7 +15,27 @@
 //   4. per UAV, a mocap sample due by t + dt -> UAV{i}_MOCAP (utime = its sampling time).
 // Each device tick (rates.master_hz): the newest valid HAPTIC_FORCE is applied when it is at most
 // haptic_timeout_s old (default 0.05 s), else zero force (counted in hapticStaleSteps once a
-// command has been seen); plant.stepDevice(tau); then HAPTIC_STATE (after the step).
+// command has been seen); the hand's target is chosen (below); plant.stepDevice(tau); then
+// HAPTIC_STATE (after the step).
+//
+// Clock: every clock_div = physics_hz / clock_hz physics ticks (clock_hz 0 = never), at the
+// START of the tick (before its IMU samples, which carry the same time), SIM_CLOCK on
+// links.device() with sim_time_ns = tickTime_ns(tick, base_hz) = the tick's exact simulation
+// time and seq 1, 2, ... So over the ticks t = 0, dt, ..., (n-1) dt there are ceil(n / clock_div)
+// messages with times 0, clock_div dt, 2 clock_div dt, ...
+//
+// The hand (HAND_TARGET on links.device(), hand_target_t): HandMode, decided each device tick:
+//   kScript  no HAND_TARGET accepted yet, or the newest one has active = 0: the scenario's
+//            scripted hand (unattended flights are unchanged);
+//   kLive    the newest accepted one has active = 1 and is at most hand_timeout_s (default 0.5 s
+//            of simulation time) old: its target (HumanHand::setTargetOverride);
+//   kHold    it went stale while active: the hand holds the device centre q = 0 -- with the
+//            paper's position-to-velocity mapping a centred device commands zero velocity, so a
+//            dead operator program stops the swarm instead of handing it back to a script that
+//            may be anywhere in its motion. Left by a fresh target (kLive) or active = 0.
+// Accepted targets are within the device workspace (|.| <= device.half_edge_m per axis),
+// finite, with active 0 / 1 and an increasing seq; others are rejected and counted
+// (hand_rejected, handInbox().health()), never applied.
 //
 // Links (lcm_link.hpp, LcmLinks): UAV i's IMU and mocap are published and its rotor commands
 // received on links.uav(i) (its own multicast port; the exact channel UAV{i}_ROTOR_CMD), the
@@ -69,6 +89,11 @@ struct SimBridgeParams {
   /// motion-capture feed: new seq and stamps, the same values).
   int freeze_mocap_uav = 0;
   double freeze_mocap_from_s = 0.0;
+  /// SIM_CLOCK rate [Hz], [0, physics_hz]: 0 = off, else an integer dividing physics_hz.
+  /// Default 1000 (every physics step at the default 1 kHz).
+  int clock_hz = 1000;
+  /// HAND_TARGET staleness [s, simulation time], (0, 10]. Default 0.5.
+  double hand_timeout_s = 0.5;
   /// Throws core::ParamError naming the key ("sim_node.<field>").
   void validate() const;
 };
@@ -91,12 +116,24 @@ struct SimBridgeStats {
   std::uint64_t rotor_timeout_steps = 0;  ///< UAV-steps with rotors at zero by the watchdog
   std::uint64_t haptic_timeouts = 0;      ///< HAPTIC_FORCE trips (fresh -> stale)
   std::uint64_t haptic_stale_steps = 0;   ///< device steps at zero force after a command was seen
+  std::uint64_t clock_out = 0;            ///< SIM_CLOCK messages published
+  std::uint64_t hand_rejected = 0;        ///< HAND_TARGET messages rejected (all reasons)
+  core::Rejection last_hand_rejection = core::Rejection::kNone;
+  std::uint64_t hand_overrides = 0;       ///< entries into HandMode::kLive (the script overridden)
+  std::uint64_t hand_timeouts = 0;        ///< kLive -> kHold (HAND_TARGET went stale)
+  std::uint64_t hand_releases = 0;        ///< kLive / kHold -> kScript (active = 0 received)
+  std::uint64_t hand_live_steps = 0;      ///< device steps in kLive
+  std::uint64_t hand_hold_steps = 0;      ///< device steps in kHold
 };
+
+/// Who sets the simulated hand's target (see the header comment).
+enum class HandMode { kScript, kLive, kHold };
+const char* toString(HandMode mode);
 
 class SimBridge {
  public:
-  /// Subscribes UAV{i}_ROTOR_CMD on links.uav(i) for i = 1..plant.numUavs() and HAPTIC_FORCE on
-  /// links.device() (instances must be good). `plant` and `links` must outlive the bridge.
+  /// Subscribes UAV{i}_ROTOR_CMD on links.uav(i) for i = 1..plant.numUavs(), HAPTIC_FORCE and
+  /// HAND_TARGET on links.device() (instances must be good). `plant` and `links` must outlive the bridge.
   /// Throws core::ParamError on an inconsistent schedule, std::out_of_range when `links` serves
   /// fewer UAVs than the plant has.
   SimBridge(Plant& plant, LcmLinks& links, const SimBridgeParams& params);
@@ -119,10 +156,15 @@ class SimBridge {
   /// Base tick rate [Hz] = lcm(physics_hz, master_hz).
   std::int64_t baseHz() const { return base_hz_; }
   int imuDivider() const { return imu_div_; }
+  /// Physics ticks per SIM_CLOCK message (0 = off).
+  int clockDivider() const { return clock_div_; }
 
   const SimBridgeStats& stats() const { return stats_; }
   const Inbox<RotorCommand>& rotorInbox(int i) const { return rotor_[static_cast<std::size_t>(i)]; }
   const Inbox<HapticForceCommand>& hapticInbox() const { return haptic_; }
+  const Inbox<HandTarget>& handInbox() const { return hand_; }
+  /// The hand's mode in the last device tick.
+  HandMode handMode() const { return hand_mode_; }
   /// True while UAV i's rotors are stopped by the watchdog (0-based i).
   bool rotorTimedOut(int i) const { return rotor_timed_out_[static_cast<std::size_t>(i)] != 0; }
   /// Sum of the rotor inboxes' health over all UAVs.
@@ -134,6 +176,8 @@ class SimBridge {
   void deviceTick();
   void onRotorCommand(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   void onHapticForce(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  void onHandTarget(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  void updateHand(double now_s);
 
   Plant& plant_;
   LcmLinks& links_;
@@ -145,6 +189,9 @@ class SimBridge {
   int num_uavs_ = 0;
   std::int64_t base_hz_ = 0, physics_period_ = 0, device_period_ = 0;
   int imu_div_ = 1;
+  int clock_div_ = 0;
+  std::uint64_t clock_seq_ = 0;
+  std::string clock_channel_;
   std::int64_t tick_ = 0, next_physics_ = 0, next_device_ = 0;
   std::uint64_t physics_index_ = 0, haptic_seq_ = 0;
 
@@ -156,6 +203,10 @@ class SimBridge {
   bool haptic_timed_out_ = false;
   RotorLimits rotor_limits_;
   HapticForceLimits force_limits_;
+  HumanHand* hand_model_ = nullptr;  // the plant's hand (see the constructor)
+  Inbox<HandTarget> hand_;
+  HandTargetLimits hand_limits_;
+  HandMode hand_mode_ = HandMode::kScript;
   std::vector<std::pair<lcm::LCM*, lcm::Subscription*>> subs_;
   SimBridgeStats stats_;
 };
