@@ -162,6 +162,11 @@ if(CATKIN_ENABLE_TESTING)
   catkin_run_tests_target(script test_scenario_runner_cli test_scenario_runner_cli.xml
     COMMAND "/usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/scripts/test_scenario_runner_cli.py $<TARGET_FILE:scenario_runner> ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_scenario_runner_cli.xml"
     DEPENDENCIES scenario_runner)
+  # The paper's figures (issue 5): paper_figures.py on short runner flights; PNG validity, not
+  # blank, and the plotted numbers agree with the runner's own summary.
+  catkin_run_tests_target(script test_paper_figures test_paper_figures.xml
+    COMMAND "/usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/scripts/test_paper_figures.py $<TARGET_FILE:scenario_runner> ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_paper_figures.xml"
+    DEPENDENCIES scenario_runner)
 
   # The ROS real-time infrastructure, with a real ROS master (rostest).
   find_package(rostest REQUIRED)

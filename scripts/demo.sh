@@ -30,3 +30,9 @@ echo
 echo "demo: the ROS flight: sim_node + pspm_master_node + 4 x (vp, position, safe_module, attitude)"
 scripts/flight.sh --record --out out/flight
 echo "demo: bag out/flight/flight.bag, summary out/flight/summary.txt"
+
+echo
+echo "demo: the paper's figures (Figs. 4, 7, 8, 9, energy) from the runner and from the ROS flight"
+/usr/bin/python3 scripts/paper_figures.py --runner out/square_passage --out out/figures --prefix square_passage_
+/usr/bin/python3 scripts/paper_figures.py --bag out/flight/flight.bag --out out/figures --prefix flight_
+echo "demo: figures in out/figures/"

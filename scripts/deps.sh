@@ -21,7 +21,7 @@ PKGS=(
   liblcm-dev liblcm-bin libglib2.0-dev libbullet-dev libosmesa6-dev libpng-dev
   libeigen3-dev libyaml-cpp-dev
   # tests, headless display, real-time measurement, plots
-  libgtest-dev libgmock-dev googletest xvfb x11-utils imagemagick rt-tests python3-matplotlib python3-numpy
+  libgtest-dev libgmock-dev googletest xvfb x11-utils imagemagick rt-tests python3-matplotlib python3-numpy python3-pil
   python3-yaml iproute2 procps python3-nav-msgs
 )
 missing=()

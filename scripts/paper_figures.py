@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """paper_figures.py: the paper's Figs. 4, 7, 8, 9 and the PSPM energy, from a run.
 
-    paper_figures.py --runner DIR | --bag FILE  --out DIR [--scenario-file YAML]
+    paper_figures.py --runner DIR | --bag FILE  --out DIR [--scenario-file YAML] [--prefix P]
 
 Input (one of):
   --runner DIR  a scenario_runner output directory: DIR/log.csv (100 Hz rows, NED) and
@@ -13,6 +13,7 @@ Input (one of):
   --scenario-file YAML  the scenario to draw (obstacles, formation, d_c, d_s, E_max). For
                 --runner it replaces summary.json's params; keys not given take the runner's
                 defaults (docs/scenarios.md).
+  --prefix P    prepended to every output file name (e.g. "flight_": flight_fig7_teleop.png).
 Output, in --out DIR (created):
   fig4_filter.png        Fig. 4: complementary-filter roll/pitch estimate vs truth (runner only:
                          a bag has no attitude truth);
@@ -35,11 +36,17 @@ import re
 import sys
 import time
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+plt = None  # matplotlib.pyplot, imported by load_matplotlib() once the inputs are read (fast errors)
+
+
+def load_matplotlib():
+    global plt
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot
+    plt = matplotlib.pyplot
 
 DPI = 150
 AXIS_COLORS = ("tab:red", "tab:green", "tab:blue")  # the paper's red/green/blue components
@@ -112,7 +119,9 @@ class Scenario:
         self.name = params.get("name", "?")
         self.n = n_uavs
         self.formation = _get(params, "uavs.formation.type", "square")
-        self.edge_m = float(_get(params, "uavs.formation.edge_m", DEFAULTS["edge_m"]))
+        # The formation's scale: square/tetrahedron edge, ring/grid spacing (Fig. 8's 5 % line, Fig. 9's instants).
+        self.edge_m = float(_get(params, "uavs.formation.edge_m", DEFAULTS["edge_m"]) if self.formation in (
+            "square", "tetrahedron") else _get(params, "uavs.formation.spacing_m", DEFAULTS["spacing_m"]))
         self.d_c = float(_get(params, "vp.collision_distance_m", DEFAULTS["collision_distance_m"]))
         self.d_s = float(_get(params, "vp.separation_distance_m", DEFAULTS["separation_distance_m"]))
         e_max = _get(params, "pspm.E_max", DEFAULTS["E_max"])
@@ -158,7 +167,7 @@ class Scenario:
         if self.formation == "tetrahedron":
             return [("nominal edge %.2f m" % self.edge_m, self.edge_m)]
         d = sorted({round(float(np.linalg.norm(x0[i] - x0[j])), 2) for i, j in self.pairs()})
-        return [("start distance %.2f m" % v, v) for v in d[:4]]
+        return [("start distance %.2f m" % v, v) for v in d[:2]]
 
     def graph_pairs(self, x0):
         """Pairs drawn as the formation's lines in Fig. 9: all pairs up to 4 UAVs (K4), else the
@@ -453,6 +462,8 @@ def key_numbers(run):
         "master_energy_in_J": float(run.Ein[-1]),
         "min_energy_in_J": float(run.Ein.min()),
         "instants_s": instants(run),
+        "start_centroid_ned_m": [float(v) for v in run.x[:, 0, :].mean(axis=0)],
+        "final_centroid_ned_m": [float(v) for v in run.x[:, -1, :].mean(axis=0)],
     }
     out["max_tracking_error_m"] = max(v for v in out["max_tracking_error_per_uav_m"].values() if v is not None)
     if run.att is not None:
@@ -463,12 +474,17 @@ def key_numbers(run):
         out["cf_rms_error_per_uav_deg"] = {str(i + 1): float(np.sqrt(np.mean(err[i] ** 2))) for i in range(sc.n)}
     else:
         out["cf_rms_error_deg"] = None
+    log_dt = float(np.median(np.diff(run.t)))
+    exact100 = abs(log_dt - 0.01) < 1e-6
     out["resolution"] = (
-        {"min_interdistance_m": "exact: the runner's figures are sampled at its 100 Hz log ticks",
-         "max_tracking_error_m": "exact up to the log's 9 significant digits",
-         "min_energy_reservoir_J": "log rows (100 Hz); the runner's minimum is over its 2.5 kHz master steps",
-         "master_energy_in_J": "trapezoid of f.qdot over the 100 Hz log rows (runner: sum at 2.5 kHz), ~1-2 %",
-         "cf_rms_error_deg": "over the 100 Hz log rows (runner: every 500 Hz attitude step)"}
+        {"log_row_period_s": log_dt,
+         "min_interdistance_m": ("exact: the runner samples its figures at 100 Hz, on the log ticks" if exact100 else
+                                 "log rows every %.4g s; the runner's figures are at 100 Hz" % log_dt),
+         "max_tracking_error_m": ("exact up to the log's 9 significant digits" if exact100 else
+                                  "log rows every %.4g s; the runner's figures are at 100 Hz" % log_dt),
+         "min_energy_reservoir_J": "log rows; the runner's minimum is over its master steps (2.5 kHz): >= it",
+         "master_energy_in_J": "trapezoid of f.qdot over the log rows (runner: sum at the master rate), ~1-2 %",
+         "cf_rms_error_deg": "over the log rows (runner: every attitude step, 500 Hz)"}
         if run.source == "runner" else
         {"min_interdistance_m": "odometry (tracker estimate) interpolated to 100 Hz; the truth file is the "
                                 "simulator's truth at 100 Hz",
@@ -507,6 +523,11 @@ def _title(fig, text, run):
     fig.suptitle("%s\n%s: %s" % (text, src, run.scenario.name), fontsize=12)
 
 
+def _legend(ax, **kw):
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(**kw)
+
+
 def _mark_instants(ax, inst):
     for v in inst.values():
         ax.axvline(v, color="0.6", lw=0.8, ls=":", zorder=0)
@@ -519,7 +540,7 @@ def fig4(run, path, nums):
         ax.plot(t, np.degrees(truth[0, :, k]), color="tab:blue", lw=1.2, label="ground truth (simulator)")
         ax.plot(t, np.degrees(est[0, :, k]), color="tab:red", lw=0.9, label="complementary filter estimate")
         ax.set_ylabel("UAV 1 %s [deg]" % name)
-        ax.legend(loc="upper right", fontsize=8)
+        _legend(ax, loc="upper right", fontsize=8)
         ax.grid(alpha=0.3)
     for k, c in ((0, "tab:orange"), (1, "tab:purple")):
         axes[2].plot(t, np.degrees(est[0, :, k] - truth[0, :, k]), color=c, lw=0.7,
@@ -527,7 +548,7 @@ def fig4(run, path, nums):
     axes[2].axhline(0.0, color="k", lw=0.6)
     axes[2].set_ylabel("estimate − truth [deg]")
     axes[2].set_xlabel("time t [s]")
-    axes[2].legend(loc="lower right", fontsize=8, ncol=2)
+    _legend(axes[2], loc="lower right", fontsize=8, ncol=2)
     axes[2].grid(alpha=0.3)
     per = ", ".join("%s: %.2f°" % (i, v) for i, v in sorted(nums["cf_rms_error_per_uav_deg"].items(), key=lambda z: int(z[0])))
     axes[2].set_title("error; all UAVs, roll and pitch: RMS %.2f°, max %.2f° (RMS per UAV %s)" % (
@@ -554,13 +575,19 @@ def fig7(run, path, nums):
             ax.plot(tt, y[:, k], color=AXIS_COLORS[k], lw=1.0, label=AXIS_NAMES[k])
         ax.set_ylabel(ylab.replace("u^t", "$u^t$").replace("u^o_i", "$u^o_i$"))
         ax.set_title(title.replace("u^t", "$u^t$").replace("u^o_i", "$u^o_i$"), fontsize=9)
-        ax.legend(loc="upper right", fontsize=8, ncol=3, title="NED", title_fontsize=7)
+        _legend(ax, loc="upper right", fontsize=8, ncol=3, title="NED", title_fontsize=7)
         ax.grid(alpha=0.3)
         _mark_instants(ax, inst)
     ax = axes[4]
     dist = distances(run)
-    for n, ((i, j), d) in enumerate(dist.items()):
-        ax.plot(run.t, d, lw=1.0, color=plt.cm.tab10(n % 10), label=r"$\|x_%d - x_%d\|$" % (i + 1, j + 1))
+    if len(dist) <= 10:
+        for n, ((i, j), d) in enumerate(dist.items()):
+            ax.plot(run.t, d, lw=1.0, color=plt.cm.tab10(n % 10), label=r"$\|x_{%d} - x_{%d}\|$" % (i + 1, j + 1))
+    else:  # a swarm: the envelope instead of N(N-1)/2 lines
+        nb = sc.graph_pairs(run.x[:, 0, :])
+        ax.plot(run.t, np.min(list(dist.values()), axis=0), color="tab:red", lw=1.0, label="min over all pairs")
+        ax.plot(run.t, np.max([dist[p] for p in nb], axis=0), color="tab:blue", lw=1.0,
+                label="max over the %d neighbour pairs" % len(nb))
     for lab, v in sc.nominal_distances(run.x[:, 0, :]):
         ax.axhline(v, color="k", ls="--", lw=0.9)
         ax.text(run.t[0], v, " " + lab, va="bottom", fontsize=7)
@@ -575,7 +602,7 @@ def fig7(run, path, nums):
     ax.set_title(r"inter-UAV distances $\|x_i - x_j\|$ (%s); min %.3f m (UAVs %d–%d at %.2f s)" % (
         run.pos_label, nums["min_interdistance_m"], *nums["min_interdistance_pair"], nums["min_interdistance_t_s"]),
         fontsize=9)
-    ax.legend(loc="upper right", fontsize=7, ncol=3)
+    _legend(ax, loc="upper right", fontsize=7, ncol=3)
     ax.grid(alpha=0.3)
     _mark_instants(ax, inst)
     ax.set_xlabel("time t [s]   (dotted grey: the instants drawn in Fig. 9)")
@@ -596,7 +623,7 @@ def fig8(run, path, nums):
     ax.set_ylim(0, max(bound, nums["max_tracking_error_m"]) * 1.15)
     ax.set_xlabel("time t [s]")
     ax.set_ylabel(r"$\|p_i - x_i\|$ [m]")
-    ax.legend(loc="upper right", fontsize=8, ncol=2)
+    _legend(ax, loc="upper right", fontsize=8, ncol=2)
     ax.grid(alpha=0.3)
     ax.set_title("VP position $p_i$ vs %s" % run.pos_label, fontsize=9)
     _title(fig, "Fig. 8 — VP–UAV position tracking error per UAV", run)
@@ -699,8 +726,8 @@ def fig9(run, path, nums):
     ax2.set_xlabel("North x [m] (NED)")
     ax1.set_title("XY (top view); dashed lines and big dots: the formation at the three instants", fontsize=9)
     ax2.set_title("XZ (side view)", fontsize=9)
-    ax1.legend(loc="upper left", fontsize=7, ncol=3, framealpha=0.9)
-    ax2.legend(loc="upper left", fontsize=7, framealpha=0.9)
+    _legend(ax1, loc="upper left", fontsize=7, ncol=3, framealpha=0.9)
+    _legend(ax2, loc="upper left", fontsize=7, framealpha=0.9)
     _title(fig, "Fig. 9 — UAV trajectories (%s) on the XY and XZ planes" % run.pos_label.split(" (")[0], run)
     fig.tight_layout()
     save(fig, path)
@@ -715,7 +742,7 @@ def fig_energy(run, path, nums):
     a1.set_ylabel("energy reservoir E [J]")
     a1.set_ylim(min(-0.05, run.E.min() - 0.05), max(sc.E_max, run.E.max()) * 1.1)
     a1.set_title("PSPM reservoir E(k); min %.4f J" % nums["min_energy_reservoir_J"], fontsize=9)
-    a1.legend(loc="lower right", fontsize=8)
+    _legend(a1, loc="lower right", fontsize=8)
     a1.grid(alpha=0.3)
     a2.plot(run.tm, run.Ein, color="tab:green", lw=1.1, label="∫ fᵀq̇ dt")
     a2.axhline(0.0, color="k", lw=0.6)
@@ -723,7 +750,7 @@ def fig_energy(run, path, nums):
     a2.set_xlabel("time t [s]")
     a2.set_title("energy put in by the human (17): final %+.4f J, min %+.4f J" % (
         nums["master_energy_in_J"], nums["min_energy_in_J"]), fontsize=9)
-    a2.legend(loc="lower right", fontsize=8)
+    _legend(a2, loc="lower right", fontsize=8)
     a2.grid(alpha=0.3)
     _title(fig, "PSPM energy (Theorem 1, eqs. (16)–(17))", run)
     fig.tight_layout()
@@ -746,6 +773,7 @@ def main(argv=None):
     g.add_argument("--bag", metavar="FILE")
     ap.add_argument("--out", metavar="DIR", required=True)
     ap.add_argument("--scenario-file", metavar="YAML")
+    ap.add_argument("--prefix", metavar="P", default="")
     args = ap.parse_args(argv)  # exits 2 on a bad command line
     try:
         if args.runner:
@@ -760,24 +788,25 @@ def main(argv=None):
         print("paper_figures: error: %s" % e, file=sys.stderr)
         return 2
     os.makedirs(args.out, exist_ok=True)
+    load_matplotlib()
     nums = key_numbers(run)
     produced = {}
     print("paper_figures: %s %s (%s, %d UAVs, %.1f s) -> %s" % (run.source, run.path, run.scenario.name,
                                                               run.scenario.n, nums["duration_s"], args.out))
     for name, fn, what in FIGURES:
-        path = os.path.join(args.out, name)
+        path = os.path.join(args.out, args.prefix + name)
         if fn is fig4 and run.att is None:
             produced[name] = None
-            print("  %-22s not produced: the bag has no attitude truth" % name)
+            print("  %-22s not produced: the bag has no attitude truth" % (args.prefix + name))
             continue
         fn(run, path, nums)
         produced[name] = what
-        print("  %-22s %s (%.0f kB)" % (name, what, os.path.getsize(path) / 1e3))
+        print("  %-22s %s (%.0f kB)" % (args.prefix + name, what, os.path.getsize(path) / 1e3))
     nums["figures"] = produced
-    with open(os.path.join(args.out, "figures.json"), "w") as f:
+    with open(os.path.join(args.out, args.prefix + "figures.json"), "w") as f:
         json.dump(nums, f, indent=1, sort_keys=True)
     print("  %-22s min inter-UAV %.4f m, max tracking %.4f m, min E %.4f J, int f^T qdot %+.4f J%s" % (
-        "figures.json", nums["min_interdistance_m"], nums["max_tracking_error_m"], nums["min_energy_reservoir_J"],
+        args.prefix + "figures.json", nums["min_interdistance_m"], nums["max_tracking_error_m"], nums["min_energy_reservoir_J"],
         nums["master_energy_in_J"],
         "" if nums["cf_rms_error_deg"] is None else ", filter RMS %.3f deg" % nums["cf_rms_error_deg"]))
     return 0

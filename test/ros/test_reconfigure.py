@@ -11,6 +11,7 @@ Properties checked (each could fail):
   - values outside the .cfg range are clamped by dynamic_reconfigure to the range.
 """
 import sys
+import time
 import unittest
 
 import rospy
@@ -42,12 +43,16 @@ class Reconfigure(unittest.TestCase):
         r = self.pos.update_configuration({"kp_xy": 6.5, "kd_xy": 4.75})
         self.assertAlmostEqual(r["kp_xy"], 6.5)
         self.assertAlmostEqual(r["kd_xy"], 4.75)
+        # The client's cached config follows the server's parameter_updates topic: wait for it.
+        deadline = time.time() + 10.0
+        while self.pos.get_configuration(timeout=10)["kp_xy"] != 6.5 and time.time() < deadline:
+            time.sleep(0.05)
         self.assertAlmostEqual(self.pos.get_configuration(timeout=10)["kp_xy"], 6.5)
         r = self.att.update_configuration({"kd_roll_pitch": 12.0})
         self.assertAlmostEqual(r["kd_roll_pitch"], 12.0)
 
     def test_3_core_refusal_keeps_the_running_set(self):
-        before = self.pos.get_configuration(timeout=10)
+        before = self.pos.update_configuration({})  # the running set, as the server reports it
         r = self.pos.update_configuration({"kp_z": 9.0, "kd_z": 0.0})  # kd_z = 0 is refused by the core
         print("after refused set:", {k: r[k] for k in ("kp_xy", "kp_z", "kd_xy", "kd_z")})
         self.assertAlmostEqual(r["kd_z"], before["kd_z"])
