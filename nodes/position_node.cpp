@@ -114,6 +114,8 @@ int positionMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   diag.start();
   std::uint64_t vp_holds = 0, no_mocap = 0;
   bool holding = false;
+  const int tf_div = st::ros_util::tfDivider(sc.rates.position_hz);
+  std::uint64_t tf_tick = 0;
   const std::string base_frame = st::adapters::uavFrame(id, "base_link");
   ROS_INFO("position_node uav%d: %d Hz, mocap on %s", id, sc.rates.position_hz,
            ll::channelName(ll::Link::kMocap, id).c_str());
@@ -150,7 +152,7 @@ int positionMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
     tr.transform.translation.y = odom.pose.pose.position.y;
     tr.transform.translation.z = odom.pose.pose.position.z;
     tr.transform.rotation = odom.pose.pose.orientation;
-    tf.sendTransform(tr);
+    if (tf_tick++ % tf_div == 0) tf.sendTransform(tr);  // ~30 Hz (node_support.hpp kTfRate_hz)
   });
   std::fprintf(stderr, "position_node uav%d: stopped; mocap rejected %llu, VP rejected %llu, VP-hold iterations %llu, "
                "gain changes %llu (refused %llu)\n",

@@ -176,6 +176,8 @@ int vpMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   const double dt_s = 1.0 / sc.rates.vp_hz;
   std::uint64_t vp_seq = 0, y_seq = 0, y_withheld = 0;
   const std::string vp_frame = st::adapters::uavFrame(id, "vp");
+  const int tf_div = st::ros_util::tfDivider(sc.rates.vp_hz);
+  std::uint64_t tf_tick = 0;
   ROS_INFO("vp_node uav%d: %d Hz, %zu neighbours on G, %zu obstacles, control %s, sensing %s", id,
            sc.rates.vp_hz, nbr.size(), sc.obstacles.size(), in_control ? "yes" : "no", in_sensing ? "yes" : "no");
   const ros::Time t0 = ros::Time::now();
@@ -203,7 +205,7 @@ int vpMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
     tr.transform.translation.y = p.y;
     tr.transform.translation.z = p.z;
     tr.transform.rotation.w = 1.0;  // a VP is a point: identity orientation
-    tf.sendTransform(tr);
+    if (tf_tick++ % tf_div == 0) tf.sendTransform(tr);  // ~30 Hz (node_support.hpp kTfRate_hz)
   });
   auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
   // The summary goes to stderr directly: after ros::shutdown() (SIGINT) rosconsole drops

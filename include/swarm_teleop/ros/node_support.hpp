@@ -49,6 +49,13 @@ void subscribeLcm(lcm::LCM& lcm, const std::string& channel, LcmHandler* handler
 int drainLcm(lcm::LCM& lcm);
 /// Calls every ROS callback already queued on the global queue, never waits.
 void drainRos();
+
+/// tf broadcasts of the per-UAV frames (uav<i>/base_link, uav<i>/vp) run at about 30 Hz, not at
+/// the loop rate: rviz needs no more, and 1080 transforms/s (4 x (120 + 150) Hz) cost every tf
+/// subscriber and the recording CPU on a 2-core machine. Full-rate states are on odom / vp.
+constexpr double kTfRate_hz = 30.0;
+/// Every how many iterations of a loop at loop_hz a tf broadcast is due (>= 1).
+inline int tfDivider(double loop_hz) { return loop_hz <= kTfRate_hz ? 1 : static_cast<int>(loop_hz / kTfRate_hz + 0.5); }
 /// Seconds of ROS time since `t0` (the loops' time base: small numbers keep full precision).
 inline double since(const ros::Time& t, const ros::Time& t0) { return (t - t0).toSec(); }
 /// The private parameters every node accepts, plus `extra`, for rejectUnknownParams.
