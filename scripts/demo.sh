@@ -32,6 +32,11 @@ scripts/flight.sh --record --out out/flight
 echo "demo: bag out/flight/flight.bag, summary out/flight/summary.txt"
 
 echo
+echo "demo: the bag replayed into rviz (Xvfb), screenshot out/flight/rviz_replay.png"
+scripts/rviz_snapshot.sh out/flight/flight.bag out/flight/rviz_replay.png --at 16 \
+  && /usr/bin/python3 scripts/check_rviz_snapshot.py out/flight/rviz_replay.png
+
+echo
 echo "demo: the paper's figures (Figs. 4, 7, 8, 9, energy) from the runner and from the ROS flight"
 /usr/bin/python3 scripts/paper_figures.py --runner out/square_passage --out out/figures --prefix square_passage_
 /usr/bin/python3 scripts/paper_figures.py --bag out/flight/flight.bag --out out/figures --prefix flight_

@@ -2,6 +2,12 @@
 # rostest of the ROS flight inside a private network namespace (real ROS master started by
 # rostest, real LCM multicast on the namespace's loopback, nothing leaves it).
 #   test_ros_flight.sh PACKAGE_SOURCE_DIR TEST_FILE XML_OUT
+# After the flight, a recorded bag gets the testcase bag_has_expected_topics (scripts/check_bag.py)
+# and, for flight_clean, rviz_replay_shows_markers: the bag replayed into the real rviz under Xvfb
+# (scripts/rviz_snapshot.sh, 16 s into the bag: the square in the gap), the screenshot's content
+# checked by scripts/check_rviz_snapshot.py, and the same check run on the screenshot of the same
+# rviz before the bag played, which must fail (the negative self-check: the assertion can fail).
+# The screenshots are $out/rviz_replay.png and $out/rviz_empty.png (out=/tmp/swarm_teleop_<test>).
 set -euo pipefail
 src=$1 test_file=$2 xml=$3
 name=$(basename "$test_file" .test)
@@ -30,19 +36,56 @@ res=$(find "$out/results" -name "rosunit-*.xml" 2>/dev/null | head -1 || true)  
 cp "$res" "$xml"
 grep -q 'errors="0"' "$xml" || sed -i 's/<testsuite /<testsuite errors="0" /' "$xml"
 [ -f "$out/report.json" ] && cat "$out/report.json"
+# Appends a testcase to the JUnit XML: add_case NAME PASSED(0|1) LOG SECONDS; a failure carries
+# the log's last lines as its message (XML-escaped; '#' and '\' dropped for the sed below).
+add_case() {
+  local case_xml msg
+  if [ "$2" = 0 ]; then
+    case_xml='<testcase classname="'$name'" name="'$1'" time="'$4'"/>'
+  else
+    msg=$(tail -40 "$3" | sed -e 's/&/\&amp;/g' -e 's/</\&lt;/g' -e 's/>/\&gt;/g' -e 's/"/\&quot;/g' | tr -d '#\\' | tr '\n' ' ')
+    case_xml='<testcase classname="'$name'" name="'$1'" time="'$4'"><failure message="'"$msg"'"/></testcase>'
+    rc=1
+  fi
+  case_xml=${case_xml//&/\\&}
+  sed -i "s#</testsuite>#$case_xml</testsuite>#" "$xml"
+}
 # A recorded flight: the bag must hold every topic a replay needs (rosbag closes it at teardown).
 if [ -f "$out/flight.bag" ] || [ -f "$out/flight.bag.active" ]; then
   bag_rc=0
+  t0=$(date +%s.%N)
   set +u
   COLCON_CURRENT_PREFIX=$src/install . "$src/install/setup.sh"
   set -u
   /usr/bin/python3 "$src/scripts/check_bag.py" "$out/flight.bag" > "$out/check_bag.log" 2>&1 || bag_rc=1
   cat "$out/check_bag.log"
-  msg=$(sed -e 's/&/\&amp;/g' -e 's/</\&lt;/g' -e 's/>/\&gt;/g' "$out/check_bag.log" | tr '\n' ' ')
-  if [ $bag_rc = 0 ]; then case_xml='<testcase classname="'$name'" name="bag_has_expected_topics"/>'
-  else case_xml='<testcase classname="'$name'" name="bag_has_expected_topics"><failure message="'"$msg"'"/></testcase>'; rc=1; fi
-  case_xml=${case_xml//&/\\&}
-  sed -i "s#</testsuite>#$case_xml</testsuite>#" "$xml"
+  add_case bag_has_expected_topics $bag_rc "$out/check_bag.log" "$(awk "BEGIN { printf \"%.3f\", $(date +%s.%N) - $t0 }")"
+fi
+# The clean flight's bag replayed into rviz: the screenshot must show the markers, and the
+# empty scene of the same rviz must fail the same check.
+if [ "$name" = flight_clean ]; then
+  viz_rc=0 log=$out/rviz_replay.log
+  t0=$(date +%s.%N)
+  {
+    if [ ! -f "$out/flight.bag" ]; then
+      echo "rviz_replay: no closed bag $out/flight.bag"; false
+    else
+      # A private master always (never a caller's ROS_MASTER_URI): /use_sim_time is set on it.
+      env -u ROS_MASTER_URI "$src/scripts/rviz_snapshot.sh" "$out/flight.bag" "$out/rviz_replay.png" --at 16 \
+        --empty "$out/rviz_empty.png" &&
+        /usr/bin/python3 "$src/scripts/check_rviz_snapshot.py" "$out/rviz_replay.png" --json "$out/rviz_replay.json" &&
+        {
+          echo "rviz_replay: negative self-check: the same check on the empty scene (rviz before the bag)"
+          if /usr/bin/python3 "$src/scripts/check_rviz_snapshot.py" "$out/rviz_empty.png" --json "$out/rviz_empty.json"; then
+            echo "rviz_replay: FAILED: the empty scene passed the check, so the check cannot fail"; false
+          else
+            echo "rviz_replay: OK: the empty scene fails the check, as it must"
+          fi
+        }
+    fi
+  } > "$log" 2>&1 || viz_rc=1
+  cat "$log"
+  add_case rviz_replay_shows_markers $viz_rc "$log" "$(awk "BEGIN { printf \"%.3f\", $(date +%s.%N) - $t0 }")"
 fi
 grep -q '<failure' "$xml" && rc=1
 exit $rc
