@@ -45,7 +45,7 @@ generate_dynamic_reconfigure_options(cfg/PositionGains.cfg cfg/AttitudeGains.cfg
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES swarm_teleop_core swarm_teleop_config swarm_teleop_sim swarm_teleop_sim_lcm
-            swarm_teleop_adapters swarm_teleop_ros
+            swarm_teleop_viz_geometry swarm_teleop_adapters swarm_teleop_ros
   CATKIN_DEPENDS ${SWARM_TELEOP_ROS_DEPS} message_runtime
   DEPENDS EIGEN3
 )
@@ -78,11 +78,18 @@ target_link_libraries(swarm_teleop_sim PUBLIC swarm_teleop_core swarm_teleop_con
 
 # ---------------------------------------------------------------- adapters (ROS <-> core)
 # The one place where ROS messages (ENU/FLU) meet the core's structs (NED/FRD).
+# viz_geometry is ROS-free (marker shapes, colours): its own library, shared by viz_node's
+# adapters and the OSMesa snapshots.
+add_library(swarm_teleop_viz_geometry src/adapters/viz_geometry.cpp)
+target_include_directories(swarm_teleop_viz_geometry PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+target_link_libraries(swarm_teleop_viz_geometry PUBLIC swarm_teleop_core)
 file(GLOB SWARM_TELEOP_ADAPTER_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/adapters/*.cpp)
+list(REMOVE_ITEM SWARM_TELEOP_ADAPTER_SOURCES ${PROJECT_SOURCE_DIR}/src/adapters/viz_geometry.cpp)
 add_library(swarm_teleop_adapters ${SWARM_TELEOP_ADAPTER_SOURCES})
 target_include_directories(swarm_teleop_adapters PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> ${catkin_INCLUDE_DIRS} ${CATKIN_DEVEL_PREFIX}/include)
-target_link_libraries(swarm_teleop_adapters PUBLIC swarm_teleop_core ${catkin_LIBRARIES})
+target_link_libraries(swarm_teleop_adapters PUBLIC swarm_teleop_core swarm_teleop_viz_geometry ${catkin_LIBRARIES})
 add_dependencies(swarm_teleop_adapters ${PROJECT_NAME}_generate_messages_cpp)
 
 # ---------------------------------------------------------------- ROS real-time infrastructure
@@ -129,7 +136,7 @@ if(SWARM_TELEOP_WITH_LCM)
     DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/test/ros)
 endif()
 
-install(TARGETS swarm_teleop_core swarm_teleop_config swarm_teleop_sim swarm_teleop_adapters swarm_teleop_ros
+install(TARGETS swarm_teleop_core swarm_teleop_config swarm_teleop_sim swarm_teleop_viz_geometry swarm_teleop_adapters swarm_teleop_ros
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 install(TARGETS core_demo scenario_runner RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -193,4 +200,59 @@ if(CATKIN_ENABLE_TESTING)
   # The core must stay ROS-free and LCM-free (DESIGN.md section 2).
   catkin_run_tests_target(script test_core_is_ros_free test_core_is_ros_free.xml
     COMMAND "${PROJECT_SOURCE_DIR}/test/scripts/check_core_is_ros_free.sh ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_core_is_ros_free.xml")
+endif()
+
+# ---- OSMesa snapshots (issue 5)
+# PNG snapshots of a flight rendered off-screen, no X server (include/swarm_teleop/render/,
+# src/render/, docs: the header of render/snapshot_renderer.hpp). swarm_teleop_render is
+# ROS-free: OSMesa (Mesa's libOSMesa exports the GL 1.x API itself; glvnd's libGL is NOT linked,
+# it would take the gl* symbols away from the OSMesa context), libpng, the core, and the
+# ROS-free viz geometry of the adapters (compiled in: the adapters library itself links ROS).
+# Only the bag reader (src/render/ros/, swarm_teleop_render_bag) uses rosbag_storage.
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+find_package(PNG REQUIRED)
+# rosbag_storage by hand: Debian's rosbag_storageConfig.cmake pulls pluginlib -> ament_cmake,
+# which needs a Python module (ament_package) the ROS 1 build does not have.
+find_path(ROSBAG_STORAGE_INCLUDE_DIR rosbag/bag.h)
+find_library(ROSBAG_STORAGE_LIBRARY rosbag_storage)
+if(NOT ROSBAG_STORAGE_INCLUDE_DIR OR NOT ROSBAG_STORAGE_LIBRARY)
+  message(FATAL_ERROR "rosbag_storage not found: install Debian's librosbag-storage-dev (scripts/deps.sh)")
+endif()
+set(rosbag_storage_INCLUDE_DIRS ${ROSBAG_STORAGE_INCLUDE_DIR})
+# rosbag/bag.h includes pluginlib, which Debian installs in ROS 2's per-package include layout.
+foreach(sub pluginlib class_loader rcpputils rcutils ament_index_cpp)
+  if(IS_DIRECTORY ${ROSBAG_STORAGE_INCLUDE_DIR}/${sub}/${sub})
+    list(APPEND rosbag_storage_INCLUDE_DIRS ${ROSBAG_STORAGE_INCLUDE_DIR}/${sub})
+  endif()
+endforeach()
+set(rosbag_storage_LIBRARIES ${ROSBAG_STORAGE_LIBRARY})
+file(GLOB SWARM_TELEOP_RENDER_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/render/*.cpp)
+add_library(swarm_teleop_render ${SWARM_TELEOP_RENDER_SOURCES})
+target_include_directories(swarm_teleop_render PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+target_link_libraries(swarm_teleop_render PUBLIC swarm_teleop_core swarm_teleop_viz_geometry PRIVATE PkgConfig::OSMESA PNG::PNG)
+add_library(swarm_teleop_render_bag src/render/ros/bag_track.cpp)
+target_include_directories(swarm_teleop_render_bag PRIVATE ${rosbag_storage_INCLUDE_DIRS})
+target_link_libraries(swarm_teleop_render_bag PUBLIC swarm_teleop_render PRIVATE swarm_teleop_adapters
+  ${rosbag_storage_LIBRARIES})
+add_dependencies(swarm_teleop_render_bag ${PROJECT_NAME}_generate_messages_cpp)
+add_executable(snapshot_renderer src/tools/snapshot_renderer.cpp)
+target_link_libraries(snapshot_renderer swarm_teleop_render swarm_teleop_render_bag swarm_teleop_sim)
+install(TARGETS swarm_teleop_render swarm_teleop_render_bag
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION} LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
+install(TARGETS snapshot_renderer RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+if(CATKIN_ENABLE_TESTING)
+  # Real OSMesa, no X: pixel content against the camera's projection, PNG round trip, a short
+  # scenario_runner flight, the CLI's exit codes; and the bag reader on a bag written in the test.
+  catkin_add_gtest(test_snapshot_renderer test/render/test_snapshot_renderer.cpp WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  target_link_libraries(test_snapshot_renderer swarm_teleop_render swarm_teleop_sim gtest_main)
+  target_compile_definitions(test_snapshot_renderer PRIVATE
+    SWARM_TELEOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    SWARM_TELEOP_SCENARIO_RUNNER="$<TARGET_FILE:scenario_runner>"
+    SWARM_TELEOP_SNAPSHOT_RENDERER="$<TARGET_FILE:snapshot_renderer>")
+  add_dependencies(test_snapshot_renderer scenario_runner snapshot_renderer)
+  catkin_add_gtest(test_snapshot_bag test/render/test_snapshot_bag.cpp WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  target_include_directories(test_snapshot_bag PRIVATE ${rosbag_storage_INCLUDE_DIRS})
+  target_link_libraries(test_snapshot_bag swarm_teleop_render_bag swarm_teleop_adapters ${rosbag_storage_LIBRARIES} gtest_main)
+  add_dependencies(test_snapshot_bag ${PROJECT_NAME}_generate_messages_cpp)
 endif()

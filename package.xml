@@ -32,6 +32,7 @@
   <depend>bullet</depend>
   <depend>libosmesa6-dev</depend>
   <depend>libpng-dev</depend>
+  <depend>rosbag_storage</depend>
   <depend>yaml-cpp</depend>
   <depend>glib</depend>
   <build_depend>message_generation</build_depend>

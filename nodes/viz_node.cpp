@@ -67,13 +67,9 @@ struct Rgba {
   float r, g, b, a;
 };
 // One colour per UAV; green and red are left to the edges.
-const Rgba kPalette[] = {{0.12f, 0.47f, 0.71f, 1.f}, {1.00f, 0.50f, 0.05f, 1.f}, {0.58f, 0.40f, 0.74f, 1.f},
-                         {0.09f, 0.75f, 0.81f, 1.f}, {0.89f, 0.47f, 0.76f, 1.f}, {0.55f, 0.34f, 0.29f, 1.f},
-                         {0.74f, 0.74f, 0.13f, 1.f}, {0.50f, 0.50f, 0.50f, 1.f}};
-Rgba uavColour(int i, float a = 1.f) {
-  Rgba c = kPalette[static_cast<std::size_t>(i) % (sizeof(kPalette) / sizeof(kPalette[0]))];
-  c.a = a;
-  return c;
+Rgba uavColour(int i, float a = 1.f) {  // the one palette (adapters/viz_geometry.hpp)
+  const st::adapters::VizColour c = st::adapters::uavPaletteColour(i);
+  return {static_cast<float>(c.r), static_cast<float>(c.g), static_cast<float>(c.b), a};
 }
 
 std_msgs::ColorRGBA colour(const Rgba& c) {

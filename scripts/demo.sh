@@ -7,7 +7,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 mkdir -p out
 bin=install/swarm_teleop/lib/swarm_teleop
-for b in scenario_runner core_demo; do
+for b in scenario_runner core_demo snapshot_renderer; do
   [ -x "$bin/$b" ] || { echo "demo: $bin/$b missing -- run 'make build' first" >&2; exit 1; }
 done
 echo "demo: experiment 1 (4 UAVs, 2 m square, 2.5 m gap) in the Bullet simulator"
@@ -41,3 +41,11 @@ echo "demo: the paper's figures (Figs. 4, 7, 8, 9, energy) from the runner and f
 /usr/bin/python3 scripts/paper_figures.py --runner out/square_passage --out out/figures --prefix square_passage_
 /usr/bin/python3 scripts/paper_figures.py --bag out/flight/flight.bag --out out/figures --prefix flight_
 echo "demo: figures in out/figures/"
+
+echo
+echo "demo: OSMesa snapshots (no X server): experiment 1 before, in and after the gap, and the ROS flight"
+"$bin/snapshot_renderer" --runner out/square_passage --out out/snapshots/square_passage --times 6,12.5,22 \
+  --camera -9,-5.5,-12,-0.5,0.5,-1.0 --fov 40 --width 1024 --height 576
+"$bin/snapshot_renderer" --bag out/flight/flight.bag --scenario config/scenarios/square_passage.yaml \
+  --out out/snapshots/flight --every 5
+echo "demo: snapshots in out/snapshots/"

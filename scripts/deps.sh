@@ -18,7 +18,7 @@ PKGS=(
   libdiagnostic-updater-dev python3-diagnostic-updater
   ros-message-generation ros-message-runtime libroscpp-dev
   # hardware links, physics, rendering, maths
-  liblcm-dev liblcm-bin libglib2.0-dev libbullet-dev libosmesa6-dev libpng-dev
+  liblcm-dev liblcm-bin libglib2.0-dev libbullet-dev libosmesa6-dev libpng-dev librosbag-storage-dev
   libeigen3-dev libyaml-cpp-dev
   # tests, headless display, real-time measurement, plots
   libgtest-dev libgmock-dev googletest xvfb x11-utils imagemagick rt-tests python3-matplotlib python3-numpy python3-pil

@@ -83,6 +83,11 @@ struct EdgeLimits {
 double edgeStrain(double distance_m, const EdgeLimits& limits);
 /// Green -> yellow -> red for strain 0 -> 0.5 -> 1 (strain clamped to [0, 1]; NaN -> red).
 VizColour strainColour(double strain);
+/// The colour of UAV i (0-based, wraps after 8): the one palette of rviz (viz_node) and of the
+/// OSMesa snapshots (render/), so a UAV has the same colour in every picture. Green and red are
+/// left to the graph edges.
+VizColour uavPaletteColour(int i);
+
 /// strainColour(edgeStrain(d, limits)).
 inline VizColour edgeColour(double distance_m, const EdgeLimits& limits) {
   return strainColour(edgeStrain(distance_m, limits));
