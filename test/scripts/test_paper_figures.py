@@ -389,15 +389,23 @@ def main():
     TMP = tempfile.mkdtemp(prefix="paper_figures_test.")
     t0 = time.monotonic()
     setup_error = None
+    # The bag cases run where a recorded flight exists: test/scripts/test_ros_flight.sh calls this
+    # script after the clean flight with PAPER_FIGURES_BAG set (and the runner cases off); the
+    # plain ctest run has no bag and leaves them out instead of reporting them skipped.
+    bag_only = os.environ.get("PAPER_FIGURES_BAG_ONLY", "") == "1"
+    classes = (BagFigures,) if bag_only else (RunnerFigures, Errors, EnuToNed)
+    if os.environ.get("PAPER_FIGURES_BAG") and not bag_only:
+        classes += (BagFigures,)
     try:
-        runner_run("square", "square_passage.yaml")
-        runner_run("tetra", "tetrahedron_ground_obstacle.yaml", "--duration", "12")
+        if not bag_only:
+            runner_run("square", "square_passage.yaml")
+            runner_run("tetra", "tetrahedron_ground_obstacle.yaml", "--duration", "12")
     except Exception as e:  # reported as an error of every case that needs the runs
         setup_error = "%s: %s" % (type(e).__name__, e)
     print("runs and figures made in %.1f s%s" % (time.monotonic() - t0, "" if not setup_error else ": " + setup_error))
     suite = unittest.TestSuite()
     loader = unittest.TestLoader()
-    for cls in (RunnerFigures, Errors, BagFigures, EnuToNed):
+    for cls in classes:
         suite.addTests(loader.loadTestsFromTestCase(cls))
     runner = unittest.TextTestRunner(verbosity=2, resultclass=JUnitResult, stream=sys.stdout)
     result = runner.run(suite)

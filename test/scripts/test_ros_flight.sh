@@ -87,5 +87,18 @@ if [ "$name" = flight_clean ]; then
   cat "$log"
   add_case rviz_replay_shows_markers $viz_rc "$log" "$(awk "BEGIN { printf \"%.3f\", $(date +%s.%N) - $t0 }")"
 fi
+# The paper's figures from the same bag (scripts/paper_figures.py --bag): PNGs valid and not
+# blank, the plotted numbers equal the monitor's report (test_paper_figures.py, bag cases only).
+if [ "$name" = flight_clean ]; then
+  fig_rc=0 log=$out/paper_figures.log
+  t0=$(date +%s.%N)
+  cp -f "$out/report.json" "$out/flight_report.json" 2>/dev/null || true  # the names paper_figures.py
+  cp -f "$out/truth.json" "$out/flight_truth.json" 2>/dev/null || true    # looks for beside a bag
+  PAPER_FIGURES_BAG=$out/flight.bag PAPER_FIGURES_BAG_ONLY=1 /usr/bin/python3 "$src/test/scripts/test_paper_figures.py" \
+    "$src/install/swarm_teleop/lib/swarm_teleop/scenario_runner" "$src" "$out/paper_figures.xml" > "$log" 2>&1 || fig_rc=1
+  grep -q 'skipped="0"' "$out/paper_figures.xml" 2>/dev/null || { echo "paper_figures: cases skipped or no result" >> "$log"; fig_rc=1; }
+  cat "$log"
+  add_case paper_figures_from_bag $fig_rc "$log" "$(awk "BEGIN { printf \"%.3f\", $(date +%s.%N) - $t0 }")"
+fi
 grep -q '<failure' "$xml" && rc=1
 exit $rc
