@@ -35,7 +35,7 @@ import zlib
 
 TIMEOUT_S = 120
 FIGS = ("fig4_filter.png", "fig7_teleop.png", "fig8_tracking.png", "fig9_trajectories.png", "energy.png")
-# Pixel sizes at 150 dpi (figsize in paper_figures.py); Fig. 9's height follows the trajectories' extent.
+# Pixel sizes at 150 dpi (figsize in scripts/swarm_figures/plots.py and fig9.py); Fig. 9's height follows the trajectories' extent.
 SIZES = {"fig4_filter.png": (1350, 1200), "fig7_teleop.png": (1350, 1950), "fig8_tracking.png": (1350, 675),
          "energy.png": (1350, 900), "fig9_trajectories.png": (1500, None)}
 MAX_BYTES = 200 * 1024
