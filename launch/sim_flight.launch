@@ -33,8 +33,10 @@
   <arg name="sim_delay" default="5"/>
   <arg name="truth_out" default="$(env PWD)/out/flight_truth.json"/>
 
-  <!-- Simulated time: sim_node's SIM_CLOCK (1 kHz, every physics step) becomes /clock. -->
+  <!-- Simulated time: sim_node's SIM_CLOCK (1 kHz, every physics step) becomes /clock. Without
+       sim_time sim_node sends no SIM_CLOCK (1000 datagrams/s fewer on the device port). -->
   <arg name="sim_time" default="false"/>
+  <arg name="clock_hz" value="$(eval 1000 if arg('sim_time') else 0)"/>
   <param name="/use_sim_time" value="$(arg sim_time)"/>
   <node if="$(arg sim_time)" pkg="swarm_teleop" type="sim_clock_node" name="sim_clock" output="screen"
         required="$(arg required)">
@@ -57,7 +59,7 @@
   <!-- The hardware stand-in: Bullet world, sensors, the Omega.3 and the operator's hand. -->
   <node pkg="swarm_teleop" type="sim_node" name="sim" output="screen" required="$(arg required)"
         launch-prefix="bash -c 'sleep $(arg sim_delay); exec $0 $@'"
-        args="--scenario $(arg scenario_file) --rtf $(arg rtf) --duration $(arg duration) --stats-period 5 --truth-out $(arg truth_out) $(arg sim_args)"/>
+        args="--scenario $(arg scenario_file) --rtf $(arg rtf) --duration $(arg duration) --stats-period 5 --truth-out $(arg truth_out) --clock-hz $(arg clock_hz) $(arg sim_args)"/>
 
   <!-- The master (2.5 kHz PSPM loop). -->
   <node pkg="swarm_teleop" type="pspm_master_node" name="master" output="screen" required="$(arg required)">

@@ -60,7 +60,7 @@ int attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
                           Vec3(c.kd_roll_pitch, c.kd_roll_pitch, c.kd_yaw));
       });
   st::core::Mixer mixer(quad);
-  auto lcm = st::ros_util::openLcm(pnh, ll::Link::kImu, id);
+  auto lcm = st::ros_util::openLcm(pnh, ll::Link::kImu, id, realtime ? 80 : 0);  // LCM receive thread at the loop's priority
 
   // ---- inputs: callbacks only store the newest value (single thread: drained in the loop).
   ll::Inbox<st::sim::ImuSample> imu_in;

@@ -59,7 +59,7 @@ int positionMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   tp.theta = sc.mocap_tracker_theta;
   tp.latency_s = sc.plant.mocap.latency_s;
   st::core::MocapTracker tracker(tp);
-  auto lcm = st::ros_util::openLcm(pnh, ll::Link::kMocap, id);
+  auto lcm = st::ros_util::openLcm(pnh, ll::Link::kMocap, id, realtime ? 70 : 0);  // LCM receive thread at the loop's priority
 
   ros::Time t0 = ros::Time::now();
   // ---- mocap: every accepted sample goes into the tracker at once (sampling stamps).

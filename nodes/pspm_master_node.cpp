@@ -73,7 +73,7 @@ int masterMain(ros::NodeHandle&, ros::NodeHandle& pnh) {
   sets.setSensingSet(sc.sensing_set);
   st::core::Pspm pspm(sc.pspm);
   st::core::HapticFeedbackAggregator feedback(sc.feedback);
-  auto lcm = st::ros_util::openLcm(pnh, ll::Link::kHapticState, 0);
+  auto lcm = st::ros_util::openLcm(pnh, ll::Link::kHapticState, 0, realtime ? 85 : 0);  // LCM receive thread at the loop's priority
 
   // Reception time of every callback = the loop iteration that handles it (single thread).
   double t_loop = 0.0;

@@ -79,7 +79,7 @@ int safeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   }, ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
   // Motion capture straight from the tracker's link (LCM "UAV<i>_MOCAP"), like position_node:
   // the Safe Module must still see the UAV when the position node is dead.
-  auto lcm = st::ros_util::openLcm(pnh, ll::Link::kMocap, id);
+  auto lcm = st::ros_util::openLcm(pnh, ll::Link::kMocap, id, realtime ? 75 : 0);  // LCM receive thread at the loop's priority
   const ll::MocapLimits mocap_limits;
   ll::SeqFilter mocap_seq;
   st::ros_util::LcmHandler mocap_handler = [&](const lcm::ReceiveBuffer* rb) {

@@ -37,15 +37,25 @@ set +u
 COLCON_CURRENT_PREFIX=$root/install . install/setup.sh
 set -u
 export ROS_HOSTNAME=localhost ROS_MASTER_URI=http://localhost:11311 ROS_LOG_DIR="$out/ros_logs"
+# shellcheck disable=SC1091
+. "$root/scripts/softirq_boost.sh"   # ksoftirqd at SCHED_FIFO for the flight (see the file)
+# shellcheck disable=SC1091
+. "$root/scripts/bag_ram.sh"         # the bag in RAM during the flight (see the file)
+softirq_boost
 roscore -p 11311 > "$out/roscore.log" 2>&1 &
 core=$!
-trap 'kill $core 2>/dev/null; wait $core 2>/dev/null || true' EXIT
+trap 'kill $core 2>/dev/null; wait $core 2>/dev/null || true; softirq_restore; bag_ram_move "${bag_dir:-}" "$out"' EXIT
 for _ in $(seq 100); do rosparam list >/dev/null 2>&1 && break; sleep 0.1; done
 rm -f "$out/flight_truth.json" "$out/flight_report.json"
+# The bag is written to RAM during the flight and moved to $out afterwards: writing it to the
+# disk (ext4 on the VM's virtio disk) stalled the whole machine for 10-100 ms at a time, and
+# such a stall reaches the Safe Modules' timeouts (docs/realtime.md).
+bag_dir=$(bag_ram_dir) || bag_dir=$out
 rc=0
 roslaunch --wait swarm_teleop sim_flight.launch scenario:="$scenario" duration:="$duration" rtf:="$rtf" \
-  record:="$record" bag:="$out/flight.bag" truth_out:="$out/flight_truth.json" \
+  record:="$record" bag:="$bag_dir/flight.bag" truth_out:="$out/flight_truth.json" \
   monitor:=true required:=false report:="$out/flight_report.json" "${extra[@]}" > "$out/roslaunch.log" 2>&1 || rc=$?
+bag_ram_move "$bag_dir" "$out"
 echo "flight.sh: roslaunch exited $rc; logs in $out"
 [ -f "$out/flight_truth.json" ] || { echo "flight.sh: no ground truth written (sim_node failed?)" >&2; tail -30 "$out/roslaunch.log" >&2; exit 1; }
 # The monitor's verdict and summary (printed into the roslaunch log).

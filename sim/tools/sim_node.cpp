@@ -306,6 +306,20 @@ int main(int argc, char** argv) {
     return 2;
   }
 
+  // The simulator is the physical world: it must not be starved by the controllers' SCHED_FIFO
+  // loops (a 141 ms stall was measured without this), so it runs above them when permitted.
+  // Before any LCM subscription: LCM's receive threads start at the first subscribe and inherit
+  // this thread's policy; left at SCHED_OTHER they were starved and rotor commands waited
+  // 100 ms and more in the sockets (watchdog trips in clean flights, docs/realtime.md).
+  if (opt.realtime) {
+    const bool locked = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
+    sched_param sp{};
+    sp.sched_priority = 90;
+    const bool fifo = sched_setscheduler(0, SCHED_FIFO, &sp) == 0;
+    std::fprintf(stderr, "sim_node: %s, %s\n", fifo ? "SCHED_FIFO priority 90" : "SCHED_FIFO not permitted: SCHED_OTHER",
+                 locked ? "memory locked" : "memory not locked");
+  }
+
   // One LCM instance per link group (lcm_link.hpp): the device's links on the base URL's port,
   // UAV i's on base port + i, so that no process receives another link's traffic.
   const std::string url = ll::resolveLcmUrl(opt.lcm_url);
@@ -395,17 +409,6 @@ int main(int argc, char** argv) {
   auto sampleTruth = [&] {
     for (int i = 0; i < plant->numUavs(); ++i) x_now[static_cast<std::size_t>(i)] = plant->truth(i).pos_ned_m;
   };
-
-  // The simulator is the physical world: it must not be starved by the controllers' SCHED_FIFO
-  // loops (a 141 ms stall was measured without this), so it runs above them when permitted.
-  if (opt.realtime) {
-    const bool locked = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
-    sched_param sp{};
-    sp.sched_priority = 90;
-    const bool fifo = sched_setscheduler(0, SCHED_FIFO, &sp) == 0;
-    std::fprintf(stderr, "sim_node: %s, %s\n", fifo ? "SCHED_FIFO priority 90" : "SCHED_FIFO not permitted: SCHED_OTHER",
-                 locked ? "memory locked" : "memory not locked");
-  }
 
   pacer->start(0.0);
   const double cpu0 = cpuSeconds();

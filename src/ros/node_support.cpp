@@ -26,18 +26,39 @@ sim::Scenario loadNodeScenario(const ros::NodeHandle& pnh) {
 
 int loadUavId(const ros::NodeHandle& pnh, int num_uavs) { return requireIntParam(pnh, "id", 1, num_uavs); }
 
-std::unique_ptr<lcm::LCM> openLcm(const ros::NodeHandle& pnh, sim::lcm_link::Link link, int uav_id) {
+std::unique_ptr<lcm::LCM> openLcm(const ros::NodeHandle& pnh, sim::lcm_link::Link link, int uav_id,
+                                  int recv_fifo_priority) {
   // An absent or empty ~lcm_url means: $LCM_DEFAULT_URL, else the ttl=0 default.
   std::string cli;
   if (pnh.hasParam("lcm_url") && !pnh.getParam("lcm_url", cli))
     throw ParamLoadError(pnh.resolveName("lcm_url") + ": expected a string (an LCM URL)");
   // The link group's own port: the node never sees the other UAVs' or the device's traffic.
   const std::string url = sim::lcm_link::linkUrl(sim::lcm_link::resolveLcmUrl(cli), link, uav_id);
+  // The preflight's subscribe starts LCM's receive thread, which inherits this thread's policy.
+  const ScopedFifoPriority rt(recv_fifo_priority);
   auto lcm = std::make_unique<lcm::LCM>(url);
   if (!lcm->good()) throw std::runtime_error("cannot open LCM on " + url);
   std::string err;
   if (!sim::lcm_link::lcmMulticastPreflight(*lcm, url, 1.0, &err)) throw std::runtime_error(err);
   return lcm;
+}
+
+ScopedFifoPriority::ScopedFifoPriority(int priority) {
+  if (priority <= 0) return;
+  sched_param old{};
+  old_policy_ = sched_getscheduler(0);
+  if (old_policy_ < 0 || sched_getparam(0, &old) != 0) return;
+  old_priority_ = old.sched_priority;
+  sched_param sp{};
+  sp.sched_priority = priority;
+  changed_ = sched_setscheduler(0, SCHED_FIFO, &sp) == 0;  // refused: nothing changes
+}
+
+ScopedFifoPriority::~ScopedFifoPriority() {
+  if (!changed_) return;
+  sched_param sp{};
+  sp.sched_priority = old_priority_;
+  (void)sched_setscheduler(0, old_policy_, &sp);
 }
 
 void subscribeLcm(lcm::LCM& lcm, const std::string& channel, LcmHandler* handler) {

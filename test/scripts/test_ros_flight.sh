@@ -20,17 +20,28 @@ fail_xml() {
   exit 1
 }
 [ -f "$src/install/setup.sh" ] || fail_xml "install/setup.sh missing (colcon build first)"
+# shellcheck disable=SC1091
+. "$src/scripts/bag_ram.sh"   # a recorded bag is written to RAM, then moved to $out (see the file)
+bag_arg="" bag_dir=""
+if grep -q 'name="bag_dir"' "$src/test/ros/$test_file" && bag_dir=$(bag_ram_dir); then bag_arg="bag_dir:=$bag_dir"; fi
 inner=$out/inner.sh
 cat > "$inner" <<INNER
 #!/usr/bin/env bash
 COLCON_CURRENT_PREFIX=$src/install . $src/install/setup.sh
 export ROS_HOSTNAME=localhost ROS_LOG_DIR=$out/ros_logs ROS_HOME=$out/ros_home
 cd $out
-rostest --results-base-dir $out/results swarm_teleop $name.test out:=$out
+rostest --results-base-dir $out/results swarm_teleop $name.test out:=$out $bag_arg
 INNER
 chmod +x "$inner"
 rc=0
+# shellcheck disable=SC1091
+. "$src/scripts/softirq_boost.sh"   # ksoftirqd at SCHED_FIFO for the flight (see the file)
+softirq_boost > "$out/softirq_boost.log"
+trap 'softirq_restore; bag_ram_move "$bag_dir" "$out"' EXIT
 "$src/scripts/netns_run.sh" -- "$inner" > "$out/rostest.log" 2>&1 || rc=$?
+softirq_restore
+trap - EXIT
+bag_ram_move "$bag_dir" "$out"
 res=$(find "$out/results" -name "rosunit-*.xml" 2>/dev/null | head -1 || true)  # the test node's own results
 [ -n "$res" ] || { tail -40 "$out/rostest.log" >&2; fail_xml "rostest wrote no result (exit $rc); see $out/rostest.log"; }
 cp "$res" "$xml"

@@ -40,9 +40,33 @@ int loadUavId(const ros::NodeHandle& pnh, int num_uavs);
 /// receives only its link group's traffic. Every link of the group (e.g. UAV i's IMU and rotor
 /// commands) is on the returned instance. Runs the multicast preflight; throws
 /// std::runtime_error with the preflight's advice on failure, std::invalid_argument on a bad URL.
-std::unique_ptr<lcm::LCM> openLcm(const ros::NodeHandle& pnh, sim::lcm_link::Link link, int uav_id);
+/// recv_fifo_priority > 0: the instance's receive thread (LCM starts it at the first subscribe,
+/// here the multicast preflight's) runs SCHED_FIFO at that priority when permitted: pass the
+/// priority of the loop that consumes the data (ScopedFifoPriority below).
+std::unique_ptr<lcm::LCM> openLcm(const ros::NodeHandle& pnh, sim::lcm_link::Link link, int uav_id,
+                                  int recv_fifo_priority = 0);
 /// A raw LCM message handler (the node decodes with sim/lcm/lcm_conversions.hpp).
 using LcmHandler = std::function<void(const lcm::ReceiveBuffer*)>;
+/// While alive, the calling thread runs SCHED_FIFO `priority` (when permitted; 0 = no change);
+/// the old policy is restored at destruction. For creating threads that must inherit a
+/// real-time priority: LCM's udpm provider starts its receive thread at the FIRST subscribe, and
+/// that thread inherits the subscriber's policy. At SCHED_OTHER (sim_node used to subscribe
+/// before raising itself) or below the loops (the nodes' SCHED_FIFO 50), the receive thread was
+/// starved on 2 cores and datagrams waited 100 ms and more: rotor watchdog trips, stale IMU /
+/// mocap takeovers (docs/realtime.md). Used by openLcm.
+class ScopedFifoPriority {
+ public:
+  explicit ScopedFifoPriority(int priority);
+  ~ScopedFifoPriority();
+  ScopedFifoPriority(const ScopedFifoPriority&) = delete;
+  ScopedFifoPriority& operator=(const ScopedFifoPriority&) = delete;
+
+ private:
+  bool changed_ = false;
+  int old_policy_ = 0;
+  int old_priority_ = 0;
+};
+
 /// Subscribes `handler` (which must outlive the subscription) to `channel`.
 void subscribeLcm(lcm::LCM& lcm, const std::string& channel, LcmHandler* handler);
 /// Handles every LCM message already received, never waits. Returns how many (-1 on error).
