@@ -191,6 +191,8 @@ if(CATKIN_ENABLE_TESTING)
   if(SWARM_TELEOP_WITH_LCM)
     # Runtime gains (dynamic_reconfigure) on the real nodes; LCM on memq://, no network.
     add_rostest(test/ros/reconfigure.test DEPENDENCIES position_node attitude_node)
+    catkin_add_gtest(test_scoped_priority test/ros/test_scoped_priority.cpp)
+    target_link_libraries(test_scoped_priority swarm_teleop_node_support gtest_main)
     foreach(flight flight_clean flight_faults flight_impaired)
       catkin_run_tests_target(script test_ros_${flight} test_ros_${flight}.xml
         COMMAND "${PROJECT_SOURCE_DIR}/test/scripts/test_ros_flight.sh ${PROJECT_SOURCE_DIR} ${flight}.test ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_ros_${flight}.xml")
