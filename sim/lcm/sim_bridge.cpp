@@ -90,8 +90,6 @@ SimBridge::SimBridge(Plant& plant, LcmLinks& links, const SimBridgeParams& param
   haptic_state_channel_ = channelName(Link::kHapticState);
   clock_channel_ = channelName(Link::kSimClock);
   clock_div_ = p_.clock_hz > 0 ? p_.physics_hz / p_.clock_hz : 0;
-  // Only the hand's target override is touched (HAND_TARGET), never its dynamics.
-  hand_model_ = &plant_.hand();
   // The device workspace, within the hand model's own target range.
   hand_limits_.max_abs_m = std::min(pp.device.half_edge_m, 0.2);
   rotor_limits_ = RotorLimits::from(pp.quadrotor.vehicle);
@@ -198,15 +196,15 @@ void SimBridge::updateHand(double now_s) {
   }
   switch (mode) {
     case HandMode::kScript:
-      hand_model_->clearTargetOverride();
+      plant_.hand().clearTargetOverride();
       break;
     case HandMode::kLive:
       // Validated on receipt (within the workspace, finite): cannot be refused here.
-      hand_model_->setTargetOverride(hand_.value().target_m);
+      plant_.hand().setTargetOverride(hand_.value().target_m);
       ++stats_.hand_live_steps;
       break;
     case HandMode::kHold:
-      hand_model_->setTargetOverride(core::Vec3::Zero());
+      plant_.hand().setTargetOverride(core::Vec3::Zero());
       ++stats_.hand_hold_steps;
       break;
   }

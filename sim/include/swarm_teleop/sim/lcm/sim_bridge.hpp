@@ -203,7 +203,6 @@ class SimBridge {
   bool haptic_timed_out_ = false;
   RotorLimits rotor_limits_;
   HapticForceLimits force_limits_;
-  HumanHand* hand_model_ = nullptr;  // the plant's hand (see the constructor)
   Inbox<HandTarget> hand_;
   HandTargetLimits hand_limits_;
   HandMode hand_mode_ = HandMode::kScript;
