@@ -2,15 +2,20 @@
      uav.launch per UAV in its own namespace (uavs.launch includes itself N times: no copy-paste).
      roslaunch swarm_teleop sim_flight.launch scenario:=square_passage [num_uavs:=4] [rtf:=1.0]
        [headless:=true] [record:=false] [rviz:=false] [viz:=true] [duration:=0 (run until stopped)]
-       [sim_time:=false] [link:=false link_delay_ms:=20 link_jitter_ms:=0 link_loss:=0]
+       [lockstep:=true] [sim_time:=false] [link:=false link_delay_ms:=20 link_jitter_ms:=0 link_loss:=0]
        [operator:=none|joy|script|keyboard (keyboard: in an xterm)]
-     sim_time:=true  every node runs on the simulator's clock (/use_sim_time, /clock from
+     lockstep:=true  (the default) lockstep simulated time: sim_node is the only clock, and it steps
+                     on only when every loop has done its work for the step (docs/realtime.md
+                     "Lockstep"); rtf is then a cap (default 1), the host sets the achieved rtf.
+                     lockstep:=false: the wall-clock flight (benchmarks, the real system).
+     sim_time:=true  (with lockstep:=false) every node runs on the simulator's clock (/use_sim_time, /clock from
                      sim_clock_node); with rtf:=0.5 a loaded machine gets twice the wall time per
                      simulated second. See docs/ros.md "Simulated time".
      link:=true      master <-> UAV traffic through link_emulator_node (delay, jitter, loss of
                      Section II-D, the runner's model), to show PSPM under imperfect links.
      Frames: ENU "world" on every topic and in tf; the paper's NED as the static frame "world_ned". -->
 <launch>
+  <arg name="lockstep" default="true"/>
   <arg name="scenario" default="square_passage"/>
   <arg name="scenario_file" default="$(find swarm_teleop)/config/scenarios/$(arg scenario).yaml"/>
   <arg name="num_uavs" default="4"/>
@@ -22,7 +27,11 @@
   <arg name="rviz" default="false"/>
   <!-- viz_node: the rviz markers (/viz/markers, 10 Hz), also recorded so that a replay needs no node. -->
   <arg name="viz" default="true"/>
-  <arg name="realtime" default="true"/>
+  <!-- SCHED_FIFO + mlockall: for the wall-clock flight. In lockstep every process is
+       SCHED_OTHER by default, so that the kernel shares the cores fairly among the loops,
+       roscpp's transport threads and the recorder (docs/realtime.md). -->
+  <arg name="realtime" default="$(eval 'false' if arg('lockstep') else 'true')"/>
+  <env if="$(eval not arg('realtime'))" name="SWARM_TELEOP_NO_RT" value="1"/>
   <arg name="lcm_url" default=""/>
   <!-- required: a dying node ends the flight (false in the fault-injection tests). -->
   <arg name="required" default="true"/>
@@ -30,15 +39,16 @@
   <arg name="sim_args" default=""/>
   <!-- The simulator starts after the nodes are up (20 processes take seconds on 2 cores), so that
        simulated time 0 finds every loop running; the Safe Modules wait for their first setpoint. -->
-  <arg name="sim_delay" default="5"/>
+  <arg name="sim_delay" default="$(eval 0 if arg('lockstep') else 5)"/>
   <arg name="truth_out" default="$(env PWD)/out/flight_truth.json"/>
 
   <!-- Simulated time: sim_node's SIM_CLOCK (1 kHz, every physics step) becomes /clock. Without
        sim_time sim_node sends no SIM_CLOCK (1000 datagrams/s fewer on the device port). -->
   <arg name="sim_time" default="false"/>
-  <arg name="clock_hz" value="$(eval 1000 if arg('sim_time') else 0)"/>
-  <param name="/use_sim_time" value="$(arg sim_time)"/>
-  <node if="$(arg sim_time)" pkg="swarm_teleop" type="sim_clock_node" name="sim_clock" output="screen"
+  <arg name="use_sim_time" value="$(eval arg('sim_time') or arg('lockstep'))"/>
+  <arg name="clock_hz" value="$(eval 1000 if arg('use_sim_time') else 0)"/>
+  <param name="/use_sim_time" value="$(arg use_sim_time)"/>
+  <node if="$(arg use_sim_time)" pkg="swarm_teleop" type="sim_clock_node" name="sim_clock" output="screen"
         required="$(arg required)">
     <param name="lcm_url" value="$(arg lcm_url)"/>
   </node>
@@ -53,18 +63,28 @@
         required="$(arg required)">
     <param name="scenario" value="$(arg scenario_file)"/>
     <param name="realtime" value="$(arg realtime)"/>
+    <param name="lockstep" value="$(arg lockstep)"/>
+    <param name="lcm_url" value="$(arg lcm_url)"/>
+    <remap if="$(arg lockstep)" from="/clock" to="/lockstep/unused_clock"/>
     <rosparam param="set" subst_value="true">["network.delay_ms=$(arg link_delay_ms)", "network.jitter_ms=$(arg link_jitter_ms)", "network.loss=$(arg link_loss)"]</rosparam>
   </node>
 
-  <!-- The hardware stand-in: Bullet world, sensors, the Omega.3 and the operator's hand. -->
+  <!-- The hardware stand-in: Bullet world, sensors, the Omega.3 and the operator's hand.
+       Lockstep participants: one per loop = the master, 4 per UAV (VP, position, Safe Module,
+       attitude) and the link emulator. -->
+  <arg name="participants" value="$(eval 1 + 4 * int(arg('num_uavs')) + (1 if arg('link') else 0))"/>
+  <arg name="lockstep_args" value="$(eval ('--lockstep %d' % int(arg('participants'))) if arg('lockstep') else '')"/>
+  <arg name="realtime_args" value="$(eval '' if arg('realtime') else '--no-realtime')"/>
   <node pkg="swarm_teleop" type="sim_node" name="sim" output="screen" required="$(arg required)"
         launch-prefix="bash -c 'sleep $(arg sim_delay); exec $0 $@'"
-        args="--scenario $(arg scenario_file) --rtf $(arg rtf) --duration $(arg duration) --stats-period 5 --truth-out $(arg truth_out) --clock-hz $(arg clock_hz) $(arg sim_args)"/>
+        args="--scenario $(arg scenario_file) --rtf $(arg rtf) --duration $(arg duration) --stats-period 5 --truth-out $(arg truth_out) --clock-hz $(arg clock_hz) $(arg lockstep_args) $(arg realtime_args) $(arg sim_args)"/>
 
   <!-- The master (2.5 kHz PSPM loop). -->
   <node pkg="swarm_teleop" type="pspm_master_node" name="master" output="screen" required="$(arg required)">
     <param name="scenario" value="$(arg scenario_file)"/>
     <param name="realtime" value="$(arg realtime)"/>
+    <param name="lockstep" value="$(arg lockstep)"/>
+    <remap if="$(arg lockstep)" from="/clock" to="/lockstep/unused_clock"/>
     <param name="lcm_url" value="$(arg lcm_url)"/>
   </node>
 
@@ -75,6 +95,7 @@
     <arg name="lcm_url" value="$(arg lcm_url)"/>
     <arg name="required" value="$(arg required)"/>
     <arg name="link" value="$(arg link)"/>
+    <arg name="lockstep" value="$(arg lockstep)"/>
   </include>
 
   <!-- Fly it yourself (docs/operator.md): operator:=joy (a joystick driver publishing
@@ -114,7 +135,9 @@
     <param name="truth_file" value="$(arg truth_out)"/>
     <param name="report" value="$(arg report)"/>
     <param name="fault_after_s" value="0"/>
-    <param name="timeout_s" value="$(eval float(arg('duration')) / float(arg('rtf')) + 60)"/>
+    <!-- Wall seconds for the whole flight. In lockstep the host sets the pace: allow down to
+         rtf 0.1 (a stall of simulated time fails sooner, after ~stall_timeout_s = 30 s). -->
+    <param name="timeout_s" value="$(eval float(arg('duration')) / min(float(arg('rtf')), 0.1 if arg('lockstep') else float(arg('rtf'))) + 120)"/>
   </node>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find swarm_teleop)/config/swarm_teleop.rviz"/>

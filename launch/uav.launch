@@ -9,13 +9,21 @@
   <!-- link: the master <-> UAV traffic goes through link_emulator_node (sim_flight.launch link:=true):
        q(k) comes from /uav<id>/link/q, y_i goes out on feedback_tx. -->
   <arg name="link" default="false"/>
+  <!-- lockstep: every loop on sim_node's lockstep clock (LCM), not on /clock (remapped away). -->
+  <arg name="lockstep" default="false"/>
   <group ns="uav$(arg id)">
+    <remap if="$(arg lockstep)" from="/clock" to="/lockstep/unused_clock"/>
+    <param name="vp_node/lockstep" value="$(arg lockstep)"/>
+    <param name="position_node/lockstep" value="$(arg lockstep)"/>
+    <param name="safe_module/lockstep" value="$(arg lockstep)"/>
+    <param name="attitude_node/lockstep" value="$(arg lockstep)"/>
     <node pkg="swarm_teleop" type="vp_node" name="vp_node" output="screen" required="$(arg required)">
       <param name="scenario" value="$(arg scenario_file)"/>
       <param name="id" value="$(arg id)"/>
       <param name="realtime" value="$(arg realtime)"/>
       <remap if="$(arg link)" from="/master/q" to="/uav$(arg id)/link/q"/>
       <remap if="$(arg link)" from="feedback" to="feedback_tx"/>
+      <param name="lcm_url" value="$(arg lcm_url)"/>
     </node>
     <node pkg="swarm_teleop" type="position_node" name="position_node" output="screen" required="$(arg required)">
       <param name="scenario" value="$(arg scenario_file)"/>

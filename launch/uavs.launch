@@ -6,6 +6,7 @@
   <arg name="lcm_url" default=""/>
   <arg name="required" default="true"/>
   <arg name="link" default="false"/>
+  <arg name="lockstep" default="false"/>
   <include file="$(find swarm_teleop)/launch/uav.launch">
     <arg name="id" value="$(arg id)"/>
     <arg name="scenario_file" value="$(arg scenario_file)"/>
@@ -13,6 +14,7 @@
     <arg name="lcm_url" value="$(arg lcm_url)"/>
     <arg name="required" value="$(arg required)"/>
     <arg name="link" value="$(arg link)"/>
+    <arg name="lockstep" value="$(arg lockstep)"/>
   </include>
   <include if="$(eval arg('id') > 1)" file="$(find swarm_teleop)/launch/uavs.launch">
     <arg name="id" value="$(eval arg('id') - 1)"/>
@@ -21,5 +23,6 @@
     <arg name="lcm_url" value="$(arg lcm_url)"/>
     <arg name="required" value="$(arg required)"/>
     <arg name="link" value="$(arg link)"/>
+    <arg name="lockstep" value="$(arg lockstep)"/>
   </include>
 </launch>

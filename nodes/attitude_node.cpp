@@ -106,6 +106,8 @@ int attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   ros::Publisher pub_hb = nh.advertise<st::Heartbeat>("attitude_status", 4);
 
   st::ros_util::PeriodicLoop loop({"attitude", static_cast<double>(sc.rates.attitude_hz), realtime, 80});
+  const auto lockstep = st::ros_util::makeLockstepClock(pnh, *lcm, "attitude");  // after the rotor command
+  loop.setClock(lockstep.get());
   st::ros_util::LoopDiagnosticsPublisher diag(pnh, "uav" + std::to_string(id));
   diag.add(loop);
   diag.start();

@@ -11,7 +11,13 @@ chosen UAVs, waits for sim_node's ground truth (written when its --duration ends
     for a clean flight all UAVs through the passage with no separation;
   * passivity (Theorem 1 via PSPM, eq. (16)): the master's energy reservoir E(k) >= 0 in every
     /master/state sample (min E, the PSPM pass/modulate counts and int f^T q_dot are reported).
-Times: ROS time (simulated with sim_time:=true) for stamps and injections; the timeouts are wall.
+Times: ROS time (simulated in lockstep and with sim_time:=true) for stamps, the start of the
+flight and the injections; the timeouts are wall: ~timeout_s for the whole flight, and
+~stall_timeout_s for simulated time standing still (sim_node missing or stopped), which fails
+the flight with that message instead of waiting out the whole timeout.
+The host's share is reported apart from the control's: sim_node's achieved rtf, in lockstep the
+participants and the longest wait for one, in wall-clock mode sim_node's worst lateness and
+schedule re-bases (a host stall) and the rotor watchdog trips.
 Figures are printed and written to ~report (JSON).
 Faults (~faults, a list of "uav:kind"): kill_position (rosnode kill of its position_node),
 nan_setpoint (a NaN attitude setpoint published on its setpoint topic), freeze_mocap (injected
@@ -47,6 +53,7 @@ class FlightCheck(unittest.TestCase):
         self.report_file = rospy.get_param("~report", "")
         self.fault_after = rospy.get_param("~fault_after_s", 10.0)
         self.timeout = rospy.get_param("~timeout_s", 120.0)
+        self.stall_timeout = rospy.get_param("~stall_timeout_s", 30.0)
         self.max_tracking = rospy.get_param("~max_tracking_error_m", 0.15)
         self.min_rate_fraction = rospy.get_param("~min_rate_fraction", 0.95)
         self.expect_through = rospy.get_param("~expect_through", True)
@@ -82,7 +89,7 @@ class FlightCheck(unittest.TestCase):
             self.vp.setdefault(i, collections.deque(maxlen=64)).append((m.header.stamp.to_sec(), m.position))
 
     def on_odom(self, m, i):
-        now = time.time()
+        now = rospy.get_time()
         with self.lock:
             if self.first_odom is None:
                 self.first_odom = now
@@ -112,11 +119,11 @@ class FlightCheck(unittest.TestCase):
         with self.lock:
             self.status[i] = m
             if m.reason != "none" and i not in self.takeovers:
-                self.takeovers[i] = (m.reason, m.takeover_time, m.reaction_time_s, time.time())
+                self.takeovers[i] = (m.reason, m.takeover_time, m.reaction_time_s, rospy.get_time())
 
     def on_diag(self, m):
         with self.lock:
-            flying = self.first_odom is not None and time.time() - self.first_odom > 3.0 and \
+            flying = self.first_odom is not None and rospy.get_time() - self.first_odom > 3.0 and \
                 not os.path.exists(self.truth_file)
             for s in m.status:
                 if "loop " not in s.name:
@@ -129,14 +136,29 @@ class FlightCheck(unittest.TestCase):
                 if flying:
                     self.rates.setdefault(key, []).append(float(vals["achieved rate [Hz]"]))
 
+    # ---- waiting in simulated time, with wall-clock limits
+    def wait_until(self, done, t_end, what):
+        """Polls done() until true. Fails when the wall deadline t_end passes, or when simulated
+        time (ROS time) has not moved for stall_timeout_s of wall time."""
+        last_sim, last_move = rospy.get_time(), time.time()
+        while not done() and not rospy.is_shutdown():
+            now = time.time()
+            sim = rospy.get_time()
+            if sim != last_sim:
+                last_sim, last_move = sim, now
+            elif now - last_move > self.stall_timeout:
+                self.fail("simulated time stood still at %.3f s for %.0f s (wall) while waiting for %s: "
+                          "sim_node is not running, is stopped, or waits for a participant" %
+                          (sim, now - last_move, what))
+            self.assertLess(now, t_end, "wall-clock timeout (%.0f s) while waiting for %s" % (self.timeout, what))
+            time.sleep(0.01)
+
     # ---- the test
     def test_flight(self):
         t_end = time.time() + self.timeout
-        while self.first_odom is None and time.time() < t_end and not rospy.is_shutdown():
-            time.sleep(0.05)
+        self.wait_until(lambda: self.first_odom is not None, t_end, "the first odometry")
         self.assertIsNotNone(self.first_odom, "no odometry from any UAV: the flight did not start")
-        while time.time() < self.first_odom + self.fault_after and not rospy.is_shutdown():
-            time.sleep(0.01)
+        self.wait_until(lambda: rospy.get_time() >= self.first_odom + self.fault_after, t_end, "the injection time")
         for i, kind in sorted(self.faults.items()):
             if kind == "kill_position":
                 self.injected[i] = rospy.get_time()
@@ -150,8 +172,7 @@ class FlightCheck(unittest.TestCase):
                 self.nan_pub[i].publish(m)
             elif kind == "freeze_mocap":
                 self.injected[i] = rospy.get_time()  # sim_node freezes it at the same sim time
-        while not os.path.exists(self.truth_file) and time.time() < t_end and not rospy.is_shutdown():
-            time.sleep(0.1)
+        self.wait_until(lambda: os.path.exists(self.truth_file), t_end, "sim_node's ground truth")
         self.assertTrue(os.path.exists(self.truth_file), "sim_node wrote no ground truth within the timeout")
         time.sleep(0.5)
         with open(self.truth_file) as f:
@@ -230,6 +251,20 @@ def print_summary(report):
               (m["min_energy_J"], m["energy_in_J"], m["passthrough"], m["modulated"]))
     for i, tk in sorted(report["takeovers"].items()):
         print("  Safe Module uav%s: %s, reaction %.1f ms" % (i, tk["reason"], 1e3 * tk["reaction_s"]))
+    print_host(t)
+
+
+def print_host(t):
+    """What the host did to the flight, apart from what the control did."""
+    if "achieved_rtf" not in t:
+        return
+    print("  host: achieved rtf %.3f (%.1f s simulated in %.1f s wall)" % (t["achieved_rtf"], t["sim_time_s"], t["wall_time_s"]))
+    if t.get("lockstep"):
+        print("  host: lockstep with %d participants at the end (%d left, %d dropped), longest wait for one %.1f ms wall"
+              % (t["lockstep_participants"], t["lockstep_left"], t["lockstep_dropped"], t["lockstep_longest_wait_ms"]))
+    else:
+        print("  host: sim_node worst lateness %.1f ms, %d schedule re-bases (stalls > %s), rotor watchdog trips %d"
+              % (t["pacer_max_late_ms"], t["pacer_rebases"], "the pacer's max lag", t["rotor_watchdog_trips"]))
 
 
 if __name__ == "__main__":

@@ -27,6 +27,8 @@
 #include "swarm_teleop/ros/node_support.hpp"
 #include "swarm_teleop/ros/params.hpp"
 #include "swarm_teleop/ros/periodic_loop.hpp"
+
+#include <lcm/lcm-cpp.hpp>
 #include "swarm_teleop/sim/network_link.hpp"
 #include "swarm_teleop/sim/plant.hpp"
 
@@ -87,6 +89,12 @@ int linkMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
       }, ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay()));
 
   st::ros_util::PeriodicLoop loop({"link", kLoopHz, realtime, 60});
+  // Lockstep only: the emulated network delays in simulated time, so it takes part. It has no
+  // link group of its own; UAV 1's carries the 1 kHz physics clock, the rate of this loop.
+  std::unique_ptr<lcm::LCM> lcm;
+  if (st::ros_util::optionalBoolParam(pnh, "lockstep", false)) lcm = st::ros_util::openLcm(pnh, st::sim::lcm_link::Link::kImu, 1);
+  const auto lockstep = lcm ? st::ros_util::makeLockstepClock(pnh, *lcm, "link") : nullptr;
+  loop.setClock(lockstep.get());
   st::ros_util::LoopDiagnosticsPublisher diag(pnh, "link");
   diag.add(loop);
   diag.start();

@@ -165,6 +165,8 @@ int masterMain(ros::NodeHandle&, ros::NodeHandle& pnh) {
   ros::Publisher pub_state = mh.advertise<st::MasterState>("state", 4);
 
   st::ros_util::PeriodicLoop loop({"pspm_master", static_cast<double>(sc.rates.master_hz), realtime, 85});
+  const auto lockstep = st::ros_util::makeLockstepClock(pnh, *lcm, "pspm_master");  // after HAPTIC_FORCE
+  loop.setClock(lockstep.get());
   st::ros_util::LoopDiagnosticsPublisher diag(pnh, "master");
   diag.add(loop);
   // Wake latency (now - deadline) while the device state is fresh, i.e. while sim_node runs:

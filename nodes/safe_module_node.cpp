@@ -113,6 +113,8 @@ int safeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
       });
 
   st::ros_util::PeriodicLoop loop({"safe_module", rate_hz, realtime, 75});
+  const auto lockstep = st::ros_util::makeLockstepClock(pnh, *lcm, "safe_module");
+  loop.setClock(lockstep.get());
   st::ros_util::LoopDiagnosticsPublisher diag(pnh, "uav" + std::to_string(id));
   diag.add(loop);
   diag.start();

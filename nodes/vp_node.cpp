@@ -38,6 +38,8 @@
 #include "swarm_teleop/ros/params.hpp"
 #include "swarm_teleop/ros/periodic_loop.hpp"
 
+#include <lcm/lcm-cpp.hpp>
+
 namespace st = swarm_teleop;
 using st::core::Rejection;
 using st::core::Vec3;
@@ -168,6 +170,12 @@ int vpMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   tf2_ros::TransformBroadcaster tf;
 
   st::ros_util::PeriodicLoop loop({"vp", static_cast<double>(sc.rates.vp_hz), realtime, 65});
+  // Lockstep only: the VP loop has no hardware link of its own; it takes the lockstep clock on
+  // its UAV's link group (the on-board computer's), like the position and attitude loops.
+  std::unique_ptr<lcm::LCM> lcm;
+  if (st::ros_util::optionalBoolParam(pnh, "lockstep", false)) lcm = st::ros_util::openLcm(pnh, st::sim::lcm_link::Link::kImu, id);
+  const auto lockstep = lcm ? st::ros_util::makeLockstepClock(pnh, *lcm, "vp") : nullptr;
+  loop.setClock(lockstep.get());
   st::ros_util::LoopDiagnosticsPublisher diag(pnh, "uav" + std::to_string(id));
   diag.add(loop);
   diag.addLatency("hop /master/q->vp receipt", hop_q_rx);

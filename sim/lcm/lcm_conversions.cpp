@@ -248,6 +248,36 @@ Rejection fromLcm(const msg::sim_clock_t& m, SimClockSample* out) {
   return Rejection::kNone;
 }
 
+msg::lockstep_ack_t toLcm(const LockstepReport& r) {
+  msg::lockstep_ack_t m{};
+  m.name = r.name;
+  m.instance = r.instance;
+  m.kind = static_cast<std::int8_t>(r.kind);
+  m.clock_ns = r.clock_ns;
+  m.next_due_ns = r.next_due_ns;
+  m.seq = static_cast<std::int64_t>(r.seq);
+  return m;
+}
+
+Rejection fromLcm(const msg::lockstep_ack_t& m, LockstepReport* out) {
+  if (m.name.empty() || m.name.size() > 128) return Rejection::kMalformed;
+  for (const char c : m.name) {
+    if (c < 0x20 || c > 0x7e) return Rejection::kMalformed;
+  }
+  if (m.kind < static_cast<std::int8_t>(LockstepKind::kHello) || m.kind > static_cast<std::int8_t>(LockstepKind::kBye))
+    return Rejection::kMalformed;
+  if (m.seq < 1 || m.clock_ns < -1) return Rejection::kMalformed;
+  if (m.next_due_ns < -1) return Rejection::kOutOfRange;
+  if (m.kind == static_cast<std::int8_t>(LockstepKind::kAck) && m.next_due_ns <= m.clock_ns) return Rejection::kMalformed;
+  out->name = m.name;
+  out->instance = m.instance;
+  out->kind = static_cast<LockstepKind>(m.kind);
+  out->clock_ns = m.clock_ns;
+  out->next_due_ns = m.next_due_ns;
+  out->seq = static_cast<std::uint64_t>(m.seq);
+  return Rejection::kNone;
+}
+
 Rejection fromLcm(const msg::hand_target_t& m, const HandTargetLimits& l, HandTarget* out) {
   if (!finite(m.target_m)) return Rejection::kNonFinite;
   if (m.seq < 1 || (m.active != 0 && m.active != 1)) return Rejection::kMalformed;

@@ -47,6 +47,8 @@ const char* suffix(Link link) {
     case Link::kHapticForce: return "HAPTIC_FORCE";
     case Link::kSimClock: return "SIM_CLOCK";
     case Link::kHandTarget: return "HAND_TARGET";
+    case Link::kLockstepClock: return "LOCKSTEP_CLOCK";
+    case Link::kLockstepAck: return "LOCKSTEP_ACK";
   }
   return "";
 }

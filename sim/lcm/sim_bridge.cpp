@@ -8,6 +8,9 @@
 #include <cmath>
 #include <numeric>
 #include <sstream>
+#include <stdexcept>
+
+#include "swarm_teleop/sim/lcm/real_time_pacer.hpp"
 
 #include "swarm_teleop/sim/lcm/lcm_link.hpp"
 
@@ -33,6 +36,7 @@ void SimBridgeParams::validate() const {
     throw core::ParamError(os.str());
   }
   core::requireAbove("sim_node.hand_timeout_s", hand_timeout_s, 0.0, 10.0);
+  if (lockstep) lockstep_params.validate();
 }
 
 const char* toString(HandMode mode) {
@@ -110,6 +114,21 @@ SimBridge::SimBridge(Plant& plant, LcmLinks& links, const SimBridgeParams& param
                                                          &SimBridge::onHapticForce, this));
   subs_.emplace_back(device_lcm_, device_lcm_->subscribe(channelName(Link::kHandTarget),
                                                          &SimBridge::onHandTarget, this));
+  lockstep_clock_channel_ = channelName(Link::kLockstepClock);
+  if (p_.lockstep) {
+    lockstep_ = std::make_unique<LockstepCoordinator>(p_.lockstep_params);
+    // Each link group's acks on its own instance, through the same socket as its commands.
+    auto subscribeAcks = [this](lcm::LCM* l, int group) {
+      ack_handlers_.push_back(std::make_unique<AckHandler>(AckHandler{this, group}));
+      subs_.emplace_back(l, l->subscribe(channelName(Link::kLockstepAck), &AckHandler::handle, ack_handlers_.back().get()));
+    };
+    if (links_.shared()) {
+      subscribeAcks(device_lcm_, LockstepCoordinator::kSharedGroup);
+    } else {
+      subscribeAcks(device_lcm_, 0);
+      for (int i = 0; i < num_uavs_; ++i) subscribeAcks(uav_lcm_[static_cast<std::size_t>(i)], i + 1);
+    }
+  }
 }
 
 SimBridge::~SimBridge() {
@@ -215,32 +234,151 @@ double SimBridge::nextEventTime_s() const {
 }
 
 void SimBridge::runNextEvents() {
+  beginEvents();
+  finishEvents();
+}
+
+void SimBridge::beginEvents() {
   tick_ = std::min(next_physics_, next_device_);
-  if (next_physics_ == tick_) {
+  begun_ = true;
+  begun_physics_ = next_physics_ == tick_;
+  begun_device_ = next_device_ == tick_;
+  if (begun_physics_) {
+    if (physics_index_ % static_cast<std::uint64_t>(imu_div_) == 0) {
+      for (int i = 0; i < num_uavs_; ++i) {
+        const msg::imu_t m = toLcm(plant_.sampleImu(i), i + 1);
+        if (uav_lcm_[static_cast<std::size_t>(i)]->publish(imu_channel_[static_cast<std::size_t>(i)], &m) == 0) {
+          ++stats_.imu_out;
+        } else {
+          ++stats_.publish_errors;
+        }
+      }
+    }
+    // The clock after the samples stamped with it: a receiver that sees the clock has them.
+    if (clock_div_ > 0 && physics_index_ % static_cast<std::uint64_t>(clock_div_) == 0) {
+      SimClockSample c;
+      c.sim_time_ns = tickTime_ns(tick_, base_hz_);
+      c.seq = ++clock_seq_;
+      const msg::sim_clock_t m = toLcm(c);
+      if (device_lcm_->publish(clock_channel_, &m) == 0) {
+        ++stats_.clock_out;
+      } else {
+        ++stats_.publish_errors;
+      }
+    }
+  }
+  if (lockstep_) {
+    lockstep_->beginWait(eventTime_ns(), monotonicNow_ns() * 1e-9);
+    publishLockstepClock(begun_device_, begun_physics_);
+  }
+}
+
+void SimBridge::finishEvents() {
+  if (begun_physics_) {
     physicsTick();
     next_physics_ += physics_period_;
   }
-  if (next_device_ == tick_) {
+  if (begun_device_) {
     deviceTick();
     next_device_ += device_period_;
   }
 }
 
-void SimBridge::physicsTick() {
-  const double now = time_s();
-  const core::Vec4 zero = core::Vec4::Zero();
-  // The clock first: the time the pacer has just reached, before anything stamped with it.
-  if (clock_div_ > 0 && physics_index_ % static_cast<std::uint64_t>(clock_div_) == 0) {
-    SimClockSample c;
-    c.sim_time_ns = tickTime_ns(tick_, base_hz_);
-    c.seq = ++clock_seq_;
-    const msg::sim_clock_t m = toLcm(c);
-    if (device_lcm_->publish(clock_channel_, &m) == 0) {
-      ++stats_.clock_out;
+bool SimBridge::lockstepReady() const {
+  if (!lockstep_) return true;
+  return lockstep_->ready(eventTime_ns(), begun_device_, begun_physics_);
+}
+
+LockstepCoordinator& SimBridge::lockstep() {
+  if (!lockstep_) throw std::logic_error("SimBridge::lockstep(): lockstep is off");
+  return *lockstep_;
+}
+
+const LockstepCoordinator& SimBridge::lockstep() const {
+  if (!lockstep_) throw std::logic_error("SimBridge::lockstep(): lockstep is off");
+  return *lockstep_;
+}
+
+void SimBridge::republishLockstepClock() {
+  if (!lockstep_) return;
+  if (!begun_) {
+    publishLockstepClock(true, true);  // time -1: "sim_node is here", before the first event
+  } else {
+    publishLockstepClock(begun_device_, begun_physics_);
+  }
+}
+
+void SimBridge::publishLockstepClock(bool device, bool uavs) {
+  SimClockSample c;
+  c.sim_time_ns = begun_ ? eventTime_ns() : -1;
+  const auto send = [&](lcm::LCM* l) {
+    msg::sim_clock_t m{};
+    m.sim_time_ns = c.sim_time_ns;
+    m.seq = static_cast<std::int64_t>(++lockstep_seq_);
+    if (l->publish(lockstep_clock_channel_, &m) == 0) {
+      ++stats_.lockstep_clock_out;
     } else {
       ++stats_.publish_errors;
     }
+  };
+  if (links_.shared()) {
+    send(device_lcm_);  // one instance: every participant hears every clock
+    return;
   }
+  if (device) send(device_lcm_);
+  if (uavs) {
+    for (lcm::LCM* l : uav_lcm_) send(l);
+  }
+}
+
+void SimBridge::onLockstepAck(const lcm::ReceiveBuffer* rbuf, int group) {
+  ++stats_.messages_in;
+  msg::lockstep_ack_t m;
+  LockstepReport r;
+  if (!decodeLcm(rbuf->data, rbuf->data_size, &m) || fromLcm(m, &r) != Rejection::kNone) {
+    ++stats_.lockstep_rejected;
+    return;
+  }
+  ++stats_.lockstep_reports;
+  if (!lockstep_) return;
+  const LockstepChange change = lockstep_->onReport(r, group, monotonicNow_ns() * 1e-9);
+  switch (change) {
+    case LockstepChange::kJoined:
+      lockstep_log_.push_back(r.name + ": joined");
+      break;
+    case LockstepChange::kRestarted:
+      lockstep_log_.push_back(r.name + ": restarted (a new instance)");
+      break;
+    case LockstepChange::kLeft:
+      lockstep_log_.push_back(r.name + ": left");
+      break;
+    case LockstepChange::kNone:
+      break;
+  }
+  // A participant that joins while the simulation runs needs the current clock at once.
+  if (begun_ && (change == LockstepChange::kJoined || change == LockstepChange::kRestarted)) republishLockstepClock();
+}
+
+std::vector<std::string> SimBridge::takeLockstepLog() {
+  std::vector<std::string> out;
+  out.swap(lockstep_log_);
+  return out;
+}
+
+std::vector<int> SimBridge::fileDescriptors() const {
+  std::vector<int> fds;
+  auto add = [&fds](lcm::LCM* l) {
+    const int fd = l->getFileno();
+    if (fd >= 0 && std::find(fds.begin(), fds.end(), fd) == fds.end()) fds.push_back(fd);
+  };
+  add(device_lcm_);
+  for (lcm::LCM* l : uav_lcm_) add(l);
+  return fds;
+}
+
+void SimBridge::physicsTick() {
+  const double now = time_s();
+  const core::Vec4 zero = core::Vec4::Zero();
   for (int i = 0; i < num_uavs_; ++i) {
     const std::size_t k = static_cast<std::size_t>(i);
     const Inbox<RotorCommand>& inbox = rotor_[k];
@@ -256,16 +394,6 @@ void SimBridge::physicsTick() {
       }
       ++stats_.rotor_timeout_steps;
       plant_.setRotorCommands(i, zero);  // ESC watchdog: motors off
-    }
-  }
-  if (physics_index_ % static_cast<std::uint64_t>(imu_div_) == 0) {
-    for (int i = 0; i < num_uavs_; ++i) {
-      const msg::imu_t m = toLcm(plant_.sampleImu(i), i + 1);
-      if (uav_lcm_[static_cast<std::size_t>(i)]->publish(imu_channel_[static_cast<std::size_t>(i)], &m) == 0) {
-        ++stats_.imu_out;
-      } else {
-        ++stats_.publish_errors;
-      }
     }
   }
   plant_.stepPhysics();
@@ -307,6 +435,10 @@ void SimBridge::deviceTick() {
   updateHand(now);
   plant_.stepDevice(tau);
   ++stats_.device_steps;
+  publishHapticState();
+}
+
+void SimBridge::publishHapticState() {
   const core::HapticDeviceModel& dev = plant_.device();
   HapticDeviceState st;
   st.stamp_s = dev.time_s();

@@ -5,7 +5,14 @@
 //
 //   sim_node --scenario FILE [--set k=v]... [--rtf X] [--duration S] [--lcm-url URL]
 //            [--no-preflight] [--stats-period S] [--rotor-timeout S] [--haptic-timeout S]
-//            [--clock-hz HZ] [--hand-timeout S]
+//            [--clock-hz HZ] [--hand-timeout S] [--truth-out FILE] [--no-realtime]
+//            [--freeze-mocap I:T] [--lockstep N] [--lockstep-grace S] [--lockstep-join-timeout S]
+//
+// Lockstep (--lockstep N, docs/realtime.md): the simulation is the only clock. Each event publishes
+// its sensors and LOCKSTEP_CLOCK, then waits until every participant (each loop of the stack) has
+// acked it (sim/lcm/lockstep_coordinator.hpp), and only then steps the world; --rtf is then a cap
+// (the achieved rtf is whatever the host gives, at most the cap). It first waits for N
+// participants to register, at most --lockstep-join-timeout wall seconds (exit 4 naming who came).
 //
 // Also on the device link: SIM_CLOCK out (the simulation time, for sim_clock_node's /clock) and
 // HAND_TARGET in (a live operator's target for the simulated hand, operator_node; see
@@ -18,7 +25,8 @@
 // the signals and the statistics.
 //
 // Exit codes: 0 done (duration reached, SIGINT or SIGTERM), 1 LCM failure while running,
-// 2 bad arguments / scenario / parameters, 3 LCM unusable (open or preflight failed).
+// 2 bad arguments / scenario / parameters, 3 LCM unusable (open or preflight failed),
+// 4 lockstep: the participants did not all register in time.
 #include <lcm/lcm-cpp.hpp>
 
 #include <sys/resource.h>
@@ -34,6 +42,7 @@
 #include <string>
 #include <vector>
 
+#include <poll.h>
 #include <sched.h>
 #include <sys/mman.h>
 #include <cmath>
@@ -58,9 +67,12 @@ const char* kUsage =
     "usage: sim_node --scenario FILE [--set key=value]... [--rtf X] [--duration S]\n"
     "                [--lcm-url URL] [--no-preflight] [--stats-period S]\n"
     "                [--rotor-timeout S] [--haptic-timeout S] [--clock-hz HZ] [--hand-timeout S]\n"
+    "                [--truth-out FILE] [--no-realtime] [--freeze-mocap I:T]\n"
+    "                [--lockstep N] [--lockstep-grace S] [--lockstep-join-timeout S]\n"
     "  --scenario FILE      scenario YAML (config/scenarios/); its plant and rates are used\n"
     "  --set key=value      override a scenario value by dotted key (repeatable)\n"
-    "  --rtf X              real-time factor in [0.001, 1000] (default 1; 0.5 = half speed)\n"
+    "  --rtf X              real-time factor in [0.001, 1000] (default 1; 0.5 = half speed); with\n"
+    "                       --lockstep the cap of the achieved rtf (1000: as fast as the host goes)\n"
     "  --duration S         stop after S s of simulation time (default: run until SIGINT/SIGTERM)\n"
     "  --truth-out FILE     write the ground-truth figures (contacts, distances) as JSON at exit\n"
     "  --no-realtime        do not try SCHED_FIFO (priority 90, above the nodes) and mlockall\n"
@@ -74,7 +86,12 @@ const char* kUsage =
     "  --clock-hz HZ        SIM_CLOCK rate (default 1000 = every step at 1 kHz physics); must divide\n"
     "                       rates.physics_hz; 0 = off\n"
     "  --hand-timeout S     HAND_TARGET staleness, simulation s (default 0.5): the hand then holds\n"
-    "                       the device centre until a fresh target (docs/operator.md)\n";
+    "                       the device centre until a fresh target (docs/operator.md)\n"
+    "  --lockstep N         lockstep simulated time with N participants (each loop of the stack):\n"
+    "                       every step waits until all have done their work for it (docs/realtime.md)\n"
+    "  --lockstep-grace S   wall seconds a due participant may stay silent before it is dropped\n"
+    "                       from the lockstep (default 5; [0.5, 600])\n"
+    "  --lockstep-join-timeout S  wall seconds to wait for the N participants (default 120)\n";
 
 struct Options {
   std::string scenario;
@@ -92,6 +109,9 @@ struct Options {
   double haptic_timeout_s = 0.05;
   int clock_hz = 1000;          // SIM_CLOCK rate, 0 = off (divisibility checked by SimBridgeParams)
   double hand_timeout_s = 0.5;  // HAND_TARGET staleness
+  int lockstep = 0;             // participants (0 = off)
+  double lockstep_grace_s = 5.0;
+  double lockstep_join_timeout_s = 120.0;
 };
 
 [[noreturn]] void usageError(const std::string& what) {
@@ -162,6 +182,15 @@ Options parseArgs(int argc, char** argv) {
       const double hz = parseNumber(a, v, 0.0, 10000.0);
       if (hz != std::floor(hz)) usageError("--clock-hz " + v + ": expected an integer rate in [0, 10000] Hz");
       o.clock_hz = static_cast<int>(hz);
+    } else if (a == "--lockstep") {
+      const std::string v = value();
+      const double n = parseNumber(a, v, 1.0, 100000.0);
+      if (n != std::floor(n)) usageError("--lockstep " + v + ": expected a whole number of participants in [1, 100000]");
+      o.lockstep = static_cast<int>(n);
+    } else if (a == "--lockstep-grace") {
+      o.lockstep_grace_s = parseNumber(a, value(), 0.5, 600.0);
+    } else if (a == "--lockstep-join-timeout") {
+      o.lockstep_join_timeout_s = parseNumber(a, value(), 1.0, 3600.0);
     } else if (a == "--hand-timeout") {
       o.hand_timeout_s = parseNumber(a, value(), 1e-3, 10.0);
     } else {
@@ -293,6 +322,113 @@ struct EventLog {
   }
 };
 
+double wallNow_s() { return static_cast<double>(ll::monotonicNow_ns()) * 1e-9; }
+
+// Waits up to timeout_ms for data on any of the bridge's LCM instances, then dispatches it all.
+// False on an LCM error (not on a signal).
+bool serviceBlocking(ll::SimBridge& b, const std::vector<int>& fds, int timeout_ms) {
+  std::vector<pollfd> p;
+  p.reserve(fds.size());
+  for (const int fd : fds) p.push_back(pollfd{fd, POLLIN, 0});
+  (void)poll(p.data(), p.size(), timeout_ms);  // EINTR: the caller checks its stop flag
+  return b.service() >= 0 || g_stop_signal != 0;
+}
+
+std::string joinNames(const std::vector<std::string>& v, std::size_t max = 32) {
+  std::string s;
+  for (std::size_t k = 0; k < v.size() && k < max; ++k) s += (k ? ", " : "") + v[k];
+  if (v.size() > max) s += ", ...";
+  return s;
+}
+
+std::vector<std::string> participantNames(const ll::LockstepCoordinator& c) {
+  std::vector<std::string> v;
+  for (const auto& p : c.participants()) v.push_back(p.name);
+  return v;
+}
+
+void printLockstepLog(ll::SimBridge& b) {
+  for (const std::string& line : b.takeLockstepLog()) {
+    std::fprintf(stderr, "sim_node: t=%.3f s: lockstep: %s (%d participants)\n", b.time_s(), line.c_str(),
+                 b.lockstep().active());
+  }
+}
+
+// Lockstep statistics of the run (wall seconds).
+struct LockstepWaits {
+  std::uint64_t waits = 0;      // events that had to wait for a participant
+  double total_s = 0.0, longest_s = 0.0, longest_at_s = 0.0;
+  std::string longest_by;       // the last participant of the longest wait
+};
+
+// Registration: waits until opt.lockstep participants have said HELLO. 0 when complete, 4 on
+// the join timeout, -1 on a stop signal.
+int waitForParticipants(ll::SimBridge& b, const std::vector<int>& fds, const Options& opt) {
+  std::fprintf(stderr, "sim_node: lockstep: waiting for %d participants (at most %.0f s wall)\n", opt.lockstep,
+               opt.lockstep_join_timeout_s);
+  const double t0 = wallNow_s();
+  double last_clock = -1e9, last_progress = t0;
+  while (!b.lockstep().joined()) {
+    if (g_stop_signal != 0) return -1;
+    const double now = wallNow_s();
+    if (now - last_clock >= 0.2) {  // clock -1: "sim_node is here" for the participants' logs
+      b.republishLockstepClock();
+      last_clock = now;
+    }
+    if (now - t0 > opt.lockstep_join_timeout_s) {
+      std::fprintf(stderr, "sim_node: error: lockstep: only %d of %d participants registered within %.0f s: %s\n",
+                   b.lockstep().active(), opt.lockstep, opt.lockstep_join_timeout_s,
+                   joinNames(participantNames(b.lockstep())).c_str());
+      return 4;
+    }
+    if (now - last_progress >= 5.0) {
+      std::fprintf(stderr, "sim_node: lockstep: %d of %d participants after %.0f s\n", b.lockstep().active(),
+                   opt.lockstep, now - t0);
+      last_progress = now;
+    }
+    if (!serviceBlocking(b, fds, 50)) return 1;
+    (void)b.takeLockstepLog();
+  }
+  std::fprintf(stderr, "sim_node: lockstep: all %d participants registered after %.1f s: %s\n", opt.lockstep,
+               wallNow_s() - t0, joinNames(participantNames(b.lockstep())).c_str());
+  return 0;
+}
+
+// The lockstep wait of one begun event: returns when every participant clocked at it is done
+// (true), on a stop signal or an LCM error (false). Overdue participants are dropped.
+bool waitForAcks(ll::SimBridge& b, const std::vector<int>& fds, LockstepWaits* w) {
+  if (b.lockstepReady()) return true;
+  const double t0 = wallNow_s();
+  double last_clock = t0;
+  ++w->waits;
+  while (!b.lockstepReady()) {
+    if (g_stop_signal != 0) return false;
+    if (!serviceBlocking(b, fds, 10)) return false;
+    printLockstepLog(b);
+    const double now = wallNow_s();
+    if (now - last_clock >= 0.05) {  // a lost datagram, or a participant that has just joined
+      b.republishLockstepClock();
+      last_clock = now;
+    }
+    const std::vector<std::string> late = b.lockstep().blockers(b.eventTime_ns(), b.deviceClocked(), b.uavsClocked(), 1);
+    for (const std::string& name :
+         b.lockstep().dropOverdue(b.eventTime_ns(), b.deviceClocked(), b.uavsClocked(), now)) {
+      std::fprintf(stderr,
+                   "sim_node: t=%.3f s: lockstep: %s DROPPED: silent for %.1f s (wall) while due; from now on its "
+                   "silence is seen in simulated time (%d participants left)\n",
+                   b.time_s(), name.c_str(), now - t0, b.lockstep().active());
+    }
+    const double waited = now - t0;
+    if (waited > w->longest_s && !late.empty()) {
+      w->longest_s = waited;
+      w->longest_at_s = b.time_s();
+      w->longest_by = late.front();
+    }
+  }
+  w->total_s += wallNow_s() - t0;
+  return true;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -355,9 +491,15 @@ int main(int argc, char** argv) {
     bp.freeze_mocap_from_s = opt.freeze_from_s;
     bp.clock_hz = opt.clock_hz;
     bp.hand_timeout_s = opt.hand_timeout_s;
+    bp.lockstep = opt.lockstep > 0;
+    bp.lockstep_params.expected = std::max(1, opt.lockstep);
+    bp.lockstep_params.grace_s = opt.lockstep_grace_s;
     bridge = std::make_unique<ll::SimBridge>(*plant, *links, bp);
     ll::RealTimePacerParams pp;
     pp.rtf = opt.rtf;
+    // Lockstep: the pacer only caps the rtf. Behind the cap (a slow host, a stall) it re-bases at
+    // once, so that the simulation never races to catch up.
+    if (opt.lockstep > 0) pp.max_lag_s = 0.02;
     pacer = std::make_unique<ll::RealTimePacer>(pp);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "sim_node: error: %s: %s\n", opt.scenario.c_str(), e.what());
@@ -377,9 +519,10 @@ int main(int argc, char** argv) {
   const std::string duration_text = opt.duration_s > 0.0 ? duration_buf : "until SIGINT/SIGTERM";
   std::fprintf(stderr,
                "sim_node: scenario '%s' (%s): %d UAV(s), physics %d Hz, IMU %.0f Hz, mocap %.0f Hz, "
-               "device %d Hz, rtf %.3f, %s, LCM %s%s\n",
+               "device %d Hz, %s %.3f, %s, LCM %s%s\n",
                scenario.name.c_str(), opt.scenario.c_str(), n, scenario.rates.physics_hz,
-               scenario.plant.imu.rate_hz, scenario.plant.mocap.rate_hz, scenario.rates.master_hz, opt.rtf,
+               scenario.plant.imu.rate_hz, scenario.plant.mocap.rate_hz, scenario.rates.master_hz,
+               opt.lockstep > 0 ? "lockstep, rtf cap" : "rtf", opt.rtf,
                duration_text.c_str(), url.c_str(),
                ll::isMemqUrl(url) ? " (in-process)" : opt.preflight ? " (preflight ok)" : " (no preflight)");
   if (opt.clock_hz > 0) {
@@ -410,6 +553,13 @@ int main(int argc, char** argv) {
     for (int i = 0; i < plant->numUavs(); ++i) x_now[static_cast<std::size_t>(i)] = plant->truth(i).pos_ned_m;
   };
 
+  const std::vector<int> fds = bridge->fileDescriptors();
+  LockstepWaits waits;
+  if (opt.lockstep > 0) {
+    const int r = waitForParticipants(*bridge, fds, opt);
+    if (r == 4 || r == 1) return r;
+  }
+
   pacer->start(0.0);
   const double cpu0 = cpuSeconds();
   Snapshot prev{0.0, 0.0, cpu0, 0};
@@ -437,7 +587,15 @@ int main(int argc, char** argv) {
       reason = "LCM error";
       break;
     }
-    bridge->runNextEvents();
+    bridge->beginEvents();
+    if (opt.lockstep > 0 && !waitForAcks(*bridge, fds, &waits)) {
+      if (g_stop_signal != 0) continue;
+      std::fprintf(stderr, "sim_node: error: LCM failed while receiving on %s\n", url.c_str());
+      rc = 1;
+      reason = "LCM error";
+      break;
+    }
+    bridge->finishEvents();
     const bool stepped = bridge->stats().physics_steps != last_physics_steps;
     last_physics_steps = bridge->stats().physics_steps;
     if (stepped) {
@@ -465,6 +623,12 @@ int main(int argc, char** argv) {
         const Snapshot cur{static_cast<double>(now_ns - wall_start_ns) * 1e-9, bridge->time_s(), cpuSeconds(),
                            bridge->stats().imu_out};
         printStats("stats", *bridge, *pacer, n, prev, cur, plant->device().q_m());
+        if (opt.lockstep > 0) {
+          std::fprintf(stderr, "sim_node: lockstep: %d participants, %llu waits, %.1f s waited, longest %.1f ms (t=%.3f s, %s), "
+                       "dropped %llu\n", bridge->lockstep().active(), static_cast<unsigned long long>(waits.waits),
+                       waits.total_s, 1e3 * waits.longest_s, waits.longest_at_s, waits.longest_by.c_str(),
+                       static_cast<unsigned long long>(bridge->lockstep().dropped()));
+        }
         prev = cur;
         next_stats_ns += stats_period_ns;
         if (next_stats_ns <= now_ns) next_stats_ns = now_ns + stats_period_ns;
@@ -494,7 +658,19 @@ int main(int argc, char** argv) {
                     ",\n  \"min_obstacle_clearance_m\": " + num(figures.minObstacleClearance_m()) +
                     ",\n  \"min_uav_altitude_m\": " + num(figures.minAltitude_m()) +
                     ",\n  \"uavs_past_line\": " + std::to_string(figures.uavsPastLine()) +
-                    ",\n  \"final_max_edge_error_m\": " + num(figures.finalMaxEdgeError_m()) + "\n}\n";
+                    ",\n  \"final_max_edge_error_m\": " + num(figures.finalMaxEdgeError_m()) +
+                    // How the host kept up: the achieved rtf; wall-clock mode: the pacer's worst lateness
+                    // and re-bases (host stalls); lockstep: the participants and the waits for them.
+                    ",\n  \"achieved_rtf\": " + num(wall_s > 0.0 ? bridge->time_s() / wall_s : 0.0) +
+                    ",\n  \"rtf_requested\": " + num(opt.rtf) +
+                    ",\n  \"lockstep\": " + (opt.lockstep > 0 ? "true" : "false") +
+                    ",\n  \"lockstep_participants\": " + std::to_string(opt.lockstep > 0 ? bridge->lockstep().active() : 0) +
+                    ",\n  \"lockstep_dropped\": " + std::to_string(opt.lockstep > 0 ? bridge->lockstep().dropped() : 0) +
+                    ",\n  \"lockstep_left\": " + std::to_string(opt.lockstep > 0 ? bridge->lockstep().leaves() : 0) +
+                    ",\n  \"lockstep_longest_wait_ms\": " + num(1e3 * waits.longest_s) +
+                    ",\n  \"pacer_max_late_ms\": " + num(1e3 * pacer->maxLate_s()) +
+                    ",\n  \"pacer_rebases\": " + std::to_string(pacer->rebases()) +
+                    ",\n  \"rotor_watchdog_trips\": " + std::to_string(bridge->stats().rotor_timeouts) + "\n}\n";
     std::FILE* f = std::fopen(opt.truth_out.c_str(), "wb");
     if (!f || std::fwrite(j.data(), 1, j.size(), f) != j.size() || std::fclose(f) != 0) {
       std::fprintf(stderr, "sim_node: error: cannot write %s\n", opt.truth_out.c_str());

@@ -4,14 +4,22 @@
 
 #include <lcm/lcm-cpp.hpp>
 
+#include <unistd.h>
+
+#include <algorithm>
 #include <cerrno>
+#include <random>
+#include <utility>
 #include <cstdlib>
 
 #include <sched.h>
 #include <stdexcept>
 
 #include "swarm_teleop/ros/params.hpp"
+#include "swarm_teleop/sim/lcm/lcm_conversions.hpp"
 #include "swarm_teleop/sim/lcm/lcm_link.hpp"
+#include "swarm_teleop_lcm/lockstep_ack_t.hpp"
+#include "swarm_teleop_lcm/sim_clock_t.hpp"
 
 namespace swarm_teleop {
 namespace ros_util {
@@ -61,6 +69,115 @@ ScopedFifoPriority::~ScopedFifoPriority() {
   (void)sched_setscheduler(0, old_policy_, &sp);
 }
 
+namespace {
+double wallNow_s() { return ros::WallTime::now().toSec(); }
+}  // namespace
+
+LockstepClock::LockstepClock(lcm::LCM& lcm, std::string name, double warn_after_s)
+    : lcm_(lcm), name_(std::move(name)), warn_after_s_(warn_after_s) {
+  namespace ll = sim::lcm_link;
+  std::random_device rd;
+  instance_ = (static_cast<std::int64_t>(rd()) << 31) ^ static_cast<std::int64_t>(rd()) ^ static_cast<std::int64_t>(getpid());
+  ack_channel_ = ll::channelName(ll::Link::kLockstepAck);
+  handler_ = [this](const lcm::ReceiveBuffer* rb) { onClock(rb); };
+  sub_ = lcm_.subscribeFunction(
+      ll::channelName(ll::Link::kLockstepClock),
+      +[](const lcm::ReceiveBuffer* rb, const std::string&, std::function<void(const lcm::ReceiveBuffer*)>* h) { (*h)(rb); },
+      &handler_);
+}
+
+LockstepClock::~LockstepClock() {
+  send(sim::lcm_link::LockstepKind::kBye);
+  if (sub_ != nullptr) lcm_.unsubscribe(sub_);
+}
+
+void LockstepClock::send(sim::lcm_link::LockstepKind kind) {
+  namespace ll = sim::lcm_link;
+  ll::LockstepReport r;
+  r.name = name_;
+  r.instance = instance_;
+  r.kind = kind;
+  r.clock_ns = now_ns_;
+  r.next_due_ns = kind == ll::LockstepKind::kAck ? next_due_ns_ : -1;
+  r.seq = ++seq_;
+  const swarm_teleop_lcm::lockstep_ack_t m = ll::toLcm(r);
+  lcm_.publish(ack_channel_, &m);
+  if (kind == ll::LockstepKind::kAck) ++acks_;
+}
+
+void LockstepClock::onClock(const lcm::ReceiveBuffer* rb) {
+  namespace ll = sim::lcm_link;
+  swarm_teleop_lcm::sim_clock_t m;
+  if (!ll::decodeLcm(rb->data, rb->data_size, &m) || m.seq < 1 || m.sim_time_ns < -1) {
+    ++rejected_;
+    return;
+  }
+  sim_seen_ = true;
+  if (m.sim_time_ns < 0) return;  // sim_node is there, the simulation has not started
+  if (m.sim_time_ns < now_ns_) {  // older than what we have: a reordered datagram or an old sim_node
+    ++rejected_;
+    return;
+  }
+  if (m.sim_time_ns == now_ns_) {
+    ++repeats_;
+    if (next_due_ns_ > now_ns_) send(ll::LockstepKind::kAck);  // sim_node still waits: our ack was lost
+    return;
+  }
+  now_ns_ = m.sim_time_ns;
+  ++clocks_;
+  ros::Time::setNow(ros::Time().fromNSec(static_cast<std::uint64_t>(now_ns_)));
+}
+
+bool LockstepClock::waitUntil(std::int64_t deadline_ns, const std::function<bool()>& stop) {
+  double last_hello = -1e9, last_clock = wallNow_s(), last_warn = last_clock;
+  const std::int64_t start_ns = now_ns_;
+  while (now_ns_ < deadline_ns) {
+    if (stop()) return false;
+    const double now = wallNow_s();
+    if (now_ns_ < 0 && now - last_hello >= 0.2) {  // not counted in yet (or sim_node not up)
+      send(sim::lcm_link::LockstepKind::kHello);
+      last_hello = now;
+    }
+    const std::int64_t before = now_ns_;
+    const int r = lcm_.handleTimeout(100);
+    if (r < 0 && errno != EINTR) {
+      ROS_ERROR_THROTTLE(1.0, "lockstep %s: LCM receive error", name_.c_str());
+      ros::WallDuration(0.01).sleep();
+    }
+    const double after = wallNow_s();
+    if (now_ns_ != before) {
+      if (before >= 0 && start_ns >= 0) longest_wait_s_ = std::max(longest_wait_s_, after - last_clock);
+      last_clock = after;
+    } else if (after - last_clock > warn_after_s_ && after - last_warn > warn_after_s_) {
+      last_warn = after;
+      ROS_WARN("lockstep %s: no LOCKSTEP_CLOCK for %.0f s (wall)%s", name_.c_str(), after - last_clock,
+               !sim_seen_ ? ": is sim_node running?"
+               : now_ns_ < 0 ? ": sim_node is there and waits for the other participants"
+                             : ": sim_node waits for a participant, or is stopped");
+    }
+  }
+  return !stop();
+}
+
+void LockstepClock::reportDone(std::int64_t next_due_ns) {
+  if (next_due_ns <= now_ns_) return;  // not done: nothing to vouch for
+  next_due_ns_ = next_due_ns;
+  send(sim::lcm_link::LockstepKind::kAck);
+}
+
+std::unique_ptr<LockstepClock> makeLockstepClock(const ros::NodeHandle& pnh, lcm::LCM& lcm, const std::string& loop_name) {
+  if (!optionalBoolParam(pnh, "lockstep", false)) return nullptr;
+  bool use_sim_time = false;
+  ros::param::get("/use_sim_time", use_sim_time);
+  if (use_sim_time && ros::names::resolve("/clock") == "/clock") {
+    throw ParamLoadError(pnh.resolveName("lockstep") +
+                         " = true, but this node also subscribes /clock (use_sim_time): remap it away "
+                         "(<remap from=\"/clock\" to=\"/lockstep/unused_clock\"/>, as launch/sim_flight.launch "
+                         "does); the lockstep clock comes from LCM");
+  }
+  return std::make_unique<LockstepClock>(lcm, ros::this_node::getName() + ":" + loop_name);
+}
+
 void subscribeLcm(lcm::LCM& lcm, const std::string& channel, LcmHandler* handler) {
   lcm.subscribeFunction(
       channel, +[](const lcm::ReceiveBuffer* rb, const std::string&, LcmHandler* h) { (*h)(rb); }, handler);
@@ -79,7 +196,7 @@ int drainLcm(lcm::LCM& lcm) {
 void drainRos() { ros::getGlobalCallbackQueue()->callAvailable(ros::WallDuration(0)); }
 
 std::vector<std::string> commonParams(std::vector<std::string> extra) {
-  for (const char* k : {"scenario", "set", "id", "lcm_url", "realtime"}) extra.emplace_back(k);
+  for (const char* k : {"scenario", "set", "id", "lcm_url", "realtime", "lockstep"}) extra.emplace_back(k);
   return extra;
 }
 

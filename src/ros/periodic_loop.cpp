@@ -174,6 +174,12 @@ void PeriodicLoop::publishStats(const ros::Time& now, bool force) {
 // the clock of record went backwards by more than two periods while waiting.
 bool PeriodicLoop::sleepUntilDeadline(std::int64_t deadline_ns) {
   jumped_back_ = false;
+  if (clock_ != nullptr) {
+    // The external clock never goes back (it rejects that itself) and waits for this loop.
+    if (clock_->now_ns() >= deadline_ns) return ros::ok() && !stop_requested_.load();
+    clock_->reportDone(deadline_ns);
+    return clock_->waitUntil(deadline_ns, [this] { return !ros::ok() || stop_requested_.load(); });
+  }
   std::int64_t prev_ns = rosNowNs();
   if (ros::Time::isSimTime()) {
     // Equivalent of ros::Time::sleepUntil() (poll /clock-driven time every 1 ms wall, which is
@@ -218,7 +224,10 @@ void PeriodicLoop::run(const Body& body) {
     std::lock_guard<std::mutex> lk(shared_mutex_);
     rt_status_ = st;
   }
-  if (ros::Time::isSimTime()) {
+  if (clock_ != nullptr) {
+    // The grid starts at the clock's first time (0 for a loop that was there at the start).
+    if (!clock_->waitUntil(0, [this] { return !ros::ok() || stop_requested_.load(); })) return;
+  } else if (ros::Time::isSimTime()) {
     // Until the first /clock message ros::Time::now() is 0: anchoring the grid there would
     // count the whole simulated start time as missed deadlines.
     while (!ros::Time::isValid()) {
@@ -228,7 +237,7 @@ void PeriodicLoop::run(const Body& body) {
   }
   running_.store(true);
 
-  std::int64_t start_ns = rosNowNs();
+  std::int64_t start_ns = clock_ != nullptr ? clock_->now_ns() : rosNowNs();
   start_ns_.store(start_ns);
   // LoopStats takes double seconds: feed it times relative to a per-loop epoch so the
   // latencies keep sub-ns resolution (absolute UNIX seconds as double resolve ~0.2 us).
@@ -272,7 +281,7 @@ void PeriodicLoop::run(const Body& body) {
     // kSimMaxBacklogNs behind; only a longer gap (paused simulator, /clock outage) is skipped.
     std::int64_t next = k + 1;
     const std::int64_t backlog_ns = sim_time ? std::max(period_ns_, kSimMaxBacklogNs) : period_ns_;
-    if (end_ns >= start_ns + next * period_ns_ + backlog_ns) {
+    if (clock_ == nullptr && end_ns >= start_ns + next * period_ns_ + backlog_ns) {
       const std::int64_t realigned = (end_ns - start_ns) / period_ns_ + 1;
       stats_.recordMissed(static_cast<std::uint64_t>(realigned - next));
       next = realigned;

@@ -9,21 +9,26 @@
 //   ~lcm_url    (string)            LCM base URL (default: $LCM_DEFAULT_URL or udpm ttl=0);
 //                                   each node opens its link group's port (openLcm)
 //   ~realtime   (bool, default true) try SCHED_FIFO + mlockall for the loop thread
+//   ~lockstep   (bool, default false) the loop runs on sim_node's lockstep clock (LockstepClock)
 // Unknown private parameters are refused (typo protection), as are missing or out-of-range ones.
 #pragma once
 
 #include <ros/ros.h>
 
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "swarm_teleop/ros/periodic_loop.hpp"
+#include "swarm_teleop/sim/lcm/lcm_conversions.hpp"
 #include "swarm_teleop/sim/lcm/lcm_link.hpp"
 #include "swarm_teleop/sim/scenario.hpp"
 
 namespace lcm {
 class LCM;
+class Subscription;
 struct ReceiveBuffer;
 }
 
@@ -66,6 +71,60 @@ class ScopedFifoPriority {
   int old_policy_ = 0;
   int old_priority_ = 0;
 };
+
+/// Lockstep simulated time, the participant's side (docs/realtime.md "Lockstep";
+/// sim/include/swarm_teleop/sim/lcm/lockstep_coordinator.hpp for sim_node's): a LoopClock fed by
+/// LOCKSTEP_CLOCK on the node's own link-group instance, which also sets ROS time
+/// (ros::Time::setNow), so every stamp, timeout and watchdog of the node is in simulated time and
+/// nothing of it reads the wall clock. The loop reports each next deadline as LOCKSTEP_ACK on the
+/// same instance, after its outputs: sim_node steps on only when every participant is done.
+/// - Before the first clock it sends HELLO every 0.2 s (wall), so sim_node can count it in.
+/// - A repeated clock (sim_node re-sends while it waits) is answered with the last ack again,
+///   which heals a lost datagram; an older one is rejected and counted.
+/// - No clock for warn_after_s of wall time: a warning every warn_after_s (sim_node missing,
+///   stopped, or waiting for a participant that never came).
+/// - At destruction (node shutdown, rosnode kill): BYE, so sim_node drops it at once.
+/// The node must not also receive /clock (roscpp would set ROS time from it, later and behind):
+/// with /use_sim_time true, /clock must be remapped away (the launch files do; else
+/// makeLockstepClock throws naming the fix).
+class LockstepClock : public LoopClock {
+ public:
+  /// Subscribes LOCKSTEP_CLOCK on `lcm` (not owned; outlives this; the loop thread's instance,
+  /// which the clock's waits also dispatch). `name` identifies the participant in sim_node's logs.
+  LockstepClock(lcm::LCM& lcm, std::string name, double warn_after_s = 10.0);
+  ~LockstepClock() override;  ///< BYE
+  LockstepClock(const LockstepClock&) = delete;
+  LockstepClock& operator=(const LockstepClock&) = delete;
+
+  bool waitUntil(std::int64_t deadline_ns, const std::function<bool()>& stop) override;
+  void reportDone(std::int64_t next_due_ns) override;
+  std::int64_t now_ns() const override { return now_ns_; }
+
+  const std::string& name() const { return name_; }
+  std::uint64_t clocks() const { return clocks_; }          ///< clock advances
+  std::uint64_t repeats() const { return repeats_; }        ///< repeated clocks (re-acked when done)
+  std::uint64_t rejected() const { return rejected_; }      ///< bad or backwards clocks
+  std::uint64_t acks() const { return acks_; }
+  double longestWait_s() const { return longest_wait_s_; }  ///< wall, between two clocks while waiting
+
+ private:
+  void onClock(const lcm::ReceiveBuffer* rb);
+  void send(sim::lcm_link::LockstepKind kind);
+  lcm::LCM& lcm_;
+  std::string name_, ack_channel_;
+  double warn_after_s_;
+  std::int64_t instance_ = 0;
+  std::int64_t now_ns_ = -1, next_due_ns_ = -1, last_sim_seq_ = 0;
+  std::uint64_t seq_ = 0, clocks_ = 0, repeats_ = 0, rejected_ = 0, acks_ = 0;
+  bool sim_seen_ = false;
+  double longest_wait_s_ = 0.0;
+  std::function<void(const lcm::ReceiveBuffer*)> handler_;
+  lcm::Subscription* sub_ = nullptr;
+};
+
+/// When ~lockstep is true: a LockstepClock on `lcm` named "<node name>:<loop_name>"; else
+/// nullptr. Throws ParamLoadError when /use_sim_time is true and /clock is not remapped away.
+std::unique_ptr<LockstepClock> makeLockstepClock(const ros::NodeHandle& pnh, lcm::LCM& lcm, const std::string& loop_name);
 
 /// Subscribes `handler` (which must outlive the subscription) to `channel`.
 void subscribeLcm(lcm::LCM& lcm, const std::string& channel, LcmHandler* handler);

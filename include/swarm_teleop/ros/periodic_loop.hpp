@@ -28,6 +28,13 @@
 //     no conversion error. A backwards step of the wall clock (NTP) larger than 2 periods
 //     re-anchors the grid; a forward step is counted as missed deadlines.
 //
+//   - an external LoopClock (setClock; lockstep simulated time, docs/realtime.md "Lockstep"):
+//     the loop waits on that clock instead of sleeping, anchors its grid at the first time it
+//     reads (0 when it joined before the simulation started, so every loop's grid is aligned),
+//     runs every grid point the clock has passed, back to back, and never skips one (the clock
+//     waits for it instead); before each wait it reports its next deadline (reportDone), which
+//     is what lets the clock go on.
+//
 // Callback queues: run() does NOT spin. The caller owns the callback queues: the body must
 //   service its queue without blocking (e.g. ros::getGlobalCallbackQueue()->callAvailable()
 //   with no timeout) or the node uses a ros::AsyncSpinner for its subscriptions. Keep slow
@@ -64,6 +71,20 @@ struct PeriodicLoopParams {
   void validate() const;
 };
 
+/// A clock that drives a PeriodicLoop instead of ROS time's sleeps: lockstep simulated time
+/// (ros_util::LockstepClock in node_support.hpp). Called from the loop's thread only.
+class LoopClock {
+ public:
+  virtual ~LoopClock() = default;
+  /// Blocks until the clock has reached deadline_ns [ns]. Returns false when stop() turned true
+  /// first (checked at least every 100 ms of wall time).
+  virtual bool waitUntil(std::int64_t deadline_ns, const std::function<bool()>& stop) = 0;
+  /// All work due so far is done; the loop's next deadline is next_due_ns [ns].
+  virtual void reportDone(std::int64_t next_due_ns) = 0;
+  /// The clock's time [ns]; -1 before its first reading.
+  virtual std::int64_t now_ns() const = 0;
+};
+
 /// What enableRealtime() achieved. Nothing here is fatal: an unprivileged process keeps
 /// running SCHED_OTHER with unlocked memory.
 struct RealtimeStatus {
@@ -86,6 +107,10 @@ class PeriodicLoop {
 
   /// Validates params (throws core::ParamError).
   explicit PeriodicLoop(const PeriodicLoopParams& params);
+
+  /// Drives the loop by `clock` (not owned, outlives the loop; nullptr = ROS time). Set before run().
+  void setClock(LoopClock* clock) { clock_ = clock; }
+  LoopClock* clock() const { return clock_; }
 
   /// Runs body at the grid deadlines until ros::ok() is false or requestStop() was called.
   /// Blocks the calling thread (that thread becomes the RT thread). May be called again
@@ -121,6 +146,7 @@ class PeriodicLoop {
   bool sleepUntilDeadline(std::int64_t deadline_ns);  // false: stop / shutdown; sets jumped_back_
 
   PeriodicLoopParams params_;
+  LoopClock* clock_ = nullptr;
   std::int64_t period_ns_;
   std::atomic<std::int64_t> start_ns_{0};
   std::atomic<bool> stop_requested_{false};

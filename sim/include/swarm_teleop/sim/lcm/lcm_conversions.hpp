@@ -19,6 +19,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 
 #include "swarm_teleop/core/common.hpp"
 #include "swarm_teleop/core/quadrotor_params.hpp"
@@ -29,6 +30,7 @@
 #include "swarm_teleop_lcm/haptic_force_t.hpp"
 #include "swarm_teleop_lcm/haptic_state_t.hpp"
 #include "swarm_teleop_lcm/imu_t.hpp"
+#include "swarm_teleop_lcm/lockstep_ack_t.hpp"
 #include "swarm_teleop_lcm/mocap_t.hpp"
 #include "swarm_teleop_lcm/rotor_command_t.hpp"
 #include "swarm_teleop_lcm/sim_clock_t.hpp"
@@ -66,6 +68,17 @@ struct HapticForceCommand {
 /// The simulator's clock (sim_clock_t).
 struct SimClockSample {
   std::int64_t sim_time_ns = 0;  ///< simulation time [ns], >= 0
+  std::uint64_t seq = 0;         ///< 1, 2, ...
+};
+
+/// A lockstep participant's report to sim_node (lockstep_ack_t; msg/lockstep_ack_t.lcm).
+enum class LockstepKind { kHello = 1, kAck = 2, kBye = 3 };
+struct LockstepReport {
+  std::string name;              ///< participant name, 1..128 printable characters
+  std::int64_t instance = 0;     ///< per process start
+  LockstepKind kind = LockstepKind::kHello;
+  std::int64_t clock_ns = -1;    ///< newest lockstep clock seen [ns], >= -1
+  std::int64_t next_due_ns = -1; ///< next deadline [ns]; for kAck > clock_ns
   std::uint64_t seq = 0;         ///< 1, 2, ...
 };
 
@@ -146,6 +159,7 @@ swarm_teleop_lcm::haptic_force_t toLcm(const HapticForceCommand& cmd);
 swarm_teleop_lcm::sim_clock_t toLcm(const SimClockSample& clock);
 /// utime = toUtime(target.stamp_s); active as 1 / 0.
 swarm_teleop_lcm::hand_target_t toLcm(const HandTarget& target);
+swarm_teleop_lcm::lockstep_ack_t toLcm(const LockstepReport& report);
 
 /// Simulation time of base tick `tick` at `base_hz` ticks per second [ns], rounded to the
 /// nearest ns, exact integer arithmetic (no overflow for any tick >= 0 and base_hz in
@@ -175,6 +189,11 @@ core::Rejection fromLcm(const swarm_teleop_lcm::sim_clock_t& msg, SimClockSample
 /// way (its target is not used).
 core::Rejection fromLcm(const swarm_teleop_lcm::hand_target_t& msg, const HandTargetLimits& limits,
                         HandTarget* out);
+
+/// Empty, longer than 128 or non-printable name, unknown kind, seq < 1, clock_ns < -1, or an
+/// ack (kAck) whose next_due_ns is not after clock_ns (it would vouch for nothing) ->
+/// kMalformed; next_due_ns < -1 -> kOutOfRange.
+core::Rejection fromLcm(const swarm_teleop_lcm::lockstep_ack_t& msg, LockstepReport* out);
 
 /// Decodes an LCM payload into `msg`; false when the payload is not a valid encoding of the
 /// type (wrong fingerprint, truncated): the caller counts it as Rejection::kMalformed.

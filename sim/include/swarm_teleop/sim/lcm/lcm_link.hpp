@@ -14,6 +14,8 @@
 //   HAPTIC_FORCE      haptic_force_t   master (PSPM) loop -> sim_node
 //   SIM_CLOCK         sim_clock_t      sim_node -> sim_clock_node (/clock)
 //   HAND_TARGET       hand_target_t    operator_node -> sim_node (the simulated hand's target)
+//   LOCKSTEP_CLOCK    sim_clock_t      sim_node -> every lockstep participant (on every port)
+//   LOCKSTEP_ACK      lockstep_ack_t   every lockstep participant -> sim_node (its own port)
 //
 // URL: kDefaultLcmUrl (UDP multicast, ttl=0: never leaves the host). resolveLcmUrl() gives the
 // precedence command line > environment LCM_DEFAULT_URL > kDefaultLcmUrl.
@@ -56,14 +58,17 @@ constexpr const char* kDefaultLcmUrl = "udpm://239.255.76.67:7667?ttl=0";
 std::string resolveLcmUrl(const std::string& cli_url);
 
 /// The five hardware links, plus the simulator's own device-group links: its clock and the
-/// live operator's hand target (both on the device port).
-enum class Link { kImu, kRotorCommand, kMocap, kHapticState, kHapticForce, kSimClock, kHandTarget };
+/// live operator's hand target (both on the device port), and the lockstep links of simulated
+/// time (docs/realtime.md, "Lockstep"), which exist on every link group's port: the clock that
+/// drives the participants of that group and their acknowledgements.
+enum class Link { kImu, kRotorCommand, kMocap, kHapticState, kHapticForce, kSimClock, kHandTarget,
+                  kLockstepClock, kLockstepAck };
 
 /// True for the per-UAV links (kImu, kRotorCommand, kMocap).
 bool isPerUav(Link link);
 
 /// The channel name of a link: "UAV{uav_id}_IMU", "UAV{uav_id}_ROTOR_CMD", "UAV{uav_id}_MOCAP",
-/// "HAPTIC_STATE", "HAPTIC_FORCE", "SIM_CLOCK", "HAND_TARGET". uav_id is 1-based; for a per-UAV link it must be in
+/// "HAPTIC_STATE", "HAPTIC_FORCE", "SIM_CLOCK", "HAND_TARGET", "LOCKSTEP_CLOCK", "LOCKSTEP_ACK". uav_id is 1-based; for a per-UAV link it must be in
 /// [1, 99999] (else std::invalid_argument); for a device link it is ignored.
 std::string channelName(Link link, int uav_id = 0);
 

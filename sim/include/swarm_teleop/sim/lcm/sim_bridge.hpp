@@ -2,24 +2,34 @@
 // and speaks only LCM (what sim_node does, minus the command line and the wall clock).
 //
 // Schedule: one integer base tick of lcm(physics_hz, master_hz) Hz (5 kHz for 1000 / 2500), so
-// that every loop is exact. Each physics tick (time t = plant.time_s()):
-//   1. rotors: per UAV, the newest valid UAV{i}_ROTOR_CMD is applied (setRotorCommands);
+// that every loop is exact. An event (the physics and/or device ticks due at one base tick) has
+// two halves: beginEvents() publishes what is sensed at its time t (the IMU samples, SIM_CLOCK,
+// and with lockstep LOCKSTEP_CLOCK(t)), finishEvents() applies the newest commands and steps the
+// world to the next event. Without lockstep, runNextEvents() runs both at once. With lockstep
+// (SimBridgeParams::lockstep, docs/realtime.md) the caller waits in between until
+// lockstepReady(): every participant clocked at t has done its work for t (lockstep_coordinator.hpp).
+// Each physics tick (time t = plant.time_s()):
+//   0. (begin) every physics_hz / imu_hz ticks: plant.sampleImu(i) -> UAV{i}_IMU (stamp t); then
+//      SIM_CLOCK and LOCKSTEP_CLOCK(t) on every UAV link;
+//   1. (finish) rotors: per UAV, the newest valid UAV{i}_ROTOR_CMD is applied (setRotorCommands);
 //      - before the UAV's first command: the plant's initial rotor forces are kept (the vehicle
 //        is handed over hovering, so that controllers may start after the simulator);
 //      - a command older than rotor_timeout_s (simulation time since its receipt; default 0.1 s):
 //        the rotors are commanded to ZERO, which is what a real ESC watchdog does on a lost
 //        command link (the motors stop; with no ground in the world the UAV falls). Counted per
 //        trip (rotorTimeouts) and per UAV-step (rotorTimeoutSteps). Commands resume the rotors.
-//   2. every physics_hz / imu_hz ticks: plant.sampleImu(i) -> UAV{i}_IMU (stamp t);
-//   3. plant.stepPhysics() (t -> t + dt);
-//   4. per UAV, a mocap sample due by t + dt -> UAV{i}_MOCAP (utime = its sampling time).
-// Each device tick (rates.master_hz): the newest valid HAPTIC_FORCE is applied when it is at most
+//   2. plant.stepPhysics() (t -> t + dt);
+//   3. per UAV, a mocap sample due by t + dt -> UAV{i}_MOCAP (utime = its sampling time), i.e.
+//      before the next event's clock.
+// Each device tick (rates.master_hz): (begin) LOCKSTEP_CLOCK(t) on the device link (the device
+// state of time t was published by the previous tick; there is none of time 0);
+// (finish) the newest valid HAPTIC_FORCE is applied when it is at most
 // haptic_timeout_s old (default 0.05 s), else zero force (counted in hapticStaleSteps once a
 // command has been seen); the hand's target is chosen (below); plant.stepDevice(tau); then
 // HAPTIC_STATE (after the step).
 //
-// Clock: every clock_div = physics_hz / clock_hz physics ticks (clock_hz 0 = never), at the
-// START of the tick (before its IMU samples, which carry the same time), SIM_CLOCK on
+// Clock: every clock_div = physics_hz / clock_hz physics ticks (clock_hz 0 = never), in the
+// tick's begin half (after its IMU samples, which carry the same time), SIM_CLOCK on
 // links.device() with sim_time_ns = tickTime_ns(tick, base_hz) = the tick's exact simulation
 // time and seq 1, 2, ... So over the ticks t = 0, dt, ..., (n-1) dt there are ceil(n / clock_div)
 // messages with times 0, clock_div dt, 2 clock_div dt, ...
@@ -56,6 +66,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
@@ -63,6 +74,7 @@
 #include "swarm_teleop/core/common.hpp"
 #include "swarm_teleop/sim/lcm/lcm_link.hpp"
 #include "swarm_teleop/sim/lcm/lcm_conversions.hpp"
+#include "swarm_teleop/sim/lcm/lockstep_coordinator.hpp"
 #include "swarm_teleop/sim/plant.hpp"
 
 namespace lcm {
@@ -94,6 +106,10 @@ struct SimBridgeParams {
   int clock_hz = 1000;
   /// HAND_TARGET staleness [s, simulation time], (0, 10]. Default 0.5.
   double hand_timeout_s = 0.5;
+  /// Lockstep simulated time (lockstep_coordinator.hpp): subscribe LOCKSTEP_ACK on every link,
+  /// publish LOCKSTEP_CLOCK in beginEvents(). Off: the wall-clock (or paced) simulator.
+  bool lockstep = false;
+  LockstepParams lockstep_params;
   /// Throws core::ParamError naming the key ("sim_node.<field>").
   void validate() const;
 };
@@ -124,6 +140,9 @@ struct SimBridgeStats {
   std::uint64_t hand_releases = 0;        ///< kLive / kHold -> kScript (active = 0 received)
   std::uint64_t hand_live_steps = 0;      ///< device steps in kLive
   std::uint64_t hand_hold_steps = 0;      ///< device steps in kHold
+  std::uint64_t lockstep_clock_out = 0;   ///< LOCKSTEP_CLOCK messages published (all links)
+  std::uint64_t lockstep_reports = 0;     ///< LOCKSTEP_ACK messages accepted
+  std::uint64_t lockstep_rejected = 0;    ///< LOCKSTEP_ACK messages rejected (bad encoding / values)
 };
 
 /// Who sets the simulated hand's target (see the header comment).
@@ -148,8 +167,34 @@ class SimBridge {
 
   /// Simulation time of the next event [s] (the wall deadline of runNextEvents()).
   double nextEventTime_s() const;
-  /// Runs every event (physics and/or device tick) due at nextEventTime_s().
+  /// Runs every event (physics and/or device tick) due at nextEventTime_s(): beginEvents() then
+  /// finishEvents().
   void runNextEvents();
+  /// The first half of the next event: time_s() becomes its time t; the sensors of t and the
+  /// clocks are published (header comment). Call finishEvents() before the next beginEvents().
+  void beginEvents();
+  /// The second half: the newest commands applied, the world stepped past t.
+  void finishEvents();
+  /// With lockstep: true when every participant clocked at the begun event is done with it.
+  /// Always true without lockstep.
+  bool lockstepReady() const;
+  /// Publishes the begun event's LOCKSTEP_CLOCK again (a participant that joined since, or a
+  /// lost datagram; participants that are done re-ack it). Also before the first event: the
+  /// participants then see a clock -1 that does nothing but tells them that sim_node is there.
+  void republishLockstepClock();
+  /// The lockstep bookkeeping (lockstep only; throws std::logic_error otherwise).
+  LockstepCoordinator& lockstep();
+  const LockstepCoordinator& lockstep() const;
+  /// Whether the begun event clocks the device group / the UAV groups.
+  bool deviceClocked() const { return begun_device_; }
+  bool uavsClocked() const { return begun_physics_; }
+  /// The begun event's time [ns] (-1 before the first).
+  std::int64_t eventTime_ns() const { return begun_ ? tickTime_ns(tick_, base_hz_) : -1; }
+  /// The lockstep changes since the last call (joins, restarts, leaves), as "name: what" lines,
+  /// for the caller's log.
+  std::vector<std::string> takeLockstepLog();
+  /// getFileno() of every distinct LCM instance, for poll() while waiting.
+  std::vector<int> fileDescriptors() const;
   /// Simulation time reached [s] (the last event's time; 0 at start).
   double time_s() const { return static_cast<double>(tick_) / static_cast<double>(base_hz_); }
 
@@ -178,6 +223,14 @@ class SimBridge {
   void onHapticForce(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   void onHandTarget(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   void updateHand(double now_s);
+  void onLockstepAck(const lcm::ReceiveBuffer* rbuf, int group);
+  void publishLockstepClock(bool device, bool uavs);
+  void publishHapticState();
+  struct AckHandler {
+    SimBridge* bridge;
+    int group;
+    void handle(const lcm::ReceiveBuffer* rbuf, const std::string&) { bridge->onLockstepAck(rbuf, group); }
+  };
 
   Plant& plant_;
   LcmLinks& links_;
@@ -208,6 +261,12 @@ class SimBridge {
   HandMode hand_mode_ = HandMode::kScript;
   std::vector<std::pair<lcm::LCM*, lcm::Subscription*>> subs_;
   SimBridgeStats stats_;
+  bool begun_ = false, begun_physics_ = false, begun_device_ = false;
+  std::string lockstep_clock_channel_;
+  std::uint64_t lockstep_seq_ = 0;
+  std::unique_ptr<LockstepCoordinator> lockstep_;
+  std::vector<std::unique_ptr<AckHandler>> ack_handlers_;
+  std::vector<std::string> lockstep_log_;
 };
 
 }  // namespace lcm_link
