@@ -130,10 +130,10 @@ if(SWARM_TELEOP_WITH_LCM)
     endif()
   endforeach()
   install(TARGETS swarm_teleop_node_support LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
-  catkin_install_python(PROGRAMS nodes/world_frames.py nodes/flight_monitor.py
+  catkin_install_python(PROGRAMS nodes/world_frames.py nodes/flight_monitor.py test/ros/flight_disturber.py
     DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
   install(FILES test/ros/flight_clean.test test/ros/flight_faults.test test/ros/flight_impaired.test
-    DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/test/ros)
+    test/ros/flight_stalls.test DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/test/ros)
 endif()
 
 install(TARGETS swarm_teleop_core swarm_teleop_config swarm_teleop_sim swarm_teleop_viz_geometry swarm_teleop_adapters swarm_teleop_ros
@@ -193,7 +193,7 @@ if(CATKIN_ENABLE_TESTING)
     add_rostest(test/ros/reconfigure.test DEPENDENCIES position_node attitude_node)
     catkin_add_gtest(test_scoped_priority test/ros/test_scoped_priority.cpp)
     target_link_libraries(test_scoped_priority swarm_teleop_node_support gtest_main)
-    foreach(flight flight_clean flight_faults flight_impaired)
+    foreach(flight flight_clean flight_faults flight_impaired flight_stalls)
       catkin_run_tests_target(script test_ros_${flight} test_ros_${flight}.xml
         COMMAND "${PROJECT_SOURCE_DIR}/test/scripts/test_ros_flight.sh ${PROJECT_SOURCE_DIR} ${flight}.test ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_ros_${flight}.xml")
     endforeach()

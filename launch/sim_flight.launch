@@ -27,10 +27,16 @@
   <arg name="rviz" default="false"/>
   <!-- viz_node: the rviz markers (/viz/markers, 10 Hz), also recorded so that a replay needs no node. -->
   <arg name="viz" default="true"/>
-  <!-- SCHED_FIFO + mlockall: for the wall-clock flight. In lockstep every process is
-       SCHED_OTHER by default, so that the kernel shares the cores fairly among the loops,
-       roscpp's transport threads and the recorder (docs/realtime.md). -->
-  <arg name="realtime" default="$(eval 'false' if arg('lockstep') else 'true')"/>
+  <!-- SCHED_FIFO + mlockall when permitted (root). Wall-clock flight: each loop at its own
+       priority above roscpp's transport threads (50). Lockstep: the loops and sim_node at 45,
+       below the transport threads, so that a message between layers is delivered before the
+       loops run on, and the recorder at 50 with them (it must never fall behind); CPU load of
+       other programs then cannot delay the flight's messages (docs/realtime.md). -->
+  <arg name="realtime" default="true"/>
+  <!-- A launch prefix running the recorder at SCHED_FIFO 50 in a real-time lockstep flight,
+       when permitted (else as it is). -->
+  <arg name="fifo50_prefix" value="bash -c 'chrt -f 50 true 2&gt;/dev/null &amp;&amp; exec chrt -f 50 &quot;$0&quot; &quot;$@&quot;; exec &quot;$0&quot; &quot;$@&quot;'"/>
+  <arg name="observer_prefix" value="$(eval arg('fifo50_prefix') if arg('lockstep') and arg('realtime') else '')"/>
   <env if="$(eval not arg('realtime'))" name="SWARM_TELEOP_NO_RT" value="1"/>
   <arg name="lcm_url" default=""/>
   <!-- required: a dying node ends the flight (false in the fault-injection tests). -->
@@ -123,7 +129,7 @@
     <param name="trail_length" value="60"/>
   </node>
 
-  <node if="$(arg record)" pkg="rosbag" type="record" name="record" output="screen"
+  <node if="$(arg record)" pkg="rosbag" type="record" name="record" output="screen" launch-prefix="$(arg observer_prefix)"
         args="-O $(arg bag) /tf /tf_static /master/state /master/q /diagnostics /viz/markers -e '/uav[0-9]+/(vp|odom|setpoint|safe_setpoint|safe_status|feedback|link/q)'"/>
 
   <!-- The observer of make demo: judges the flight from its topics and the simulator's ground

@@ -43,6 +43,7 @@ int attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   const st::sim::Scenario sc = st::ros_util::loadNodeScenario(pnh);
   const int id = st::ros_util::loadUavId(pnh, sc.formation.num_agents);
   const bool realtime = st::ros_util::optionalBoolParam(pnh, "realtime", true);
+  const int priority = st::ros_util::loopPriority(pnh, 80);  // SCHED_FIFO of the loop (and its LCM thread)
   st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({}));
   const st::core::QuadrotorParams& quad = sc.plant.quadrotor.vehicle;
 
@@ -60,7 +61,7 @@ int attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
                           Vec3(c.kd_roll_pitch, c.kd_roll_pitch, c.kd_yaw));
       });
   st::core::Mixer mixer(quad);
-  auto lcm = st::ros_util::openLcm(pnh, ll::Link::kImu, id, realtime ? 80 : 0);  // LCM receive thread at the loop's priority
+  auto lcm = st::ros_util::openLcm(pnh, ll::Link::kImu, id, realtime ? priority : 0);  // LCM receive thread at the loop's priority
 
   // ---- inputs: callbacks only store the newest value (single thread: drained in the loop).
   ll::Inbox<st::sim::ImuSample> imu_in;
@@ -105,7 +106,7 @@ int attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   }, ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
   ros::Publisher pub_hb = nh.advertise<st::Heartbeat>("attitude_status", 4);
 
-  st::ros_util::PeriodicLoop loop({"attitude", static_cast<double>(sc.rates.attitude_hz), realtime, 80});
+  st::ros_util::PeriodicLoop loop({"attitude", static_cast<double>(sc.rates.attitude_hz), realtime, priority});
   const auto lockstep = st::ros_util::makeLockstepClock(pnh, *lcm, "attitude");  // after the rotor command
   loop.setClock(lockstep.get());
   st::ros_util::LoopDiagnosticsPublisher diag(pnh, "uav" + std::to_string(id));

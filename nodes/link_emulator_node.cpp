@@ -59,6 +59,7 @@ void printCounts(const char* dir, int id, const st::sim::NetworkLinkCounts& c) {
 int linkMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   const st::sim::Scenario sc = st::ros_util::loadNodeScenario(pnh);
   const bool realtime = st::ros_util::optionalBoolParam(pnh, "realtime", true);
+  const int priority = st::ros_util::loopPriority(pnh, 60);  // SCHED_FIFO of the loop (and its LCM thread)
   st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({}));
   const int N = sc.formation.num_agents;
   namespace sim = st::sim;
@@ -73,8 +74,8 @@ int linkMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
         sc.network, sim::deriveSeed(sc.seed, sim::kDownlinkStream, static_cast<std::uint64_t>(i - 1))));
     up.push_back(std::make_unique<Relay<st::HapticFeedback>>(
         sc.network, sim::deriveSeed(sc.seed, sim::kUplinkStream, static_cast<std::uint64_t>(i - 1))));
-    down.back()->out = nh.advertise<st::MasterCommand>(ns + "/link/q", 8);
-    up.back()->out = nh.advertise<st::HapticFeedback>(ns + "/feedback", 8);
+    down.back()->out = nh.advertise<st::MasterCommand>(ns + "/link/q", st::ros_util::kRecordedTopicQueue);
+    up.back()->out = nh.advertise<st::HapticFeedback>(ns + "/feedback", st::ros_util::kRecordedTopicQueue);
     Relay<st::HapticFeedback>* u = up.back().get();
     subs.push_back(nh.subscribe<st::HapticFeedback>(
         ns + "/feedback_tx", 16, [u](const st::HapticFeedback::ConstPtr& m) {
@@ -88,7 +89,7 @@ int linkMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
         for (auto& d : down) d->link.send(now, *m);
       }, ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay()));
 
-  st::ros_util::PeriodicLoop loop({"link", kLoopHz, realtime, 60});
+  st::ros_util::PeriodicLoop loop({"link", kLoopHz, realtime, priority});
   // Lockstep only: the emulated network delays in simulated time, so it takes part. It has no
   // link group of its own; UAV 1's carries the 1 kHz physics clock, the rate of this loop.
   std::unique_ptr<lcm::LCM> lcm;

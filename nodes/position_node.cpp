@@ -42,6 +42,7 @@ int positionMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   const st::sim::Scenario sc = st::ros_util::loadNodeScenario(pnh);
   const int id = st::ros_util::loadUavId(pnh, sc.formation.num_agents);
   const bool realtime = st::ros_util::optionalBoolParam(pnh, "realtime", true);
+  const int priority = st::ros_util::loopPriority(pnh, 70);  // SCHED_FIFO of the loop (and its LCM thread)
   st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({}));
 
   st::core::PositionController position(sc.position);
@@ -59,7 +60,7 @@ int positionMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   tp.theta = sc.mocap_tracker_theta;
   tp.latency_s = sc.plant.mocap.latency_s;
   st::core::MocapTracker tracker(tp);
-  auto lcm = st::ros_util::openLcm(pnh, ll::Link::kMocap, id, realtime ? 70 : 0);  // LCM receive thread at the loop's priority
+  auto lcm = st::ros_util::openLcm(pnh, ll::Link::kMocap, id, realtime ? priority : 0);  // LCM receive thread at the loop's priority
 
   ros::Time t0 = ros::Time::now();
   // ---- mocap: every accepted sample goes into the tracker at once (sampling stamps).
@@ -103,12 +104,12 @@ int positionMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
     vp_rx_s = st::ros_util::since(ros::Time::now(), t0);
   }, ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
 
-  ros::Publisher pub_sp = nh.advertise<st::AttitudeSetpoint>("setpoint", 4);
-  ros::Publisher pub_odom = nh.advertise<nav_msgs::Odometry>("odom", 4);
+  ros::Publisher pub_sp = nh.advertise<st::AttitudeSetpoint>("setpoint", st::ros_util::kRecordedTopicQueue);
+  ros::Publisher pub_odom = nh.advertise<nav_msgs::Odometry>("odom", st::ros_util::kRecordedTopicQueue);
   ros::Publisher pub_acc = nh.advertise<geometry_msgs::AccelStamped>("accel", 4);
   tf2_ros::TransformBroadcaster tf;
 
-  st::ros_util::PeriodicLoop loop({"position", static_cast<double>(sc.rates.position_hz), realtime, 70});
+  st::ros_util::PeriodicLoop loop({"position", static_cast<double>(sc.rates.position_hz), realtime, priority});
   const auto lockstep = st::ros_util::makeLockstepClock(pnh, *lcm, "position");
   loop.setClock(lockstep.get());
   st::ros_util::LoopDiagnosticsPublisher diag(pnh, "uav" + std::to_string(id));

@@ -64,6 +64,7 @@ std::string joinIds(const std::vector<int>& v) {
 int masterMain(ros::NodeHandle&, ros::NodeHandle& pnh) {
   const st::sim::Scenario sc = st::ros_util::loadNodeScenario(pnh);
   const bool realtime = st::ros_util::optionalBoolParam(pnh, "realtime", true);
+  const int priority = st::ros_util::loopPriority(pnh, 85);  // SCHED_FIFO of the loop (and its LCM thread)
   st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({}));
   const int N = sc.formation.num_agents;
   ros::NodeHandle mh("/master");  // the master's topics and services, wherever the node runs
@@ -73,7 +74,7 @@ int masterMain(ros::NodeHandle&, ros::NodeHandle& pnh) {
   sets.setSensingSet(sc.sensing_set);
   st::core::Pspm pspm(sc.pspm);
   st::core::HapticFeedbackAggregator feedback(sc.feedback);
-  auto lcm = st::ros_util::openLcm(pnh, ll::Link::kHapticState, 0, realtime ? 85 : 0);  // LCM receive thread at the loop's priority
+  auto lcm = st::ros_util::openLcm(pnh, ll::Link::kHapticState, 0, realtime ? priority : 0);  // LCM receive thread at the loop's priority
 
   // Reception time of every callback = the loop iteration that handles it (single thread).
   double t_loop = 0.0;
@@ -161,10 +162,10 @@ int masterMain(ros::NodeHandle&, ros::NodeHandle& pnh) {
         return true;
       });
 
-  ros::Publisher pub_q = mh.advertise<st::MasterCommand>("q", 4);
-  ros::Publisher pub_state = mh.advertise<st::MasterState>("state", 4);
+  ros::Publisher pub_q = mh.advertise<st::MasterCommand>("q", st::ros_util::kRecordedTopicQueue);
+  ros::Publisher pub_state = mh.advertise<st::MasterState>("state", st::ros_util::kRecordedTopicQueue);
 
-  st::ros_util::PeriodicLoop loop({"pspm_master", static_cast<double>(sc.rates.master_hz), realtime, 85});
+  st::ros_util::PeriodicLoop loop({"pspm_master", static_cast<double>(sc.rates.master_hz), realtime, priority});
   const auto lockstep = st::ros_util::makeLockstepClock(pnh, *lcm, "pspm_master");  // after HAPTIC_FORCE
   loop.setClock(lockstep.get());
   st::ros_util::LoopDiagnosticsPublisher diag(pnh, "master");

@@ -38,6 +38,7 @@ int safeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   const st::sim::Scenario sc = st::ros_util::loadNodeScenario(pnh);
   const int id = st::ros_util::loadUavId(pnh, sc.formation.num_agents);
   const bool realtime = st::ros_util::optionalBoolParam(pnh, "realtime", true);
+  const int priority = st::ros_util::loopPriority(pnh, 75);  // SCHED_FIFO of the loop (and its LCM thread)
   const double rate_hz = st::ros_util::optionalParam(pnh, "safe_rate_hz", 250.0, 50.0, 2000.0);
   // A launch of ~20 processes on 2 cores takes seconds: wait that long for the first setpoint
   // (the module holds the UAV with its own hover controller meanwhile).
@@ -79,7 +80,7 @@ int safeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   }, ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
   // Motion capture straight from the tracker's link (LCM "UAV<i>_MOCAP"), like position_node:
   // the Safe Module must still see the UAV when the position node is dead.
-  auto lcm = st::ros_util::openLcm(pnh, ll::Link::kMocap, id, realtime ? 75 : 0);  // LCM receive thread at the loop's priority
+  auto lcm = st::ros_util::openLcm(pnh, ll::Link::kMocap, id, realtime ? priority : 0);  // LCM receive thread at the loop's priority
   const ll::MocapLimits mocap_limits;
   ll::SeqFilter mocap_seq;
   st::ros_util::LcmHandler mocap_handler = [&](const lcm::ReceiveBuffer* rb) {
@@ -95,8 +96,8 @@ int safeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   ros::Subscriber sub_hb = nh.subscribe<st::Heartbeat>("attitude_status", 8, [&](const st::Heartbeat::ConstPtr& m) {
     if (m->imu_fresh) safe.observeImuHeartbeat(now_s());
   });
-  ros::Publisher pub_sp = nh.advertise<st::AttitudeSetpoint>("safe_setpoint", 4);
-  ros::Publisher pub_status = nh.advertise<st::SafeStatus>("safe_status", 4, /*latch=*/true);
+  ros::Publisher pub_sp = nh.advertise<st::AttitudeSetpoint>("safe_setpoint", st::ros_util::kRecordedTopicQueue);
+  ros::Publisher pub_status = nh.advertise<st::SafeStatus>("safe_status", st::ros_util::kRecordedTopicQueue, /*latch=*/true);
   ros::ServiceServer srv = pnh.advertiseService<st::SafeCommand::Request, st::SafeCommand::Response>(
       "command", [&](st::SafeCommand::Request& rq, st::SafeCommand::Response& rs) {
         if (rq.command == "land") {
@@ -112,7 +113,7 @@ int safeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
         return true;
       });
 
-  st::ros_util::PeriodicLoop loop({"safe_module", rate_hz, realtime, 75});
+  st::ros_util::PeriodicLoop loop({"safe_module", rate_hz, realtime, priority});
   const auto lockstep = st::ros_util::makeLockstepClock(pnh, *lcm, "safe_module");
   loop.setClock(lockstep.get());
   st::ros_util::LoopDiagnosticsPublisher diag(pnh, "uav" + std::to_string(id));

@@ -69,6 +69,7 @@ int vpMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   const int N = sc.formation.num_agents;
   const int id = st::ros_util::loadUavId(pnh, N);
   const bool realtime = st::ros_util::optionalBoolParam(pnh, "realtime", true);
+  const int priority = st::ros_util::loopPriority(pnh, 65);  // SCHED_FIFO of the loop (and its LCM thread)
   st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({}));
   const std::string own_ns = "/uav" + std::to_string(id);
   if (nh.getNamespace() != own_ns)
@@ -165,11 +166,11 @@ int vpMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
     odom_rx_s = t_loop;
   }, ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
 
-  ros::Publisher pub_vp = nh.advertise<st::VpState>("vp", 4);
-  ros::Publisher pub_fb = nh.advertise<st::HapticFeedback>("feedback", 8);
+  ros::Publisher pub_vp = nh.advertise<st::VpState>("vp", st::ros_util::kRecordedTopicQueue);
+  ros::Publisher pub_fb = nh.advertise<st::HapticFeedback>("feedback", st::ros_util::kRecordedTopicQueue);
   tf2_ros::TransformBroadcaster tf;
 
-  st::ros_util::PeriodicLoop loop({"vp", static_cast<double>(sc.rates.vp_hz), realtime, 65});
+  st::ros_util::PeriodicLoop loop({"vp", static_cast<double>(sc.rates.vp_hz), realtime, priority});
   // Lockstep only: the VP loop has no hardware link of its own; it takes the lockstep clock on
   // its UAV's link group (the on-board computer's), like the position and attitude loops.
   std::unique_ptr<lcm::LCM> lcm;

@@ -3,6 +3,8 @@
 # (as root) everything inside a private network namespace so that no LCM or ROS traffic can
 # leave it; otherwise on the host with LCM ttl=0 and ROS on localhost.
 #   scripts/flight.sh [--scenario NAME] [--duration S] [--out DIR] [--record] [--rtf X] [-- roslaunch args]
+# Lockstep simulated time by default (--rtf is then the cap); the wall-clock flight is
+# `-- lockstep:=false` (docs/realtime.md).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$PWD

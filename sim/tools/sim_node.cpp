@@ -450,10 +450,12 @@ int main(int argc, char** argv) {
   if (opt.realtime) {
     const bool locked = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
     sched_param sp{};
-    sp.sched_priority = 90;
+    // Lockstep: the loops' priority (node_support.hpp kLockstepLoopPriority), below roscpp's
+    // transport threads: the simulation waits for the loops anyway.
+    sp.sched_priority = opt.lockstep > 0 ? 45 : 90;
     const bool fifo = sched_setscheduler(0, SCHED_FIFO, &sp) == 0;
-    std::fprintf(stderr, "sim_node: %s, %s\n", fifo ? "SCHED_FIFO priority 90" : "SCHED_FIFO not permitted: SCHED_OTHER",
-                 locked ? "memory locked" : "memory not locked");
+    std::fprintf(stderr, "sim_node: %s %d, %s\n", fifo ? "SCHED_FIFO priority" : "SCHED_FIFO not permitted: SCHED_OTHER",
+                 fifo ? sp.sched_priority : 0, locked ? "memory locked" : "memory not locked");
   }
 
   // One LCM instance per link group (lcm_link.hpp): the device's links on the base URL's port,

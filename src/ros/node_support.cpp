@@ -165,6 +165,10 @@ void LockstepClock::reportDone(std::int64_t next_due_ns) {
   send(sim::lcm_link::LockstepKind::kAck);
 }
 
+int loopPriority(const ros::NodeHandle& pnh, int wall_clock_priority) {
+  return optionalBoolParam(pnh, "lockstep", false) ? kLockstepLoopPriority : wall_clock_priority;
+}
+
 std::unique_ptr<LockstepClock> makeLockstepClock(const ros::NodeHandle& pnh, lcm::LCM& lcm, const std::string& loop_name) {
   if (!optionalBoolParam(pnh, "lockstep", false)) return nullptr;
   bool use_sim_time = false;

@@ -72,6 +72,34 @@ if [ -f "$out/flight.bag" ] || [ -f "$out/flight.bag.active" ]; then
   cat "$out/check_bag.log"
   add_case bag_has_expected_topics $bag_rc "$out/check_bag.log" "$(awk "BEGIN { printf \"%.3f\", $(date +%s.%N) - $t0 }")"
 fi
+# The stall-and-load flight: the disturbance must really have happened (the flight's own
+# assertions are the monitor's, above): every planned SIGSTOP of the whole flight done, each
+# for at least the planned time and over the flight's processes, and the CPU hogs running.
+if [ -f "$out/disturber.json" ] || [ "$name" = flight_stalls ]; then
+  dis_rc=0 log=$out/stalls_injected.log
+  t0=$(date +%s.%N)
+  /usr/bin/python3 - "$out/disturber.json" "$out/truth.json" > "$log" 2>&1 <<'PY' || dis_rc=1
+import json, sys
+d = json.load(open(sys.argv[1]))
+wall = json.load(open(sys.argv[2]))["wall_time_s"]
+stops = d["stops"]
+print("stalls_injected: %d of %d planned stops (seed %d) of %.0f ms, hogs %d with %.1f CPU s in a %.1f s (wall) flight"
+      % (len(stops), len(d["planned_s"]), d["seed"], 1e3 * d["stop_s"], d["hogs"], d["hog_cpu_s"], wall))
+for s in stops:
+    print("  at simulated %.3f s (planned %.3f): %d processes stopped for %.1f ms"
+          % (s["sim_s"], s["planned_sim_s"], s["processes"], 1e3 * s["stopped_wall_s"]))
+ok = len(stops) == len(d["planned_s"]) == 5
+ok = ok and all(s["stopped_wall_s"] >= d["stop_s"] and s["processes"] >= 20 for s in stops)
+# The hogs were runnable from start to end; they get what the flight (SCHED_FIFO when root)
+# leaves, which is reported, and must be more than nothing.
+ok = ok and d["hogs"] == 2 and d["hogs_alive_at_end"] == 2 and d["hog_cpu_s"] >= 1.0
+print("stalls_injected: the hogs had %.0f %% of the 2 cores" % (100.0 * d["hog_cpu_s"] / (2 * wall)))
+print("stalls_injected: %s" % ("OK" if ok else "FAILED"))
+sys.exit(0 if ok else 1)
+PY
+  cat "$log"
+  add_case stalls_injected $dis_rc "$log" "$(awk "BEGIN { printf \"%.3f\", $(date +%s.%N) - $t0 }")"
+fi
 # The clean flight's bag replayed into rviz: the screenshot must show the markers, and the
 # empty scene of the same rviz must fail the same check.
 if [ "$name" = flight_clean ]; then

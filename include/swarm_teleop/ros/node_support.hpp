@@ -122,6 +122,14 @@ class LockstepClock : public LoopClock {
   lcm::Subscription* sub_ = nullptr;
 };
 
+/// SCHED_FIFO priority of a loop in lockstep: below roscpp's transport threads (the process's
+/// SCHED_FIFO 50, runNode), so that a ROS message between two layers is delivered before the
+/// loops can run on. The wall-clock flight instead puts each loop above them (its own
+/// priority), as deadlines on the wall clock demand.
+constexpr int kLockstepLoopPriority = 45;
+/// kLockstepLoopPriority when ~lockstep is true, else wall_clock_priority.
+int loopPriority(const ros::NodeHandle& pnh, int wall_clock_priority);
+
 /// When ~lockstep is true: a LockstepClock on `lcm` named "<node name>:<loop_name>"; else
 /// nullptr. Throws ParamLoadError when /use_sim_time is true and /clock is not remapped away.
 std::unique_ptr<LockstepClock> makeLockstepClock(const ros::NodeHandle& pnh, lcm::LCM& lcm, const std::string& loop_name);
@@ -132,6 +140,11 @@ void subscribeLcm(lcm::LCM& lcm, const std::string& channel, LcmHandler* handler
 int drainLcm(lcm::LCM& lcm);
 /// Calls every ROS callback already queued on the global queue, never waits.
 void drainRos();
+
+/// Outgoing queue of the topics that the recorder takes (states, setpoints, q(k), y_i): a
+/// subscriber that stalls for a moment (rosbag record on a loaded machine) loses nothing. The
+/// control layers' own subscriptions keep only the newest message anyway.
+constexpr std::uint32_t kRecordedTopicQueue = 100;
 
 /// tf broadcasts of the per-UAV frames (uav<i>/base_link, uav<i>/vp) run at about 30 Hz, not at
 /// the loop rate: rviz needs no more, and 1080 transforms/s (4 x (120 + 150) Hz) cost every tf
