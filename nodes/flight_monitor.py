@@ -158,7 +158,11 @@ class FlightCheck(unittest.TestCase):
         t_end = time.time() + self.timeout
         self.wait_until(lambda: self.first_odom is not None, t_end, "the first odometry")
         self.assertIsNotNone(self.first_odom, "no odometry from any UAV: the flight did not start")
-        self.wait_until(lambda: rospy.get_time() >= self.first_odom + self.fault_after, t_end, "the injection time")
+        # On simulated time (lockstep, sim_time) the injections are at fault_after_s of simulated
+        # time, where sim_node's own (--freeze-mocap) is; on wall time fault_after_s after the
+        # first odometry.
+        t_inject = self.fault_after if rospy.get_param("/use_sim_time", False) else self.first_odom + self.fault_after
+        self.wait_until(lambda: rospy.get_time() >= t_inject, t_end, "the injection time")
         for i, kind in sorted(self.faults.items()):
             if kind == "kill_position":
                 self.injected[i] = rospy.get_time()
@@ -228,8 +232,15 @@ class FlightCheck(unittest.TestCase):
             self.assertIn(i, self.takeovers, "uav%d: no takeover after %s" % (i, kind))
             r, tt, rt, _ = self.takeovers[i]
             self.assertEqual(r, EXPECTED_REASON[kind], "uav%d: takeover reason" % i)
-            reaction = rt if kind == "freeze_mocap" else tt - self.injected[i]
-            self.assertLessEqual(reaction, 0.1, "uav%d: %s took %.0f ms" % (i, kind, 1e3 * reaction))
+            # The reaction is the Safe Module's own detection latency: from the last good input
+            # (the last setpoint of a killed node, the frozen pose's first repeat) or the bad one
+            # (NaN) to the takeover. The takeover must also follow the injection (the monitor's
+            # rosnode kill / publication, which take their own time to act: within 1 s).
+            self.assertLessEqual(rt, 0.1, "uav%d: %s: the Safe Module took %.0f ms" % (i, kind, 1e3 * rt))
+            if kind != "freeze_mocap":
+                self.assertGreaterEqual(tt - self.injected[i], 0.0, "uav%d: takeover before the injection" % i)
+                self.assertLessEqual(tt - self.injected[i], 1.0, "uav%d: takeover %.3f s after the injection" %
+                                     (i, tt - self.injected[i]))
             self.assertEqual(self.status[i].mode, "landed", "uav%d did not land (mode %s)" % (i, self.status[i].mode))
 
 
