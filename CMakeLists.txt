@@ -120,7 +120,7 @@ if(SWARM_TELEOP_WITH_LCM)
   target_link_libraries(swarm_teleop_node_support PUBLIC swarm_teleop_ros swarm_teleop_adapters
     swarm_teleop_sim swarm_teleop_sim_lcm)
   set(SWARM_TELEOP_NODES attitude_node position_node safe_module_node vp_node pspm_master_node viz_node
-      sim_clock_node operator_node link_emulator_node)
+      sim_clock_node operator_node link_emulator_node record_gate_node)
   foreach(node ${SWARM_TELEOP_NODES})
     if(EXISTS ${PROJECT_SOURCE_DIR}/nodes/${node}.cpp)
       add_executable(${node} nodes/${node}.cpp)
@@ -193,6 +193,9 @@ if(CATKIN_ENABLE_TESTING)
     add_rostest(test/ros/reconfigure.test DEPENDENCIES position_node attitude_node)
     catkin_add_gtest(test_scoped_priority test/ros/test_scoped_priority.cpp)
     target_link_libraries(test_scoped_priority swarm_teleop_node_support gtest_main)
+    # Lockstep simulated time, the participant's side, on memq:// (no ROS master).
+    catkin_add_gtest(test_lockstep_clock test/ros/test_lockstep_clock.cpp)
+    target_link_libraries(test_lockstep_clock swarm_teleop_node_support gtest_main)
     foreach(flight flight_clean flight_faults flight_impaired flight_stalls)
       catkin_run_tests_target(script test_ros_${flight} test_ros_${flight}.xml
         COMMAND "${PROJECT_SOURCE_DIR}/test/scripts/test_ros_flight.sh ${PROJECT_SOURCE_DIR} ${flight}.test ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_ros_${flight}.xml")

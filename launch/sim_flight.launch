@@ -77,8 +77,14 @@
 
   <!-- The hardware stand-in: Bullet world, sensors, the Omega.3 and the operator's hand.
        Lockstep participants: one per loop = the master, 4 per UAV (VP, position, Safe Module,
-       attitude) and the link emulator. -->
-  <arg name="participants" value="$(eval 1 + 4 * int(arg('num_uavs')) + (1 if arg('link') else 0))"/>
+       attitude), the link emulator, and record_gate (which holds t = 0 until the recorder
+       records every topic). -->
+  <!-- The monitor whose figures must cover the whole flight: flight_monitor (monitor:=true), or
+       a rostest's test node (the test files pass its name). -->
+  <arg name="monitor" default="false"/>
+  <arg name="monitor_node" default="$(eval '/flight_monitor' if arg('monitor') else '')"/>
+  <arg name="gate" value="$(eval arg('lockstep') and (arg('record') or arg('monitor_node') != ''))"/>
+  <arg name="participants" value="$(eval 1 + 4 * int(arg('num_uavs')) + (1 if arg('link') else 0) + (1 if arg('gate') else 0))"/>
   <arg name="lockstep_args" value="$(eval ('--lockstep %d' % int(arg('participants'))) if arg('lockstep') else '')"/>
   <arg name="realtime_args" value="$(eval '' if arg('realtime') else '--no-realtime')"/>
   <node pkg="swarm_teleop" type="sim_node" name="sim" output="screen" required="$(arg required)"
@@ -129,12 +135,27 @@
     <param name="trail_length" value="60"/>
   </node>
 
+  <!-- The recorded topics by name (not by regex: rosbag discovers regex topics on a ROS-time
+       timer, which stands still while the flight waits for it). -->
+  <arg name="record_uav_topics" value="$(eval 'vp odom setpoint safe_setpoint safe_status feedback' + (' link/q' if arg('link') else ''))"/>
+  <arg name="record_uav_list" value="$(eval (lambda n, ts: ' '.join('/uav%d/%s' % (i, t) for i in range(1, n + 1) for t in ts))(int(arg('num_uavs')), arg('record_uav_topics').split()))"/>
   <node if="$(arg record)" pkg="rosbag" type="record" name="record" output="screen" launch-prefix="$(arg observer_prefix)"
-        args="-O $(arg bag) /tf /tf_static /master/state /master/q /diagnostics /viz/markers -e '/uav[0-9]+/(vp|odom|setpoint|safe_setpoint|safe_status|feedback|link/q)'"/>
+        args="-O $(arg bag) /tf /tf_static /master/state /master/q /diagnostics /viz/markers $(arg record_uav_list)"/>
+  <!-- Lockstep: the flight goes on from its first step only once the recorder records every
+       topic and the monitor watches (a bag and figures that start with the flight). -->
+  <node if="$(arg gate)" pkg="swarm_teleop" type="record_gate_node" name="record_gate" output="screen">
+    <param name="lockstep" value="true"/>
+    <param name="lcm_url" value="$(arg lcm_url)"/>
+    <param name="recorder" value="$(eval '/record' if arg('record') else '')"/>
+    <param name="monitor" value="$(arg monitor_node)"/>
+    <param name="num_uavs" value="$(arg num_uavs)"/>
+    <rosparam param="topics" subst_value="true">$(eval str(['/tf', '/master/state', '/master/q', '/diagnostics'] + (['/viz/markers'] if arg('viz') else [])))</rosparam>
+    <rosparam param="uav_topics" subst_value="true">$(eval str(arg('record_uav_topics').split()))</rosparam>
+    <remap from="/clock" to="/lockstep/unused_clock"/>
+  </node>
 
   <!-- The observer of make demo: judges the flight from its topics and the simulator's ground
        truth, prints the summary; when it ends the flight ends. -->
-  <arg name="monitor" default="false"/>
   <arg name="report" default="$(env PWD)/out/flight_report.json"/>
   <node if="$(arg monitor)" pkg="swarm_teleop" type="flight_monitor.py" name="flight_monitor" output="screen"
         required="true">

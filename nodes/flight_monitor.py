@@ -23,7 +23,7 @@ Faults (~faults, a list of "uav:kind"): kill_position (rosnode kill of its posit
 nan_setpoint (a NaN attitude setpoint published on its setpoint topic), freeze_mocap (injected
 by sim_node --freeze-mocap; listed here so that it is checked).
 """
-import collections
+import bisect
 import json
 import math
 import os
@@ -65,12 +65,15 @@ class FlightCheck(unittest.TestCase):
         self.vp = {}
         self.tracking = {i: 0.0 for i in range(1, self.n + 1)}
         self.tracking_samples = 0
+        self.odom = {}
         self.first_odom = None
+        self.first_odom_stamp = None
         self.last_odom = None
         self.status = {}
         self.takeovers = {}
         self.rates = {}
         self.nominal = {}
+        self.overruns = {}
         self.injected = {}
         for i in range(1, self.n + 1):
             rospy.Subscriber("/uav%d/vp" % i, VpState, self.on_vp, i, tcp_nodelay=True)
@@ -85,24 +88,40 @@ class FlightCheck(unittest.TestCase):
 
     # ---- callbacks
     def on_vp(self, m, i):
+        p = m.position
         with self.lock:  # by header stamp: what the VP was when it was published
-            self.vp.setdefault(i, collections.deque(maxlen=64)).append((m.header.stamp.to_sec(), m.position))
+            self.vp.setdefault(i, []).append((m.header.stamp.to_sec(), p.x, p.y, p.z))
 
     def on_odom(self, m, i):
         now = rospy.get_time()
+        stamp, x = m.header.stamp.to_sec(), m.pose.pose.position
         with self.lock:
             if self.first_odom is None:
                 self.first_odom = now
+                self.first_odom_stamp = stamp
             self.last_odom = now
-            if i in self.faults and i in self.injected:
+            if i in self.faults and i in self.injected and stamp >= self.injected[i]:
                 return  # a faulted UAV is no longer tracking its VP by design
-            # Pair the odometry with the VP published closest to it (header stamps, both ROS time
-            # at publication), so that this observer's own delivery delays do not count.
-            stamp = m.header.stamp.to_sec()
-            best = min(self.vp.get(i, []), key=lambda v: abs(v[0] - stamp), default=None)
-            if best is not None and abs(best[0] - stamp) < 0.01 and now - self.first_odom > 1.0:
-                p, x = best[1], m.pose.pose.position
-                e = math.sqrt((p.x - x.x) ** 2 + (p.y - x.y) ** 2 + (p.z - x.z) ** 2)
+            self.odom.setdefault(i, []).append((stamp, x.x, x.y, x.z))
+
+    def compute_tracking(self):
+        """VP-UAV tracking error per UAV: each odometry paired with the VP of the nearest header
+        stamp (within 10 ms; both stamped at publication in ROS time, so this observer's own
+        delivery delays do not count), from 1 s after the first odometry on: the same pairing as
+        scripts/swarm_figures/flight_data.py on the bag, done once the flight is over."""
+        for i in range(1, self.n + 1):
+            vps = sorted(self.vp.get(i, []))
+            stamps = [v[0] for v in vps]
+            for o in self.odom.get(i, []):
+                if o[0] - self.first_odom_stamp <= 1.0 or not stamps:
+                    continue
+                k = bisect.bisect_left(stamps, o[0])
+                cands = [j for j in (k - 1, k) if 0 <= j < len(stamps)]
+                j = min(cands, key=lambda j: abs(stamps[j] - o[0]))
+                if abs(stamps[j] - o[0]) >= 0.01:
+                    continue
+                v = vps[j]
+                e = math.sqrt((v[1] - o[1]) ** 2 + (v[2] - o[2]) ** 2 + (v[3] - o[3]) ** 2)
                 self.tracking[i] = max(self.tracking[i], e)
                 self.tracking_samples += 1
 
@@ -133,6 +152,9 @@ class FlightCheck(unittest.TestCase):
                     continue
                 key = "%s %s" % (s.hardware_id, s.name.split("loop ")[-1])
                 self.nominal[key] = float(vals["nominal rate [Hz]"])
+                # Cumulative counters of the loop: the last report is the whole flight's.
+                self.overruns[key] = (int(float(vals.get("overruns", 0))), int(float(vals.get("missed deadlines", 0))),
+                                      float(vals.get("wake latency max [us]", 0.0)))
                 if flying:
                     self.rates.setdefault(key, []).append(float(vals["achieved rate [Hz]"]))
 
@@ -183,6 +205,7 @@ class FlightCheck(unittest.TestCase):
             truth = json.load(f)
 
         with self.lock:
+            self.compute_tracking()
             rate_summary = {k: (min(v), sum(v) / len(v), self.nominal[k]) for k, v in self.rates.items() if v}
             report = {"truth": truth, "tracking_error_m": self.tracking, "tracking_samples": self.tracking_samples,
                       "loop_rates_hz": {k: {"min": a, "mean": b, "nominal": c} for k, (a, b, c) in rate_summary.items()},
@@ -191,6 +214,8 @@ class FlightCheck(unittest.TestCase):
                                     for i, (r, tt, rt, _) in self.takeovers.items()},
                       "final_modes": {str(i): s.mode for i, s in self.status.items()},
                       "master": dict(self.master),
+                      "loop_overruns": {k: {"overruns": o, "missed_deadlines": m, "wake_latency_max_us": w}
+                                        for k, (o, m, w) in self.overruns.items()},
                       "faults": {str(i): k for i, k in self.faults.items()}}
         if "--rostest" in sys.argv:
             print(json.dumps(report, indent=1, sort_keys=True))
@@ -262,24 +287,53 @@ def print_summary(report):
               (m["min_energy_J"], m["energy_in_J"], m["passthrough"], m["modulated"]))
     for i, tk in sorted(report["takeovers"].items()):
         print("  Safe Module uav%s: %s, reaction %.1f ms" % (i, tk["reason"], 1e3 * tk["reaction_s"]))
-    print_host(t)
+    print_host(t, report)
 
 
-def print_host(t):
+def print_host(t, report=None):
     """What the host did to the flight, apart from what the control did."""
     if "achieved_rtf" not in t:
         return
+    loops = (report or {}).get("loop_overruns", {})
+    missed = sum(v["missed_deadlines"] for v in loops.values())
+    over = sum(v["overruns"] for v in loops.values())
+    worst = max(loops.items(), key=lambda kv: kv[1]["wake_latency_max_us"], default=None)
     print("  host: achieved rtf %.3f (%.1f s simulated in %.1f s wall)" % (t["achieved_rtf"], t["sim_time_s"], t["wall_time_s"]))
     if t.get("lockstep"):
         print("  host: lockstep with %d participants at the end (%d left, %d dropped), longest wait for one %.1f ms wall"
               % (t["lockstep_participants"], t["lockstep_left"], t["lockstep_dropped"], t["lockstep_longest_wait_ms"]))
     else:
-        print("  host: sim_node worst lateness %.1f ms, %d schedule re-bases (stalls > %s), rotor watchdog trips %d"
-              % (t["pacer_max_late_ms"], t["pacer_rebases"], "the pacer's max lag", t["rotor_watchdog_trips"]))
+        print("  host: sim_node worst lateness %.1f ms, %d schedule re-bases (stalls it suffered), rotor watchdog trips %d"
+              % (t["pacer_max_late_ms"], t["pacer_rebases"], t["rotor_watchdog_trips"]))
+        if worst is not None:
+            print("  host: loops: %d overruns, %d missed deadlines; worst wake latency %.1f ms (%s)"
+                  % (over, missed, 1e-3 * worst[1]["wake_latency_max_us"], worst[0]))
+        if t["pacer_max_late_ms"] > 20.0 or t["pacer_rebases"] > 0 or missed > 0:
+            print("  host: STALLS in this wall-clock flight: a failure above may be the host's, not the control's "
+                  "(lockstep, the default, is immune to them)")
+
+
+def keep_up_with_lockstep():
+    """In a simulated-time flight (lockstep) the flight runs as fast as the host allows, at
+    SCHED_FIFO when permitted: an observer at SCHED_OTHER then falls behind, and the publishers'
+    queues drop what it has not read. So the monitor runs at SCHED_FIFO 50 there, with the
+    recorder and roscpp's transport threads (docs/realtime.md). Not in the wall-clock flight."""
+    if not rospy.get_param("/use_sim_time", False):
+        return
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(50))
+        for tid in os.listdir("/proc/self/task"):  # rospy's threads as well
+            try:
+                os.sched_setscheduler(int(tid), os.SCHED_FIFO, os.sched_param(50))
+            except OSError:
+                pass
+    except PermissionError:
+        pass
 
 
 if __name__ == "__main__":
     rospy.init_node("flight_monitor")
+    keep_up_with_lockstep()
     if "--rostest" in sys.argv:
         rostest.rosrun("swarm_teleop", "flight_check", FlightCheck, [a for a in sys.argv if a != "--rostest"])
     else:  # the demo: same observation and verdicts, a printed summary, exit status 0/1

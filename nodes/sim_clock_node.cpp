@@ -5,7 +5,7 @@
 // (rosbag record / rqt / rviz of a run at rtf != 1, or nodes paced by the simulation).
 //
 //   in   LCM SIM_CLOCK (sim_clock_t: sim_time_ns, seq) on the device link's port (openLcm)
-//   out  /clock (rosgraph_msgs/Clock), one message per accepted SIM_CLOCK, published from the
+//   out  /clock (rosgraph_msgs/Clock, latched), one message per accepted SIM_CLOCK, published from the
 //        LCM handler (no queue of our own, no rate of our own: the latency is LCM's receive plus
 //        one TCPROS write)
 //
@@ -88,7 +88,10 @@ int clockMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   const double stale_warn_s = st::ros_util::optionalParam(pnh, "stale_warn_s", 1.0, 0.01, 60.0);
   st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({"stale_warn_s"}));
   auto lcm = st::ros_util::openLcm(pnh, ll::Link::kSimClock, 0);
-  ros::Publisher pub = nh.advertise<rosgraph_msgs::Clock>("/clock", 10);
+  // Latched: a subscriber that connects while simulated time stands still (lockstep holding at a
+  // step, e.g. record_gate waiting for the recorder) still gets the present time; rosbag record
+  // subscribes to nothing before ROS time is valid.
+  ros::Publisher pub = nh.advertise<rosgraph_msgs::Clock>("/clock", 10, /*latch=*/true);
 
   ClockStats s;
   WallThrottle reject_log(5.0), stale_log(5.0);

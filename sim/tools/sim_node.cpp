@@ -6,7 +6,8 @@
 //   sim_node --scenario FILE [--set k=v]... [--rtf X] [--duration S] [--lcm-url URL]
 //            [--no-preflight] [--stats-period S] [--rotor-timeout S] [--haptic-timeout S]
 //            [--clock-hz HZ] [--hand-timeout S] [--truth-out FILE] [--no-realtime]
-//            [--freeze-mocap I:T] [--lockstep N] [--lockstep-grace S] [--lockstep-join-timeout S]
+//            [--freeze-mocap I:T] [--max-lag S] [--lockstep N] [--lockstep-grace S]
+//            [--lockstep-join-timeout S]
 //
 // Lockstep (--lockstep N, docs/realtime.md): the simulation is the only clock. Each event publishes
 // its sensors and LOCKSTEP_CLOCK, then waits until every participant (each loop of the stack) has
@@ -67,7 +68,7 @@ const char* kUsage =
     "usage: sim_node --scenario FILE [--set key=value]... [--rtf X] [--duration S]\n"
     "                [--lcm-url URL] [--no-preflight] [--stats-period S]\n"
     "                [--rotor-timeout S] [--haptic-timeout S] [--clock-hz HZ] [--hand-timeout S]\n"
-    "                [--truth-out FILE] [--no-realtime] [--freeze-mocap I:T]\n"
+    "                [--truth-out FILE] [--no-realtime] [--freeze-mocap I:T] [--max-lag S]\n"
     "                [--lockstep N] [--lockstep-grace S] [--lockstep-join-timeout S]\n"
     "  --scenario FILE      scenario YAML (config/scenarios/); its plant and rates are used\n"
     "  --set key=value      override a scenario value by dotted key (repeatable)\n"
@@ -87,6 +88,8 @@ const char* kUsage =
     "                       rates.physics_hz; 0 = off\n"
     "  --hand-timeout S     HAND_TARGET staleness, simulation s (default 0.5): the hand then holds\n"
     "                       the device centre until a fresh target (docs/operator.md)\n"
+    "  --max-lag S          wall clock: lateness [s] beyond which the schedule is re-based after a\n"
+    "                       stall of sim_node (default 0.02; the lost time is not simulated in a burst)\n"
     "  --lockstep N         lockstep simulated time with N participants (each loop of the stack):\n"
     "                       every step waits until all have done their work for it (docs/realtime.md)\n"
     "  --lockstep-grace S   wall seconds a due participant may stay silent before it is dropped\n"
@@ -109,6 +112,7 @@ struct Options {
   double haptic_timeout_s = 0.05;
   int clock_hz = 1000;          // SIM_CLOCK rate, 0 = off (divisibility checked by SimBridgeParams)
   double hand_timeout_s = 0.5;  // HAND_TARGET staleness
+  double max_lag_s = 0.02;      // pacer re-base threshold (wall clock)
   int lockstep = 0;             // participants (0 = off)
   double lockstep_grace_s = 5.0;
   double lockstep_join_timeout_s = 120.0;
@@ -187,6 +191,8 @@ Options parseArgs(int argc, char** argv) {
       const double n = parseNumber(a, v, 1.0, 100000.0);
       if (n != std::floor(n)) usageError("--lockstep " + v + ": expected a whole number of participants in [1, 100000]");
       o.lockstep = static_cast<int>(n);
+    } else if (a == "--max-lag") {
+      o.max_lag_s = parseNumber(a, value(), 1e-3, 60.0);
     } else if (a == "--lockstep-grace") {
       o.lockstep_grace_s = parseNumber(a, value(), 0.5, 600.0);
     } else if (a == "--lockstep-join-timeout") {
@@ -499,6 +505,10 @@ int main(int argc, char** argv) {
     bridge = std::make_unique<ll::SimBridge>(*plant, *links, bp);
     ll::RealTimePacerParams pp;
     pp.rtf = opt.rtf;
+    // Wall clock: after a stall of its own longer than max_lag (the host froze it), sim_node
+    // re-bases its schedule instead of simulating the lost time in a burst with the controllers
+    // left behind; the stall shows as lateness and re-bases in the statistics and the truth JSON.
+    pp.max_lag_s = opt.max_lag_s;
     // Lockstep: the pacer only caps the rtf. Behind the cap (a slow host, a stall) it re-bases at
     // once, so that the simulation never races to catch up.
     if (opt.lockstep > 0) pp.max_lag_s = 0.02;

@@ -117,9 +117,9 @@ TEST(SimClock, CadenceOnMemqIsExactForEachRate) {
   }
 }
 
-TEST(SimClock, ClockTimeNeverAheadOfTheBridgeAndPrecedesTheTicksImu) {
-  // Each message is published at the start of its tick: its time equals the bridge time then,
-  // and equals the stamp of the IMU sample published in the same tick.
+TEST(SimClock, ClockTimeNeverAheadOfTheBridgeAndFollowsTheTicksImu) {
+  // Each message is published in the begin half of its tick, after the tick's IMU samples: its
+  // time equals their stamp, so a receiver that sees the clock has the samples of that time.
   lcm::LCM lcm("memq://");
   st::sim::Plant plant(onePlant());
   ll::LcmLinks links(lcm);
@@ -142,10 +142,10 @@ TEST(SimClock, ClockTimeNeverAheadOfTheBridgeAndPrecedesTheTicksImu) {
     if (order[i] >= 0) continue;
     const std::int64_t imu_us = -order[i] - 1;
     ++checked;
-    // the preceding message must be the clock of the same tick
-    if (i == 0 || order[i - 1] < 0 || order[i - 1] != imu_us * 1000) ++mismatched;
+    // the next message must be the clock of the same tick
+    if (i + 1 >= order.size() || order[i + 1] < 0 || order[i + 1] != imu_us * 1000) ++mismatched;
   }
-  std::printf("first 0.1 s: %d IMU samples each right after a SIM_CLOCK of the same time: %d mismatched\n", checked,
+  std::printf("first 0.1 s: %d IMU samples each right before a SIM_CLOCK of the same time: %d mismatched\n", checked,
               mismatched);
   EXPECT_EQ(checked, 51);
   EXPECT_EQ(mismatched, 0);

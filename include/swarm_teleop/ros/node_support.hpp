@@ -99,6 +99,9 @@ class LockstepClock : public LoopClock {
   bool waitUntil(std::int64_t deadline_ns, const std::function<bool()>& stop) override;
   void reportDone(std::int64_t next_due_ns) override;
   std::int64_t now_ns() const override { return now_ns_; }
+  /// For a participant that is due and needs longer than sim_node's grace period (seconds of
+  /// wall time) on purpose: a HELLO, which keeps it from being dropped as overdue.
+  void keepAlive() { send(sim::lcm_link::LockstepKind::kHello); }
 
   const std::string& name() const { return name_; }
   std::uint64_t clocks() const { return clocks_; }          ///< clock advances

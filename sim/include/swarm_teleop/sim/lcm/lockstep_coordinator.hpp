@@ -17,6 +17,7 @@
 // Registration: a participant sends HELLO until its first clock. sim_node waits at t = 0 until
 // `expected` participants have registered (joined()); a HELLO later (a restarted node) joins
 // at once, due at the current time. A restart of a name (new instance) replaces the old entry.
+// A HELLO of a registered instance is a keep-alive: it counts as a report for overdue().
 // Leaving: BYE drops the participant at once. A participant that stays due for more than
 // grace_s of wall time while sim_node waits for it is dropped (overdue()), so that a killed or
 // hung process cannot hang the clock; its silence is then seen in simulated time, as on the
