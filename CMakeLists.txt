@@ -17,7 +17,7 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 # Executables in lib/swarm_teleop find the package's libraries in lib/ without sourcing a
-# setup file, so that tools run directly from the install space (DESIGN.md section 4).
+# setup file, so that tools run directly from the install space (docs/scenarios.md).
 set(CMAKE_INSTALL_RPATH "$ORIGIN;$ORIGIN/..;$ORIGIN/../../lib")  # $ORIGIN: libs find each other
 add_compile_options(-Wall -Wextra -Wpedantic)
 
@@ -99,7 +99,7 @@ target_include_directories(swarm_teleop_ros PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> ${catkin_INCLUDE_DIRS})
 target_link_libraries(swarm_teleop_ros PUBLIC swarm_teleop_core ${catkin_LIBRARIES})
 
-# The deterministic scenario runner (DESIGN.md section 4): no ROS master, no LCM.
+# The deterministic scenario runner: no ROS master, no LCM.
 add_executable(scenario_runner sim/tools/scenario_runner.cpp)
 target_link_libraries(scenario_runner swarm_teleop_sim)
 
@@ -165,11 +165,11 @@ if(CATKIN_ENABLE_TESTING)
     COMMAND "${PROJECT_SOURCE_DIR}/test/scripts/run_core_demo.sh $<TARGET_FILE:core_demo> ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_core_demo.xml"
     DEPENDENCIES core_demo)
 
-  # The scenario_runner contract (DESIGN.md section 4): columns, determinism, summary, errors.
+  # The scenario_runner contract (docs/scenarios.md): columns, determinism, summary, errors.
   catkin_run_tests_target(script test_scenario_runner_cli test_scenario_runner_cli.xml
     COMMAND "/usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/scripts/test_scenario_runner_cli.py $<TARGET_FILE:scenario_runner> ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_scenario_runner_cli.xml"
     DEPENDENCIES scenario_runner)
-  # The paper's figures (issue 5): paper_figures.py on short runner flights; PNG validity, not
+  # The paper's figures: paper_figures.py on short runner flights; PNG validity, not
   # blank, and the plotted numbers agree with the runner's own summary.
   catkin_run_tests_target(script test_paper_figures test_paper_figures.xml
     COMMAND "/usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/scripts/test_paper_figures.py $<TARGET_FILE:scenario_runner> ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_paper_figures.xml"
@@ -202,12 +202,12 @@ if(CATKIN_ENABLE_TESTING)
     endforeach()
   endif()
 
-  # The core must stay ROS-free and LCM-free (DESIGN.md section 2).
+  # The core must stay ROS-free and LCM-free (docs/architecture.md).
   catkin_run_tests_target(script test_core_is_ros_free test_core_is_ros_free.xml
     COMMAND "${PROJECT_SOURCE_DIR}/test/scripts/check_core_is_ros_free.sh ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_core_is_ros_free.xml")
 endif()
 
-# ---- OSMesa snapshots (issue 5)
+# ---- OSMesa snapshots
 # PNG snapshots of a flight rendered off-screen, no X server (include/swarm_teleop/render/,
 # src/render/, docs: the header of render/snapshot_renderer.hpp). swarm_teleop_render is
 # ROS-free: OSMesa (Mesa's libOSMesa exports the GL 1.x API itself; glvnd's libGL is NOT linked,

@@ -1,4 +1,4 @@
-<!-- The 4-UAV simulated flight (issue 4): the Bullet simulator over LCM, the PSPM master and one
+<!-- The 4-UAV simulated flight: the Bullet simulator over LCM, the PSPM master and one
      uav.launch per UAV in its own namespace (uavs.launch includes itself N times: no copy-paste).
      roslaunch swarm_teleop sim_flight.launch scenario:=square_passage [num_uavs:=4] [rtf:=1.0]
        [headless:=true] [record:=false] [rviz:=false] [viz:=true] [duration:=0 (run until stopped)]
@@ -163,7 +163,7 @@
     <param name="report" value="$(arg report)"/>
     <param name="fault_after_s" value="0"/>
     <!-- Wall seconds for the whole flight. In lockstep the host sets the pace: allow down to
-         rtf 0.1 (a stall of simulated time fails sooner, after ~stall_timeout_s = 30 s). -->
+         rtf 0.1 (a stall of simulated time fails sooner, after ~stall_timeout_s = 60 s). -->
     <param name="timeout_s" value="$(eval float(arg('duration')) / min(float(arg('rtf')), 0.1 if arg('lockstep') else float(arg('rtf'))) + 120)"/>
   </node>
 

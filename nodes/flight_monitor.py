@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""flight_monitor: watches the ROS flight (issue 4) and judges it; the observer of `make demo`
+"""flight_monitor: watches the ROS flight and judges it; the observer of `make demo`
 and, with --rostest, the rostest of test/ros/flight_*.test.
 
 Watches the flight from outside as a user would (topics only), optionally injects faults into
@@ -13,7 +13,8 @@ chosen UAVs, waits for sim_node's ground truth (written when its --duration ends
     /master/state sample (min E, the PSPM pass/modulate counts and int f^T q_dot are reported).
 Times: ROS time (simulated in lockstep and with sim_time:=true) for stamps, the start of the
 flight and the injections; the timeouts are wall: ~timeout_s for the whole flight, and
-~stall_timeout_s for simulated time standing still (sim_node missing or stopped), which fails
+~stall_timeout_s (60 s; ~start_timeout_s = 240 s before simulated time has started) for
+simulated time standing still (sim_node missing or stopped), which fails
 the flight with that message instead of waiting out the whole timeout.
 The host's share is reported apart from the control's: sim_node's achieved rtf, in lockstep the
 participants and the longest wait for one, in wall-clock mode sim_node's worst lateness and
@@ -53,7 +54,10 @@ class FlightCheck(unittest.TestCase):
         self.report_file = rospy.get_param("~report", "")
         self.fault_after = rospy.get_param("~fault_after_s", 10.0)
         self.timeout = rospy.get_param("~timeout_s", 120.0)
-        self.stall_timeout = rospy.get_param("~stall_timeout_s", 30.0)
+        self.stall_timeout = rospy.get_param("~stall_timeout_s", 60.0)
+        # Before the flight's clock starts (simulated time 0: the nodes start up, sim_node waits
+        # for every lockstep participant, at most 120 s), a longer wait is no stall.
+        self.start_timeout = rospy.get_param("~start_timeout_s", 240.0)
         self.max_tracking = rospy.get_param("~max_tracking_error_m", 0.15)
         self.min_rate_fraction = rospy.get_param("~min_rate_fraction", 0.95)
         self.expect_through = rospy.get_param("~expect_through", True)
@@ -166,9 +170,10 @@ class FlightCheck(unittest.TestCase):
         while not done() and not rospy.is_shutdown():
             now = time.time()
             sim = rospy.get_time()
+            limit = self.start_timeout if sim == 0.0 else self.stall_timeout
             if sim != last_sim:
                 last_sim, last_move = sim, now
-            elif now - last_move > self.stall_timeout:
+            elif now - last_move > limit:
                 self.fail("simulated time stood still at %.3f s for %.0f s (wall) while waiting for %s: "
                           "sim_node is not running, is stopped, or waits for a participant" %
                           (sim, now - last_move, what))

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# Benchmark of the ROS flight (issue 4 item 9; docs/benchmarks.md, "ROS flight (issue 4)").
-# Prints figures; never fails on time. Runs the 4-UAV flight with scripts/flight.sh --record
-# and, while it flies:
+# Benchmark of the ROS flight on the wall clock (docs/benchmarks.md, "ROS flight").
+# Prints figures; never fails on time. Runs the 4-UAV wall-clock flight (lockstep:=false: the
+# real-time behaviour is what is measured) with scripts/flight.sh --record and, while it flies:
 #   * cyclictest at the master loop's SCHED_FIFO priority (read from the running master's
 #     threads; 85 = PeriodicLoop's fifo_priority in nodes/pspm_master_node.cpp) with its
 #     interval (400 us = 1 / 2.5 kHz), for the flight's duration, started when sim_node starts:
@@ -111,7 +111,7 @@ now() { local t; t=$EPOCHREALTIME; echo "${t/,/.}"; }
 
 echo "$prog: flight $scenario, ${duration} s, recording; output in $out"
 "$root/scripts/flight.sh" --record --scenario "$scenario" --duration "$duration" --out "$fdir" \
-  > "$out/flight_stdout.txt" 2>&1 8>&- 9>&- &
+  -- lockstep:=false > "$out/flight_stdout.txt" 2>&1 8>&- 9>&- &
 flight=$!
 ct_pid=""
 cleanup() {

@@ -1,6 +1,6 @@
 // sim_node: the simulated test bed (Bullet world, IMUs, motion capture, haptic device and the
 // operator's hand) in scaled real time, speaking only LCM -- it stands where the hardware links
-// stand (DESIGN.md section 1): UAV{i}_IMU, UAV{i}_MOCAP and HAPTIC_STATE out, UAV{i}_ROTOR_CMD and
+// stand (docs/architecture.md): UAV{i}_IMU, UAV{i}_MOCAP and HAPTIC_STATE out, UAV{i}_ROTOR_CMD and
 // HAPTIC_FORCE in (msg/README.md).
 //
 //   sim_node --scenario FILE [--set k=v]... [--rtf X] [--duration S] [--lcm-url URL]

@@ -107,7 +107,7 @@ void LockstepClock::send(sim::lcm_link::LockstepKind kind) {
 
 void LockstepClock::onClock(const lcm::ReceiveBuffer* rb) {
   namespace ll = sim::lcm_link;
-  swarm_teleop_lcm::sim_clock_t m;
+  swarm_teleop_lcm::sim_clock_t m{};
   if (!ll::decodeLcm(rb->data, rb->data_size, &m) || m.seq < 1 || m.sim_time_ns < -1) {
     ++rejected_;
     return;

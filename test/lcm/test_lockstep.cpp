@@ -204,7 +204,7 @@ st::sim::PlantParams onePlant() {
 // clock; answer() then does what a due loop does: a rotor command whose forces encode the clock
 // time [ms], then its ack with the next deadline.
 struct FakeAttitude {
-  lcm::LCM* lcm;
+  lcm::LCM* lcm = nullptr;
   std::int64_t next_due = 0, clock = -1;
   std::uint64_t seq = 1, cmd_seq = 0;
   std::size_t clocks = 0;
@@ -243,7 +243,8 @@ TEST(SimBridgeLockstep, TheWorldWaitsForTheAckAndAppliesTheCommandOfTheSameTick)
   bp.lockstep = true;
   bp.lockstep_params.expected = 1;
   ll::SimBridge bridge(plant, links, bp);
-  FakeAttitude att{&lcm};
+  FakeAttitude att;
+  att.lcm = &lcm;
   lcm.subscribe("LOCKSTEP_CLOCK", &FakeAttitude::onClock, &att);
 
   // Registration.

@@ -25,7 +25,7 @@ namespace msg = swarm_teleop_lcm;
 namespace {
 
 struct SimSide {
-  lcm::LCM* lcm;
+  lcm::LCM* lcm = nullptr;
   std::int64_t seq = 0;
   std::vector<ll::LockstepReport> got;
   void onAck(const lcm::ReceiveBuffer*, const std::string&, const msg::lockstep_ack_t* m) {
@@ -56,7 +56,8 @@ TEST(LockstepClock, HelloAckRepeatBackwardsStopAndBye) {
   ros::Time::init();  // a process without ros::init: the clock's setNow() switches it to sim time
   lcm::LCM lcm("memq://");
   ASSERT_TRUE(lcm.good());
-  SimSide sim{&lcm};
+  SimSide sim;
+  sim.lcm = &lcm;
   lcm.subscribe("LOCKSTEP_ACK", &SimSide::onAck, &sim);
   {
     ru::LockstepClock clock(lcm, "/test:loop");
@@ -99,6 +100,7 @@ TEST(LockstepClock, HelloAckRepeatBackwardsStopAndBye) {
     sim.clock(1000000);  // 1 ms: not our deadline yet
     sim.clock(2000000);
     EXPECT_TRUE(clock.waitUntil(2000000, [] { return false; }));
+    sim.drain();  // the re-ack was queued behind the clocks that followed
     EXPECT_EQ(clock.repeats(), 1u);
     EXPECT_EQ(sim.count(ll::LockstepKind::kAck), 2);
     EXPECT_EQ(sim.got.back().next_due_ns, 2000000);

@@ -1,4 +1,4 @@
-// Fixed-rate loop with ABSOLUTE deadlines on ROS time (DESIGN.md section 2: "read latest
+// Fixed-rate loop with ABSOLUTE deadlines on ROS time (docs/architecture.md: "read latest
 // inputs (never block), compute, write outputs"; section 3: one loop per concern).
 //
 // Timing model

@@ -1,4 +1,4 @@
-// The LCM side of the hardware links (DESIGN.md sections 1 and 6): channel names, the LCM URL
+// The LCM side of the hardware links (docs/architecture.md): channel names, the LCM URL
 // and a multicast preflight check.
 //
 // LCM stands where the real system has hardware links (Lee et al. 2013, Section III-A): the
@@ -32,7 +32,7 @@
 // Query options (?ttl=0, ...) are kept. memq:// (in-process) and other providers are not
 // network-addressed: their URL is unchanged and LcmLinks shares ONE instance among all links.
 //
-// Multicast pitfall (DESIGN.md section 6): on a host whose loopback has no multicast route, LCM's
+// Multicast pitfall: on a host whose loopback has no multicast route, LCM's
 // udpm provider opens fine and then silently receives nothing. lcmMulticastPreflight() detects
 // that at start-up and says how to fix it (scripts/netns_run.sh, or a route on lo).
 #pragma once
