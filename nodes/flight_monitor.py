@@ -321,15 +321,17 @@ def print_host(t, report=None):
 def keep_up_with_lockstep():
     """In a simulated-time flight (lockstep) the flight runs as fast as the host allows, at
     SCHED_FIFO when permitted: an observer at SCHED_OTHER then falls behind, and the publishers'
-    queues drop what it has not read. So the monitor runs at SCHED_FIFO 50 there, with the
-    recorder and roscpp's transport threads (docs/realtime.md). Not in the wall-clock flight."""
+    queues drop what it has not read. So the monitor runs real-time there, at priority 50 with
+    the recorder and roscpp's transport threads (docs/realtime.md), but SCHED_RR, not FIFO: its
+    Python threads are time-sliced among themselves (under SCHED_FIFO a busy rospy thread kept
+    the main thread from ever finishing on one core). Not in the wall-clock flight."""
     if not rospy.get_param("/use_sim_time", False):
         return
     try:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(50))
+        os.sched_setscheduler(0, os.SCHED_RR, os.sched_param(50))
         for tid in os.listdir("/proc/self/task"):  # rospy's threads as well
             try:
-                os.sched_setscheduler(int(tid), os.SCHED_FIFO, os.sched_param(50))
+                os.sched_setscheduler(int(tid), os.SCHED_RR, os.sched_param(50))
             except OSError:
                 pass
     except PermissionError:

@@ -38,8 +38,7 @@ except PermissionError:
 
 import rospy  # noqa: E402
 
-HOG = ("import signal, time\nsignal.signal(signal.SIGINT, signal.SIG_IGN)\n"  # stopped by us, not by roslaunch
-       "t = time.time() + %f\nwhile time.time() < t:\n    pass\n")
+HOG = "import time\nt = time.time() + %f\nwhile time.time() < t:\n    pass\n"
 
 
 def hog_setup():
@@ -102,7 +101,10 @@ def main():
     rospy.loginfo("flight_disturber: %d CPU hogs; SIGSTOP of the whole flight for %.0f ms at simulated %s s (seed %d)",
                   hogs, 1e3 * stop_s, ", ".join("%.3f" % t for t in instants), seed)
 
-    procs = [subprocess.Popen([sys.executable, "-c", HOG % hog_limit], preexec_fn=hog_setup) for _ in range(hogs)]
+    # A session of their own: roslaunch's SIGINT to this node's process group does not reach them
+    # (this node stops them after reading their CPU time).
+    procs = [subprocess.Popen([sys.executable, "-c", HOG % hog_limit], preexec_fn=hog_setup, start_new_session=True)
+             for _ in range(hogs)]
     me = os.getpid()
     root = os.getppid()
     report = {"seed": seed, "planned_s": instants, "stop_s": stop_s, "hogs": hogs, "fifo": fifo, "stops": []}
