@@ -115,6 +115,10 @@ if(CATKIN_ENABLE_TESTING)
   # sim_node in real time over real LCM multicast inside a private network namespace, probed
   # by lcm_test_client (IMU rate, quantisation, mocap, climb, haptic response). Both
   # executables are in the same directory (catkin's devel lib/<package>).
+  # sim_node's lockstep command line fails clearly (no participant: exit 4; bad values: exit 2).
+  catkin_run_tests_target(script test_sim_node_lockstep_cli test_sim_node_lockstep_cli.xml
+    COMMAND "${SWARM_TELEOP_LCM_ROOT}/test/scripts/test_sim_node_lockstep_cli.sh $<TARGET_FILE:sim_node> ${SWARM_TELEOP_LCM_ROOT} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_sim_node_lockstep_cli.xml"
+    DEPENDENCIES sim_node)
   catkin_run_tests_target(script test_sim_node_netns test_sim_node_netns.xml
     COMMAND "${SWARM_TELEOP_LCM_ROOT}/test/scripts/test_sim_node_netns.sh $<TARGET_FILE_DIR:sim_node> ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_sim_node_netns.xml"
     DEPENDENCIES sim_node lcm_test_client)

@@ -341,6 +341,7 @@ bool serviceBlocking(ll::SimBridge& b, const std::vector<int>& fds, int timeout_
 }
 
 std::string joinNames(const std::vector<std::string>& v, std::size_t max = 32) {
+  if (v.empty()) return "none";
   std::string s;
   for (std::size_t k = 0; k < v.size() && k < max; ++k) s += (k ? ", " : "") + v[k];
   if (v.size() > max) s += ", ...";
