@@ -436,6 +436,39 @@ bool waitForAcks(ll::SimBridge& b, const std::vector<int>& fds, LockstepWaits* w
   return true;
 }
 
+// The ground truth written at exit (--truth-out): what a real flight cannot know (contacts,
+// distances, the passage), and how the host kept up: the achieved rtf; on the wall clock the
+// pacer's worst lateness and re-bases (host stalls); in lockstep the participants and the waits.
+std::string truthJson(const std::string& name, const st::sim::Plant& plant, const ll::SimBridge& bridge,
+                      const ll::RealTimePacer& pacer, const st::sim::FlightFigures& figures, std::uint64_t touchdowns,
+                      double wall_s, const Options& opt, const LockstepWaits& waits) {
+  const auto& c = plant.contacts();
+  auto num = [](double v) { return std::isfinite(v) ? std::to_string(v) : std::string("null"); };
+  return "{\n  \"scenario\": \"" + name + "\",\n  \"sim_time_s\": " + num(bridge.time_s()) +
+         ",\n  \"wall_time_s\": " + num(wall_s) + ",\n  \"num_uavs\": " + std::to_string(plant.numUavs()) +
+         ",\n  \"collisions\": " + std::to_string(c.uav_uav_events + c.uav_obstacle_events - touchdowns) +
+         ",\n  \"touchdowns\": " + std::to_string(touchdowns) +
+         ",\n  \"uav_uav_contacts\": " + std::to_string(c.uav_uav_events) +
+         ",\n  \"uav_obstacle_contacts\": " + std::to_string(c.uav_obstacle_events) +
+         ",\n  \"min_interdistance_m\": " + num(figures.minInterdistance_m()) +
+         ",\n  \"max_edge_distance_m\": " + num(figures.maxEdgeDistance_m()) +
+         ",\n  \"separations\": " + std::to_string(figures.separations()) +
+         ",\n  \"min_obstacle_clearance_m\": " + num(figures.minObstacleClearance_m()) +
+         ",\n  \"min_uav_altitude_m\": " + num(figures.minAltitude_m()) +
+         ",\n  \"uavs_past_line\": " + std::to_string(figures.uavsPastLine()) +
+         ",\n  \"final_max_edge_error_m\": " + num(figures.finalMaxEdgeError_m()) +
+         ",\n  \"achieved_rtf\": " + num(wall_s > 0.0 ? bridge.time_s() / wall_s : 0.0) +
+         ",\n  \"rtf_requested\": " + num(opt.rtf) +
+         ",\n  \"lockstep\": " + (opt.lockstep > 0 ? "true" : "false") +
+         ",\n  \"lockstep_participants\": " + std::to_string(opt.lockstep > 0 ? bridge.lockstep().active() : 0) +
+         ",\n  \"lockstep_dropped\": " + std::to_string(opt.lockstep > 0 ? bridge.lockstep().dropped() : 0) +
+         ",\n  \"lockstep_left\": " + std::to_string(opt.lockstep > 0 ? bridge.lockstep().leaves() : 0) +
+         ",\n  \"lockstep_longest_wait_ms\": " + num(1e3 * waits.longest_s) +
+         ",\n  \"pacer_max_late_ms\": " + num(1e3 * pacer.maxLate_s()) +
+         ",\n  \"pacer_rebases\": " + std::to_string(pacer.rebases()) +
+         ",\n  \"rotor_watchdog_trips\": " + std::to_string(bridge.stats().rotor_timeouts) + "\n}\n";
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -657,33 +690,7 @@ int main(int argc, char** argv) {
   if (!opt.truth_out.empty()) {
     sampleTruth();
     figures.finish(x_now);
-    const auto& c = plant->contacts();
-    auto num = [](double v) { return std::isfinite(v) ? std::to_string(v) : std::string("null"); };
-    std::string j = "{\n  \"scenario\": \"" + scenario.name + "\",\n  \"sim_time_s\": " + num(bridge->time_s()) +
-                    ",\n  \"wall_time_s\": " + num(wall_s) + ",\n  \"num_uavs\": " + std::to_string(n) +
-                    ",\n  \"collisions\": " + std::to_string(c.uav_uav_events + c.uav_obstacle_events - touchdowns) +
-                    ",\n  \"touchdowns\": " + std::to_string(touchdowns) +
-                    ",\n  \"uav_uav_contacts\": " + std::to_string(c.uav_uav_events) +
-                    ",\n  \"uav_obstacle_contacts\": " + std::to_string(c.uav_obstacle_events) +
-                    ",\n  \"min_interdistance_m\": " + num(figures.minInterdistance_m()) +
-                    ",\n  \"max_edge_distance_m\": " + num(figures.maxEdgeDistance_m()) +
-                    ",\n  \"separations\": " + std::to_string(figures.separations()) +
-                    ",\n  \"min_obstacle_clearance_m\": " + num(figures.minObstacleClearance_m()) +
-                    ",\n  \"min_uav_altitude_m\": " + num(figures.minAltitude_m()) +
-                    ",\n  \"uavs_past_line\": " + std::to_string(figures.uavsPastLine()) +
-                    ",\n  \"final_max_edge_error_m\": " + num(figures.finalMaxEdgeError_m()) +
-                    // How the host kept up: the achieved rtf; wall-clock mode: the pacer's worst lateness
-                    // and re-bases (host stalls); lockstep: the participants and the waits for them.
-                    ",\n  \"achieved_rtf\": " + num(wall_s > 0.0 ? bridge->time_s() / wall_s : 0.0) +
-                    ",\n  \"rtf_requested\": " + num(opt.rtf) +
-                    ",\n  \"lockstep\": " + (opt.lockstep > 0 ? "true" : "false") +
-                    ",\n  \"lockstep_participants\": " + std::to_string(opt.lockstep > 0 ? bridge->lockstep().active() : 0) +
-                    ",\n  \"lockstep_dropped\": " + std::to_string(opt.lockstep > 0 ? bridge->lockstep().dropped() : 0) +
-                    ",\n  \"lockstep_left\": " + std::to_string(opt.lockstep > 0 ? bridge->lockstep().leaves() : 0) +
-                    ",\n  \"lockstep_longest_wait_ms\": " + num(1e3 * waits.longest_s) +
-                    ",\n  \"pacer_max_late_ms\": " + num(1e3 * pacer->maxLate_s()) +
-                    ",\n  \"pacer_rebases\": " + std::to_string(pacer->rebases()) +
-                    ",\n  \"rotor_watchdog_trips\": " + std::to_string(bridge->stats().rotor_timeouts) + "\n}\n";
+    const std::string j = truthJson(scenario.name, *plant, *bridge, *pacer, figures, touchdowns, wall_s, opt, waits);
     std::FILE* f = std::fopen(opt.truth_out.c_str(), "wb");
     if (!f || std::fwrite(j.data(), 1, j.size(), f) != j.size() || std::fclose(f) != 0) {
       std::fprintf(stderr, "sim_node: error: cannot write %s\n", opt.truth_out.c_str());
