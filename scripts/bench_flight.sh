@@ -15,6 +15,8 @@
 #
 #   scripts/bench_flight.sh [--scenario NAME] [--duration S] [--out DIR]
 #   env: BENCH_SAMPLE_PERIOD  /proc sampling period [s] (default 1)
+#        BENCH_FLIGHTS  wall-clock flights to fly in all for the pass count (default 1: the
+#                       measured one; the others are flown after it, verdict only)
 #        BENCH_CYCLICTEST_PRIO  force cyclictest's priority (default: the master loop's)
 #        BENCH_BUILD_LOCK=0   do not take /tmp/build.lock
 #
@@ -307,3 +309,16 @@ mkdir -p "$out/history"
 cp "$out/bench.json" "$out/history/bench_$stamp.json"
 cp "$out/bench.md" "$out/history/bench_$stamp.md"
 echo "$prog: figures also kept in $out/history/bench_$stamp.{json,md}"
+
+# The pass count: BENCH_FLIGHTS wall-clock flights in all (default 1: the measured one above);
+# the others are flown the same way, recorded, without the sampler, and only their verdict is
+# counted. Timing on the wall clock is what can fail them (docs/realtime.md).
+total=${BENCH_FLIGHTS:-1}
+passed=$([ "$frc" = 0 ] && echo 1 || echo 0)
+for k in $(seq 2 "$total"); do
+  "$root/scripts/flight.sh" --record --scenario "$scenario" --duration "$duration" --out "$out/pass_$k" \
+    -- lockstep:=false > "$out/pass_$k.log" 2>&1 8>&- 9>&- && passed=$((passed + 1))
+  echo "$prog: wall-clock flight $k of $total: $(grep -h '^flight_monitor: \(OK\|FAILED\)$' "$out/pass_$k/summary.txt" 2>/dev/null | tail -1)" \
+       "($(grep -h 'host: sim_node worst' "$out/pass_$k/summary.txt" 2>/dev/null | sed 's/^ *host: //'))"
+done
+echo "$prog: wall-clock flights passed: $passed of $total" | tee "$out/pass_count.txt"
