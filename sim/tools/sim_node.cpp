@@ -436,6 +436,23 @@ bool waitForAcks(ll::SimBridge& b, const std::vector<int>& fds, LockstepWaits* w
   return true;
 }
 
+// Prints the plant's new contact events; returns how many were touchdowns (a UAV on the floor,
+// a plane obstacle), which are not collisions.
+std::uint64_t reportContacts(const st::sim::Plant& plant, const std::vector<st::core::Obstacle>& obstacles) {
+  std::uint64_t touchdowns = 0;
+  for (const auto& e : plant.newContactEvents()) {
+    const bool obstacle = e.tag_b == st::sim::BodyTag::kObstacle && e.id_b >= 0 &&
+                          e.id_b < static_cast<int>(obstacles.size());
+    const bool floor =
+        obstacle && obstacles[static_cast<std::size_t>(e.id_b)].kind() == st::core::ObstacleKind::kPlane;
+    if (floor) ++touchdowns;
+    std::fprintf(stderr, "sim_node: t=%.3f s %s: uav%d - %s %d\n", e.time_s, floor ? "touchdown" : "CONTACT",
+                 e.id_a + 1, e.tag_b == st::sim::BodyTag::kUav ? "uav" : "obstacle",
+                 e.tag_b == st::sim::BodyTag::kUav ? e.id_b + 1 : e.id_b);
+  }
+  return touchdowns;
+}
+
 // The ground truth written at exit (--truth-out): what a real flight cannot know (contacts,
 // distances, the passage), and how the host kept up: the achieved rtf; on the wall clock the
 // pacer's worst lateness and re-bases (host stalls); in lockstep the participants and the waits.
@@ -645,17 +662,7 @@ int main(int argc, char** argv) {
     const bool stepped = bridge->stats().physics_steps != last_physics_steps;
     last_physics_steps = bridge->stats().physics_steps;
     if (stepped) {
-      for (const auto& e : plant->newContactEvents()) {
-        const bool obstacle = e.tag_b == st::sim::BodyTag::kObstacle && e.id_b >= 0 &&
-                              e.id_b < static_cast<int>(scenario.obstacles.size());
-        // A UAV on the floor (a plane obstacle) is a touchdown, not a collision.
-        const bool floor = obstacle &&
-                           scenario.obstacles[static_cast<std::size_t>(e.id_b)].kind() == st::core::ObstacleKind::kPlane;
-        if (floor) ++touchdowns;
-        std::fprintf(stderr, "sim_node: t=%.3f s %s: uav%d - %s %d\n", e.time_s, floor ? "touchdown" : "CONTACT",
-                     e.id_a + 1, e.tag_b == st::sim::BodyTag::kUav ? "uav" : "obstacle",
-                     e.tag_b == st::sim::BodyTag::kUav ? e.id_b + 1 : e.id_b);
-      }
+      touchdowns += reportContacts(*plant, scenario.obstacles);
     }
     if (bridge->time_s() >= next_figures_s) {  // 100 Hz of simulated time
       sampleTruth();

@@ -17,6 +17,7 @@
 #include "swarm_teleop/sim/lcm/lcm_link.hpp"
 #include "swarm_teleop/sim/lcm/sim_bridge.hpp"
 #include "swarm_teleop/sim/plant.hpp"
+#include "lcm/bridge_test_support.hpp"
 
 namespace st = swarm_teleop;
 namespace ll = swarm_teleop::sim::lcm_link;
@@ -28,13 +29,7 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-st::sim::PlantParams onePlant() {
-  st::sim::PlantParams p;
-  st::core::RigidBodyState s;
-  s.pos_ned_m = Vec3(0, 0, -2);
-  p.initial_states.push_back(s);
-  return p;
-}
+using swarm_teleop::test::onePlant;
 
 void runUntil(ll::SimBridge& b, double t_end_s) {
   while (b.nextEventTime_s() <= t_end_s + 1e-12) {

@@ -16,6 +16,7 @@
 #include "swarm_teleop/sim/lcm/lockstep_coordinator.hpp"
 #include "swarm_teleop/sim/lcm/sim_bridge.hpp"
 #include "swarm_teleop/sim/plant.hpp"
+#include "lcm/bridge_test_support.hpp"
 
 namespace st = swarm_teleop;
 namespace ll = swarm_teleop::sim::lcm_link;
@@ -192,13 +193,7 @@ TEST(LockstepCoordinator, SharedGroupIsClockedAtEveryEventAndParamsAreValidated)
 
 namespace {
 
-st::sim::PlantParams onePlant() {
-  st::sim::PlantParams p;
-  st::core::RigidBodyState s;
-  s.pos_ned_m = Vec3(0, 0, -2);
-  p.initial_states.push_back(s);
-  return p;
-}
+using swarm_teleop::test::onePlant;
 
 // A participant on the shared memq bus: the attitude loop of UAV 1 at 500 Hz. It records each
 // clock; answer() then does what a due loop does: a rotor command whose forces encode the clock

@@ -117,7 +117,7 @@ class LockstepClock : public LoopClock {
   std::string name_, ack_channel_;
   double warn_after_s_;
   std::int64_t instance_ = 0;
-  std::int64_t now_ns_ = -1, next_due_ns_ = -1, last_sim_seq_ = 0;
+  std::int64_t now_ns_ = -1, next_due_ns_ = -1;
   std::uint64_t seq_ = 0, clocks_ = 0, repeats_ = 0, rejected_ = 0, acks_ = 0;
   bool sim_seen_ = false;
   double longest_wait_s_ = 0.0;
