@@ -62,6 +62,7 @@ int attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
       });
   st::core::Mixer mixer(quad);
   auto lcm = st::ros_util::openLcm(pnh, ll::Link::kImu, id, realtime ? priority : 0);  // LCM receive thread at the loop's priority
+  auto lcm_tx = st::ros_util::openLcmTx(pnh, ll::Port::kUavUp, id);  // the rotor commands (write only)
 
   // ---- inputs: callbacks only store the newest value (single thread: drained in the loop).
   ll::Inbox<st::sim::ImuSample> imu_in;
@@ -107,7 +108,7 @@ int attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   ros::Publisher pub_hb = nh.advertise<st::Heartbeat>("attitude_status", 4);
 
   st::ros_util::PeriodicLoop loop({"attitude", static_cast<double>(sc.rates.attitude_hz), realtime, priority});
-  const auto lockstep = st::ros_util::makeLockstepClock(pnh, *lcm, "attitude");  // after the rotor command
+  const auto lockstep = st::ros_util::makeLockstepClock(pnh, *lcm, id, "attitude");  // after the rotor command
   loop.setClock(lockstep.get());
   st::ros_util::LoopDiagnosticsPublisher diag(pnh, "uav" + std::to_string(id));
   diag.add(loop);
@@ -151,14 +152,14 @@ int attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
     cmd.seq = ++seq;
     cmd.rotor_force_N = f_cmd;
     const auto out = ll::toLcm(cmd, id);
-    lcm->publish(ll::channelName(ll::Link::kRotorCommand, id), &out);
+    lcm_tx->publish(ll::channelName(ll::Link::kRotorCommand, id), &out);
     if (++iter % hb_div == 0) {
       st::Heartbeat hb;
       hb.header.stamp = now;
       hb.id = static_cast<std::uint32_t>(id);
       hb.imu_fresh = imu_fresh;
       hb.imu_age_s = imu_in.has() ? t - imu_in.receivedAt_s() : 1e9;
-      hb.loop_rate_hz = loop.snapshot().achieved_rate_hz;
+      hb.loop_rate_hz = loop.achievedRate_hz();
       pub_hb.publish(hb);
     }
   });

@@ -93,8 +93,8 @@ int linkMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   // Lockstep only: the emulated network delays in simulated time, so it takes part. It has no
   // link group of its own; UAV 1's carries the 1 kHz physics clock, the rate of this loop.
   std::unique_ptr<lcm::LCM> lcm;
-  if (st::ros_util::optionalBoolParam(pnh, "lockstep", false)) lcm = st::ros_util::openLcm(pnh, st::sim::lcm_link::Link::kImu, 1);
-  const auto lockstep = lcm ? st::ros_util::makeLockstepClock(pnh, *lcm, "link") : nullptr;
+  if (st::ros_util::optionalBoolParam(pnh, "lockstep", false)) lcm = st::ros_util::openLcm(pnh, st::sim::lcm_link::Link::kMocap, 1);
+  const auto lockstep = lcm ? st::ros_util::makeLockstepClock(pnh, *lcm, 1, "link") : nullptr;
   loop.setClock(lockstep.get());
   st::ros_util::LoopDiagnosticsPublisher diag(pnh, "link");
   diag.add(loop);

@@ -255,7 +255,7 @@ int operatorMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
                          "or use input joy / script");
   }
 
-  auto lcm = ru::openLcm(pnh, ll::Link::kHandTarget, 0);
+  auto lcm = ru::openLcmTx(pnh, ll::Port::kDeviceUp, 0);  // HAND_TARGET (write only)
   const std::string channel = ll::channelName(ll::Link::kHandTarget);
 
   // Joystick: the newest message, read between sends (single thread: no locking).

@@ -110,7 +110,7 @@ int positionMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   tf2_ros::TransformBroadcaster tf;
 
   st::ros_util::PeriodicLoop loop({"position", static_cast<double>(sc.rates.position_hz), realtime, priority});
-  const auto lockstep = st::ros_util::makeLockstepClock(pnh, *lcm, "position");
+  const auto lockstep = st::ros_util::makeLockstepClock(pnh, *lcm, id, "position");
   loop.setClock(lockstep.get());
   st::ros_util::LoopDiagnosticsPublisher diag(pnh, "uav" + std::to_string(id));
   diag.add(loop);

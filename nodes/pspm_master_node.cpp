@@ -75,6 +75,7 @@ int masterMain(ros::NodeHandle&, ros::NodeHandle& pnh) {
   st::core::Pspm pspm(sc.pspm);
   st::core::HapticFeedbackAggregator feedback(sc.feedback);
   auto lcm = st::ros_util::openLcm(pnh, ll::Link::kHapticState, 0, realtime ? priority : 0);  // LCM receive thread at the loop's priority
+  auto lcm_tx = st::ros_util::openLcmTx(pnh, ll::Port::kDeviceUp, 0);  // HAPTIC_FORCE (write only)
 
   // Reception time of every callback = the loop iteration that handles it (single thread).
   double t_loop = 0.0;
@@ -166,7 +167,7 @@ int masterMain(ros::NodeHandle&, ros::NodeHandle& pnh) {
   ros::Publisher pub_state = mh.advertise<st::MasterState>("state", st::ros_util::kRecordedTopicQueue);
 
   st::ros_util::PeriodicLoop loop({"pspm_master", static_cast<double>(sc.rates.master_hz), realtime, priority});
-  const auto lockstep = st::ros_util::makeLockstepClock(pnh, *lcm, "pspm_master");  // after HAPTIC_FORCE
+  const auto lockstep = st::ros_util::makeLockstepClock(pnh, *lcm, 0, "pspm_master");  // after HAPTIC_FORCE
   loop.setClock(lockstep.get());
   st::ros_util::LoopDiagnosticsPublisher diag(pnh, "master");
   diag.add(loop);
@@ -222,7 +223,7 @@ int masterMain(ros::NodeHandle&, ros::NodeHandle& pnh) {
     cmd.force_N = tau;
     cmd.seq = ++force_seq;
     const auto out = ll::toLcm(cmd);
-    lcm->publish(ll::channelName(ll::Link::kHapticForce), &out);
+    lcm_tx->publish(ll::channelName(ll::Link::kHapticForce), &out);
 
     const long long out_index = static_cast<long long>(t * sc.rates.vp_hz);
     if (out_index <= last_out_index) return;

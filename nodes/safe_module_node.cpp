@@ -2,12 +2,16 @@
 // (Section III-C), a thin node over core::SafeModule (include/swarm_teleop/core/safe_module.hpp).
 //   in:  "setpoint" (position_node), the tracker (LCM "UAV<i>_MOCAP", its own subscription, so that
 //        it still sees the UAV when the position node is dead), "attitude_status" (IMU heartbeat)
-//   out: "safe_setpoint" (to attitude_node) at ~safe_rate_hz (default 250 Hz),
+//   out: "safe_setpoint" (to attitude_node) at the position loop's rate: each new setpoint in
+//        pass-through, else every ~(safe_rate_hz / position_hz)-th iteration of this loop (which
+//        runs at ~safe_rate_hz, default 250 Hz),
 //        "safe_status" (10 Hz and on every change), service "~command" ("land", "reset").
 // A setpoint message that fails validation (NaN/Inf) is handed to the core as the non-finite
 // value it is, so that the takeover happens in the same iteration; nothing bad is passed on.
 #include <ros/ros.h>
 
+#include <algorithm>
+#include <cmath>
 #include <functional>
 #include <limits>
 
@@ -69,7 +73,9 @@ int safeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
 
   const ros::Time t0 = ros::Time::now();
   auto now_s = [&] { return st::ros_util::since(ros::Time::now(), t0); };
+  bool setpoint_news = false;  // a setpoint arrived since the last safe_setpoint
   ros::Subscriber sub_sp = nh.subscribe<st::AttitudeSetpoint>("setpoint", 8, [&](const st::AttitudeSetpoint::ConstPtr& m) {
+    setpoint_news = true;
     st::core::AttitudeSetpoint v;
     bool en = false;
     if (st::adapters::fromMsg(*m, &v, &en) != st::core::Rejection::kNone) {
@@ -114,18 +120,27 @@ int safeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
       });
 
   st::ros_util::PeriodicLoop loop({"safe_module", rate_hz, realtime, priority});
-  const auto lockstep = st::ros_util::makeLockstepClock(pnh, *lcm, "safe_module");
+  const auto lockstep = st::ros_util::makeLockstepClock(pnh, *lcm, id, "safe_module");
   loop.setClock(lockstep.get());
   st::ros_util::LoopDiagnosticsPublisher diag(pnh, "uav" + std::to_string(id));
   diag.add(loop);
   diag.start();
   st::core::SafeMode last_mode = st::core::SafeMode::kWaitingForSetpoints;
   int status_div = std::max(1, static_cast<int>(rate_hz / 10.0)), iter = 0;
+  // safe_setpoint goes out at the position loop's rate, not at this loop's: in pass-through when
+  // a new setpoint came in (forwarded within one period of this loop), otherwise (waiting,
+  // hover, landing, blind descent, landed) every out_div-th iteration, and at once on a mode
+  // change. The attitude loop only ever uses the newest one; twice the rate was twice the
+  // messages to deliver and record for nothing.
+  const int out_div = std::max(1, static_cast<int>(std::lround(rate_hz / sc.rates.position_hz)));
   loop.run([&](const ros::Time&, const ros::Time& now) {
     if (st::ros_util::drainLcm(*lcm) < 0) ROS_ERROR_THROTTLE(1.0, "uav%d: LCM receive error", id);
     st::ros_util::drainRos();
     const st::core::SafeOutput out = safe.update(st::ros_util::since(now, t0));
-    pub_sp.publish(st::adapters::toMsg(out.setpoint, out.motors_enabled, now));
+    const bool publish = out.mode == st::core::SafeMode::kPassThrough ? setpoint_news
+                                                                       : (out.mode != last_mode || iter % out_div == 0);
+    if (publish) pub_sp.publish(st::adapters::toMsg(out.setpoint, out.motors_enabled, now));
+    setpoint_news = false;
     if (out.mode != last_mode || ++iter % status_div == 0) {
       const st::core::SafeStatus& s = safe.status();
       if (out.mode != last_mode)

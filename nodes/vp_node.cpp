@@ -174,8 +174,8 @@ int vpMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   // Lockstep only: the VP loop has no hardware link of its own; it takes the lockstep clock on
   // its UAV's link group (the on-board computer's), like the position and attitude loops.
   std::unique_ptr<lcm::LCM> lcm;
-  if (st::ros_util::optionalBoolParam(pnh, "lockstep", false)) lcm = st::ros_util::openLcm(pnh, st::sim::lcm_link::Link::kImu, id);
-  const auto lockstep = lcm ? st::ros_util::makeLockstepClock(pnh, *lcm, "vp") : nullptr;
+  if (st::ros_util::optionalBoolParam(pnh, "lockstep", false)) lcm = st::ros_util::openLcm(pnh, st::sim::lcm_link::Link::kMocap, id);
+  const auto lockstep = lcm ? st::ros_util::makeLockstepClock(pnh, *lcm, id, "vp") : nullptr;
   loop.setClock(lockstep.get());
   st::ros_util::LoopDiagnosticsPublisher diag(pnh, "uav" + std::to_string(id));
   diag.add(loop);

@@ -15,9 +15,9 @@ import sys
 
 import rosbag
 
-NOMINAL_HZ = {"vp": 150, "odom": 120, "setpoint": 120, "safe_setpoint": 250, "feedback": 150}
+NOMINAL_HZ = {"vp": 150, "odom": 120, "setpoint": 120, "safe_setpoint": 120, "feedback": 150}
 # Header-stamped streams whose gaps are checked (topic suffix -> nominal rate [Hz]).
-GAP_HZ = {"vp": 150, "odom": 120, "setpoint": 120, "safe_setpoint": 250}
+GAP_HZ = {"vp": 150, "odom": 120, "setpoint": 120, "safe_setpoint": 120}
 
 
 def main():

@@ -36,6 +36,27 @@ bool isPerUav(Link link) {
   return link == Link::kImu || link == Link::kRotorCommand || link == Link::kMocap;
 }
 
+bool isPerUav(Port port) { return port == Port::kUavImu || port == Port::kUavMocap || port == Port::kUavUp; }
+
+Port portOf(Link link) {
+  switch (link) {
+    case Link::kImu: return Port::kUavImu;
+    case Link::kMocap: return Port::kUavMocap;
+    case Link::kRotorCommand: return Port::kUavUp;
+    case Link::kHapticState:
+    case Link::kSimClock: return Port::kDeviceDown;
+    case Link::kHapticForce:
+    case Link::kHandTarget: return Port::kDeviceUp;
+    case Link::kLockstepClock:
+    case Link::kLockstepAck: break;
+  }
+  throw std::invalid_argument("lcm_link::portOf: " + channelName(link) +
+                              " is on every downlink (LOCKSTEP_CLOCK) / uplink (LOCKSTEP_ACK) port of its "
+                              "group: name the port (portUrl)");
+}
+
+Port uplinkOf(int uav_id) { return uav_id >= 1 ? Port::kUavUp : Port::kDeviceUp; }
+
 namespace {
 
 const char* suffix(Link link) {
@@ -244,16 +265,47 @@ bool lcmMulticastPreflight(const std::string& url, double timeout_s, std::string
 
 // ---------------------------------------------------------------- per-link URLs
 
+namespace {
+
+// The port's offset from the base port (lcm_link.hpp's table).
+int portOffset(Port port, int uav_id) {
+  switch (port) {
+    case Port::kDeviceDown: return 0;
+    case Port::kDeviceUp: return 1;
+    case Port::kUavImu: return 3 * uav_id - 1;
+    case Port::kUavMocap: return 3 * uav_id;
+    case Port::kUavUp: return 3 * uav_id + 1;
+  }
+  return 0;
+}
+
+const char* portName(Port port) {
+  switch (port) {
+    case Port::kDeviceDown: return "device downlink";
+    case Port::kDeviceUp: return "device uplink";
+    case Port::kUavImu: return "IMU downlink";
+    case Port::kUavMocap: return "mocap downlink";
+    case Port::kUavUp: return "uplink";
+  }
+  return "";
+}
+
+}  // namespace
+
 std::string linkUrl(const std::string& base_url, Link link, int uav_id) {
+  return portUrl(base_url, portOf(link), uav_id);
+}
+
+std::string portUrl(const std::string& base_url, Port port, int uav_id) {
   int offset = 0;
-  if (isPerUav(link)) {
+  if (isPerUav(port)) {
     if (uav_id < 1 || uav_id > kMaxUavId) {
-      throw std::invalid_argument("lcm_link::linkUrl(" + base_url + "): uav_id = " +
+      throw std::invalid_argument("lcm_link::portUrl(" + base_url + "): uav_id = " +
                                   std::to_string(uav_id) + " is out of range [1, " +
                                   std::to_string(kMaxUavId) + "]");
     }
-    offset = uav_id;
   }
+  offset = portOffset(port, uav_id);
   // Only udpm is addressed by a port; every other provider keeps its URL (memq: one in-process
   // bus, which the links must share to talk at all).
   if (base_url.rfind("udpm://", 0) != 0) return base_url;
@@ -263,27 +315,28 @@ std::string linkUrl(const std::string& base_url, Link link, int uav_id) {
   const std::string query = q == std::string::npos ? "" : rest.substr(q);  // "?ttl=0..." or ""
   const std::size_t colon = addr.rfind(':');
   std::string host = colon == std::string::npos ? addr : addr.substr(0, colon);
-  long port = 7667;  // LCM's default when the URL gives none
+  long base_port = 7667;  // LCM's default when the URL gives none
   if (colon != std::string::npos) {
     const std::string digits = addr.substr(colon + 1);
     bool ok = !digits.empty() && digits.size() <= 5;
     for (char c : digits) ok = ok && c >= '0' && c <= '9';
-    port = ok ? std::strtol(digits.c_str(), nullptr, 10) : -1;
-    if (!ok || port < 1 || port > 65535) {
-      throw std::invalid_argument("lcm_link::linkUrl: bad port '" + digits + "' in LCM URL " +
+    base_port = ok ? std::strtol(digits.c_str(), nullptr, 10) : -1;
+    if (!ok || base_port < 1 || base_port > 65535) {
+      throw std::invalid_argument("lcm_link::portUrl: bad port '" + digits + "' in LCM URL " +
                                   base_url + " (expected udpm://GROUP:PORT[?options], PORT in [1, 65535])");
     }
   }
   if (host.find('/') != std::string::npos) {
-    throw std::invalid_argument("lcm_link::linkUrl: malformed LCM URL " + base_url +
+    throw std::invalid_argument("lcm_link::portUrl: malformed LCM URL " + base_url +
                                 " (expected udpm://GROUP:PORT[?options])");
   }
   if (host.empty()) host = "239.255.76.67";  // LCM's default group
-  const long out = port + offset;
+  const long out = base_port + offset;
   if (out > 65535) {
-    throw std::invalid_argument("lcm_link::linkUrl: LCM URL " + base_url + ": port " +
-                                std::to_string(port) + " + " + std::to_string(offset) + " (" +
-                                channelName(link, uav_id) + ") exceeds 65535");
+    throw std::invalid_argument("lcm_link::portUrl: LCM URL " + base_url + ": port " +
+                                std::to_string(base_port) + " + " + std::to_string(offset) + " (" +
+                                (isPerUav(port) ? "UAV " + std::to_string(uav_id) + "'s " : std::string()) +
+                                portName(port) + ") exceeds 65535");
   }
   return "udpm://" + host + ":" + std::to_string(out) + query;
 }
@@ -303,9 +356,19 @@ int LcmLinks::indexFor(const std::string& url) {
     throw std::runtime_error("LCM could not be opened on " + url + why);
   }
   instances_.push_back({url, inst.get()});
-  fds_.push_back(inst->getFileno());
   owned_.push_back(std::move(inst));
   return static_cast<int>(instances_.size()) - 1;
+}
+
+int LcmLinks::slot(Port port, int uav_id) const {
+  switch (port) {
+    case Port::kDeviceDown: return 0;
+    case Port::kDeviceUp: return 1;
+    case Port::kUavImu: return kDevicePorts + kPortsPerUav * (uav_id - 1);
+    case Port::kUavMocap: return kDevicePorts + kPortsPerUav * (uav_id - 1) + 1;
+    case Port::kUavUp: return kDevicePorts + kPortsPerUav * (uav_id - 1) + 2;
+  }
+  return 0;
 }
 
 LcmLinks::LcmLinks(const std::string& base_url, int num_uavs) : num_uavs_(num_uavs) {
@@ -314,47 +377,71 @@ LcmLinks::LcmLinks(const std::string& base_url, int num_uavs) : num_uavs_(num_ua
                                 " is out of range [0, " + std::to_string(kMaxUavId) + "]");
   }
   // All URLs first (a bad URL throws before anything is opened), then the instances.
-  const std::string dev = linkUrl(base_url, Link::kHapticState);
-  std::vector<std::string> uav_urls;
-  for (int i = 1; i <= num_uavs; ++i) uav_urls.push_back(linkUrl(base_url, Link::kImu, i));
-  indexFor(dev);
-  for (const std::string& u : uav_urls) uav_instance_.push_back(indexFor(u));
+  std::vector<std::pair<std::string, bool>> urls;  // per slot: URL, read by the simulator
+  urls.emplace_back(lcm_link::portUrl(base_url, Port::kDeviceDown), false);
+  urls.emplace_back(lcm_link::portUrl(base_url, Port::kDeviceUp), true);
+  for (int i = 1; i <= num_uavs; ++i) {
+    urls.emplace_back(lcm_link::portUrl(base_url, Port::kUavImu, i), false);
+    urls.emplace_back(lcm_link::portUrl(base_url, Port::kUavMocap, i), false);
+    urls.emplace_back(lcm_link::portUrl(base_url, Port::kUavUp, i), true);
+  }
+  for (const auto& u : urls) {
+    const int k = indexFor(u.first);
+    port_instance_.push_back(k);
+    instances_[static_cast<std::size_t>(k)].receives |= u.second;
+  }
+  if (instances_.size() == 1) instances_[0].receives = true;
+  // getFileno() starts an instance's receive side: only on the instances that read.
+  for (Instance& inst : instances_) {
+    if (inst.receives) inst.fd = inst.lcm->getFileno();
+  }
 }
 
 LcmLinks::LcmLinks(lcm::LCM& shared, const std::string& label) : num_uavs_(0), any_uav_(true) {
-  instances_.push_back({label, &shared});
-  fds_.push_back(shared.getFileno());
+  instances_.push_back({label, &shared, true, shared.getFileno()});
 }
 
 LcmLinks::~LcmLinks() = default;
 
-lcm::LCM& LcmLinks::device() { return *instances_[0].lcm; }
-
-lcm::LCM& LcmLinks::uav(int id) {
-  if (any_uav_ && id >= 1) return *instances_[0].lcm;
-  if (id < 1 || id > num_uavs_) {
-    throw std::out_of_range("LcmLinks::uav: id = " + std::to_string(id) + " is out of range [1, " +
+lcm::LCM& LcmLinks::port(Port port, int uav_id) {
+  if (any_uav_ && (!isPerUav(port) || uav_id >= 1)) return *instances_[0].lcm;
+  if (isPerUav(port) && (uav_id < 1 || uav_id > num_uavs_)) {
+    throw std::out_of_range("LcmLinks::port: uav id = " + std::to_string(uav_id) + " is out of range [1, " +
                             std::to_string(num_uavs_) + "]");
   }
-  return *instances_[static_cast<std::size_t>(uav_instance_[static_cast<std::size_t>(id - 1)])].lcm;
+  return *instances_[static_cast<std::size_t>(port_instance_[static_cast<std::size_t>(slot(port, uav_id))])].lcm;
 }
 
-lcm::LCM& LcmLinks::forLink(Link link, int uav_id) { return isPerUav(link) ? uav(uav_id) : device(); }
+lcm::LCM& LcmLinks::forLink(Link link, int uav_id) { return port(portOf(link), uav_id); }
 
-const std::string& LcmLinks::deviceUrl() const { return instances_[0].url; }
-
-const std::string& LcmLinks::uavUrl(int id) const {
-  if (any_uav_ && id >= 1) return instances_[0].url;
-  if (id < 1 || id > num_uavs_) {
-    throw std::out_of_range("LcmLinks::uavUrl: id = " + std::to_string(id) + " is out of range [1, " +
+const std::string& LcmLinks::portUrl(Port port, int uav_id) const {
+  if (any_uav_ && (!isPerUav(port) || uav_id >= 1)) return instances_[0].url;
+  if (isPerUav(port) && (uav_id < 1 || uav_id > num_uavs_)) {
+    throw std::out_of_range("LcmLinks::portUrl: uav id = " + std::to_string(uav_id) + " is out of range [1, " +
                             std::to_string(num_uavs_) + "]");
   }
-  return instances_[static_cast<std::size_t>(uav_instance_[static_cast<std::size_t>(id - 1)])].url;
+  return instances_[static_cast<std::size_t>(port_instance_[static_cast<std::size_t>(slot(port, uav_id))])].url;
 }
 
 std::vector<std::string> LcmLinks::urls() const {
   std::vector<std::string> out;
   for (const Instance& i : instances_) out.push_back(i.url);
+  return out;
+}
+
+std::vector<std::string> LcmLinks::receiveUrls() const {
+  std::vector<std::string> out;
+  for (const Instance& i : instances_) {
+    if (i.receives) out.push_back(i.url);
+  }
+  return out;
+}
+
+std::vector<int> LcmLinks::receiveFileDescriptors() const {
+  std::vector<int> out;
+  for (const Instance& i : instances_) {
+    if (i.receives && i.fd >= 0) out.push_back(i.fd);
+  }
   return out;
 }
 
@@ -386,40 +473,46 @@ int LcmLinks::handleAllNonBlocking(int max_messages) {
   if (instances_.size() == 1) {
     return drainOne(*instances_[0].lcm, max_messages, &n, &interrupted) ? n : -1;
   }
-  // Several instances: one poll() tells which have data, so that an idle link costs nothing
-  // (handleTimeout(0) on each would be one select() per instance per call, i.e. per event at
-  // 5 kHz in sim_node).
-  const bool all_fds = std::all_of(fds_.begin(), fds_.end(), [](int fd) { return fd >= 0; });
-  if (!all_fds) {
-    for (Instance& inst : instances_) {
-      if (!drainOne(*inst.lcm, max_messages, &n, &interrupted)) return -1;
-      if (interrupted || n >= max_messages) break;
-    }
-    return n;
-  }
-  // A fixed small array: no allocation per call (the number of links is small; beyond 64 the
+  // Several receiving instances: one poll() tells which have data, so that an idle link costs
+  // nothing (handleTimeout(0) on each would be one select() per instance per call, i.e. per
+  // event at 3 kHz in sim_node). A fixed small array: no allocation per call (beyond 64 the
   // remaining instances are polled on the next round of the loop).
   constexpr std::size_t kBatch = 64;
   pollfd pfd[kBatch];
-  for (std::size_t first = 0; first < instances_.size() && !interrupted && n < max_messages; first += kBatch) {
-    const std::size_t count = std::min(kBatch, instances_.size() - first);
-    for (std::size_t k = 0; k < count; ++k) pfd[k] = pollfd{fds_[first + k], POLLIN, 0};
-    const int r = ::poll(pfd, static_cast<nfds_t>(count), 0);
+  Instance* inst[kBatch];
+  std::size_t k = 0;
+  const auto flush = [&]() -> bool {
+    if (k == 0) return true;
+    const int r = ::poll(pfd, static_cast<nfds_t>(k), 0);
+    const std::size_t count = k;
+    k = 0;
     if (r < 0) {
-      if (errno == EINTR) break;
-      return -1;
+      if (errno == EINTR) interrupted = true;
+      return errno == EINTR;
     }
-    if (r == 0) continue;
-    for (std::size_t k = 0; k < count && !interrupted && n < max_messages; ++k) {
-      if ((pfd[k].revents & (POLLIN | POLLERR | POLLHUP)) == 0) continue;
-      if (!drainOne(*instances_[first + k].lcm, max_messages, &n, &interrupted)) return -1;
+    for (std::size_t j = 0; j < count && r > 0 && !interrupted && n < max_messages; ++j) {
+      if ((pfd[j].revents & (POLLIN | POLLERR | POLLHUP)) == 0) continue;
+      if (!drainOne(*inst[j]->lcm, max_messages, &n, &interrupted)) return false;
     }
+    return true;
+  };
+  for (Instance& i : instances_) {
+    if (!i.receives || interrupted || n >= max_messages) continue;
+    if (i.fd < 0) {  // no descriptor to poll: drain it directly
+      if (!drainOne(*i.lcm, max_messages, &n, &interrupted)) return -1;
+      continue;
+    }
+    pfd[k] = pollfd{i.fd, POLLIN, 0};
+    inst[k++] = &i;
+    if (k == kBatch && !flush()) return -1;
   }
+  if (!flush()) return -1;
   return n;
 }
 
 bool LcmLinks::preflight(double timeout_s, std::string* error) {
   for (Instance& inst : instances_) {
+    if (!inst.receives) continue;  // a preflight subscribes: it would open the receive side
     std::string err;
     if (!lcmMulticastPreflight(*inst.lcm, inst.url, timeout_s, &err)) {
       if (error) {

@@ -88,9 +88,12 @@ SimBridge::SimBridge(Plant& plant, LcmLinks& links, const SimBridgeParams& param
   for (int i = 0; i < num_uavs_; ++i) {
     imu_channel_.push_back(channelName(Link::kImu, i + 1));
     mocap_channel_.push_back(channelName(Link::kMocap, i + 1));
-    uav_lcm_.push_back(&links_.uav(i + 1));  // throws when links_ serves fewer UAVs
+    imu_lcm_.push_back(&links_.port(Port::kUavImu, i + 1));  // throws when links_ serves fewer UAVs
+    mocap_lcm_.push_back(&links_.port(Port::kUavMocap, i + 1));
+    up_lcm_.push_back(&links_.port(Port::kUavUp, i + 1));
   }
-  device_lcm_ = &links_.device();
+  device_down_lcm_ = &links_.port(Port::kDeviceDown);
+  device_up_lcm_ = &links_.port(Port::kDeviceUp);
   haptic_state_channel_ = channelName(Link::kHapticState);
   clock_channel_ = channelName(Link::kSimClock);
   clock_div_ = p_.clock_hz > 0 ? p_.physics_hz / p_.clock_hz : 0;
@@ -101,32 +104,32 @@ SimBridge::SimBridge(Plant& plant, LcmLinks& links, const SimBridgeParams& param
   if (links_.shared()) {
     // One instance for everything: one regex subscription for all UAVs, since LCM matches every
     // message against every subscription (N exact ones would cost O(N) per message).
-    subs_.emplace_back(device_lcm_, device_lcm_->subscribe(channelRegex(Link::kRotorCommand),
-                                                           &SimBridge::onRotorCommand, this));
+    subs_.emplace_back(device_up_lcm_, device_up_lcm_->subscribe(channelRegex(Link::kRotorCommand),
+                                                                 &SimBridge::onRotorCommand, this));
   } else {
-    // One port per UAV: each instance carries only its UAV's links, subscribe the exact channel.
+    // One uplink port per UAV: each carries only its UAV's commands, subscribe the exact channel.
     for (int i = 0; i < num_uavs_; ++i) {
-      lcm::LCM* l = uav_lcm_[static_cast<std::size_t>(i)];
+      lcm::LCM* l = up_lcm_[static_cast<std::size_t>(i)];
       subs_.emplace_back(l, l->subscribe(channelName(Link::kRotorCommand, i + 1), &SimBridge::onRotorCommand, this));
     }
   }
-  subs_.emplace_back(device_lcm_, device_lcm_->subscribe(channelName(Link::kHapticForce),
-                                                         &SimBridge::onHapticForce, this));
-  subs_.emplace_back(device_lcm_, device_lcm_->subscribe(channelName(Link::kHandTarget),
-                                                         &SimBridge::onHandTarget, this));
+  subs_.emplace_back(device_up_lcm_, device_up_lcm_->subscribe(channelName(Link::kHapticForce),
+                                                               &SimBridge::onHapticForce, this));
+  subs_.emplace_back(device_up_lcm_, device_up_lcm_->subscribe(channelName(Link::kHandTarget),
+                                                               &SimBridge::onHandTarget, this));
   lockstep_clock_channel_ = channelName(Link::kLockstepClock);
   if (p_.lockstep) {
     lockstep_ = std::make_unique<LockstepCoordinator>(p_.lockstep_params);
-    // Each link group's acks on its own instance, through the same socket as its commands.
+    // Each link group's acks on its uplink port, beside its commands.
     auto subscribeAcks = [this](lcm::LCM* l, int group) {
       ack_handlers_.push_back(std::make_unique<AckHandler>(AckHandler{this, group}));
       subs_.emplace_back(l, l->subscribe(channelName(Link::kLockstepAck), &AckHandler::handle, ack_handlers_.back().get()));
     };
     if (links_.shared()) {
-      subscribeAcks(device_lcm_, LockstepCoordinator::kSharedGroup);
+      subscribeAcks(device_up_lcm_, LockstepCoordinator::kSharedGroup);
     } else {
-      subscribeAcks(device_lcm_, 0);
-      for (int i = 0; i < num_uavs_; ++i) subscribeAcks(uav_lcm_[static_cast<std::size_t>(i)], i + 1);
+      subscribeAcks(device_up_lcm_, 0);
+      for (int i = 0; i < num_uavs_; ++i) subscribeAcks(up_lcm_[static_cast<std::size_t>(i)], i + 1);
     }
   }
 }
@@ -247,7 +250,7 @@ void SimBridge::beginEvents() {
     if (physics_index_ % static_cast<std::uint64_t>(imu_div_) == 0) {
       for (int i = 0; i < num_uavs_; ++i) {
         const msg::imu_t m = toLcm(plant_.sampleImu(i), i + 1);
-        if (uav_lcm_[static_cast<std::size_t>(i)]->publish(imu_channel_[static_cast<std::size_t>(i)], &m) == 0) {
+        if (imu_lcm_[static_cast<std::size_t>(i)]->publish(imu_channel_[static_cast<std::size_t>(i)], &m) == 0) {
           ++stats_.imu_out;
         } else {
           ++stats_.publish_errors;
@@ -260,7 +263,7 @@ void SimBridge::beginEvents() {
       c.sim_time_ns = tickTime_ns(tick_, base_hz_);
       c.seq = ++clock_seq_;
       const msg::sim_clock_t m = toLcm(c);
-      if (device_lcm_->publish(clock_channel_, &m) == 0) {
+      if (device_down_lcm_->publish(clock_channel_, &m) == 0) {
         ++stats_.clock_out;
       } else {
         ++stats_.publish_errors;
@@ -322,12 +325,14 @@ void SimBridge::publishLockstepClock(bool device, bool uavs) {
     }
   };
   if (links_.shared()) {
-    send(device_lcm_);  // one instance: every participant hears every clock
+    send(device_down_lcm_);  // one instance: every participant hears every clock
     return;
   }
-  if (device) send(device_lcm_);
+  // On every downlink port of the group: each participant hears it where it reads its sensors.
+  if (device) send(device_down_lcm_);
   if (uavs) {
-    for (lcm::LCM* l : uav_lcm_) send(l);
+    for (lcm::LCM* l : imu_lcm_) send(l);
+    for (lcm::LCM* l : mocap_lcm_) send(l);
   }
 }
 
@@ -365,16 +370,7 @@ std::vector<std::string> SimBridge::takeLockstepLog() {
   return out;
 }
 
-std::vector<int> SimBridge::fileDescriptors() const {
-  std::vector<int> fds;
-  auto add = [&fds](lcm::LCM* l) {
-    const int fd = l->getFileno();
-    if (fd >= 0 && std::find(fds.begin(), fds.end(), fd) == fds.end()) fds.push_back(fd);
-  };
-  add(device_lcm_);
-  for (lcm::LCM* l : uav_lcm_) add(l);
-  return fds;
-}
+std::vector<int> SimBridge::fileDescriptors() const { return links_.receiveFileDescriptors(); }
 
 void SimBridge::physicsTick() {
   const double now = time_s();
@@ -411,7 +407,7 @@ void SimBridge::physicsTick() {
       s.rpy_rad = frozen_.rpy_rad;
     }
     const msg::mocap_t m = toLcm(s, i + 1);
-    if (uav_lcm_[static_cast<std::size_t>(i)]->publish(mocap_channel_[static_cast<std::size_t>(i)], &m) == 0) {
+    if (mocap_lcm_[static_cast<std::size_t>(i)]->publish(mocap_channel_[static_cast<std::size_t>(i)], &m) == 0) {
       ++stats_.mocap_out;
     } else {
       ++stats_.publish_errors;
@@ -448,7 +444,7 @@ void SimBridge::publishHapticState() {
   st.applied_force_N = dev.appliedTau_N();
   st.seq = ++haptic_seq_;
   const msg::haptic_state_t m = toLcm(st);
-  if (device_lcm_->publish(haptic_state_channel_, &m) == 0) {
+  if (device_down_lcm_->publish(haptic_state_channel_, &m) == 0) {
     ++stats_.haptic_state_out;
   } else {
     ++stats_.publish_errors;

@@ -21,7 +21,7 @@
 //
 // The schedule and the watchdogs are SimBridge's (sim/lcm/sim_bridge.hpp); the wall-clock pacing
 // is RealTimePacer's (absolute deadlines, clock_nanosleep). The links are LcmLinks (one multicast
-// port per link group: device on the base port, UAV i on base port + i; printed at start-up).
+// port per direction of each link group, lcm_link.hpp; printed at start-up).
 // This file is only the command line,
 // the signals and the statistics.
 //
@@ -79,7 +79,8 @@ const char* kUsage =
     "  --no-realtime        do not try SCHED_FIFO (priority 90, above the nodes) and mlockall\n"
     "  --freeze-mocap I:T   fault injection: UAV I's mocap repeats its last pose from T s on\n"
     "  --lcm-url URL        LCM base URL (default: $LCM_DEFAULT_URL, else " "udpm://239.255.76.67:7667?ttl=0);\n"
-    "                       device links on its port, UAV i's on port + i (memq://: one bus)\n"
+    "                       device links on its port and port + 1, UAV i's on port + 3i - 1 ..\n"
+    "                       port + 3i + 1 (memq://: one bus)\n"
     "  --no-preflight       skip the check that LCM multicast delivers our own messages\n"
     "  --stats-period S     statistics line on stderr every S wall seconds (default 5, 0 = off)\n"
     "  --rotor-timeout S    rotor command watchdog, simulation s (default 0.1): motors to zero\n"
@@ -486,6 +487,23 @@ std::string truthJson(const std::string& name, const st::sim::Plant& plant, cons
          ",\n  \"rotor_watchdog_trips\": " + std::to_string(bridge.stats().rotor_timeouts) + "\n}\n";
 }
 
+// The ports at start-up (the first 16 UAVs, then the last).
+void printLinks(ll::LcmLinks& links, int n) {
+  if (links.shared()) {
+    std::fprintf(stderr, "sim_node: LCM links: all on %s\n", links.portUrl(ll::Port::kDeviceDown).c_str());
+    return;
+  }
+  std::fprintf(stderr, "sim_node: LCM links: device out (HAPTIC_STATE, SIM_CLOCK) on %s, in (HAPTIC_FORCE, "
+               "HAND_TARGET) on %s\n", links.portUrl(ll::Port::kDeviceDown).c_str(), links.portUrl(ll::Port::kDeviceUp).c_str());
+  for (int i = 1; i <= n; ++i) {
+    if (i > 16 && i < n) continue;
+    if (i == n && n > 17) std::fprintf(stderr, "sim_node: LCM links: ...\n");
+    std::fprintf(stderr, "sim_node: LCM links: UAV%d out IMU on %s, MOCAP on %s, in ROTOR_CMD on %s\n", i,
+                 links.portUrl(ll::Port::kUavImu, i).c_str(), links.portUrl(ll::Port::kUavMocap, i).c_str(),
+                 links.portUrl(ll::Port::kUavUp, i).c_str());
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -515,8 +533,8 @@ int main(int argc, char** argv) {
                  fifo ? sp.sched_priority : 0, locked ? "memory locked" : "memory not locked");
   }
 
-  // One LCM instance per link group (lcm_link.hpp): the device's links on the base URL's port,
-  // UAV i's on base port + i, so that no process receives another link's traffic.
+  // One LCM instance per port (lcm_link.hpp): each direction of each link group on a port of its
+  // own, so that no process receives another link's traffic, nor sim_node its own.
   const std::string url = ll::resolveLcmUrl(opt.lcm_url);
   std::unique_ptr<ll::LcmLinks> links;
   try {
@@ -594,17 +612,7 @@ int main(int argc, char** argv) {
   } else {
     std::fprintf(stderr, "sim_node: SIM_CLOCK off; HAND_TARGET staleness %.3f s\n", opt.hand_timeout_s);
   }
-  if (links->shared()) {
-    std::fprintf(stderr, "sim_node: LCM links: all on %s\n", links->deviceUrl().c_str());
-  } else {
-    std::fprintf(stderr, "sim_node: LCM links: device (HAPTIC_STATE, HAPTIC_FORCE, SIM_CLOCK, HAND_TARGET) on %s\n",
-                 links->deviceUrl().c_str());
-    for (int i = 1; i <= n && i <= 16; ++i) {
-      std::fprintf(stderr, "sim_node: LCM links: UAV%d (IMU, ROTOR_CMD, MOCAP) on %s\n", i,
-                   links->uavUrl(i).c_str());
-    }
-    if (n > 16) std::fprintf(stderr, "sim_node: LCM links: ... UAV%d on %s\n", n, links->uavUrl(n).c_str());
-  }
+  printLinks(*links, n);
 
   // Ground truth for the tests and the demo summary (what a real flight cannot know).
   st::sim::FlightFigures figures(scenario.formation, scenario.obstacles,

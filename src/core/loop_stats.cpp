@@ -56,15 +56,18 @@ LoopStatsSnapshot LoopStats::snapshot() const {
   };
   s.latency_p50_s = pct(0.50);
   s.latency_p99_s = pct(0.99);
-  if (count_ >= 2) {
-    // Oldest and newest wake in the ring: (count-1) periods between them.
-    const std::size_t n = latencies_.size();
-    const std::size_t newest = (head_ + n - 1) % n;
-    const std::size_t oldest = (count_ == n) ? head_ : 0;
-    const double span = wakes_[newest] - wakes_[oldest];
-    if (span > 0.0) s.achieved_rate_hz = static_cast<double>(count_ - 1) / span;
-  }
+  s.achieved_rate_hz = achievedRate_hz();
   return s;
+}
+
+double LoopStats::achievedRate_hz() const {
+  if (count_ < 2) return 0.0;
+  // Oldest and newest wake in the ring: (count-1) periods between them.
+  const std::size_t n = latencies_.size();
+  const std::size_t newest = (head_ + n - 1) % n;
+  const std::size_t oldest = (count_ == n) ? head_ : 0;
+  const double span = wakes_[newest] - wakes_[oldest];
+  return span > 0.0 ? static_cast<double>(count_ - 1) / span : 0.0;
 }
 
 }  // namespace core

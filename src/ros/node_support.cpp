@@ -34,20 +34,36 @@ sim::Scenario loadNodeScenario(const ros::NodeHandle& pnh) {
 
 int loadUavId(const ros::NodeHandle& pnh, int num_uavs) { return requireIntParam(pnh, "id", 1, num_uavs); }
 
-std::unique_ptr<lcm::LCM> openLcm(const ros::NodeHandle& pnh, sim::lcm_link::Link link, int uav_id,
-                                  int recv_fifo_priority) {
-  // An absent or empty ~lcm_url means: $LCM_DEFAULT_URL, else the ttl=0 default.
+namespace {
+
+// ~lcm_url; absent or empty means $LCM_DEFAULT_URL, else the ttl=0 default.
+std::string baseLcmUrl(const ros::NodeHandle& pnh) {
   std::string cli;
   if (pnh.hasParam("lcm_url") && !pnh.getParam("lcm_url", cli))
     throw ParamLoadError(pnh.resolveName("lcm_url") + ": expected a string (an LCM URL)");
-  // The link group's own port: the node never sees the other UAVs' or the device's traffic.
-  const std::string url = sim::lcm_link::linkUrl(sim::lcm_link::resolveLcmUrl(cli), link, uav_id);
+  return sim::lcm_link::resolveLcmUrl(cli);
+}
+
+}  // namespace
+
+std::unique_ptr<lcm::LCM> openLcm(const ros::NodeHandle& pnh, sim::lcm_link::Link link, int uav_id,
+                                  int recv_fifo_priority) {
+  // The port of the link's direction: the node never sees the other UAVs', the device's or its
+  // own outgoing traffic.
+  const std::string url = sim::lcm_link::linkUrl(baseLcmUrl(pnh), link, uav_id);
   // The preflight's subscribe starts LCM's receive thread, which inherits this thread's policy.
   const ScopedFifoPriority rt(recv_fifo_priority);
   auto lcm = std::make_unique<lcm::LCM>(url);
   if (!lcm->good()) throw std::runtime_error("cannot open LCM on " + url);
   std::string err;
   if (!sim::lcm_link::lcmMulticastPreflight(*lcm, url, 1.0, &err)) throw std::runtime_error(err);
+  return lcm;
+}
+
+std::unique_ptr<lcm::LCM> openLcmTx(const ros::NodeHandle& pnh, sim::lcm_link::Port port, int uav_id) {
+  const std::string url = sim::lcm_link::portUrl(baseLcmUrl(pnh), port, uav_id);
+  auto lcm = std::make_unique<lcm::LCM>(url);
+  if (!lcm->good()) throw std::runtime_error("cannot open LCM on " + url);
   return lcm;
 }
 
@@ -73,14 +89,19 @@ namespace {
 double wallNow_s() { return ros::WallTime::now().toSec(); }
 }  // namespace
 
-LockstepClock::LockstepClock(lcm::LCM& lcm, std::string name, double warn_after_s)
-    : lcm_(lcm), name_(std::move(name)), warn_after_s_(warn_after_s) {
+LockstepClock::LockstepClock(lcm::LCM& rx, std::unique_ptr<lcm::LCM> tx, std::string name, double warn_after_s)
+    : LockstepClock(rx, *tx, std::move(name), warn_after_s) {
+  owned_tx_ = std::move(tx);
+}
+
+LockstepClock::LockstepClock(lcm::LCM& rx, lcm::LCM& tx, std::string name, double warn_after_s)
+    : rx_(rx), tx_(tx), name_(std::move(name)), warn_after_s_(warn_after_s) {
   namespace ll = sim::lcm_link;
   std::random_device rd;
   instance_ = (static_cast<std::int64_t>(rd()) << 31) ^ static_cast<std::int64_t>(rd()) ^ static_cast<std::int64_t>(getpid());
   ack_channel_ = ll::channelName(ll::Link::kLockstepAck);
   handler_ = [this](const lcm::ReceiveBuffer* rb) { onClock(rb); };
-  sub_ = lcm_.subscribeFunction(
+  sub_ = rx_.subscribeFunction(
       ll::channelName(ll::Link::kLockstepClock),
       +[](const lcm::ReceiveBuffer* rb, const std::string&, std::function<void(const lcm::ReceiveBuffer*)>* h) { (*h)(rb); },
       &handler_);
@@ -88,7 +109,7 @@ LockstepClock::LockstepClock(lcm::LCM& lcm, std::string name, double warn_after_
 
 LockstepClock::~LockstepClock() {
   send(sim::lcm_link::LockstepKind::kBye);
-  if (sub_ != nullptr) lcm_.unsubscribe(sub_);
+  if (sub_ != nullptr) rx_.unsubscribe(sub_);
 }
 
 void LockstepClock::send(sim::lcm_link::LockstepKind kind) {
@@ -101,7 +122,7 @@ void LockstepClock::send(sim::lcm_link::LockstepKind kind) {
   r.next_due_ns = kind == ll::LockstepKind::kAck ? next_due_ns_ : -1;
   r.seq = ++seq_;
   const swarm_teleop_lcm::lockstep_ack_t m = ll::toLcm(r);
-  lcm_.publish(ack_channel_, &m);
+  tx_.publish(ack_channel_, &m);
   if (kind == ll::LockstepKind::kAck) ++acks_;
 }
 
@@ -139,7 +160,7 @@ bool LockstepClock::waitUntil(std::int64_t deadline_ns, const std::function<bool
       last_hello = now;
     }
     const std::int64_t before = now_ns_;
-    const int r = lcm_.handleTimeout(100);
+    const int r = rx_.handleTimeout(100);
     if (r < 0 && errno != EINTR) {
       ROS_ERROR_THROTTLE(1.0, "lockstep %s: LCM receive error", name_.c_str());
       ros::WallDuration(0.01).sleep();
@@ -169,7 +190,8 @@ int loopPriority(const ros::NodeHandle& pnh, int wall_clock_priority) {
   return optionalBoolParam(pnh, "lockstep", false) ? kLockstepLoopPriority : wall_clock_priority;
 }
 
-std::unique_ptr<LockstepClock> makeLockstepClock(const ros::NodeHandle& pnh, lcm::LCM& lcm, const std::string& loop_name) {
+std::unique_ptr<LockstepClock> makeLockstepClock(const ros::NodeHandle& pnh, lcm::LCM& rx, int uav_id,
+                                                 const std::string& loop_name) {
   if (!optionalBoolParam(pnh, "lockstep", false)) return nullptr;
   bool use_sim_time = false;
   ros::param::get("/use_sim_time", use_sim_time);
@@ -179,7 +201,8 @@ std::unique_ptr<LockstepClock> makeLockstepClock(const ros::NodeHandle& pnh, lcm
                          "(<remap from=\"/clock\" to=\"/lockstep/unused_clock\"/>, as launch/sim_flight.launch "
                          "does); the lockstep clock comes from LCM");
   }
-  return std::make_unique<LockstepClock>(lcm, ros::this_node::getName() + ":" + loop_name);
+  return std::make_unique<LockstepClock>(rx, openLcmTx(pnh, sim::lcm_link::uplinkOf(uav_id), uav_id),
+                                         ros::this_node::getName() + ":" + loop_name);
 }
 
 void subscribeLcm(lcm::LCM& lcm, const std::string& channel, LcmHandler* handler) {

@@ -145,6 +145,11 @@ core::LoopStatsSnapshot PeriodicLoop::snapshot() const {
   return copy.snapshot();
 }
 
+double PeriodicLoop::achievedRate_hz() const {
+  std::lock_guard<std::mutex> lk(shared_mutex_);
+  return shared_stats_.achievedRate_hz();
+}
+
 ros::Time PeriodicLoop::statsStamp() const {
   std::lock_guard<std::mutex> lk(shared_mutex_);
   return shared_stamp_;

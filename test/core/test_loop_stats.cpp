@@ -74,3 +74,17 @@ TEST(LoopStats, BadParametersAndTimesAreRejected) {
   s.recordWake(0.0, std::numeric_limits<double>::infinity());
   EXPECT_EQ(s.snapshot().iterations, 0u);
 }
+
+TEST(LoopStats, CheapRateMatchesSnapshotBeforeAndAfterTheRingWraps) {
+  LoopStats s(400.0, 64);
+  EXPECT_EQ(s.achievedRate_hz(), 0.0);
+  s.recordWake(0.0, 0.0);
+  EXPECT_EQ(s.achievedRate_hz(), 0.0);  // one wake: no span yet
+  for (int k = 1; k < 200; ++k) {
+    // 400 Hz for the first 100 wakes, 200 Hz after: the rate follows the newest window.
+    const double t = k < 100 ? k / 400.0 : 99 / 400.0 + (k - 99) / 200.0;
+    s.recordWake(t, t);
+    EXPECT_DOUBLE_EQ(s.achievedRate_hz(), s.snapshot().achieved_rate_hz) << "k = " << k;
+  }
+  EXPECT_NEAR(s.achievedRate_hz(), 200.0, 1e-6);
+}

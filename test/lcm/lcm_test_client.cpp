@@ -27,8 +27,9 @@
 //   hand_returns      q_x falls below X / 4 within 1 s of the target's return to the centre.
 // writes a JUnit XML file (testsuite/testcase, errors="0") and exits 1 when a check fails
 // (2 on bad arguments, 3 when LCM is unusable).
-// Links as sim_node's (lcm_link.hpp, linkUrl): UAV{uav}'s on the base URL's port + uav, the
-// device's on the base port; one LCM instance each.
+// Links as the nodes open them (lcm_link.hpp, portUrl): it reads UAV{uav}'s IMU and mocap
+// downlinks and the device downlink, and writes on UAV{uav}'s uplink and the device uplink; one
+// LCM instance per port (a single one on memq://).
 #include <lcm/lcm-cpp.hpp>
 
 #include <poll.h>
@@ -39,6 +40,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <sstream>
 #include <string>
@@ -197,7 +199,10 @@ double meanOver(const std::vector<Sample>& s, double t0, double t1, int* n = nul
 
 class Client {
  public:
-  Client(const Options& o, lcm::LCM& uav_lcm, lcm::LCM& device_lcm) : o_(o), lcm_(uav_lcm), dev_(device_lcm) {
+  struct Ports {
+    lcm::LCM *imu, *mocap, *dev_down, *uav_up, *dev_up;
+  };
+  Client(const Options& o, const Ports& p) : o_(o), p_(p) {
     imu_ch_ = ll::channelName(ll::Link::kImu, o.uav);
     mocap_ch_ = ll::channelName(ll::Link::kMocap, o.uav);
     rotor_ch_ = ll::channelName(ll::Link::kRotorCommand, o.uav);
@@ -205,11 +210,11 @@ class Client {
     hover_N_ = o.mass_kg * st::core::kGravity_mps2 / 4.0;
     imu_limits_.accel_resolution_mps2 = o.accel_res;
     imu_limits_.gyro_resolution_rps = o.gyro_res;
-    lcm_.subscribe(imu_ch_, &Client::onImu, this);
-    lcm_.subscribe(mocap_ch_, &Client::onMocap, this);
-    dev_.subscribe(ll::channelName(ll::Link::kHapticState), &Client::onHaptic, this);
+    p_.imu->subscribe(imu_ch_, &Client::onImu, this);
+    p_.mocap->subscribe(mocap_ch_, &Client::onMocap, this);
+    p_.dev_down->subscribe(ll::channelName(ll::Link::kHapticState), &Client::onHaptic, this);
     hand_ch_ = ll::channelName(ll::Link::kHandTarget);
-    if (o.clock_hz > 0) dev_.subscribe(ll::channelName(ll::Link::kSimClock), &Client::onClock, this);
+    if (o.clock_hz > 0) p_.dev_down->subscribe(ll::channelName(ll::Link::kSimClock), &Client::onClock, this);
   }
 
   void onClock(const lcm::ReceiveBuffer* rbuf, const std::string&) {
@@ -257,7 +262,7 @@ class Client {
       h.target_m[0] = std::nan("");  // must be rejected, counted, never applied
       nan_sent_ = true;
     }
-    dev_.publish(hand_ch_, &h);
+    p_.dev_up->publish(hand_ch_, &h);
   }
 
   double endTime_s() const { return o_.hover_s + o_.climb_s; }
@@ -309,7 +314,7 @@ class Client {
     c.seq = ++rotor_seq_;
     const double f = t < o_.hover_s ? hover_N_ : o_.climb_factor * hover_N_;
     for (double& x : c.rotor_force_N) x = f;
-    lcm_.publish(rotor_ch_, &c);
+    p_.uav_up->publish(rotor_ch_, &c);
   }
 
   void onMocap(const lcm::ReceiveBuffer* rbuf, const std::string&) {
@@ -349,7 +354,7 @@ class Client {
     f.utime = m.utime;
     f.seq = ++force_seq_;
     f.force_N[0] = on ? o_.force_N : 0.0;
-    dev_.publish(force_ch_, &f);
+    p_.dev_up->publish(force_ch_, &f);
   }
 
   std::vector<Check> evaluate() const {
@@ -451,8 +456,7 @@ class Client {
 
  private:
   Options o_;
-  lcm::LCM& lcm_;  // UAV{uav}'s links
-  lcm::LCM& dev_;  // the device's links
+  Ports p_;
   std::string imu_ch_, mocap_ch_, rotor_ch_, force_ch_;
   double hover_N_ = 0.0;
   ll::ImuLimits imu_limits_;
@@ -480,40 +484,51 @@ int main(int argc, char** argv) {
   const Options o = parse(argc, argv);
   const auto t_start = Clock::now();
   const std::string base = ll::resolveLcmUrl(o.lcm_url);
-  std::string uav_url, dev_url;
+  // One instance per distinct URL; the reading ones get the preflight (which subscribes).
+  std::map<std::string, std::unique_ptr<lcm::LCM>> inst;
+  std::vector<std::pair<lcm::LCM*, std::string>> readers;
+  auto open = [&](ll::Port port, bool reads) -> lcm::LCM* {
+    const std::string u = ll::portUrl(base, port, o.uav);
+    auto& slot = inst[u];
+    if (!slot) slot = std::make_unique<lcm::LCM>(u);
+    if (reads && std::none_of(readers.begin(), readers.end(), [&](const auto& r) { return r.second == u; }))
+      readers.emplace_back(slot.get(), u);
+    return slot.get();
+  };
+  Client::Ports ports{};
+  std::string url;  // named in the "no IMU" message
   try {
-    uav_url = ll::linkUrl(base, ll::Link::kImu, o.uav);
-    dev_url = ll::linkUrl(base, ll::Link::kHapticState);
+    ports = {open(ll::Port::kUavImu, true), open(ll::Port::kUavMocap, true), open(ll::Port::kDeviceDown, true),
+             open(ll::Port::kUavUp, false), open(ll::Port::kDeviceUp, false)};
+    url = ll::portUrl(base, ll::Port::kUavImu, o.uav);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "lcm_test_client: %s\n", e.what());
     return 2;
   }
-  const std::string url = uav_url;  // named in the "no IMU" message
-  lcm::LCM uav_lcm(uav_url);
-  std::unique_ptr<lcm::LCM> dev_owned;
-  if (dev_url != uav_url) dev_owned = std::make_unique<lcm::LCM>(dev_url);
-  lcm::LCM& dev_lcm = dev_owned ? *dev_owned : uav_lcm;  // memq: one bus
   std::string err;
-  if (!ll::lcmMulticastPreflight(uav_lcm, uav_url, 2.0, &err) ||
-      (dev_owned && !ll::lcmMulticastPreflight(dev_lcm, dev_url, 2.0, &err))) {
-    std::fprintf(stderr, "lcm_test_client: %s\n", err.c_str());
-    writeXml(o.xml, {{"lcm_preflight", false, err}}, 0.0);
-    return 3;
+  for (const auto& r : readers) {
+    if (!ll::lcmMulticastPreflight(*r.first, r.second, 2.0, &err)) {
+      std::fprintf(stderr, "lcm_test_client: %s\n", err.c_str());
+      writeXml(o.xml, {{"lcm_preflight", false, err}}, 0.0);
+      return 3;
+    }
   }
-  std::printf("lcm_test_client: UAV%d links on %s, device links on %s\n", o.uav, uav_url.c_str(), dev_url.c_str());
-  Client client(o, uav_lcm, dev_lcm);
+  std::printf("lcm_test_client: UAV%d reads %s (IMU), %s (mocap), %s (device); writes %s, %s\n", o.uav,
+              url.c_str(), ll::portUrl(base, ll::Port::kUavMocap, o.uav).c_str(),
+              ll::portUrl(base, ll::Port::kDeviceDown).c_str(), ll::portUrl(base, ll::Port::kUavUp, o.uav).c_str(),
+              ll::portUrl(base, ll::Port::kDeviceUp).c_str());
+  Client client(o, ports);
   const double sim_span = client.endTime_s() + 0.3;
   // Wall budget: waiting for the first sample, then the flight at the real-time factor, x2.
   const double budget_s = o.wait_s + 2.0 * sim_span / o.rtf + 2.0;
   while (true) {
-    if (dev_owned) {  // wait up to 20 ms for either link, then drain both
-      pollfd pfd[2] = {{uav_lcm.getFileno(), POLLIN, 0}, {dev_lcm.getFileno(), POLLIN, 0}};
-      if (::poll(pfd, 2, 20) > 0) {
-        if (pfd[0].revents != 0) while (uav_lcm.handleTimeout(0) > 0) {}
-        if (pfd[1].revents != 0) while (dev_lcm.handleTimeout(0) > 0) {}
+    // Wait up to 20 ms for any reading port, then drain those with data.
+    std::vector<pollfd> pfd;
+    for (const auto& r : readers) pfd.push_back({r.first->getFileno(), POLLIN, 0});
+    if (::poll(pfd.data(), pfd.size(), 20) > 0) {
+      for (std::size_t k = 0; k < pfd.size(); ++k) {
+        if (pfd[k].revents != 0) while (readers[k].first->handleTimeout(0) > 0) {}
       }
-    } else {
-      uav_lcm.handleTimeout(20);
     }
     const double wall = std::chrono::duration<double>(Clock::now() - t_start).count();
     if (!client.started() && wall > o.wait_s) {

@@ -72,7 +72,9 @@ TEST(SimClock, ConversionsValidate) {
   EXPECT_EQ(ll::channelName(ll::Link::kSimClock), "SIM_CLOCK");
   EXPECT_EQ(ll::channelName(ll::Link::kHandTarget), "HAND_TARGET");
   EXPECT_FALSE(ll::isPerUav(ll::Link::kSimClock));
-  EXPECT_EQ(ll::linkUrl("udpm://239.255.76.67:7667?ttl=0", ll::Link::kHandTarget), "udpm://239.255.76.67:7667?ttl=0");
+  // SIM_CLOCK on the device downlink (the base port), HAND_TARGET on the device uplink (+ 1).
+  EXPECT_EQ(ll::linkUrl("udpm://239.255.76.67:7667?ttl=0", ll::Link::kSimClock), "udpm://239.255.76.67:7667?ttl=0");
+  EXPECT_EQ(ll::linkUrl("udpm://239.255.76.67:7667?ttl=0", ll::Link::kHandTarget), "udpm://239.255.76.67:7668?ttl=0");
 }
 
 TEST(SimClock, CadenceOnMemqIsExactForEachRate) {

@@ -334,23 +334,28 @@ TEST(SimBridge, InconsistentScheduleIsRefusedNamingTheKey) {
   EXPECT_THROW(ll::SimBridge(plant, links, p), st::core::ParamError);
 }
 
-// ---------------------------------------------------------------- LcmLinks: one port per link group
+// ---------------------------------------------------------------- LcmLinks: one port per direction of each link group
 
 TEST(LcmLinks, MemqIsOneSharedInstanceAndTheBridgeRunsOnIt) {
   ll::LcmLinks links("memq://", 2);
   EXPECT_TRUE(links.shared());
   ASSERT_EQ(links.urls().size(), 1u);
-  EXPECT_EQ(&links.uav(1), &links.device());
-  EXPECT_EQ(&links.uav(2), &links.device());
-  EXPECT_EQ(&links.forLink(ll::Link::kMocap, 2), &links.device());
-  EXPECT_THROW(links.uav(3), std::out_of_range);
+  lcm::LCM& bus = links.port(ll::Port::kDeviceDown);
+  for (ll::Port p : {ll::Port::kUavImu, ll::Port::kUavMocap, ll::Port::kUavUp}) {
+    EXPECT_EQ(&links.port(p, 1), &bus);
+    EXPECT_EQ(&links.port(p, 2), &bus);
+  }
+  EXPECT_EQ(&links.port(ll::Port::kDeviceUp), &bus);
+  EXPECT_EQ(&links.forLink(ll::Link::kMocap, 2), &bus);
+  EXPECT_EQ(links.receiveUrls().size(), 1u);  // the one bus reads too
+  EXPECT_THROW(links.port(ll::Port::kUavImu, 3), std::out_of_range);
   std::string err;
   EXPECT_TRUE(links.preflight(0.1, &err)) << err;
   st::sim::Plant plant(twoUavPlant());
   ll::SimBridge bridge(plant, links, ll::SimBridgeParams{});
   Sink sink;
-  links.device().subscribe("UAV[0-9]+_IMU", &Sink::onImu, &sink);
-  links.device().subscribe("HAPTIC_STATE", &Sink::onHaptic, &sink);
+  bus.subscribe("UAV[0-9]+_IMU", &Sink::onImu, &sink);
+  bus.subscribe("HAPTIC_STATE", &Sink::onHaptic, &sink);
   runUntil(bridge, 0.1 - 1e-9);
   links.handleAllNonBlocking();
   std::printf("memq LcmLinks: %d IMU, %d HAPTIC_STATE received in 0.1 s simulated\n", sink.imu, sink.haptic);
@@ -390,18 +395,20 @@ struct ChannelCounter {
 
 struct SplitResult {
   int rc = 99;  // 0 ran, 1 LCM failure (err), 77 no namespace
-  int uav2_imu = 0, uav2_mocap = 0, uav2_uav1_imu = 0, uav2_haptic = 0, uav2_total = 0;
-  int dev_haptic = 0, dev_clock = 0, dev_total = 0;
-  int imu_sent_per_uav = 0, haptic_sent = 0, clock_sent = 0;
+  int imu2_imu = 0, imu2_total = 0;        // a listener on UAV 2's IMU downlink
+  int mocap2_mocap = 0, mocap2_total = 0;  // on UAV 2's mocap downlink
+  int dev_haptic = 0, dev_clock = 0, dev_total = 0;  // on the device downlink
+  int imu_sent_per_uav = 0, mocap_sent_per_uav = 0, haptic_sent = 0, clock_sent = 0;
   int rotor2_accepted = 0, rotor1_accepted = 0, bridge_messages_in = 0;
-  int num_urls = 0;
+  int num_urls = 0, num_receive_urls = 0;
   char err[1024] = {0};
 };
 
 // In a fresh network namespace with a multicast route on lo: a SimBridge on LcmLinks over udpm
-// (2 UAVs), paced in real time for 0.2 s simulated, with the listeners of a UAV2 loop (on UAV 2's
-// port) and of the master loop (on the device's port), both subscribed to EVERY channel; UAV 2
-// rotor commands sent on UAV 2's port and, wrongly, on UAV 1's port.
+// (2 UAVs), paced in real time for 0.2 s simulated, with listeners subscribed to EVERY channel on
+// UAV 2's IMU downlink (the attitude loop's), on its mocap downlink (the position loop's) and on
+// the device downlink (the master's); UAV 2 rotor commands sent on UAV 2's uplink and, wrongly, on
+// UAV 1's uplink and on UAV 2's IMU downlink.
 SplitResult runSplitLinksInPrivateNetns() {
   SplitResult res;
   int fds[2];
@@ -423,6 +430,7 @@ SplitResult runSplitLinksInPrivateNetns() {
       const std::string base = ll::kDefaultLcmUrl;
       ll::LcmLinks links(base, 2);
       r.num_urls = static_cast<int>(links.urls().size());
+      r.num_receive_urls = static_cast<int>(links.receiveUrls().size());
       std::string e;
       if (!links.preflight(0.5, &e)) {
         std::snprintf(r.err, sizeof r.err, "%s", e.c_str());
@@ -430,15 +438,19 @@ SplitResult runSplitLinksInPrivateNetns() {
       }
       st::sim::Plant plant(twoUavPlant());
       ll::SimBridge bridge(plant, links, ll::SimBridgeParams{});
-      lcm::LCM uav2(ll::linkUrl(base, ll::Link::kImu, 2));
-      lcm::LCM uav1(ll::linkUrl(base, ll::Link::kImu, 1));
-      lcm::LCM dev(ll::linkUrl(base, ll::Link::kHapticState));
-      ChannelCounter c2, cd;
-      uav2.subscribe(".*", &ChannelCounter::on, &c2);
+      lcm::LCM imu2(ll::portUrl(base, ll::Port::kUavImu, 2));
+      lcm::LCM mocap2(ll::portUrl(base, ll::Port::kUavMocap, 2));
+      lcm::LCM dev(ll::portUrl(base, ll::Port::kDeviceDown));
+      lcm::LCM up1(ll::portUrl(base, ll::Port::kUavUp, 1));  // write only
+      lcm::LCM up2(ll::portUrl(base, ll::Port::kUavUp, 2));  // write only
+      ChannelCounter ci, cm, cd;
+      imu2.subscribe(".*", &ChannelCounter::on, &ci);
+      mocap2.subscribe(".*", &ChannelCounter::on, &cm);
       dev.subscribe(".*", &ChannelCounter::on, &cd);
-      // Wait until both listeners' sockets are up (LCM opens them on the first subscription).
-      if (!ll::lcmMulticastPreflight(uav2, ll::linkUrl(base, ll::Link::kImu, 2), 0.5, &e) ||
-          !ll::lcmMulticastPreflight(dev, ll::linkUrl(base, ll::Link::kHapticState), 0.5, &e)) {
+      // Wait until the listeners' sockets are up (LCM opens them on the first subscription).
+      if (!ll::lcmMulticastPreflight(imu2, ll::portUrl(base, ll::Port::kUavImu, 2), 0.5, &e) ||
+          !ll::lcmMulticastPreflight(mocap2, ll::portUrl(base, ll::Port::kUavMocap, 2), 0.5, &e) ||
+          !ll::lcmMulticastPreflight(dev, ll::portUrl(base, ll::Port::kDeviceDown), 0.5, &e)) {
         std::snprintf(r.err, sizeof r.err, "%s", e.c_str());
         finish(1);
       }
@@ -450,8 +462,9 @@ SplitResult runSplitLinksInPrivateNetns() {
         for (double& x : m.rotor_force_N) x = hover;
         l.publish(ll::channelName(ll::Link::kRotorCommand, 2), &m);
       };
-      for (int k = 1; k <= 5; ++k) rotor(uav1, 100 + k);  // the wrong wire: must not arrive
-      for (int k = 1; k <= 3; ++k) rotor(uav2, k);        // UAV 2's wire
+      for (int k = 1; k <= 5; ++k) rotor(up1, 100 + k);  // UAV 1's uplink: not UAV 2's wire
+      for (int k = 1; k <= 4; ++k) rotor(imu2, 200 + k);  // a downlink: the simulator does not read it
+      for (int k = 1; k <= 3; ++k) rotor(up2, k);         // UAV 2's uplink
       ll::RealTimePacer pacer(ll::RealTimePacerParams{});
       pacer.start(0.0);
       while (bridge.nextEventTime_s() < 0.2 - 1e-9) {
@@ -459,21 +472,20 @@ SplitResult runSplitLinksInPrivateNetns() {
         }
         if (bridge.service() < 0) throw std::runtime_error("bridge service failed");
         bridge.runNextEvents();
-        while (uav2.handleTimeout(0) > 0) {
-        }
-        while (dev.handleTimeout(0) > 0) {
+        for (lcm::LCM* l : {&imu2, &mocap2, &dev}) {
+          while (l->handleTimeout(0) > 0) {
+          }
         }
       }
       for (int k = 0; k < 20; ++k) {  // 200 ms for the last datagrams
         bridge.service();
-        uav2.handleTimeout(5);
-        dev.handleTimeout(5);
+        for (lcm::LCM* l : {&imu2, &mocap2, &dev}) l->handleTimeout(3);
       }
-      r.uav2_imu = c2.get("UAV2_IMU");
-      r.uav2_mocap = c2.get("UAV2_MOCAP");
-      r.uav2_uav1_imu = c2.get("UAV1_IMU");
-      r.uav2_haptic = c2.get("HAPTIC_STATE");
-      r.uav2_total = c2.total();
+      r.imu2_imu = ci.get("UAV2_IMU");
+      r.imu2_total = ci.total();
+      r.mocap2_mocap = cm.get("UAV2_MOCAP");
+      r.mocap2_total = cm.total();
+      r.mocap_sent_per_uav = static_cast<int>(bridge.stats().mocap_out / 2);
       r.dev_haptic = cd.get("HAPTIC_STATE");
       r.dev_clock = cd.get("SIM_CLOCK");
       r.dev_total = cd.total();
@@ -501,30 +513,33 @@ SplitResult runSplitLinksInPrivateNetns() {
 
 }  // namespace
 
-TEST(LcmLinks, UdpmEachUavHearsOnlyItsOwnLinks) {
+TEST(LcmLinks, UdpmEachPortCarriesOneDirectionOfOneLinkGroup) {
   const SplitResult r = runSplitLinksInPrivateNetns();
   if (r.rc == 77) GTEST_SKIP() << "cannot create a network namespace with a multicast route (not root?)";
   ASSERT_EQ(r.rc, 0) << r.err;
-  std::printf("udpm, %d instances: UAV2 listener got UAV2_IMU %d/%d, UAV2_MOCAP %d, UAV1_IMU %d, HAPTIC_STATE %d "
-              "(total %d); device listener got HAPTIC_STATE %d/%d, SIM_CLOCK %d/%d (total %d); bridge: UAV2 rotor accepted %d/3, "
-              "UAV1 rotor accepted %d, messages in %d\n",
-              r.num_urls, r.uav2_imu, r.imu_sent_per_uav, r.uav2_mocap, r.uav2_uav1_imu, r.uav2_haptic, r.uav2_total,
-              r.dev_haptic, r.haptic_sent, r.dev_clock, r.clock_sent, r.dev_total, r.rotor2_accepted, r.rotor1_accepted, r.bridge_messages_in);
-  EXPECT_EQ(r.num_urls, 3);  // device + 2 UAVs
+  std::printf("udpm, %d instances (%d reading): UAV2 IMU downlink got UAV2_IMU %d/%d (total %d); UAV2 mocap downlink "
+              "got UAV2_MOCAP %d/%d (total %d); device downlink got HAPTIC_STATE %d/%d, SIM_CLOCK %d/%d (total %d); "
+              "bridge: UAV2 rotor accepted %d/3, UAV1 rotor accepted %d, messages in %d\n",
+              r.num_urls, r.num_receive_urls, r.imu2_imu, r.imu_sent_per_uav, r.imu2_total, r.mocap2_mocap,
+              r.mocap_sent_per_uav, r.mocap2_total, r.dev_haptic, r.haptic_sent, r.dev_clock, r.clock_sent, r.dev_total,
+              r.rotor2_accepted, r.rotor1_accepted, r.bridge_messages_in);
+  EXPECT_EQ(r.num_urls, 2 + 3 * 2);   // device down / up + 3 per UAV
+  EXPECT_EQ(r.num_receive_urls, 3);   // the simulator reads the uplinks only
   ASSERT_EQ(r.imu_sent_per_uav, 100);
-  // UAV 2's port carries UAV 2's links and nothing else.
-  EXPECT_GE(r.uav2_imu, 95);  // loopback multicast; a handful of drops would not be this test's point
-  EXPECT_LE(r.uav2_imu, r.imu_sent_per_uav);
-  EXPECT_GT(r.uav2_mocap, 15);  // 120 Hz x 0.2 s = 24
-  EXPECT_EQ(r.uav2_uav1_imu, 0);
-  EXPECT_EQ(r.uav2_haptic, 0);
-  EXPECT_EQ(r.uav2_total, r.uav2_imu + r.uav2_mocap + 3);  // + the 3 rotor commands sent on it
-  // The device's port carries the device's links only (HAPTIC_STATE and the simulator's clock).
+  // UAV 2's IMU downlink carries UAV 2's IMU and nothing else (but the 4 misdirected commands).
+  EXPECT_GE(r.imu2_imu, 95);  // loopback multicast; a handful of drops would not be this test's point
+  EXPECT_LE(r.imu2_imu, r.imu_sent_per_uav);
+  EXPECT_EQ(r.imu2_total, r.imu2_imu + 4);
+  // Its mocap downlink: the mocap only (120 Hz x 0.2 s = 24).
+  EXPECT_GT(r.mocap2_mocap, 15);
+  EXPECT_LE(r.mocap2_mocap, r.mocap_sent_per_uav);
+  EXPECT_EQ(r.mocap2_total, r.mocap2_mocap);
+  // The device's downlink: HAPTIC_STATE and the simulator's clock.
   EXPECT_GE(r.dev_haptic, r.haptic_sent * 95 / 100);
   EXPECT_EQ(r.clock_sent, 200);  // 1 kHz x 0.2 s
   EXPECT_GE(r.dev_clock, r.clock_sent * 95 / 100);
   EXPECT_EQ(r.dev_total, r.dev_haptic + r.dev_clock);
-  // The bridge hears UAV 2's commands on UAV 2's port only.
+  // The bridge hears UAV 2's commands on UAV 2's uplink only, and never its own sensor traffic.
   EXPECT_EQ(r.rotor2_accepted, 3);
   EXPECT_EQ(r.rotor1_accepted, 0);
   EXPECT_EQ(r.bridge_messages_in, 3);

@@ -387,35 +387,45 @@ TEST(LcmLink, UrlPrecedenceCliThenEnvironmentThenDefault) {
 }
 
 
-// ---------------------------------------------------------------- per-link URLs (one port per link group)
+// ---------------------------------------------------------------- per-port URLs (one port per direction of each link group)
 
-TEST(LcmLink, LinkUrlPortArithmeticKeepsHostAndQuery) {
+TEST(LcmLink, PortUrlPortArithmeticKeepsHostAndQuery) {
   using ll::Link;
+  using ll::Port;
   const std::string base = ll::kDefaultLcmUrl;  // udpm://239.255.76.67:7667?ttl=0
   EXPECT_EQ(ll::linkUrl(base, Link::kHapticState), base);
-  EXPECT_EQ(ll::linkUrl(base, Link::kHapticForce, 3), base);  // device links ignore the id
-  EXPECT_EQ(ll::linkUrl(base, Link::kImu, 1), "udpm://239.255.76.67:7668?ttl=0");
-  EXPECT_EQ(ll::linkUrl(base, Link::kRotorCommand, 2), "udpm://239.255.76.67:7669?ttl=0");
-  EXPECT_EQ(ll::linkUrl(base, Link::kMocap, 4), "udpm://239.255.76.67:7671?ttl=0");
-  // A UAV's three links share its port; the ports of UAVs 1..N and the device are all distinct.
-  std::set<std::string> urls{ll::linkUrl(base, Link::kHapticState)};
+  EXPECT_EQ(ll::linkUrl(base, Link::kSimClock), base);
+  EXPECT_EQ(ll::linkUrl(base, Link::kHapticForce, 3), "udpm://239.255.76.67:7668?ttl=0");  // device links ignore the id
+  EXPECT_EQ(ll::linkUrl(base, Link::kHandTarget), "udpm://239.255.76.67:7668?ttl=0");
+  EXPECT_EQ(ll::linkUrl(base, Link::kImu, 1), "udpm://239.255.76.67:7669?ttl=0");
+  EXPECT_EQ(ll::linkUrl(base, Link::kMocap, 1), "udpm://239.255.76.67:7670?ttl=0");
+  EXPECT_EQ(ll::linkUrl(base, Link::kRotorCommand, 1), "udpm://239.255.76.67:7671?ttl=0");
+  EXPECT_EQ(ll::linkUrl(base, Link::kRotorCommand, 2), "udpm://239.255.76.67:7674?ttl=0");
+  EXPECT_EQ(ll::linkUrl(base, Link::kMocap, 4), "udpm://239.255.76.67:7679?ttl=0");
+  EXPECT_EQ(ll::portUrl(base, Port::kUavUp, 2), ll::linkUrl(base, Link::kRotorCommand, 2));
+  EXPECT_EQ(ll::portUrl(base, ll::uplinkOf(0)), ll::linkUrl(base, Link::kHapticForce));
+  EXPECT_EQ(ll::portUrl(base, ll::uplinkOf(3), 3), ll::linkUrl(base, Link::kRotorCommand, 3));
+  // The lockstep links are on every port of their group: naming one by link is an error.
+  EXPECT_THROW(ll::linkUrl(base, Link::kLockstepClock, 1), std::invalid_argument);
+  EXPECT_THROW(ll::linkUrl(base, Link::kLockstepAck), std::invalid_argument);
+  // Every port of UAVs 1..N and of the device is distinct.
+  std::set<std::string> urls{ll::portUrl(base, Port::kDeviceDown), ll::portUrl(base, Port::kDeviceUp)};
   for (int id = 1; id <= 4096; ++id) {
-    const std::string u = ll::linkUrl(base, Link::kImu, id);
-    ASSERT_EQ(u, ll::linkUrl(base, Link::kRotorCommand, id));
-    ASSERT_EQ(u, ll::linkUrl(base, Link::kMocap, id));
-    urls.insert(u);
+    for (Port p : {Port::kUavImu, Port::kUavMocap, Port::kUavUp}) urls.insert(ll::portUrl(base, p, id));
   }
-  EXPECT_EQ(urls.size(), 4097u);
+  EXPECT_EQ(urls.size(), 2u + 3u * 4096u);
   // Every option and another group/port are kept verbatim.
   const std::string opts = "udpm://239.255.1.2:9000?ttl=0&recv_buf_size=2097152";
-  EXPECT_EQ(ll::linkUrl(opts, Link::kImu, 7), "udpm://239.255.1.2:9007?ttl=0&recv_buf_size=2097152");
-  EXPECT_EQ(ll::linkUrl("udpm://239.255.1.2:9000", Link::kImu, 2), "udpm://239.255.1.2:9002");
+  EXPECT_EQ(ll::linkUrl(opts, Link::kImu, 7), "udpm://239.255.1.2:9020?ttl=0&recv_buf_size=2097152");
+  EXPECT_EQ(ll::linkUrl("udpm://239.255.1.2:9000", Link::kImu, 2), "udpm://239.255.1.2:9005");
   // LCM's defaults when the URL omits the port or the group.
-  EXPECT_EQ(ll::linkUrl("udpm://239.255.76.67?ttl=0", Link::kMocap, 2), "udpm://239.255.76.67:7669?ttl=0");
-  EXPECT_EQ(ll::linkUrl("udpm://?ttl=0", Link::kImu, 1), "udpm://239.255.76.67:7668?ttl=0");
-  EXPECT_EQ(ll::linkUrl("udpm://239.255.1.2:65534?ttl=0", Link::kImu, 1), "udpm://239.255.1.2:65535?ttl=0");
-  std::printf("UAV2 links: %s; device links: %s; 4096 UAVs -> %zu distinct URLs\n",
-              ll::linkUrl(base, Link::kImu, 2).c_str(), ll::linkUrl(base, Link::kHapticState).c_str(), urls.size());
+  EXPECT_EQ(ll::linkUrl("udpm://239.255.76.67?ttl=0", Link::kMocap, 2), "udpm://239.255.76.67:7673?ttl=0");
+  EXPECT_EQ(ll::linkUrl("udpm://?ttl=0", Link::kImu, 1), "udpm://239.255.76.67:7669?ttl=0");
+  EXPECT_EQ(ll::linkUrl("udpm://239.255.1.2:65531?ttl=0", Link::kRotorCommand, 1), "udpm://239.255.1.2:65535?ttl=0");
+  std::printf("UAV2 ports: IMU %s, mocap %s, up %s; device: down %s, up %s; 4096 UAVs -> %zu distinct URLs\n",
+              ll::portUrl(base, Port::kUavImu, 2).c_str(), ll::portUrl(base, Port::kUavMocap, 2).c_str(),
+              ll::portUrl(base, Port::kUavUp, 2).c_str(), ll::portUrl(base, Port::kDeviceDown).c_str(),
+              ll::portUrl(base, Port::kDeviceUp).c_str(), urls.size());
 }
 
 TEST(LcmLink, LinkUrlLeavesOtherProvidersUnchanged) {
@@ -440,7 +450,7 @@ TEST(LcmLink, LinkUrlBadPortOrOverflowIsAnErrorNamingTheUrl) {
     }
   }
   const std::string top = "udpm://239.255.76.67:65535?ttl=0";
-  EXPECT_EQ(ll::linkUrl(top, Link::kHapticState), top);  // the device stays on the base port
+  EXPECT_EQ(ll::linkUrl(top, Link::kHapticState), top);  // the device downlink stays on the base port
   try {
     (void)ll::linkUrl(top, Link::kImu, 1);
     ADD_FAILURE() << "no overflow error";

@@ -60,7 +60,7 @@ TEST(LockstepClock, HelloAckRepeatBackwardsStopAndBye) {
   sim.lcm = &lcm;
   lcm.subscribe("LOCKSTEP_ACK", &SimSide::onAck, &sim);
   {
-    ru::LockstepClock clock(lcm, "/test:loop");
+    ru::LockstepClock clock(lcm, lcm, "/test:loop");  // memq: the one bus both ways
     EXPECT_EQ(clock.now_ns(), -1);
 
     // No sim_node yet: HELLO every 0.2 s, and the wait ends on a stop request.

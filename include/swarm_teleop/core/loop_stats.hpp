@@ -40,6 +40,9 @@ class LoopStats {
   void recordMissed(std::uint64_t n) { missed_ += n; }
 
   LoopStatsSnapshot snapshot() const;
+  /// snapshot().achieved_rate_hz without the copy and the sort: O(1), for a caller at a
+  /// high rate (a heartbeat); 0 before two wakes.
+  double achievedRate_hz() const;
   double period_s() const { return period_s_; }
 
  private:

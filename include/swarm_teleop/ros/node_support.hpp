@@ -7,7 +7,7 @@
 //   ~set        (list of strings)   overrides "key=value", as scenario_runner --set
 //   ~id         (int, per-UAV nodes) 1-based UAV id in [1, N]
 //   ~lcm_url    (string)            LCM base URL (default: $LCM_DEFAULT_URL or udpm ttl=0);
-//                                   each node opens its link group's port (openLcm)
+//                                   each node opens the ports it reads (openLcm) and writes (openLcmTx)
 //   ~realtime   (bool, default true) try SCHED_FIFO + mlockall for the loop thread
 //   ~lockstep   (bool, default false) the loop runs on sim_node's lockstep clock (LockstepClock)
 // Unknown private parameters are refused (typo protection), as are missing or out-of-range ones.
@@ -39,17 +39,20 @@ namespace ros_util {
 sim::Scenario loadNodeScenario(const ros::NodeHandle& pnh);
 /// ~id in [1, N].
 int loadUavId(const ros::NodeHandle& pnh, int num_uavs);
-/// Opens LCM for `link` of UAV `uav_id` (1-based; ignored for the device links) on
-/// sim::lcm_link::linkUrl(base, link, uav_id), base = ~lcm_url (or the default): the link
-/// group's own multicast port (UAV i: base port + i; device: the base port), so the node
-/// receives only its link group's traffic. Every link of the group (e.g. UAV i's IMU and rotor
-/// commands) is on the returned instance. Runs the multicast preflight; throws
-/// std::runtime_error with the preflight's advice on failure, std::invalid_argument on a bad URL.
-/// recv_fifo_priority > 0: the instance's receive thread (LCM starts it at the first subscribe,
-/// here the multicast preflight's) runs SCHED_FIFO at that priority when permitted: pass the
-/// priority of the loop that consumes the data (ScopedFifoPriority below).
+/// Opens LCM to READ `link` of UAV `uav_id` (1-based; ignored for the device links) on
+/// sim::lcm_link::linkUrl(base, link, uav_id), base = ~lcm_url (or the default): the port of that
+/// link's direction (lcm_link.hpp's table), so the node receives only what it reads (e.g. UAV
+/// i's IMU and the lockstep clock, never the rotor commands). Runs the multicast preflight;
+/// throws std::runtime_error with the preflight's advice on failure, std::invalid_argument on a
+/// bad URL. recv_fifo_priority > 0: the instance's receive thread (LCM starts it at the first
+/// subscribe, here the multicast preflight's) runs SCHED_FIFO at that priority when permitted:
+/// pass the priority of the loop that consumes the data (ScopedFifoPriority below).
 std::unique_ptr<lcm::LCM> openLcm(const ros::NodeHandle& pnh, sim::lcm_link::Link link, int uav_id,
                                   int recv_fifo_priority = 0);
+/// Opens LCM to WRITE on `port` (of UAV `uav_id`, or the device's): publishing only, so no
+/// receive socket is ever opened (never subscribe to, handle or getFileno it). No preflight (it
+/// would subscribe); a publish error is the caller's to count. Throws as openLcm.
+std::unique_ptr<lcm::LCM> openLcmTx(const ros::NodeHandle& pnh, sim::lcm_link::Port port, int uav_id);
 /// A raw LCM message handler (the node decodes with sim/lcm/lcm_conversions.hpp).
 using LcmHandler = std::function<void(const lcm::ReceiveBuffer*)>;
 /// While alive, the calling thread runs SCHED_FIFO `priority` (when permitted; 0 = no change);
@@ -89,9 +92,13 @@ class ScopedFifoPriority {
 /// makeLockstepClock throws naming the fix).
 class LockstepClock : public LoopClock {
  public:
-  /// Subscribes LOCKSTEP_CLOCK on `lcm` (not owned; outlives this; the loop thread's instance,
-  /// which the clock's waits also dispatch). `name` identifies the participant in sim_node's logs.
-  LockstepClock(lcm::LCM& lcm, std::string name, double warn_after_s = 10.0);
+  /// Subscribes LOCKSTEP_CLOCK on `rx` (not owned; outlives this; the loop thread's instance on
+  /// a downlink port of its group, which the clock's waits also dispatch) and sends HELLO / ACK /
+  /// BYE on `tx` (the group's uplink port; may be `rx` on memq://). `name` identifies the
+  /// participant in sim_node's logs.
+  LockstepClock(lcm::LCM& rx, lcm::LCM& tx, std::string name, double warn_after_s = 10.0);
+  /// As above, owning `tx`.
+  LockstepClock(lcm::LCM& rx, std::unique_ptr<lcm::LCM> tx, std::string name, double warn_after_s = 10.0);
   ~LockstepClock() override;  ///< BYE
   LockstepClock(const LockstepClock&) = delete;
   LockstepClock& operator=(const LockstepClock&) = delete;
@@ -113,7 +120,9 @@ class LockstepClock : public LoopClock {
  private:
   void onClock(const lcm::ReceiveBuffer* rb);
   void send(sim::lcm_link::LockstepKind kind);
-  lcm::LCM& lcm_;
+  std::unique_ptr<lcm::LCM> owned_tx_;
+  lcm::LCM& rx_;
+  lcm::LCM& tx_;
   std::string name_, ack_channel_;
   double warn_after_s_;
   std::int64_t instance_ = 0;
@@ -133,9 +142,12 @@ constexpr int kLockstepLoopPriority = 45;
 /// kLockstepLoopPriority when ~lockstep is true, else wall_clock_priority.
 int loopPriority(const ros::NodeHandle& pnh, int wall_clock_priority);
 
-/// When ~lockstep is true: a LockstepClock on `lcm` named "<node name>:<loop_name>"; else
-/// nullptr. Throws ParamLoadError when /use_sim_time is true and /clock is not remapped away.
-std::unique_ptr<LockstepClock> makeLockstepClock(const ros::NodeHandle& pnh, lcm::LCM& lcm, const std::string& loop_name);
+/// When ~lockstep is true: a LockstepClock reading the clock on `rx` (the node's downlink
+/// instance) and answering on its own instance on the uplink port of group `uav_id` (0: the
+/// device's), named "<node name>:<loop_name>"; else nullptr. Throws ParamLoadError when
+/// /use_sim_time is true and /clock is not remapped away.
+std::unique_ptr<LockstepClock> makeLockstepClock(const ros::NodeHandle& pnh, lcm::LCM& rx, int uav_id,
+                                                 const std::string& loop_name);
 
 /// Subscribes `handler` (which must outlive the subscription) to `channel`.
 void subscribeLcm(lcm::LCM& lcm, const std::string& channel, LcmHandler* handler);

@@ -130,6 +130,9 @@ class PeriodicLoop {
   core::LoopStats stats() const;
   /// Snapshot of stats() (sorts the latency ring: non-RT side only).
   core::LoopStatsSnapshot snapshot() const;
+  /// snapshot().achieved_rate_hz in O(1), without copying the statistics (for a body that
+  /// reports its rate at a high rate, e.g. a heartbeat). Thread-safe.
+  double achievedRate_hz() const;
   /// ROS time at which stats() was last refreshed (zero before the first refresh).
   ros::Time statsStamp() const;
 

@@ -20,17 +20,24 @@
 // URL: kDefaultLcmUrl (UDP multicast, ttl=0: never leaves the host). resolveLcmUrl() gives the
 // precedence command line > environment LCM_DEFAULT_URL > kDefaultLcmUrl.
 //
-// One multicast port per link group (linkUrl, LcmLinks). The real system has a separate wire per
-// UAV and one USB link for the device, so no process ever sees another link's traffic. With a
-// single udpm group/port every LCM process would receive every message (4 x (500 IMU + 500
-// rotor + 120 mocap) + 2 x 2500 haptic = ~9500 msg/s, each a socket read and a pipe round trip
-// in LCM's receive thread) only to drop most of them by channel name in user space. So each
-// group gets its own port on the same multicast group, and the kernel does the filtering:
-//   device links (HAPTIC_STATE, HAPTIC_FORCE,
-//                 SIM_CLOCK, HAND_TARGET)              base port         (7667 by default)
-//   UAV i's links (UAV{i}_IMU, _ROTOR_CMD, _MOCAP)     base port + i     (7668, 7669, ...)
-// Query options (?ttl=0, ...) are kept. memq:// (in-process) and other providers are not
-// network-addressed: their URL is unchanged and LcmLinks shares ONE instance among all links.
+// One multicast port per direction of each wire (portUrl, LcmLinks). The real system has a
+// separate wire per UAV and one USB link for the device, so no process ever sees another link's
+// traffic. On one udpm port every LCM process receives every message of that port, its own
+// included (multicast loopback), each a socket read and a pipe round trip in LCM's receive
+// thread, only to drop most of them by channel name in user space. So the kernel does the
+// filtering: each port carries one direction of one group, and a process opens a receiving
+// instance only on the ports it reads (publishing alone opens no receive socket):
+//   port            offset        channels                                   read by
+//   kDeviceDown     base          HAPTIC_STATE, SIM_CLOCK, LOCKSTEP_CLOCK    master, sim_clock_node
+//   kDeviceUp       base + 1      HAPTIC_FORCE, HAND_TARGET, LOCKSTEP_ACK    sim_node
+//   kUavImu(i)      base + 3i - 1 UAV{i}_IMU, LOCKSTEP_CLOCK                 UAV i's attitude loop
+//   kUavMocap(i)    base + 3i     UAV{i}_MOCAP, LOCKSTEP_CLOCK               UAV i's position loop,
+//                                                                            Safe Module, VP, link
+//   kUavUp(i)       base + 3i + 1 UAV{i}_ROTOR_CMD, LOCKSTEP_ACK             sim_node
+// (7667 and 7668 for the device, 7669-7671 for UAV 1, 7672-7674 for UAV 2, ... by default.)
+// LOCKSTEP_CLOCK goes out on each downlink port of its group, LOCKSTEP_ACK back on the group's
+// uplink port. Query options (?ttl=0, ...) are kept. memq:// (in-process) and other providers are
+// not network-addressed: their URL is unchanged and LcmLinks shares ONE instance among all ports.
 //
 // Multicast pitfall: on a host whose loopback has no multicast route, LCM's
 // udpm provider opens fine and then silently receives nothing. lcmMulticastPreflight() detects
@@ -66,6 +73,19 @@ enum class Link { kImu, kRotorCommand, kMocap, kHapticState, kHapticForce, kSimC
 
 /// True for the per-UAV links (kImu, kRotorCommand, kMocap).
 bool isPerUav(Link link);
+
+/// One direction of one link group, on a multicast port of its own (see the table above).
+enum class Port { kDeviceDown, kDeviceUp, kUavImu, kUavMocap, kUavUp };
+
+/// True for the per-UAV ports (kUavImu, kUavMocap, kUavUp).
+bool isPerUav(Port port);
+
+/// The port a link's channel is on. kLockstepClock and kLockstepAck are on every downlink /
+/// uplink port of their group: for them (ambiguous) std::invalid_argument; use portUrl.
+Port portOf(Link link);
+
+/// The uplink port of a group: kUavUp for a UAV (uav_id >= 1), kDeviceUp for the device (0).
+Port uplinkOf(int uav_id);
 
 /// The channel name of a link: "UAV{uav_id}_IMU", "UAV{uav_id}_ROTOR_CMD", "UAV{uav_id}_MOCAP",
 /// "HAPTIC_STATE", "HAPTIC_FORCE", "SIM_CLOCK", "HAND_TARGET", "LOCKSTEP_CLOCK", "LOCKSTEP_ACK". uav_id is 1-based; for a per-UAV link it must be in
@@ -103,56 +123,64 @@ bool lcmMulticastPreflight(lcm::LCM& lcm, const std::string& url, double timeout
 /// URL is not udpm). Used to word the preflight's error message.
 std::string multicastRouteInterface(const std::string& url);
 
-/// The URL of a link group derived from `base_url` (see the table above). For a udpm:// URL
+/// The URL of a port derived from `base_url` (see the table above). For a udpm:// URL
 /// "udpm://HOST[:PORT][?QUERY]" (PORT defaults to LCM's 7667, HOST to LCM's 239.255.76.67): the
-/// port is PORT for a device link and PORT + uav_id for a per-UAV link, HOST and QUERY are kept
-/// verbatim ("udpm://239.255.76.67:7667?ttl=0", kImu, 2 -> "udpm://239.255.76.67:7669?ttl=0").
+/// port is PORT plus the port's offset, HOST and QUERY are kept verbatim
+/// ("udpm://239.255.76.67:7667?ttl=0", kUavImu, 2 -> "udpm://239.255.76.67:7672?ttl=0").
 /// Any other provider (memq://, file://, tcpq://, ...): `base_url` unchanged.
-/// uav_id: 1-based, [1, 99999] for a per-UAV link (ignored for a device link).
+/// uav_id: 1-based, [1, 99999] for a per-UAV port (ignored for a device port).
 /// Throws std::invalid_argument naming the URL for a PORT that is not a decimal in [1, 65535],
 /// a resulting port above 65535, or a bad uav_id.
+std::string portUrl(const std::string& base_url, Port port, int uav_id = 0);
+
+/// portUrl(base_url, portOf(link), uav_id): the URL to read or write `link` on.
 std::string linkUrl(const std::string& base_url, Link link, int uav_id = 0);
 
-/// The LCM instances of a process, one per link group (linkUrl): device() for HAPTIC_STATE /
-/// HAPTIC_FORCE, uav(i) for UAV i's IMU, rotor and mocap links. Links whose URLs coincide
-/// (memq://, other non-udpm providers) share one instance. Not thread-safe (like lcm::LCM).
+/// The LCM instances of a process, one per port (portUrl), for the simulator's side of every
+/// link: it publishes on the downlink ports and reads the uplink ports. Only the uplink instances
+/// receive (subscribe, getFileno, handle, preflight), so that sim_node never reads back its own
+/// sensor traffic. Ports whose URLs coincide (memq://, other non-udpm providers) share one
+/// instance, which then also receives. Not thread-safe (like lcm::LCM).
 class LcmLinks {
  public:
-  /// Opens the device instance and one instance per UAV 1..num_uavs (num_uavs in [0, 99999]),
-  /// each on its linkUrl(base_url, ...), one instance per distinct URL (so a single one for
-  /// memq://). Throws std::invalid_argument (bad URL / num_uavs, see linkUrl) or
-  /// std::runtime_error naming the URL when an instance is not good().
+  /// Opens the device ports and UAV 1..num_uavs's ports (num_uavs in [0, 99999]), each on its
+  /// portUrl(base_url, ...), one instance per distinct URL (so a single one for memq://).
+  /// Throws std::invalid_argument (bad URL / num_uavs, see portUrl) or std::runtime_error naming
+  /// the URL when an instance is not good().
   LcmLinks(const std::string& base_url, int num_uavs);
-  /// Non-owning: every link on `shared` (which must outlive this), any uav id >= 1 accepted.
+  /// Non-owning: every port on `shared` (which must outlive this), any uav id >= 1 accepted.
   /// For in-process tests on memq://. `label` is the URL used in messages.
   explicit LcmLinks(lcm::LCM& shared, const std::string& label = "memq://");
   ~LcmLinks();
   LcmLinks(const LcmLinks&) = delete;
   LcmLinks& operator=(const LcmLinks&) = delete;
 
-  lcm::LCM& device();
-  /// UAV `id`'s instance (1-based); std::out_of_range outside [1, numUavs()] (owning mode).
-  lcm::LCM& uav(int id);
-  /// device() for a device link, uav(uav_id) for a per-UAV link.
+  /// The instance of `port` (uav_id: 1-based for a per-UAV port, ignored for a device port);
+  /// std::out_of_range for a UAV outside [1, numUavs()] (owning mode).
+  lcm::LCM& port(Port port, int uav_id = 0);
+  /// port(portOf(link), uav_id).
   lcm::LCM& forLink(Link link, int uav_id = 0);
-  /// The URL of device() / uav(id) (as above).
-  const std::string& deviceUrl() const;
-  const std::string& uavUrl(int id) const;
+  /// The URL of port(port, uav_id).
+  const std::string& portUrl(Port port, int uav_id = 0) const;
 
   /// UAVs served (0 for the non-owning constructor: any id).
   int numUavs() const { return num_uavs_; }
-  /// True when one instance serves every link (memq://, the non-owning constructor).
+  /// True when one instance serves every port (memq://, the non-owning constructor).
   bool shared() const { return instances_.size() == 1; }
-  /// The distinct instances' URLs, device first.
+  /// The distinct instances' URLs, the device's downlink first.
   std::vector<std::string> urls() const;
+  /// The URLs of the receiving instances (the uplinks; the one instance when shared()).
+  std::vector<std::string> receiveUrls() const;
+  /// The receiving instances' LCM file descriptors (for poll()).
+  std::vector<int> receiveFileDescriptors() const;
 
-  /// Dispatches every message already received on any instance, never blocking (at most
-  /// max_messages): handleTimeout(0) on each instance with data until it has none. Stops early
+  /// Dispatches every message already received on any receiving instance, never blocking (at
+  /// most max_messages): handleTimeout(0) on each instance with data until it has none. Stops early
   /// (returning the count so far) when interrupted by a signal (EINTR). Returns the number of
   /// messages handled, or -1 on an LCM error.
   int handleAllNonBlocking(int max_messages = 1 << 30);
 
-  /// lcmMulticastPreflight on each distinct instance; on the first failure returns false with
+  /// lcmMulticastPreflight on each receiving instance; on the first failure returns false with
   /// *error (when not null) naming that instance's URL.
   bool preflight(double timeout_s, std::string* error);
 
@@ -160,12 +188,16 @@ class LcmLinks {
   struct Instance {
     std::string url;
     lcm::LCM* lcm = nullptr;
+    bool receives = false;
+    int fd = -1;  // getFileno() of a receiving instance (-1: unknown or not receiving)
   };
+  static constexpr int kPortsPerUav = 3;
+  static constexpr int kDevicePorts = 2;
   int indexFor(const std::string& url);
+  int slot(Port port, int uav_id) const;  // index into port_instance_
   std::vector<std::unique_ptr<lcm::LCM>> owned_;
-  std::vector<Instance> instances_;  // distinct; [0] serves the device links
-  std::vector<int> uav_instance_;    // uav_instance_[id - 1] = index into instances_
-  std::vector<int> fds_;             // getFileno() per instance (-1: unknown)
+  std::vector<Instance> instances_;  // distinct; [0] is the device's downlink
+  std::vector<int> port_instance_;   // per port slot (device ports, then 3 per UAV): index into instances_
   int num_uavs_ = 0;
   bool any_uav_ = false;             // non-owning constructor: every id on the one instance
 };

@@ -47,9 +47,10 @@
 // finite, with active 0 / 1 and an increasing seq; others are rejected and counted
 // (hand_rejected, handInbox().health()), never applied.
 //
-// Links (lcm_link.hpp, LcmLinks): UAV i's IMU and mocap are published and its rotor commands
-// received on links.uav(i) (its own multicast port; the exact channel UAV{i}_ROTOR_CMD), the
-// device's HAPTIC_STATE / HAPTIC_FORCE on links.device(). When one instance serves every link
+// Links (lcm_link.hpp, LcmLinks): UAV i's IMU and mocap are published on its two downlink ports
+// and its rotor commands received on its uplink port (the exact channel UAV{i}_ROTOR_CMD); the
+// device's HAPTIC_STATE and SIM_CLOCK go out on the device downlink, HAPTIC_FORCE and HAND_TARGET
+// come in on the device uplink. sim_node reads only the uplinks. When one instance serves every link
 // (memq://, LcmLinks(lcm)) one regex subscription covers all UAVs, as every message is matched
 // against every subscription of an instance (N exact ones would cost O(N) per message).
 //
@@ -234,8 +235,10 @@ class SimBridge {
 
   Plant& plant_;
   LcmLinks& links_;
-  std::vector<lcm::LCM*> uav_lcm_;  // links_.uav(i + 1), cached for the publishing hot path
-  lcm::LCM* device_lcm_ = nullptr;
+  // links_.port(...), cached for the publishing hot path; UAV i's at [i - 1].
+  std::vector<lcm::LCM*> imu_lcm_, mocap_lcm_, up_lcm_;
+  lcm::LCM* device_down_lcm_ = nullptr;
+  lcm::LCM* device_up_lcm_ = nullptr;
   SimBridgeParams p_;
   MocapSample frozen_;         // fault injection (freeze_mocap_uav)
   bool frozen_valid_ = false;
