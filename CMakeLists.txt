@@ -175,6 +175,11 @@ if(CATKIN_ENABLE_TESTING)
     COMMAND "/usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/scripts/test_paper_figures.py $<TARGET_FILE:scenario_runner> ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_paper_figures.xml"
     DEPENDENCIES scenario_runner)
 
+  # flight_monitor.py's raw readers of /uav<i>/vp and /uav<i>/odom against genpy's serialization.
+  catkin_run_tests_target(script test_flight_monitor_parse test_flight_monitor_parse.xml
+    COMMAND "/usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/scripts/test_flight_monitor_parse.py ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_flight_monitor_parse.xml"
+    DEPENDENCIES ${PROJECT_NAME}_generate_messages_py)
+
   # The ROS real-time infrastructure, with a real ROS master (rostest).
   find_package(rostest REQUIRED)
   add_rostest_gtest(test_periodic_loop test/ros/periodic_loop.test test/ros/test_periodic_loop.cpp)

@@ -23,6 +23,12 @@
   <arg name="duration" default="0"/>
   <arg name="headless" default="true"/>
   <arg name="record" default="false"/>
+  <!-- What the bag holds. Default: what the figures and an rviz replay need (/tf, /tf_static,
+       /viz/markers, /master/state, /master/q, /diagnostics, /uav<i>/vp, /uav<i>/odom,
+       /uav<i>/safe_status). record_all:=true adds every inner stream of the stack
+       (/uav<i>/setpoint, safe_setpoint, feedback, and link/q with the link emulator): twice
+       the messages, for debugging a flight. The flight tests record all (docs/ros.md). -->
+  <arg name="record_all" default="false"/>
   <arg name="bag" default="$(env PWD)/out/flight.bag"/>
   <arg name="rviz" default="false"/>
   <!-- viz_node: the rviz markers (/viz/markers, 10 Hz), also recorded so that a replay needs no node. -->
@@ -137,7 +143,7 @@
 
   <!-- The recorded topics by name (not by regex: rosbag discovers regex topics on a ROS-time
        timer, which stands still while the flight waits for it). -->
-  <arg name="record_uav_topics" value="$(eval 'vp odom setpoint safe_setpoint safe_status feedback' + (' link/q' if arg('link') else ''))"/>
+  <arg name="record_uav_topics" value="$(eval 'vp odom safe_status' + (' setpoint safe_setpoint feedback' + (' link/q' if arg('link') else '') if arg('record_all') else ''))"/>
   <arg name="record_uav_list" value="$(eval (lambda n, ts: ' '.join('/uav%d/%s' % (i, t) for i in range(1, n + 1) for t in ts))(int(arg('num_uavs')), arg('record_uav_topics').split()))"/>
   <node if="$(arg record)" pkg="rosbag" type="record" name="record" output="screen" launch-prefix="$(arg observer_prefix)"
         args="-O $(arg bag) /tf /tf_static /master/state /master/q /diagnostics /viz/markers $(arg record_uav_list)"/>

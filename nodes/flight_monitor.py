@@ -28,6 +28,7 @@ import bisect
 import json
 import math
 import os
+import struct
 import sys
 import threading
 import time
@@ -37,8 +38,34 @@ import rosnode
 import rospy
 import rostest
 from diagnostic_msgs.msg import DiagnosticArray
-from nav_msgs.msg import Odometry
-from swarm_teleop.msg import AttitudeSetpoint, MasterState, SafeStatus, VpState
+from swarm_teleop.msg import AttitudeSetpoint, MasterState, SafeStatus
+
+_U32 = struct.Struct("<I")
+_STAMP = struct.Struct("<3I")     # std_msgs/Header: seq, stamp.secs, stamp.nsecs (then frame_id)
+_POINT = struct.Struct("<3d")     # geometry_msgs/Point
+_VP_SKIP = 4 + 8                  # VpState after its header: id (uint32), seq (uint64), then position
+
+
+def _after_header(buff):
+    """(stamp [s], offset of the first byte after the std_msgs/Header) of a serialized message."""
+    _, secs, nsecs = _STAMP.unpack_from(buff, 0)
+    (n,) = _U32.unpack_from(buff, 12)
+    return secs + 1e-9 * nsecs, 16 + n
+
+
+def vp_stamp_position(buff):
+    """(header stamp [s], (x, y, z) of position) of a serialized swarm_teleop/VpState."""
+    stamp, k = _after_header(buff)
+    return stamp, _POINT.unpack_from(buff, k + _VP_SKIP)
+
+
+def odom_stamp_position(buff):
+    """(header stamp [s], (x, y, z) of pose.pose.position) of a serialized nav_msgs/Odometry
+    (after the header: child_frame_id, then the pose's position)."""
+    stamp, k = _after_header(buff)
+    (n,) = _U32.unpack_from(buff, k)
+    return stamp, _POINT.unpack_from(buff, k + 4 + n)
+
 
 EXPECTED_REASON = {"kill_position": "setpoint_stale", "nan_setpoint": "setpoint_non_finite",
                    "freeze_mocap": "mocap_frozen"}
@@ -80,8 +107,11 @@ class FlightCheck(unittest.TestCase):
         self.overruns = {}
         self.injected = {}
         for i in range(1, self.n + 1):
-            rospy.Subscriber("/uav%d/vp" % i, VpState, self.on_vp, i, tcp_nodelay=True)
-            rospy.Subscriber("/uav%d/odom" % i, Odometry, self.on_odom, i, tcp_nodelay=True)
+            # The two 120-150 Hz streams per UAV are read raw (rospy.AnyMsg): only the stamp and the
+            # position are unpacked, not the whole message (Odometry has two 36-double
+            # covariances): the monitor's CPU is taken from the flight it watches.
+            rospy.Subscriber("/uav%d/vp" % i, rospy.AnyMsg, self.on_vp, i, tcp_nodelay=True)
+            rospy.Subscriber("/uav%d/odom" % i, rospy.AnyMsg, self.on_odom, i, tcp_nodelay=True)
             rospy.Subscriber("/uav%d/safe_status" % i, SafeStatus, self.on_status, i)
         rospy.Subscriber("/diagnostics", DiagnosticArray, self.on_diag)
         self.master = {"samples": 0, "min_energy_J": float("inf"), "energy_in_J": 0.0, "passthrough": 0,
@@ -92,13 +122,13 @@ class FlightCheck(unittest.TestCase):
 
     # ---- callbacks
     def on_vp(self, m, i):
-        p = m.position
+        stamp, p = vp_stamp_position(m._buff)
         with self.lock:  # by header stamp: what the VP was when it was published
-            self.vp.setdefault(i, []).append((m.header.stamp.to_sec(), p.x, p.y, p.z))
+            self.vp.setdefault(i, []).append((stamp, p[0], p[1], p[2]))
 
     def on_odom(self, m, i):
         now = rospy.get_time()
-        stamp, x = m.header.stamp.to_sec(), m.pose.pose.position
+        stamp, p = odom_stamp_position(m._buff)
         with self.lock:
             if self.first_odom is None:
                 self.first_odom = now
@@ -106,7 +136,7 @@ class FlightCheck(unittest.TestCase):
             self.last_odom = now
             if i in self.faults and i in self.injected and stamp >= self.injected[i]:
                 return  # a faulted UAV is no longer tracking its VP by design
-            self.odom.setdefault(i, []).append((stamp, x.x, x.y, x.z))
+            self.odom.setdefault(i, []).append((stamp, p[0], p[1], p[2]))
 
     def compute_tracking(self):
         """VP-UAV tracking error per UAV: each odometry paired with the VP of the nearest header

@@ -1,6 +1,10 @@
 #!/usr/bin/python3
-"""check_bag.py BAG [N_UAVS] [--max-gap-periods K]: a recorded flight bag holds the topics a
+"""check_bag.py BAG [N_UAVS] [--max-gap-periods K] [--all]: a recorded flight bag holds the topics a
 replay needs, without gaps.
+
+The topics: /tf, /diagnostics, /master/state, /master/q and per UAV vp, odom and safe_status
+(what sim_flight.launch records by default); with --all also per UAV setpoint, safe_setpoint and
+feedback (its record_all:=true).
 
 Prints every expected topic with its message count and rate, and for the stamped per-UAV streams
 and the master's state the longest gap between consecutive header stamps (simulated time in
@@ -15,9 +19,11 @@ import sys
 
 import rosbag
 
-NOMINAL_HZ = {"vp": 150, "odom": 120, "setpoint": 120, "safe_setpoint": 120, "feedback": 150}
+NOMINAL_HZ = {"vp": 150, "odom": 120}
+NOMINAL_HZ_ALL = {"setpoint": 120, "safe_setpoint": 120, "feedback": 150}  # with --all
 # Header-stamped streams whose gaps are checked (topic suffix -> nominal rate [Hz]).
-GAP_HZ = {"vp": 150, "odom": 120, "setpoint": 120, "safe_setpoint": 120}
+GAP_HZ = {"vp": 150, "odom": 120}
+GAP_HZ_ALL = {"setpoint": 120, "safe_setpoint": 120}
 
 
 def main():
@@ -25,18 +31,22 @@ def main():
     ap.add_argument("bag")
     ap.add_argument("n", nargs="?", type=int, default=4)
     ap.add_argument("--max-gap-periods", type=float, default=10.0)
+    ap.add_argument("--all", action="store_true",
+                    help="also expect the inner streams (a bag recorded with record_all:=true)")
     a = ap.parse_args()
+    nominal = dict(NOMINAL_HZ, **(NOMINAL_HZ_ALL if a.all else {}))
+    gap_hz = dict(GAP_HZ, **(GAP_HZ_ALL if a.all else {}))
     with rosbag.Bag(a.bag) as bag:
         info = bag.get_type_and_topic_info().topics
         duration = bag.get_end_time() - bag.get_start_time()
         expected = {"/tf": None, "/master/state": 150, "/master/q": 150, "/diagnostics": None}
         for i in range(1, a.n + 1):
-            for t, hz in NOMINAL_HZ.items():
+            for t, hz in nominal.items():
                 expected["/uav%d/%s" % (i, t)] = hz
             expected["/uav%d/safe_status" % i] = None
         gap_topics = {"/master/state": 150}
         for i in range(1, a.n + 1):
-            for t, hz in GAP_HZ.items():
+            for t, hz in gap_hz.items():
                 gap_topics["/uav%d/%s" % (i, t)] = hz
         last, gaps = {}, {}
         present = [t for t in gap_topics if t in info]

@@ -68,7 +68,8 @@ if [ -f "$out/flight.bag" ] || [ -f "$out/flight.bag.active" ]; then
   set +u
   COLCON_CURRENT_PREFIX=$src/install . "$src/install/setup.sh"
   set -u
-  /usr/bin/python3 "$src/scripts/check_bag.py" "$out/flight.bag" > "$out/check_bag.log" 2>&1 || bag_rc=1
+  # The flight tests record every stream (record_all): check them all.
+  /usr/bin/python3 "$src/scripts/check_bag.py" --all "$out/flight.bag" > "$out/check_bag.log" 2>&1 || bag_rc=1
   cat "$out/check_bag.log"
   add_case bag_has_expected_topics $bag_rc "$out/check_bag.log" "$(awk "BEGIN { printf \"%.3f\", $(date +%s.%N) - $t0 }")"
 fi
