@@ -14,8 +14,8 @@
 //   HAPTIC_FORCE      haptic_force_t   master (PSPM) loop -> sim_node
 //   SIM_CLOCK         sim_clock_t      sim_node -> sim_clock_node (/clock)
 //   HAND_TARGET       hand_target_t    operator_node -> sim_node (the simulated hand's target)
-//   LOCKSTEP_CLOCK    sim_clock_t      sim_node -> every lockstep participant (on every port)
-//   LOCKSTEP_ACK      lockstep_ack_t   every lockstep participant -> sim_node (its own port)
+//   LOCKSTEP_CLOCK    sim_clock_t      sim_node -> every lockstep participant (every downlink port)
+//   LOCKSTEP_ACK      lockstep_ack_t   every lockstep participant -> sim_node (its group's uplink port)
 //
 // URL: kDefaultLcmUrl (UDP multicast, ttl=0: never leaves the host). resolveLcmUrl() gives the
 // precedence command line > environment LCM_DEFAULT_URL > kDefaultLcmUrl.
@@ -64,10 +64,10 @@ constexpr const char* kDefaultLcmUrl = "udpm://239.255.76.67:7667?ttl=0";
 /// set and non-empty, else kDefaultLcmUrl.
 std::string resolveLcmUrl(const std::string& cli_url);
 
-/// The five hardware links, plus the simulator's own device-group links: its clock and the
-/// live operator's hand target (both on the device port), and the lockstep links of simulated
-/// time (docs/realtime.md, "Lockstep"), which exist on every link group's port: the clock that
-/// drives the participants of that group and their acknowledgements.
+/// The five hardware links, plus the simulator's own device-group links: its clock (device
+/// downlink) and the live operator's hand target (device uplink), and the lockstep links of
+/// simulated time (docs/realtime.md, "Lockstep"): the clock that drives the participants of a
+/// group (on each of its downlink ports) and their acknowledgements (on its uplink port).
 enum class Link { kImu, kRotorCommand, kMocap, kHapticState, kHapticForce, kSimClock, kHandTarget,
                   kLockstepClock, kLockstepAck };
 
