@@ -177,7 +177,7 @@ if(CATKIN_ENABLE_TESTING)
 
   # flight_monitor.py's raw readers of /uav<i>/vp and /uav<i>/odom against genpy's serialization.
   catkin_run_tests_target(script test_flight_monitor_parse test_flight_monitor_parse.xml
-    COMMAND "/usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/scripts/test_flight_monitor_parse.py ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_flight_monitor_parse.xml"
+    COMMAND "/usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/scripts/test_flight_monitor_parse.py ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_flight_monitor_parse.xml ${CATKIN_DEVEL_PREFIX}/${CATKIN_GLOBAL_PYTHON_DESTINATION}"
     DEPENDENCIES ${PROJECT_NAME}_generate_messages_py)
 
   # The ROS real-time infrastructure, with a real ROS master (rostest).

@@ -2,15 +2,23 @@
 //   IMU (LCM "UAV<i>_IMU") -> complementary filter (III-B) -> eq. (9) -> mixer -> rotor commands
 //   (LCM "UAV<i>_ROTOR_CMD"); setpoint from the Safe Module (ROS "safe_setpoint"), yaw and the
 //   filter's acceleration aid from position_node ("odom", "accel").
-// Last-resort behaviour of its own (the Safe Module is the real watchdog): without a fresh
-// safe_setpoint (0.25 s) it levels the vehicle at 0.9 m g for 3 s, then stops the motors; without
-// a fresh IMU sample (20 ms) it cannot stabilise and sends equal rotor forces at 0.9 m g / 4.
+// Last-resort behaviour of its own (the Safe Module is the real watchdog), core::AttitudeFallback
+// (include/swarm_teleop/core/attitude_fallback.hpp): without a fresh safe_setpoint
+// (~setpoint_timeout_s, 0.25 s) it levels the vehicle at ~blind_thrust_fraction (0.9) m g;
+// without a fresh IMU sample (~imu_timeout_s, 20 ms) it cannot stabilise and sends equal rotor
+// forces at 0.9 m g / 4; either way for at most ~blind_max_s (3 s), then the motors stop. A
+// vehicle the Safe Module disarmed (motors_enabled false) stays off whatever its inputs do.
+// ~start_armed (true): before the first setpoint it counts as armed (the simulated flight
+// starts in the air); false for a vehicle that boots on the ground.
 // Publishes a Heartbeat at 100 Hz for the Safe Module and loop diagnostics at 1 Hz.
 #include <geometry_msgs/AccelStamped.h>
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
 
 #include <cstdio>
+#include <limits>
+#include <string>
+#include <vector>
 
 #include <lcm/lcm-cpp.hpp>
 
@@ -19,6 +27,7 @@
 #include "swarm_teleop/Heartbeat.h"
 #include "swarm_teleop/adapters/ros_conversions.hpp"
 #include "swarm_teleop/core/attitude_control.hpp"
+#include "swarm_teleop/core/attitude_fallback.hpp"
 #include "swarm_teleop/core/complementary_filter.hpp"
 #include "swarm_teleop/core/mixer.hpp"
 #include "swarm_teleop/ros/gain_reconfigure.hpp"
@@ -37,14 +46,33 @@ using st::core::Vec4;
 
 namespace {
 
-constexpr double kSetpointTimeout_s = 0.25, kImuTimeout_s = 0.02, kBlindMax_s = 3.0;
+// The fallback's thresholds: the core's defaults and ranges (one place), under the node's keys.
+st::core::AttitudeFallbackParams loadFallbackParams(const ros::NodeHandle& pnh) {
+  st::core::AttitudeFallbackParams p;
+  constexpr double kAny = 1e300;  // the range is the core's (validate below)
+  p.setpoint_timeout_s = st::ros_util::optionalParam(pnh, "setpoint_timeout_s", p.setpoint_timeout_s, -kAny, kAny);
+  p.imu_timeout_s = st::ros_util::optionalParam(pnh, "imu_timeout_s", p.imu_timeout_s, -kAny, kAny);
+  p.start_armed = st::ros_util::optionalBoolParam(pnh, "start_armed", p.start_armed);
+  p.blind.thrust_fraction = st::ros_util::optionalParam(pnh, "blind_thrust_fraction", p.blind.thrust_fraction, -kAny, kAny);
+  p.blind.max_s = st::ros_util::optionalParam(pnh, "blind_max_s", p.blind.max_s, -kAny, kAny);
+  try {
+    p.validate();
+  } catch (const st::core::ParamError& e) {
+    throw st::ros_util::ParamLoadError(pnh.getNamespace() + " (~setpoint_timeout_s, ~imu_timeout_s, ~blind_thrust_fraction, "
+                                       "~blind_max_s): " + e.what());
+  }
+  return p;
+}
 
 int attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   const st::sim::Scenario sc = st::ros_util::loadNodeScenario(pnh);
   const int id = st::ros_util::loadUavId(pnh, sc.formation.num_agents);
   const bool realtime = st::ros_util::optionalBoolParam(pnh, "realtime", true);
   const int priority = st::ros_util::loopPriority(pnh, 80);  // SCHED_FIFO of the loop (and its LCM thread)
-  st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({}));
+  const std::vector<std::string> fallback_keys{"setpoint_timeout_s", "imu_timeout_s", "start_armed", "blind_thrust_fraction",
+                                               "blind_max_s"};
+  st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams(fallback_keys));
+  const st::core::AttitudeFallbackParams fb_params = loadFallbackParams(pnh);
   const st::core::QuadrotorParams& quad = sc.plant.quadrotor.vehicle;
 
   st::core::ComplementaryFilter filter(sc.filter);
@@ -77,10 +105,7 @@ int attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   };
   st::ros_util::subscribeLcm(*lcm, ll::channelName(ll::Link::kImu, id), &imu_handler);
 
-  st::core::AttitudeSetpoint sp;
-  sp.thrust_N = quad.hoverThrust_N();
-  bool motors_enabled = true;
-  double sp_rx_s = -1e9;
+  st::core::AttitudeFallback fallback(fb_params, quad.hoverThrust_N());
   st::core::InputHealth sp_health, odom_health;
   double yaw_rad = 0.0;
   Vec3 accel_ned = Vec3::Zero();
@@ -91,9 +116,7 @@ int attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
         const auto r = st::adapters::fromMsg(*m, &v, &en);
         sp_health.count(r);
         if (r != st::core::Rejection::kNone) return;
-        sp = v;
-        motors_enabled = en;
-        sp_rx_s = st::ros_util::since(ros::Time::now(), t0);
+        fallback.observeSetpoint(st::ros_util::since(ros::Time::now(), t0), v, en);
       }, ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
   ros::Subscriber sub_odom = nh.subscribe<nav_msgs::Odometry>("odom", 2, [&](const nav_msgs::Odometry::ConstPtr& m) {
     st::core::UavState s;
@@ -114,8 +137,8 @@ int attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   diag.add(loop);
   diag.start();
 
-  std::uint64_t seq = 0, no_imu = 0, blind = 0, iter = 0;
-  double blind_since_s = -1.0;
+  std::uint64_t seq = 0, iter = 0;
+  st::core::AttitudeFallbackMode last_mode = st::core::AttitudeFallbackMode::kNormal;
   const int hb_div = std::max(1, sc.rates.attitude_hz / 100);  // heartbeat at 100 Hz
   ROS_INFO("attitude_node uav%d: %d Hz, LCM %s, filter %s", id, sc.rates.attitude_hz,
            ll::channelName(ll::Link::kImu, id).c_str(), sc.filter_aided ? "aided" : "paper");
@@ -124,28 +147,33 @@ int attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
     if (st::ros_util::drainLcm(*lcm) < 0) ROS_ERROR_THROTTLE(1.0, "uav%d: LCM receive error", id);
     st::ros_util::drainRos();
     const double t = st::ros_util::since(now, t0);
-    const bool imu_fresh = imu_in.fresh(t, kImuTimeout_s);
-    Vec4 f_cmd;
-    if (!imu_fresh) {
-      f_cmd = Vec4::Constant(0.9 * quad.hoverThrust_N() / 4.0);  // cannot stabilise: level-ish descent
-      ++no_imu;
-    } else {
+    const double imu_age_s = imu_in.has() ? t - imu_in.receivedAt_s() : std::numeric_limits<double>::infinity();
+    const bool imu_fresh = imu_age_s <= fb_params.imu_timeout_s;
+    st::core::AttitudeEstimate est{0.0, 0.0, yaw_rad, Vec3::Zero()};
+    if (imu_fresh) {  // the filter follows the IMU whatever the mode
       const st::sim::ImuSample& s = imu_in.value();
-      const auto est = sc.filter_aided
-                           ? filter.updateCompensated(s.gyro_body_rps, s.accel_body_mps2, accel_ned, yaw_rad)
-                           : filter.update(s.gyro_body_rps, s.accel_body_mps2);
-      st::core::AttitudeSetpoint use = sp;
-      bool enabled = motors_enabled;
-      if (t - sp_rx_s > kSetpointTimeout_s) {  // no Safe Module output: blind, level descent
-        if (blind_since_s < 0) blind_since_s = t;
-        ++blind;
-        use = st::core::AttitudeSetpoint{0.9 * quad.hoverThrust_N(), 0.0, 0.0, yaw_rad};
-        enabled = t - blind_since_s < kBlindMax_s;
+      const auto e = sc.filter_aided
+                         ? filter.updateCompensated(s.gyro_body_rps, s.accel_body_mps2, accel_ned, yaw_rad)
+                         : filter.update(s.gyro_body_rps, s.accel_body_mps2);
+      est = {e.roll_rad, e.pitch_rad, yaw_rad, s.gyro_body_rps};
+    }
+    const st::core::AttitudeFallbackCommand fc = fallback.step(t, imu_age_s, yaw_rad);
+    if (fc.mode != last_mode) {  // a fallback after normal flight is news; before the first setpoint it is the start
+      using FM = st::core::AttitudeFallbackMode;
+      const bool fallback_mode = fc.mode == FM::kBlindDescent || fc.mode == FM::kOpenLoop || fc.mode == FM::kStopped;
+      if (fallback_mode && fallback.steps(FM::kNormal) > 0) {
+        ROS_WARN("uav%d attitude: %s (fallback)", id, st::core::toString(fc.mode));
       } else {
-        blind_since_s = -1.0;
+        ROS_INFO("uav%d attitude: %s", id, st::core::toString(fc.mode));
       }
-      const auto c = attitude.update(use, {est.roll_rad, est.pitch_rad, yaw_rad, s.gyro_body_rps});
-      f_cmd = enabled ? Vec4(mixer.mix(c.thrust_N, c.torque_body_Nm).rotor_force_N) : Vec4::Zero();
+      last_mode = fc.mode;
+    }
+    Vec4 f_cmd = Vec4::Zero();
+    if (fc.motors_enabled && fc.stabilise) {
+      const auto c = attitude.update(fc.setpoint, est);
+      f_cmd = mixer.mix(c.thrust_N, c.torque_body_Nm).rotor_force_N;
+    } else if (fc.motors_enabled) {
+      f_cmd = Vec4::Constant(fc.open_loop_thrust_N / 4.0);  // no IMU: cannot stabilise
     }
     ll::RotorCommand cmd;
     cmd.stamp_s = imu_in.has() ? imu_in.value().stamp_s : 0.0;
@@ -163,9 +191,12 @@ int attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
       pub_hb.publish(hb);
     }
   });
-  std::fprintf(stderr, "attitude_node uav%d: stopped; IMU rejected %llu, no-IMU iterations %llu, blind %llu, "
-           "setpoints rejected %llu, gain changes %llu (refused %llu)\n", id, static_cast<unsigned long long>(imu_in.health().rejected()),
-           static_cast<unsigned long long>(no_imu), static_cast<unsigned long long>(blind),
+  using FM = st::core::AttitudeFallbackMode;
+  std::fprintf(stderr, "attitude_node uav%d: stopped; IMU rejected %llu, iterations open loop (no IMU) %llu, blind %llu, "
+           "stopped %llu, disarmed %llu, setpoints rejected %llu, gain changes %llu (refused %llu)\n", id,
+           static_cast<unsigned long long>(imu_in.health().rejected()),
+           static_cast<unsigned long long>(fallback.steps(FM::kOpenLoop)), static_cast<unsigned long long>(fallback.steps(FM::kBlindDescent)),
+           static_cast<unsigned long long>(fallback.steps(FM::kStopped)), static_cast<unsigned long long>(fallback.steps(FM::kDisarmed)),
            static_cast<unsigned long long>(sp_health.rejected()), static_cast<unsigned long long>(gains.applied()),
            static_cast<unsigned long long>(gains.refused()));
   return 0;

@@ -5,7 +5,10 @@ position. Each case serializes real messages (genpy, the same bytes TCPROS carri
 frame ids of several lengths, random stamps and positions, and compares what the reader unpacks
 with the fields set; a truncated buffer must raise, never return a value.
 
-    test_flight_monitor_parse.py PACKAGE_SOURCE_DIR JUNIT_XML_OUT
+    test_flight_monitor_parse.py PACKAGE_SOURCE_DIR JUNIT_XML_OUT [MSG_PYTHONPATH]
+
+MSG_PYTHONPATH: where the package's generated Python messages are (the devel space's
+dist-packages; make test passes it, as the test environment's PYTHONPATH may lack it).
 """
 import io
 import os
@@ -14,9 +17,11 @@ import struct
 import sys
 import unittest
 
-import rospy
-from nav_msgs.msg import Odometry
-from swarm_teleop.msg import VpState
+if len(sys.argv) > 3:
+    sys.path.insert(0, sys.argv[3])
+import rospy  # noqa: E402
+from nav_msgs.msg import Odometry  # noqa: E402
+from swarm_teleop.msg import VpState  # noqa: E402
 
 sys.path.insert(0, os.path.join(os.path.abspath(sys.argv[1]), "nodes"))
 import flight_monitor  # noqa: E402  (nodes/flight_monitor.py)

@@ -107,6 +107,7 @@
 #include <cstdint>
 
 #include "swarm_teleop/core/attitude_control.hpp"
+#include "swarm_teleop/core/blind_descent.hpp"
 #include "swarm_teleop/core/common.hpp"
 #include "swarm_teleop/core/position_control.hpp"
 
@@ -175,10 +176,11 @@ struct SafeModuleParams {
   double land_altitude_m = 0.1;
   /// Extra landing time beyond the nominal descent before motors off anyway [s], (0, 600].
   double landing_extra_s = 3.0;
-  /// Blind descent thrust as a fraction of m g, [0.5, 1).
-  double blind_descent_thrust_fraction = 0.9;
+  /// Blind descent thrust as a fraction of m g, [0.5, 1). Default: BlindDescentParams's, which
+  /// the attitude loop's own fallback uses too.
+  double blind_descent_thrust_fraction = BlindDescentParams{}.thrust_fraction;
   /// Blind descent duration before motors off [s], (0, 60].
-  double blind_descent_max_s = 3.0;
+  double blind_descent_max_s = BlindDescentParams{}.max_s;
   /// Controller used to hover / land, and the setpoint limits (max_tilt_rad, min/max_thrust_N,
   /// plausibility limits of mocap states); vehicle parameters in hover_controller.quad.
   PositionControlParams hover_controller;
