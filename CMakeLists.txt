@@ -210,6 +210,9 @@ if(CATKIN_ENABLE_TESTING)
   # The core must stay ROS-free and LCM-free (docs/architecture.md).
   catkin_run_tests_target(script test_core_is_ros_free test_core_is_ros_free.xml
     COMMAND "${PROJECT_SOURCE_DIR}/test/scripts/check_core_is_ros_free.sh ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_core_is_ros_free.xml")
+  # Code and docs cite only what is in the repository (no outside design document, no issue numbers).
+  catkin_run_tests_target(script test_self_contained_docs test_self_contained_docs.xml
+    COMMAND "${PROJECT_SOURCE_DIR}/test/scripts/check_self_contained_docs.sh ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_self_contained_docs.xml")
 endif()
 
 # ---- OSMesa snapshots

@@ -1,5 +1,5 @@
 # ---------------------------------------------------------------------------------------
-# LCM hardware links of swarm_teleop (DESIGN.md sections 1 and 6; msg/README.md).
+# LCM hardware links of swarm_teleop (docs/architecture.md; msg/README.md).
 #
 # Included from the top-level CMakeLists.txt after project(), catkin_package() and the
 # targets swarm_teleop_sim and swarm_teleop_config. Defines:

@@ -2,7 +2,7 @@
 """world_frames: publishes the paper's NED frame as a static tf, world (ENU) -> world_ned.
 
 Debian's ROS has no static_transform_publisher binary; this is the one static frame the
-flight needs (DESIGN.md section 3: ENU "world" on every topic, NED "world_ned" as a static
+flight needs (docs/ros.md, frames: ENU "world" on every topic, NED "world_ned" as a static
 frame). x_ned = y_enu, y_ned = x_enu, z_ned = -z_enu: a rotation of pi about the axis
 (1, 1, 0)/sqrt(2), quaternion (x, y, z, w) = (1/sqrt(2), 1/sqrt(2), 0, 0).
 """

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Runs a command inside a private network namespace in which LCM's UDP multicast works
-# (DESIGN.md section 6): loopback up with multicast on and a route 224.0.0.0/4 via lo. Nothing
+# (docs/testing.md): loopback up with multicast on and a route 224.0.0.0/4 via lo. Nothing
 # sent with ttl=0 leaves the namespace, so parallel runs and the host never see each other.
 #
 #   netns_run.sh [--name NS] -- CMD [ARGS...]

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Screenshot of the real rviz showing a recorded flight bag, headless (issue 5): Xvfb, a private
+# Screenshot of the real rviz showing a recorded flight bag, headless (docs/pictures.md): Xvfb, a private
 # ROS master, /use_sim_time, rviz with config/swarm_teleop.rviz, `rosbag play --clock` of the
 # second that ends SECONDS_INTO_BAG (the markers are in the bag at 10 Hz on /viz/markers, every
 # marker in every message, so one second shows the whole scene), then `import -window root`.

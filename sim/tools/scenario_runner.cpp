@@ -1,5 +1,5 @@
 // scenario_runner: the whole human-swarm loop of the paper in one deterministic process, faster
-// than real time, no ROS master and no LCM (the contract of DESIGN.md section 4).
+// than real time, no ROS master and no LCM (its contract: docs/scenarios.md).
 //
 //   scenario_runner --scenario FILE.yaml --out DIR [--duration S] [--seed N]
 //                   [--set key=value]... [--log-rate HZ] [--quiet]

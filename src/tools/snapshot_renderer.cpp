@@ -1,5 +1,5 @@
 // snapshot_renderer: PNG snapshots of a flight, rendered off-screen with OSMesa (no X server,
-// no GPU). Issue 5 item 1; the library is include/swarm_teleop/render/.
+// no GPU; docs/pictures.md). The library is include/swarm_teleop/render/.
 //
 //   snapshot_renderer (--runner DIR | --bag FILE) [--scenario YAML] --out DIR
 //                     [--times t1,t2,...] [--every S] [--width W --height H]

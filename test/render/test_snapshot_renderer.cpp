@@ -1,4 +1,4 @@
-// The OSMesa snapshot renderer (issue 5 item 1): real OSMesa, no X server. Every test checks
+// The OSMesa snapshot renderer (docs/pictures.md): real OSMesa, no X server. Every test checks
 // the CONTENT of the pixels against the camera's own projection (render::Camera::project, the
 // matrices handed to OpenGL), so an empty or misplaced drawing fails.
 #include <gtest/gtest.h>
@@ -422,7 +422,7 @@ TEST(SnapshotRunnerLog, EachUavColourAppearsAtItsLoggedPosition) {
   }
 }
 
-// Every scenario of config/scenarios (the CI snapshots of issue 5): a 2 s runner flight, one
+// Every scenario of config/scenarios (the CI snapshots, docs/pictures.md): a 2 s runner flight, one
 // snapshot at its end with the default camera, and for each UAV the proof that it is drawn where
 // its logged position projects: the pixel there changes when that UAV alone is not drawn (robust
 // to translucent walls in front and to UAVs behind). The snapshots are kept in

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Fails when a core-library header or source includes anything but the standard library,
-# Eigen or the core's own headers (DESIGN.md section 2: the core is ROS-free and LCM-free).
+# Eigen or the core's own headers (docs/architecture.md: the core is ROS-free and LCM-free).
 # Usage: check_core_is_ros_free.sh <package_dir> <junit_xml_out>
 set -u
 pkg=$1; out=$2

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Test of scripts/paper_figures.py (issue 5, item 3): the paper's figures from a run.
+"""Test of scripts/paper_figures.py (docs/pictures.md): the paper's figures from a run.
 
     test_paper_figures.py PATH_TO_scenario_runner PACKAGE_SOURCE_DIR JUNIT_XML_OUT
     env PAPER_FIGURES_BAG=/path/to/flight.bag   (optional: also the ROS flight bag)

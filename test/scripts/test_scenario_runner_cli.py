@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Contract test of scenario_runner's command line and outputs (DESIGN.md section 4).
+"""Contract test of scenario_runner's command line and outputs (docs/scenarios.md).
 
     test_scenario_runner_cli.py PATH_TO_scenario_runner PACKAGE_SOURCE_DIR JUNIT_XML_OUT
 
@@ -66,7 +66,7 @@ class Checker:
 
 
 def contract_columns(n):
-    """The log.csv columns of DESIGN.md section 4, in order, for n UAVs."""
+    """The log.csv columns of docs/scenarios.md, in order, for n UAVs."""
     cols = ["t"]
     for name in ("q", "dq", "tau", "f", "y", "ybar"):
         cols += ["%s_%d" % (name, k) for k in range(3)]

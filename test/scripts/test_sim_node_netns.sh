@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Integration test of the LCM hardware links (DESIGN.md section 5, tier 3 without ROS): sim_node
+# Integration test of the LCM hardware links (docs/testing.md, tier 3 without ROS): sim_node
 # runs a scenario in real time over real LCM UDP multicast inside a private network namespace
 # (scripts/netns_run.sh), and lcm_test_client flies UAV 1 open loop and pushes the haptic device,
 # checking IMU rate and quantisation, mocap, the climb after a thrust increase and the device's

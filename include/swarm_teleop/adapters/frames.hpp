@@ -1,4 +1,4 @@
-// The one place where ROS's frames meet the paper's (DESIGN.md section 3).
+// The one place where ROS's frames meet the paper's (docs/ros.md, frames).
 //
 //   ROS (REP-103/105):  world ENU (x East, y North, z Up), body FLU (x forward, y left, z up)
 //   core (the paper):   world NED (x North, y East, z Down), body FRD (x forward, y right, z down)

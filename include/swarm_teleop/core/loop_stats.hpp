@@ -1,4 +1,4 @@
-// Periodic-loop statistics (DESIGN.md section 2, issue 4 item 2): achieved rate, wake
+// Periodic-loop statistics (docs/realtime.md): achieved rate, wake
 // latency percentiles and overruns of a fixed-rate loop with absolute deadlines.
 //
 // The real-time loop calls recordWake() once per iteration with the deadline it was

@@ -1,4 +1,4 @@
-// What one snapshot of a flight shows, and where it comes from (issue 5 item 1: OSMesa
+// What one snapshot of a flight shows, and where it comes from (docs/pictures.md: OSMesa
 // snapshots). ROS-free: Eigen, std and the core only (the bag reader, which needs ROS, is
 // render/bag_track.hpp, a separate library).
 //

@@ -1,4 +1,4 @@
-// Runtime gain changes through dynamic_reconfigure (issue 4 item 3), the same way in every node.
+// Runtime gain changes through dynamic_reconfigure (docs/ros.md), the same way in every node.
 //
 //   GainReconfigure<swarm_teleop::PositionGainsConfig> gains(pnh, initial, [&](const auto& c) {
 //     controller.setGains(...);   // validates; throws core::ParamError to refuse the set

@@ -1,5 +1,5 @@
-// diagnostic_updater tasks for PeriodicLoop (DESIGN.md section 2, periodic-loop statistics;
-// section 3: bad timing is a counted, named diagnostic).
+// diagnostic_updater tasks for PeriodicLoop (docs/realtime.md, periodic-loop statistics;
+// bad timing is a counted, named diagnostic).
 //
 // Per loop one DiagnosticStatus "loop <name>" with key/values:
 //   nominal rate [Hz], achieved rate [Hz] (iterations per ROS-time second since the previous
@@ -13,7 +13,7 @@
 //         stale_timeout_s of ROS time while the loop claims to run (stalled body).
 // Times: ROS time (simulated under use_sim_time), like the loop itself.
 //
-// Extra latency key/values (LatencyHistogram, e.g. message hops, issue 4 item 9):
+// Extra latency key/values (LatencyHistogram, e.g. message hops, docs/benchmarks.md):
 //   addLatency(label, histogram) appends to the loop's status
 //   "<label> p50 [us]", "<label> p99 [us]", "<label> max [us]", "<label> samples".
 //

@@ -1,4 +1,4 @@
-// Strict rosparam loading (DESIGN.md section 3, "Parameters": a missing or out-of-range
+// Strict rosparam loading (docs/config.md: a missing or out-of-range
 // value refuses to start with a message naming the key and the accepted range; rotors falls
 // back silently — don't).
 //

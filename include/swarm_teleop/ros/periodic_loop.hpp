@@ -1,5 +1,5 @@
 // Fixed-rate loop with ABSOLUTE deadlines on ROS time (docs/architecture.md: "read latest
-// inputs (never block), compute, write outputs"; section 3: one loop per concern).
+// inputs (never block), compute, write outputs"; one loop per concern).
 //
 // Timing model
 //   deadline_k = start + k * period, computed in integer nanoseconds from the grid index k

@@ -1,5 +1,5 @@
 // "Newest value" hand-over from non-real-time writers (ROS callbacks) to ONE real-time
-// reader (the PeriodicLoop body): DESIGN.md section 2, "callbacks only store the newest
+// reader (the PeriodicLoop body): docs/realtime.md, "callbacks only store the newest
 // message (realtime_tools' RealtimeBuffer pattern: non-RT writers, RT reader that never
 // waits)".
 //

@@ -1,5 +1,5 @@
 // A scenario: everything one flight of the whole human-swarm loop needs, resolved from a YAML
-// file in config/scenarios/ plus `--set key=value` overrides (DESIGN.md section 4, the
+// file in config/scenarios/ plus `--set key=value` overrides (docs/scenarios.md, the
 // scenario-runner contract). The file format is documented in docs/scenarios.md.
 //
 // Loading is strict: an unknown key, a missing required key, a wrong type or an out-of-range

@@ -1,5 +1,5 @@
 // The whole human-swarm loop of the paper in one deterministic process: the engine behind the
-// scenario_runner executable (DESIGN.md section 4, the contract). It composes exactly the core
+// scenario_runner executable (docs/scenarios.md, the contract). It composes exactly the core
 // objects that the ROS nodes run, around the simulated plant (plant.hpp):
 //
 //   master, master_hz (2.5 kHz): PSPM (16) -> device (3) <- hand model; y(k) from the uplink
