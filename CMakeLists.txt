@@ -119,8 +119,26 @@ if(SWARM_TELEOP_WITH_LCM)
   add_library(swarm_teleop_node_support src/ros/node_support.cpp)
   target_link_libraries(swarm_teleop_node_support PUBLIC swarm_teleop_ros swarm_teleop_adapters
     swarm_teleop_sim swarm_teleop_sim_lcm)
-  set(SWARM_TELEOP_NODES attitude_node position_node safe_module_node vp_node pspm_master_node viz_node
-      sim_clock_node operator_node link_emulator_node record_gate_node)
+  # One UAV's four layers (nodes/uav_layers.hpp), compiled once: each is a node of its own
+  # (nodes/node_main.cpp) and, together, uav_stack_node (one process per UAV).
+  add_library(swarm_teleop_uav_layers STATIC nodes/vp_node.cpp nodes/position_node.cpp nodes/safe_module_node.cpp
+    nodes/attitude_node.cpp)
+  target_link_libraries(swarm_teleop_uav_layers PUBLIC swarm_teleop_node_support)
+  add_dependencies(swarm_teleop_uav_layers ${PROJECT_NAME}_generate_messages_cpp ${PROJECT_NAME}_gencfg)
+  foreach(layer "vp_node:vpMain" "position_node:positionMain" "safe_module_node:safeMain" "attitude_node:attitudeMain")
+    string(REPLACE ":" ";" layer ${layer})
+    list(GET layer 0 node)
+    list(GET layer 1 body)
+    string(REPLACE "safe_module_node" "safe_module" default_name ${node})
+    add_executable(${node} nodes/node_main.cpp)
+    target_compile_definitions(${node} PRIVATE SWARM_TELEOP_NODE_NAME="${default_name}" SWARM_TELEOP_NODE_BODY=${body})
+    target_link_libraries(${node} swarm_teleop_uav_layers)
+    install(TARGETS ${node} RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+  endforeach()
+  add_executable(uav_stack_node nodes/uav_stack_node.cpp)
+  target_link_libraries(uav_stack_node swarm_teleop_uav_layers)
+  install(TARGETS uav_stack_node RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+  set(SWARM_TELEOP_NODES pspm_master_node viz_node sim_clock_node operator_node link_emulator_node record_gate_node)
   foreach(node ${SWARM_TELEOP_NODES})
     if(EXISTS ${PROJECT_SOURCE_DIR}/nodes/${node}.cpp)
       add_executable(${node} nodes/${node}.cpp)

@@ -3,6 +3,7 @@
      roslaunch swarm_teleop sim_flight.launch scenario:=square_passage [num_uavs:=4] [rtf:=1.0]
        [headless:=true] [record:=false] [rviz:=false] [viz:=true] [duration:=0 (run until stopped)]
        [lockstep:=true] [sim_time:=false] [link:=false link_delay_ms:=20 link_jitter_ms:=0 link_loss:=0]
+       [uav_stack:=false]
        [operator:=none|joy|script|keyboard (keyboard: in an xterm)]
      lockstep:=true  (the default) lockstep simulated time: sim_node is the only clock, and it steps
                      on only when every loop has done its work for the step (docs/realtime.md
@@ -11,6 +12,9 @@
      sim_time:=true  (with lockstep:=false) every node runs on the simulator's clock (/use_sim_time, /clock from
                      sim_clock_node); with rtf:=0.5 a loaded machine gets twice the wall time per
                      simulated second. See docs/ros.md "Simulated time".
+     uav_stack:=true each UAV's four layers in one process (uav_stack_node), as on an on-board
+                     computer: the same topics, parameters and services, a lighter flight
+                     (docs/realtime.md); false: one process per layer (a fault test kills one).
      link:=true      master <-> UAV traffic through link_emulator_node (delay, jitter, loss of
                      Section II-D, the runner's model), to show PSPM under imperfect links.
      Frames: ENU "world" on every topic and in tf; the paper's NED as the static frame "world_ned". -->
@@ -29,6 +33,8 @@
        (/uav<i>/setpoint, safe_setpoint, feedback, and link/q with the link emulator): twice
        the messages, for debugging a flight. The flight tests record all (docs/ros.md). -->
   <arg name="record_all" default="false"/>
+  <!-- One process per UAV (uav_stack_node) instead of one per layer (launch/uav.launch). -->
+  <arg name="uav_stack" default="false"/>
   <arg name="bag" default="$(env PWD)/out/flight.bag"/>
   <arg name="rviz" default="false"/>
   <!-- viz_node: the rviz markers (/viz/markers, 10 Hz), also recorded so that a replay needs no node. -->
@@ -114,6 +120,7 @@
     <arg name="required" value="$(arg required)"/>
     <arg name="link" value="$(arg link)"/>
     <arg name="lockstep" value="$(arg lockstep)"/>
+    <arg name="stack" value="$(arg uav_stack)"/>
   </include>
 
   <!-- Fly it yourself (docs/operator.md): operator:=joy (a joystick driver publishing

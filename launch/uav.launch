@@ -1,5 +1,7 @@
 <!-- One UAV's layers in namespace uav<id> (Section III-C, Fig. 5):
-     vp_node (150 Hz) -> position_node (120 Hz) -> safe_module -> attitude_node (500 Hz). -->
+     vp_node (150 Hz) -> position_node (120 Hz) -> safe_module -> attitude_node (500 Hz),
+     one process each, or with stack:=true all four in one process (uav_stack_node "stack"), with
+     each layer's parameters, topics and services where they are as a node of its own. -->
 <launch>
   <arg name="id"/>
   <arg name="scenario_file"/>
@@ -11,37 +13,39 @@
   <arg name="link" default="false"/>
   <!-- lockstep: every loop on sim_node's lockstep clock (LCM), not on /clock (remapped away). -->
   <arg name="lockstep" default="false"/>
+  <arg name="stack" default="false"/>
   <group ns="uav$(arg id)">
     <remap if="$(arg lockstep)" from="/clock" to="/lockstep/unused_clock"/>
+    <!-- Each layer's private parameters (uav<id>/<layer>/...), the same for both forms. -->
+    <param name="vp_node/scenario" value="$(arg scenario_file)"/>
+    <param name="vp_node/id" value="$(arg id)"/>
+    <param name="vp_node/realtime" value="$(arg realtime)"/>
+    <param name="vp_node/lcm_url" value="$(arg lcm_url)"/>
     <param name="vp_node/lockstep" value="$(arg lockstep)"/>
+    <param name="position_node/scenario" value="$(arg scenario_file)"/>
+    <param name="position_node/id" value="$(arg id)"/>
+    <param name="position_node/realtime" value="$(arg realtime)"/>
+    <param name="position_node/lcm_url" value="$(arg lcm_url)"/>
     <param name="position_node/lockstep" value="$(arg lockstep)"/>
+    <param name="safe_module/scenario" value="$(arg scenario_file)"/>
+    <param name="safe_module/id" value="$(arg id)"/>
+    <param name="safe_module/realtime" value="$(arg realtime)"/>
+    <param name="safe_module/lcm_url" value="$(arg lcm_url)"/>
     <param name="safe_module/lockstep" value="$(arg lockstep)"/>
+    <param name="attitude_node/scenario" value="$(arg scenario_file)"/>
+    <param name="attitude_node/id" value="$(arg id)"/>
+    <param name="attitude_node/realtime" value="$(arg realtime)"/>
+    <param name="attitude_node/lcm_url" value="$(arg lcm_url)"/>
     <param name="attitude_node/lockstep" value="$(arg lockstep)"/>
-    <node pkg="swarm_teleop" type="vp_node" name="vp_node" output="screen" required="$(arg required)">
-      <param name="scenario" value="$(arg scenario_file)"/>
-      <param name="id" value="$(arg id)"/>
-      <param name="realtime" value="$(arg realtime)"/>
-      <remap if="$(arg link)" from="/master/q" to="/uav$(arg id)/link/q"/>
-      <remap if="$(arg link)" from="feedback" to="feedback_tx"/>
-      <param name="lcm_url" value="$(arg lcm_url)"/>
-    </node>
-    <node pkg="swarm_teleop" type="position_node" name="position_node" output="screen" required="$(arg required)">
-      <param name="scenario" value="$(arg scenario_file)"/>
-      <param name="id" value="$(arg id)"/>
-      <param name="realtime" value="$(arg realtime)"/>
-      <param name="lcm_url" value="$(arg lcm_url)"/>
-    </node>
-    <node pkg="swarm_teleop" type="safe_module_node" name="safe_module" output="screen" required="$(arg required)">
-      <param name="scenario" value="$(arg scenario_file)"/>
-      <param name="id" value="$(arg id)"/>
-      <param name="realtime" value="$(arg realtime)"/>
-      <param name="lcm_url" value="$(arg lcm_url)"/>
-    </node>
-    <node pkg="swarm_teleop" type="attitude_node" name="attitude_node" output="screen" required="$(arg required)">
-      <param name="scenario" value="$(arg scenario_file)"/>
-      <param name="id" value="$(arg id)"/>
-      <param name="realtime" value="$(arg realtime)"/>
-      <param name="lcm_url" value="$(arg lcm_url)"/>
-    </node>
+    <!-- The link emulator's side: q(k) from /uav<id>/link/q, y_i out on feedback_tx. -->
+    <remap if="$(arg link)" from="/master/q" to="/uav$(arg id)/link/q"/>
+    <remap if="$(arg link)" from="feedback" to="feedback_tx"/>
+    <group unless="$(arg stack)">
+      <node pkg="swarm_teleop" type="vp_node" name="vp_node" output="screen" required="$(arg required)"/>
+      <node pkg="swarm_teleop" type="position_node" name="position_node" output="screen" required="$(arg required)"/>
+      <node pkg="swarm_teleop" type="safe_module_node" name="safe_module" output="screen" required="$(arg required)"/>
+      <node pkg="swarm_teleop" type="attitude_node" name="attitude_node" output="screen" required="$(arg required)"/>
+    </group>
+    <node if="$(arg stack)" pkg="swarm_teleop" type="uav_stack_node" name="stack" output="screen" required="$(arg required)"/>
   </group>
 </launch>

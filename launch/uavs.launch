@@ -7,6 +7,7 @@
   <arg name="required" default="true"/>
   <arg name="link" default="false"/>
   <arg name="lockstep" default="false"/>
+  <arg name="stack" default="false"/>
   <include file="$(find swarm_teleop)/launch/uav.launch">
     <arg name="id" value="$(arg id)"/>
     <arg name="scenario_file" value="$(arg scenario_file)"/>
@@ -15,6 +16,7 @@
     <arg name="required" value="$(arg required)"/>
     <arg name="link" value="$(arg link)"/>
     <arg name="lockstep" value="$(arg lockstep)"/>
+    <arg name="stack" value="$(arg stack)"/>
   </include>
   <include if="$(eval arg('id') > 1)" file="$(find swarm_teleop)/launch/uavs.launch">
     <arg name="id" value="$(eval arg('id') - 1)"/>
@@ -24,5 +26,6 @@
     <arg name="required" value="$(arg required)"/>
     <arg name="link" value="$(arg link)"/>
     <arg name="lockstep" value="$(arg lockstep)"/>
+    <arg name="stack" value="$(arg stack)"/>
   </include>
 </launch>

@@ -33,6 +33,7 @@
 #include "swarm_teleop/ros/gain_reconfigure.hpp"
 #include "swarm_teleop/ros/loop_diagnostics.hpp"
 #include "swarm_teleop/ros/node_support.hpp"
+#include "uav_layers.hpp"
 #include "swarm_teleop/ros/params.hpp"
 #include "swarm_teleop/ros/periodic_loop.hpp"
 #include "swarm_teleop/sim/lcm/lcm_conversions.hpp"
@@ -64,7 +65,9 @@ st::core::AttitudeFallbackParams loadFallbackParams(const ros::NodeHandle& pnh) 
   return p;
 }
 
-int attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
+}  // namespace
+
+int swarm_teleop::nodes::attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   const st::sim::Scenario sc = st::ros_util::loadNodeScenario(pnh);
   const int id = st::ros_util::loadUavId(pnh, sc.formation.num_agents);
   const bool realtime = st::ros_util::optionalBoolParam(pnh, "realtime", true);
@@ -145,7 +148,7 @@ int attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   t0 = ros::Time::now();
   loop.run([&](const ros::Time&, const ros::Time& now) {
     if (st::ros_util::drainLcm(*lcm) < 0) ROS_ERROR_THROTTLE(1.0, "uav%d: LCM receive error", id);
-    st::ros_util::drainRos();
+    st::ros_util::drainRos(nh);
     const double t = st::ros_util::since(now, t0);
     const double imu_age_s = imu_in.has() ? t - imu_in.receivedAt_s() : std::numeric_limits<double>::infinity();
     const bool imu_fresh = imu_age_s <= fb_params.imu_timeout_s;
@@ -202,6 +205,3 @@ int attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   return 0;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) { return st::ros_util::runNode("attitude_node", attitudeMain, argc, argv); }

@@ -104,7 +104,7 @@ int linkMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
            "duplicate %.3f (seed %llu)", N, 1e3 * p.delay_s, 1e3 * p.jitter_s, p.loss, p.reorder, p.duplicate,
            static_cast<unsigned long long>(sc.seed));
   loop.run([&](const ros::Time&, const ros::Time& now) {
-    st::ros_util::drainRos();
+    st::ros_util::drainRos(nh);
     const double t_s = now.toSec();
     for (auto& d : down) d->deliver(t_s);
     for (auto& u : up) u->deliver(t_s);

@@ -366,7 +366,7 @@ int operatorMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
     if (quit_reason != nullptr || g_stop != 0) break;
     const double t = std::chrono::duration<double>(Clock::now() - t0).count();
     if (input == "joy") {
-      ru::drainRos();
+      ru::drainRos(nh);
       const bool fresh = ros::WallTime::now().toSec() - joy_wall_s <= joy_timeout_s;
       target = clampToWorkspace(fresh ? Vec3(scale_m * toDeviceFrame(joy_fru)) : Vec3::Zero(), workspace_m);
     } else if (input == "script") {

@@ -25,6 +25,7 @@
 #include "swarm_teleop/ros/gain_reconfigure.hpp"
 #include "swarm_teleop/ros/loop_diagnostics.hpp"
 #include "swarm_teleop/ros/node_support.hpp"
+#include "uav_layers.hpp"
 #include "swarm_teleop/ros/params.hpp"
 #include "swarm_teleop/ros/periodic_loop.hpp"
 #include "swarm_teleop/sim/lcm/lcm_conversions.hpp"
@@ -38,7 +39,9 @@ namespace {
 
 constexpr double kVpTimeout_s = 0.2;
 
-int positionMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
+}  // namespace
+
+int swarm_teleop::nodes::positionMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   const st::sim::Scenario sc = st::ros_util::loadNodeScenario(pnh);
   const int id = st::ros_util::loadUavId(pnh, sc.formation.num_agents);
   const bool realtime = st::ros_util::optionalBoolParam(pnh, "realtime", true);
@@ -125,7 +128,7 @@ int positionMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   t0 = ros::Time::now();
   loop.run([&](const ros::Time&, const ros::Time& now) {
     if (st::ros_util::drainLcm(*lcm) < 0) ROS_ERROR_THROTTLE(1.0, "uav%d: LCM receive error", id);
-    st::ros_util::drainRos();
+    st::ros_util::drainRos(nh);
     const double t = st::ros_util::since(now, t0);
     if (!tracker.valid()) {  // nothing to control with yet: publish nothing (the Safe Module waits)
       ++no_mocap;
@@ -165,6 +168,3 @@ int positionMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   return 0;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) { return st::ros_util::runNode("position_node", positionMain, argc, argv); }

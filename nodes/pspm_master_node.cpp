@@ -61,13 +61,13 @@ std::string joinIds(const std::vector<int>& v) {
   return s + "]";
 }
 
-int masterMain(ros::NodeHandle&, ros::NodeHandle& pnh) {
+int masterMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   const st::sim::Scenario sc = st::ros_util::loadNodeScenario(pnh);
   const bool realtime = st::ros_util::optionalBoolParam(pnh, "realtime", true);
   const int priority = st::ros_util::loopPriority(pnh, 85);  // SCHED_FIFO of the loop (and its LCM thread)
   st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({}));
   const int N = sc.formation.num_agents;
-  ros::NodeHandle mh("/master");  // the master's topics and services, wherever the node runs
+  ros::NodeHandle mh(nh, "/master");  // the master's topics and services, wherever the node runs (nh's queue)
 
   st::core::AgentSets sets(N);
   sets.setControlSet(sc.control_set);
@@ -191,7 +191,7 @@ int masterMain(ros::NodeHandle&, ros::NodeHandle& pnh) {
     t_loop = st::ros_util::since(now, t0);
     const double t = t_loop;
     if (st::ros_util::drainLcm(*lcm) < 0) ROS_ERROR_THROTTLE(1.0, "pspm_master: LCM receive error");
-    st::ros_util::drainRos();
+    st::ros_util::drainRos(mh);
     const bool fresh = haptic_in.fresh(t, kHapticTimeout_s);
     if (fresh) wake_flight.record((now - deadline).toSec());
     if (haptic_in.has()) {

@@ -27,6 +27,7 @@
 #include "swarm_teleop/core/safe_module.hpp"
 #include "swarm_teleop/ros/loop_diagnostics.hpp"
 #include "swarm_teleop/ros/node_support.hpp"
+#include "uav_layers.hpp"
 #include "swarm_teleop/ros/params.hpp"
 #include "swarm_teleop/ros/periodic_loop.hpp"
 #include "swarm_teleop/sim/lcm/lcm_conversions.hpp"
@@ -36,9 +37,7 @@ namespace st = swarm_teleop;
 namespace ll = swarm_teleop::sim::lcm_link;
 using st::core::Vec3;
 
-namespace {
-
-int safeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
+int swarm_teleop::nodes::safeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   const st::sim::Scenario sc = st::ros_util::loadNodeScenario(pnh);
   const int id = st::ros_util::loadUavId(pnh, sc.formation.num_agents);
   const bool realtime = st::ros_util::optionalBoolParam(pnh, "realtime", true);
@@ -135,7 +134,7 @@ int safeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   const int out_div = std::max(1, static_cast<int>(std::lround(rate_hz / sc.rates.position_hz)));
   loop.run([&](const ros::Time&, const ros::Time& now) {
     if (st::ros_util::drainLcm(*lcm) < 0) ROS_ERROR_THROTTLE(1.0, "uav%d: LCM receive error", id);
-    st::ros_util::drainRos();
+    st::ros_util::drainRos(nh);
     const st::core::SafeOutput out = safe.update(st::ros_util::since(now, t0));
     const bool publish = out.mode == st::core::SafeMode::kPassThrough ? setpoint_news
                                                                        : (out.mode != last_mode || iter % out_div == 0);
@@ -161,6 +160,3 @@ int safeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   return 0;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) { return st::ros_util::runNode("safe_module", safeMain, argc, argv); }

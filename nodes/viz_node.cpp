@@ -216,7 +216,7 @@ int vizMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   const ros::Time t0 = ros::Time::now();
   loop.run([&](const ros::Time&, const ros::Time& now) {
     t_loop = st::ros_util::since(now, t0);
-    st::ros_util::drainRos();
+    st::ros_util::drainRos(nh);
     visualization_msgs::MarkerArray out;
     auto& ms = out.markers;
 

@@ -35,6 +35,7 @@
 #include "swarm_teleop/core/vp_integrator.hpp"
 #include "swarm_teleop/ros/loop_diagnostics.hpp"
 #include "swarm_teleop/ros/node_support.hpp"
+#include "uav_layers.hpp"
 #include "swarm_teleop/ros/params.hpp"
 #include "swarm_teleop/ros/periodic_loop.hpp"
 
@@ -64,7 +65,9 @@ struct SeqCheck {
 
 bool contains(const std::vector<int>& v, int id) { return std::find(v.begin(), v.end(), id) != v.end(); }
 
-int vpMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
+}  // namespace
+
+int swarm_teleop::nodes::vpMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   const st::sim::Scenario sc = st::ros_util::loadNodeScenario(pnh);
   const int N = sc.formation.num_agents;
   const int id = st::ros_util::loadUavId(pnh, N);
@@ -192,7 +195,7 @@ int vpMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   const ros::Time t0 = ros::Time::now();
   loop.run([&](const ros::Time&, const ros::Time& now) {
     t_loop = st::ros_util::since(now, t0);
-    st::ros_util::drainRos();
+    st::ros_util::drainRos(nh);
     const double t = t_loop;
     command.step(t, in_control);  // eq. (14) through H; decays to 0 outside N_t or when stale
     const st::core::VpState& s = vp.step(dt_s, command.command_mps(), neighbour_pos, sc.obstacles);
@@ -227,6 +230,3 @@ int vpMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   return 0;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) { return st::ros_util::runNode("vp_node", vpMain, argc, argv); }

@@ -44,10 +44,13 @@ export ROS_HOSTNAME=localhost ROS_MASTER_URI=http://localhost:11311 ROS_LOG_DIR=
 # shellcheck disable=SC1091
 . "$root/scripts/bag_ram.sh"         # the bag in RAM during the flight (see the file)
 softirq_boost
-roscore -p 11311 > "$out/roscore.log" 2>&1 &
-core=$!
+# shellcheck disable=SC1091
+. "$root/scripts/ros_master.sh"      # roscore, retried when it gives up on a loaded machine
+: > "$out/roscore.log"
+core=
 trap 'kill $core 2>/dev/null; wait $core 2>/dev/null || true; softirq_restore; bag_ram_move "${bag_dir:-}" "$out"' EXIT
-for _ in $(seq 100); do rosparam list >/dev/null 2>&1 && break; sleep 0.1; done
+ros_master_start 11311 "$out/roscore.log" || exit 1
+core=$ROS_MASTER_PID
 rm -f "$out/flight_truth.json" "$out/flight_report.json"
 # The bag is written to RAM during the flight and moved to $out afterwards: writing it to the
 # disk (ext4 on the VM's virtio disk) stalled the whole machine for 10-100 ms at a time, and

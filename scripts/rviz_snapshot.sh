@@ -105,10 +105,11 @@ mkdir -p "$XDG_RUNTIME_DIR"; chmod 700 "$XDG_RUNTIME_DIR"
 if [ -z "$given_master" ] || [ "$inside" = 1 ]; then
   port=$(/usr/bin/python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
   export ROS_MASTER_URI=http://localhost:$port
-  roscore -p "$port" > "$work/roscore.log" 2>&1 &
-  pids+=($!)
-  for _ in $(seq 150); do rosparam list >/dev/null 2>&1 && break; sleep 0.1; done
-  rosparam list >/dev/null 2>&1 || fail "roscore on port $port did not come up"
+  # shellcheck disable=SC1091
+  . "$here/scripts/ros_master.sh"
+  : > "$work/roscore.log"
+  ros_master_start "$port" "$work/roscore.log" || fail "roscore on port $port did not come up (see $work/roscore.log)"
+  pids+=("$ROS_MASTER_PID")
   say "ROS master $ROS_MASTER_URI"
 else
   export ROS_MASTER_URI=$given_master

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <random>
+#include <thread>
 #include <utility>
 #include <cstdlib>
 
@@ -202,7 +203,7 @@ std::unique_ptr<LockstepClock> makeLockstepClock(const ros::NodeHandle& pnh, lcm
                          "does); the lockstep clock comes from LCM");
   }
   return std::make_unique<LockstepClock>(rx, openLcmTx(pnh, sim::lcm_link::uplinkOf(uav_id), uav_id),
-                                         ros::this_node::getName() + ":" + loop_name);
+                                         pnh.getNamespace() + ":" + loop_name);
 }
 
 void subscribeLcm(lcm::LCM& lcm, const std::string& channel, LcmHandler* handler) {
@@ -220,32 +221,74 @@ int drainLcm(lcm::LCM& lcm) {
   }
 }
 
-void drainRos() { ros::getGlobalCallbackQueue()->callAvailable(ros::WallDuration(0)); }
+void drainRos(const ros::NodeHandle& nh) {
+  auto* q = dynamic_cast<ros::CallbackQueue*>(nh.getCallbackQueue());
+  if (q == nullptr) q = ros::getGlobalCallbackQueue();
+  q->callAvailable(ros::WallDuration(0));
+}
 
 std::vector<std::string> commonParams(std::vector<std::string> extra) {
   for (const char* k : {"scenario", "set", "id", "lcm_url", "realtime", "lockstep"}) extra.emplace_back(k);
   return extra;
 }
 
-int runNode(const char* name, int (*main_body)(ros::NodeHandle&, ros::NodeHandle&), int argc, char** argv) {
-  // roscpp's own threads (TCPROS I/O, XML-RPC) are created by ros::init and the first
-  // NodeHandle and inherit the creating thread's policy. As SCHED_OTHER they were starved for
-  // > 50 ms by the SCHED_FIFO loops of the other nodes on 2 cores, delaying setpoints past the
-  // Safe Module's timeout. So the whole process starts at SCHED_FIFO 50 when permitted (the loop
-  // thread then raises itself to its own priority); SWARM_TELEOP_NO_RT=1 disables it.
-  if (std::getenv("SWARM_TELEOP_NO_RT") == nullptr) {
-    sched_param sp{};
-    sp.sched_priority = 50;
-    (void)sched_setscheduler(0, SCHED_FIFO, &sp);  // refused: PeriodicLoop warns once, runs on
-  }
-  ros::init(argc, argv, name);
-  ros::NodeHandle nh, pnh("~");
+namespace {
+
+// roscpp's own threads (TCPROS I/O, XML-RPC) are created by ros::init and the first
+// NodeHandle and inherit the creating thread's policy. As SCHED_OTHER they were starved for
+// > 50 ms by the SCHED_FIFO loops of the other nodes on 2 cores, delaying setpoints past the
+// Safe Module's timeout. So the whole process starts at SCHED_FIFO 50 when permitted (each loop
+// thread then raises itself to its own priority); SWARM_TELEOP_NO_RT=1 disables it.
+void processPriority() {
+  if (std::getenv("SWARM_TELEOP_NO_RT") != nullptr) return;
+  sched_param sp{};
+  sp.sched_priority = 50;
+  (void)sched_setscheduler(0, SCHED_FIFO, &sp);  // refused: PeriodicLoop warns once, runs on
+}
+
+// One body on its own queue; exceptions become a ROS_FATAL naming `who` and exit code 2.
+int runBody(const std::string& who, NodeBody body, ros::NodeHandle nh, ros::NodeHandle pnh) {
+  ros::CallbackQueue queue;
+  nh.setCallbackQueue(&queue);
+  pnh.setCallbackQueue(&queue);
   try {
-    return main_body(nh, pnh);
+    return body(nh, pnh);
   } catch (const std::exception& e) {
-    ROS_FATAL("%s: %s", ros::this_node::getName().c_str(), e.what());
+    ROS_FATAL("%s: %s", who.c_str(), e.what());
     return 2;
   }
+}
+
+}  // namespace
+
+int runNode(const char* name, NodeBody main_body, int argc, char** argv) {
+  processPriority();
+  ros::init(argc, argv, name);
+  return runBody(ros::this_node::getName(), main_body, ros::NodeHandle(), ros::NodeHandle("~"));
+}
+
+int runStack(const char* name, const std::vector<StackLayer>& layers, int argc, char** argv) {
+  processPriority();
+  ros::init(argc, argv, name);
+  ros::NodeHandle root;  // keeps the node up while the layers start
+  std::vector<int> rc(layers.size(), 0);
+  std::vector<std::thread> threads;
+  for (std::size_t k = 0; k < layers.size(); ++k) {
+    const std::string pns = ros::names::append(ros::this_node::getNamespace(), layers[k].name);
+    threads.emplace_back([&, k, pns] {
+      rc[k] = runBody(pns, layers[k].body, ros::NodeHandle(), ros::NodeHandle(pns));
+      if (ros::ok()) {  // a layer ended on its own: the stack is one unit, stop the others
+        ROS_FATAL("%s: layer %s ended (exit %d): shutting the stack down", ros::this_node::getName().c_str(),
+                  layers[k].name, rc[k]);
+        ros::requestShutdown();
+      }
+    });
+  }
+  for (std::thread& t : threads) t.join();
+  for (int r : rc) {
+    if (r != 0) return r;
+  }
+  return 0;
 }
 
 }  // namespace ros_util

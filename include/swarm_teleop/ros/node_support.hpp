@@ -153,8 +153,9 @@ std::unique_ptr<LockstepClock> makeLockstepClock(const ros::NodeHandle& pnh, lcm
 void subscribeLcm(lcm::LCM& lcm, const std::string& channel, LcmHandler* handler);
 /// Handles every LCM message already received, never waits. Returns how many (-1 on error).
 int drainLcm(lcm::LCM& lcm);
-/// Calls every ROS callback already queued on the global queue, never waits.
-void drainRos();
+/// Calls every ROS callback already queued on `nh`'s callback queue (the global one unless set;
+/// runNode and runStack give each body its own), never waits.
+void drainRos(const ros::NodeHandle& nh);
 
 /// Outgoing queue of the topics that the recorder takes (states, setpoints, q(k), y_i): a
 /// subscriber that stalls for a moment (rosbag record on a loaded machine) loses nothing. The
@@ -172,9 +173,27 @@ inline double since(const ros::Time& t, const ros::Time& t0) { return (t - t0).t
 /// The private parameters every node accepts, plus `extra`, for rejectUnknownParams.
 std::vector<std::string> commonParams(std::vector<std::string> extra);
 
-/// Runs `main_body` and turns any exception into a ROS_FATAL naming the node and exit code 2.
-int runNode(const char* name, int (*main_body)(ros::NodeHandle& nh, ros::NodeHandle& pnh),
-            int argc, char** argv);
+/// A node's body: reads ~parameters from pnh, talks on nh, runs until ROS shuts down.
+using NodeBody = int (*)(ros::NodeHandle& nh, ros::NodeHandle& pnh);
+
+/// The body as its own process: ros::init(name), the process at SCHED_FIFO 50 when permitted
+/// (SWARM_TELEOP_NO_RT=1: not), nh = the node's namespace and pnh = "~" on one callback queue of
+/// their own; any exception becomes a ROS_FATAL naming the node and exit code 2.
+int runNode(const char* name, NodeBody main_body, int argc, char** argv);
+
+/// One layer of a stack process (runStack): its body, and the name it would have as a node of
+/// its own: its private namespace (parameters, services, diagnostics) is <namespace>/<name>.
+struct StackLayer {
+  const char* name;
+  NodeBody body;
+};
+/// Several bodies in one process (e.g. one UAV's four layers, nodes/uav_stack_node.cpp): as
+/// runNode, with each body in a thread of its own and its own callback queue, nh = the
+/// process's namespace and pnh = <namespace>/<layer name>, so that every topic, parameter and
+/// service is where it would be with one process per layer. Messages between the layers stay in
+/// the process (roscpp's intra-process link: no socket, no transport thread). A body that fails
+/// shuts the whole process down (a stack is one unit). Returns the first non-zero exit status.
+int runStack(const char* name, const std::vector<StackLayer>& layers, int argc, char** argv);
 
 }  // namespace ros_util
 }  // namespace swarm_teleop
