@@ -15,6 +15,8 @@
 #
 #   scripts/bench_flight.sh [--scenario NAME] [--duration S] [--out DIR]
 #   env: BENCH_SAMPLE_PERIOD  /proc sampling period [s] (default 1)
+#        BENCH_LAUNCH_ARGS  extra roslaunch arguments of every flight, e.g. "uav_stack:=true"
+#                       (one process per UAV; default: none, one process per layer)
 #        BENCH_FLIGHTS  wall-clock flights to fly in all for the pass count (default 1: the
 #                       measured one; the others are flown after it, verdict only)
 #        BENCH_CYCLICTEST_PRIO  force cyclictest's priority (default: the master loop's)
@@ -111,9 +113,9 @@ now() { local t; t=$EPOCHREALTIME; echo "${t/,/.}"; }
   echo "build_lock ${BENCH_BUILD_LOCK_STATE:-?}"
 } > "$meta"
 
-echo "$prog: flight $scenario, ${duration} s, recording; output in $out"
+echo "$prog: flight $scenario, ${duration} s, recording${BENCH_LAUNCH_ARGS:+, $BENCH_LAUNCH_ARGS}; output in $out"
 "$root/scripts/flight.sh" --record --scenario "$scenario" --duration "$duration" --out "$fdir" \
-  -- lockstep:=false > "$out/flight_stdout.txt" 2>&1 8>&- 9>&- &
+  -- lockstep:=false ${BENCH_LAUNCH_ARGS:-} > "$out/flight_stdout.txt" 2>&1 8>&- 9>&- &
 flight=$!
 ct_pid=""
 cleanup() {
@@ -317,7 +319,7 @@ total=${BENCH_FLIGHTS:-1}
 passed=$([ "$frc" = 0 ] && echo 1 || echo 0)
 for k in $(seq 2 "$total"); do
   "$root/scripts/flight.sh" --record --scenario "$scenario" --duration "$duration" --out "$out/pass_$k" \
-    -- lockstep:=false > "$out/pass_$k.log" 2>&1 8>&- 9>&- && passed=$((passed + 1))
+    -- lockstep:=false ${BENCH_LAUNCH_ARGS:-} > "$out/pass_$k.log" 2>&1 8>&- 9>&- && passed=$((passed + 1))
   echo "$prog: wall-clock flight $k of $total: $(grep -h '^flight_monitor: \(OK\|FAILED\)$' "$out/pass_$k/summary.txt" 2>/dev/null | tail -1)" \
        "($(grep -h 'host: sim_node worst' "$out/pass_$k/summary.txt" 2>/dev/null | sed 's/^ *host: //'))"
 done
