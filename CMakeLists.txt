@@ -52,7 +52,7 @@ catkin_package(
 
 # ---------------------------------------------------------------- core library (ROS-free)
 # One small unit per paper concept, one .cpp per header (include/swarm_teleop/core/).
-# The list is globbed so adding a unit is adding its two files; test_core_is_ros_free
+# The list is globbed so adding a unit is adding its two files; test_layering
 # checks that none of them includes a ROS or LCM header.
 file(GLOB SWARM_TELEOP_CORE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/core/*.cpp)
 add_library(swarm_teleop_core ${SWARM_TELEOP_CORE_SOURCES})
@@ -225,9 +225,10 @@ if(CATKIN_ENABLE_TESTING)
     endforeach()
   endif()
 
-  # The core must stay ROS-free and LCM-free (docs/architecture.md).
-  catkin_run_tests_target(script test_core_is_ros_free test_core_is_ros_free.xml
-    COMMAND "${PROJECT_SOURCE_DIR}/test/scripts/check_core_is_ros_free.sh ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_core_is_ros_free.xml")
+  # The layering (docs/architecture.md): the core ROS-, LCM- and Bullet-free, the simulator
+  # without ROS or render, render without the simulator.
+  catkin_run_tests_target(script test_layering test_layering.xml
+    COMMAND "${PROJECT_SOURCE_DIR}/test/scripts/check_layering.sh ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_layering.xml")
   # Code and docs cite only what is in the repository (no outside design document, no issue numbers).
   catkin_run_tests_target(script test_self_contained_docs test_self_contained_docs.xml
     COMMAND "${PROJECT_SOURCE_DIR}/test/scripts/check_self_contained_docs.sh ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_self_contained_docs.xml")
