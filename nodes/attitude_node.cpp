@@ -15,6 +15,7 @@
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
 
+#include <cmath>
 #include <cstdio>
 #include <limits>
 #include <string>
@@ -189,7 +190,7 @@ int swarm_teleop::nodes::attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh)
       hb.header.stamp = now;
       hb.id = static_cast<std::uint32_t>(id);
       hb.imu_fresh = imu_fresh;
-      hb.imu_age_s = imu_in.has() ? t - imu_in.receivedAt_s() : 1e9;
+      hb.imu_age_s = std::isfinite(imu_age_s) ? imu_age_s : 1e9;  // 1e9: no sample yet
       hb.loop_rate_hz = loop.achievedRate_hz();
       pub_hb.publish(hb);
     }

@@ -297,15 +297,11 @@ std::string linkUrl(const std::string& base_url, Link link, int uav_id) {
 }
 
 std::string portUrl(const std::string& base_url, Port port, int uav_id) {
-  int offset = 0;
-  if (isPerUav(port)) {
-    if (uav_id < 1 || uav_id > kMaxUavId) {
-      throw std::invalid_argument("lcm_link::portUrl(" + base_url + "): uav_id = " +
-                                  std::to_string(uav_id) + " is out of range [1, " +
-                                  std::to_string(kMaxUavId) + "]");
-    }
+  if (isPerUav(port) && (uav_id < 1 || uav_id > kMaxUavId)) {
+    throw std::invalid_argument("lcm_link::portUrl(" + base_url + "): uav_id = " + std::to_string(uav_id) +
+                                " is out of range [1, " + std::to_string(kMaxUavId) + "]");
   }
-  offset = portOffset(port, uav_id);
+  const int offset = portOffset(port, uav_id);
   // Only udpm is addressed by a port; every other provider keeps its URL (memq: one in-process
   // bus, which the links must share to talk at all).
   if (base_url.rfind("udpm://", 0) != 0) return base_url;
