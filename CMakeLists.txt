@@ -5,7 +5,9 @@ project(swarm_teleop LANGUAGES C CXX)
 # swarm_teleop: semiautonomous haptic teleoperation of multiple UAVs (Lee et al., T-Mech 2013).
 # Layers (see docs/architecture.md):
 #   swarm_teleop_core   ROS-free, LCM-free control library (Eigen + std only)   src/core
-#   adapters / nodes    ROS 1 + LCM wiring                                       src/, nodes/
+#   swarm_teleop_config system configuration (YAML -> core structs)             src/config
+#   swarm_teleop_links  hardware links: LCM channels, wire types, conversions    src/links
+#   adapters / nodes    ROS 1 wiring (nodes link core, config, links; never sim)  src/, nodes/
 #   simulator           Bullet world, haptic device, scenario runner             sim/
 # ---------------------------------------------------------------------------------------
 
@@ -44,7 +46,7 @@ generate_dynamic_reconfigure_options(cfg/PositionGains.cfg cfg/AttitudeGains.cfg
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES swarm_teleop_core swarm_teleop_config swarm_teleop_sim swarm_teleop_sim_lcm
+  LIBRARIES swarm_teleop_core swarm_teleop_config swarm_teleop_links swarm_teleop_sim swarm_teleop_sim_lcm
             swarm_teleop_viz_geometry swarm_teleop_adapters swarm_teleop_ros
   CATKIN_DEPENDS ${SWARM_TELEOP_ROS_DEPS} message_runtime
   DEPENDS EIGEN3
@@ -117,8 +119,10 @@ target_link_libraries(core_demo swarm_teleop_core)
 # One thin roscpp main per layer over the core (Section III-C, Fig. 5); see nodes/README.md.
 if(SWARM_TELEOP_WITH_LCM)
   add_library(swarm_teleop_node_support src/ros/node_support.cpp)
+  # The nodes read the system configuration and speak the hardware links: never the simulator
+  # (test_layering checks the sources, test_node_link_deps the built binaries).
   target_link_libraries(swarm_teleop_node_support PUBLIC swarm_teleop_ros swarm_teleop_adapters
-    swarm_teleop_sim swarm_teleop_sim_lcm)
+    swarm_teleop_config swarm_teleop_links)
   # One UAV's four layers (nodes/uav_layers.hpp), compiled once: each is a node of its own
   # (nodes/node_main.cpp) and, together, uav_stack_node (one process per UAV).
   add_library(swarm_teleop_uav_layers STATIC nodes/vp_node.cpp nodes/position_node.cpp nodes/safe_module_node.cpp
@@ -225,10 +229,17 @@ if(CATKIN_ENABLE_TESTING)
     endforeach()
   endif()
 
-  # The layering (docs/architecture.md): the core ROS-, LCM- and Bullet-free, the simulator
-  # without ROS or render, render without the simulator.
+  # The layering (docs/architecture.md): the core ROS-, LCM- and Bullet-free, the links without
+  # the simulator, ROS or render, the nodes without the simulator, the simulator without ROS or
+  # render, render without the simulator.
   catkin_run_tests_target(script test_layering test_layering.xml
     COMMAND "${PROJECT_SOURCE_DIR}/test/scripts/check_layering.sh ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_layering.xml")
+  if(SWARM_TELEOP_WITH_LCM)
+    # The built flight nodes link neither the simulator nor Bullet (ldd of each binary).
+    catkin_run_tests_target(script test_node_link_deps test_node_link_deps.xml
+      COMMAND "${PROJECT_SOURCE_DIR}/test/scripts/check_node_link_deps.sh $<TARGET_FILE_DIR:uav_stack_node> ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_node_link_deps.xml"
+      DEPENDENCIES uav_stack_node sim_node)
+  endif()
   # Code and docs cite only what is in the repository (no outside design document, no issue numbers).
   catkin_run_tests_target(script test_self_contained_docs test_self_contained_docs.xml
     COMMAND "${PROJECT_SOURCE_DIR}/test/scripts/check_self_contained_docs.sh ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_self_contained_docs.xml")

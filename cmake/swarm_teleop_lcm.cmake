@@ -7,8 +7,12 @@
 #                            command per type (editing a .lcm regenerates only its header)
 #   swarm_teleop_lcm_types   INTERFACE library: the generated headers
 #                            (#include "swarm_teleop_lcm/imu_t.hpp") + PkgConfig::LCM
-#   swarm_teleop_sim_lcm     library of sim/lcm/*.cpp: conversions, channels, preflight,
-#                            SimBridge, RealTimePacer (headers sim/include/swarm_teleop/sim/lcm)
+#   swarm_teleop_links       the hardware links: library of src/links/*.cpp (channels, ports,
+#                            preflight, validated conversions; headers include/swarm_teleop/links),
+#                            depending on the core and LCM only. The flight nodes and the
+#                            simulator both link it; it links neither.
+#   swarm_teleop_sim_lcm     library of sim/lcm/*.cpp: the simulator's side of the links
+#                            (SimBridge, RealTimePacer, LockstepCoordinator; sim/include/.../sim/lcm)
 #   sim_node                 executable sim/tools/sim_node.cpp (the LCM-speaking simulator)
 # and, with CATKIN_ENABLE_TESTING: the gtest test_lcm_conversions, the test-only client
 # lcm_test_client and the integration test test_sim_node_netns (runs in a private network
@@ -68,17 +72,24 @@ target_link_libraries(swarm_teleop_lcm_types INTERFACE PkgConfig::LCM)
 # Followed transitively: every target linking the types waits for the headers.
 add_dependencies(swarm_teleop_lcm_types swarm_teleop_lcm_gen)
 
+# ------------------------------------------------------------ hardware links library
+file(GLOB SWARM_TELEOP_LINKS_SOURCES CONFIGURE_DEPENDS ${SWARM_TELEOP_LCM_ROOT}/src/links/*.cpp)
+add_library(swarm_teleop_links ${SWARM_TELEOP_LINKS_SOURCES})
+target_include_directories(swarm_teleop_links PUBLIC
+  $<BUILD_INTERFACE:${SWARM_TELEOP_LCM_ROOT}/include> $<INSTALL_INTERFACE:include>)
+target_link_libraries(swarm_teleop_links PUBLIC swarm_teleop_core swarm_teleop_lcm_types)
+
 # ------------------------------------------------------------ bridge library and sim_node
 file(GLOB SWARM_TELEOP_SIM_LCM_SOURCES CONFIGURE_DEPENDS ${SWARM_TELEOP_LCM_ROOT}/sim/lcm/*.cpp)
 add_library(swarm_teleop_sim_lcm ${SWARM_TELEOP_SIM_LCM_SOURCES})
 target_include_directories(swarm_teleop_sim_lcm PUBLIC
   $<BUILD_INTERFACE:${SWARM_TELEOP_LCM_ROOT}/sim/include> $<INSTALL_INTERFACE:include>)
-target_link_libraries(swarm_teleop_sim_lcm PUBLIC swarm_teleop_sim swarm_teleop_lcm_types)
+target_link_libraries(swarm_teleop_sim_lcm PUBLIC swarm_teleop_sim swarm_teleop_links)
 
 add_executable(sim_node ${SWARM_TELEOP_LCM_ROOT}/sim/tools/sim_node.cpp)
 target_link_libraries(sim_node swarm_teleop_sim_lcm swarm_teleop_sim swarm_teleop_config)
 
-install(TARGETS swarm_teleop_sim_lcm
+install(TARGETS swarm_teleop_links swarm_teleop_sim_lcm
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 install(TARGETS sim_node RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

@@ -37,12 +37,12 @@
 #include "uav_layers.hpp"
 #include "swarm_teleop/ros/params.hpp"
 #include "swarm_teleop/ros/periodic_loop.hpp"
-#include "swarm_teleop/sim/lcm/lcm_conversions.hpp"
-#include "swarm_teleop/sim/lcm/lcm_link.hpp"
+#include "swarm_teleop/links/lcm_conversions.hpp"
+#include "swarm_teleop/links/lcm_link.hpp"
 #include "swarm_teleop_lcm/imu_t.hpp"
 
 namespace st = swarm_teleop;
-namespace ll = swarm_teleop::sim::lcm_link;
+namespace ll = swarm_teleop::links;
 using st::core::Vec3;
 using st::core::Vec4;
 
@@ -69,7 +69,7 @@ st::core::AttitudeFallbackParams loadFallbackParams(const ros::NodeHandle& pnh) 
 }  // namespace
 
 int swarm_teleop::nodes::attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
-  const st::sim::Scenario sc = st::ros_util::loadNodeScenario(pnh);
+  const st::config::SystemConfig sc = st::ros_util::loadNodeSystem(pnh);
   const int id = st::ros_util::loadUavId(pnh, sc.formation.num_agents);
   const bool realtime = st::ros_util::optionalBoolParam(pnh, "realtime", true);
   const int priority = st::ros_util::loopPriority(pnh, 80);  // SCHED_FIFO of the loop (and its LCM thread)
@@ -77,7 +77,7 @@ int swarm_teleop::nodes::attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh)
                                                "blind_max_s"};
   st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams(fallback_keys));
   const st::core::AttitudeFallbackParams fb_params = loadFallbackParams(pnh);
-  const st::core::QuadrotorParams& quad = sc.plant.quadrotor.vehicle;
+  const st::core::QuadrotorParams& quad = sc.vehicle;
 
   st::core::ComplementaryFilter filter(sc.filter);
   st::core::AttitudeController attitude(sc.attitude);
@@ -97,12 +97,12 @@ int swarm_teleop::nodes::attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh)
   auto lcm_tx = st::ros_util::openLcmTx(pnh, ll::Port::kUavUp, id);  // the rotor commands (write only)
 
   // ---- inputs: callbacks only store the newest value (single thread: drained in the loop).
-  ll::Inbox<st::sim::ImuSample> imu_in;
-  const ll::ImuLimits imu_limits = ll::ImuLimits::from(sc.plant.imu);
+  ll::Inbox<st::links::ImuSample> imu_in;
+  const ll::ImuLimits imu_limits = sc.imu_limits;
   ros::Time t0 = ros::Time::now();
   st::ros_util::LcmHandler imu_handler = [&](const lcm::ReceiveBuffer* rb) {
     swarm_teleop_lcm::imu_t m;
-    st::sim::ImuSample s;
+    st::links::ImuSample s;
     if (!ll::decodeLcm(rb->data, rb->data_size, &m)) return imu_in.countMalformed();
     const auto r = ll::fromLcm(m, id, imu_limits, &s);
     imu_in.offer(r, static_cast<std::uint64_t>(m.seq), s, st::ros_util::since(ros::Time::now(), t0));
@@ -155,7 +155,7 @@ int swarm_teleop::nodes::attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh)
     const bool imu_fresh = imu_age_s <= fb_params.imu_timeout_s;
     st::core::AttitudeEstimate est{0.0, 0.0, yaw_rad, Vec3::Zero()};
     if (imu_fresh) {  // the filter follows the IMU whatever the mode
-      const st::sim::ImuSample& s = imu_in.value();
+      const st::links::ImuSample& s = imu_in.value();
       const auto e = sc.filter_aided
                          ? filter.updateCompensated(s.gyro_body_rps, s.accel_body_mps2, accel_ned, yaw_rad)
                          : filter.update(s.gyro_body_rps, s.accel_body_mps2);

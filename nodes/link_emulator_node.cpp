@@ -1,7 +1,7 @@
 // link_emulator_node (optional, 1 kHz): the master <-> UAV "Internet" of Section II-D for the
 // ROS flight, so the ROS flight can show PSPM (eq. (16), Theorem 1) under imperfect
-// communication. The same model as the scenario runner: one sim::NetworkLink per UAV and
-// direction (delay, jitter, loss, reordering, duplication; sim/include/.../network_link.hpp),
+// communication. The same model as the scenario runner: one links::NetworkLink per UAV and
+// direction (delay, jitter, loss, reordering, duplication; include/swarm_teleop/links/network_link.hpp),
 // parameters from the scenario's `network` section (network.delay_ms, ...; --set / ~set
 // overrides), seeds derived from the scenario seed exactly as the runner derives them.
 //
@@ -29,8 +29,8 @@
 #include "swarm_teleop/ros/periodic_loop.hpp"
 
 #include <lcm/lcm-cpp.hpp>
-#include "swarm_teleop/sim/network_link.hpp"
-#include "swarm_teleop/sim/plant.hpp"
+#include "swarm_teleop/links/network_link.hpp"
+#include "swarm_teleop/core/seed_streams.hpp"
 
 namespace st = swarm_teleop;
 
@@ -41,15 +41,15 @@ constexpr double kLoopHz = 1000.0;
 // One direction of one UAV's link: what goes in on `in` comes out on `out` after the link.
 template <class Msg>
 struct Relay {
-  Relay(const st::sim::NetworkLinkParams& p, std::uint64_t seed) : link(p, seed) {}
-  st::sim::NetworkLink<Msg> link;
+  Relay(const st::links::NetworkLinkParams& p, std::uint64_t seed) : link(p, seed) {}
+  st::links::NetworkLink<Msg> link;
   ros::Publisher out;
   void deliver(double t_s) {
     link.poll(t_s, [this](const Msg& m) { out.publish(m); });
   }
 };
 
-void printCounts(const char* dir, int id, const st::sim::NetworkLinkCounts& c) {
+void printCounts(const char* dir, int id, const st::links::NetworkLinkCounts& c) {
   std::fprintf(stderr, "  uav%d %s: sent %llu lost %llu reordered %llu duplicated %llu delivered %llu\n", id, dir,
                static_cast<unsigned long long>(c.sent), static_cast<unsigned long long>(c.lost),
                static_cast<unsigned long long>(c.reordered), static_cast<unsigned long long>(c.duplicated),
@@ -57,12 +57,11 @@ void printCounts(const char* dir, int id, const st::sim::NetworkLinkCounts& c) {
 }
 
 int linkMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
-  const st::sim::Scenario sc = st::ros_util::loadNodeScenario(pnh);
+  const st::config::SystemConfig sc = st::ros_util::loadNodeSystem(pnh);
   const bool realtime = st::ros_util::optionalBoolParam(pnh, "realtime", true);
   const int priority = st::ros_util::loopPriority(pnh, 60);  // SCHED_FIFO of the loop (and its LCM thread)
   st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({}));
   const int N = sc.formation.num_agents;
-  namespace sim = st::sim;
 
   // Relays live in unique_ptrs: the subscription callbacks hold their addresses.
   std::vector<std::unique_ptr<Relay<st::MasterCommand>>> down;
@@ -71,9 +70,9 @@ int linkMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   for (int i = 1; i <= N; ++i) {
     const std::string ns = "/uav" + std::to_string(i);
     down.push_back(std::make_unique<Relay<st::MasterCommand>>(
-        sc.network, sim::deriveSeed(sc.seed, sim::kDownlinkStream, static_cast<std::uint64_t>(i - 1))));
+        sc.network, st::core::deriveSeed(sc.seed, st::core::kDownlinkStream, static_cast<std::uint64_t>(i - 1))));
     up.push_back(std::make_unique<Relay<st::HapticFeedback>>(
-        sc.network, sim::deriveSeed(sc.seed, sim::kUplinkStream, static_cast<std::uint64_t>(i - 1))));
+        sc.network, st::core::deriveSeed(sc.seed, st::core::kUplinkStream, static_cast<std::uint64_t>(i - 1))));
     down.back()->out = nh.advertise<st::MasterCommand>(ns + "/link/q", st::ros_util::kRecordedTopicQueue);
     up.back()->out = nh.advertise<st::HapticFeedback>(ns + "/feedback", st::ros_util::kRecordedTopicQueue);
     Relay<st::HapticFeedback>* u = up.back().get();
@@ -93,7 +92,7 @@ int linkMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   // Lockstep only: the emulated network delays in simulated time, so it takes part. It has no
   // link group of its own; UAV 1's carries the 1 kHz physics clock, the rate of this loop.
   std::unique_ptr<lcm::LCM> lcm;
-  if (st::ros_util::optionalBoolParam(pnh, "lockstep", false)) lcm = st::ros_util::openLcm(pnh, st::sim::lcm_link::Link::kMocap, 1);
+  if (st::ros_util::optionalBoolParam(pnh, "lockstep", false)) lcm = st::ros_util::openLcm(pnh, st::links::Link::kMocap, 1);
   const auto lockstep = lcm ? st::ros_util::makeLockstepClock(pnh, *lcm, 1, "link") : nullptr;
   loop.setClock(lockstep.get());
   st::ros_util::LoopDiagnosticsPublisher diag(pnh, "link");

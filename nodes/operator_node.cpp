@@ -1,5 +1,5 @@
 // operator_node: fly it yourself (docs/operator.md). The simulated human on the haptic device
-// (sim::HumanHand, a passive spring-damper on the Omega.3's tip) normally pulls towards the
+// (the simulator's human hand, a passive spring-damper on the Omega.3's tip) normally pulls towards the
 // scenario's scripted target; this node sends a live target instead, on LCM "HAND_TARGET"
 // (msg/hand_target_t.lcm, device link), at ~rate_hz (default 50 Hz, wall clock). sim_node's hand
 // then pulls the tip there, the PSPM master reads the device as usual, and the swarm follows
@@ -71,12 +71,12 @@
 #include "swarm_teleop/core/common.hpp"
 #include "swarm_teleop/ros/node_support.hpp"
 #include "swarm_teleop/ros/params.hpp"
-#include "swarm_teleop/sim/lcm/lcm_conversions.hpp"
-#include "swarm_teleop/sim/lcm/lcm_link.hpp"
+#include "swarm_teleop/links/lcm_conversions.hpp"
+#include "swarm_teleop/links/lcm_link.hpp"
 #include "swarm_teleop_lcm/hand_target_t.hpp"
 
 namespace st = swarm_teleop;
-namespace ll = swarm_teleop::sim::lcm_link;
+namespace ll = swarm_teleop::links;
 using st::core::Vec3;
 using st::ros_util::ParamLoadError;
 using Clock = std::chrono::steady_clock;
@@ -227,7 +227,7 @@ int operatorMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   double device_half_edge_m = 0.2;
   double workspace_def = 0.06;
   if (pnh.hasParam("scenario")) {
-    device_half_edge_m = ru::loadNodeScenario(pnh).plant.device.half_edge_m;
+    device_half_edge_m = ru::loadNodeSystem(pnh).device.half_edge_m;
     workspace_def = std::min(device_half_edge_m, 0.2);
   }
   const double workspace_m = ru::optionalParam(pnh, "workspace_m", workspace_def, 1e-4, std::min(device_half_edge_m, 0.2));

@@ -28,11 +28,11 @@
 #include "uav_layers.hpp"
 #include "swarm_teleop/ros/params.hpp"
 #include "swarm_teleop/ros/periodic_loop.hpp"
-#include "swarm_teleop/sim/lcm/lcm_conversions.hpp"
-#include "swarm_teleop/sim/lcm/lcm_link.hpp"
+#include "swarm_teleop/links/lcm_conversions.hpp"
+#include "swarm_teleop/links/lcm_link.hpp"
 
 namespace st = swarm_teleop;
-namespace ll = swarm_teleop::sim::lcm_link;
+namespace ll = swarm_teleop::links;
 using st::core::Vec3;
 
 namespace {
@@ -42,7 +42,7 @@ constexpr double kVpTimeout_s = 0.2;
 }  // namespace
 
 int swarm_teleop::nodes::positionMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
-  const st::sim::Scenario sc = st::ros_util::loadNodeScenario(pnh);
+  const st::config::SystemConfig sc = st::ros_util::loadNodeSystem(pnh);
   const int id = st::ros_util::loadUavId(pnh, sc.formation.num_agents);
   const bool realtime = st::ros_util::optionalBoolParam(pnh, "realtime", true);
   const int priority = st::ros_util::loopPriority(pnh, 70);  // SCHED_FIFO of the loop (and its LCM thread)
@@ -61,7 +61,7 @@ int swarm_teleop::nodes::positionMain(ros::NodeHandle& nh, ros::NodeHandle& pnh)
       });
   st::core::MocapTrackerParams tp;
   tp.theta = sc.mocap_tracker_theta;
-  tp.latency_s = sc.plant.mocap.latency_s;
+  tp.latency_s = sc.mocap.latency_s;
   st::core::MocapTracker tracker(tp);
   auto lcm = st::ros_util::openLcm(pnh, ll::Link::kMocap, id, realtime ? priority : 0);  // LCM receive thread at the loop's priority
 
@@ -74,7 +74,7 @@ int swarm_teleop::nodes::positionMain(ros::NodeHandle& nh, ros::NodeHandle& pnh)
   // The raw tracker pose as received (for rviz and the recording).
   ros::Publisher pub_mocap = nh.advertise<geometry_msgs::PoseStamped>("mocap", 8);
   st::ros_util::LcmHandler mocap_handler = [&](const lcm::ReceiveBuffer* rb) {
-    st::sim::MocapSample s;
+    st::links::MocapSample s;
     auto r = ll::receiveMocap(rb->data, rb->data_size, id, mocap_limits, &mocap_seq, &s);
     if (r == st::core::Rejection::kNone && !tracker.update(s.stamp_s, s.pos_ned_m)) r = tracker.health().last;
     mocap_health.count(r);
@@ -95,7 +95,7 @@ int swarm_teleop::nodes::positionMain(ros::NodeHandle& nh, ros::NodeHandle& pnh)
 
   // ---- the VP reference.
   st::core::PositionReference ref;
-  ref.p_ned_m = sc.plant.initial_states[id - 1].pos_ned_m;
+  ref.p_ned_m = sc.startPosition_ned_m(id);
   double vp_rx_s = -1e9;
   st::core::InputHealth vp_health;
   ros::Subscriber sub_vp = nh.subscribe<st::VpState>("vp", 4, [&](const st::VpState::ConstPtr& m) {

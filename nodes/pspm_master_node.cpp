@@ -42,12 +42,12 @@
 #include "swarm_teleop/ros/node_support.hpp"
 #include "swarm_teleop/ros/params.hpp"
 #include "swarm_teleop/ros/periodic_loop.hpp"
-#include "swarm_teleop/sim/lcm/lcm_conversions.hpp"
-#include "swarm_teleop/sim/lcm/lcm_link.hpp"
+#include "swarm_teleop/links/lcm_conversions.hpp"
+#include "swarm_teleop/links/lcm_link.hpp"
 #include "swarm_teleop_lcm/haptic_state_t.hpp"
 
 namespace st = swarm_teleop;
-namespace ll = swarm_teleop::sim::lcm_link;
+namespace ll = swarm_teleop::links;
 using st::core::Rejection;
 using st::core::Vec3;
 
@@ -62,7 +62,7 @@ std::string joinIds(const std::vector<int>& v) {
 }
 
 int masterMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
-  const st::sim::Scenario sc = st::ros_util::loadNodeScenario(pnh);
+  const st::config::SystemConfig sc = st::ros_util::loadNodeSystem(pnh);
   const bool realtime = st::ros_util::optionalBoolParam(pnh, "realtime", true);
   const int priority = st::ros_util::loopPriority(pnh, 85);  // SCHED_FIFO of the loop (and its LCM thread)
   st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({}));

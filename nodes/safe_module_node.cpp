@@ -30,15 +30,15 @@
 #include "uav_layers.hpp"
 #include "swarm_teleop/ros/params.hpp"
 #include "swarm_teleop/ros/periodic_loop.hpp"
-#include "swarm_teleop/sim/lcm/lcm_conversions.hpp"
-#include "swarm_teleop/sim/lcm/lcm_link.hpp"
+#include "swarm_teleop/links/lcm_conversions.hpp"
+#include "swarm_teleop/links/lcm_link.hpp"
 
 namespace st = swarm_teleop;
-namespace ll = swarm_teleop::sim::lcm_link;
+namespace ll = swarm_teleop::links;
 using st::core::Vec3;
 
 int swarm_teleop::nodes::safeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
-  const st::sim::Scenario sc = st::ros_util::loadNodeScenario(pnh);
+  const st::config::SystemConfig sc = st::ros_util::loadNodeSystem(pnh);
   const int id = st::ros_util::loadUavId(pnh, sc.formation.num_agents);
   const bool realtime = st::ros_util::optionalBoolParam(pnh, "realtime", true);
   const int priority = st::ros_util::loopPriority(pnh, 75);  // SCHED_FIFO of the loop (and its LCM thread)
@@ -89,7 +89,7 @@ int swarm_teleop::nodes::safeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   const ll::MocapLimits mocap_limits;
   ll::SeqFilter mocap_seq;
   st::ros_util::LcmHandler mocap_handler = [&](const lcm::ReceiveBuffer* rb) {
-    st::sim::MocapSample smp;
+    st::links::MocapSample smp;
     // A bad or repeated sample is simply not news: the core sees the feed as stale.
     if (ll::receiveMocap(rb->data, rb->data_size, id, mocap_limits, &mocap_seq, &smp) != st::core::Rejection::kNone) return;
     const double t = now_s();

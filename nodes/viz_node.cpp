@@ -130,7 +130,7 @@ struct UavView {
 };
 
 int vizMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
-  const st::sim::Scenario sc = st::ros_util::loadNodeScenario(pnh);
+  const st::config::SystemConfig sc = st::ros_util::loadNodeSystem(pnh);
   const int N = sc.formation.num_agents;
   const bool realtime = st::ros_util::optionalBoolParam(pnh, "realtime", false);
   const double rate_hz = st::ros_util::optionalParam(pnh, "rate_hz", 20.0, 1.0, 100.0);
@@ -207,8 +207,9 @@ int vizMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
 
   // The nominal start centroid anchors the master's arrows until the first odometry.
   Vec3 start_centroid = Vec3::Zero();
-  for (const auto& s : sc.plant.initial_states) start_centroid += st::adapters::nedToEnu(s.pos_ned_m);
-  if (!sc.plant.initial_states.empty()) start_centroid /= static_cast<double>(sc.plant.initial_states.size());
+  for (const auto& p : sc.formation.nominal_positions_ned_m) start_centroid += st::adapters::nedToEnu(p);
+  if (!sc.formation.nominal_positions_ned_m.empty())
+    start_centroid /= static_cast<double>(sc.formation.nominal_positions_ned_m.size());
 
   std::uint64_t published = 0;
   ROS_INFO("viz_node: %.0f Hz, %d UAVs, %zu edges, %zu obstacles -> /viz/markers", rate_hz, N,

@@ -10,7 +10,7 @@
 //      "odom" (nav_msgs/Odometry from position_node: x_dot_i of y_i).
 // out: "vp" (VpState, seq 1, 2, ...) for position_node and the neighbours, "feedback"
 //      (HapticFeedback, per-sender seq) = /uav<i>/feedback, tf world -> uav<i>/vp.
-// The VP starts at the UAV's initial position (sc.plant.initial_states[id-1]). Until the first
+// The VP starts at the UAV's initial position (sc.startPosition_ned_m(id), the system configuration). Until the first
 // MasterCommand the sets are the scenario's (sets.control / sets.sensing). y_i is withheld
 // while odom is stale (0.2 s): a UAV whose velocity is unknown must not feed back a made-up
 // x_dot_i; the master's aggregator then excludes it (counted on both sides).
@@ -68,7 +68,7 @@ bool contains(const std::vector<int>& v, int id) { return std::find(v.begin(), v
 }  // namespace
 
 int swarm_teleop::nodes::vpMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
-  const st::sim::Scenario sc = st::ros_util::loadNodeScenario(pnh);
+  const st::config::SystemConfig sc = st::ros_util::loadNodeSystem(pnh);
   const int N = sc.formation.num_agents;
   const int id = st::ros_util::loadUavId(pnh, N);
   const bool realtime = st::ros_util::optionalBoolParam(pnh, "realtime", true);
@@ -86,9 +86,9 @@ int swarm_teleop::nodes::vpMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   std::vector<Vec3> neighbour_pos;
   for (const auto& n : nbr) {
     specs.push_back({n.j, n.desired_m});
-    neighbour_pos.push_back(sc.plant.initial_states[n.j].pos_ned_m);
+    neighbour_pos.push_back(sc.startPosition_ned_m(n.j + 1));
   }
-  st::core::VirtualPoint vp(sc.vp, id - 1, sc.plant.initial_states[id - 1].pos_ned_m, specs);
+  st::core::VirtualPoint vp(sc.vp, id - 1, sc.startPosition_ned_m(id), specs);
   st::core::VelocityCommand command(sc.teleop);
   st::core::AgentSets::validateIds("sets.control", sc.control_set, N, true);
   st::core::AgentSets::validateIds("sets.sensing", sc.sensing_set, N, false);
@@ -177,7 +177,7 @@ int swarm_teleop::nodes::vpMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   // Lockstep only: the VP loop has no hardware link of its own; it takes the lockstep clock on
   // its UAV's link group (the on-board computer's), like the position and attitude loops.
   std::unique_ptr<lcm::LCM> lcm;
-  if (st::ros_util::optionalBoolParam(pnh, "lockstep", false)) lcm = st::ros_util::openLcm(pnh, st::sim::lcm_link::Link::kMocap, id);
+  if (st::ros_util::optionalBoolParam(pnh, "lockstep", false)) lcm = st::ros_util::openLcm(pnh, st::links::Link::kMocap, id);
   const auto lockstep = lcm ? st::ros_util::makeLockstepClock(pnh, *lcm, id, "vp") : nullptr;
   loop.setClock(lockstep.get());
   st::ros_util::LoopDiagnosticsPublisher diag(pnh, "uav" + std::to_string(id));

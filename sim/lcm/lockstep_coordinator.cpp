@@ -5,7 +5,6 @@
 
 namespace swarm_teleop {
 namespace sim {
-namespace lcm_link {
 
 void LockstepParams::validate() const {
   core::requireInRange("lockstep.expected", expected, 1, 100000);
@@ -21,9 +20,9 @@ int LockstepCoordinator::find(const std::string& name) const {
   return -1;
 }
 
-LockstepChange LockstepCoordinator::onReport(const LockstepReport& r, int group, double wall_s) {
+LockstepChange LockstepCoordinator::onReport(const links::LockstepReport& r, int group, double wall_s) {
   const int k = find(r.name);
-  if (r.kind == LockstepKind::kHello) {
+  if (r.kind == links::LockstepKind::kHello) {
     if (k >= 0 && participants_[static_cast<std::size_t>(k)].instance == r.instance) {
       participants_[static_cast<std::size_t>(k)].last_report_wall_s = wall_s;  // a repeated HELLO
       return LockstepChange::kNone;
@@ -55,7 +54,7 @@ LockstepChange LockstepCoordinator::onReport(const LockstepReport& r, int group,
   }
   p.last_seq = r.seq;
   p.last_report_wall_s = wall_s;
-  if (r.kind == LockstepKind::kBye) {
+  if (r.kind == links::LockstepKind::kBye) {
     participants_.erase(participants_.begin() + k);
     ++leaves_;
     return LockstepChange::kLeft;
@@ -114,6 +113,5 @@ std::vector<std::string> LockstepCoordinator::dropOverdue(std::int64_t t_ns, boo
   return out;
 }
 
-}  // namespace lcm_link
 }  // namespace sim
 }  // namespace swarm_teleop

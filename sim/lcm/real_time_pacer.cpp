@@ -9,7 +9,6 @@
 
 namespace swarm_teleop {
 namespace sim {
-namespace lcm_link {
 
 void RealTimePacerParams::validate() const {
   core::requireInRange("pacer.rtf", rtf, 1e-3, 1e3);
@@ -69,6 +68,5 @@ double RealTimePacer::achievedRtf(double sim_t_s) const {
   return wall > 0.0 ? (sim_t_s - sim_t0_s_) / wall : 0.0;
 }
 
-}  // namespace lcm_link
 }  // namespace sim
 }  // namespace swarm_teleop

@@ -12,11 +12,10 @@
 
 #include "swarm_teleop/sim/lcm/real_time_pacer.hpp"
 
-#include "swarm_teleop/sim/lcm/lcm_link.hpp"
+#include "swarm_teleop/links/lcm_link.hpp"
 
 namespace swarm_teleop {
 namespace sim {
-namespace lcm_link {
 
 namespace msg = swarm_teleop_lcm;
 using core::Rejection;
@@ -62,7 +61,7 @@ void requireRate(const std::string& key, double period_s, int rate_hz, const std
 
 }  // namespace
 
-SimBridge::SimBridge(Plant& plant, LcmLinks& links, const SimBridgeParams& params)
+SimBridge::SimBridge(Plant& plant, links::LcmLinks& links, const SimBridgeParams& params)
     : plant_(plant), links_(links), p_(params) {
   p_.validate();
   const PlantParams& pp = plant_.params();
@@ -86,44 +85,44 @@ SimBridge::SimBridge(Plant& plant, LcmLinks& links, const SimBridgeParams& param
   rotor_.resize(static_cast<std::size_t>(num_uavs_));
   rotor_timed_out_.assign(static_cast<std::size_t>(num_uavs_), 0);
   for (int i = 0; i < num_uavs_; ++i) {
-    imu_channel_.push_back(channelName(Link::kImu, i + 1));
-    mocap_channel_.push_back(channelName(Link::kMocap, i + 1));
-    imu_lcm_.push_back(&links_.port(Port::kUavImu, i + 1));  // throws when links_ serves fewer UAVs
-    mocap_lcm_.push_back(&links_.port(Port::kUavMocap, i + 1));
-    up_lcm_.push_back(&links_.port(Port::kUavUp, i + 1));
+    imu_channel_.push_back(links::channelName(links::Link::kImu, i + 1));
+    mocap_channel_.push_back(links::channelName(links::Link::kMocap, i + 1));
+    imu_lcm_.push_back(&links_.port(links::Port::kUavImu, i + 1));  // throws when links_ serves fewer UAVs
+    mocap_lcm_.push_back(&links_.port(links::Port::kUavMocap, i + 1));
+    up_lcm_.push_back(&links_.port(links::Port::kUavUp, i + 1));
   }
-  device_down_lcm_ = &links_.port(Port::kDeviceDown);
-  device_up_lcm_ = &links_.port(Port::kDeviceUp);
-  haptic_state_channel_ = channelName(Link::kHapticState);
-  clock_channel_ = channelName(Link::kSimClock);
+  device_down_lcm_ = &links_.port(links::Port::kDeviceDown);
+  device_up_lcm_ = &links_.port(links::Port::kDeviceUp);
+  haptic_state_channel_ = links::channelName(links::Link::kHapticState);
+  clock_channel_ = links::channelName(links::Link::kSimClock);
   clock_div_ = p_.clock_hz > 0 ? p_.physics_hz / p_.clock_hz : 0;
   // The device workspace, within the hand model's own target range.
   hand_limits_.max_abs_m = std::min(pp.device.half_edge_m, 0.2);
-  rotor_limits_ = RotorLimits::from(pp.quadrotor.vehicle);
+  rotor_limits_ = links::RotorLimits::from(pp.quadrotor.vehicle);
 
   if (links_.shared()) {
     // One instance for everything: one regex subscription for all UAVs, since LCM matches every
     // message against every subscription (N exact ones would cost O(N) per message).
-    subs_.emplace_back(device_up_lcm_, device_up_lcm_->subscribe(channelRegex(Link::kRotorCommand),
+    subs_.emplace_back(device_up_lcm_, device_up_lcm_->subscribe(links::channelRegex(links::Link::kRotorCommand),
                                                                  &SimBridge::onRotorCommand, this));
   } else {
     // One uplink port per UAV: each carries only its UAV's commands, subscribe the exact channel.
     for (int i = 0; i < num_uavs_; ++i) {
       lcm::LCM* l = up_lcm_[static_cast<std::size_t>(i)];
-      subs_.emplace_back(l, l->subscribe(channelName(Link::kRotorCommand, i + 1), &SimBridge::onRotorCommand, this));
+      subs_.emplace_back(l, l->subscribe(links::channelName(links::Link::kRotorCommand, i + 1), &SimBridge::onRotorCommand, this));
     }
   }
-  subs_.emplace_back(device_up_lcm_, device_up_lcm_->subscribe(channelName(Link::kHapticForce),
+  subs_.emplace_back(device_up_lcm_, device_up_lcm_->subscribe(links::channelName(links::Link::kHapticForce),
                                                                &SimBridge::onHapticForce, this));
-  subs_.emplace_back(device_up_lcm_, device_up_lcm_->subscribe(channelName(Link::kHandTarget),
+  subs_.emplace_back(device_up_lcm_, device_up_lcm_->subscribe(links::channelName(links::Link::kHandTarget),
                                                                &SimBridge::onHandTarget, this));
-  lockstep_clock_channel_ = channelName(Link::kLockstepClock);
+  lockstep_clock_channel_ = links::channelName(links::Link::kLockstepClock);
   if (p_.lockstep) {
     lockstep_ = std::make_unique<LockstepCoordinator>(p_.lockstep_params);
     // Each link group's acks on its uplink port, beside its commands.
     auto subscribeAcks = [this](lcm::LCM* l, int group) {
       ack_handlers_.push_back(std::make_unique<AckHandler>(AckHandler{this, group}));
-      subs_.emplace_back(l, l->subscribe(channelName(Link::kLockstepAck), &AckHandler::handle, ack_handlers_.back().get()));
+      subs_.emplace_back(l, l->subscribe(links::channelName(links::Link::kLockstepAck), &AckHandler::handle, ack_handlers_.back().get()));
     };
     if (links_.shared()) {
       subscribeAcks(device_up_lcm_, LockstepCoordinator::kSharedGroup);
@@ -147,21 +146,21 @@ int SimBridge::service(int max_messages) {
 
 void SimBridge::onRotorCommand(const lcm::ReceiveBuffer* rbuf, const std::string& channel) {
   ++stats_.messages_in;
-  const int id = uavIdFromChannel(channel, Link::kRotorCommand);
+  const int id = links::uavIdFromChannel(channel, links::Link::kRotorCommand);
   if (id < 1 || id > num_uavs_) {
     ++stats_.unknown_channel;
     return;
   }
-  Inbox<RotorCommand>& inbox = rotor_[static_cast<std::size_t>(id - 1)];
+  links::Inbox<links::RotorCommand>& inbox = rotor_[static_cast<std::size_t>(id - 1)];
   msg::rotor_command_t m;
-  if (!decodeLcm(rbuf->data, rbuf->data_size, &m)) {
+  if (!links::decodeLcm(rbuf->data, rbuf->data_size, &m)) {
     inbox.countMalformed();
     ++stats_.rotor_rejected;
     stats_.last_rotor_rejection = Rejection::kMalformed;
     return;
   }
-  RotorCommand cmd;
-  const Rejection r = inbox.offer(fromLcm(m, id, rotor_limits_, &cmd),
+  links::RotorCommand cmd;
+  const Rejection r = inbox.offer(links::fromLcm(m, id, rotor_limits_, &cmd),
                                   static_cast<std::uint64_t>(std::max<std::int64_t>(m.seq, 0)), cmd, time_s());
   if (r != Rejection::kNone) {
     ++stats_.rotor_rejected;
@@ -172,14 +171,14 @@ void SimBridge::onRotorCommand(const lcm::ReceiveBuffer* rbuf, const std::string
 void SimBridge::onHapticForce(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
   ++stats_.messages_in;
   msg::haptic_force_t m;
-  if (!decodeLcm(rbuf->data, rbuf->data_size, &m)) {
+  if (!links::decodeLcm(rbuf->data, rbuf->data_size, &m)) {
     haptic_.countMalformed();
     ++stats_.force_rejected;
     stats_.last_force_rejection = Rejection::kMalformed;
     return;
   }
-  HapticForceCommand cmd;
-  const Rejection r = haptic_.offer(fromLcm(m, force_limits_, &cmd),
+  links::HapticForceCommand cmd;
+  const Rejection r = haptic_.offer(links::fromLcm(m, force_limits_, &cmd),
                                     static_cast<std::uint64_t>(std::max<std::int64_t>(m.seq, 0)), cmd, time_s());
   if (r != Rejection::kNone) {
     ++stats_.force_rejected;
@@ -190,14 +189,14 @@ void SimBridge::onHapticForce(const lcm::ReceiveBuffer* rbuf, const std::string&
 void SimBridge::onHandTarget(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
   ++stats_.messages_in;
   msg::hand_target_t m;
-  if (!decodeLcm(rbuf->data, rbuf->data_size, &m)) {
+  if (!links::decodeLcm(rbuf->data, rbuf->data_size, &m)) {
     hand_.countMalformed();
     ++stats_.hand_rejected;
     stats_.last_hand_rejection = Rejection::kMalformed;
     return;
   }
-  HandTarget t;
-  const Rejection r = hand_.offer(fromLcm(m, hand_limits_, &t),
+  links::HandTarget t;
+  const Rejection r = hand_.offer(links::fromLcm(m, hand_limits_, &t),
                                   static_cast<std::uint64_t>(std::max<std::int64_t>(m.seq, 0)), t, time_s());
   if (r != Rejection::kNone) {
     ++stats_.hand_rejected;
@@ -249,7 +248,7 @@ void SimBridge::beginEvents() {
   if (begun_physics_) {
     if (physics_index_ % static_cast<std::uint64_t>(imu_div_) == 0) {
       for (int i = 0; i < num_uavs_; ++i) {
-        const msg::imu_t m = toLcm(plant_.sampleImu(i), i + 1);
+        const msg::imu_t m = links::toLcm(plant_.sampleImu(i), i + 1);
         if (imu_lcm_[static_cast<std::size_t>(i)]->publish(imu_channel_[static_cast<std::size_t>(i)], &m) == 0) {
           ++stats_.imu_out;
         } else {
@@ -259,10 +258,10 @@ void SimBridge::beginEvents() {
     }
     // The clock after the samples stamped with it: a receiver that sees the clock has them.
     if (clock_div_ > 0 && physics_index_ % static_cast<std::uint64_t>(clock_div_) == 0) {
-      SimClockSample c;
-      c.sim_time_ns = tickTime_ns(tick_, base_hz_);
+      links::SimClockSample c;
+      c.sim_time_ns = links::tickTime_ns(tick_, base_hz_);
       c.seq = ++clock_seq_;
-      const msg::sim_clock_t m = toLcm(c);
+      const msg::sim_clock_t m = links::toLcm(c);
       if (device_down_lcm_->publish(clock_channel_, &m) == 0) {
         ++stats_.clock_out;
       } else {
@@ -312,7 +311,7 @@ void SimBridge::republishLockstepClock() {
 }
 
 void SimBridge::publishLockstepClock(bool device, bool uavs) {
-  SimClockSample c;
+  links::SimClockSample c;
   c.sim_time_ns = begun_ ? eventTime_ns() : -1;
   const auto send = [&](lcm::LCM* l) {
     msg::sim_clock_t m{};
@@ -339,8 +338,8 @@ void SimBridge::publishLockstepClock(bool device, bool uavs) {
 void SimBridge::onLockstepAck(const lcm::ReceiveBuffer* rbuf, int group) {
   ++stats_.messages_in;
   msg::lockstep_ack_t m;
-  LockstepReport r;
-  if (!decodeLcm(rbuf->data, rbuf->data_size, &m) || fromLcm(m, &r) != Rejection::kNone) {
+  links::LockstepReport r;
+  if (!links::decodeLcm(rbuf->data, rbuf->data_size, &m) || links::fromLcm(m, &r) != Rejection::kNone) {
     ++stats_.lockstep_rejected;
     return;
   }
@@ -377,7 +376,7 @@ void SimBridge::physicsTick() {
   const core::Vec4 zero = core::Vec4::Zero();
   for (int i = 0; i < num_uavs_; ++i) {
     const std::size_t k = static_cast<std::size_t>(i);
-    const Inbox<RotorCommand>& inbox = rotor_[k];
+    const links::Inbox<links::RotorCommand>& inbox = rotor_[k];
     if (!inbox.has()) {
       ++stats_.startup_hold_steps;  // keep the initial (hover) rotor forces
     } else if (inbox.fresh(now, p_.rotor_timeout_s)) {
@@ -406,7 +405,7 @@ void SimBridge::physicsTick() {
       s.pos_ned_m = frozen_.pos_ned_m;  // fault injection: the values stop changing
       s.rpy_rad = frozen_.rpy_rad;
     }
-    const msg::mocap_t m = toLcm(s, i + 1);
+    const msg::mocap_t m = links::toLcm(s, i + 1);
     if (mocap_lcm_[static_cast<std::size_t>(i)]->publish(mocap_channel_[static_cast<std::size_t>(i)], &m) == 0) {
       ++stats_.mocap_out;
     } else {
@@ -436,14 +435,14 @@ void SimBridge::deviceTick() {
 
 void SimBridge::publishHapticState() {
   const core::HapticDeviceModel& dev = plant_.device();
-  HapticDeviceState st;
+  links::HapticDeviceState st;
   st.stamp_s = dev.time_s();
   st.q_m = dev.q_m();
   st.qdot_mps = dev.qdot_mps();
   st.human_force_N = plant_.handForce_N();
   st.applied_force_N = dev.appliedTau_N();
   st.seq = ++haptic_seq_;
-  const msg::haptic_state_t m = toLcm(st);
+  const msg::haptic_state_t m = links::toLcm(st);
   if (device_down_lcm_->publish(haptic_state_channel_, &m) == 0) {
     ++stats_.haptic_state_out;
   } else {
@@ -465,6 +464,5 @@ core::InputHealth SimBridge::rotorHealth() const {
   return h;
 }
 
-}  // namespace lcm_link
 }  // namespace sim
 }  // namespace swarm_teleop

@@ -38,9 +38,9 @@ Plant::Plant(const PlantParams& params)
   uavs_.reserve(p_.initial_states.size());
   for (std::size_t i = 0; i < p_.initial_states.size(); ++i) {
     uavs_.push_back(Uav{std::make_unique<BulletQuadrotor>(*world_, p_.quadrotor, p_.initial_states[i]),
-                        ImuModel(p_.imu, deriveSeed(p_.seed, kImuStream, i)),
-                        MocapModel(p_.mocap, deriveSeed(p_.seed, kMocapStream, i)),
-                        WindModel(p_.wind, deriveSeed(p_.seed, kWindStream, i))});
+                        ImuModel(p_.imu, core::deriveSeed(p_.seed, core::kImuStream, i)),
+                        MocapModel(p_.mocap, core::deriveSeed(p_.seed, core::kMocapStream, i)),
+                        WindModel(p_.wind, core::deriveSeed(p_.seed, core::kWindStream, i))});
     uavs_.back().mocap.observe(0.0, p_.initial_states[i]);
   }
 }

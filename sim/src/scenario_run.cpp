@@ -135,8 +135,8 @@ RunSummary runScenario(const Scenario& sc, const RunOptions& opt) {
                             core::Mixer(sc.plant.quadrotor.vehicle), core::PositionController(sc.position),
                             core::MocapTracker(mv), core::VirtualPoint(sc.vp, i, p0, ns),
                             core::VelocityCommand(sc.teleop),
-                            NetworkLink<DownMsg>(sc.network, deriveSeed(sc.seed, kDownlinkStream, i)),
-                            NetworkLink<UpMsg>(sc.network, deriveSeed(sc.seed, kUplinkStream, i)),
+                            NetworkLink<DownMsg>(sc.network, core::deriveSeed(sc.seed, core::kDownlinkStream, i)),
+                            NetworkLink<UpMsg>(sc.network, core::deriveSeed(sc.seed, core::kUplinkStream, i)),
                             core::AttitudeSetpoint{}, core::RollPitchEstimate{}, Vec3::Zero(), {}, {}, 0});
     UavStack& u = uavs.back();
     u.setpoint.thrust_N = sc.plant.quadrotor.vehicle.hoverThrust_N();

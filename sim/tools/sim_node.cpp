@@ -49,7 +49,7 @@
 #include <cmath>
 
 #include "swarm_teleop/core/common.hpp"
-#include "swarm_teleop/sim/lcm/lcm_link.hpp"
+#include "swarm_teleop/links/lcm_link.hpp"
 #include "swarm_teleop/sim/lcm/real_time_pacer.hpp"
 #include "swarm_teleop/sim/lcm/sim_bridge.hpp"
 #include "swarm_teleop/sim/flight_figures.hpp"
@@ -57,7 +57,7 @@
 #include "swarm_teleop/sim/scenario.hpp"
 
 namespace st = swarm_teleop;
-namespace ll = swarm_teleop::sim::lcm_link;
+namespace ll = swarm_teleop::links;
 
 namespace {
 
@@ -229,10 +229,10 @@ struct Snapshot {
   std::uint64_t imu_out = 0;
 };
 
-void printStats(const char* tag, const ll::SimBridge& b, const ll::RealTimePacer& pacer,
+void printStats(const char* tag, const st::sim::SimBridge& b, const st::sim::RealTimePacer& pacer,
                 int num_uavs, const Snapshot& prev, const Snapshot& now, const st::core::Vec3& q_m) {
   const st::core::Vec3 q_mm = 1e3 * q_m;
-  const ll::SimBridgeStats& s = b.stats();
+  const st::sim::SimBridgeStats& s = b.stats();
   const double dwall = now.wall_s - prev.wall_s;
   const double rtf = dwall > 0.0 ? (now.sim_s - prev.sim_s) / dwall : 0.0;
   const double imu_hz = dwall > 0.0 ? static_cast<double>(now.imu_out - prev.imu_out) / num_uavs / dwall : 0.0;
@@ -254,7 +254,7 @@ void printStats(const char* tag, const ll::SimBridge& b, const ll::RealTimePacer
                static_cast<unsigned long long>(s.haptic_stale_steps),
                static_cast<unsigned long long>(pacer.lateEvents()), pacer.maxLate_s() * 1e3,
                static_cast<unsigned long long>(pacer.rebases()), cpu, static_cast<unsigned long long>(s.clock_out),
-               ll::toString(b.handMode()), healthText(hh).c_str(), static_cast<unsigned long long>(s.hand_overrides),
+               st::sim::toString(b.handMode()), healthText(hh).c_str(), static_cast<unsigned long long>(s.hand_overrides),
                static_cast<unsigned long long>(s.hand_timeouts), static_cast<unsigned long long>(s.hand_releases),
                static_cast<unsigned long long>(s.hand_live_steps), static_cast<unsigned long long>(s.hand_hold_steps),
                q_mm.x(), q_mm.y(), q_mm.z());
@@ -264,22 +264,22 @@ void printStats(const char* tag, const ll::SimBridge& b, const ll::RealTimePacer
 // trip or the first rejected command of a kind (later ones are only counted in the statistics).
 struct EventLog {
   std::uint64_t rotor_trips = 0, force_trips = 0, rotor_rejected = 0, force_rejected = 0, hand_rejected = 0;
-  ll::HandMode hand_mode = ll::HandMode::kScript;
-  void report(const ll::SimBridge& b, int num_uavs) {
-    const ll::SimBridgeStats& s = b.stats();
+  st::sim::HandMode hand_mode = st::sim::HandMode::kScript;
+  void report(const st::sim::SimBridge& b, int num_uavs) {
+    const st::sim::SimBridgeStats& s = b.stats();
     if (b.handMode() != hand_mode) {
       hand_mode = b.handMode();
       const st::core::Vec3 t = 1e3 * b.handInbox().value().target_m;
       switch (hand_mode) {
-        case ll::HandMode::kLive:
+        case st::sim::HandMode::kLive:
           std::fprintf(stderr, "sim_node: t=%.3f s: HAND_TARGET: a live operator moves the hand (target %.1f, %.1f, %.1f mm)\n",
                        b.time_s(), t.x(), t.y(), t.z());
           break;
-        case ll::HandMode::kHold:
+        case st::sim::HandMode::kHold:
           std::fprintf(stderr, "sim_node: t=%.3f s: HAND_TARGET older than %.3f s: the hand holds the device centre\n",
                        b.time_s(), b.params().hand_timeout_s);
           break;
-        case ll::HandMode::kScript:
+        case st::sim::HandMode::kScript:
           std::fprintf(stderr, "sim_node: t=%.3f s: HAND_TARGET inactive: the hand follows the scenario's script\n",
                        b.time_s());
           break;
@@ -329,11 +329,11 @@ struct EventLog {
   }
 };
 
-double wallNow_s() { return static_cast<double>(ll::monotonicNow_ns()) * 1e-9; }
+double wallNow_s() { return static_cast<double>(st::sim::monotonicNow_ns()) * 1e-9; }
 
 // Waits up to timeout_ms for data on any of the bridge's LCM instances, then dispatches it all.
 // False on an LCM error (not on a signal).
-bool serviceBlocking(ll::SimBridge& b, const std::vector<int>& fds, int timeout_ms) {
+bool serviceBlocking(st::sim::SimBridge& b, const std::vector<int>& fds, int timeout_ms) {
   std::vector<pollfd> p;
   p.reserve(fds.size());
   for (const int fd : fds) p.push_back(pollfd{fd, POLLIN, 0});
@@ -349,13 +349,13 @@ std::string joinNames(const std::vector<std::string>& v, std::size_t max = 32) {
   return s;
 }
 
-std::vector<std::string> participantNames(const ll::LockstepCoordinator& c) {
+std::vector<std::string> participantNames(const st::sim::LockstepCoordinator& c) {
   std::vector<std::string> v;
   for (const auto& p : c.participants()) v.push_back(p.name);
   return v;
 }
 
-void printLockstepLog(ll::SimBridge& b) {
+void printLockstepLog(st::sim::SimBridge& b) {
   for (const std::string& line : b.takeLockstepLog()) {
     std::fprintf(stderr, "sim_node: t=%.3f s: lockstep: %s (%d participants)\n", b.time_s(), line.c_str(),
                  b.lockstep().active());
@@ -371,7 +371,7 @@ struct LockstepWaits {
 
 // Registration: waits until opt.lockstep participants have said HELLO. 0 when complete, 4 on
 // the join timeout, -1 on a stop signal.
-int waitForParticipants(ll::SimBridge& b, const std::vector<int>& fds, const Options& opt) {
+int waitForParticipants(st::sim::SimBridge& b, const std::vector<int>& fds, const Options& opt) {
   std::fprintf(stderr, "sim_node: lockstep: waiting for %d participants (at most %.0f s wall)\n", opt.lockstep,
                opt.lockstep_join_timeout_s);
   const double t0 = wallNow_s();
@@ -404,7 +404,7 @@ int waitForParticipants(ll::SimBridge& b, const std::vector<int>& fds, const Opt
 
 // The lockstep wait of one begun event: returns when every participant clocked at it is done
 // (true), on a stop signal or an LCM error (false). Overdue participants are dropped.
-bool waitForAcks(ll::SimBridge& b, const std::vector<int>& fds, LockstepWaits* w) {
+bool waitForAcks(st::sim::SimBridge& b, const std::vector<int>& fds, LockstepWaits* w) {
   if (b.lockstepReady()) return true;
   const double t0 = wallNow_s();
   double last_clock = t0;
@@ -457,8 +457,8 @@ std::uint64_t reportContacts(const st::sim::Plant& plant, const std::vector<st::
 // The ground truth written at exit (--truth-out): what a real flight cannot know (contacts,
 // distances, the passage), and how the host kept up: the achieved rtf; on the wall clock the
 // pacer's worst lateness and re-bases (host stalls); in lockstep the participants and the waits.
-std::string truthJson(const std::string& name, const st::sim::Plant& plant, const ll::SimBridge& bridge,
-                      const ll::RealTimePacer& pacer, const st::sim::FlightFigures& figures, std::uint64_t touchdowns,
+std::string truthJson(const std::string& name, const st::sim::Plant& plant, const st::sim::SimBridge& bridge,
+                      const st::sim::RealTimePacer& pacer, const st::sim::FlightFigures& figures, std::uint64_t touchdowns,
                       double wall_s, const Options& opt, const LockstepWaits& waits) {
   const auto& c = plant.contacts();
   auto num = [](double v) { return std::isfinite(v) ? std::to_string(v) : std::string("null"); };
@@ -555,11 +555,11 @@ int main(int argc, char** argv) {
   }
 
   std::unique_ptr<st::sim::Plant> plant;
-  std::unique_ptr<ll::SimBridge> bridge;
-  std::unique_ptr<ll::RealTimePacer> pacer;
+  std::unique_ptr<st::sim::SimBridge> bridge;
+  std::unique_ptr<st::sim::RealTimePacer> pacer;
   try {
     plant = std::make_unique<st::sim::Plant>(scenario.plant);
-    ll::SimBridgeParams bp;
+    st::sim::SimBridgeParams bp;
     bp.physics_hz = scenario.rates.physics_hz;
     bp.master_hz = scenario.rates.master_hz;
     bp.rotor_timeout_s = opt.rotor_timeout_s;
@@ -571,8 +571,8 @@ int main(int argc, char** argv) {
     bp.lockstep = opt.lockstep > 0;
     bp.lockstep_params.expected = std::max(1, opt.lockstep);
     bp.lockstep_params.grace_s = opt.lockstep_grace_s;
-    bridge = std::make_unique<ll::SimBridge>(*plant, *links, bp);
-    ll::RealTimePacerParams pp;
+    bridge = std::make_unique<st::sim::SimBridge>(*plant, *links, bp);
+    st::sim::RealTimePacerParams pp;
     pp.rtf = opt.rtf;
     // Wall clock: after a stall of its own longer than max_lag (the host froze it), sim_node
     // re-bases its schedule instead of simulating the lost time in a burst with the controllers
@@ -581,7 +581,7 @@ int main(int argc, char** argv) {
     // Lockstep: the pacer only caps the rtf. Behind the cap (a slow host, a stall) it re-bases at
     // once, so that the simulation never races to catch up.
     if (opt.lockstep > 0) pp.max_lag_s = 0.02;
-    pacer = std::make_unique<ll::RealTimePacer>(pp);
+    pacer = std::make_unique<st::sim::RealTimePacer>(pp);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "sim_node: error: %s: %s\n", opt.scenario.c_str(), e.what());
     return 2;
@@ -635,7 +635,7 @@ int main(int argc, char** argv) {
   const double cpu0 = cpuSeconds();
   Snapshot prev{0.0, 0.0, cpu0, 0};
   const std::int64_t stats_period_ns = static_cast<std::int64_t>(opt.stats_period_s * 1e9);
-  const std::int64_t wall_start_ns = ll::monotonicNow_ns();
+  const std::int64_t wall_start_ns = st::sim::monotonicNow_ns();
   std::int64_t next_stats_ns = wall_start_ns + stats_period_ns;
   int rc = 0;
   const char* reason = "duration reached";
@@ -679,7 +679,7 @@ int main(int argc, char** argv) {
     }
     events.report(*bridge, n);
     if (stats_period_ns > 0) {
-      const std::int64_t now_ns = ll::monotonicNow_ns();
+      const std::int64_t now_ns = st::sim::monotonicNow_ns();
       if (now_ns >= next_stats_ns) {
         const Snapshot cur{static_cast<double>(now_ns - wall_start_ns) * 1e-9, bridge->time_s(), cpuSeconds(),
                            bridge->stats().imu_out};
@@ -697,7 +697,7 @@ int main(int argc, char** argv) {
     }
   }
 
-  const double wall_s = static_cast<double>(ll::monotonicNow_ns() - wall_start_ns) * 1e-9;
+  const double wall_s = static_cast<double>(st::sim::monotonicNow_ns() - wall_start_ns) * 1e-9;
   const Snapshot start{0.0, 0.0, cpu0, 0};
   const Snapshot end{wall_s, bridge->time_s(), cpuSeconds(), bridge->stats().imu_out};
   std::fprintf(stderr, "sim_node: stopped (%s) after %.3f s simulated in %.3f s wall\n", reason, end.sim_s, wall_s);

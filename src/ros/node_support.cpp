@@ -17,20 +17,20 @@
 #include <stdexcept>
 
 #include "swarm_teleop/ros/params.hpp"
-#include "swarm_teleop/sim/lcm/lcm_conversions.hpp"
-#include "swarm_teleop/sim/lcm/lcm_link.hpp"
+#include "swarm_teleop/links/lcm_conversions.hpp"
+#include "swarm_teleop/links/lcm_link.hpp"
 #include "swarm_teleop_lcm/lockstep_ack_t.hpp"
 #include "swarm_teleop_lcm/sim_clock_t.hpp"
 
 namespace swarm_teleop {
 namespace ros_util {
 
-sim::Scenario loadNodeScenario(const ros::NodeHandle& pnh) {
+config::SystemConfig loadNodeSystem(const ros::NodeHandle& pnh) {
   const std::string file = requireStringParam(pnh, "scenario");
   std::vector<std::string> sets;
   if (pnh.hasParam("set") && !pnh.getParam("set", sets))
     throw ParamLoadError(pnh.resolveName("set") + ": expected a list of \"key=value\" strings");
-  return sim::loadScenario(file, sets);
+  return config::loadSystemConfig(file, sets);
 }
 
 int loadUavId(const ros::NodeHandle& pnh, int num_uavs) { return requireIntParam(pnh, "id", 1, num_uavs); }
@@ -42,27 +42,27 @@ std::string baseLcmUrl(const ros::NodeHandle& pnh) {
   std::string cli;
   if (pnh.hasParam("lcm_url") && !pnh.getParam("lcm_url", cli))
     throw ParamLoadError(pnh.resolveName("lcm_url") + ": expected a string (an LCM URL)");
-  return sim::lcm_link::resolveLcmUrl(cli);
+  return links::resolveLcmUrl(cli);
 }
 
 }  // namespace
 
-std::unique_ptr<lcm::LCM> openLcm(const ros::NodeHandle& pnh, sim::lcm_link::Link link, int uav_id,
+std::unique_ptr<lcm::LCM> openLcm(const ros::NodeHandle& pnh, links::Link link, int uav_id,
                                   int recv_fifo_priority) {
   // The port of the link's direction: the node never sees the other UAVs', the device's or its
   // own outgoing traffic.
-  const std::string url = sim::lcm_link::linkUrl(baseLcmUrl(pnh), link, uav_id);
+  const std::string url = links::linkUrl(baseLcmUrl(pnh), link, uav_id);
   // The preflight's subscribe starts LCM's receive thread, which inherits this thread's policy.
   const ScopedFifoPriority rt(recv_fifo_priority);
   auto lcm = std::make_unique<lcm::LCM>(url);
   if (!lcm->good()) throw std::runtime_error("cannot open LCM on " + url);
   std::string err;
-  if (!sim::lcm_link::lcmMulticastPreflight(*lcm, url, 1.0, &err)) throw std::runtime_error(err);
+  if (!links::lcmMulticastPreflight(*lcm, url, 1.0, &err)) throw std::runtime_error(err);
   return lcm;
 }
 
-std::unique_ptr<lcm::LCM> openLcmTx(const ros::NodeHandle& pnh, sim::lcm_link::Port port, int uav_id) {
-  const std::string url = sim::lcm_link::portUrl(baseLcmUrl(pnh), port, uav_id);
+std::unique_ptr<lcm::LCM> openLcmTx(const ros::NodeHandle& pnh, links::Port port, int uav_id) {
+  const std::string url = links::portUrl(baseLcmUrl(pnh), port, uav_id);
   auto lcm = std::make_unique<lcm::LCM>(url);
   if (!lcm->good()) throw std::runtime_error("cannot open LCM on " + url);
   return lcm;
@@ -97,7 +97,7 @@ LockstepClock::LockstepClock(lcm::LCM& rx, std::unique_ptr<lcm::LCM> tx, std::st
 
 LockstepClock::LockstepClock(lcm::LCM& rx, lcm::LCM& tx, std::string name, double warn_after_s)
     : rx_(rx), tx_(tx), name_(std::move(name)), warn_after_s_(warn_after_s) {
-  namespace ll = sim::lcm_link;
+  namespace ll = links;
   std::random_device rd;
   instance_ = (static_cast<std::int64_t>(rd()) << 31) ^ static_cast<std::int64_t>(rd()) ^ static_cast<std::int64_t>(getpid());
   ack_channel_ = ll::channelName(ll::Link::kLockstepAck);
@@ -109,12 +109,12 @@ LockstepClock::LockstepClock(lcm::LCM& rx, lcm::LCM& tx, std::string name, doubl
 }
 
 LockstepClock::~LockstepClock() {
-  send(sim::lcm_link::LockstepKind::kBye);
+  send(links::LockstepKind::kBye);
   if (sub_ != nullptr) rx_.unsubscribe(sub_);
 }
 
-void LockstepClock::send(sim::lcm_link::LockstepKind kind) {
-  namespace ll = sim::lcm_link;
+void LockstepClock::send(links::LockstepKind kind) {
+  namespace ll = links;
   ll::LockstepReport r;
   r.name = name_;
   r.instance = instance_;
@@ -128,7 +128,7 @@ void LockstepClock::send(sim::lcm_link::LockstepKind kind) {
 }
 
 void LockstepClock::onClock(const lcm::ReceiveBuffer* rb) {
-  namespace ll = sim::lcm_link;
+  namespace ll = links;
   swarm_teleop_lcm::sim_clock_t m{};
   if (!ll::decodeLcm(rb->data, rb->data_size, &m) || m.seq < 1 || m.sim_time_ns < -1) {
     ++rejected_;
@@ -157,7 +157,7 @@ bool LockstepClock::waitUntil(std::int64_t deadline_ns, const std::function<bool
     if (stop()) return false;
     const double now = wallNow_s();
     if (now_ns_ < 0 && now - last_hello >= 0.2) {  // not counted in yet (or sim_node not up)
-      send(sim::lcm_link::LockstepKind::kHello);
+      send(links::LockstepKind::kHello);
       last_hello = now;
     }
     const std::int64_t before = now_ns_;
@@ -184,7 +184,7 @@ bool LockstepClock::waitUntil(std::int64_t deadline_ns, const std::function<bool
 void LockstepClock::reportDone(std::int64_t next_due_ns) {
   if (next_due_ns <= now_ns_) return;  // not done: nothing to vouch for
   next_due_ns_ = next_due_ns;
-  send(sim::lcm_link::LockstepKind::kAck);
+  send(links::LockstepKind::kAck);
 }
 
 int loopPriority(const ros::NodeHandle& pnh, int wall_clock_priority) {
@@ -202,7 +202,7 @@ std::unique_ptr<LockstepClock> makeLockstepClock(const ros::NodeHandle& pnh, lcm
                          "(<remap from=\"/clock\" to=\"/lockstep/unused_clock\"/>, as launch/sim_flight.launch "
                          "does); the lockstep clock comes from LCM");
   }
-  return std::make_unique<LockstepClock>(rx, openLcmTx(pnh, sim::lcm_link::uplinkOf(uav_id), uav_id),
+  return std::make_unique<LockstepClock>(rx, openLcmTx(pnh, links::uplinkOf(uav_id), uav_id),
                                          pnh.getNamespace() + ":" + loop_name);
 }
 

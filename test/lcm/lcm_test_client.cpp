@@ -47,11 +47,11 @@
 #include <vector>
 
 #include "swarm_teleop/core/common.hpp"
-#include "swarm_teleop/sim/lcm/lcm_conversions.hpp"
-#include "swarm_teleop/sim/lcm/lcm_link.hpp"
+#include "swarm_teleop/links/lcm_conversions.hpp"
+#include "swarm_teleop/links/lcm_link.hpp"
 
 namespace st = swarm_teleop;
-namespace ll = swarm_teleop::sim::lcm_link;
+namespace ll = swarm_teleop::links;
 namespace msg = swarm_teleop_lcm;
 using Clock = std::chrono::steady_clock;
 
@@ -276,7 +276,7 @@ class Client {
       ++imu_bad_;
       return;
     }
-    st::sim::ImuSample s;
+    st::links::ImuSample s;
     if (ll::fromLcm(m, o_.uav, imu_limits_, &s) != st::core::Rejection::kNone) {
       ++imu_bad_;
       return;
@@ -319,7 +319,7 @@ class Client {
 
   void onMocap(const lcm::ReceiveBuffer* rbuf, const std::string&) {
     msg::mocap_t m;
-    st::sim::MocapSample s;
+    st::links::MocapSample s;
     if (!ll::decodeLcm(rbuf->data, rbuf->data_size, &m) ||
         ll::fromLcm(m, o_.uav, ll::MocapLimits{}, &s) != st::core::Rejection::kNone) {
       ++mocap_bad_;

@@ -13,14 +13,14 @@
 #include <string>
 #include <vector>
 
-#include "swarm_teleop/sim/lcm/lcm_conversions.hpp"
-#include "swarm_teleop/sim/lcm/lcm_link.hpp"
+#include "swarm_teleop/links/lcm_conversions.hpp"
+#include "swarm_teleop/links/lcm_link.hpp"
 #include "swarm_teleop/sim/lcm/sim_bridge.hpp"
 #include "swarm_teleop/sim/plant.hpp"
 #include "lcm/bridge_test_support.hpp"
 
 namespace st = swarm_teleop;
-namespace ll = swarm_teleop::sim::lcm_link;
+namespace ll = swarm_teleop::links;
 namespace msg = swarm_teleop_lcm;
 using st::core::Rejection;
 using st::core::Vec3;
@@ -31,7 +31,7 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 using swarm_teleop::test::onePlant;
 
-void runUntil(ll::SimBridge& b, double t_end_s) {
+void runUntil(st::sim::SimBridge& b, double t_end_s) {
   while (b.nextEventTime_s() <= t_end_s + 1e-12) {
     b.service();
     b.runNextEvents();
@@ -86,9 +86,9 @@ TEST(SimClock, CadenceOnMemqIsExactForEachRate) {
     ASSERT_TRUE(lcm.good());
     st::sim::Plant plant(onePlant());
     ll::LcmLinks links(lcm);
-    ll::SimBridgeParams p;
+    st::sim::SimBridgeParams p;
     p.clock_hz = hz;
-    ll::SimBridge bridge(plant, links, p);
+    st::sim::SimBridge bridge(plant, links, p);
     ClockSink sink;
     lcm.subscribe("SIM_CLOCK", &ClockSink::onClock, &sink);
     runUntil(bridge, (n_steps - 0.5) * 1e-3);  // physics ticks at 0, 1, ..., 999 ms
@@ -120,7 +120,7 @@ TEST(SimClock, ClockTimeNeverAheadOfTheBridgeAndFollowsTheTicksImu) {
   lcm::LCM lcm("memq://");
   st::sim::Plant plant(onePlant());
   ll::LcmLinks links(lcm);
-  ll::SimBridge bridge(plant, links, ll::SimBridgeParams{});  // 1 kHz clock, 500 Hz IMU
+  st::sim::SimBridge bridge(plant, links, st::sim::SimBridgeParams{});  // 1 kHz clock, 500 Hz IMU
   std::vector<std::int64_t> order;  // +ns for a clock message, -(us + 1) for an IMU message
   struct S {
     std::vector<std::int64_t>* o;
@@ -153,19 +153,19 @@ TEST(SimClock, BadClockRateIsRefusedNamingTheKey) {
   st::sim::Plant plant(onePlant());
   ll::LcmLinks links(lcm);
   for (int hz : {300, 2000, -1, 7}) {
-    ll::SimBridgeParams p;
+    st::sim::SimBridgeParams p;
     p.clock_hz = hz;
     try {
-      ll::SimBridge b(plant, links, p);
+      st::sim::SimBridge b(plant, links, p);
       ADD_FAILURE() << "clock_hz " << hz << " accepted";
     } catch (const st::core::ParamError& e) {
       std::printf("clock_hz %d: %s\n", hz, e.what());
       EXPECT_NE(std::string(e.what()).find("sim_node.clock_hz"), std::string::npos) << e.what();
     }
   }
-  ll::SimBridgeParams p;
+  st::sim::SimBridgeParams p;
   p.hand_timeout_s = 0.0;
-  EXPECT_THROW(ll::SimBridge(plant, links, p), st::core::ParamError);
+  EXPECT_THROW(st::sim::SimBridge(plant, links, p), st::core::ParamError);
 }
 
 // ---------------------------------------------------------------- HAND_TARGET
@@ -206,9 +206,9 @@ struct HandRig {
   lcm::LCM lcm{"memq://"};
   st::sim::Plant plant;
   ll::LcmLinks links{lcm};
-  ll::SimBridge bridge;
+  st::sim::SimBridge bridge;
   std::int64_t seq = 0;
-  explicit HandRig(const st::sim::PlantParams& p) : plant(p), bridge(plant, links, ll::SimBridgeParams{}) {}
+  explicit HandRig(const st::sim::PlantParams& p) : plant(p), bridge(plant, links, st::sim::SimBridgeParams{}) {}
   void send(const Vec3& target, int active = 1, std::int64_t s = -1) {
     msg::hand_target_t m{};
     m.utime = 0;
@@ -240,7 +240,7 @@ TEST(HandTarget, LiveTargetOverridesScriptThenStaleHoldsCentreThenInactiveReturn
   HandRig rig(pp);
   runUntil(rig.bridge, 1.0);
   const Vec3 q_script = rig.plant.device().q_m();
-  EXPECT_EQ(rig.bridge.handMode(), ll::HandMode::kScript);
+  EXPECT_EQ(rig.bridge.handMode(), st::sim::HandMode::kScript);
 
   // Live target 30 mm along x for 1 s: the spring-damper (K_h 150 N/m, B_h 4 N s/m, ~0.22 kg)
   // settles in ~0.5 s; no HAPTIC_FORCE, so q -> target.
@@ -253,7 +253,7 @@ TEST(HandTarget, LiveTargetOverridesScriptThenStaleHoldsCentreThenInactiveReturn
     if (t_half < 0 && rig.qx() > 0.5 * step) t_half = rig.bridge.time_s() - t_live;
   }
   const Vec3 q_live = rig.plant.device().q_m();
-  EXPECT_EQ(rig.bridge.handMode(), ll::HandMode::kLive);
+  EXPECT_EQ(rig.bridge.handMode(), st::sim::HandMode::kLive);
   EXPECT_EQ(rig.bridge.stats().hand_overrides, 1u);
 
   // Bad targets while live: none applied (the tip stays at the live target).
@@ -265,14 +265,14 @@ TEST(HandTarget, LiveTargetOverridesScriptThenStaleHoldsCentreThenInactiveReturn
   rig.lcm.publish("HAND_TARGET", junk, sizeof junk);
   runUntil(rig.bridge, rig.bridge.time_s() + 0.3);  // within the 0.5 s timeout: still live
   const Vec3 q_after_bad = rig.plant.device().q_m();
-  EXPECT_EQ(rig.bridge.handMode(), ll::HandMode::kLive);
+  EXPECT_EQ(rig.bridge.handMode(), st::sim::HandMode::kLive);
 
   // Silence: stale 0.5 s after the last accepted target's receipt -> hold centre.
   const double t_silent = rig.bridge.handInbox().receivedAt_s();
   double t_hold = -1.0;
   while (rig.bridge.time_s() < t_silent + 2.0) {
     runUntil(rig.bridge, rig.bridge.time_s() + 0.01);
-    if (t_hold < 0 && rig.bridge.handMode() == ll::HandMode::kHold) t_hold = rig.bridge.time_s() - t_silent;
+    if (t_hold < 0 && rig.bridge.handMode() == st::sim::HandMode::kHold) t_hold = rig.bridge.time_s() - t_silent;
   }
   const Vec3 q_hold = rig.plant.device().q_m();
 
@@ -321,7 +321,7 @@ TEST(HandTarget, LiveTargetOverridesScriptThenStaleHoldsCentreThenInactiveReturn
   EXPECT_NEAR(q_live2.z(), 0.01, 3e-3);
   EXPECT_NEAR(q_released.y(), 0.02, 3e-3);
   EXPECT_NEAR(q_released.x(), 0.0, 3e-3);
-  EXPECT_EQ(rig.bridge.handMode(), ll::HandMode::kScript);
+  EXPECT_EQ(rig.bridge.handMode(), st::sim::HandMode::kScript);
   EXPECT_EQ(s.hand_overrides, 2u);
   EXPECT_EQ(s.hand_timeouts, 1u);
   EXPECT_EQ(s.hand_releases, 1u);

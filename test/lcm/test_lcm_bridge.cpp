@@ -19,14 +19,14 @@
 #include <string>
 #include <vector>
 
-#include "swarm_teleop/sim/lcm/lcm_conversions.hpp"
-#include "swarm_teleop/sim/lcm/lcm_link.hpp"
+#include "swarm_teleop/links/lcm_conversions.hpp"
+#include "swarm_teleop/links/lcm_link.hpp"
 #include "swarm_teleop/sim/lcm/real_time_pacer.hpp"
 #include "swarm_teleop/sim/lcm/sim_bridge.hpp"
 #include "swarm_teleop/sim/plant.hpp"
 
 namespace st = swarm_teleop;
-namespace ll = swarm_teleop::sim::lcm_link;
+namespace ll = swarm_teleop::links;
 namespace msg = swarm_teleop_lcm;
 using st::core::Rejection;
 using st::core::Vec3;
@@ -102,18 +102,18 @@ TEST(LcmPreflight, PrivateNamespaceWithMulticastRoutePasses) {
 // ---------------------------------------------------------------- pacer
 
 TEST(RealTimePacer, NeverEarlyAndRebasesAfterAStall) {
-  ll::RealTimePacerParams pp;
+  st::sim::RealTimePacerParams pp;
   pp.rtf = 4.0;
   pp.max_lag_s = 0.05;
-  ll::RealTimePacer pacer(pp);
+  st::sim::RealTimePacer pacer(pp);
   pacer.start(0.0);
-  const std::int64_t t0 = ll::monotonicNow_ns();
+  const std::int64_t t0 = st::sim::monotonicNow_ns();
   double worst_early_s = 0.0;
   for (int k = 1; k <= 200; ++k) {  // 200 events of 1 ms sim = 50 ms wall at rtf 4
     const double t = 1e-3 * k;
     while (!pacer.waitUntil(t)) {
     }
-    const double wall = static_cast<double>(ll::monotonicNow_ns() - t0) * 1e-9;
+    const double wall = static_cast<double>(st::sim::monotonicNow_ns() - t0) * 1e-9;
     worst_early_s = std::max(worst_early_s, t / pp.rtf - wall);
   }
   EXPECT_LE(worst_early_s, 1e-6);  // absolute deadlines: never ahead of the schedule
@@ -122,15 +122,15 @@ TEST(RealTimePacer, NeverEarlyAndRebasesAfterAStall) {
   ASSERT_TRUE(pacer.waitUntil(0.201));
   EXPECT_EQ(pacer.rebases(), rebases_before + 1);
   // After the re-base the next event is due 1 ms sim / 4 = 0.25 ms later, not in the past.
-  const std::int64_t before = ll::monotonicNow_ns();
+  const std::int64_t before = st::sim::monotonicNow_ns();
   ASSERT_TRUE(pacer.waitUntil(0.202));
-  const double waited_s = static_cast<double>(ll::monotonicNow_ns() - before) * 1e-9;
+  const double waited_s = static_cast<double>(st::sim::monotonicNow_ns() - before) * 1e-9;
   EXPECT_GT(waited_s, 0.0);
   std::printf("pacer: worst early %.3g s, max late %.3f ms, late events %llu, rebases %llu, "
               "waited %.3f ms after re-base\n",
               worst_early_s, pacer.maxLate_s() * 1e3, static_cast<unsigned long long>(pacer.lateEvents()),
               static_cast<unsigned long long>(pacer.rebases()), waited_s * 1e3);
-  EXPECT_THROW(ll::RealTimePacer(ll::RealTimePacerParams{0.0, 1e-3, 0.25}), st::core::ParamError);
+  EXPECT_THROW(st::sim::RealTimePacer(st::sim::RealTimePacerParams{0.0, 1e-3, 0.25}), st::core::ParamError);
 }
 
 // ---------------------------------------------------------------- SimBridge on memq://
@@ -165,7 +165,7 @@ st::sim::PlantParams twoUavPlant() {
 }
 
 // Runs the bridge until simulation time t_end_s, servicing LCM before every event (as sim_node).
-void runUntil(ll::SimBridge& b, double t_end_s) {
+void runUntil(st::sim::SimBridge& b, double t_end_s) {
   while (b.nextEventTime_s() <= t_end_s + 1e-12) {
     b.service();
     b.runNextEvents();
@@ -179,7 +179,7 @@ TEST(SimBridge, ScheduleCountsOnMemq) {
   ASSERT_TRUE(lcm.good());
   st::sim::Plant plant(twoUavPlant());
   ll::LcmLinks links(lcm);  // memq: every link on the one bus
-  ll::SimBridge bridge(plant, links, ll::SimBridgeParams{});
+  st::sim::SimBridge bridge(plant, links, st::sim::SimBridgeParams{});
   EXPECT_EQ(bridge.baseHz(), 5000);
   EXPECT_EQ(bridge.imuDivider(), 2);
   Sink sink;
@@ -217,7 +217,7 @@ TEST(SimBridge, BadCommandsAreRejectedCountedAndNeverApplied) {
   lcm::LCM lcm("memq://");
   st::sim::Plant plant(twoUavPlant());
   ll::LcmLinks links(lcm);  // memq: every link on the one bus
-  ll::SimBridge bridge(plant, links, ll::SimBridgeParams{});
+  st::sim::SimBridge bridge(plant, links, st::sim::SimBridgeParams{});
   const double hover = plant.params().quadrotor.vehicle.hoverThrust_N() / 4.0;
   std::int64_t seq = 0;
   auto sendRotor = [&](int id, const std::string& channel, double f, std::int64_t s) {
@@ -282,7 +282,7 @@ TEST(SimBridge, HapticForceAppliedThenStaleGivesZero) {
   lcm::LCM lcm("memq://");
   st::sim::Plant plant(twoUavPlant());
   ll::LcmLinks links(lcm);  // memq: every link on the one bus
-  ll::SimBridge bridge(plant, links, ll::SimBridgeParams{});
+  st::sim::SimBridge bridge(plant, links, st::sim::SimBridgeParams{});
   Sink sink;
   lcm.subscribe("HAPTIC_STATE", &Sink::onHaptic, &sink);
   std::int64_t seq = 0;
@@ -321,17 +321,17 @@ TEST(SimBridge, InconsistentScheduleIsRefusedNamingTheKey) {
   lcm::LCM lcm("memq://");
   st::sim::Plant plant(twoUavPlant());
   ll::LcmLinks links(lcm);
-  ll::SimBridgeParams p;
+  st::sim::SimBridgeParams p;
   p.master_hz = 2000;  // device.dt_s is 1/2500
   try {
-    ll::SimBridge b(plant, links, p);
+    st::sim::SimBridge b(plant, links, p);
     FAIL() << "no ParamError";
   } catch (const st::core::ParamError& e) {
     EXPECT_NE(std::string(e.what()).find("device.dt_s"), std::string::npos) << e.what();
   }
-  p = ll::SimBridgeParams{};
+  p = st::sim::SimBridgeParams{};
   p.rotor_timeout_s = 0.0;
-  EXPECT_THROW(ll::SimBridge(plant, links, p), st::core::ParamError);
+  EXPECT_THROW(st::sim::SimBridge(plant, links, p), st::core::ParamError);
 }
 
 // ---------------------------------------------------------------- LcmLinks: one port per direction of each link group
@@ -352,7 +352,7 @@ TEST(LcmLinks, MemqIsOneSharedInstanceAndTheBridgeRunsOnIt) {
   std::string err;
   EXPECT_TRUE(links.preflight(0.1, &err)) << err;
   st::sim::Plant plant(twoUavPlant());
-  ll::SimBridge bridge(plant, links, ll::SimBridgeParams{});
+  st::sim::SimBridge bridge(plant, links, st::sim::SimBridgeParams{});
   Sink sink;
   bus.subscribe("UAV[0-9]+_IMU", &Sink::onImu, &sink);
   bus.subscribe("HAPTIC_STATE", &Sink::onHaptic, &sink);
@@ -437,7 +437,7 @@ SplitResult runSplitLinksInPrivateNetns() {
         finish(1);
       }
       st::sim::Plant plant(twoUavPlant());
-      ll::SimBridge bridge(plant, links, ll::SimBridgeParams{});
+      st::sim::SimBridge bridge(plant, links, st::sim::SimBridgeParams{});
       lcm::LCM imu2(ll::portUrl(base, ll::Port::kUavImu, 2));
       lcm::LCM mocap2(ll::portUrl(base, ll::Port::kUavMocap, 2));
       lcm::LCM dev(ll::portUrl(base, ll::Port::kDeviceDown));
@@ -465,7 +465,7 @@ SplitResult runSplitLinksInPrivateNetns() {
       for (int k = 1; k <= 5; ++k) rotor(up1, 100 + k);  // UAV 1's uplink: not UAV 2's wire
       for (int k = 1; k <= 4; ++k) rotor(imu2, 200 + k);  // a downlink: the simulator does not read it
       for (int k = 1; k <= 3; ++k) rotor(up2, k);         // UAV 2's uplink
-      ll::RealTimePacer pacer(ll::RealTimePacerParams{});
+      st::sim::RealTimePacer pacer(st::sim::RealTimePacerParams{});
       pacer.start(0.0);
       while (bridge.nextEventTime_s() < 0.2 - 1e-9) {
         while (!pacer.waitUntil(bridge.nextEventTime_s())) {

@@ -19,14 +19,14 @@
 #include <string>
 #include <vector>
 
-#include "swarm_teleop/sim/lcm/lcm_conversions.hpp"
-#include "swarm_teleop/sim/lcm/lcm_link.hpp"
+#include "swarm_teleop/links/lcm_conversions.hpp"
+#include "swarm_teleop/links/lcm_link.hpp"
 #include "swarm_teleop/sim/lcm/real_time_pacer.hpp"
 #include "swarm_teleop/sim/lcm/sim_bridge.hpp"
 #include "swarm_teleop/sim/plant.hpp"
 
 namespace st = swarm_teleop;
-namespace ll = swarm_teleop::sim::lcm_link;
+namespace ll = swarm_teleop::links;
 namespace msg = swarm_teleop_lcm;
 using st::core::Rejection;
 using st::core::Vec3;
@@ -60,7 +60,7 @@ TEST(LcmConversions, ImuRoundTripThroughTheWireIsExact) {
   const ll::ImuLimits lim;
   int n = 0;
   for (int k = 0; k < 2000; ++k) {
-    st::sim::ImuSample s;
+    st::links::ImuSample s;
     s.stamp_s = 1e-6 * static_cast<double>(rng() % 4000000000ULL);  // whole microseconds
     s.accel_body_mps2 = randVec(rng, lim.accel_range_mps2);
     s.gyro_body_rps = randVec(rng, lim.gyro_range_rps);
@@ -70,7 +70,7 @@ TEST(LcmConversions, ImuRoundTripThroughTheWireIsExact) {
     s.seq = 1 + rng() % 1000000;
     const int id = 1 + static_cast<int>(rng() % 64);
     const msg::imu_t m = wireRoundTrip(ll::toLcm(s, id));
-    st::sim::ImuSample back;
+    st::links::ImuSample back;
     ASSERT_EQ(ll::fromLcm(m, id, lim, &back), Rejection::kNone);
     EXPECT_NEAR(back.stamp_s, s.stamp_s, 1e-9);
     EXPECT_EQ(back.accel_body_mps2, s.accel_body_mps2);
@@ -87,12 +87,12 @@ TEST(LcmConversions, ImuRoundTripThroughTheWireIsExact) {
 TEST(LcmConversions, MocapHapticAndRotorRoundTrips) {
   std::mt19937_64 rng(12);
   for (int k = 0; k < 1000; ++k) {
-    st::sim::MocapSample s;
+    st::links::MocapSample s;
     s.stamp_s = 1e-6 * static_cast<double>(rng() % 100000000ULL);
     s.pos_ned_m = randVec(rng, 100.0);
     s.rpy_rad = randVec(rng, 3.0);
     s.seq = 1 + rng() % 1000;
-    st::sim::MocapSample ms;
+    st::links::MocapSample ms;
     ASSERT_EQ(ll::fromLcm(wireRoundTrip(ll::toLcm(s, 3)), 3, ll::MocapLimits{}, &ms), Rejection::kNone);
     EXPECT_EQ(ms.pos_ned_m, s.pos_ned_m);
     EXPECT_EQ(ms.rpy_rad, s.rpy_rad);
@@ -146,10 +146,10 @@ TEST(LcmValidation, NonFiniteAnywhereIsRejectedAndNothingIsWritten) {
   int cases = 0;
   for (double bad : {kNaN, kInf, -kInf}) {
     for (int f = 0; f < 6; ++f) {
-      msg::imu_t m = ll::toLcm(st::sim::ImuSample{}, 1);
+      msg::imu_t m = ll::toLcm(st::links::ImuSample{}, 1);
       m.seq = 1;
       (f < 3 ? m.accel_body_mps2[f] : m.gyro_body_rps[f - 3]) = bad;
-      st::sim::ImuSample out;
+      st::links::ImuSample out;
       out.seq = 777;
       EXPECT_EQ(ll::fromLcm(m, 1, ll::ImuLimits{}, &out), Rejection::kNonFinite);
       EXPECT_EQ(out.seq, 777u);
@@ -160,7 +160,7 @@ TEST(LcmValidation, NonFiniteAnywhereIsRejectedAndNothingIsWritten) {
       m.uav_id = 1;
       m.seq = 1;
       (f < 3 ? m.pos_ned_m[f] : m.rpy_rad[f - 3]) = bad;
-      st::sim::MocapSample out;
+      st::links::MocapSample out;
       out.seq = 777;
       EXPECT_EQ(ll::fromLcm(m, 1, ll::MocapLimits{}, &out), Rejection::kNonFinite);
       EXPECT_EQ(out.seq, 777u);
@@ -203,9 +203,9 @@ TEST(LcmValidation, NonFiniteAnywhereIsRejectedAndNothingIsWritten) {
 }
 
 TEST(LcmValidation, WrongUavIdSeqAndFlagsAreMalformed) {
-  msg::imu_t imu = ll::toLcm(st::sim::ImuSample{}, 2);
+  msg::imu_t imu = ll::toLcm(st::links::ImuSample{}, 2);
   imu.seq = 5;
-  st::sim::ImuSample s;
+  st::links::ImuSample s;
   EXPECT_EQ(ll::fromLcm(imu, 2, ll::ImuLimits{}, &s), Rejection::kNone);
   EXPECT_EQ(ll::fromLcm(imu, 1, ll::ImuLimits{}, &s), Rejection::kMalformed);
   imu.flags = 8;  // unknown bit
@@ -226,7 +226,7 @@ TEST(LcmValidation, WrongUavIdSeqAndFlagsAreMalformed) {
   msg::mocap_t mc{};
   mc.uav_id = 7;
   mc.seq = 1;
-  st::sim::MocapSample ms;
+  st::links::MocapSample ms;
   EXPECT_EQ(ll::fromLcm(mc, 6, ll::MocapLimits{}, &ms), Rejection::kMalformed);
 
   // A payload of another type (fingerprint mismatch) or a truncated one does not decode.
@@ -242,9 +242,9 @@ TEST(LcmValidation, WrongUavIdSeqAndFlagsAreMalformed) {
 
 TEST(LcmValidation, RangesAtTheirEdges) {
   const ll::ImuLimits il;
-  msg::imu_t imu = ll::toLcm(st::sim::ImuSample{}, 1);
+  msg::imu_t imu = ll::toLcm(st::links::ImuSample{}, 1);
   imu.seq = 1;
-  st::sim::ImuSample s;
+  st::links::ImuSample s;
   imu.accel_body_mps2[2] = -(il.accel_range_mps2 + il.accel_resolution_mps2);
   EXPECT_EQ(ll::fromLcm(imu, 1, il, &s), Rejection::kNone);
   imu.accel_body_mps2[2] = std::nextafter(imu.accel_body_mps2[2], -1e9);
@@ -290,7 +290,7 @@ TEST(LcmValidation, RangesAtTheirEdges) {
   msg::mocap_t mc{};
   mc.uav_id = 1;
   mc.seq = 1;
-  st::sim::MocapSample ms;
+  st::links::MocapSample ms;
   mc.rpy_rad[2] = 7.0;
   EXPECT_EQ(ll::fromLcm(mc, 1, ll::MocapLimits{}, &ms), Rejection::kOutOfRange);
   mc.rpy_rad[2] = 0.0;

@@ -11,15 +11,15 @@
 #include <string>
 #include <vector>
 
-#include "swarm_teleop/sim/lcm/lcm_conversions.hpp"
-#include "swarm_teleop/sim/lcm/lcm_link.hpp"
+#include "swarm_teleop/links/lcm_conversions.hpp"
+#include "swarm_teleop/links/lcm_link.hpp"
 #include "swarm_teleop/sim/lcm/lockstep_coordinator.hpp"
 #include "swarm_teleop/sim/lcm/sim_bridge.hpp"
 #include "swarm_teleop/sim/plant.hpp"
 #include "lcm/bridge_test_support.hpp"
 
 namespace st = swarm_teleop;
-namespace ll = swarm_teleop::sim::lcm_link;
+namespace ll = swarm_teleop::links;
 namespace msg = swarm_teleop_lcm;
 using st::core::Rejection;
 using st::core::Vec3;
@@ -101,15 +101,15 @@ TEST(LockstepAck, ChannelsAreTheSameOnEveryLinkGroup) {
 // ---------------------------------------------------------------- coordinator
 
 TEST(LockstepCoordinator, RegistrationReadinessPerGroupAndMonotoneAcks) {
-  ll::LockstepParams p;
+  st::sim::LockstepParams p;
   p.expected = 3;
-  ll::LockstepCoordinator c(p);
+  st::sim::LockstepCoordinator c(p);
   EXPECT_FALSE(c.joined());
-  EXPECT_EQ(c.onReport(report("master", ll::LockstepKind::kHello, 1), 0, 0.0), ll::LockstepChange::kJoined);
-  EXPECT_EQ(c.onReport(report("uav1/att", ll::LockstepKind::kHello, 1), 1, 0.0), ll::LockstepChange::kJoined);
-  EXPECT_EQ(c.onReport(report("uav1/att", ll::LockstepKind::kHello, 2), 1, 0.1), ll::LockstepChange::kNone);  // repeat
+  EXPECT_EQ(c.onReport(report("master", ll::LockstepKind::kHello, 1), 0, 0.0), st::sim::LockstepChange::kJoined);
+  EXPECT_EQ(c.onReport(report("uav1/att", ll::LockstepKind::kHello, 1), 1, 0.0), st::sim::LockstepChange::kJoined);
+  EXPECT_EQ(c.onReport(report("uav1/att", ll::LockstepKind::kHello, 2), 1, 0.1), st::sim::LockstepChange::kNone);  // repeat
   EXPECT_FALSE(c.joined());
-  EXPECT_EQ(c.onReport(report("uav2/pos", ll::LockstepKind::kHello, 1), 2, 0.2), ll::LockstepChange::kJoined);
+  EXPECT_EQ(c.onReport(report("uav2/pos", ll::LockstepKind::kHello, 1), 2, 0.2), st::sim::LockstepChange::kJoined);
   EXPECT_TRUE(c.joined());
   EXPECT_EQ(c.active(), 3);
 
@@ -136,10 +136,10 @@ TEST(LockstepCoordinator, RegistrationReadinessPerGroupAndMonotoneAcks) {
 }
 
 TEST(LockstepCoordinator, RestartLeaveStrayAndOverdueDropAfterTheGraceNotBefore) {
-  ll::LockstepParams p;
+  st::sim::LockstepParams p;
   p.expected = 2;
   p.grace_s = 2.0;
-  ll::LockstepCoordinator c(p);
+  st::sim::LockstepCoordinator c(p);
   c.onReport(report("a", ll::LockstepKind::kHello, 1), 1, 0.0);
   c.onReport(report("b", ll::LockstepKind::kHello, 1), 1, 0.0);
   c.onReport(report("a", ll::LockstepKind::kAck, 2, 0, 1000000), 1, 0.0);
@@ -147,7 +147,7 @@ TEST(LockstepCoordinator, RestartLeaveStrayAndOverdueDropAfterTheGraceNotBefore)
   ASSERT_TRUE(c.ready(0, true, true));
 
   // b restarts (a new instance): it replaces the old entry and is due at once.
-  EXPECT_EQ(c.onReport(report("b", ll::LockstepKind::kHello, 1, -1, -1, 99), 1, 1.0), ll::LockstepChange::kRestarted);
+  EXPECT_EQ(c.onReport(report("b", ll::LockstepKind::kHello, 1, -1, -1, 99), 1, 1.0), st::sim::LockstepChange::kRestarted);
   EXPECT_EQ(c.active(), 2);
   EXPECT_FALSE(c.ready(1000000, false, true));
   // The old instance's reports are ignored.
@@ -167,22 +167,22 @@ TEST(LockstepCoordinator, RestartLeaveStrayAndOverdueDropAfterTheGraceNotBefore)
   EXPECT_EQ(c.strays(), 1u);
   EXPECT_EQ(c.active(), 1);
   // BYE leaves at once.
-  EXPECT_EQ(c.onReport(report("a", ll::LockstepKind::kBye, 4, 1000000), 1, 12.3), ll::LockstepChange::kLeft);
+  EXPECT_EQ(c.onReport(report("a", ll::LockstepKind::kBye, 4, 1000000), 1, 12.3), st::sim::LockstepChange::kLeft);
   EXPECT_EQ(c.active(), 0);
   EXPECT_TRUE(c.ready(5000000, true, true));
 }
 
 TEST(LockstepCoordinator, SharedGroupIsClockedAtEveryEventAndParamsAreValidated) {
-  ll::LockstepParams p;
-  ll::LockstepCoordinator c(p);
-  c.onReport(report("x", ll::LockstepKind::kHello, 1), ll::LockstepCoordinator::kSharedGroup, 0.0);
+  st::sim::LockstepParams p;
+  st::sim::LockstepCoordinator c(p);
+  c.onReport(report("x", ll::LockstepKind::kHello, 1), st::sim::LockstepCoordinator::kSharedGroup, 0.0);
   EXPECT_FALSE(c.ready(0, false, false));
   p.expected = 0;
-  EXPECT_THROW(ll::LockstepCoordinator{p}, st::core::ParamError);
+  EXPECT_THROW(st::sim::LockstepCoordinator{p}, st::core::ParamError);
   p.expected = 1;
   p.grace_s = 0.1;
   try {
-    ll::LockstepCoordinator bad(p);
+    st::sim::LockstepCoordinator bad(p);
     FAIL() << "grace 0.1 s accepted";
   } catch (const st::core::ParamError& e) {
     EXPECT_NE(std::string(e.what()).find("lockstep.grace_s"), std::string::npos) << e.what();
@@ -234,10 +234,10 @@ TEST(SimBridgeLockstep, TheWorldWaitsForTheAckAndAppliesTheCommandOfTheSameTick)
   ASSERT_TRUE(lcm.good());
   st::sim::Plant plant(onePlant());
   ll::LcmLinks links(lcm);
-  ll::SimBridgeParams bp;
+  st::sim::SimBridgeParams bp;
   bp.lockstep = true;
   bp.lockstep_params.expected = 1;
-  ll::SimBridge bridge(plant, links, bp);
+  st::sim::SimBridge bridge(plant, links, bp);
   FakeAttitude att;
   att.lcm = &lcm;
   lcm.subscribe("LOCKSTEP_CLOCK", &FakeAttitude::onClock, &att);
@@ -285,7 +285,7 @@ TEST(SimBridgeLockstep, OffByDefaultAndAlwaysReady) {
   lcm::LCM lcm("memq://");
   st::sim::Plant plant(onePlant());
   ll::LcmLinks links(lcm);
-  ll::SimBridge bridge(plant, links, ll::SimBridgeParams{});
+  st::sim::SimBridge bridge(plant, links, st::sim::SimBridgeParams{});
   bridge.beginEvents();
   EXPECT_TRUE(bridge.lockstepReady());
   EXPECT_THROW(bridge.lockstep(), std::logic_error);

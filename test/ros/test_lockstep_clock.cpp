@@ -14,12 +14,12 @@
 #include <vector>
 
 #include "swarm_teleop/ros/node_support.hpp"
-#include "swarm_teleop/sim/lcm/lcm_conversions.hpp"
+#include "swarm_teleop/links/lcm_conversions.hpp"
 #include "swarm_teleop_lcm/lockstep_ack_t.hpp"
 #include "swarm_teleop_lcm/sim_clock_t.hpp"
 
 namespace ru = swarm_teleop::ros_util;
-namespace ll = swarm_teleop::sim::lcm_link;
+namespace ll = swarm_teleop::links;
 namespace msg = swarm_teleop_lcm;
 
 namespace {

@@ -12,11 +12,11 @@
 #include <vector>
 
 #include "core/test_support.hpp"
-#include "swarm_teleop/sim/network_link.hpp"
+#include "swarm_teleop/links/network_link.hpp"
 
 using swarm_teleop::core::testing::expectParamError;
-using swarm_teleop::sim::NetworkLink;
-using swarm_teleop::sim::NetworkLinkParams;
+using swarm_teleop::links::NetworkLink;
+using swarm_teleop::links::NetworkLinkParams;
 
 namespace {
 

@@ -200,7 +200,7 @@ std::string logOf(const Scenario& sc) {
 
 TEST(Runner, DeterministicByteForByte) {
   const std::vector<std::string> o = {"duration_s=3", "network.jitter_ms=10", "network.loss=0.1",
-                                      "network.reorder=0.1", "wind.turbulence_std_N=0.3"};
+                                      "network.reorder=0.1", "plant.wind.turbulence_std_N=0.3"};
   const std::string a = logOf(loadScenario(scenarioFile("square_passage"), o));
   const std::string b = logOf(loadScenario(scenarioFile("square_passage"), o));
   auto o2 = o;

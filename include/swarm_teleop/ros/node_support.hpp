@@ -22,9 +22,9 @@
 #include <vector>
 
 #include "swarm_teleop/ros/periodic_loop.hpp"
-#include "swarm_teleop/sim/lcm/lcm_conversions.hpp"
-#include "swarm_teleop/sim/lcm/lcm_link.hpp"
-#include "swarm_teleop/sim/scenario.hpp"
+#include "swarm_teleop/links/lcm_conversions.hpp"
+#include "swarm_teleop/links/lcm_link.hpp"
+#include "swarm_teleop/config/system_config.hpp"
 
 namespace lcm {
 class LCM;
@@ -35,24 +35,26 @@ struct ReceiveBuffer;
 namespace swarm_teleop {
 namespace ros_util {
 
-/// Loads ~scenario with ~set overrides. Throws (ParamLoadError / sim::ScenarioError) naming the key.
-sim::Scenario loadNodeScenario(const ros::NodeHandle& pnh);
+/// Loads the system configuration of ~scenario (a system-only file or a full scenario: the
+/// simulator's sections are skipped) with ~set overrides. Throws (ParamLoadError /
+/// config::ScenarioError) naming the key.
+config::SystemConfig loadNodeSystem(const ros::NodeHandle& pnh);
 /// ~id in [1, N].
 int loadUavId(const ros::NodeHandle& pnh, int num_uavs);
 /// Opens LCM to READ `link` of UAV `uav_id` (1-based; ignored for the device links) on
-/// sim::lcm_link::linkUrl(base, link, uav_id), base = ~lcm_url (or the default): the port of that
+/// links::linkUrl(base, link, uav_id), base = ~lcm_url (or the default): the port of that
 /// link's direction (lcm_link.hpp's table), so the node receives only what it reads (e.g. UAV
 /// i's IMU and the lockstep clock, never the rotor commands). Runs the multicast preflight;
 /// throws std::runtime_error with the preflight's advice on failure, std::invalid_argument on a
 /// bad URL. recv_fifo_priority > 0: the instance's receive thread (LCM starts it at the first
 /// subscribe, here the multicast preflight's) runs SCHED_FIFO at that priority when permitted:
 /// pass the priority of the loop that consumes the data (ScopedFifoPriority below).
-std::unique_ptr<lcm::LCM> openLcm(const ros::NodeHandle& pnh, sim::lcm_link::Link link, int uav_id,
+std::unique_ptr<lcm::LCM> openLcm(const ros::NodeHandle& pnh, links::Link link, int uav_id,
                                   int recv_fifo_priority = 0);
 /// Opens LCM to WRITE on `port` (of UAV `uav_id`, or the device's): publishing only, so no
 /// receive socket is ever opened (never subscribe to, handle or getFileno it). No preflight (it
 /// would subscribe); a publish error is the caller's to count. Throws as openLcm.
-std::unique_ptr<lcm::LCM> openLcmTx(const ros::NodeHandle& pnh, sim::lcm_link::Port port, int uav_id);
+std::unique_ptr<lcm::LCM> openLcmTx(const ros::NodeHandle& pnh, links::Port port, int uav_id);
 /// A raw LCM message handler (the node decodes with sim/lcm/lcm_conversions.hpp).
 using LcmHandler = std::function<void(const lcm::ReceiveBuffer*)>;
 /// While alive, the calling thread runs SCHED_FIFO `priority` (when permitted; 0 = no change);
@@ -108,7 +110,7 @@ class LockstepClock : public LoopClock {
   std::int64_t now_ns() const override { return now_ns_; }
   /// For a participant that is due and needs longer than sim_node's grace period (seconds of
   /// wall time) on purpose: a HELLO, which keeps it from being dropped as overdue.
-  void keepAlive() { send(sim::lcm_link::LockstepKind::kHello); }
+  void keepAlive() { send(links::LockstepKind::kHello); }
 
   const std::string& name() const { return name_; }
   std::uint64_t clocks() const { return clocks_; }          ///< clock advances
@@ -119,7 +121,7 @@ class LockstepClock : public LoopClock {
 
  private:
   void onClock(const lcm::ReceiveBuffer* rb);
-  void send(sim::lcm_link::LockstepKind kind);
+  void send(links::LockstepKind kind);
   std::unique_ptr<lcm::LCM> owned_tx_;
   lcm::LCM& rx_;
   lcm::LCM& tx_;

@@ -29,6 +29,7 @@
 #include <random>
 
 #include "swarm_teleop/core/common.hpp"
+#include "swarm_teleop/links/samples.hpp"
 
 namespace swarm_teleop {
 namespace sim {
@@ -57,17 +58,19 @@ struct ImuParams {
 
   /// Throws core::ParamError naming the key ("imu.<field>").
   void validate() const;
+  /// The acceptance limits of this sensor's output (its ranges and resolutions).
+  links::ImuLimits limits() const {
+    links::ImuLimits l;
+    l.accel_range_mps2 = accel_range_mps2;
+    l.accel_resolution_mps2 = accel_resolution_mps2;
+    l.gyro_range_rps = gyro_range_rps;
+    l.gyro_resolution_rps = gyro_resolution_rps;
+    return l;
+  }
 };
 
-struct ImuSample {
-  double stamp_s = 0.0;                          ///< sample time [s]
-  core::Vec3 accel_body_mps2 = core::Vec3::Zero();  ///< quantised specific force [m/s^2], body
-  core::Vec3 gyro_body_rps = core::Vec3::Zero();    ///< quantised body rate [rad/s], body
-  bool accel_saturated = false;                  ///< some axis hit +-accel_range
-  bool gyro_saturated = false;                   ///< some axis hit +-gyro_range
-  bool valid = false;                            ///< false: input rejected, last good sample
-  std::uint64_t seq = 0;                         ///< 1, 2, ... per produced sample
-};
+/// The model's output is the links' IMU payload (what the MK-Quadro board sends).
+using ImuSample = links::ImuSample;
 
 class ImuModel {
  public:

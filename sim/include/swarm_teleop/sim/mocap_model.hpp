@@ -29,6 +29,7 @@
 
 #include "swarm_teleop/core/common.hpp"
 #include "swarm_teleop/core/rigid_body_model.hpp"
+#include "swarm_teleop/links/samples.hpp"
 
 namespace swarm_teleop {
 namespace sim {
@@ -49,13 +50,8 @@ struct MocapParams {
   void validate() const;
 };
 
-struct MocapSample {
-  double stamp_s = 0.0;                           ///< time the pose was sampled [s]
-  double deliver_s = 0.0;                         ///< stamp_s + latency_s [s]
-  core::Vec3 pos_ned_m = core::Vec3::Zero();      ///< measured position [m], NED
-  core::Vec3 rpy_rad = core::Vec3::Zero();        ///< measured roll, pitch, yaw [rad]
-  std::uint64_t seq = 0;                          ///< 1, 2, ... per sample taken (drops leave gaps)
-};
+/// The model's output is the links' mocap payload (what the motion-capture system sends).
+using MocapSample = links::MocapSample;
 
 class MocapModel {
  public:

@@ -20,6 +20,7 @@
 #include "swarm_teleop/core/haptic_device_model.hpp"
 #include "swarm_teleop/core/obstacles.hpp"
 #include "swarm_teleop/core/rigid_body_model.hpp"
+#include "swarm_teleop/core/seed_streams.hpp"
 #include "swarm_teleop/sim/bullet_quadrotor.hpp"
 #include "swarm_teleop/sim/bullet_world.hpp"
 #include "swarm_teleop/sim/human_hand.hpp"
@@ -29,21 +30,6 @@
 
 namespace swarm_teleop {
 namespace sim {
-
-/// An independent, reproducible random-stream seed for part `part` and index `index` (e.g. a
-/// UAV) from one scenario seed (splitmix64 finaliser), so that adding a UAV or a part does not
-/// change the others' streams. Used by the plant and the scenario runner alike.
-inline std::uint64_t deriveSeed(std::uint64_t seed, std::uint64_t part, std::uint64_t index) {
-  std::uint64_t z = seed + 0x9E3779B97F4A7C15ULL * (1 + part * 4099 + index * 7919);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-  return z ^ (z >> 31);
-}
-
-/// Stream parts of deriveSeed (one per random process of the simulation).
-enum SeedStream : std::uint64_t {
-  kImuStream = 1, kMocapStream = 2, kWindStream = 3, kDownlinkStream = 4, kUplinkStream = 5
-};
 
 struct PlantParams {
   BulletWorldParams world;

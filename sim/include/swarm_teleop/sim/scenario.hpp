@@ -2,6 +2,12 @@
 // file in config/scenarios/ plus `--set key=value` overrides (docs/scenarios.md, the
 // scenario-runner contract). The file format is documented in docs/scenarios.md.
 //
+// A scenario is the system configuration (config/system_config.hpp: what the flight software
+// knows; the nodes read only that part) plus the simulator's sections: `plant` (bodies, sensor
+// noise, wind, device friction), `operator` (the human model) and `report`. The plant part may
+// come from a file of its own (loadScenario's plant_files), so that the nodes of a flight can
+// read a system-only file while sim_node adds the plant.
+//
 // Loading is strict: an unknown key, a missing required key, a wrong type or an out-of-range
 // value throws ScenarioError naming the file and the dotted key. Every value that the file
 // does not give takes a documented default, and the *resolved* scenario (file + overrides +
@@ -14,38 +20,21 @@
 
 #include <cstdint>
 #include <limits>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
-#include "swarm_teleop/core/attitude_control.hpp"
-#include "swarm_teleop/core/complementary_filter.hpp"
-#include "swarm_teleop/core/formation.hpp"
-#include "swarm_teleop/core/haptic_feedback.hpp"
-#include "swarm_teleop/core/position_control.hpp"
-#include "swarm_teleop/core/pspm.hpp"
-#include "swarm_teleop/core/velocity_command.hpp"
-#include "swarm_teleop/core/vp_integrator.hpp"
-#include "swarm_teleop/sim/network_link.hpp"
+#include "swarm_teleop/config/system_config.hpp"
+#include "swarm_teleop/links/network_link.hpp"
 #include "swarm_teleop/sim/plant.hpp"
 
 namespace swarm_teleop {
 namespace sim {
 
-class ScenarioError : public std::runtime_error {
- public:
-  explicit ScenarioError(const std::string& what) : std::runtime_error(what) {}
-};
-
-/// Loop rates [Hz]. The runner schedules all loops on one integer base tick (the least common
-/// multiple of the rates), so every rate is exact; rates must be integers.
-struct LoopRates {
-  int physics_hz = 1000;   ///< Bullet step, [1000, 10000]
-  int master_hz = 2500;    ///< PSPM master and device servo, [100, 10000]
-  int attitude_hz = 500;   ///< IMU, complementary filter, eq. (9), mixer, [100, 2000]
-  int vp_hz = 150;         ///< VP integration (10)-(12), (14), y_i, [10, 1000]
-  int position_hz = 120;   ///< eqs. (7)-(8), [10, 1000]
-};
+using config::LoopRates;
+using config::ScenarioError;
+using links::NetworkLink;
+using links::NetworkLinkCounts;
+using links::NetworkLinkParams;
 
 /// What the summary reports beyond the contract's fields.
 struct ReportSpec {
@@ -56,48 +45,20 @@ struct ReportSpec {
   double steady_from_s = std::numeric_limits<double>::quiet_NaN();
 };
 
-struct Scenario {
-  std::string name;
-  std::string description;
-  std::string file;             ///< the file it was loaded from
-  double duration_s = 30.0;     ///< (0, 1e5]
-  std::uint64_t seed = 1;
-  LoopRates rates;
+/// The system configuration (the flight software's part, inherited) and the simulator's.
+struct Scenario : config::SystemConfig {
   int log_rate_hz = 100;        ///< set by the runner's --log-rate (0 = no log)
-
-  core::Formation formation;    ///< graph G and nominal shape (N = formation.num_agents)
-  PlantParams plant;            ///< world, UAV bodies, sensors, device, hand (initial states set)
-
-  // ---- UAV control layer (identical on every UAV) -----------------------------------------
-  core::PositionControlParams position;
-  core::AttitudeControlParams attitude;
-  core::ComplementaryFilterParams filter;
-  /// true: the filter is aided by the mocap-differentiated acceleration (an extension of the
-  /// paper, ComplementaryFilter::updateCompensated); false: Section III-B exactly.
-  bool filter_aided = true;
-  /// Memory theta of the mocap alpha-beta-gamma tracker (core/mocap_tracker.hpp), [0.05, 0.99].
-  double mocap_tracker_theta = 0.5;
-
-  // ---- VP control layer -------------------------------------------------------------------
-  core::VpParams vp;
-  std::vector<core::Obstacle> obstacles;  ///< also in plant.obstacles (the same list)
-
-  // ---- teleoperation layer ----------------------------------------------------------------
-  core::VelocityCommandParams teleop;
-  core::PspmParams pspm;
-  core::HapticFeedbackParams feedback;
-  std::vector<int> control_set;  ///< N_t, 1-based ids
-  std::vector<int> sensing_set;  ///< N_s, 1-based ids
-  NetworkLinkParams network;     ///< each direction master <-> UAV (independent streams)
-
+  /// World, UAV bodies, sensors, device, hand (initial states set). The plant's vehicle,
+  /// sensor limits and latency are the system's (the simulated hardware is as specified).
+  PlantParams plant;
   ReportSpec report;
-
-  /// The resolved scenario as YAML text (block style, keys in schema order).
-  std::string resolved_yaml;
 };
 
-/// Loads and validates a scenario. Throws ScenarioError (message: "FILE: key: reason").
-Scenario loadScenario(const std::string& file, const std::vector<std::string>& overrides = {});
+/// Loads and validates a scenario: `file`, plus the top-level sections of each of
+/// `plant_files` (e.g. a plant-only file next to a system-only one), then `overrides`.
+/// Throws ScenarioError (message: "FILE: key: reason").
+Scenario loadScenario(const std::string& file, const std::vector<std::string>& overrides = {},
+                      const std::vector<std::string>& plant_files = {});
 
 /// The resolved scenario (resolved_yaml) as one line of JSON, for summary.json's "params".
 std::string resolvedParamsJson(const Scenario& scenario);

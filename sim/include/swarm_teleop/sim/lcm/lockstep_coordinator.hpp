@@ -33,11 +33,10 @@
 #include <vector>
 
 #include "swarm_teleop/core/common.hpp"
-#include "swarm_teleop/sim/lcm/lcm_conversions.hpp"
+#include "swarm_teleop/links/lcm_conversions.hpp"
 
 namespace swarm_teleop {
 namespace sim {
-namespace lcm_link {
 
 struct LockstepParams {
   /// Participants to wait for before simulation time 0, [1, 100000].
@@ -72,7 +71,7 @@ class LockstepCoordinator {
   /// unknown participant other than HELLO is counted in strays() and ignored (a participant of
   /// an earlier flight, or one dropped as overdue that comes back: it must HELLO again).
   /// Reports of an old instance of a name, or with a seq not after the last one, are ignored.
-  LockstepChange onReport(const LockstepReport& report, int group, double wall_s);
+  LockstepChange onReport(const links::LockstepReport& report, int group, double wall_s);
 
   /// True when every participant of a clocked group has next_due_ns > t_ns. A participant of
   /// kSharedGroup is clocked at every event; one of group 0 when device_clocked; one of a UAV
@@ -115,6 +114,5 @@ class LockstepCoordinator {
   std::uint64_t joins_ = 0, restarts_ = 0, leaves_ = 0, dropped_ = 0, strays_ = 0, ignored_ = 0;
 };
 
-}  // namespace lcm_link
 }  // namespace sim
 }  // namespace swarm_teleop

@@ -17,7 +17,6 @@
 
 namespace swarm_teleop {
 namespace sim {
-namespace lcm_link {
 
 struct RealTimePacerParams {
   /// Real-time factor, [1e-3, 1e3]. Default 1.
@@ -67,6 +66,5 @@ class RealTimePacer {
 /// CLOCK_MONOTONIC now [ns].
 std::int64_t monotonicNow_ns();
 
-}  // namespace lcm_link
 }  // namespace sim
 }  // namespace swarm_teleop

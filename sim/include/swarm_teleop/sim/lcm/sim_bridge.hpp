@@ -73,8 +73,8 @@
 #include <vector>
 
 #include "swarm_teleop/core/common.hpp"
-#include "swarm_teleop/sim/lcm/lcm_link.hpp"
-#include "swarm_teleop/sim/lcm/lcm_conversions.hpp"
+#include "swarm_teleop/links/lcm_link.hpp"
+#include "swarm_teleop/links/lcm_conversions.hpp"
 #include "swarm_teleop/sim/lcm/lockstep_coordinator.hpp"
 #include "swarm_teleop/sim/plant.hpp"
 
@@ -86,7 +86,6 @@ struct ReceiveBuffer;
 
 namespace swarm_teleop {
 namespace sim {
-namespace lcm_link {
 
 struct SimBridgeParams {
   /// Physics rate [Hz], [1000, 10000]; must equal 1 / plant.physics_dt_s (rates.physics_hz).
@@ -156,7 +155,7 @@ class SimBridge {
   /// HAND_TARGET on links.device() (instances must be good). `plant` and `links` must outlive the bridge.
   /// Throws core::ParamError on an inconsistent schedule, std::out_of_range when `links` serves
   /// fewer UAVs than the plant has.
-  SimBridge(Plant& plant, LcmLinks& links, const SimBridgeParams& params);
+  SimBridge(Plant& plant, links::LcmLinks& links, const SimBridgeParams& params);
   ~SimBridge();  ///< unsubscribes
   SimBridge(const SimBridge&) = delete;
   SimBridge& operator=(const SimBridge&) = delete;
@@ -190,7 +189,7 @@ class SimBridge {
   bool deviceClocked() const { return begun_device_; }
   bool uavsClocked() const { return begun_physics_; }
   /// The begun event's time [ns] (-1 before the first).
-  std::int64_t eventTime_ns() const { return begun_ ? tickTime_ns(tick_, base_hz_) : -1; }
+  std::int64_t eventTime_ns() const { return begun_ ? links::tickTime_ns(tick_, base_hz_) : -1; }
   /// The lockstep changes since the last call (joins, restarts, leaves), as "name: what" lines,
   /// for the caller's log.
   std::vector<std::string> takeLockstepLog();
@@ -206,9 +205,9 @@ class SimBridge {
   int clockDivider() const { return clock_div_; }
 
   const SimBridgeStats& stats() const { return stats_; }
-  const Inbox<RotorCommand>& rotorInbox(int i) const { return rotor_[static_cast<std::size_t>(i)]; }
-  const Inbox<HapticForceCommand>& hapticInbox() const { return haptic_; }
-  const Inbox<HandTarget>& handInbox() const { return hand_; }
+  const links::Inbox<links::RotorCommand>& rotorInbox(int i) const { return rotor_[static_cast<std::size_t>(i)]; }
+  const links::Inbox<links::HapticForceCommand>& hapticInbox() const { return haptic_; }
+  const links::Inbox<links::HandTarget>& handInbox() const { return hand_; }
   /// The hand's mode in the last device tick.
   HandMode handMode() const { return hand_mode_; }
   /// True while UAV i's rotors are stopped by the watchdog (0-based i).
@@ -234,7 +233,7 @@ class SimBridge {
   };
 
   Plant& plant_;
-  LcmLinks& links_;
+  links::LcmLinks& links_;
   // links_.port(...), cached for the publishing hot path; UAV i's at [i - 1].
   std::vector<lcm::LCM*> imu_lcm_, mocap_lcm_, up_lcm_;
   lcm::LCM* device_down_lcm_ = nullptr;
@@ -253,14 +252,14 @@ class SimBridge {
 
   std::vector<std::string> imu_channel_, mocap_channel_;
   std::string haptic_state_channel_;
-  std::vector<Inbox<RotorCommand>> rotor_;
+  std::vector<links::Inbox<links::RotorCommand>> rotor_;
   std::vector<char> rotor_timed_out_;
-  Inbox<HapticForceCommand> haptic_;
+  links::Inbox<links::HapticForceCommand> haptic_;
   bool haptic_timed_out_ = false;
-  RotorLimits rotor_limits_;
-  HapticForceLimits force_limits_;
-  Inbox<HandTarget> hand_;
-  HandTargetLimits hand_limits_;
+  links::RotorLimits rotor_limits_;
+  links::HapticForceLimits force_limits_;
+  links::Inbox<links::HandTarget> hand_;
+  links::HandTargetLimits hand_limits_;
   HandMode hand_mode_ = HandMode::kScript;
   std::vector<std::pair<lcm::LCM*, lcm::Subscription*>> subs_;
   SimBridgeStats stats_;
@@ -272,6 +271,5 @@ class SimBridge {
   std::vector<std::string> lockstep_log_;
 };
 
-}  // namespace lcm_link
 }  // namespace sim
 }  // namespace swarm_teleop

@@ -1,6 +1,9 @@
-// Private to sim/src/scenario.cpp: the strict, self-documenting YAML reader of scenarios
+// The strict, self-documenting YAML reader of system configurations and scenarios
 // (`Section`: read a key with type and range checks, record the resolved value, and report
 // every key that was never read as unknown) and the YAML -> JSON writer for summary.json.
+// Used by the system configuration loader (system_config.hpp) and the simulator's scenario
+// loader, which reads the plant sections into the same resolved tree. Errors are ScenarioError
+// ("FILE: dotted.key: reason").
 #pragma once
 
 #include <yaml-cpp/yaml.h>
@@ -16,10 +19,17 @@
 
 #include "swarm_teleop/core/agent_sets.hpp"
 #include "swarm_teleop/core/common.hpp"
-#include "swarm_teleop/sim/scenario.hpp"
+#include "swarm_teleop/config/yaml_node.hpp"
 
 namespace swarm_teleop {
-namespace sim {
+namespace config {
+
+/// A configuration or scenario error; the message is "FILE: dotted.key: reason".
+class ScenarioError : public ConfigError {
+ public:
+  explicit ScenarioError(const std::string& what) : ConfigError(what) {}
+};
+
 namespace detail {
 
 using core::Vec3;
@@ -90,6 +100,9 @@ class Section {
   }
   std::string key(const std::string& k) const { return path_.empty() ? k : path_ + "." + k; }
   bool has(const std::string& k) const { return in_ && in_.IsMap() && in_[k]; }
+  /// Marks key `k` as known without reading it: a section that another loader reads (the
+  /// system configuration loader skips the simulator's sections this way).
+  void skip(const std::string& k) { used_.insert(k); }
   YAML::Node raw(const std::string& k) {
     used_.insert(k);
     return has(k) ? in_[k] : YAML::Node();
@@ -268,5 +281,5 @@ class Section {
 };
 
 }  // namespace detail
-}  // namespace sim
+}  // namespace config
 }  // namespace swarm_teleop

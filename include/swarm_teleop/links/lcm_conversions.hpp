@@ -1,5 +1,5 @@
 // Conversions between the LCM types of the hardware links (msg/*.lcm, package swarm_teleop_lcm)
-// and the simulator's / core's plain structs, with validation of everything received.
+// and the links' plain structs (samples.hpp and below), with validation of everything received.
 //
 // Outbound (toLcm): a sim struct becomes a message; times [s] become utime [us] (rounded to the
 // nearest microsecond), 0-based UAV indices are the caller's business: every message carries the
@@ -23,8 +23,7 @@
 
 #include "swarm_teleop/core/common.hpp"
 #include "swarm_teleop/core/quadrotor_params.hpp"
-#include "swarm_teleop/sim/imu_model.hpp"
-#include "swarm_teleop/sim/mocap_model.hpp"
+#include "swarm_teleop/links/samples.hpp"
 
 #include "swarm_teleop_lcm/hand_target_t.hpp"
 #include "swarm_teleop_lcm/haptic_force_t.hpp"
@@ -36,8 +35,7 @@
 #include "swarm_teleop_lcm/sim_clock_t.hpp"
 
 namespace swarm_teleop {
-namespace sim {
-namespace lcm_link {
+namespace links {
 
 // ---------------------------------------------------------------- plain structs of the links
 
@@ -92,16 +90,7 @@ struct HandTarget {
 
 // ---------------------------------------------------------------- acceptance limits
 
-/// IMU acceptance: |accel| <= accel_range + accel_resolution per axis (quantising a clamped
-/// value may exceed the range by half a step), likewise for the gyro.
-struct ImuLimits {
-  double accel_range_mps2 = 2.0 * core::kGravity_mps2;       ///< (0, 1000]
-  double accel_resolution_mps2 = 0.0039 * core::kGravity_mps2;  ///< (0, 1]
-  double gyro_range_rps = 300.0 * core::kPi / 180.0;         ///< (0, 100]
-  double gyro_resolution_rps = 0.586 * core::kPi / 180.0;    ///< (0, 1]
-  /// The limits of a sensor with these parameters.
-  static ImuLimits from(const ImuParams& p);
-};
+// ImuLimits and MocapLimits: samples.hpp (the system configuration sets them).
 
 /// Rotor command acceptance: each force in [min_N - tolerance_N, max_N + tolerance_N]; an
 /// accepted force is then clamped to [min_N, max_N] (the tolerance absorbs rounding in the
@@ -111,12 +100,6 @@ struct RotorLimits {
   double max_N = 9.0;            ///< rotor_force_max_N (Section III-A: 9.0 N)
   double tolerance_N = 1e-6;     ///< [0, 1]
   static RotorLimits from(const core::QuadrotorParams& p);
-};
-
-/// Mocap acceptance: |position| <= max_abs_pos_m per axis, |angle| <= max_abs_angle_rad.
-struct MocapLimits {
-  double max_abs_pos_m = 1.0e4;
-  double max_abs_angle_rad = 2.0 * core::kPi;  ///< noise is added without re-wrapping
 };
 
 /// Haptic state acceptance (per axis).
@@ -268,6 +251,5 @@ class Inbox {
   core::InputHealth health_;
 };
 
-}  // namespace lcm_link
-}  // namespace sim
+}  // namespace links
 }  // namespace swarm_teleop

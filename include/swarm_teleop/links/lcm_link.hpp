@@ -53,8 +53,7 @@ class LCM;
 }
 
 namespace swarm_teleop {
-namespace sim {
-namespace lcm_link {
+namespace links {
 
 /// The default LCM URL: UDP multicast group 239.255.76.67 port 7667 (LCM's default), ttl=0 so
 /// that no packet leaves the host (or the network namespace).
@@ -202,6 +201,5 @@ class LcmLinks {
   bool any_uav_ = false;             // non-owning constructor: every id on the one instance
 };
 
-}  // namespace lcm_link
-}  // namespace sim
+}  // namespace links
 }  // namespace swarm_teleop

@@ -1,5 +1,5 @@
 // Channel names, URL resolution and the multicast preflight (lcm_link.hpp).
-#include "swarm_teleop/sim/lcm/lcm_link.hpp"
+#include "swarm_teleop/links/lcm_link.hpp"
 
 #include <lcm/lcm-cpp.hpp>
 
@@ -22,8 +22,7 @@
 #include <stdexcept>
 
 namespace swarm_teleop {
-namespace sim {
-namespace lcm_link {
+namespace links {
 
 std::string resolveLcmUrl(const std::string& cli_url) {
   if (!cli_url.empty()) return cli_url;
@@ -50,7 +49,7 @@ Port portOf(Link link) {
     case Link::kLockstepClock:
     case Link::kLockstepAck: break;
   }
-  throw std::invalid_argument("lcm_link::portOf: " + channelName(link) +
+  throw std::invalid_argument("links::portOf: " + channelName(link) +
                               " is on every downlink (LOCKSTEP_CLOCK) / uplink (LOCKSTEP_ACK) port of its "
                               "group: name the port (portUrl)");
 }
@@ -81,7 +80,7 @@ constexpr int kMaxUavId = 99999;
 std::string channelName(Link link, int uav_id) {
   if (!isPerUav(link)) return suffix(link);
   if (uav_id < 1 || uav_id > kMaxUavId) {
-    throw std::invalid_argument("lcm_link::channelName: uav_id = " + std::to_string(uav_id) +
+    throw std::invalid_argument("links::channelName: uav_id = " + std::to_string(uav_id) +
                                 " is out of range [1, " + std::to_string(kMaxUavId) + "]");
   }
   return "UAV" + std::to_string(uav_id) + suffix(link);
@@ -298,7 +297,7 @@ std::string linkUrl(const std::string& base_url, Link link, int uav_id) {
 
 std::string portUrl(const std::string& base_url, Port port, int uav_id) {
   if (isPerUav(port) && (uav_id < 1 || uav_id > kMaxUavId)) {
-    throw std::invalid_argument("lcm_link::portUrl(" + base_url + "): uav_id = " + std::to_string(uav_id) +
+    throw std::invalid_argument("portUrl(" + base_url + "): uav_id = " + std::to_string(uav_id) +
                                 " is out of range [1, " + std::to_string(kMaxUavId) + "]");
   }
   const int offset = portOffset(port, uav_id);
@@ -318,18 +317,18 @@ std::string portUrl(const std::string& base_url, Port port, int uav_id) {
     for (char c : digits) ok = ok && c >= '0' && c <= '9';
     base_port = ok ? std::strtol(digits.c_str(), nullptr, 10) : -1;
     if (!ok || base_port < 1 || base_port > 65535) {
-      throw std::invalid_argument("lcm_link::portUrl: bad port '" + digits + "' in LCM URL " +
+      throw std::invalid_argument("links::portUrl: bad port '" + digits + "' in LCM URL " +
                                   base_url + " (expected udpm://GROUP:PORT[?options], PORT in [1, 65535])");
     }
   }
   if (host.find('/') != std::string::npos) {
-    throw std::invalid_argument("lcm_link::portUrl: malformed LCM URL " + base_url +
+    throw std::invalid_argument("links::portUrl: malformed LCM URL " + base_url +
                                 " (expected udpm://GROUP:PORT[?options])");
   }
   if (host.empty()) host = "239.255.76.67";  // LCM's default group
   const long out = base_port + offset;
   if (out > 65535) {
-    throw std::invalid_argument("lcm_link::portUrl: LCM URL " + base_url + ": port " +
+    throw std::invalid_argument("links::portUrl: LCM URL " + base_url + ": port " +
                                 std::to_string(base_port) + " + " + std::to_string(offset) + " (" +
                                 (isPerUav(port) ? "UAV " + std::to_string(uav_id) + "'s " : std::string()) +
                                 portName(port) + ") exceeds 65535");
@@ -374,12 +373,12 @@ LcmLinks::LcmLinks(const std::string& base_url, int num_uavs) : num_uavs_(num_ua
   }
   // All URLs first (a bad URL throws before anything is opened), then the instances.
   std::vector<std::pair<std::string, bool>> urls;  // per slot: URL, read by the simulator
-  urls.emplace_back(lcm_link::portUrl(base_url, Port::kDeviceDown), false);
-  urls.emplace_back(lcm_link::portUrl(base_url, Port::kDeviceUp), true);
+  urls.emplace_back(links::portUrl(base_url, Port::kDeviceDown), false);
+  urls.emplace_back(links::portUrl(base_url, Port::kDeviceUp), true);
   for (int i = 1; i <= num_uavs; ++i) {
-    urls.emplace_back(lcm_link::portUrl(base_url, Port::kUavImu, i), false);
-    urls.emplace_back(lcm_link::portUrl(base_url, Port::kUavMocap, i), false);
-    urls.emplace_back(lcm_link::portUrl(base_url, Port::kUavUp, i), true);
+    urls.emplace_back(links::portUrl(base_url, Port::kUavImu, i), false);
+    urls.emplace_back(links::portUrl(base_url, Port::kUavMocap, i), false);
+    urls.emplace_back(links::portUrl(base_url, Port::kUavUp, i), true);
   }
   for (const auto& u : urls) {
     const int k = indexFor(u.first);
@@ -521,6 +520,5 @@ bool LcmLinks::preflight(double timeout_s, std::string* error) {
   return true;
 }
 
-}  // namespace lcm_link
-}  // namespace sim
+}  // namespace links
 }  // namespace swarm_teleop

@@ -1,13 +1,12 @@
 // LCM <-> sim struct conversions with validation (lcm_conversions.hpp).
-#include "swarm_teleop/sim/lcm/lcm_conversions.hpp"
+#include "swarm_teleop/links/lcm_conversions.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 
 namespace swarm_teleop {
-namespace sim {
-namespace lcm_link {
+namespace links {
 
 using core::Rejection;
 namespace msg = swarm_teleop_lcm;
@@ -44,15 +43,6 @@ constexpr std::int8_t kKnownImuFlags = msg::imu_t::FLAG_ACCEL_SATURATED |
                                        msg::imu_t::FLAG_REPEATED;
 
 }  // namespace
-
-ImuLimits ImuLimits::from(const ImuParams& p) {
-  ImuLimits l;
-  l.accel_range_mps2 = p.accel_range_mps2;
-  l.accel_resolution_mps2 = p.accel_resolution_mps2;
-  l.gyro_range_rps = p.gyro_range_rps;
-  l.gyro_resolution_rps = p.gyro_resolution_rps;
-  return l;
-}
 
 RotorLimits RotorLimits::from(const core::QuadrotorParams& p) {
   RotorLimits l;
@@ -316,6 +306,5 @@ Rejection SeqFilter::check(std::uint64_t seq) {
   return Rejection::kNone;
 }
 
-}  // namespace lcm_link
-}  // namespace sim
+}  // namespace links
 }  // namespace swarm_teleop

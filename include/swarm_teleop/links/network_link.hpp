@@ -30,7 +30,7 @@
 #include "swarm_teleop/core/common.hpp"
 
 namespace swarm_teleop {
-namespace sim {
+namespace links {
 
 struct NetworkLinkParams {
   double delay_s = 0.0;          ///< constant one-way delay [s], [0, 10]
@@ -134,5 +134,5 @@ class NetworkLink {
   core::InputHealth health_;
 };
 
-}  // namespace sim
+}  // namespace links
 }  // namespace swarm_teleop

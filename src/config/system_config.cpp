@@ -1,0 +1,373 @@
+// The system configuration loader (system_config.hpp; keys: docs/scenarios.md).
+#include "swarm_teleop/config/system_config.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <sstream>
+
+#include "swarm_teleop/config/formation_yaml.hpp"
+#include "swarm_teleop/core/rotation.hpp"
+
+namespace swarm_teleop {
+namespace config {
+
+namespace {
+
+using core::Vec3;
+using detail::Section;
+
+constexpr double kDeg = core::kPi / 180.0;
+
+/// Sets `value` (YAML text) at dotted `path` in `root`, creating maps on the way.
+void applyOverride(YAML::Node root, const std::string& spec, const std::string& file) {
+  const auto eq = spec.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw ScenarioError(file + ": --set '" + spec + "': expected key=value");
+  const std::string path = spec.substr(0, eq);
+  YAML::Node value;
+  try {
+    value = YAML::Load(spec.substr(eq + 1));
+  } catch (const YAML::Exception& e) {
+    throw ScenarioError(file + ": --set " + path + ": value is not valid YAML: " + e.what());
+  }
+  std::vector<std::string> parts;
+  std::stringstream ss(path);
+  for (std::string p; std::getline(ss, p, '.');) {
+    if (p.empty()) throw ScenarioError(file + ": --set " + path + ": empty key component");
+    parts.push_back(p);
+  }
+  // yaml-cpp's operator[] returns handles that alias the tree; walk with explicit copies.
+  std::vector<YAML::Node> chain{root};
+  for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
+    YAML::Node cur = chain.back();
+    if (!cur[parts[i]] || cur[parts[i]].IsNull()) cur[parts[i]] = YAML::Node(YAML::NodeType::Map);
+    if (!cur[parts[i]].IsMap())
+      throw ScenarioError(file + ": --set " + path + ": '" + parts[i] + "' is not a map");
+    chain.push_back(cur[parts[i]]);
+  }
+  chain.back()[parts.back()] = value;
+}
+
+core::Formation buildFormation(Section s, int* count_out, const std::string& scenario_dir,
+                               YAML::Node* resolved, Section& uavs) {
+  const std::string type = s.str("type", "square", {"square", "tetrahedron", "ring", "grid", "file"});
+  core::Formation f;
+  try {
+    if (type == "square" || type == "tetrahedron") {
+      const double edge = s.num("edge_m", 2.0, 0.5, 50.0);
+      f = type == "square" ? core::Formation::square(edge) : core::Formation::tetrahedron(edge);
+      if (*count_out != 0 && *count_out != f.num_agents)
+        uavs.fail(uavs.key("count"), "formation '" + type + "' has exactly " +
+                                         std::to_string(f.num_agents) + " UAVs, got " +
+                                         std::to_string(*count_out) + " (use ring or grid to scale)");
+    } else if (type == "ring" || type == "grid") {
+      const double spacing = s.num("spacing_m", 2.0, 0.5, 50.0);
+      if (*count_out == 0) uavs.fail(uavs.key("count"), "required for formation '" + type + "'");
+      f = type == "ring" ? core::Formation::ring(*count_out, spacing)
+                         : core::Formation::grid(*count_out, spacing);
+    } else {
+      std::string path = s.str("file", "");
+      if (path.empty()) s.fail(s.key("file"), "required for formation type 'file'");
+      if (path[0] != '/') path = scenario_dir + "/" + path;
+      f = loadFormationFile(path);
+      // Formation files carry their own altitude; the scenario's start offset adds to it.
+    }
+  } catch (const ScenarioError&) {
+    throw;  // already names the file and the key
+  } catch (const ConfigError& e) {
+    s.fail(s.key("file"), e.what());
+  } catch (const core::ParamError& e) {
+    s.fail(s.path(), e.what());
+  }
+  *count_out = f.num_agents;
+  *resolved = s.done();
+  return f;
+}
+
+std::vector<core::Obstacle> buildObstacles(YAML::Node list, const std::string& file,
+                                           YAML::Node* resolved) {
+  std::vector<core::Obstacle> obs;
+  YAML::Node out(YAML::NodeType::Sequence);
+  if (!list || list.IsNull()) {
+    *resolved = out;
+    return obs;
+  }
+  if (!list.IsSequence()) throw ScenarioError(file + ": obstacles: expected a list");
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    Section s(list[i], "obstacles[" + std::to_string(i) + "]", &file);
+    const std::string type =
+        s.str("type", "", {"wall_with_gap", "box", "sphere", "cylinder", "plane"});
+    try {
+      if (type == "wall_with_gap") {
+        const double north = s.req("north_m", -1e3, 1e3);
+        const double thick = s.num("thickness_m", 0.2, 0.01, 10.0);
+        const double ce = s.num("center_east_m", 0.0, -1e3, 1e3);
+        const double hl = s.num("half_length_m", 8.0, 0.1, 1e3);
+        const double h = s.num("height_m", 4.0, 0.1, 100.0);
+        const double gc = s.num("gap_center_east_m", 0.0, -1e3, 1e3);
+        const double gw = s.req("gap_width_m", 0.0, 2e3);
+        for (auto& o : core::makeWallWithGap(north, thick, ce, hl, h, gc, gw)) obs.push_back(o);
+      } else if (type == "box") {
+        const Vec3 c = s.vec3("center_ned_m", Vec3::Zero(), -1e4, 1e4);
+        const Vec3 he = s.vec3("half_extents_m", Vec3::Constant(0.5), 1e-3, 1e3);
+        const double yaw = s.num("yaw_deg", 0.0, -360.0, 360.0);
+        obs.push_back(core::Obstacle::box(c, he, yaw * kDeg));
+      } else if (type == "sphere") {
+        const Vec3 c = s.vec3("center_ned_m", Vec3::Zero(), -1e4, 1e4);
+        obs.push_back(core::Obstacle::sphere(c, s.req("radius_m", 1e-3, 1e3)));
+      } else if (type == "cylinder") {
+        const Vec3 c = s.vec3("center_ned_m", Vec3::Zero(), -1e4, 1e4);  // z ignored
+        const double r = s.req("radius_m", 1e-3, 1e3);
+        const double zmin = s.num("z_min_ned_m", -4.0, -1e3, 1e3);
+        const double zmax = s.num("z_max_ned_m", 0.0, -1e3, 1e3);
+        obs.push_back(core::Obstacle::cylinder(core::Vec2(c.x(), c.y()), r, zmin, zmax));
+      } else {
+        const Vec3 p = s.vec3("point_ned_m", Vec3::Zero(), -1e4, 1e4);
+        const Vec3 n = s.vec3("normal_ned", Vec3(0, 0, -1), -1.0, 1.0);
+        obs.push_back(core::Obstacle::plane(p, n));
+      }
+    } catch (const core::ParamError& e) {
+      s.fail(s.path(), e.what());
+    }
+    out.push_back(s.done());
+  }
+  *resolved = out;
+  return obs;
+}
+
+YAML::Node loadYamlFile(const std::string& file) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(file);
+  } catch (const YAML::BadFile&) {
+    throw ScenarioError(file + ": cannot open file");
+  } catch (const YAML::Exception& e) {
+    throw ScenarioError(file + ": YAML syntax error: " + e.what());
+  }
+  if (!root.IsMap()) throw ScenarioError(file + ": expected a map at the top level");
+  return root;
+}
+
+std::string directoryOf(const std::string& file) {
+  return file.find('/') == std::string::npos ? "." : file.substr(0, file.rfind('/'));
+}
+
+}  // namespace
+
+const std::vector<std::string>& simulatorSections() {
+  static const std::vector<std::string> sections{"plant", "operator", "report", "faults"};
+  return sections;
+}
+
+YAML::Node loadConfigTree(const std::string& file, const std::vector<std::string>& extra_files,
+                          const std::vector<std::string>& overrides) {
+  YAML::Node root = loadYamlFile(file);
+  for (const auto& extra : extra_files) {
+    const YAML::Node part = loadYamlFile(extra);
+    for (const auto& kv : part) {
+      const std::string k = kv.first.as<std::string>();
+      if (root[k]) throw ScenarioError(extra + ": " + k + ": already given by " + file + " (a section belongs to one file)");
+      root[k] = kv.second;
+    }
+  }
+  for (const auto& o : overrides) applyOverride(root, o, file);
+  return root;
+}
+
+void readSystemSections(Section& top, const std::string& dir, SystemConfig* out) {
+  SystemConfig& sc = *out;
+  sc.file = top.file();
+  sc.name = top.str("name", "");
+  if (sc.name.empty()) top.fail("name", "missing required key");
+  sc.description = top.str("description", "");
+  sc.duration_s = top.num("duration_s", 30.0, 1e-3, 1e5);
+  sc.seed = static_cast<std::uint64_t>(top.integer("seed", 1, 0, 2000000000));
+
+  {  // ---- rates
+    Section s = top.sub("rates");
+    sc.rates.physics_hz = s.integer("physics_hz", 1000, 1000, 10000);
+    sc.rates.master_hz = s.integer("master_hz", 2500, 100, 10000);
+    sc.rates.attitude_hz = s.integer("attitude_hz", 500, 100, 2000);
+    sc.rates.vp_hz = s.integer("vp_hz", 150, 10, 1000);
+    sc.rates.position_hz = s.integer("position_hz", 120, 10, 1000);
+    top.put("rates", s.done());
+  }
+
+  // ---- UAVs and formation
+  Vec3 start_ned_m;
+  double yaw_rad = 0.0;
+  {
+    Section u = top.sub("uavs");
+    int count = u.integer("count", 0, 0, 4096);
+    YAML::Node fres;
+    sc.formation = buildFormation(u.sub("formation"), &count, dir, &fres, u);
+    u.put("formation", fres);
+    u.put("count", YAML::Node(count));
+    start_ned_m = u.vec3("start_ned_m", Vec3(0, 0, -1.5), -1e4, 1e4);
+    yaw_rad = u.num("yaw_deg", 0.0, -360.0, 360.0) * kDeg;
+    top.put("uavs", u.done());
+  }
+  const int N = sc.formation.num_agents;
+  {  // nominal shape turned by yaw about its centroid, then placed at start_ned_m
+    Vec3 c = Vec3::Zero();
+    for (const auto& p : sc.formation.nominal_positions_ned_m) c += p / N;
+    const core::Mat3 Rz = core::rotZ(yaw_rad);
+    for (auto& p : sc.formation.nominal_positions_ned_m) p = start_ned_m + Rz * (p - c);
+  }
+
+  core::QuadrotorParams& quad = sc.vehicle;
+  {  // ---- vehicle (MK-Quadro, Section III-A), as the controllers model it
+    Section s = top.sub("vehicle");
+    quad.mass_kg = s.num("mass_kg", quad.mass_kg, 0.1, 20.0);
+    quad.inertia_diag_kgm2 = s.vec3("inertia_diag_kgm2", quad.inertia_diag_kgm2, 1e-5, 10.0);
+    quad.arm_length_m = s.num("arm_length_m", quad.arm_length_m, 0.05, 2.0);
+    quad.rotor_force_max_N = s.num("rotor_force_max_N", quad.rotor_force_max_N, 0.5, 100.0);
+    quad.motor_time_constant_s = s.num("motor_time_constant_s", quad.motor_time_constant_s, 1e-3, 1.0);
+    top.put("vehicle", s.done());
+  }
+  sc.position.quad = quad;
+  sc.attitude.quad = quad;
+
+  {  // ---- UAV control layer
+    Section s = top.sub("position_control");
+    sc.position.kp_p = s.scalarOrVec3("kp", Vec3::Constant(8.0), 0.0, 1e3);
+    sc.position.kd_p = s.scalarOrVec3("kd", Vec3::Constant(5.5), 0.0, 1e3);
+    sc.position.max_tilt_rad = s.num("max_tilt_deg", 30.0, 1.0, 60.0) * kDeg;
+    top.put("position_control", s.done());
+  }
+  {
+    Section s = top.sub("attitude_control");
+    sc.attitude.kp_A = s.vec3("kp", sc.attitude.kp_A, 0.0, 1e4);
+    sc.attitude.kd_A = s.vec3("kd", sc.attitude.kd_A, 0.0, 1e3);
+    top.put("attitude_control", s.done());
+  }
+  {
+    Section s = top.sub("filter");
+    sc.filter.gain_k_per_s = s.num("gain_k_per_s", 1.0, 0.0, 100.0);
+    sc.filter_aided = s.flag("aided", true);
+    sc.mocap_tracker_theta = s.num("mocap_tracker_theta", 0.5, 0.05, 0.99);
+    top.put("filter", s.done());
+  }
+  sc.filter.dt_s = 1.0 / sc.rates.attitude_hz;
+
+  {  // ---- sensors, as the software assumes them (their noise is the plant's)
+    Section s = top.sub("sensors");
+    Section im = s.sub("imu");
+    links::ImuLimits& il = sc.imu_limits;
+    il.accel_resolution_mps2 = im.num("accel_resolution_g", 0.0039, 1e-6, 0.1) * core::kGravity_mps2;
+    il.accel_range_mps2 = im.num("accel_range_g", 2.0, 0.5, 100.0) * core::kGravity_mps2;
+    il.gyro_resolution_rps = im.num("gyro_resolution_dps", 0.586, 1e-4, 10.0) * kDeg;
+    il.gyro_range_rps = im.num("gyro_range_dps", 300.0, 10.0, 5000.0) * kDeg;
+    s.put("imu", im.done());
+    Section mc = s.sub("mocap");
+    sc.mocap.rate_hz = mc.num("rate_hz", sc.rates.position_hz, 1.0, 1000.0);
+    sc.mocap.latency_s = mc.num("latency_ms", 5.0, 0.0, 1000.0) * 1e-3;
+    s.put("mocap", mc.done());
+    top.put("sensors", s.done());
+  }
+
+  {  // ---- VP layer, eqs. (10)-(12)
+    Section s = top.sub("vp");
+    core::VpParams& v = sc.vp;
+    v.dt_s = 1.0 / sc.rates.vp_hz;
+    v.inter_vp.collision_distance_m = s.num("collision_distance_m", 0.7, 0.05, 100.0);
+    v.inter_vp.separation_distance_m = s.num("separation_distance_m", 4.0, 0.1, 1e3);
+    v.inter_vp.stiffness_ps = s.num("stiffness_per_s", 0.5, 0.0, 100.0);
+    v.inter_vp.max_gradient_mps = s.num("max_inter_vp_action_mps", 10.0, 0.01, 100.0);
+    v.obstacle.influence_distance_m = s.num("obstacle_influence_m", 1.0, 0.01, 100.0);
+    v.obstacle.collision_margin_m = s.num("obstacle_margin_m", 0.35, 0.0, 10.0);
+    v.obstacle.gain_m4ps = s.num("obstacle_gain", 0.02, 0.0, 100.0);
+    v.obstacle.max_gradient_mps = s.num("max_obstacle_action_mps", 10.0, 0.01, 100.0);
+    v.max_speed_mps = s.num("max_speed_mps", 6.0, 0.01, 100.0);
+    v.accel_filter_tau_s = s.num("accel_filter_tau_s", 0.01, 0.0, 1.0);
+    top.put("vp", s.done());
+  }
+  {  // ---- teleoperation layer, eqs. (14)-(16)
+    Section s = top.sub("teleop");
+    sc.teleop.lambda = s.num("lambda", 20.0, 1e-3, 1e4);
+    sc.teleop.filter.time_constant_s = s.num("filter_time_constant_s", 0.05, 1e-4, 100.0);
+    sc.teleop.filter.dt_s = 1.0 / sc.rates.vp_hz;
+    top.put("teleop", s.done());
+  }
+  {
+    Section s = top.sub("pspm");
+    sc.pspm.B_Nspm = s.scalarOrVec3("B", Vec3::Constant(3.0), 0.0, 1e4);
+    sc.pspm.K_Npm = s.scalarOrVec3("K", Vec3::Constant(100.0), 0.0, 1e5);
+    sc.pspm.Kf_Npm = s.scalarOrVec3("K_f", Vec3::Zero(), 0.0, 1e5);
+    sc.pspm.E0_J = s.num("E0", 0.5, 0.0, 1e4);
+    sc.pspm.E_max_J = s.num("E_max", 1.0, 0.0, 1e4);
+    if (sc.pspm.E0_J > sc.pspm.E_max_J) s.fail(s.key("E0"), "must not exceed pspm.E_max");
+    sc.pspm.zoh_compensation = s.flag("zoh_compensation", false);
+    top.put("pspm", s.done());
+  }
+  {
+    Section s = top.sub("sets");
+    sc.control_set = s.idList("control", N, /*allow_empty=*/true);
+    sc.sensing_set = s.idList("sensing", N, /*allow_empty=*/false);
+    top.put("sets", s.done());
+  }
+  {
+    Section s = top.sub("feedback");
+    sc.feedback.num_agents = N;
+    sc.feedback.lambda = sc.teleop.lambda;
+    sc.feedback.mode = core::parseFeedbackMode(
+        s.str("mode", "velocity_and_obstacle", {"velocity_and_obstacle", "velocity", "obstacle", "leader"}));
+    sc.feedback.leader_id = s.integer("leader", 1, 1, N);
+    sc.feedback.obstacle_gain = s.num("obstacle_gain", 1.0, 0.0, 1e3);
+    top.put("feedback", s.done());
+  }
+  {
+    Section s = top.sub("network");
+    sc.network.delay_s = s.num("delay_ms", 20.0, 0.0, 10000.0) * 1e-3;
+    sc.network.jitter_s = s.num("jitter_ms", 0.0, 0.0, 10000.0) * 1e-3;
+    sc.network.loss = s.num("loss", 0.0, 0.0, 0.99);
+    sc.network.reorder = s.num("reorder", 0.0, 0.0, 1.0);
+    sc.network.duplicate = s.num("duplicate", 0.0, 0.0, 1.0);
+    top.put("network", s.done());
+  }
+  {  // ---- haptic device, eq. (3) (Omega.3), as its data sheet gives it
+    Section s = top.sub("device");
+    sc.device.half_edge_m = s.num("half_edge_m", 0.06, 0.01, 1.0);
+    sc.device.force_limit_N = s.num("force_limit_N", 10.0, 0.1, 1e3);
+    top.put("device", s.done());
+  }
+  {
+    YAML::Node ores;
+    sc.obstacles = buildObstacles(top.raw("obstacles"), top.file(), &ores);
+    top.put("obstacles", ores);
+  }
+}
+
+void validateSystem(const SystemConfig& sc) {
+  try {
+    sc.vehicle.validate();
+    sc.position.validate();
+    sc.attitude.validate();
+    sc.filter.validate();
+    sc.imu_limits.validate();
+    sc.vp.validate();
+    sc.teleop.validate();
+    sc.pspm.validate();
+    sc.feedback.validate();
+    sc.network.validate();
+  } catch (const core::ParamError& e) {
+    throw ScenarioError(sc.file + ": " + e.what());
+  }
+}
+
+SystemConfig loadSystemConfig(const std::string& file, const std::vector<std::string>& overrides) {
+  YAML::Node root = loadConfigTree(file, {}, overrides);
+  SystemConfig sc;
+  Section top(root, "", &file);
+  readSystemSections(top, directoryOf(file), &sc);
+  for (const auto& k : simulatorSections()) top.skip(k);
+  YAML::Node resolved = top.done();
+  validateSystem(sc);
+  YAML::Emitter em;
+  em << resolved;
+  sc.resolved_yaml = em.c_str();
+  return sc;
+}
+
+}  // namespace config
+}  // namespace swarm_teleop
