@@ -22,6 +22,11 @@
   <arg name="lockstep" default="true"/>
   <arg name="scenario" default="square_passage"/>
   <arg name="scenario_file" default="$(find swarm_teleop)/config/scenarios/$(arg scenario).yaml"/>
+  <!-- A plant file for sim_node alone (its plant, operator and report sections): then
+       scenario_file may be a system-only file, as the on-board computers get it
+       (docs/flying_real_vehicles.md). The nodes read only the system part either way. -->
+  <arg name="plant_file" default=""/>
+  <arg name="plant_args" value="$(eval ('--plant ' + arg('plant_file')) if arg('plant_file') else '')"/>
   <arg name="num_uavs" default="4"/>
   <arg name="rtf" default="1.0"/>
   <arg name="duration" default="0"/>
@@ -101,7 +106,7 @@
   <arg name="realtime_args" value="$(eval '' if arg('realtime') else '--no-realtime')"/>
   <node pkg="swarm_teleop" type="sim_node" name="sim" output="screen" required="$(arg required)"
         launch-prefix="bash -c 'sleep $(arg sim_delay); exec $0 $@'"
-        args="--scenario $(arg scenario_file) --rtf $(arg rtf) --duration $(arg duration) --stats-period 5 --truth-out $(arg truth_out) --clock-hz $(arg clock_hz) $(arg lockstep_args) $(arg realtime_args) $(arg sim_args)"/>
+        args="--scenario $(arg scenario_file) $(arg plant_args) --rtf $(arg rtf) --duration $(arg duration) --stats-period 5 --truth-out $(arg truth_out) --clock-hz $(arg clock_hz) $(arg lockstep_args) $(arg realtime_args) $(arg sim_args)"/>
 
   <!-- The master (2.5 kHz PSPM loop). -->
   <node pkg="swarm_teleop" type="pspm_master_node" name="master" output="screen" required="$(arg required)">

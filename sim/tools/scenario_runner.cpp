@@ -2,7 +2,7 @@
 // than real time, no ROS master and no LCM (its contract: docs/scenarios.md).
 //
 //   scenario_runner --scenario FILE.yaml --out DIR [--duration S] [--seed N]
-//                   [--set key=value]... [--log-rate HZ] [--quiet]
+//                   [--plant FILE]... [--set key=value]... [--log-rate HZ] [--quiet]
 //
 // Writes DIR/log.csv (header + one row per log tick, NED, SI) and DIR/summary.json, prints the
 // key figures on stdout and a progress line on stderr every 2 s of wall time.
@@ -26,8 +26,10 @@ namespace {
 void usage(std::FILE* to) {
   std::fprintf(to,
                "usage: scenario_runner --scenario FILE.yaml --out DIR [--duration S] [--seed N]\n"
-               "                       [--set key=value]... [--log-rate HZ] [--quiet]\n"
+               "                       [--plant FILE]... [--set key=value]... [--log-rate HZ] [--quiet]\n"
                "  --scenario FILE  scenario YAML (config/scenarios/*.yaml; keys in docs/scenarios.md)\n"
+               "  --plant FILE     adds FILE's top-level sections (plant, operator, report) to a\n"
+               "                   system-only --scenario file (repeatable)\n"
                "  --out DIR        output directory (created): log.csv, summary.json\n"
                "  --duration S     overrides duration_s\n"
                "  --seed N         overrides seed\n"
@@ -59,7 +61,7 @@ bool parseDouble(const char* s, double* v) {
 
 int main(int argc, char** argv) {
   std::string scenario_file, out_dir;
-  std::vector<std::string> sets;
+  std::vector<std::string> sets, plant_files;
   double log_rate = 100.0;
   bool quiet = false;
   for (int a = 1; a < argc; ++a) {
@@ -75,6 +77,7 @@ int main(int argc, char** argv) {
     if (arg == "--scenario") scenario_file = value("--scenario");
     else if (arg == "--out") out_dir = value("--out");
     else if (arg == "--set") sets.push_back(value("--set"));
+    else if (arg == "--plant") plant_files.push_back(value("--plant"));
     else if (arg == "--duration") sets.push_back(std::string("duration_s=") + value("--duration"));
     else if (arg == "--seed") sets.push_back(std::string("seed=") + value("--seed"));
     else if (arg == "--log-rate") {
@@ -101,7 +104,7 @@ int main(int argc, char** argv) {
 
   swarm_teleop::sim::Scenario sc;
   try {
-    sc = swarm_teleop::sim::loadScenario(scenario_file, sets);
+    sc = swarm_teleop::sim::loadScenario(scenario_file, sets, plant_files);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "scenario_runner: %s\n", e.what());
     return 2;

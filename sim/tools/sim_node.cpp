@@ -3,7 +3,7 @@
 // stand (docs/architecture.md): UAV{i}_IMU, UAV{i}_MOCAP and HAPTIC_STATE out, UAV{i}_ROTOR_CMD and
 // HAPTIC_FORCE in (msg/README.md).
 //
-//   sim_node --scenario FILE [--set k=v]... [--rtf X] [--duration S] [--lcm-url URL]
+//   sim_node --scenario FILE [--plant FILE]... [--set k=v]... [--rtf X] [--duration S] [--lcm-url URL]
 //            [--no-preflight] [--stats-period S] [--rotor-timeout S] [--haptic-timeout S]
 //            [--clock-hz HZ] [--hand-timeout S] [--truth-out FILE] [--no-realtime]
 //            [--freeze-mocap I:T] [--max-lag S] [--lockstep N] [--lockstep-grace S]
@@ -65,12 +65,14 @@ volatile std::sig_atomic_t g_stop_signal = 0;
 extern "C" void onStopSignal(int sig) { g_stop_signal = sig; }
 
 const char* kUsage =
-    "usage: sim_node --scenario FILE [--set key=value]... [--rtf X] [--duration S]\n"
+    "usage: sim_node --scenario FILE [--plant FILE]... [--set key=value]... [--rtf X] [--duration S]\n"
     "                [--lcm-url URL] [--no-preflight] [--stats-period S]\n"
     "                [--rotor-timeout S] [--haptic-timeout S] [--clock-hz HZ] [--hand-timeout S]\n"
     "                [--truth-out FILE] [--no-realtime] [--freeze-mocap I:T] [--max-lag S]\n"
     "                [--lockstep N] [--lockstep-grace S] [--lockstep-join-timeout S]\n"
     "  --scenario FILE      scenario YAML (config/scenarios/); its plant and rates are used\n"
+    "  --plant FILE         adds FILE's top-level sections (plant, operator, report) to a\n"
+    "                       system-only --scenario file (docs/flying_real_vehicles.md); repeatable\n"
     "  --set key=value      override a scenario value by dotted key (repeatable)\n"
     "  --rtf X              real-time factor in [0.001, 1000] (default 1; 0.5 = half speed); with\n"
     "                       --lockstep the cap of the achieved rtf (1000: as fast as the host goes)\n"
@@ -99,6 +101,7 @@ const char* kUsage =
 
 struct Options {
   std::string scenario;
+  std::vector<std::string> plant_files;
   std::vector<std::string> overrides;
   double rtf = 1.0;
   double duration_s = 0.0;  // 0 = until a signal
@@ -151,6 +154,8 @@ Options parseArgs(int argc, char** argv) {
       std::exit(0);
     } else if (a == "--scenario") {
       o.scenario = value();
+    } else if (a == "--plant") {
+      o.plant_files.push_back(value());
     } else if (a == "--set") {
       const std::string kv = value();
       if (kv.find('=') == std::string::npos || kv.front() == '=') {
@@ -511,7 +516,7 @@ int main(int argc, char** argv) {
 
   st::sim::Scenario scenario;
   try {
-    scenario = st::sim::loadScenario(opt.scenario, opt.overrides);
+    scenario = st::sim::loadScenario(opt.scenario, opt.overrides, opt.plant_files);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "sim_node: error: %s\n", e.what());
     return 2;
