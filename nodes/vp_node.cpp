@@ -48,7 +48,7 @@ using st::core::Vec3;
 namespace {
 
 constexpr double kOdomTimeout_s = 0.2;
-constexpr std::uint64_t kReorderWindow = 1000;  // like lcm_link::SeqFilter
+constexpr std::uint64_t kReorderWindow = 1000;  // like links::SeqFilter
 
 // Per-stream sequence check: newer accepted; a duplicate or a bounded step back is a late /
 // repeated message (stale); a big step back is a restarted sender (accepted).

@@ -55,7 +55,7 @@ std::unique_ptr<lcm::LCM> openLcm(const ros::NodeHandle& pnh, links::Link link, 
 /// receive socket is ever opened (never subscribe to, handle or getFileno it). No preflight (it
 /// would subscribe); a publish error is the caller's to count. Throws as openLcm.
 std::unique_ptr<lcm::LCM> openLcmTx(const ros::NodeHandle& pnh, links::Port port, int uav_id);
-/// A raw LCM message handler (the node decodes with sim/lcm/lcm_conversions.hpp).
+/// A raw LCM message handler (the node decodes with links/lcm_conversions.hpp).
 using LcmHandler = std::function<void(const lcm::ReceiveBuffer*)>;
 /// While alive, the calling thread runs SCHED_FIFO `priority` (when permitted; 0 = no change);
 /// the old policy is restored at destruction. For creating threads that must inherit a
