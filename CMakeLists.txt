@@ -46,7 +46,7 @@ generate_dynamic_reconfigure_options(cfg/PositionGains.cfg cfg/AttitudeGains.cfg
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES swarm_teleop_core swarm_teleop_config swarm_teleop_links swarm_teleop_sim swarm_teleop_sim_lcm
+  LIBRARIES swarm_teleop_core swarm_teleop_stack swarm_teleop_config swarm_teleop_links swarm_teleop_sim swarm_teleop_sim_lcm
             swarm_teleop_viz_geometry swarm_teleop_adapters swarm_teleop_ros
   CATKIN_DEPENDS ${SWARM_TELEOP_ROS_DEPS} message_runtime
   DEPENDS EIGEN3
@@ -63,13 +63,22 @@ target_include_directories(swarm_teleop_core PUBLIC
   $<INSTALL_INTERFACE:include>)
 target_link_libraries(swarm_teleop_core PUBLIC Eigen3::Eigen)
 
+# ---------------------------------------------------------------- the per-UAV stack (ROS-free)
+# Each layer of one UAV composed once from core units (include/swarm_teleop/stack): the nodes
+# and the scenario runner both fly these.
+file(GLOB SWARM_TELEOP_STACK_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/stack/*.cpp)
+add_library(swarm_teleop_stack ${SWARM_TELEOP_STACK_SOURCES})
+target_include_directories(swarm_teleop_stack PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+target_link_libraries(swarm_teleop_stack PUBLIC swarm_teleop_core)
+
 # ---------------------------------------------------------------- configuration (YAML)
 # Strict YAML loading of formations, scenarios and gains into core parameter structs.
 file(GLOB SWARM_TELEOP_CONFIG_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/config/*.cpp)
 add_library(swarm_teleop_config ${SWARM_TELEOP_CONFIG_SOURCES})
 target_include_directories(swarm_teleop_config PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
-target_link_libraries(swarm_teleop_config PUBLIC swarm_teleop_core ${YAML_CPP_LIBRARIES})
+target_link_libraries(swarm_teleop_config PUBLIC swarm_teleop_core swarm_teleop_stack ${YAML_CPP_LIBRARIES})
 
 # ---------------------------------------------------------------- simulator (Bullet)
 file(GLOB SWARM_TELEOP_SIM_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/sim/src/*.cpp)
@@ -158,7 +167,7 @@ if(SWARM_TELEOP_WITH_LCM)
     test/ros/flight_stalls.test DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/test/ros)
 endif()
 
-install(TARGETS swarm_teleop_core swarm_teleop_config swarm_teleop_sim swarm_teleop_viz_geometry swarm_teleop_adapters swarm_teleop_ros
+install(TARGETS swarm_teleop_core swarm_teleop_stack swarm_teleop_config swarm_teleop_sim swarm_teleop_viz_geometry swarm_teleop_adapters swarm_teleop_ros
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 install(TARGETS core_demo scenario_runner RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -179,6 +188,7 @@ if(CATKIN_ENABLE_TESTING)
   endfunction()
   swarm_teleop_add_gtests(core swarm_teleop_core)      # tier 1: core unit and property tests
   swarm_teleop_add_gtests(config swarm_teleop_config)  # YAML loading
+  swarm_teleop_add_gtests(stack swarm_teleop_stack)    # the per-UAV layers, both sides of each threshold
   swarm_teleop_add_gtests(sim swarm_teleop_sim)        # tier 2: Bullet vs eqs. (1)-(2)
   swarm_teleop_add_gtests(adapters swarm_teleop_adapters)  # frames and ROS conversions
 

@@ -1,16 +1,15 @@
-// attitude_node (per UAV, 500 Hz): the microcontroller's loop of Section III-C.
-//   IMU (LCM "UAV<i>_IMU") -> complementary filter (III-B) -> eq. (9) -> mixer -> rotor commands
-//   (LCM "UAV<i>_ROTOR_CMD"); setpoint from the Safe Module (ROS "safe_setpoint"), yaw and the
-//   filter's acceleration aid from position_node ("odom", "accel").
-// Last-resort behaviour of its own (the Safe Module is the real watchdog), core::AttitudeFallback
-// (include/swarm_teleop/core/attitude_fallback.hpp): without a fresh safe_setpoint
-// (~setpoint_timeout_s, 0.25 s) it levels the vehicle at ~blind_thrust_fraction (0.9) m g;
-// without a fresh IMU sample (~imu_timeout_s, 20 ms) it cannot stabilise and sends equal rotor
-// forces at 0.9 m g / 4; either way for at most ~blind_max_s (3 s), then the motors stop. A
-// vehicle the Safe Module disarmed (motors_enabled false) stays off whatever its inputs do.
-// ~start_armed (true): before the first setpoint it counts as armed (the simulated flight
-// starts in the air); false for a vehicle that boots on the ground.
-// Publishes a Heartbeat at 100 Hz for the Safe Module and loop diagnostics at 1 Hz.
+// attitude_node (per UAV, 500 Hz): the microcontroller's loop of Section III-C, the stack's
+// attitude layer (stack::AttitudeLayer: complementary filter (III-B) -> eq. (9) -> mixer, with
+// the IMU / setpoint-loss fallback core::AttitudeFallback) between its links:
+//   in:  IMU (LCM "UAV<i>_IMU"), the Safe Module's "safe_setpoint", yaw and the filter's
+//        acceleration aid from position_node ("odom", "accel");
+//   out: rotor commands (LCM "UAV<i>_ROTOR_CMD"), a Heartbeat at 100 Hz for the Safe Module
+//        (with the IMU's age), loop diagnostics at 1 Hz.
+// The fallback's thresholds are the system configuration's attitude_fallback.* (docs/ros.md):
+// without a fresh safe_setpoint (0.25 s) it levels the vehicle at 0.9 m g; without a fresh IMU
+// sample (20 ms) it cannot stabilise and sends equal rotor forces at 0.9 m g / 4; either way
+// for at most 3 s, then the motors stop. A vehicle the Safe Module disarmed (motors_enabled
+// false) stays off whatever its inputs do.
 #include <geometry_msgs/AccelStamped.h>
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
@@ -27,10 +26,7 @@
 #include "swarm_teleop/AttitudeSetpoint.h"
 #include "swarm_teleop/Heartbeat.h"
 #include "swarm_teleop/adapters/ros_conversions.hpp"
-#include "swarm_teleop/core/attitude_control.hpp"
-#include "swarm_teleop/core/attitude_fallback.hpp"
-#include "swarm_teleop/core/complementary_filter.hpp"
-#include "swarm_teleop/core/mixer.hpp"
+#include "swarm_teleop/stack/attitude_layer.hpp"
 #include "swarm_teleop/ros/gain_reconfigure.hpp"
 #include "swarm_teleop/ros/loop_diagnostics.hpp"
 #include "swarm_teleop/ros/node_support.hpp"
@@ -46,41 +42,14 @@ namespace ll = swarm_teleop::links;
 using st::core::Vec3;
 using st::core::Vec4;
 
-namespace {
-
-// The fallback's thresholds: the core's defaults and ranges (one place), under the node's keys.
-st::core::AttitudeFallbackParams loadFallbackParams(const ros::NodeHandle& pnh) {
-  st::core::AttitudeFallbackParams p;
-  constexpr double kAny = 1e300;  // the range is the core's (validate below)
-  p.setpoint_timeout_s = st::ros_util::optionalParam(pnh, "setpoint_timeout_s", p.setpoint_timeout_s, -kAny, kAny);
-  p.imu_timeout_s = st::ros_util::optionalParam(pnh, "imu_timeout_s", p.imu_timeout_s, -kAny, kAny);
-  p.start_armed = st::ros_util::optionalBoolParam(pnh, "start_armed", p.start_armed);
-  p.blind.thrust_fraction = st::ros_util::optionalParam(pnh, "blind_thrust_fraction", p.blind.thrust_fraction, -kAny, kAny);
-  p.blind.max_s = st::ros_util::optionalParam(pnh, "blind_max_s", p.blind.max_s, -kAny, kAny);
-  try {
-    p.validate();
-  } catch (const st::core::ParamError& e) {
-    throw st::ros_util::ParamLoadError(pnh.getNamespace() + " (~setpoint_timeout_s, ~imu_timeout_s, ~blind_thrust_fraction, "
-                                       "~blind_max_s): " + e.what());
-  }
-  return p;
-}
-
-}  // namespace
-
 int swarm_teleop::nodes::attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   const st::config::SystemConfig sc = st::ros_util::loadNodeSystem(pnh);
   const int id = st::ros_util::loadUavId(pnh, sc.formation.num_agents);
   const bool realtime = st::ros_util::optionalBoolParam(pnh, "realtime", true);
   const int priority = st::ros_util::loopPriority(pnh, 80);  // SCHED_FIFO of the loop (and its LCM thread)
-  const std::vector<std::string> fallback_keys{"setpoint_timeout_s", "imu_timeout_s", "start_armed", "blind_thrust_fraction",
-                                               "blind_max_s"};
-  st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams(fallback_keys));
-  const st::core::AttitudeFallbackParams fb_params = loadFallbackParams(pnh);
-  const st::core::QuadrotorParams& quad = sc.vehicle;
+  st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({}));
 
-  st::core::ComplementaryFilter filter(sc.filter);
-  st::core::AttitudeController attitude(sc.attitude);
+  st::stack::AttitudeLayer layer(st::config::attitudeLayerParams(sc));
   // Runtime gains of eq. (9) (dynamic_reconfigure, cfg/AttitudeGains.cfg): roll = pitch.
   swarm_teleop::AttitudeGainsConfig gains0;
   gains0.kp_roll_pitch = sc.attitude.kp_A.x(), gains0.kp_yaw = sc.attitude.kp_A.z();
@@ -89,10 +58,8 @@ int swarm_teleop::nodes::attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh)
     ROS_WARN("attitude_node: roll and pitch gains differ; a runtime change sets both to the roll_pitch value");
   st::ros_util::GainReconfigure<swarm_teleop::AttitudeGainsConfig> gains(
       pnh, gains0, [&](const swarm_teleop::AttitudeGainsConfig& c) {
-        attitude.setGains(Vec3(c.kp_roll_pitch, c.kp_roll_pitch, c.kp_yaw),
-                          Vec3(c.kd_roll_pitch, c.kd_roll_pitch, c.kd_yaw));
+        layer.setGains(Vec3(c.kp_roll_pitch, c.kp_roll_pitch, c.kp_yaw), Vec3(c.kd_roll_pitch, c.kd_roll_pitch, c.kd_yaw));
       });
-  st::core::Mixer mixer(quad);
   auto lcm = st::ros_util::openLcm(pnh, ll::Link::kImu, id, realtime ? priority : 0);  // LCM receive thread at the loop's priority
   auto lcm_tx = st::ros_util::openLcmTx(pnh, ll::Port::kUavUp, id);  // the rotor commands (write only)
 
@@ -109,7 +76,6 @@ int swarm_teleop::nodes::attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh)
   };
   st::ros_util::subscribeLcm(*lcm, ll::channelName(ll::Link::kImu, id), &imu_handler);
 
-  st::core::AttitudeFallback fallback(fb_params, quad.hoverThrust_N());
   st::core::InputHealth sp_health, odom_health;
   double yaw_rad = 0.0;
   Vec3 accel_ned = Vec3::Zero();
@@ -120,7 +86,7 @@ int swarm_teleop::nodes::attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh)
         const auto r = st::adapters::fromMsg(*m, &v, &en);
         sp_health.count(r);
         if (r != st::core::Rejection::kNone) return;
-        fallback.observeSetpoint(st::ros_util::since(ros::Time::now(), t0), v, en);
+        layer.observeSetpoint(st::ros_util::since(ros::Time::now(), t0), v, en);
       }, ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
   ros::Subscriber sub_odom = nh.subscribe<nav_msgs::Odometry>("odom", 2, [&](const nav_msgs::Odometry::ConstPtr& m) {
     st::core::UavState s;
@@ -152,33 +118,21 @@ int swarm_teleop::nodes::attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh)
     st::ros_util::drainRos(nh);
     const double t = st::ros_util::since(now, t0);
     const double imu_age_s = imu_in.has() ? t - imu_in.receivedAt_s() : std::numeric_limits<double>::infinity();
-    const bool imu_fresh = imu_age_s <= fb_params.imu_timeout_s;
-    st::core::AttitudeEstimate est{0.0, 0.0, yaw_rad, Vec3::Zero()};
-    if (imu_fresh) {  // the filter follows the IMU whatever the mode
-      const st::links::ImuSample& s = imu_in.value();
-      const auto e = sc.filter_aided
-                         ? filter.updateCompensated(s.gyro_body_rps, s.accel_body_mps2, accel_ned, yaw_rad)
-                         : filter.update(s.gyro_body_rps, s.accel_body_mps2);
-      est = {e.roll_rad, e.pitch_rad, yaw_rad, s.gyro_body_rps};
-    }
-    const st::core::AttitudeFallbackCommand fc = fallback.step(t, imu_age_s, yaw_rad);
-    if (fc.mode != last_mode) {  // a fallback after normal flight is news; before the first setpoint it is the start
+    st::stack::ImuReading imu{imu_age_s, Vec3::Zero(), Vec3::Zero()};
+    if (imu_in.has()) imu.gyro_body_rps = imu_in.value().gyro_body_rps, imu.accel_body_mps2 = imu_in.value().accel_body_mps2;
+    const st::stack::AttitudeLayerOutput& o = layer.step(t, imu, yaw_rad, accel_ned);
+    const bool imu_fresh = o.imu_fresh;
+    if (o.mode != last_mode) {  // a fallback after normal flight is news; before the first setpoint it is the start
       using FM = st::core::AttitudeFallbackMode;
-      const bool fallback_mode = fc.mode == FM::kBlindDescent || fc.mode == FM::kOpenLoop || fc.mode == FM::kStopped;
-      if (fallback_mode && fallback.steps(FM::kNormal) > 0) {
-        ROS_WARN("uav%d attitude: %s (fallback)", id, st::core::toString(fc.mode));
+      const bool fallback_mode = o.mode == FM::kBlindDescent || o.mode == FM::kOpenLoop || o.mode == FM::kStopped;
+      if (fallback_mode && layer.fallback().steps(FM::kNormal) > 0) {
+        ROS_WARN("uav%d attitude: %s (fallback)", id, st::core::toString(o.mode));
       } else {
-        ROS_INFO("uav%d attitude: %s", id, st::core::toString(fc.mode));
+        ROS_INFO("uav%d attitude: %s", id, st::core::toString(o.mode));
       }
-      last_mode = fc.mode;
+      last_mode = o.mode;
     }
-    Vec4 f_cmd = Vec4::Zero();
-    if (fc.motors_enabled && fc.stabilise) {
-      const auto c = attitude.update(fc.setpoint, est);
-      f_cmd = mixer.mix(c.thrust_N, c.torque_body_Nm).rotor_force_N;
-    } else if (fc.motors_enabled) {
-      f_cmd = Vec4::Constant(fc.open_loop_thrust_N / 4.0);  // no IMU: cannot stabilise
-    }
+    const Vec4 f_cmd = o.rotor_force_N;
     ll::RotorCommand cmd;
     cmd.stamp_s = imu_in.has() ? imu_in.value().stamp_s : 0.0;
     cmd.seq = ++seq;
@@ -199,8 +153,10 @@ int swarm_teleop::nodes::attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh)
   std::fprintf(stderr, "attitude_node uav%d: stopped; IMU rejected %llu, iterations open loop (no IMU) %llu, blind %llu, "
            "stopped %llu, disarmed %llu, setpoints rejected %llu, gain changes %llu (refused %llu)\n", id,
            static_cast<unsigned long long>(imu_in.health().rejected()),
-           static_cast<unsigned long long>(fallback.steps(FM::kOpenLoop)), static_cast<unsigned long long>(fallback.steps(FM::kBlindDescent)),
-           static_cast<unsigned long long>(fallback.steps(FM::kStopped)), static_cast<unsigned long long>(fallback.steps(FM::kDisarmed)),
+           static_cast<unsigned long long>(layer.fallback().steps(FM::kOpenLoop)),
+           static_cast<unsigned long long>(layer.fallback().steps(FM::kBlindDescent)),
+           static_cast<unsigned long long>(layer.fallback().steps(FM::kStopped)),
+           static_cast<unsigned long long>(layer.fallback().steps(FM::kDisarmed)),
            static_cast<unsigned long long>(sp_health.rejected()), static_cast<unsigned long long>(gains.applied()),
            static_cast<unsigned long long>(gains.refused()));
   return 0;

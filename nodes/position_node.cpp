@@ -1,4 +1,5 @@
-// position_node (per UAV, ~120 Hz): the on-board computer's outer loop of Section III-C.
+// position_node (per UAV, ~120 Hz): the on-board computer's outer loop of Section III-C, the
+// stack's position layer (stack::PositionLayer: the mocap tracker, the VP hold, eqs. (7)-(8)):
 //   motion capture (LCM "UAV<i>_MOCAP") -> core::MocapTracker (x, x_dot, x_ddot)
 //   VP reference (ROS "vp": p, p_dot, p_ddot) -> eqs. (7)-(8) -> "setpoint" (to the Safe Module)
 // and the tracked state for everyone else: "odom" (nav_msgs, world ENU), "accel" (filter aid)
@@ -19,8 +20,7 @@
 #include "swarm_teleop/PositionGainsConfig.h"
 #include "swarm_teleop/VpState.h"
 #include "swarm_teleop/adapters/ros_conversions.hpp"
-#include "swarm_teleop/core/mocap_tracker.hpp"
-#include "swarm_teleop/core/position_control.hpp"
+#include "swarm_teleop/stack/position_layer.hpp"
 #include "swarm_teleop/core/rotation.hpp"
 #include "swarm_teleop/ros/gain_reconfigure.hpp"
 #include "swarm_teleop/ros/loop_diagnostics.hpp"
@@ -35,12 +35,6 @@ namespace st = swarm_teleop;
 namespace ll = swarm_teleop::links;
 using st::core::Vec3;
 
-namespace {
-
-constexpr double kVpTimeout_s = 0.2;
-
-}  // namespace
-
 int swarm_teleop::nodes::positionMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   const st::config::SystemConfig sc = st::ros_util::loadNodeSystem(pnh);
   const int id = st::ros_util::loadUavId(pnh, sc.formation.num_agents);
@@ -48,7 +42,7 @@ int swarm_teleop::nodes::positionMain(ros::NodeHandle& nh, ros::NodeHandle& pnh)
   const int priority = st::ros_util::loopPriority(pnh, 70);  // SCHED_FIFO of the loop (and its LCM thread)
   st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({}));
 
-  st::core::PositionController position(sc.position);
+  st::stack::PositionLayer layer(st::config::positionLayerParams(sc), sc.startPosition_ned_m(id));
   // Runtime gains of eqs. (7)-(8) (dynamic_reconfigure, cfg/PositionGains.cfg): horizontal x = y.
   swarm_teleop::PositionGainsConfig gains0;
   gains0.kp_xy = sc.position.kp_p.x(), gains0.kp_z = sc.position.kp_p.z();
@@ -57,29 +51,24 @@ int swarm_teleop::nodes::positionMain(ros::NodeHandle& nh, ros::NodeHandle& pnh)
     ROS_WARN("position_node: x and y gains differ; a runtime change sets both to kp_xy / kd_xy");
   st::ros_util::GainReconfigure<swarm_teleop::PositionGainsConfig> gains(
       pnh, gains0, [&](const swarm_teleop::PositionGainsConfig& c) {
-        position.setGains(Vec3(c.kp_xy, c.kp_xy, c.kp_z), Vec3(c.kd_xy, c.kd_xy, c.kd_z));
+        layer.setGains(Vec3(c.kp_xy, c.kp_xy, c.kp_z), Vec3(c.kd_xy, c.kd_xy, c.kd_z));
       });
-  st::core::MocapTrackerParams tp;
-  tp.theta = sc.mocap_tracker_theta;
-  tp.latency_s = sc.mocap.latency_s;
-  st::core::MocapTracker tracker(tp);
   auto lcm = st::ros_util::openLcm(pnh, ll::Link::kMocap, id, realtime ? priority : 0);  // LCM receive thread at the loop's priority
 
   ros::Time t0 = ros::Time::now();
   // ---- mocap: every accepted sample goes into the tracker at once (sampling stamps).
   ll::MocapLimits mocap_limits;
   st::core::InputHealth mocap_health;
-  Vec3 rpy_ned = Vec3::Zero();
   ll::SeqFilter mocap_seq;
   // The raw tracker pose as received (for rviz and the recording).
   ros::Publisher pub_mocap = nh.advertise<geometry_msgs::PoseStamped>("mocap", 8);
   st::ros_util::LcmHandler mocap_handler = [&](const lcm::ReceiveBuffer* rb) {
     st::links::MocapSample s;
     auto r = ll::receiveMocap(rb->data, rb->data_size, id, mocap_limits, &mocap_seq, &s);
-    if (r == st::core::Rejection::kNone && !tracker.update(s.stamp_s, s.pos_ned_m)) r = tracker.health().last;
+    if (r == st::core::Rejection::kNone && !layer.observeMocap(s.stamp_s, s.pos_ned_m, s.rpy_rad))
+      r = layer.tracker().health().last;
     mocap_health.count(r);
     if (r != st::core::Rejection::kNone) return;
-    rpy_ned = s.rpy_rad;
     geometry_msgs::PoseStamped pose;
     pose.header.stamp = ros::Time::now();
     pose.header.frame_id = st::adapters::kWorldFrame;
@@ -94,17 +83,13 @@ int swarm_teleop::nodes::positionMain(ros::NodeHandle& nh, ros::NodeHandle& pnh)
   st::ros_util::subscribeLcm(*lcm, ll::channelName(ll::Link::kMocap, id), &mocap_handler);
 
   // ---- the VP reference.
-  st::core::PositionReference ref;
-  ref.p_ned_m = sc.startPosition_ned_m(id);
-  double vp_rx_s = -1e9;
   st::core::InputHealth vp_health;
   ros::Subscriber sub_vp = nh.subscribe<st::VpState>("vp", 4, [&](const st::VpState::ConstPtr& m) {
     st::core::PositionReference r;
     const auto v = st::adapters::fromMsg(*m, &r);
     vp_health.count(v);
     if (v != st::core::Rejection::kNone) return;
-    ref = r;
-    vp_rx_s = st::ros_util::since(ros::Time::now(), t0);
+    layer.observeReference(st::ros_util::since(ros::Time::now(), t0), r);
   }, ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
 
   ros::Publisher pub_sp = nh.advertise<st::AttitudeSetpoint>("setpoint", st::ros_util::kRecordedTopicQueue);
@@ -118,8 +103,6 @@ int swarm_teleop::nodes::positionMain(ros::NodeHandle& nh, ros::NodeHandle& pnh)
   st::ros_util::LoopDiagnosticsPublisher diag(pnh, "uav" + std::to_string(id));
   diag.add(loop);
   diag.start();
-  std::uint64_t vp_holds = 0, no_mocap = 0;
-  bool holding = false;
   const int tf_div = st::ros_util::tfDivider(sc.rates.position_hz);
   std::uint64_t tf_tick = 0;
   const std::string base_frame = st::adapters::uavFrame(id, "base_link");
@@ -130,26 +113,16 @@ int swarm_teleop::nodes::positionMain(ros::NodeHandle& nh, ros::NodeHandle& pnh)
     if (st::ros_util::drainLcm(*lcm) < 0) ROS_ERROR_THROTTLE(1.0, "uav%d: LCM receive error", id);
     st::ros_util::drainRos(nh);
     const double t = st::ros_util::since(now, t0);
-    if (!tracker.valid()) {  // nothing to control with yet: publish nothing (the Safe Module waits)
-      ++no_mocap;
-      return;
-    }
-    if (t - vp_rx_s > kVpTimeout_s) {
-      if (!holding) ref.dp_ned_mps.setZero(), ref.ddp_ned_mps2.setZero();
-      holding = true;
-      ++vp_holds;
-    } else {
-      holding = false;
-    }
-    const st::core::UavState x{tracker.position_ned_m(), tracker.velocity_ned_mps(), rpy_ned.x(), rpy_ned.y(), rpy_ned.z()};
-    const st::core::AttitudeSetpoint sp = position.update(ref, x, 0.0);
-    pub_sp.publish(st::adapters::toMsg(sp, true, now));
-    const st::core::Mat3 R = st::core::rotationFromEuler(rpy_ned);
+    const st::stack::PositionLayerOutput& o = layer.step(t);
+    if (!o.valid) return;  // nothing to control with yet: publish nothing (the Safe Module waits)
+    const st::core::UavState& x = o.state;
+    pub_sp.publish(st::adapters::toMsg(o.setpoint, true, now));
+    const st::core::Mat3 R = st::core::rotationFromEuler(Vec3(x.roll_rad, x.pitch_rad, x.yaw_rad));
     const nav_msgs::Odometry odom = st::adapters::toOdometry(x.pos_ned_m, x.vel_ned_mps, R, id, now);
     pub_odom.publish(odom);
     geometry_msgs::AccelStamped acc;
     acc.header = odom.header;
-    acc.accel.linear = st::adapters::toVector3Enu(tracker.acceleration_ned_mps2());
+    acc.accel.linear = st::adapters::toVector3Enu(layer.tracker().acceleration_ned_mps2());
     pub_acc.publish(acc);
     geometry_msgs::TransformStamped tr;
     tr.header = odom.header;
@@ -163,7 +136,7 @@ int swarm_teleop::nodes::positionMain(ros::NodeHandle& nh, ros::NodeHandle& pnh)
   std::fprintf(stderr, "position_node uav%d: stopped; mocap rejected %llu, VP rejected %llu, VP-hold iterations %llu, "
                "gain changes %llu (refused %llu)\n",
            id, static_cast<unsigned long long>(mocap_health.rejected()),
-           static_cast<unsigned long long>(vp_health.rejected()), static_cast<unsigned long long>(vp_holds),
+           static_cast<unsigned long long>(vp_health.rejected()), static_cast<unsigned long long>(layer.vpHoldSteps()),
            static_cast<unsigned long long>(gains.applied()), static_cast<unsigned long long>(gains.refused()));
   return 0;
 }

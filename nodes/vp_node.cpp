@@ -31,8 +31,7 @@
 #include "swarm_teleop/adapters/ros_conversions.hpp"
 #include "swarm_teleop/core/agent_sets.hpp"
 #include "swarm_teleop/core/haptic_feedback.hpp"
-#include "swarm_teleop/core/velocity_command.hpp"
-#include "swarm_teleop/core/vp_integrator.hpp"
+#include "swarm_teleop/stack/vp_layer.hpp"
 #include "swarm_teleop/ros/loop_diagnostics.hpp"
 #include "swarm_teleop/ros/node_support.hpp"
 #include "uav_layers.hpp"
@@ -80,19 +79,20 @@ int swarm_teleop::nodes::vpMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
              "address this VP as %s/vp and %s/feedback", id, nh.getNamespace().c_str(), own_ns.c_str(),
              own_ns.c_str(), own_ns.c_str());
 
-  // ---- the core objects, built exactly as scenario_run.cpp builds them (0-based agent index).
+  // ---- the stack's VP layer, built exactly as the runner builds it (0-based agent index).
   const auto nbr = sc.formation.neighbourLists()[id - 1];
   std::vector<st::core::NeighbourSpec> specs;
-  std::vector<Vec3> neighbour_pos;
+  std::vector<Vec3> neighbour_start;
   for (const auto& n : nbr) {
     specs.push_back({n.j, n.desired_m});
-    neighbour_pos.push_back(sc.startPosition_ned_m(n.j + 1));
+    neighbour_start.push_back(sc.startPosition_ned_m(n.j + 1));
   }
-  st::core::VirtualPoint vp(sc.vp, id - 1, sc.startPosition_ned_m(id), specs);
-  st::core::VelocityCommand command(sc.teleop);
+  st::stack::VpLayerParams lp = st::config::vpLayerParams(sc);
+  lp.velocity_timeout_s = kOdomTimeout_s;
+  st::stack::VpLayer layer(lp, id - 1, sc.startPosition_ned_m(id), specs, neighbour_start);
   st::core::AgentSets::validateIds("sets.control", sc.control_set, N, true);
   st::core::AgentSets::validateIds("sets.sensing", sc.sensing_set, N, false);
-  bool in_control = contains(sc.control_set, id), in_sensing = contains(sc.sensing_set, id);
+  layer.setSets(contains(sc.control_set, id), contains(sc.sensing_set, id));
 
   // Reception time of every callback = the loop iteration that handles it (single thread).
   double t_loop = 0.0;
@@ -111,7 +111,7 @@ int swarm_teleop::nodes::vpMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
           if (r == Rejection::kNone && static_cast<int>(m->id) != jid) r = Rejection::kMalformed;
           if (r == Rejection::kNone) r = nbr_seq[k].check(m->seq);
           nbr_health.count(r);
-          if (r == Rejection::kNone) neighbour_pos[k] = p;
+          if (r == Rejection::kNone) layer.observeNeighbour(k, p);
         },
         ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay()));
   }
@@ -145,27 +145,27 @@ int swarm_teleop::nodes::vpMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
       hop_q_rx.record((ev.getReceiptTime() - m->header.stamp).toSec());
       hop_q_loop.record((ros::Time::now() - m->header.stamp).toSec());
     }
-    const bool was_control = in_control, was_sensing = in_sensing;
-    in_control = std::find(m->control.begin(), m->control.end(), id) != m->control.end();
-    in_sensing = std::find(m->sensing.begin(), m->sensing.end(), id) != m->sensing.end();
+    const bool was_control = layer.inControl(), was_sensing = layer.inSensing();
+    const bool in_control = std::find(m->control.begin(), m->control.end(), id) != m->control.end();
+    const bool in_sensing = std::find(m->sensing.begin(), m->sensing.end(), id) != m->sensing.end();
+    layer.setSets(in_control, in_sensing);
     if (in_control != was_control || in_sensing != was_sensing)
       ROS_INFO("vp_node uav%d: %s the control set, %s the sensing set", id, in_control ? "in" : "not in",
                in_sensing ? "in" : "not in");
     // eq. (14): only members of N_t are teledriven (the runner sends q(k) to N_t only).
-    if (in_control && command.receive(t_loop, q)) ++q_received;
+    if (layer.observeMasterCommand(t_loop, q)) ++q_received;
   };
   ros::Subscriber sub_q =
       nh.subscribe<st::MasterCommand>("/master/q", 4, on_q, ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
 
   // ---- own velocity x_dot_i (position_node's tracker).
-  Vec3 xdot_ned = Vec3::Zero();
   st::core::InputHealth odom_health;
   ros::Subscriber sub_odom = nh.subscribe<nav_msgs::Odometry>("odom", 2, [&](const nav_msgs::Odometry::ConstPtr& m) {
     st::core::UavState s;
     const Rejection r = st::adapters::fromOdometry(*m, &s);
     odom_health.count(r);
     if (r != Rejection::kNone) return;
-    xdot_ned = s.vel_ned_mps;
+    layer.observeVelocity(t_loop, s.vel_ned_mps);
     odom_rx_s = t_loop;
   }, ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
 
@@ -185,29 +185,22 @@ int swarm_teleop::nodes::vpMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   diag.addLatency("hop /master/q->vp receipt", hop_q_rx);
   diag.addLatency("hop /master/q->vp loop", hop_q_loop);
   diag.start();
-  const double dt_s = 1.0 / sc.rates.vp_hz;
-  std::uint64_t vp_seq = 0, y_seq = 0, y_withheld = 0;
+  std::uint64_t vp_seq = 0;
   const std::string vp_frame = st::adapters::uavFrame(id, "vp");
   const int tf_div = st::ros_util::tfDivider(sc.rates.vp_hz);
   std::uint64_t tf_tick = 0;
   ROS_INFO("vp_node uav%d: %d Hz, %zu neighbours on G, %zu obstacles, control %s, sensing %s", id,
-           sc.rates.vp_hz, nbr.size(), sc.obstacles.size(), in_control ? "yes" : "no", in_sensing ? "yes" : "no");
+           sc.rates.vp_hz, nbr.size(), sc.obstacles.size(), layer.inControl() ? "yes" : "no", layer.inSensing() ? "yes" : "no");
   const ros::Time t0 = ros::Time::now();
   loop.run([&](const ros::Time&, const ros::Time& now) {
     t_loop = st::ros_util::since(now, t0);
     st::ros_util::drainRos(nh);
     const double t = t_loop;
-    command.step(t, in_control);  // eq. (14) through H; decays to 0 outside N_t or when stale
-    const st::core::VpState& s = vp.step(dt_s, command.command_mps(), neighbour_pos, sc.obstacles);
+    const st::stack::VpLayerOutput& o = layer.step(t, sc.obstacles);  // eq. (14) through H, eq. (10)
+    const st::core::VpState& s = *o.state;
     pub_vp.publish(st::adapters::toMsg(s, id, ++vp_seq, now));
-    if (in_sensing) {
-      if (t - odom_rx_s <= kOdomTimeout_s) {
-        pub_fb.publish(st::adapters::toMsg(st::core::HapticFeedbackSample{id, ++y_seq, xdot_ned, s.uo_ned_mps}, now));
-      } else {
-        ++y_withheld;
-        ROS_WARN_THROTTLE(2.0, "vp_node uav%d: odom stale, y_i withheld", id);
-      }
-    }
+    if (o.send_y) pub_fb.publish(st::adapters::toMsg(o.y, now));
+    else if (layer.inSensing()) ROS_WARN_THROTTLE(2.0, "vp_node uav%d: odom stale, y_i withheld", id);
     geometry_msgs::TransformStamped tr;
     tr.header.stamp = now;
     tr.header.frame_id = st::adapters::kWorldFrame;
@@ -225,8 +218,8 @@ int swarm_teleop::nodes::vpMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   std::fprintf(stderr, "[ INFO] vp_node uav%d: stopped after %llu steps; q(k) accepted %llu (rejected: msg %llu, command %llu), "
            "neighbour VPs rejected %llu, odom rejected %llu, VP inputs rejected %llu, speed caps %llu, "
            "y_i sent %llu, withheld %llu\n", id, u(vp_seq), u(q_received), u(q_health.rejected()),
-           u(command.health().rejected()), u(nbr_health.rejected()), u(odom_health.rejected()),
-           u(vp.health().rejected()), u(vp.speedCapCount()), u(y_seq), u(y_withheld));
+           u(layer.command().health().rejected()), u(nbr_health.rejected()), u(odom_health.rejected()),
+           u(layer.vp().health().rejected()), u(layer.vp().speedCapCount()), u(layer.ySent()), u(layer.yWithheld()));
   return 0;
 }
 

@@ -53,7 +53,44 @@ std::vector<OperatorKeyframe> buildScript(YAML::Node list, const std::string& fi
   return script;
 }
 
+std::vector<FaultSpec> buildFaults(YAML::Node list, const std::string& file, int num_uavs, double duration_s,
+                                   YAML::Node* resolved) {
+  std::vector<FaultSpec> faults;
+  YAML::Node out(YAML::NodeType::Sequence);
+  if (list && !list.IsNull()) {
+    if (!list.IsSequence()) throw ScenarioError(file + ": faults: expected a list of {kind, uav, at_s}");
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      Section s(list[i], "faults[" + std::to_string(i) + "]", &file);
+      FaultSpec f;
+      const std::string kind = s.str("kind", "", {"position_silent", "nan_setpoint", "mocap_freeze", "imu_loss", "rotor_loss"});
+      for (FaultKind k : {FaultKind::kPositionSilent, FaultKind::kNanSetpoint, FaultKind::kMocapFreeze,
+                          FaultKind::kImuLoss, FaultKind::kRotorLoss})
+        if (kind == toString(k)) f.kind = k;
+      if (!s.has("uav")) s.fail(s.key("uav"), "missing required key");
+      f.uav = s.integer("uav", 1, 1, num_uavs);
+      f.at_s = s.req("at_s", 0.0, duration_s);
+      faults.push_back(f);
+      YAML::Node r = s.done();
+      r.SetStyle(YAML::EmitterStyle::Flow);
+      out.push_back(r);
+    }
+  }
+  *resolved = out;
+  return faults;
+}
+
 }  // namespace
+
+const char* toString(FaultKind kind) {
+  switch (kind) {
+    case FaultKind::kPositionSilent: return "position_silent";
+    case FaultKind::kNanSetpoint: return "nan_setpoint";
+    case FaultKind::kMocapFreeze: return "mocap_freeze";
+    case FaultKind::kImuLoss: return "imu_loss";
+    case FaultKind::kRotorLoss: return "rotor_loss";
+  }
+  return "?";
+}
 
 std::string resolvedParamsJson(const Scenario& scenario) {
   std::string out;
@@ -154,6 +191,11 @@ Scenario loadScenario(const std::string& file, const std::vector<std::string>& o
     sc.report.pass_line_north_m = s.num("pass_line_north_m", std::numeric_limits<double>::quiet_NaN(), -1e4, 1e4);
     sc.report.steady_from_s = s.num("steady_from_s", std::numeric_limits<double>::quiet_NaN(), 0.0, 1e5);
     top.put("report", s.done());
+  }
+  {
+    YAML::Node fres;
+    sc.faults = buildFaults(top.raw("faults"), file, sc.numUavs(), sc.duration_s, &fres);
+    top.put("faults", fres);
   }
   YAML::Node resolved = top.done();
 

@@ -8,19 +8,15 @@
 #include <limits>
 #include <numeric>
 
+#include <array>
+
 #include "swarm_teleop/core/agent_sets.hpp"
-#include "swarm_teleop/core/attitude_control.hpp"
-#include "swarm_teleop/core/complementary_filter.hpp"
 #include "swarm_teleop/core/haptic_feedback.hpp"
-#include "swarm_teleop/core/mixer.hpp"
-#include "swarm_teleop/core/mocap_tracker.hpp"
-#include "swarm_teleop/core/position_control.hpp"
 #include "swarm_teleop/core/pspm.hpp"
 #include "swarm_teleop/core/rotation.hpp"
-#include "swarm_teleop/core/velocity_command.hpp"
-#include "swarm_teleop/core/vp_integrator.hpp"
 #include "swarm_teleop/sim/flight_figures.hpp"
 #include "swarm_teleop/sim/plant.hpp"
+#include "swarm_teleop/stack/uav_stack.hpp"
 
 namespace swarm_teleop {
 namespace sim {
@@ -44,23 +40,24 @@ struct UpMsg {  // y_i(k) of one UAV
   Vec3 uo_ned_mps;
 };
 
-/// One UAV's three control layers (exactly what vp_node, position_node and attitude_node run).
-struct UavStack {
-  core::ComplementaryFilter filter;
-  core::AttitudeController attitude;
-  core::Mixer mixer;
-  core::PositionController position;
-  core::MocapTracker mocap_velocity;  // x, x_dot, x_ddot from the tracker's poses
-  core::VirtualPoint vp;
-  core::VelocityCommand command;
+/// One UAV in the runner: the per-UAV stack that the nodes fly (stack/uav_stack.hpp, Safe Module
+/// included), its two network links to the master, and what its faults need.
+struct UavRun {
+  stack::UavStack stack;
   NetworkLink<DownMsg> downlink;
   NetworkLink<UpMsg> uplink;
-  core::AttitudeSetpoint setpoint;
-  core::RollPitchEstimate estimate;
-  Vec3 mocap_rpy_rad = Vec3::Zero();
   std::vector<int> neighbour_ids;      // 0-based
-  std::vector<Vec3> neighbour_pos;     // their VP positions as last received
-  std::uint64_t y_seq = 0;
+  links::ImuSample imu;                // the newest IMU sample the attitude layer received
+  double imu_rx_s = -std::numeric_limits<double>::infinity();
+  links::MocapSample last_mocap;       // the pose a mocap_freeze repeats
+  bool have_mocap = false;
+  /// Onset of each fault kind [s] (+inf: none), indexed by FaultKind.
+  std::array<double, 5> fault_at{};
+  bool taken_over = false;
+  double takeover_s = 0.0;
+  core::SafeReason takeover_reason = core::SafeReason::kNone;
+  bool faulty(FaultKind k, double t) const { return t >= fault_at[static_cast<int>(k)]; }
+  double firstFault_s() const { return *std::min_element(fault_at.begin(), fault_at.end()); }
 };
 
 long long gcdll(long long a, long long b) { return b == 0 ? a : gcdll(b, a % b); }
@@ -104,15 +101,19 @@ RunSummary runScenario(const Scenario& sc, const RunOptions& opt) {
   const LoopRates& r = sc.rates;
   // ---- the schedule: one integer base tick, the LCM of every rate.
   long long base = 1;
-  for (int hz : {r.physics_hz, r.master_hz, r.attitude_hz, r.vp_hz, r.position_hz}) {
+  const double safe_rate = sc.safe.rate_hz;
+  if (safe_rate != std::floor(safe_rate))
+    throw ScenarioError(sc.file + ": safe_module.rate_hz: the runner needs an integer rate, got " + std::to_string(safe_rate));
+  const int safe_rate_hz = static_cast<int>(safe_rate);
+  for (int hz : {r.physics_hz, r.master_hz, r.attitude_hz, r.vp_hz, r.position_hz, safe_rate_hz}) {
     base = base / gcdll(base, hz) * hz;
     if (base > 2000000) throw ScenarioError(sc.file + ": rates: the rates' least common multiple exceeds 2 MHz; choose rates with common factors");
   }
   const long long div_phys = base / r.physics_hz, div_master = base / r.master_hz,
-                  div_att = base / r.attitude_hz, div_vp = base / r.vp_hz, div_pos = base / r.position_hz;
+                  div_att = base / r.attitude_hz, div_vp = base / r.vp_hz, div_pos = base / r.position_hz,
+                  div_safe = base / safe_rate_hz;
   if (!(opt.log_rate_hz >= 0.0 && opt.log_rate_hz <= r.physics_hz))
     throw ScenarioError("--log-rate must be in [0, " + std::to_string(r.physics_hz) + "] Hz");
-  const double dt_vp = 1.0 / r.vp_hz;
   const int N = sc.formation.num_agents;
 
   Plant plant(sc.plant);
@@ -120,31 +121,34 @@ RunSummary runScenario(const Scenario& sc, const RunOptions& opt) {
   sets.setControlSet(sc.control_set);
   sets.setSensingSet(sc.sensing_set);
 
-  core::MocapTrackerParams mv;
-  mv.theta = sc.mocap_tracker_theta;
-  mv.latency_s = sc.plant.mocap.latency_s;  // the tracker's latency is known: predict over it
+  const stack::UavStackParams stack_params{config::vpLayerParams(sc), config::positionLayerParams(sc),
+                                            config::safeLayerParams(sc), config::attitudeLayerParams(sc)};
   const auto nbr = sc.formation.neighbourLists();
-  std::vector<UavStack> uavs;
+  std::vector<UavRun> uavs;
   uavs.reserve(N);
-  const double hover_rotor_N = sc.plant.quadrotor.vehicle.hoverThrust_N() / 4.0;
+  const double hover_rotor_N = sc.vehicle.hoverThrust_N() / 4.0;
   for (int i = 0; i < N; ++i) {
-    const Vec3 p0 = sc.plant.initial_states[i].pos_ned_m;
     std::vector<core::NeighbourSpec> ns;
-    for (const auto& n : nbr[i]) ns.push_back({n.j, n.desired_m});
-    uavs.push_back(UavStack{core::ComplementaryFilter(sc.filter), core::AttitudeController(sc.attitude),
-                            core::Mixer(sc.plant.quadrotor.vehicle), core::PositionController(sc.position),
-                            core::MocapTracker(mv), core::VirtualPoint(sc.vp, i, p0, ns),
-                            core::VelocityCommand(sc.teleop),
-                            NetworkLink<DownMsg>(sc.network, core::deriveSeed(sc.seed, core::kDownlinkStream, i)),
-                            NetworkLink<UpMsg>(sc.network, core::deriveSeed(sc.seed, core::kUplinkStream, i)),
-                            core::AttitudeSetpoint{}, core::RollPitchEstimate{}, Vec3::Zero(), {}, {}, 0});
-    UavStack& u = uavs.back();
-    u.setpoint.thrust_N = sc.plant.quadrotor.vehicle.hoverThrust_N();
+    std::vector<Vec3> ns_start;
+    std::vector<int> ids;
     for (const auto& n : nbr[i]) {
-      u.neighbour_ids.push_back(n.j);
-      u.neighbour_pos.push_back(sc.plant.initial_states[n.j].pos_ned_m);
+      ns.push_back({n.j, n.desired_m});
+      ns_start.push_back(sc.startPosition_ned_m(n.j + 1));
+      ids.push_back(n.j);
     }
+    uavs.push_back(UavRun{stack::UavStack(stack_params, i, sc.startPosition_ned_m(i + 1), ns, ns_start),
+                          NetworkLink<DownMsg>(sc.network, core::deriveSeed(sc.seed, core::kDownlinkStream, i)),
+                          NetworkLink<UpMsg>(sc.network, core::deriveSeed(sc.seed, core::kUplinkStream, i)),
+                          ids, {}, -std::numeric_limits<double>::infinity(), {}, false, {}, false, 0.0,
+                          core::SafeReason::kNone});
+    UavRun& u = uavs.back();
+    u.fault_at.fill(std::numeric_limits<double>::infinity());
+    u.stack.vp.setSets(sets.inControl(i + 1), sets.inSensing(i + 1));
     plant.setRotorCommands(i, Vec4::Constant(hover_rotor_N));
+  }
+  for (const FaultSpec& f : sc.faults) {
+    double& at = uavs[f.uav - 1].fault_at[static_cast<int>(f.kind)];
+    at = std::min(at, f.at_s);
   }
 
   core::Pspm pspm(sc.pspm);
@@ -183,15 +187,15 @@ RunSummary runScenario(const Scenario& sc, const RunOptions& opt) {
   for (long long tick = 0; tick <= ticks; ++tick) {
     const double t = static_cast<double>(tick) / static_cast<double>(base);
     const bool do_master = tick % div_master == 0, do_vp = tick % div_vp == 0,
-               do_pos = tick % div_pos == 0, do_att = tick % div_att == 0,
+               do_pos = tick % div_pos == 0, do_att = tick % div_att == 0, do_safe = tick % div_safe == 0,
                do_phys = tick % div_phys == 0 && tick < ticks;
 
     // ---- network deliveries and the master loop (eq. (16) on the device (3)).
     if (do_master || do_vp) {
       const auto w0 = Clock::now();
       for (int i = 0; i < N; ++i) {
-        UavStack& u = uavs[i];
-        u.downlink.poll(t, [&](const DownMsg& m) { u.command.receive(t, m.q_m); });
+        UavRun& u = uavs[i];
+        u.downlink.poll(t, [&](const DownMsg& m) { u.stack.vp.observeMasterCommand(t, m.q_m); });
         u.uplink.poll(t, [&](const UpMsg& m) {
           feedback.receive(t, core::HapticFeedbackSample{m.id, m.seq, m.xdot_ned_mps, m.uo_ned_mps});
         });
@@ -216,18 +220,16 @@ RunSummary runScenario(const Scenario& sc, const RunOptions& opt) {
       const auto w0 = Clock::now();
       const Vec3 q_now = plant.device().q_m();
       for (int i = 0; i < N; ++i) {
-        UavStack& u = uavs[i];
+        UavRun& u = uavs[i];
         if (sets.inControl(i + 1)) u.downlink.send(t, DownMsg{t, q_now});
-        u.command.step(t, sets.inControl(i + 1));
-        u.vp.step(dt_vp, u.command.command_mps(), u.neighbour_pos, sc.obstacles);
+        const stack::VpLayerOutput& o = u.stack.stepVp(t, sc.obstacles);
+        if (o.send_y)
+          u.uplink.send(t, UpMsg{o.y.id, o.y.seq, o.y.vel_ned_mps, o.y.obstacle_ned_mps});
       }
-      for (int i = 0; i < N; ++i) {
-        UavStack& u = uavs[i];
+      for (int i = 0; i < N; ++i) {  // the neighbours' VPs of this step, for the next one
+        UavRun& u = uavs[i];
         for (std::size_t k = 0; k < u.neighbour_ids.size(); ++k)
-          u.neighbour_pos[k] = uavs[u.neighbour_ids[k]].vp.state().p_ned_m;
-        if (sets.inSensing(i + 1))
-          u.uplink.send(t, UpMsg{i + 1, ++u.y_seq, u.mocap_velocity.velocity_ned_mps(),
-                                 u.vp.state().uo_ned_mps});
+          u.stack.vp.observeNeighbour(k, uavs[u.neighbour_ids[k]].stack.vp.vp().state().p_ned_m);
       }
       ++S.ticks_vp;
       S.wall_vp_s += seconds(w0, Clock::now());
@@ -237,38 +239,62 @@ RunSummary runScenario(const Scenario& sc, const RunOptions& opt) {
     if (do_pos) {
       const auto w0 = Clock::now();
       for (int i = 0; i < N; ++i) {
-        UavStack& u = uavs[i];
+        UavRun& u = uavs[i];
         MocapSample m;
         if (plant.pollMocap(i, &m)) {
-          u.mocap_rpy_rad = m.rpy_rad;
-          u.mocap_velocity.update(m.stamp_s, m.pos_ned_m);
+          if (u.faulty(FaultKind::kMocapFreeze, t) && u.have_mocap) {  // the tracker repeats its last pose
+            m.pos_ned_m = u.last_mocap.pos_ned_m;
+            m.rpy_rad = u.last_mocap.rpy_rad;
+          } else {
+            u.last_mocap = m;
+            u.have_mocap = true;
+          }
+          u.stack.position.observeMocap(m.stamp_s, m.pos_ned_m, m.rpy_rad);
+          u.stack.safe.observeMocap(t, m.stamp_s, m.pos_ned_m, m.rpy_rad);
         }
-        const core::VpState& v = u.vp.state();
-        const core::PositionReference ref{v.p_ned_m, v.dp_ned_mps, v.ddp_ned_mps2};
-        const core::UavState x{u.mocap_velocity.position_ned_m(), u.mocap_velocity.velocity_ned_mps(),
-                               u.mocap_rpy_rad.x(), u.mocap_rpy_rad.y(), u.mocap_rpy_rad.z()};
-        u.setpoint = u.position.update(ref, x, 0.0);
+        const stack::PositionLayerOutput& o = u.stack.stepPosition(t);
+        if (!o.valid || u.faulty(FaultKind::kPositionSilent, t)) continue;
+        if (u.faulty(FaultKind::kNanSetpoint, t)) u.stack.safe.observeInvalidSetpoint(t);
+        else u.stack.deliverSetpoint(t, o.setpoint);
       }
       ++S.ticks_position;
       S.wall_position_s += seconds(w0, Clock::now());
+    }
+
+    // ---- Safe Module: watches the setpoints, the mocap and the IMU heartbeat; takes over.
+    if (do_safe) {
+      const auto w0 = Clock::now();
+      for (int i = 0; i < N; ++i) {
+        UavRun& u = uavs[i];
+        u.stack.stepSafe(t);
+        const core::SafeStatus& st = u.stack.safe.status();
+        if (st.taken_over && !u.taken_over) {
+          u.taken_over = true;
+          u.takeover_s = st.t_takeover_s;
+          u.takeover_reason = st.takeover_reason;
+        }
+      }
+      ++S.ticks_safe;
+      S.wall_safe_s += seconds(w0, Clock::now());
     }
 
     // ---- attitude loop: IMU -> complementary filter -> eq. (9) -> mixer -> rotors.
     if (do_att) {
       const auto w0 = Clock::now();
       for (int i = 0; i < N; ++i) {
-        UavStack& u = uavs[i];
-        const ImuSample imu = plant.sampleImu(i);
-        const double yaw = u.mocap_rpy_rad.z();
-        u.estimate = sc.filter_aided
-                         ? u.filter.updateCompensated(imu.gyro_body_rps, imu.accel_body_mps2,
-                                                      u.mocap_velocity.acceleration_ned_mps2(), yaw)
-                         : u.filter.update(imu.gyro_body_rps, imu.accel_body_mps2);
-        const core::AttitudeCommand c =
-            u.attitude.update(u.setpoint, {u.estimate.roll_rad, u.estimate.pitch_rad, yaw, imu.gyro_body_rps});
-        plant.setRotorCommands(i, u.mixer.mix(c.thrust_N, c.torque_body_Nm).rotor_force_N);
+        UavRun& u = uavs[i];
+        const ImuSample imu = plant.sampleImu(i);  // always sampled: the noise streams stay the same
+        if (!u.faulty(FaultKind::kImuLoss, t)) {
+          u.imu = imu;
+          u.imu_rx_s = t;
+        }
+        const stack::AttitudeLayerOutput& o =
+            u.stack.stepAttitude(t, stack::ImuReading{t - u.imu_rx_s, u.imu.gyro_body_rps, u.imu.accel_body_mps2});
+        Vec4 f = o.rotor_force_N;
+        if (u.faulty(FaultKind::kRotorLoss, t)) f(0) = 0.0;  // rotor 1 gives nothing
+        plant.setRotorCommands(i, f);
         const Vec3 eta = core::eulerFromRotation(plant.truth(i).R_body_to_ned);
-        const double er = u.estimate.roll_rad - eta.x(), ep = u.estimate.pitch_rad - eta.y();
+        const double er = o.estimate.roll_rad - eta.x(), ep = o.estimate.pitch_rad - eta.y();
         cf_sq += er * er + ep * ep;
         cf_max = std::max({cf_max, std::abs(er), std::abs(ep)});
         cf_n += 2;
@@ -291,13 +317,13 @@ RunSummary runScenario(const Scenario& sc, const RunOptions& opt) {
       for (int i = 0; i < N; ++i) x_now[i] = plant.truth(i).pos_ned_m;
       figures.observe(x_now);
       for (int i = 0; i < N; ++i)
-        S.max_tracking_error_m = std::max(S.max_tracking_error_m, (uavs[i].vp.state().p_ned_m - x_now[i]).norm());
+        S.max_tracking_error_m = std::max(S.max_tracking_error_m, (uavs[i].stack.vp.vp().state().p_ned_m - x_now[i]).norm());
       if (steady_on && t >= sc.report.steady_from_s) {
         Vec3 sx = Vec3::Zero(), so = Vec3::Zero();
         for (int i = 0; i < N; ++i) {
           const Vec3 v = plant.truth(i).vel_ned_mps;
           sx += v;
-          so += uavs[i].vp.state().uo_ned_mps;
+          so += uavs[i].stack.vp.vp().state().uo_ned_mps;
           st.max_speed_mps = std::max(st.max_speed_mps, v.norm());
         }
         st.q_m += plant.device().q_m();
@@ -330,7 +356,7 @@ RunSummary runScenario(const Scenario& sc, const RunOptions& opt) {
       put(&line, pspm.E_J());
       for (int i = 0; i < N; ++i) {
         const core::RigidBodyState x = plant.truth(i);
-        const core::VpState& v = uavs[i].vp.state();
+        const core::VpState& v = uavs[i].stack.vp.vp().state();
         put3(&line, x.pos_ned_m);
         put3(&line, x.vel_ned_mps);
         put3(&line, v.p_ned_m);
@@ -339,8 +365,8 @@ RunSummary runScenario(const Scenario& sc, const RunOptions& opt) {
         put3(&line, v.uc_ned_mps);
         put3(&line, v.uo_ned_mps);
         put3(&line, core::eulerFromRotation(x.R_body_to_ned));
-        put(&line, uavs[i].estimate.roll_rad);
-        put(&line, uavs[i].estimate.pitch_rad);
+        put(&line, uavs[i].stack.attitude.output().estimate.roll_rad);
+        put(&line, uavs[i].stack.attitude.output().estimate.pitch_rad);
       }
       line.push_back('\n');
       std::fwrite(line.data(), 1, line.size(), opt.log);
@@ -399,13 +425,26 @@ RunSummary runScenario(const Scenario& sc, const RunOptions& opt) {
   std::uint64_t rej = pspm.health().rejected() + feedback.health().rejected() +
                       plant.device().health().rejected() + plant.hand().health().rejected();
   for (int i = 0; i < N; ++i) {
-    const UavStack& u = uavs[i];
+    const UavRun& u = uavs[i];
+    const stack::UavStack& k = u.stack;
     addCounts(&S.downlink, u.downlink.counts());
     addCounts(&S.uplink, u.uplink.counts());
-    rej += u.filter.health().rejected() + u.attitude.health().rejected() +
-           u.position.health().rejected() + u.vp.health().rejected() + u.command.health().rejected() +
-           u.mocap_velocity.health().rejected() + plant.quadrotor(i).health().rejected() +
-           plant.imu(i).health().rejected() + plant.mocap(i).health().rejected();
+    rej += k.attitude.filter().health().rejected() + k.attitude.controller().health().rejected() +
+           k.position.controller().health().rejected() + k.vp.vp().health().rejected() +
+           k.vp.command().health().rejected() + k.position.tracker().health().rejected() +
+           plant.quadrotor(i).health().rejected() + plant.imu(i).health().rejected() +
+           plant.mocap(i).health().rejected();
+    UavOutcome oc;
+    oc.uav = i + 1;
+    oc.final_mode = core::toString(k.safe.status().mode);
+    oc.taken_over = u.taken_over;
+    oc.takeover_reason = core::toString(u.takeover_reason);
+    oc.takeover_s = u.takeover_s;
+    const double f0 = u.firstFault_s();
+    oc.fault_s = f0;
+    oc.reaction_s = u.taken_over && std::isfinite(f0) ? u.takeover_s - f0 : std::numeric_limits<double>::quiet_NaN();
+    oc.attitude_mode = core::toString(k.attitude.output().mode);
+    S.uavs.push_back(oc);
   }
   S.rejected_inputs = rej;
   return S;
@@ -483,12 +522,26 @@ std::string summaryJson(const Scenario& sc, const RunSummary& S) {
   jint(&s, "device_saturations", static_cast<long long>(S.device_saturations));
   s += "  \"network\": {\"downlink\": " + jcounts(S.downlink) + ", \"uplink\": " + jcounts(S.uplink) + "},\n";
   jint(&s, "rejected_inputs", static_cast<long long>(S.rejected_inputs));
+  {  // the Safe Module's takeovers (reaction from the UAV's first fault, simulated s) and final modes
+    std::string tk, modes;
+    for (const UavOutcome& o : S.uavs) {
+      const std::string id = std::to_string(o.uav);
+      modes += std::string(modes.empty() ? "" : ", ") + "\"" + id + "\": \"" + o.final_mode + "\"";
+      if (!o.taken_over) continue;
+      tk += std::string(tk.empty() ? "" : ", ") + "{\"uav\": " + id + ", \"reason\": \"" + o.takeover_reason +
+            "\", \"at_s\": " + std::to_string(o.takeover_s) + ", \"reaction_s\": " +
+            (std::isfinite(o.reaction_s) ? std::to_string(o.reaction_s) : std::string("null")) + "}";
+    }
+    s += "  \"takeovers\": [" + tk + "],\n";
+    s += "  \"final_modes\": {" + modes + "},\n";
+  }
   s += "  \"ticks\": {\"master\": " + std::to_string(S.ticks_master) + ", \"vp\": " + std::to_string(S.ticks_vp) +
-       ", \"position\": " + std::to_string(S.ticks_position) + ", \"attitude\": " + std::to_string(S.ticks_attitude) +
+       ", \"position\": " + std::to_string(S.ticks_position) + ", \"safe_module\": " + std::to_string(S.ticks_safe) +
+       ", \"attitude\": " + std::to_string(S.ticks_attitude) +
        ", \"physics\": " + std::to_string(S.ticks_physics) + ", \"log_rows\": " + std::to_string(S.log_rows) + "},\n";
   s += "  \"wall_time_by_layer_s\": {\"master\": " + std::to_string(S.wall_master_s) + ", \"vp\": " +
        std::to_string(S.wall_vp_s) + ", \"position\": " + std::to_string(S.wall_position_s) +
-       ", \"attitude\": " + std::to_string(S.wall_attitude_s) + ", \"physics\": " +
+       ", \"safe_module\": " + std::to_string(S.wall_safe_s) + ", \"attitude\": " + std::to_string(S.wall_attitude_s) + ", \"physics\": " +
        std::to_string(S.wall_physics_s) + ", \"log\": " + std::to_string(S.wall_log_s) +
        ", \"figures\": " + std::to_string(S.wall_figures_s) + "},\n";
   s += "  \"params\": " + resolvedParamsJson(sc) + "\n}\n";

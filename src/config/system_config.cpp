@@ -3,6 +3,8 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
+#include <cmath>
 #include <sstream>
 
 #include "swarm_teleop/config/formation_yaml.hpp"
@@ -154,6 +156,32 @@ std::string directoryOf(const std::string& file) {
 
 }  // namespace
 
+stack::AttitudeLayerParams attitudeLayerParams(const SystemConfig& sys) {
+  stack::AttitudeLayerParams p;
+  p.filter = sys.filter;
+  p.filter_aided = sys.filter_aided;
+  p.control = sys.attitude;
+  p.fallback = sys.attitude_fallback;
+  return p;
+}
+
+stack::PositionLayerParams positionLayerParams(const SystemConfig& sys) {
+  stack::PositionLayerParams p;
+  p.control = sys.position;
+  p.tracker.theta = sys.mocap_tracker_theta;
+  p.tracker.latency_s = sys.mocap.latency_s;  // the tracker's latency is known: predict over it
+  return p;
+}
+
+stack::SafeLayerParams safeLayerParams(const SystemConfig& sys) { return sys.safe; }
+
+stack::VpLayerParams vpLayerParams(const SystemConfig& sys) {
+  stack::VpLayerParams p;
+  p.vp = sys.vp;
+  p.teleop = sys.teleop;
+  return p;
+}
+
 const std::vector<std::string>& simulatorSections() {
   static const std::vector<std::string> sections{"plant", "operator", "report", "faults"};
   return sections;
@@ -266,6 +294,40 @@ void readSystemSections(Section& top, const std::string& dir, SystemConfig* out)
     top.put("sensors", s.done());
   }
 
+  {  // ---- Safe Module thresholds (core::SafeModuleParams; defaults stack::SafeLayerParams)
+    Section s = top.sub("safe_module");
+    stack::SafeLayerParams& sl = sc.safe;
+    core::SafeModuleParams& m = sl.module;
+    sl.rate_hz = s.num("rate_hz", sl.rate_hz, 50.0, 2000.0);
+    m.setpoint_timeout_s = s.num("setpoint_timeout_ms", m.setpoint_timeout_s * 1e3, 1.0, 10000.0) * 1e-3;
+    m.min_rate_fraction = s.num("min_rate_fraction", m.min_rate_fraction, 0.01, 1.0);
+    m.rate_window_s = s.num("rate_window_s", m.rate_window_s, 0.01, 10.0);
+    m.max_jitter_s = s.num("max_jitter_ms", m.max_jitter_s * 1e3, 0.1, 10000.0) * 1e-3;
+    m.mocap_timeout_s = s.num("mocap_timeout_ms", m.mocap_timeout_s * 1e3, 1.0, 10000.0) * 1e-3;
+    m.mocap_frozen_s = s.num("mocap_frozen_ms", m.mocap_frozen_s * 1e3, 1.0, 10000.0) * 1e-3;
+    m.imu_timeout_s = s.num("imu_timeout_ms", m.imu_timeout_s * 1e3, 1.0, 10000.0) * 1e-3;
+    m.hover_s = s.num("hover_s", m.hover_s, 0.0, 600.0);
+    m.landing_speed_mps = s.num("landing_speed_mps", m.landing_speed_mps, 0.01, 5.0);
+    top.put("safe_module", s.done());
+    m.setpoint_nominal_rate_hz = sc.rates.position_hz;
+    m.hover_controller = sc.position;
+    sl.tracker.theta = sc.mocap_tracker_theta;
+    sl.output_divider = std::max(1, static_cast<int>(std::lround(sl.rate_hz / sc.rates.position_hz)));
+  }
+  {  // ---- the attitude loop's fallback (core::AttitudeFallbackParams)
+    Section s = top.sub("attitude_fallback");
+    core::AttitudeFallbackParams& f = sc.attitude_fallback;
+    f.setpoint_timeout_s = s.num("setpoint_timeout_ms", f.setpoint_timeout_s * 1e3, 1.0, 10000.0) * 1e-3;
+    f.imu_timeout_s = s.num("imu_timeout_ms", f.imu_timeout_s * 1e3, 1.0, 1000.0) * 1e-3;
+    f.start_armed = s.flag("start_armed", f.start_armed);
+    f.blind.thrust_fraction = s.num("blind_thrust_fraction", f.blind.thrust_fraction, 0.5, 0.99);
+    f.blind.max_s = s.num("blind_max_s", f.blind.max_s, 0.01, 60.0);
+    top.put("attitude_fallback", s.done());
+    // The Safe Module's own blind descent uses the same thrust and bound.
+    sc.safe.module.blind_descent_thrust_fraction = f.blind.thrust_fraction;
+    sc.safe.module.blind_descent_max_s = f.blind.max_s;
+  }
+
   {  // ---- VP layer, eqs. (10)-(12)
     Section s = top.sub("vp");
     core::VpParams& v = sc.vp;
@@ -350,6 +412,8 @@ void validateSystem(const SystemConfig& sc) {
     sc.pspm.validate();
     sc.feedback.validate();
     sc.network.validate();
+    sc.safe.validate();
+    sc.attitude_fallback.validate();
   } catch (const core::ParamError& e) {
     throw ScenarioError(sc.file + ": " + e.what());
   }

@@ -234,17 +234,20 @@ void SafeModule::observeMocap(double t_s, const UavState& s) {
   }
 }
 
-void SafeModule::observeImuHeartbeat(double t_s) {
-  if (!std::isfinite(t_s)) {
+void SafeModule::observeImuHeartbeat(double t_s, double imu_age_s) {
+  if (!std::isfinite(t_s) || !std::isfinite(imu_age_s)) {
     time_health_.count(Rejection::kNonFinite);
     return;
   }
-  if (have_imu_ && t_s < t_imu_) {
+  if (imu_age_s < 0.0 || (have_imu_ && t_s < t_imu_)) {
     time_health_.count(Rejection::kMalformed);
     return;
   }
+  // The IMU's newest sample is imu_age_s older than the report: a heartbeat of an IMU that has
+  // just gone silent does not extend it. Never moves the IMU time backwards.
+  const double t_sample = t_s - imu_age_s;
+  if (!have_imu_ || t_sample > t_imu_) t_imu_ = t_sample;
   have_imu_ = true;
-  t_imu_ = t_s;
 }
 
 bool SafeModule::trigger(double t_s, SafeReason reason) {

@@ -36,6 +36,10 @@
 #include "swarm_teleop/core/vp_integrator.hpp"
 #include "swarm_teleop/links/network_link.hpp"
 #include "swarm_teleop/links/samples.hpp"
+#include "swarm_teleop/stack/attitude_layer.hpp"
+#include "swarm_teleop/stack/position_layer.hpp"
+#include "swarm_teleop/stack/safe_layer.hpp"
+#include "swarm_teleop/stack/vp_layer.hpp"
 
 namespace swarm_teleop {
 namespace config {
@@ -86,6 +90,11 @@ struct SystemConfig {
   double mocap_tracker_theta = 0.5;
   links::ImuLimits imu_limits;  ///< the IMU's ranges and resolutions (data sheet)
   MocapAssumptions mocap;
+  /// The Safe Module's thresholds and rate (safe_module.*); its hover controller and nominal
+  /// setpoint rate are the position loop's (set by the loader).
+  stack::SafeLayerParams safe;
+  /// The attitude loop's IMU / setpoint-loss fallback (attitude_fallback.*).
+  core::AttitudeFallbackParams attitude_fallback;
 
   // ---- VP control layer -------------------------------------------------------------------
   core::VpParams vp;
@@ -109,6 +118,12 @@ struct SystemConfig {
   /// Where UAV `id` (1-based) and its VP start [m], NED.
   const core::Vec3& startPosition_ned_m(int id) const { return formation.nominal_positions_ned_m.at(id - 1); }
 };
+
+/// The per-UAV stack's layer parameters, as every node and the runner build them.
+stack::AttitudeLayerParams attitudeLayerParams(const SystemConfig& sys);
+stack::PositionLayerParams positionLayerParams(const SystemConfig& sys);
+stack::SafeLayerParams safeLayerParams(const SystemConfig& sys);
+stack::VpLayerParams vpLayerParams(const SystemConfig& sys);
 
 /// The top-level sections that belong to the simulator (skipped by loadSystemConfig).
 const std::vector<std::string>& simulatorSections();

@@ -8,7 +8,8 @@
 // Inputs (all times t_s [s] on ONE monotonic clock, the time of reception, not necessarily from 0):
 //   observeSetpoint(t, sp)   every AttitudeSetpoint coming from the position controller;
 //   observeMocap(t, state)   every motion-capture sample (NED position/velocity, roll/pitch/yaw);
-//   observeImuHeartbeat(t)   the attitude side reporting that its IMU/filter loop is alive;
+//   observeImuHeartbeat(t, age)  the attitude side reporting that its IMU/filter loop is alive,
+//                            its newest IMU sample age [s] old (0: just now);
 //   trigger(t, reason)       an operator / service request to take over (kManual);
 //   update(t) -> SafeOutput  at the attitude rate (500 Hz): what the attitude controller gets.
 //
@@ -218,7 +219,9 @@ class SafeModule {
 
   void observeSetpoint(double t_s, const AttitudeSetpoint& sp);
   void observeMocap(double t_s, const UavState& state);
-  void observeImuHeartbeat(double t_s);
+  /// imu_age_s >= 0: the age of the attitude loop's newest IMU sample at t_s (the IMU rule
+  /// judges that sample's age). A negative age is kMalformed, a non-finite one kNonFinite.
+  void observeImuHeartbeat(double t_s, double imu_age_s = 0.0);
   /// Requests a takeover at the next update() (reason != kNone, normally kManual). Returns false
   /// (and does nothing) for kNone or a non-finite time.
   bool trigger(double t_s, SafeReason reason = SafeReason::kManual);

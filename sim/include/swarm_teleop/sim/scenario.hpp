@@ -45,6 +45,22 @@ struct ReportSpec {
   double steady_from_s = std::numeric_limits<double>::quiet_NaN();
 };
 
+/// A fault injected by the runner into one UAV's stack or plant (scenario key `faults`, a list of
+/// {kind, uav, at_s}), from at_s to the end of the run:
+///   position_silent  the position loop's setpoints stop reaching the Safe Module (a dead loop)
+///   nan_setpoint     the setpoints it receives are NaN (a broken sender)
+///   mocap_freeze     the motion capture repeats the UAV's last pose (a frozen tracker)
+///   imu_loss         the attitude loop receives no IMU sample (and reports no IMU heartbeat)
+///   rotor_loss       rotor 1 (front) gives no thrust (a dead motor or propeller)
+enum class FaultKind { kPositionSilent, kNanSetpoint, kMocapFreeze, kImuLoss, kRotorLoss };
+const char* toString(FaultKind kind);
+
+struct FaultSpec {
+  FaultKind kind = FaultKind::kPositionSilent;
+  int uav = 1;        ///< 1-based id in [1, N]
+  double at_s = 0.0;  ///< onset [s], [0, duration_s]
+};
+
 /// The system configuration (the flight software's part, inherited) and the simulator's.
 struct Scenario : config::SystemConfig {
   int log_rate_hz = 100;        ///< set by the runner's --log-rate (0 = no log)
@@ -52,6 +68,7 @@ struct Scenario : config::SystemConfig {
   /// sensor limits and latency are the system's (the simulated hardware is as specified).
   PlantParams plant;
   ReportSpec report;
+  std::vector<FaultSpec> faults;  ///< injected by the runner, in the file's order
 };
 
 /// Loads and validates a scenario: `file`, plus the top-level sections of each of

@@ -1,6 +1,7 @@
 // The whole human-swarm loop of the paper in one deterministic process: the engine behind the
 // scenario_runner executable (docs/scenarios.md, the contract). It composes exactly the core
-// objects that the ROS nodes run, around the simulated plant (plant.hpp):
+// objects that the ROS nodes run (the per-UAV stack, stack/uav_stack.hpp), around the simulated
+// plant (plant.hpp):
 //
 //   master, master_hz (2.5 kHz): PSPM (16) -> device (3) <- hand model; y(k) from the uplink
 //     through the haptic feedback aggregator (15) or its variants;
@@ -10,13 +11,16 @@
 //     sends y_i = (x_dot_i, u^o_i) to the master (sensing set N_s only), the master sends its
 //     q(k) to every UAV at this rate;
 //   position loop, position_hz (120 Hz): motion capture pose -> velocity estimate -> eqs.
-//     (7)-(8) tracking (p, p_dot, p_ddot) of its VP;
+//     (7)-(8) tracking (p, p_dot, p_ddot) of its VP (a stale VP is held);
+//   Safe Module, safe_module.rate_hz (250 Hz): watches the setpoints, the mocap and the IMU
+//     heartbeat, forwards the setpoint or takes over (hover, land, blind descent);
 //   attitude loop, attitude_hz (500 Hz): IMU -> complementary filter (III-B) -> eq. (9) ->
-//     mixer -> rotor commands;
+//     mixer -> rotor commands, with the IMU / setpoint-loss fallback;
 //   physics, physics_hz (>= 1 kHz): Bullet.
 // Every loop runs on one integer base tick (the least common multiple of the rates), so each
 // rate is exact and the run is byte-for-byte reproducible. In a tick, the order is: network
-// deliveries, master, VP, position, attitude, physics, log.
+// deliveries, master, VP, position, Safe Module, attitude, physics, log. The UAV layers are the
+// nodes' own (stack/uav_stack.hpp); the scenario's `faults` are injected between them.
 //
 // The master <-> UAV network: one NetworkLink per UAV and direction (delay, jitter, loss,
 // reordering, duplication), streams seeded from the scenario seed.
@@ -55,6 +59,18 @@ struct SteadyState {
   double min_E_J = 0.0;                             ///< min E(k) over the window
 };
 
+/// One UAV's Safe Module outcome.
+struct UavOutcome {
+  int uav = 0;                     ///< 1-based id
+  std::string final_mode;          ///< the Safe Module's mode at the end (pass_through, landed, ...)
+  std::string attitude_mode;       ///< the attitude layer's fallback mode at the end
+  bool taken_over = false;
+  std::string takeover_reason;     ///< the first takeover's reason
+  double takeover_s = 0.0;         ///< its time [s]
+  double fault_s = 0.0;            ///< the first injected fault's onset [s] (+inf: none)
+  double reaction_s = 0.0;         ///< takeover_s - fault_s (NaN without a fault)
+};
+
 struct RunSummary {
   double sim_time_s = 0.0;
   double wall_time_s = 0.0;
@@ -78,11 +94,12 @@ struct RunSummary {
   std::uint64_t device_saturations = 0;
   NetworkLinkCounts downlink, uplink;     ///< summed over UAVs
   std::uint64_t rejected_inputs = 0;      ///< sum of every unit's InputHealth rejections
-  std::uint64_t ticks_master = 0, ticks_vp = 0, ticks_position = 0, ticks_attitude = 0,
+  std::uint64_t ticks_master = 0, ticks_vp = 0, ticks_position = 0, ticks_safe = 0, ticks_attitude = 0,
                 ticks_physics = 0, log_rows = 0;
   /// Wall time per layer [s] (where the time goes; measured with steady_clock per layer).
-  double wall_master_s = 0.0, wall_vp_s = 0.0, wall_position_s = 0.0, wall_attitude_s = 0.0,
+  double wall_master_s = 0.0, wall_vp_s = 0.0, wall_position_s = 0.0, wall_safe_s = 0.0, wall_attitude_s = 0.0,
          wall_physics_s = 0.0, wall_log_s = 0.0, wall_figures_s = 0.0;
+  std::vector<UavOutcome> uavs;  ///< per UAV, in id order
 };
 
 /// Runs the scenario to scenario.duration_s. Throws ScenarioError on an impossible schedule.
