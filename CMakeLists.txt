@@ -201,6 +201,10 @@ if(CATKIN_ENABLE_TESTING)
   catkin_run_tests_target(script test_scenario_runner_cli test_scenario_runner_cli.xml
     COMMAND "/usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/scripts/test_scenario_runner_cli.py $<TARGET_FILE:scenario_runner> ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_scenario_runner_cli.xml"
     DEPENDENCIES scenario_runner)
+  # The runner flies the nodes' stack with the Safe Module: each fault caught within 100 ms, lands.
+  catkin_run_tests_target(script test_runner_faults test_runner_faults.xml
+    COMMAND "/usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/scripts/test_runner_faults.py $<TARGET_FILE:scenario_runner> ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_runner_faults.xml"
+    DEPENDENCIES scenario_runner)
   # The paper's figures: paper_figures.py on short runner flights; PNG validity, not
   # blank, and the plotted numbers agree with the runner's own summary.
   catkin_run_tests_target(script test_paper_figures test_paper_figures.xml
