@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # The layering of the code (docs/architecture.md, "Layers of code"): dependencies point one way,
-# core <- links <- {sim, nodes}; core <- {config, adapters, render, ros}. One JUnit testcase per
+# core <- links <- {sim, nodes}; core <- stack <- config <- {sim, nodes}; core <- {adapters, render, ros}. One JUnit testcase per
 # rule; each fails naming every offending #include:
 #   core_includes_only_std_and_eigen  include/swarm_teleop/core, src/core: the standard library,
 #                                     Eigen and the core's own headers only (ROS-, LCM-, Bullet-free);
+#   stack_includes_only_core          include/swarm_teleop/stack, src/stack: the per-UAV layers over the
+#                                     core, nothing else of the project (ROS-, LCM-, Bullet-free);
 #   links_includes_no_sim_ros_or_render  include/swarm_teleop/links, src/links: core, links, LCM
 #                                     and its generated types only;
 #   nodes_include_no_sim              nodes/, src/ros, include/swarm_teleop/ros: nothing of the
@@ -20,6 +22,7 @@ includes() { grep -nE '^\s*#\s*include\s*[<"]' "$@" 2>/dev/null || true; }
 files() { find "$@" -type f \( -name '*.hpp' -o -name '*.cpp' -o -name '*.h' \) 2>/dev/null | sort; }
 
 core_files=$(files include/swarm_teleop/core src/core)
+stack_files=$(files include/swarm_teleop/stack src/stack)
 links_files=$(files include/swarm_teleop/links src/links)
 node_files=$(files nodes src/ros include/swarm_teleop/ros)
 sim_files=$(files sim)
@@ -28,6 +31,8 @@ render_files=$(files include/swarm_teleop/render src/render)
 # shellcheck disable=SC2086
 core_bad=$( { includes $core_files | grep -vE '#\s*include\s*[<"](Eigen/[A-Za-z]+|swarm_teleop/core/[a-z_]+\.hpp|[a-z_]+(\.h)?)[>"]';
               includes $core_files | grep -E '#\s*include\s*[<"](ros|lcm|tf2|bullet|btBullet|Bullet|GL|yaml)'; } | sort -u)
+# shellcheck disable=SC2086
+stack_bad=$(includes $stack_files | grep -vE '#\s*include\s*[<"](Eigen/[A-Za-z]+|swarm_teleop/(core|stack)/[a-z_]+\.hpp|[a-z_]+(\.h)?)[>"]' | sort -u)
 # shellcheck disable=SC2086
 links_bad=$(includes $links_files | grep -vE '#\s*include\s*[<"](swarm_teleop/(core|links)/[a-z_]+\.hpp|swarm_teleop_lcm/[a-z_]+\.hpp|lcm/lcm-cpp\.hpp|[a-z_/]+(\.h)?)[>"]' | sort -u)
 # shellcheck disable=SC2086
@@ -55,9 +60,10 @@ rule() {  # name, offending lines, files checked
   fi
 }
 rule core_includes_only_std_and_eigen "$core_bad" "$core_files"
+rule stack_includes_only_core "$stack_bad" "$stack_files"
 rule links_includes_no_sim_ros_or_render "$links_bad" "$links_files"
 rule nodes_include_no_sim "$nodes_bad" "$node_files"
 rule sim_includes_no_ros_render_or_nodes "$sim_bad" "$sim_files"
 rule render_includes_no_sim "$render_bad" "$render_files"
-printf '<?xml version="1.0"?>\n<testsuite name="layering" tests="5" failures="%d" errors="0">%s</testsuite>\n' "$failures" "$cases" > "$out"
+printf '<?xml version="1.0"?>\n<testsuite name="layering" tests="6" failures="%d" errors="0">%s</testsuite>\n' "$failures" "$cases" > "$out"
 [ "$failures" -eq 0 ]
