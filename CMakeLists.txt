@@ -122,7 +122,7 @@ endif()
 
 # ---------------------------------------------------------------- tools
 add_executable(core_demo src/tools/core_demo.cpp)
-target_link_libraries(core_demo swarm_teleop_core)
+target_link_libraries(core_demo swarm_teleop_stack)
 
 # ---------------------------------------------------------------- ROS nodes (nodes/)
 # One thin roscpp main per layer over the core (Section III-C, Fig. 5); see nodes/README.md.

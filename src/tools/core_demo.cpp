@@ -1,13 +1,14 @@
-// core_demo: the whole architecture of the paper in one process, composed from the core
-// library alone (no ROS, no LCM, no Bullet): N quadrotor rigid-body models (1)-(2) with
-// rotor lag, each with its complementary filter (III-B), attitude loop (9) at 500 Hz and
-// position loop (7)-(8) at 120 Hz tracking its VP (10)-(12) at 150 Hz; the PSPM master
-// (16) at 2.5 kHz on the device model (3), with u_t of eq. (14) and y of eq. (15); and a
-// simulated operator, a spring-damper on the device towards a scripted target, who pushes
-// the 2 m square of experiment 1 through the 2.5 m gap of a wall and lets go.
+// core_demo: the whole architecture of the paper in one process, from the core library and the
+// per-UAV stack alone (no ROS, no LCM, no Bullet): N quadrotor rigid-body models (1)-(2) with
+// rotor lag, each flying the nodes' own stack (stack::UavStack: VP (10)-(12) and eq. (14) at
+// 150 Hz, position loop (7)-(8) with the mocap tracker at 120 Hz, the Safe Module at 500 Hz,
+// complementary filter (III-B) and attitude loop (9) with its fallback at 500 Hz); the PSPM
+// master (16) at 2.5 kHz on the device model (3) with y of eq. (15); and a simulated
+// operator, a spring-damper on the device towards a scripted target, who pushes the 2 m square
+// of experiment 1 through the 2.5 m gap of a wall and lets go.
 //
-// All loops run on one integer base tick of 1/15000 s (LCM of 2500, 1000, 500, 150, 120
-// Hz), so every rate is exact. The network between master and UAVs is a fixed delay.
+// All loops run on one integer base tick of 1/15000 s (LCM of 2500, 1000, 500, 150, 120 Hz), so
+// every rate is exact. The network between master and UAVs is a fixed delay. The motion capture is the true pose; the IMU adds white noise.
 // Prints its figures and exits 0 when the flight met the paper's outcomes.
 //
 // Usage: core_demo [--duration S] [--delay-ms D] [--rotate-deg A] [--paper-filter] [--quiet]
@@ -37,37 +38,30 @@
 #include "swarm_teleop/core/rotation.hpp"
 #include "swarm_teleop/core/velocity_command.hpp"
 #include "swarm_teleop/core/vp_integrator.hpp"
+#include "swarm_teleop/stack/uav_stack.hpp"
 
 using namespace swarm_teleop::core;
 
 namespace {
 
 constexpr long kBaseHz = 15000;  // every loop rate divides it
-constexpr long kPhysicsDiv = kBaseHz / 1000, kMasterDiv = kBaseHz / 2500,
-               kAttitudeDiv = kBaseHz / 500, kVpDiv = kBaseHz / 150, kPositionDiv = kBaseHz / 120;
+constexpr long kPhysicsDiv = kBaseHz / 1000, kMasterDiv = kBaseHz / 2500, kAttitudeDiv = kBaseHz / 500,
+               kSafeDiv = kBaseHz / 500, kVpDiv = kBaseHz / 150, kPositionDiv = kBaseHz / 120;
 
-/// Everything one UAV carries: its plant model and its three control layers.
-struct UavStack {
+/// One UAV: its plant model (rigid body, rotor lag) and the flight stack the nodes run.
+struct Uav {
   RigidBodyModel body;
   RotorModel rotors;
-  Mixer mixer;
-  ComplementaryFilter filter;
-  AttitudeController attitude;
-  PositionController position;
-  VirtualPoint vp;
-  VelocityCommand command;
-  AttitudeSetpoint setpoint;
-  Vec4 rotor_cmd_N;                 // latest mixer output, held between attitude ticks
-  Vec3 accel_ned_mps2 = Vec3::Zero();  // x_ddot from differentiated mocap velocity (filter aid)
-  Vec3 prev_vel_ned_mps = Vec3::Zero();
-  std::vector<Vec3> neighbour_pos;  // latest neighbour VP positions (as received)
-  std::uint64_t feedback_seq = 0;
+  Mixer geometry;                   // the plant's rotor geometry (forces -> wrench)
+  swarm_teleop::stack::UavStack stack;
+  Vec4 rotor_cmd_N;                 // latest attitude-layer output, held between attitude ticks
 };
 
 struct Delayed {  // a message in flight on the master <-> UAV link
   double deliver_s;
   int id;  // 0 = master's q(k); i >= 1 = y_i of UAV i
   Vec3 a, b;
+  std::uint64_t seq;  // y_i's sequence number
 };
 
 struct Figures {
@@ -128,30 +122,43 @@ int main(int argc, char** argv) {
   cf_params.dt_s = 1.0 / 500.0;
   AttitudeControlParams att_params;
   PositionControlParams pos_params;
-  // Stiffer than the library default (kp 4, kd 3.2): the VPs accelerate sharply when they
-  // leave the gap, and the paper's tracking figure (< 5 % of 2 m) needs the faster loop.
-  pos_params.kp_p = Vec3::Constant(12.0);
-  pos_params.kd_p = Vec3::Constant(7.0);
+  // The flight's gains (the system configuration's defaults, config/system_config.cpp), stiffer
+  // than the library's (kp 4, kd 3.2): the VPs accelerate sharply when they leave the gap, and
+  // the paper's tracking figure (< 5 % of 2 m) needs the faster loop.
+  pos_params.kp_p = Vec3::Constant(8.0);
+  pos_params.kd_p = Vec3::Constant(5.5);
+  pos_params.max_tilt_rad = 30.0 * kPi / 180.0;
   vp_params.accel_filter_tau_s = 0.01;  // less lag on the p_ddot feed-forward
 
-  std::vector<UavStack> uavs;
+  namespace sk = swarm_teleop::stack;
+  sk::UavStackParams sp;
+  sp.vp.vp = vp_params;
+  sp.vp.teleop = cmd_params;
+  sp.position.control = pos_params;
+  sp.position.tracker.theta = 0.5;
+  sp.safe.module.setpoint_nominal_rate_hz = 120.0;
+  sp.safe.module.hover_controller = pos_params;
+  sp.safe.rate_hz = 500.0;     // with the attitude loop: the setpoint waits at most 2 ms
+  sp.safe.output_divider = 4;  // 500 Hz / 120 Hz
+  sp.attitude.filter = cf_params;
+  sp.attitude.filter_aided = !paper_filter;
+  sp.attitude.control = att_params;
+
+  std::vector<Uav> uavs;
   uavs.reserve(N);
   const auto nbr = formation.neighbourLists();
   for (int i = 0; i < N; ++i) {
     RigidBodyState s0;
     s0.pos_ned_m = formation.nominal_positions_ned_m[i] + start_offset_ned_m;
     std::vector<NeighbourSpec> ns;
-    for (const auto& n : nbr[i]) ns.push_back({n.j, n.desired_m});
-    uavs.push_back(UavStack{RigidBodyModel(quad, s0),
-                            RotorModel(quad, Vec4::Constant(quad.hoverThrust_N() / 4.0)),
-                            Mixer(quad), ComplementaryFilter(cf_params),
-                            AttitudeController(att_params), PositionController(pos_params),
-                            VirtualPoint(vp_params, i, s0.pos_ned_m, ns),
-                            VelocityCommand(cmd_params), AttitudeSetpoint{},
-                            Vec4::Constant(quad.hoverThrust_N() / 4.0), Vec3::Zero(), Vec3::Zero(), {}, 0});
-    uavs.back().setpoint.thrust_N = quad.hoverThrust_N();
-    for (const auto& n : nbr[i])
-      uavs.back().neighbour_pos.push_back(formation.nominal_positions_ned_m[n.j] + start_offset_ned_m);
+    std::vector<Vec3> ns_start;
+    for (const auto& n : nbr[i]) {
+      ns.push_back({n.j, n.desired_m});
+      ns_start.push_back(formation.nominal_positions_ned_m[n.j] + start_offset_ned_m);
+    }
+    uavs.push_back(Uav{RigidBodyModel(quad, s0), RotorModel(quad, Vec4::Constant(quad.hoverThrust_N() / 4.0)),
+                       Mixer(quad), sk::UavStack(sp, i, s0.pos_ned_m, ns, ns_start),
+                       Vec4::Constant(quad.hoverThrust_N() / 4.0)});
   }
 
   AgentSets sets(N);
@@ -182,9 +189,9 @@ int main(int argc, char** argv) {
       const Delayed m = link.front();
       link.pop_front();
       if (m.id == 0) {
-        for (auto& u : uavs) u.command.receive(t, m.a);  // q(k) to the control set
+        for (auto& u : uavs) u.stack.vp.observeMasterCommand(t, m.a);  // q(k) to the control set
       } else {
-        HapticFeedbackSample smp{m.id, ++uavs[m.id - 1].feedback_seq, m.a, m.b};
+        HapticFeedbackSample smp{m.id, m.seq, m.a, m.b};
         feedback.receive(t, smp);
         Vec3 y;
         if (feedback.hasNewData() && feedback.compute(t, sets, &y)) pspm.update(t, device.q_m(), y);
@@ -205,55 +212,45 @@ int main(int argc, char** argv) {
 
     // ---- VP layer, 150 Hz: eq. (14), (10)-(12); send p to neighbours and y_i to the master.
     if (tick % kVpDiv == 0) {
-      link.push_back({t + delay_s, 0, device.q_m(), Vec3::Zero()});
+      link.push_back({t + delay_s, 0, device.q_m(), Vec3::Zero(), 0});
       for (int i = 0; i < N; ++i) {
-        UavStack& u = uavs[i];
-        u.command.step(t, sets.inControl(i + 1));
-        u.vp.step(1.0 / 150.0, u.command.command_mps(), u.neighbour_pos, obstacles);
+        const sk::VpLayerOutput& o = uavs[i].stack.stepVp(t, obstacles);
+        if (o.send_y) link.push_back({t + delay_s, i + 1, o.y.vel_ned_mps, o.y.obstacle_ned_mps, o.y.seq});
       }
-      for (int i = 0; i < N; ++i) {  // neighbours' positions as received for the next step
+      for (int i = 0; i < N; ++i)  // neighbours' positions as received for the next step
         for (std::size_t k = 0; k < nbr[i].size(); ++k)
-          uavs[i].neighbour_pos[k] = uavs[nbr[i][k].j].vp.state().p_ned_m;
-        if (sets.inSensing(i + 1))
-          link.push_back({t + delay_s, i + 1, uavs[i].body.state().vel_ned_mps,
-                          uavs[i].vp.state().uo_ned_mps});
-      }
+          uavs[i].stack.vp.observeNeighbour(k, uavs[nbr[i][k].j].stack.vp.vp().state().p_ned_m);
     }
 
     for (auto& u : uavs) {
-      // ---- position loop, 120 Hz: eqs. (7)-(8) from mocap (true state here).
+      // ---- position loop, 120 Hz: mocap (the true pose here) -> tracker -> eqs. (7)-(8).
       if (tick % kPositionDiv == 0) {
-        const VpState& v = u.vp.state();
         const Vec3 eta = u.body.euler();
-        const PositionReference ref{v.p_ned_m, v.dp_ned_mps, v.ddp_ned_mps2};
-        const UavState st{u.body.state().pos_ned_m, u.body.state().vel_ned_mps, eta.x(), eta.y(), eta.z()};
-        u.setpoint = u.position.update(ref, st, 0.0);
-        // Mocap-differentiated acceleration, low-passed (tau 0.03 s), aids the filter below.
-        const Vec3 a_raw = (st.vel_ned_mps - u.prev_vel_ned_mps) * 120.0;
-        u.prev_vel_ned_mps = st.vel_ned_mps;
-        u.accel_ned_mps2 += (1.0 - std::exp(-1.0 / (120.0 * 0.03))) * (a_raw - u.accel_ned_mps2);
+        u.stack.position.observeMocap(t, u.body.state().pos_ned_m, eta);
+        u.stack.safe.observeMocap(t, t, u.body.state().pos_ned_m, eta);
+        const sk::PositionLayerOutput& o = u.stack.stepPosition(t);
+        if (o.valid) u.stack.deliverSetpoint(t, o.setpoint);
       }
+      // ---- Safe Module, 500 Hz.
+      if (tick % kSafeDiv == 0) u.stack.stepSafe(t);
       // ---- attitude loop, 500 Hz: IMU -> complementary filter -> eq. (9) -> mixer.
       if (tick % kAttitudeDiv == 0) {
         const Vec3 w = u.body.state().rate_body_rps;
         const Vec3 gyro = w + Vec3(gyro_noise(rng), gyro_noise(rng), gyro_noise(rng));
         const Vec3 acc = u.body.specificForceBody_mps2() + Vec3(acc_noise(rng), acc_noise(rng), acc_noise(rng));
-        const Vec3 eta = u.body.euler();
         // The paper's filter (III-B) assumes the accelerometer sees gravity only; on a
         // thrust-driven vehicle it sees the specific force, so by default the filter is aided
         // with the motion-capture acceleration (ComplementaryFilter::updateCompensated).
-        const RollPitchEstimate est = paper_filter ? u.filter.update(gyro, acc)
-                                                   : u.filter.updateCompensated(gyro, acc, u.accel_ned_mps2, eta.z());
-        fig.cf_sq_sum += std::pow(est.roll_rad - eta.x(), 2) + std::pow(est.pitch_rad - eta.y(), 2);
+        const sk::AttitudeLayerOutput& o = u.stack.stepAttitude(t, sk::ImuReading{0.0, gyro, acc});
+        const Vec3 eta = u.body.euler();
+        fig.cf_sq_sum += std::pow(o.estimate.roll_rad - eta.x(), 2) + std::pow(o.estimate.pitch_rad - eta.y(), 2);
         fig.cf_samples += 2;
-        const AttitudeCommand c = u.attitude.update(u.setpoint, {est.roll_rad, est.pitch_rad, eta.z(), gyro});
-        const MixerOutput m = u.mixer.mix(c.thrust_N, c.torque_body_Nm);
-        u.rotor_cmd_N = m.rotor_force_N;  // held until the next attitude tick
+        u.rotor_cmd_N = o.rotor_force_N;  // held until the next attitude tick
       }
       // ---- physics, 1 kHz: rotor lag and eqs. (1)-(2), with linear drag delta.
       if (tick % kPhysicsDiv == 0) {
         const Vec4& f = u.rotors.step(1.0 / 1000.0, u.rotor_cmd_N);
-        const Wrench wr = u.mixer.wrenchFromRotorForces(f);
+        const Wrench wr = u.geometry.wrenchFromRotorForces(f);
         u.body.step(1.0 / 1000.0, wr.thrust_N, wr.torque_body_Nm, -0.05 * u.body.state().vel_ned_mps);
       }
     }
@@ -269,7 +266,7 @@ int main(int argc, char** argv) {
         for (int j = i + 1; j < N; ++j)
           fig.min_interdistance_m = std::min(fig.min_interdistance_m, (xi - uavs[j].body.state().pos_ned_m).norm());
         for (const auto& o : obstacles) fig.min_clearance_m = std::min(fig.min_clearance_m, o.distance_m(xi));
-        fig.max_tracking_m = std::max(fig.max_tracking_m, (uavs[i].vp.state().p_ned_m - xi).norm());
+        fig.max_tracking_m = std::max(fig.max_tracking_m, (uavs[i].stack.vp.vp().state().p_ned_m - xi).norm());
       }
     }
     if (!quiet && tick == progress_next) {
@@ -305,7 +302,11 @@ int main(int argc, char** argv) {
               static_cast<unsigned long long>(pspm.modulatedCount()));
   std::printf("  complementary filter RMS error   %.3f deg\n", cf_rms_deg);
 
-  const bool ok = through == N && fig.min_interdistance_m > ivp.collision_distance_m - 0.1 &&
+  int takeovers = 0;
+  for (const auto& u : uavs) takeovers += u.stack.safe.status().taken_over;
+  std::printf("  Safe Module takeovers            %d\n", takeovers);
+
+  const bool ok = takeovers == 0 && through == N && fig.min_interdistance_m > ivp.collision_distance_m - 0.1 &&
                   fig.max_edge_m < ivp.separation_distance_m &&
                   fig.min_clearance_m > 0.0 && fig.max_tracking_m < 0.1 && fig.min_E_J >= 0.0 &&
                   max_shape_err_m < 0.1;
