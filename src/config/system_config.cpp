@@ -258,9 +258,9 @@ void readSystemSections(Section& top, const std::string& dir, SystemConfig* out)
 
   {  // ---- UAV control layer
     Section s = top.sub("position_control");
-    sc.position.kp_p = s.scalarOrVec3("kp", Vec3::Constant(8.0), 0.0, 1e3);
-    sc.position.kd_p = s.scalarOrVec3("kd", Vec3::Constant(5.5), 0.0, 1e3);
-    sc.position.max_tilt_rad = s.num("max_tilt_deg", 30.0, 1.0, 60.0) * kDeg;
+    sc.position.kp_p = s.scalarOrVec3("kp", sc.position.kp_p, 0.0, 1e3);  // defaults: the core's
+    sc.position.kd_p = s.scalarOrVec3("kd", sc.position.kd_p, 0.0, 1e3);
+    sc.position.max_tilt_rad = s.num("max_tilt_deg", sc.position.max_tilt_rad / kDeg, 1.0, 60.0) * kDeg;
     top.put("position_control", s.done());
   }
   {

@@ -122,12 +122,7 @@ int main(int argc, char** argv) {
   cf_params.dt_s = 1.0 / 500.0;
   AttitudeControlParams att_params;
   PositionControlParams pos_params;
-  // The flight's gains (the system configuration's defaults, config/system_config.cpp), stiffer
-  // than the library's (kp 4, kd 3.2): the VPs accelerate sharply when they leave the gap, and
-  // the paper's tracking figure (< 5 % of 2 m) needs the faster loop.
-  pos_params.kp_p = Vec3::Constant(8.0);
-  pos_params.kd_p = Vec3::Constant(5.5);
-  pos_params.max_tilt_rad = 30.0 * kPi / 180.0;
+  // Position gains: the core's defaults (kp 8, kd 5.5, 30 deg), as in the flight.
   vp_params.accel_filter_tau_s = 0.01;  // less lag on the p_ddot feed-forward
 
   namespace sk = swarm_teleop::stack;

@@ -47,7 +47,8 @@ TEST(PositionControl, FixedPointAttitudeRealisesDesiredAcceleration) {
   // At the fixed point (measured attitude = commanded attitude) eqs. (7)-(8) invert eq. (5):
   // g e3 - rho/m R(phi_d, theta_d, psi) e3 == a = p_ddot + k_dp e_v + k_pp e_p.
   std::mt19937 rng(42);
-  std::uniform_real_distribution<double> e(-0.4, 0.4), yaw(-kPi, kPi);
+  // Errors within the gains' unsaturated range (|a| well below the tilt limit).
+  std::uniform_real_distribution<double> e(-0.2, 0.2), yaw(-kPi, kPi);
   PositionControlParams p;
   const double m = p.quad.mass_kg;
   for (int c = 0; c < 2000; ++c) {

@@ -32,7 +32,16 @@ struct ClosedLoopUav {
   // motion-capture acceleration removed (updateCompensated; mocap velocity differenced at 120 Hz).
   bool compensate;
   double cf_k;
-  PositionControlParams pos_p;
+  // Raw position steps of 2-5 m (no VP in front to smooth them): the softer gains that suit
+  // steps (kp 4, kd 3.2, 0.5 rad), not the flight's defaults (kp 8, kd 5.5, 30 deg: tuned to
+  // track a VP, they overshoot a raw 5 m step by ~0.9 m).
+  PositionControlParams pos_p = [] {
+    PositionControlParams p;
+    p.kp_p = Vec3::Constant(4.0);
+    p.kd_p = Vec3::Constant(3.2);
+    p.max_tilt_rad = 0.5;
+    return p;
+  }();
   PositionController pos{pos_p};
   AttitudeController att{AttitudeControlParams{}};
   ComplementaryFilter cf{[this] {

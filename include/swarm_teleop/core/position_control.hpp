@@ -52,12 +52,14 @@ struct UavState {
 };
 
 struct PositionControlParams {
-  /// k_pp of eqs. (7)-(8) per NED axis [1/s^2], each in (0, 1000].
-  Vec3 kp_p = Vec3(4.0, 4.0, 4.0);
-  /// k_dp of eqs. (7)-(8) per NED axis [1/s], each in (0, 1000].
-  Vec3 kd_p = Vec3(3.2, 3.2, 3.2);
-  /// Largest commanded tilt acos(cos(phi_d) cos(theta_d)) [rad], (0, 1.2].
-  double max_tilt_rad = 0.5;
+  /// k_pp of eqs. (7)-(8) per NED axis [1/s^2], each in (0, 1000]. Default 8: the VPs accelerate
+  /// sharply when they leave the gap of experiment 1, and the paper's tracking figure (< 0.1 m)
+  /// needs the stiffer loop (the flight's, the runner's and core_demo's default).
+  Vec3 kp_p = Vec3(8.0, 8.0, 8.0);
+  /// k_dp of eqs. (7)-(8) per NED axis [1/s], each in (0, 1000]. Default 5.5 (damping ratio ~1).
+  Vec3 kd_p = Vec3(5.5, 5.5, 5.5);
+  /// Largest commanded tilt acos(cos(phi_d) cos(theta_d)) [rad], (0, 1.2]. Default 30 deg.
+  double max_tilt_rad = 30.0 * kPi / 180.0;
   /// Thrust range [N]: 0 < min_thrust_N < max_thrust_N <= 4 * rotor_force_max_N.
   double min_thrust_N = 1.0;
   double max_thrust_N = 36.0;
