@@ -46,7 +46,7 @@ int swarm_teleop::nodes::attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh)
   const st::config::SystemConfig sc = st::ros_util::loadNodeSystem(pnh);
   const int id = st::ros_util::loadUavId(pnh, sc.formation.num_agents);
   const bool realtime = st::ros_util::optionalBoolParam(pnh, "realtime", true);
-  const int priority = st::ros_util::loopPriority(pnh, 80);  // SCHED_FIFO of the loop (and its LCM thread)
+  const int priority = st::ros_util::loopPriority(pnh, st::ros_util::RtLoop::kAttitude);  // its loop and LCM thread (priorities.hpp)
   st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({}));
 
   st::stack::AttitudeLayer layer(st::config::attitudeLayerParams(sc));

@@ -59,7 +59,7 @@ void printCounts(const char* dir, int id, const st::links::NetworkLinkCounts& c)
 int linkMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   const st::config::SystemConfig sc = st::ros_util::loadNodeSystem(pnh);
   const bool realtime = st::ros_util::optionalBoolParam(pnh, "realtime", true);
-  const int priority = st::ros_util::loopPriority(pnh, 60);  // SCHED_FIFO of the loop (and its LCM thread)
+  const int priority = st::ros_util::loopPriority(pnh, st::ros_util::RtLoop::kLinkEmulator);  // its loop and LCM thread (priorities.hpp)
   st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({}));
   const int N = sc.formation.num_agents;
 

@@ -39,7 +39,7 @@ int swarm_teleop::nodes::positionMain(ros::NodeHandle& nh, ros::NodeHandle& pnh)
   const st::config::SystemConfig sc = st::ros_util::loadNodeSystem(pnh);
   const int id = st::ros_util::loadUavId(pnh, sc.formation.num_agents);
   const bool realtime = st::ros_util::optionalBoolParam(pnh, "realtime", true);
-  const int priority = st::ros_util::loopPriority(pnh, 70);  // SCHED_FIFO of the loop (and its LCM thread)
+  const int priority = st::ros_util::loopPriority(pnh, st::ros_util::RtLoop::kPosition);  // its loop and LCM thread (priorities.hpp)
   st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({}));
 
   st::stack::PositionLayer layer(st::config::positionLayerParams(sc), sc.startPosition_ned_m(id));

@@ -64,7 +64,7 @@ std::string joinIds(const std::vector<int>& v) {
 int masterMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   const st::config::SystemConfig sc = st::ros_util::loadNodeSystem(pnh);
   const bool realtime = st::ros_util::optionalBoolParam(pnh, "realtime", true);
-  const int priority = st::ros_util::loopPriority(pnh, 85);  // SCHED_FIFO of the loop (and its LCM thread)
+  const int priority = st::ros_util::loopPriority(pnh, st::ros_util::RtLoop::kMaster);  // its loop and LCM thread (priorities.hpp)
   st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({}));
   const int N = sc.formation.num_agents;
   ros::NodeHandle mh(nh, "/master");  // the master's topics and services, wherever the node runs (nh's queue)

@@ -41,7 +41,7 @@ int swarm_teleop::nodes::safeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   const st::config::SystemConfig sc = st::ros_util::loadNodeSystem(pnh);
   const int id = st::ros_util::loadUavId(pnh, sc.formation.num_agents);
   const bool realtime = st::ros_util::optionalBoolParam(pnh, "realtime", true);
-  const int priority = st::ros_util::loopPriority(pnh, 75);  // SCHED_FIFO of the loop (and its LCM thread)
+  const int priority = st::ros_util::loopPriority(pnh, st::ros_util::RtLoop::kSafeModule);  // its loop and LCM thread (priorities.hpp)
   // A launch of ~20 processes on 2 cores takes seconds: in the wall-clock flight wait that long
   // for the first setpoint and mocap (the module holds the UAV with its own hover controller
   // meanwhile). A property of the deployment's start-up, not of the vehicle: a node parameter.

@@ -71,7 +71,7 @@ int swarm_teleop::nodes::vpMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   const int N = sc.formation.num_agents;
   const int id = st::ros_util::loadUavId(pnh, N);
   const bool realtime = st::ros_util::optionalBoolParam(pnh, "realtime", true);
-  const int priority = st::ros_util::loopPriority(pnh, 65);  // SCHED_FIFO of the loop (and its LCM thread)
+  const int priority = st::ros_util::loopPriority(pnh, st::ros_util::RtLoop::kVp);  // its loop and LCM thread (priorities.hpp)
   st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({}));
   const std::string own_ns = "/uav" + std::to_string(id);
   if (nh.getNamespace() != own_ns)

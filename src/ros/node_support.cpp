@@ -187,8 +187,8 @@ void LockstepClock::reportDone(std::int64_t next_due_ns) {
   send(links::LockstepKind::kAck);
 }
 
-int loopPriority(const ros::NodeHandle& pnh, int wall_clock_priority) {
-  return optionalBoolParam(pnh, "lockstep", false) ? kLockstepLoopPriority : wall_clock_priority;
+int loopPriority(const ros::NodeHandle& pnh, RtLoop loop) {
+  return optionalBoolParam(pnh, "lockstep", false) ? kLockstepLoopPriority : wallClockPriority(loop);
 }
 
 std::unique_ptr<LockstepClock> makeLockstepClock(const ros::NodeHandle& pnh, lcm::LCM& rx, int uav_id,
@@ -237,12 +237,12 @@ namespace {
 // roscpp's own threads (TCPROS I/O, XML-RPC) are created by ros::init and the first
 // NodeHandle and inherit the creating thread's policy. As SCHED_OTHER they were starved for
 // > 50 ms by the SCHED_FIFO loops of the other nodes on 2 cores, delaying setpoints past the
-// Safe Module's timeout. So the whole process starts at SCHED_FIFO 50 when permitted (each loop
+// Safe Module's timeout. So the whole process starts at SCHED_FIFO kProcessPriority (50) when permitted (each loop
 // thread then raises itself to its own priority); SWARM_TELEOP_NO_RT=1 disables it.
 void processPriority() {
   if (std::getenv("SWARM_TELEOP_NO_RT") != nullptr) return;
   sched_param sp{};
-  sp.sched_priority = 50;
+  sp.sched_priority = kProcessPriority;
   (void)sched_setscheduler(0, SCHED_FIFO, &sp);  // refused: PeriodicLoop warns once, runs on
 }
 

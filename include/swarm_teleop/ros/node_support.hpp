@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "swarm_teleop/ros/periodic_loop.hpp"
+#include "swarm_teleop/ros/priorities.hpp"
 #include "swarm_teleop/links/lcm_conversions.hpp"
 #include "swarm_teleop/links/lcm_link.hpp"
 #include "swarm_teleop/config/system_config.hpp"
@@ -136,13 +137,9 @@ class LockstepClock : public LoopClock {
   lcm::Subscription* sub_ = nullptr;
 };
 
-/// SCHED_FIFO priority of a loop in lockstep: below roscpp's transport threads (the process's
-/// SCHED_FIFO 50, runNode), so that a ROS message between two layers is delivered before the
-/// loops can run on. The wall-clock flight instead puts each loop above them (its own
-/// priority), as deadlines on the wall clock demand.
-constexpr int kLockstepLoopPriority = 45;
-/// kLockstepLoopPriority when ~lockstep is true, else wall_clock_priority.
-int loopPriority(const ros::NodeHandle& pnh, int wall_clock_priority);
+/// The SCHED_FIFO priority of `loop` (priorities.hpp's table): kLockstepLoopPriority when
+/// ~lockstep is true, else its wall-clock priority.
+int loopPriority(const ros::NodeHandle& pnh, RtLoop loop);
 
 /// When ~lockstep is true: a LockstepClock reading the clock on `rx` (the node's downlink
 /// instance) and answering on its own instance on the uplink port of group `uav_id` (0: the
