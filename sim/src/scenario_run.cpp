@@ -97,358 +97,436 @@ std::string logHeader(int n) {
   return h;
 }
 
-RunSummary runScenario(const Scenario& sc, const RunOptions& opt) {
-  const LoopRates& r = sc.rates;
-  // ---- the schedule: one integer base tick, the LCM of every rate.
-  long long base = 1;
-  const double safe_rate = sc.safe.rate_hz;
-  if (safe_rate != std::floor(safe_rate))
-    throw ScenarioError(sc.file + ": safe_module.rate_hz: the runner needs an integer rate, got " + std::to_string(safe_rate));
-  const int safe_rate_hz = static_cast<int>(safe_rate);
-  for (int hz : {r.physics_hz, r.master_hz, r.attitude_hz, r.vp_hz, r.position_hz, safe_rate_hz}) {
-    base = base / gcdll(base, hz) * hz;
-    if (base > 2000000) throw ScenarioError(sc.file + ": rates: the rates' least common multiple exceeds 2 MHz; choose rates with common factors");
-  }
-  const long long div_phys = base / r.physics_hz, div_master = base / r.master_hz,
-                  div_att = base / r.attitude_hz, div_vp = base / r.vp_hz, div_pos = base / r.position_hz,
-                  div_safe = base / safe_rate_hz;
-  if (!(opt.log_rate_hz >= 0.0 && opt.log_rate_hz <= r.physics_hz))
-    throw ScenarioError("--log-rate must be in [0, " + std::to_string(r.physics_hz) + "] Hz");
-  const int N = sc.formation.num_agents;
+namespace {
 
-  Plant plant(sc.plant);
-  core::AgentSets sets(N);
-  sets.setControlSet(sc.control_set);
-  sets.setSensingSet(sc.sensing_set);
+/// The schedule: one integer base tick, the least common multiple of every rate, and each
+/// loop's divider of it.
+struct Schedule {
+  long long base_hz = 1;
+  long long div_physics = 1, div_master = 1, div_attitude = 1, div_safe = 1, div_vp = 1, div_position = 1,
+            div_figures = 1;
+  long long ticks = 0;  ///< the run's last tick
 
-  const stack::UavStackParams stack_params{config::vpLayerParams(sc), config::positionLayerParams(sc),
-                                            config::safeLayerParams(sc), config::attitudeLayerParams(sc)};
-  const auto nbr = sc.formation.neighbourLists();
-  std::vector<UavRun> uavs;
-  uavs.reserve(N);
-  const double hover_rotor_N = sc.vehicle.hoverThrust_N() / 4.0;
-  for (int i = 0; i < N; ++i) {
-    std::vector<core::NeighbourSpec> ns;
-    std::vector<Vec3> ns_start;
-    std::vector<int> ids;
-    for (const auto& n : nbr[i]) {
-      ns.push_back({n.j, n.desired_m});
-      ns_start.push_back(sc.startPosition_ned_m(n.j + 1));
-      ids.push_back(n.j);
+  static Schedule of(const Scenario& sc) {
+    const LoopRates& r = sc.rates;
+    const double safe_rate = sc.safe.rate_hz;
+    if (safe_rate != std::floor(safe_rate))
+      throw ScenarioError(sc.file + ": safe_module.rate_hz: the runner needs an integer rate, got " + std::to_string(safe_rate));
+    const int safe_hz = static_cast<int>(safe_rate);
+    Schedule s;
+    for (int hz : {r.physics_hz, r.master_hz, r.attitude_hz, r.vp_hz, r.position_hz, safe_hz}) {
+      s.base_hz = s.base_hz / gcdll(s.base_hz, hz) * hz;
+      if (s.base_hz > 2000000)
+        throw ScenarioError(sc.file + ": rates: the rates' least common multiple exceeds 2 MHz; choose rates with common factors");
     }
-    uavs.push_back(UavRun{stack::UavStack(stack_params, i, sc.startPosition_ned_m(i + 1), ns, ns_start),
-                          NetworkLink<DownMsg>(sc.network, core::deriveSeed(sc.seed, core::kDownlinkStream, i)),
-                          NetworkLink<UpMsg>(sc.network, core::deriveSeed(sc.seed, core::kUplinkStream, i)),
-                          ids, {}, -std::numeric_limits<double>::infinity(), {}, false, {}, false, 0.0,
-                          core::SafeReason::kNone});
-    UavRun& u = uavs.back();
-    u.fault_at.fill(std::numeric_limits<double>::infinity());
-    u.stack.vp.setSets(sets.inControl(i + 1), sets.inSensing(i + 1));
-    plant.setRotorCommands(i, Vec4::Constant(hover_rotor_N));
+    s.div_physics = s.base_hz / r.physics_hz;
+    s.div_master = s.base_hz / r.master_hz;
+    s.div_attitude = s.base_hz / r.attitude_hz;
+    s.div_safe = s.base_hz / safe_hz;
+    s.div_vp = s.base_hz / r.vp_hz;
+    s.div_position = s.base_hz / r.position_hz;
+    s.div_figures = s.base_hz / 100;  // figures at 100 Hz whatever the log rate
+    s.ticks = std::llround(sc.duration_s * static_cast<double>(s.base_hz));
+    return s;
   }
-  for (const FaultSpec& f : sc.faults) {
-    double& at = uavs[f.uav - 1].fault_at[static_cast<int>(f.kind)];
-    at = std::min(at, f.at_s);
+};
+
+/// Accumulates the run's figures (summary.json) from the states it is shown.
+class SummaryAccumulator {
+ public:
+  SummaryAccumulator(const Scenario& sc, double E0_J)
+      : sc_(sc),
+        figures_(sc.formation, sc.obstacles, sc.vp.inter_vp.separation_distance_m, sc.report.pass_line_north_m),
+        x_now_(static_cast<std::size_t>(sc.numUavs()), Vec3::Zero()),
+        steady_on_(std::isfinite(sc.report.steady_from_s)) {
+    S.num_uavs = sc.numUavs();
+    S.min_energy_reservoir_J = E0_J;
+    steady_.min_E_J = std::numeric_limits<double>::infinity();
   }
 
-  core::Pspm pspm(sc.pspm);
-  pspm.reset(0.0, plant.device().q_m());
-  core::HapticFeedbackAggregator feedback(sc.feedback);
-  Vec3 tau_N = Vec3::Zero(), y_last = Vec3::Zero();
-
-  // ---- figures
-  RunSummary S;
-  S.num_uavs = N;
-  S.min_energy_reservoir_J = pspm.E_J();
-  double cf_sq = 0.0, cf_max = 0.0;
-  std::uint64_t cf_n = 0;
-  FlightFigures figures(sc.formation, sc.obstacles, sc.vp.inter_vp.separation_distance_m,
-                        sc.report.pass_line_north_m);
-  std::vector<Vec3> x_now(N, Vec3::Zero());  // true positions at the figure tick
-  const bool steady_on = std::isfinite(sc.report.steady_from_s);
-  long steady_n = 0;
-  SteadyState st;
-  st.min_E_J = std::numeric_limits<double>::infinity();
-
-  const long long ticks = std::llround(sc.duration_s * static_cast<double>(base));
-  const bool logging = opt.log != nullptr && opt.log_rate_hz > 0.0;
-  long long next_log_k = 0;  // log row k at tick ceil(k * base / rate)
-  std::string line;
-  line.reserve(64 + static_cast<std::size_t>(N) * 29 * 14);
-  if (logging) {
-    const std::string h = logHeader(N) + "\n";
-    std::fwrite(h.data(), 1, h.size(), opt.log);
+  /// The filter's estimate against the truth, once per attitude step and UAV.
+  void filterError(const core::RollPitchEstimate& est, const Vec3& true_rpy) {
+    const double er = est.roll_rad - true_rpy.x(), ep = est.pitch_rad - true_rpy.y();
+    cf_sq_ += er * er + ep * ep;
+    cf_max_ = std::max({cf_max_, std::abs(er), std::abs(ep)});
+    cf_n_ += 2;
   }
-  const long long figures_div = base / 100;  // figures at 100 Hz whatever the log rate
-
-  const auto wall0 = Clock::now();
-  auto next_progress = wall0 + std::chrono::duration_cast<Clock::duration>(
-                                   std::chrono::duration<double>(opt.progress_period_wall_s));
-  for (long long tick = 0; tick <= ticks; ++tick) {
-    const double t = static_cast<double>(tick) / static_cast<double>(base);
-    const bool do_master = tick % div_master == 0, do_vp = tick % div_vp == 0,
-               do_pos = tick % div_pos == 0, do_att = tick % div_att == 0, do_safe = tick % div_safe == 0,
-               do_phys = tick % div_phys == 0 && tick < ticks;
-
-    // ---- network deliveries and the master loop (eq. (16) on the device (3)).
-    if (do_master || do_vp) {
-      const auto w0 = Clock::now();
-      for (int i = 0; i < N; ++i) {
-        UavRun& u = uavs[i];
-        u.downlink.poll(t, [&](const DownMsg& m) { u.stack.vp.observeMasterCommand(t, m.q_m); });
-        u.uplink.poll(t, [&](const UpMsg& m) {
-          feedback.receive(t, core::HapticFeedbackSample{m.id, m.seq, m.xdot_ned_mps, m.uo_ned_mps});
-        });
-      }
-      Vec3 y;
-      if (feedback.hasNewData() && feedback.compute(t, sets, &y)) {
-        pspm.update(t, plant.device().q_m(), y);  // y(k) at t_k, q(t_k)
-        y_last = y;
-      }
-      if (do_master) {
-        pspm.sample(t, plant.device().q_m());
-        tau_N = pspm.force_N(plant.device().q_m(), plant.device().qdot_mps());
-        S.master_energy_in_J += plant.stepDevice(tau_N);
-        S.min_energy_reservoir_J = std::min(S.min_energy_reservoir_J, pspm.E_J());
-        ++S.ticks_master;
-      }
-      S.wall_master_s += seconds(w0, Clock::now());
+  /// The 100 Hz figures: distances, tracking, and Theorem 1's steady state.
+  void observe(double t, const Plant& plant, const std::vector<UavRun>& uavs, double E_J) {
+    const int N = sc_.numUavs();
+    for (int i = 0; i < N; ++i) x_now_[i] = plant.truth(i).pos_ned_m;
+    figures_.observe(x_now_);
+    for (int i = 0; i < N; ++i)
+      S.max_tracking_error_m = std::max(S.max_tracking_error_m, (uavs[i].stack.vp.vp().state().p_ned_m - x_now_[i]).norm());
+    if (!steady_on_ || t < sc_.report.steady_from_s) return;
+    Vec3 sx = Vec3::Zero(), so = Vec3::Zero();
+    for (int i = 0; i < N; ++i) {
+      const Vec3 v = plant.truth(i).vel_ned_mps;
+      sx += v;
+      so += uavs[i].stack.vp.vp().state().uo_ned_mps;
+      steady_.max_speed_mps = std::max(steady_.max_speed_mps, v.norm());
     }
-
-    // ---- VP layer: eq. (14), (10)-(12); y_i up, q(k) down.
-    if (do_vp) {
-      const auto w0 = Clock::now();
-      const Vec3 q_now = plant.device().q_m();
-      for (int i = 0; i < N; ++i) {
-        UavRun& u = uavs[i];
-        if (sets.inControl(i + 1)) u.downlink.send(t, DownMsg{t, q_now});
-        const stack::VpLayerOutput& o = u.stack.stepVp(t, sc.obstacles);
-        if (o.send_y)
-          u.uplink.send(t, UpMsg{o.y.id, o.y.seq, o.y.vel_ned_mps, o.y.obstacle_ned_mps});
-      }
-      for (int i = 0; i < N; ++i) {  // the neighbours' VPs of this step, for the next one
-        UavRun& u = uavs[i];
-        for (std::size_t k = 0; k < u.neighbour_ids.size(); ++k)
-          u.stack.vp.observeNeighbour(k, uavs[u.neighbour_ids[k]].stack.vp.vp().state().p_ned_m);
-      }
-      ++S.ticks_vp;
-      S.wall_vp_s += seconds(w0, Clock::now());
-    }
-
-    // ---- position loop: mocap -> x_dot estimate -> eqs. (7)-(8).
-    if (do_pos) {
-      const auto w0 = Clock::now();
-      for (int i = 0; i < N; ++i) {
-        UavRun& u = uavs[i];
-        MocapSample m;
-        if (plant.pollMocap(i, &m)) {
-          if (u.faulty(FaultKind::kMocapFreeze, t) && u.have_mocap) {  // the tracker repeats its last pose
-            m.pos_ned_m = u.last_mocap.pos_ned_m;
-            m.rpy_rad = u.last_mocap.rpy_rad;
-          } else {
-            u.last_mocap = m;
-            u.have_mocap = true;
-          }
-          u.stack.position.observeMocap(m.stamp_s, m.pos_ned_m, m.rpy_rad);
-          u.stack.safe.observeMocap(t, m.stamp_s, m.pos_ned_m, m.rpy_rad);
-        }
-        const stack::PositionLayerOutput& o = u.stack.stepPosition(t);
-        if (!o.valid || u.faulty(FaultKind::kPositionSilent, t)) continue;
-        if (u.faulty(FaultKind::kNanSetpoint, t)) u.stack.safe.observeInvalidSetpoint(t);
-        else u.stack.deliverSetpoint(t, o.setpoint);
-      }
-      ++S.ticks_position;
-      S.wall_position_s += seconds(w0, Clock::now());
-    }
-
-    // ---- Safe Module: watches the setpoints, the mocap and the IMU heartbeat; takes over.
-    if (do_safe) {
-      const auto w0 = Clock::now();
-      for (int i = 0; i < N; ++i) {
-        UavRun& u = uavs[i];
-        u.stack.stepSafe(t);
-        const core::SafeStatus& st = u.stack.safe.status();
-        if (st.taken_over && !u.taken_over) {
-          u.taken_over = true;
-          u.takeover_s = st.t_takeover_s;
-          u.takeover_reason = st.takeover_reason;
-        }
-      }
-      ++S.ticks_safe;
-      S.wall_safe_s += seconds(w0, Clock::now());
-    }
-
-    // ---- attitude loop: IMU -> complementary filter -> eq. (9) -> mixer -> rotors.
-    if (do_att) {
-      const auto w0 = Clock::now();
-      for (int i = 0; i < N; ++i) {
-        UavRun& u = uavs[i];
-        const ImuSample imu = plant.sampleImu(i);  // always sampled: the noise streams stay the same
-        if (!u.faulty(FaultKind::kImuLoss, t)) {
-          u.imu = imu;
-          u.imu_rx_s = t;
-        }
-        const stack::AttitudeLayerOutput& o =
-            u.stack.stepAttitude(t, stack::ImuReading{t - u.imu_rx_s, u.imu.gyro_body_rps, u.imu.accel_body_mps2});
-        Vec4 f = o.rotor_force_N;
-        if (u.faulty(FaultKind::kRotorLoss, t)) f(0) = 0.0;  // rotor 1 gives nothing
-        plant.setRotorCommands(i, f);
-        const Vec3 eta = core::eulerFromRotation(plant.truth(i).R_body_to_ned);
-        const double er = o.estimate.roll_rad - eta.x(), ep = o.estimate.pitch_rad - eta.y();
-        cf_sq += er * er + ep * ep;
-        cf_max = std::max({cf_max, std::abs(er), std::abs(ep)});
-        cf_n += 2;
-      }
-      ++S.ticks_attitude;
-      S.wall_attitude_s += seconds(w0, Clock::now());
-    }
-
-    // ---- physics.
-    if (do_phys) {
-      const auto w0 = Clock::now();
-      plant.stepPhysics();
-      ++S.ticks_physics;
-      S.wall_physics_s += seconds(w0, Clock::now());
-    }
-
-    // ---- figures at 100 Hz.
-    if (tick % figures_div == 0) {
-      const auto w0 = Clock::now();
-      for (int i = 0; i < N; ++i) x_now[i] = plant.truth(i).pos_ned_m;
-      figures.observe(x_now);
-      for (int i = 0; i < N; ++i)
-        S.max_tracking_error_m = std::max(S.max_tracking_error_m, (uavs[i].stack.vp.vp().state().p_ned_m - x_now[i]).norm());
-      if (steady_on && t >= sc.report.steady_from_s) {
-        Vec3 sx = Vec3::Zero(), so = Vec3::Zero();
-        for (int i = 0; i < N; ++i) {
-          const Vec3 v = plant.truth(i).vel_ned_mps;
-          sx += v;
-          so += uavs[i].stack.vp.vp().state().uo_ned_mps;
-          st.max_speed_mps = std::max(st.max_speed_mps, v.norm());
-        }
-        st.q_m += plant.device().q_m();
-        st.f_N += plant.handForce_N();
-        st.sum_xdot_mps += sx;
-        st.sum_uo_mps += so;
-        st.max_qdot_mps = std::max(st.max_qdot_mps, plant.device().qdot_mps().norm());
-        st.min_E_J = std::min(st.min_E_J, pspm.E_J());
-        ++steady_n;
-      }
-      S.wall_figures_s += seconds(w0, Clock::now());
-    }
-
-    // ---- log row.
-    if (logging && tick * opt.log_rate_hz >= static_cast<double>(next_log_k) * static_cast<double>(base)) {
-      const auto w0 = Clock::now();
-      ++next_log_k;
-      line.clear();
-      {
-        char buf[32];
-        const auto rr = std::to_chars(buf, buf + sizeof buf, t, std::chars_format::fixed, 6);
-        line.append(buf, rr.ptr);
-      }
-      put3(&line, plant.device().q_m());
-      put3(&line, plant.device().qdot_mps());
-      put3(&line, tau_N);
-      put3(&line, plant.handForce_N());
-      put3(&line, y_last);
-      put3(&line, pspm.ybar_m());
-      put(&line, pspm.E_J());
-      for (int i = 0; i < N; ++i) {
-        const core::RigidBodyState x = plant.truth(i);
-        const core::VpState& v = uavs[i].stack.vp.vp().state();
-        put3(&line, x.pos_ned_m);
-        put3(&line, x.vel_ned_mps);
-        put3(&line, v.p_ned_m);
-        put3(&line, v.dp_ned_mps);
-        put3(&line, v.ut_ned_mps);
-        put3(&line, v.uc_ned_mps);
-        put3(&line, v.uo_ned_mps);
-        put3(&line, core::eulerFromRotation(x.R_body_to_ned));
-        put(&line, uavs[i].stack.attitude.output().estimate.roll_rad);
-        put(&line, uavs[i].stack.attitude.output().estimate.pitch_rad);
-      }
-      line.push_back('\n');
-      std::fwrite(line.data(), 1, line.size(), opt.log);
-      ++S.log_rows;
-      S.wall_log_s += seconds(w0, Clock::now());
-    }
-
-    if (opt.progress && (tick & 1023) == 0) {
-      const auto now = Clock::now();
-      if (now >= next_progress) {
-        const double wall = seconds(wall0, now);
-        std::fprintf(opt.progress, "[scenario_runner] %s: t = %7.2f / %.2f s (%3.0f %%), %.1f x real time, %.0f UAV-s/s\n",
-                     sc.name.c_str(), t, sc.duration_s, 100.0 * t / sc.duration_s, t / wall, N * t / wall);
-        std::fflush(opt.progress);
-        next_progress = now + std::chrono::duration_cast<Clock::duration>(
-                                  std::chrono::duration<double>(opt.progress_period_wall_s));
-      }
-    }
+    steady_.q_m += plant.device().q_m();
+    steady_.f_N += plant.handForce_N();
+    steady_.sum_xdot_mps += sx;
+    steady_.sum_uo_mps += so;
+    steady_.max_qdot_mps = std::max(steady_.max_qdot_mps, plant.device().qdot_mps().norm());
+    steady_.min_E_J = std::min(steady_.min_E_J, E_J);
+    ++steady_n_;
   }
-  S.wall_time_s = seconds(wall0, Clock::now());
-  S.sim_time_s = static_cast<double>(ticks) / static_cast<double>(base);
-  S.uav_seconds_per_wall_second = S.wall_time_s > 0 ? N * S.sim_time_s / S.wall_time_s : 0.0;
-
-  // ---- outcomes.
-  const ContactCounts& cc = plant.contacts();
-  S.uav_uav_contacts = cc.uav_uav_events;
-  S.uav_obstacle_contacts = cc.uav_obstacle_events;
-  S.collisions = cc.uav_uav_events + cc.uav_obstacle_events;
-  for (int i = 0; i < N; ++i) x_now[i] = plant.truth(i).pos_ned_m;
-  figures.finish(x_now);
-  S.min_interdistance_m = figures.minInterdistance_m();
-  S.max_edge_distance_m = figures.maxEdgeDistance_m();
-  S.separations = figures.separations();
-  S.min_obstacle_clearance_m = figures.minObstacleClearance_m();
-  S.min_uav_altitude_m = figures.minAltitude_m();
-  S.uavs_past_line = figures.uavsPastLine();
-  S.final_max_edge_error_m = figures.finalMaxEdgeError_m();
-  S.cf_rms_error_deg = cf_n ? std::sqrt(cf_sq / cf_n) * kRadToDeg : 0.0;
-  S.cf_max_error_deg = cf_max * kRadToDeg;
-  if (steady_on && steady_n > 0) {
-    st.valid = true;
-    st.from_s = sc.report.steady_from_s;
-    st.q_m /= steady_n;
-    st.f_N /= steady_n;
-    st.sum_xdot_mps /= steady_n;
-    st.sum_uo_mps /= steady_n;
-    S.steady = st;
+  /// The outcomes at the end of the run.
+  RunSummary finish(const Plant& plant, const std::vector<UavRun>& uavs, const core::Pspm& pspm,
+                    const core::HapticFeedbackAggregator& feedback) {
+    const int N = sc_.numUavs();
+    const ContactCounts& cc = plant.contacts();
+    S.uav_uav_contacts = cc.uav_uav_events;
+    S.uav_obstacle_contacts = cc.uav_obstacle_events;
+    S.collisions = cc.uav_uav_events + cc.uav_obstacle_events;
+    for (int i = 0; i < N; ++i) x_now_[i] = plant.truth(i).pos_ned_m;
+    figures_.finish(x_now_);
+    S.min_interdistance_m = figures_.minInterdistance_m();
+    S.max_edge_distance_m = figures_.maxEdgeDistance_m();
+    S.separations = figures_.separations();
+    S.min_obstacle_clearance_m = figures_.minObstacleClearance_m();
+    S.min_uav_altitude_m = figures_.minAltitude_m();
+    S.uavs_past_line = figures_.uavsPastLine();
+    S.final_max_edge_error_m = figures_.finalMaxEdgeError_m();
+    S.cf_rms_error_deg = cf_n_ ? std::sqrt(cf_sq_ / cf_n_) * kRadToDeg : 0.0;
+    S.cf_max_error_deg = cf_max_ * kRadToDeg;
+    if (steady_on_ && steady_n_ > 0) {
+      steady_.valid = true;
+      steady_.from_s = sc_.report.steady_from_s;
+      steady_.q_m /= steady_n_;
+      steady_.f_N /= steady_n_;
+      steady_.sum_xdot_mps /= steady_n_;
+      steady_.sum_uo_mps /= steady_n_;
+      S.steady = steady_;
+    }
+    S.pspm_passthrough = pspm.passThroughCount();
+    S.pspm_modulated = pspm.modulatedCount();
+    S.device_saturations = plant.device().saturationCount();
+    auto addCounts = [](NetworkLinkCounts* a, const NetworkLinkCounts& b) {
+      a->sent += b.sent; a->lost += b.lost; a->reordered += b.reordered;
+      a->duplicated += b.duplicated; a->delivered += b.delivered;
+    };
+    std::uint64_t rej = pspm.health().rejected() + feedback.health().rejected() +
+                        plant.device().health().rejected() + plant.hand().health().rejected();
+    for (int i = 0; i < N; ++i) {
+      const UavRun& u = uavs[i];
+      const stack::UavStack& k = u.stack;
+      addCounts(&S.downlink, u.downlink.counts());
+      addCounts(&S.uplink, u.uplink.counts());
+      rej += k.attitude.filter().health().rejected() + k.attitude.controller().health().rejected() +
+             k.position.controller().health().rejected() + k.vp.vp().health().rejected() +
+             k.vp.command().health().rejected() + k.position.tracker().health().rejected() +
+             plant.quadrotor(i).health().rejected() + plant.imu(i).health().rejected() +
+             plant.mocap(i).health().rejected();
+      S.uavs.push_back(outcomeOf(u, i + 1));
+    }
+    S.rejected_inputs = rej;
+    return S;
   }
-  S.pspm_passthrough = pspm.passThroughCount();
-  S.pspm_modulated = pspm.modulatedCount();
-  S.device_saturations = plant.device().saturationCount();
-  auto addCounts = [](NetworkLinkCounts* a, const NetworkLinkCounts& b) {
-    a->sent += b.sent; a->lost += b.lost; a->reordered += b.reordered;
-    a->duplicated += b.duplicated; a->delivered += b.delivered;
-  };
-  std::uint64_t rej = pspm.health().rejected() + feedback.health().rejected() +
-                      plant.device().health().rejected() + plant.hand().health().rejected();
-  for (int i = 0; i < N; ++i) {
-    const UavRun& u = uavs[i];
-    const stack::UavStack& k = u.stack;
-    addCounts(&S.downlink, u.downlink.counts());
-    addCounts(&S.uplink, u.uplink.counts());
-    rej += k.attitude.filter().health().rejected() + k.attitude.controller().health().rejected() +
-           k.position.controller().health().rejected() + k.vp.vp().health().rejected() +
-           k.vp.command().health().rejected() + k.position.tracker().health().rejected() +
-           plant.quadrotor(i).health().rejected() + plant.imu(i).health().rejected() +
-           plant.mocap(i).health().rejected();
+
+  RunSummary S;  ///< the counters and wall times the steps add to directly
+
+ private:
+  static UavOutcome outcomeOf(const UavRun& u, int id) {
     UavOutcome oc;
-    oc.uav = i + 1;
-    oc.final_mode = core::toString(k.safe.status().mode);
+    oc.uav = id;
+    oc.final_mode = core::toString(u.stack.safe.status().mode);
+    oc.attitude_mode = core::toString(u.stack.attitude.output().mode);
     oc.taken_over = u.taken_over;
     oc.takeover_reason = core::toString(u.takeover_reason);
     oc.takeover_s = u.takeover_s;
-    const double f0 = u.firstFault_s();
-    oc.fault_s = f0;
-    oc.reaction_s = u.taken_over && std::isfinite(f0) ? u.takeover_s - f0 : std::numeric_limits<double>::quiet_NaN();
-    oc.attitude_mode = core::toString(k.attitude.output().mode);
-    S.uavs.push_back(oc);
+    oc.fault_s = u.firstFault_s();
+    oc.reaction_s = u.taken_over && std::isfinite(oc.fault_s) ? u.takeover_s - oc.fault_s
+                                                              : std::numeric_limits<double>::quiet_NaN();
+    return oc;
   }
-  S.rejected_inputs = rej;
-  return S;
-}
+
+  const Scenario& sc_;
+  FlightFigures figures_;
+  std::vector<Vec3> x_now_;  // true positions at the figure tick
+  bool steady_on_;
+  long steady_n_ = 0;
+  SteadyState steady_;
+  double cf_sq_ = 0.0, cf_max_ = 0.0;
+  std::uint64_t cf_n_ = 0;
+};
+
+/// log.csv: the contract's columns, one row per log tick.
+class LogWriter {
+ public:
+  LogWriter(std::FILE* out, double rate_hz, int num_uavs) : out_(out), rate_hz_(rate_hz), n_(num_uavs) {
+    if (!enabled()) return;
+    line_.reserve(64 + static_cast<std::size_t>(n_) * 29 * 14);
+    const std::string h = logHeader(n_) + "\n";
+    std::fwrite(h.data(), 1, h.size(), out_);
+  }
+  bool enabled() const { return out_ != nullptr && rate_hz_ > 0.0; }
+  /// Row k is written at tick ceil(k * base / rate).
+  bool due(long long tick, long long base_hz) const {
+    return enabled() && tick * rate_hz_ >= static_cast<double>(next_k_) * static_cast<double>(base_hz);
+  }
+  void write(double t, const Plant& plant, const std::vector<UavRun>& uavs, const Vec3& tau_N, const Vec3& y_last,
+             const core::Pspm& pspm) {
+    ++next_k_;
+    line_.clear();
+    {
+      char buf[32];
+      const auto rr = std::to_chars(buf, buf + sizeof buf, t, std::chars_format::fixed, 6);
+      line_.append(buf, rr.ptr);
+    }
+    put3(&line_, plant.device().q_m());
+    put3(&line_, plant.device().qdot_mps());
+    put3(&line_, tau_N);
+    put3(&line_, plant.handForce_N());
+    put3(&line_, y_last);
+    put3(&line_, pspm.ybar_m());
+    put(&line_, pspm.E_J());
+    for (int i = 0; i < n_; ++i) {
+      const core::RigidBodyState x = plant.truth(i);
+      const core::VpState& v = uavs[i].stack.vp.vp().state();
+      put3(&line_, x.pos_ned_m);
+      put3(&line_, x.vel_ned_mps);
+      put3(&line_, v.p_ned_m);
+      put3(&line_, v.dp_ned_mps);
+      put3(&line_, v.ut_ned_mps);
+      put3(&line_, v.uc_ned_mps);
+      put3(&line_, v.uo_ned_mps);
+      put3(&line_, core::eulerFromRotation(x.R_body_to_ned));
+      put(&line_, uavs[i].stack.attitude.output().estimate.roll_rad);
+      put(&line_, uavs[i].stack.attitude.output().estimate.pitch_rad);
+    }
+    line_.push_back('\n');
+    std::fwrite(line_.data(), 1, line_.size(), out_);
+  }
+
+ private:
+  std::FILE* out_;
+  double rate_hz_;
+  int n_;
+  long long next_k_ = 0;
+  std::string line_;
+};
+
+/// One run: the plant, the master, N UAV stacks and their links, stepped on the schedule.
+class ScenarioRun {
+ public:
+  ScenarioRun(const Scenario& sc, const RunOptions& opt)
+      : sc_(sc),
+        opt_(opt),
+        sched_(Schedule::of(sc)),
+        N_(sc.numUavs()),
+        plant_(sc.plant),
+        sets_(N_),
+        pspm_(sc.pspm),
+        feedback_(sc.feedback),
+        acc_(sc, sc.pspm.E0_J),
+        log_(opt.log, opt.log_rate_hz, N_) {
+    if (!(opt.log_rate_hz >= 0.0 && opt.log_rate_hz <= sc.rates.physics_hz))
+      throw ScenarioError("--log-rate must be in [0, " + std::to_string(sc.rates.physics_hz) + "] Hz");
+    sets_.setControlSet(sc.control_set);
+    sets_.setSensingSet(sc.sensing_set);
+    buildUavs();
+    pspm_.reset(0.0, plant_.device().q_m());
+    acc_.S.min_energy_reservoir_J = pspm_.E_J();
+  }
+
+  RunSummary run() {
+    const auto wall0 = Clock::now();
+    auto next_progress = wall0 + period(opt_.progress_period_wall_s);
+    const Schedule& c = sched_;
+    for (long long tick = 0; tick <= c.ticks; ++tick) {
+      const double t = static_cast<double>(tick) / static_cast<double>(c.base_hz);
+      const bool do_master = tick % c.div_master == 0, do_vp = tick % c.div_vp == 0;
+      if (do_master || do_vp) timed(&acc_.S.wall_master_s, [&] { stepLinksAndMaster(t, do_master); });
+      if (do_vp) timed(&acc_.S.wall_vp_s, [&] { stepVp(t); });
+      if (tick % c.div_position == 0) timed(&acc_.S.wall_position_s, [&] { stepPosition(t); });
+      if (tick % c.div_safe == 0) timed(&acc_.S.wall_safe_s, [&] { stepSafe(t); });
+      if (tick % c.div_attitude == 0) timed(&acc_.S.wall_attitude_s, [&] { stepAttitude(t); });
+      if (tick % c.div_physics == 0 && tick < c.ticks) timed(&acc_.S.wall_physics_s, [&] { stepPhysics(); });
+      if (tick % c.div_figures == 0)
+        timed(&acc_.S.wall_figures_s, [&] { acc_.observe(t, plant_, uavs_, pspm_.E_J()); });
+      if (log_.due(tick, c.base_hz)) {
+        timed(&acc_.S.wall_log_s, [&] { log_.write(t, plant_, uavs_, tau_N_, y_last_, pspm_); });
+        ++acc_.S.log_rows;
+      }
+      if (opt_.progress && (tick & 1023) == 0 && Clock::now() >= next_progress) {
+        progress(t, seconds(wall0, Clock::now()));
+        next_progress = Clock::now() + period(opt_.progress_period_wall_s);
+      }
+    }
+    RunSummary S = acc_.finish(plant_, uavs_, pspm_, feedback_);
+    S.wall_time_s = seconds(wall0, Clock::now());
+    S.sim_time_s = static_cast<double>(c.ticks) / static_cast<double>(c.base_hz);
+    S.uav_seconds_per_wall_second = S.wall_time_s > 0 ? N_ * S.sim_time_s / S.wall_time_s : 0.0;
+    return S;
+  }
+
+ private:
+  static Clock::duration period(double s) {
+    return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
+  }
+  template <typename F>
+  static void timed(double* wall_s, F&& f) {
+    const auto w0 = Clock::now();
+    f();
+    *wall_s += seconds(w0, Clock::now());
+  }
+
+  void buildUavs() {
+    const stack::UavStackParams params{config::vpLayerParams(sc_), config::positionLayerParams(sc_),
+                                       config::safeLayerParams(sc_), config::attitudeLayerParams(sc_)};
+    const auto nbr = sc_.formation.neighbourLists();
+    uavs_.reserve(N_);
+    const double hover_rotor_N = sc_.vehicle.hoverThrust_N() / 4.0;
+    for (int i = 0; i < N_; ++i) {
+      std::vector<core::NeighbourSpec> ns;
+      std::vector<Vec3> ns_start;
+      std::vector<int> ids;
+      for (const auto& n : nbr[i]) {
+        ns.push_back({n.j, n.desired_m});
+        ns_start.push_back(sc_.startPosition_ned_m(n.j + 1));
+        ids.push_back(n.j);
+      }
+      uavs_.push_back(UavRun{stack::UavStack(params, i, sc_.startPosition_ned_m(i + 1), ns, ns_start),
+                             NetworkLink<DownMsg>(sc_.network, core::deriveSeed(sc_.seed, core::kDownlinkStream, i)),
+                             NetworkLink<UpMsg>(sc_.network, core::deriveSeed(sc_.seed, core::kUplinkStream, i)),
+                             ids, {}, -std::numeric_limits<double>::infinity(), {}, false, {}, false, 0.0,
+                             core::SafeReason::kNone});
+      UavRun& u = uavs_.back();
+      u.fault_at.fill(std::numeric_limits<double>::infinity());
+      u.stack.vp.setSets(sets_.inControl(i + 1), sets_.inSensing(i + 1));
+      plant_.setRotorCommands(i, Vec4::Constant(hover_rotor_N));
+    }
+    for (const FaultSpec& f : sc_.faults) {
+      double& at = uavs_[f.uav - 1].fault_at[static_cast<int>(f.kind)];
+      at = std::min(at, f.at_s);
+    }
+  }
+
+  /// Network deliveries and the master loop (eq. (16) on the device (3)); y(k) from eq. (15).
+  void stepLinksAndMaster(double t, bool do_master) {
+    for (UavRun& u : uavs_) {
+      u.downlink.poll(t, [&](const DownMsg& m) { u.stack.vp.observeMasterCommand(t, m.q_m); });
+      u.uplink.poll(t, [&](const UpMsg& m) {
+        feedback_.receive(t, core::HapticFeedbackSample{m.id, m.seq, m.xdot_ned_mps, m.uo_ned_mps});
+      });
+    }
+    Vec3 y;
+    if (feedback_.hasNewData() && feedback_.compute(t, sets_, &y)) {
+      pspm_.update(t, plant_.device().q_m(), y);  // y(k) at t_k, q(t_k)
+      y_last_ = y;
+    }
+    if (!do_master) return;
+    pspm_.sample(t, plant_.device().q_m());
+    tau_N_ = pspm_.force_N(plant_.device().q_m(), plant_.device().qdot_mps());
+    acc_.S.master_energy_in_J += plant_.stepDevice(tau_N_);
+    acc_.S.min_energy_reservoir_J = std::min(acc_.S.min_energy_reservoir_J, pspm_.E_J());
+    ++acc_.S.ticks_master;
+  }
+
+  /// VP layer: eq. (14), (10)-(12); y_i up, q(k) down.
+  void stepVp(double t) {
+    const Vec3 q_now = plant_.device().q_m();
+    for (int i = 0; i < N_; ++i) {
+      UavRun& u = uavs_[i];
+      if (sets_.inControl(i + 1)) u.downlink.send(t, DownMsg{t, q_now});
+      const stack::VpLayerOutput& o = u.stack.stepVp(t, sc_.obstacles);
+      if (o.send_y) u.uplink.send(t, UpMsg{o.y.id, o.y.seq, o.y.vel_ned_mps, o.y.obstacle_ned_mps});
+    }
+    for (UavRun& u : uavs_)  // the neighbours' VPs of this step, for the next one
+      for (std::size_t k = 0; k < u.neighbour_ids.size(); ++k)
+        u.stack.vp.observeNeighbour(k, uavs_[u.neighbour_ids[k]].stack.vp.vp().state().p_ned_m);
+    ++acc_.S.ticks_vp;
+  }
+
+  /// Position loop: mocap -> tracker -> eqs. (7)-(8); faults between it and the Safe Module.
+  void stepPosition(double t) {
+    for (int i = 0; i < N_; ++i) {
+      UavRun& u = uavs_[i];
+      MocapSample m;
+      if (plant_.pollMocap(i, &m)) {
+        if (u.faulty(FaultKind::kMocapFreeze, t) && u.have_mocap) {  // the tracker repeats its last pose
+          m.pos_ned_m = u.last_mocap.pos_ned_m;
+          m.rpy_rad = u.last_mocap.rpy_rad;
+        } else {
+          u.last_mocap = m;
+          u.have_mocap = true;
+        }
+        u.stack.position.observeMocap(m.stamp_s, m.pos_ned_m, m.rpy_rad);
+        u.stack.safe.observeMocap(t, m.stamp_s, m.pos_ned_m, m.rpy_rad);
+      }
+      const stack::PositionLayerOutput& o = u.stack.stepPosition(t);
+      if (!o.valid || u.faulty(FaultKind::kPositionSilent, t)) continue;
+      if (u.faulty(FaultKind::kNanSetpoint, t)) u.stack.safe.observeInvalidSetpoint(t);
+      else u.stack.deliverSetpoint(t, o.setpoint);
+    }
+    ++acc_.S.ticks_position;
+  }
+
+  /// Safe Module: watches the setpoints, the mocap and the IMU heartbeat; takes over.
+  void stepSafe(double t) {
+    for (UavRun& u : uavs_) {
+      u.stack.stepSafe(t);
+      const core::SafeStatus& st = u.stack.safe.status();
+      if (st.taken_over && !u.taken_over) {
+        u.taken_over = true;
+        u.takeover_s = st.t_takeover_s;
+        u.takeover_reason = st.takeover_reason;
+      }
+    }
+    ++acc_.S.ticks_safe;
+  }
+
+  /// Attitude loop: IMU -> complementary filter -> eq. (9) -> mixer -> rotors (with the fallback).
+  void stepAttitude(double t) {
+    for (int i = 0; i < N_; ++i) {
+      UavRun& u = uavs_[i];
+      const ImuSample imu = plant_.sampleImu(i);  // always sampled: the noise streams stay the same
+      if (!u.faulty(FaultKind::kImuLoss, t)) {
+        u.imu = imu;
+        u.imu_rx_s = t;
+      }
+      const stack::AttitudeLayerOutput& o =
+          u.stack.stepAttitude(t, stack::ImuReading{t - u.imu_rx_s, u.imu.gyro_body_rps, u.imu.accel_body_mps2});
+      Vec4 f = o.rotor_force_N;
+      if (u.faulty(FaultKind::kRotorLoss, t)) f(0) = 0.0;  // rotor 1 gives nothing
+      plant_.setRotorCommands(i, f);
+      acc_.filterError(o.estimate, core::eulerFromRotation(plant_.truth(i).R_body_to_ned));
+    }
+    ++acc_.S.ticks_attitude;
+  }
+
+  void stepPhysics() {
+    plant_.stepPhysics();
+    ++acc_.S.ticks_physics;
+  }
+
+  void progress(double t, double wall_s) const {
+    std::fprintf(opt_.progress, "[scenario_runner] %s: t = %7.2f / %.2f s (%3.0f %%), %.1f x real time, %.0f UAV-s/s\n",
+                 sc_.name.c_str(), t, sc_.duration_s, 100.0 * t / sc_.duration_s, t / wall_s, N_ * t / wall_s);
+    std::fflush(opt_.progress);
+  }
+
+  const Scenario& sc_;
+  const RunOptions& opt_;
+  const Schedule sched_;
+  const int N_;
+  Plant plant_;
+  core::AgentSets sets_;
+  std::vector<UavRun> uavs_;
+  core::Pspm pspm_;
+  core::HapticFeedbackAggregator feedback_;
+  Vec3 tau_N_ = Vec3::Zero(), y_last_ = Vec3::Zero();
+  SummaryAccumulator acc_;
+  LogWriter log_;
+};
+
+}  // namespace
+
+RunSummary runScenario(const Scenario& sc, const RunOptions& opt) { return ScenarioRun(sc, opt).run(); }
 
 namespace {
 void jnum(std::string* s, const char* key, double v, bool comma = true) {
