@@ -1,8 +1,9 @@
 // Strict scenario loading (scenario.hpp). The file is read through a `Section` that consumes
 // keys one by one, validating type and range at the point of reading and writing the resolved
 // value (given or default) into an output YAML tree in schema order; at the end of a section
-// any key that was not consumed is an unknown key. So the schema is written exactly once, here,
-// and docs/scenarios.md documents the same keys.
+// any key that was not consumed is an unknown key. The system sections are read by
+// config::readSystemSections (src/config/system_config.cpp), the simulator's here: each key's
+// schema is written exactly once, and docs/scenarios.md documents the same keys.
 #include "swarm_teleop/sim/scenario.hpp"
 
 #include <yaml-cpp/yaml.h>

@@ -154,6 +154,247 @@ std::string directoryOf(const std::string& file) {
   return file.find('/') == std::string::npos ? "." : file.substr(0, file.rfind('/'));
 }
 
+/// name, description, duration_s, seed.
+void readHeader(Section& top, SystemConfig& sc) {
+  sc.file = top.file();
+  sc.name = top.str("name", "");
+  if (sc.name.empty()) top.fail("name", "missing required key");
+  sc.description = top.str("description", "");
+  sc.duration_s = top.num("duration_s", 30.0, 1e-3, 1e5);
+  sc.seed = static_cast<std::uint64_t>(top.integer("seed", 1, 0, 2000000000));
+}
+
+/// rates.* (integers: the runner schedules them on one base tick).
+void readRates(Section& top, SystemConfig& sc) {
+  {  // ---- rates
+    Section s = top.sub("rates");
+    sc.rates.physics_hz = s.integer("physics_hz", 1000, 1000, 10000);
+    sc.rates.master_hz = s.integer("master_hz", 2500, 100, 10000);
+    sc.rates.attitude_hz = s.integer("attitude_hz", 500, 100, 2000);
+    sc.rates.vp_hz = s.integer("vp_hz", 150, 10, 1000);
+    sc.rates.position_hz = s.integer("position_hz", 120, 10, 1000);
+    top.put("rates", s.done());
+  }
+}
+
+/// uavs.*: the formation (graph G, nominal shape) placed at start_ned_m, turned by yaw_deg.
+void readUavs(Section& top, const std::string& dir, SystemConfig& sc) {
+  Vec3 start_ned_m;
+  double yaw_rad = 0.0;
+  {
+    Section u = top.sub("uavs");
+    int count = u.integer("count", 0, 0, 4096);
+    YAML::Node fres;
+    sc.formation = buildFormation(u.sub("formation"), &count, dir, &fres, u);
+    u.put("formation", fres);
+    u.put("count", YAML::Node(count));
+    start_ned_m = u.vec3("start_ned_m", Vec3(0, 0, -1.5), -1e4, 1e4);
+    yaw_rad = u.num("yaw_deg", 0.0, -360.0, 360.0) * kDeg;
+    top.put("uavs", u.done());
+  }
+  const int N = sc.formation.num_agents;
+  {  // nominal shape turned by yaw about its centroid, then placed at start_ned_m
+    Vec3 c = Vec3::Zero();
+    for (const auto& p : sc.formation.nominal_positions_ned_m) c += p / N;
+    const core::Mat3 Rz = core::rotZ(yaw_rad);
+    for (auto& p : sc.formation.nominal_positions_ned_m) p = start_ned_m + Rz * (p - c);
+  }
+}
+
+/// vehicle.*: the MK-Quadro as the controllers model it (Section III-A).
+void readVehicle(Section& top, SystemConfig& sc) {
+  core::QuadrotorParams& quad = sc.vehicle;
+  {  // ---- vehicle (MK-Quadro, Section III-A), as the controllers model it
+    Section s = top.sub("vehicle");
+    quad.mass_kg = s.num("mass_kg", quad.mass_kg, 0.1, 20.0);
+    quad.inertia_diag_kgm2 = s.vec3("inertia_diag_kgm2", quad.inertia_diag_kgm2, 1e-5, 10.0);
+    quad.arm_length_m = s.num("arm_length_m", quad.arm_length_m, 0.05, 2.0);
+    quad.rotor_force_max_N = s.num("rotor_force_max_N", quad.rotor_force_max_N, 0.5, 100.0);
+    quad.motor_time_constant_s = s.num("motor_time_constant_s", quad.motor_time_constant_s, 1e-3, 1.0);
+    top.put("vehicle", s.done());
+  }
+  sc.position.quad = quad;
+  sc.attitude.quad = quad;
+}
+
+/// position_control.*, attitude_control.*, filter.*: eqs. (7)-(9), Section III-B.
+void readUavControl(Section& top, SystemConfig& sc) {
+  {  // ---- UAV control layer
+    Section s = top.sub("position_control");
+    sc.position.kp_p = s.scalarOrVec3("kp", sc.position.kp_p, 0.0, 1e3);  // defaults: the core's
+    sc.position.kd_p = s.scalarOrVec3("kd", sc.position.kd_p, 0.0, 1e3);
+    sc.position.max_tilt_rad = s.num("max_tilt_deg", sc.position.max_tilt_rad / kDeg, 1.0, 60.0) * kDeg;
+    top.put("position_control", s.done());
+  }
+  {
+    Section s = top.sub("attitude_control");
+    sc.attitude.kp_A = s.vec3("kp", sc.attitude.kp_A, 0.0, 1e4);
+    sc.attitude.kd_A = s.vec3("kd", sc.attitude.kd_A, 0.0, 1e3);
+    top.put("attitude_control", s.done());
+  }
+  {
+    Section s = top.sub("filter");
+    sc.filter.gain_k_per_s = s.num("gain_k_per_s", 1.0, 0.0, 100.0);
+    sc.filter_aided = s.flag("aided", true);
+    sc.mocap_tracker_theta = s.num("mocap_tracker_theta", 0.5, 0.05, 0.99);
+    top.put("filter", s.done());
+  }
+  sc.filter.dt_s = 1.0 / sc.rates.attitude_hz;
+}
+
+/// sensors.*: the IMU and the mocap as the software assumes them (their noise is the plant's).
+void readSensors(Section& top, SystemConfig& sc) {
+  {  // ---- sensors, as the software assumes them (their noise is the plant's)
+    Section s = top.sub("sensors");
+    Section im = s.sub("imu");
+    links::ImuLimits& il = sc.imu_limits;
+    il.accel_resolution_mps2 = im.num("accel_resolution_g", 0.0039, 1e-6, 0.1) * core::kGravity_mps2;
+    il.accel_range_mps2 = im.num("accel_range_g", 2.0, 0.5, 100.0) * core::kGravity_mps2;
+    il.gyro_resolution_rps = im.num("gyro_resolution_dps", 0.586, 1e-4, 10.0) * kDeg;
+    il.gyro_range_rps = im.num("gyro_range_dps", 300.0, 10.0, 5000.0) * kDeg;
+    s.put("imu", im.done());
+    Section mc = s.sub("mocap");
+    sc.mocap.rate_hz = mc.num("rate_hz", sc.rates.position_hz, 1.0, 1000.0);
+    sc.mocap.latency_s = mc.num("latency_ms", 5.0, 0.0, 1000.0) * 1e-3;
+    s.put("mocap", mc.done());
+    top.put("sensors", s.done());
+  }
+}
+
+/// safe_module.*: core::SafeModuleParams, defaults stack::SafeLayerParams; its hover
+/// controller and nominal rate are the position loop's.
+void readSafeModule(Section& top, SystemConfig& sc) {
+  {  // ---- Safe Module thresholds (core::SafeModuleParams; defaults stack::SafeLayerParams)
+    Section s = top.sub("safe_module");
+    stack::SafeLayerParams& sl = sc.safe;
+    core::SafeModuleParams& m = sl.module;
+    sl.rate_hz = s.num("rate_hz", sl.rate_hz, 50.0, 2000.0);
+    m.setpoint_timeout_s = s.num("setpoint_timeout_ms", m.setpoint_timeout_s * 1e3, 1.0, 10000.0) * 1e-3;
+    m.min_rate_fraction = s.num("min_rate_fraction", m.min_rate_fraction, 0.01, 1.0);
+    m.rate_window_s = s.num("rate_window_s", m.rate_window_s, 0.01, 10.0);
+    m.max_jitter_s = s.num("max_jitter_ms", m.max_jitter_s * 1e3, 0.1, 10000.0) * 1e-3;
+    m.mocap_timeout_s = s.num("mocap_timeout_ms", m.mocap_timeout_s * 1e3, 1.0, 10000.0) * 1e-3;
+    m.mocap_frozen_s = s.num("mocap_frozen_ms", m.mocap_frozen_s * 1e3, 1.0, 10000.0) * 1e-3;
+    m.imu_timeout_s = s.num("imu_timeout_ms", m.imu_timeout_s * 1e3, 1.0, 10000.0) * 1e-3;
+    m.hover_s = s.num("hover_s", m.hover_s, 0.0, 600.0);
+    m.landing_speed_mps = s.num("landing_speed_mps", m.landing_speed_mps, 0.01, 5.0);
+    top.put("safe_module", s.done());
+    m.setpoint_nominal_rate_hz = sc.rates.position_hz;
+    m.hover_controller = sc.position;
+    sl.tracker.theta = sc.mocap_tracker_theta;
+    sl.output_divider = std::max(1, static_cast<int>(std::lround(sl.rate_hz / sc.rates.position_hz)));
+  }
+}
+
+/// attitude_fallback.*: core::AttitudeFallbackParams (the Safe Module's blind descent shares
+/// its thrust and bound).
+void readAttitudeFallback(Section& top, SystemConfig& sc) {
+  {  // ---- the attitude loop's fallback (core::AttitudeFallbackParams)
+    Section s = top.sub("attitude_fallback");
+    core::AttitudeFallbackParams& f = sc.attitude_fallback;
+    f.setpoint_timeout_s = s.num("setpoint_timeout_ms", f.setpoint_timeout_s * 1e3, 1.0, 10000.0) * 1e-3;
+    f.imu_timeout_s = s.num("imu_timeout_ms", f.imu_timeout_s * 1e3, 1.0, 1000.0) * 1e-3;
+    f.start_armed = s.flag("start_armed", f.start_armed);
+    f.blind.thrust_fraction = s.num("blind_thrust_fraction", f.blind.thrust_fraction, 0.5, 0.99);
+    f.blind.max_s = s.num("blind_max_s", f.blind.max_s, 0.01, 60.0);
+    top.put("attitude_fallback", s.done());
+    // The Safe Module's own blind descent uses the same thrust and bound.
+    sc.safe.module.blind_descent_thrust_fraction = f.blind.thrust_fraction;
+    sc.safe.module.blind_descent_max_s = f.blind.max_s;
+  }
+}
+
+/// vp.*: eqs. (10)-(12).
+void readVp(Section& top, SystemConfig& sc) {
+  {  // ---- VP layer, eqs. (10)-(12)
+    Section s = top.sub("vp");
+    core::VpParams& v = sc.vp;
+    v.dt_s = 1.0 / sc.rates.vp_hz;
+    v.inter_vp.collision_distance_m = s.num("collision_distance_m", 0.7, 0.05, 100.0);
+    v.inter_vp.separation_distance_m = s.num("separation_distance_m", 4.0, 0.1, 1e3);
+    v.inter_vp.stiffness_ps = s.num("stiffness_per_s", 0.5, 0.0, 100.0);
+    v.inter_vp.max_gradient_mps = s.num("max_inter_vp_action_mps", 10.0, 0.01, 100.0);
+    v.obstacle.influence_distance_m = s.num("obstacle_influence_m", 1.0, 0.01, 100.0);
+    v.obstacle.collision_margin_m = s.num("obstacle_margin_m", 0.35, 0.0, 10.0);
+    v.obstacle.gain_m4ps = s.num("obstacle_gain", 0.02, 0.0, 100.0);
+    v.obstacle.max_gradient_mps = s.num("max_obstacle_action_mps", 10.0, 0.01, 100.0);
+    v.max_speed_mps = s.num("max_speed_mps", 6.0, 0.01, 100.0);
+    v.accel_filter_tau_s = s.num("accel_filter_tau_s", 0.01, 0.0, 1.0);
+    top.put("vp", s.done());
+  }
+}
+
+/// teleop.*, pspm.*, sets.*, feedback.*: eqs. (14)-(16).
+void readTeleoperation(Section& top, SystemConfig& sc) {
+  const int N = sc.formation.num_agents;
+  {  // ---- teleoperation layer, eqs. (14)-(16)
+    Section s = top.sub("teleop");
+    sc.teleop.lambda = s.num("lambda", 20.0, 1e-3, 1e4);
+    sc.teleop.filter.time_constant_s = s.num("filter_time_constant_s", 0.05, 1e-4, 100.0);
+    sc.teleop.filter.dt_s = 1.0 / sc.rates.vp_hz;
+    top.put("teleop", s.done());
+  }
+  {
+    Section s = top.sub("pspm");
+    sc.pspm.B_Nspm = s.scalarOrVec3("B", Vec3::Constant(3.0), 0.0, 1e4);
+    sc.pspm.K_Npm = s.scalarOrVec3("K", Vec3::Constant(100.0), 0.0, 1e5);
+    sc.pspm.Kf_Npm = s.scalarOrVec3("K_f", Vec3::Zero(), 0.0, 1e5);
+    sc.pspm.E0_J = s.num("E0", 0.5, 0.0, 1e4);
+    sc.pspm.E_max_J = s.num("E_max", 1.0, 0.0, 1e4);
+    if (sc.pspm.E0_J > sc.pspm.E_max_J) s.fail(s.key("E0"), "must not exceed pspm.E_max");
+    sc.pspm.zoh_compensation = s.flag("zoh_compensation", false);
+    top.put("pspm", s.done());
+  }
+  {
+    Section s = top.sub("sets");
+    sc.control_set = s.idList("control", N, /*allow_empty=*/true);
+    sc.sensing_set = s.idList("sensing", N, /*allow_empty=*/false);
+    top.put("sets", s.done());
+  }
+  {
+    Section s = top.sub("feedback");
+    sc.feedback.num_agents = N;
+    sc.feedback.lambda = sc.teleop.lambda;
+    sc.feedback.mode = core::parseFeedbackMode(
+        s.str("mode", "velocity_and_obstacle", {"velocity_and_obstacle", "velocity", "obstacle", "leader"}));
+    sc.feedback.leader_id = s.integer("leader", 1, 1, N);
+    sc.feedback.obstacle_gain = s.num("obstacle_gain", 1.0, 0.0, 1e3);
+    top.put("feedback", s.done());
+  }
+}
+
+/// network.*: the emulated master <-> UAV link.
+void readNetwork(Section& top, SystemConfig& sc) {
+  {
+    Section s = top.sub("network");
+    sc.network.delay_s = s.num("delay_ms", 20.0, 0.0, 10000.0) * 1e-3;
+    sc.network.jitter_s = s.num("jitter_ms", 0.0, 0.0, 10000.0) * 1e-3;
+    sc.network.loss = s.num("loss", 0.0, 0.0, 0.99);
+    sc.network.reorder = s.num("reorder", 0.0, 0.0, 1.0);
+    sc.network.duplicate = s.num("duplicate", 0.0, 0.0, 1.0);
+    top.put("network", s.done());
+  }
+}
+
+/// device.*: the Omega.3 as its data sheet gives it (eq. (3)).
+void readDevice(Section& top, SystemConfig& sc) {
+  {  // ---- haptic device, eq. (3) (Omega.3), as its data sheet gives it
+    Section s = top.sub("device");
+    sc.device.half_edge_m = s.num("half_edge_m", 0.06, 0.01, 1.0);
+    sc.device.force_limit_N = s.num("force_limit_N", 10.0, 0.1, 1e3);
+    top.put("device", s.done());
+  }
+}
+
+/// obstacles: the obstacle map of the potentials (12).
+void readObstacles(Section& top, SystemConfig& sc) {
+  {
+    YAML::Node ores;
+    sc.obstacles = buildObstacles(top.raw("obstacles"), top.file(), &ores);
+    top.put("obstacles", ores);
+  }
+}
+
 }  // namespace
 
 stack::AttitudeLayerParams attitudeLayerParams(const SystemConfig& sys) {
@@ -204,200 +445,19 @@ YAML::Node loadConfigTree(const std::string& file, const std::vector<std::string
 
 void readSystemSections(Section& top, const std::string& dir, SystemConfig* out) {
   SystemConfig& sc = *out;
-  sc.file = top.file();
-  sc.name = top.str("name", "");
-  if (sc.name.empty()) top.fail("name", "missing required key");
-  sc.description = top.str("description", "");
-  sc.duration_s = top.num("duration_s", 30.0, 1e-3, 1e5);
-  sc.seed = static_cast<std::uint64_t>(top.integer("seed", 1, 0, 2000000000));
-
-  {  // ---- rates
-    Section s = top.sub("rates");
-    sc.rates.physics_hz = s.integer("physics_hz", 1000, 1000, 10000);
-    sc.rates.master_hz = s.integer("master_hz", 2500, 100, 10000);
-    sc.rates.attitude_hz = s.integer("attitude_hz", 500, 100, 2000);
-    sc.rates.vp_hz = s.integer("vp_hz", 150, 10, 1000);
-    sc.rates.position_hz = s.integer("position_hz", 120, 10, 1000);
-    top.put("rates", s.done());
-  }
-
-  // ---- UAVs and formation
-  Vec3 start_ned_m;
-  double yaw_rad = 0.0;
-  {
-    Section u = top.sub("uavs");
-    int count = u.integer("count", 0, 0, 4096);
-    YAML::Node fres;
-    sc.formation = buildFormation(u.sub("formation"), &count, dir, &fres, u);
-    u.put("formation", fres);
-    u.put("count", YAML::Node(count));
-    start_ned_m = u.vec3("start_ned_m", Vec3(0, 0, -1.5), -1e4, 1e4);
-    yaw_rad = u.num("yaw_deg", 0.0, -360.0, 360.0) * kDeg;
-    top.put("uavs", u.done());
-  }
-  const int N = sc.formation.num_agents;
-  {  // nominal shape turned by yaw about its centroid, then placed at start_ned_m
-    Vec3 c = Vec3::Zero();
-    for (const auto& p : sc.formation.nominal_positions_ned_m) c += p / N;
-    const core::Mat3 Rz = core::rotZ(yaw_rad);
-    for (auto& p : sc.formation.nominal_positions_ned_m) p = start_ned_m + Rz * (p - c);
-  }
-
-  core::QuadrotorParams& quad = sc.vehicle;
-  {  // ---- vehicle (MK-Quadro, Section III-A), as the controllers model it
-    Section s = top.sub("vehicle");
-    quad.mass_kg = s.num("mass_kg", quad.mass_kg, 0.1, 20.0);
-    quad.inertia_diag_kgm2 = s.vec3("inertia_diag_kgm2", quad.inertia_diag_kgm2, 1e-5, 10.0);
-    quad.arm_length_m = s.num("arm_length_m", quad.arm_length_m, 0.05, 2.0);
-    quad.rotor_force_max_N = s.num("rotor_force_max_N", quad.rotor_force_max_N, 0.5, 100.0);
-    quad.motor_time_constant_s = s.num("motor_time_constant_s", quad.motor_time_constant_s, 1e-3, 1.0);
-    top.put("vehicle", s.done());
-  }
-  sc.position.quad = quad;
-  sc.attitude.quad = quad;
-
-  {  // ---- UAV control layer
-    Section s = top.sub("position_control");
-    sc.position.kp_p = s.scalarOrVec3("kp", sc.position.kp_p, 0.0, 1e3);  // defaults: the core's
-    sc.position.kd_p = s.scalarOrVec3("kd", sc.position.kd_p, 0.0, 1e3);
-    sc.position.max_tilt_rad = s.num("max_tilt_deg", sc.position.max_tilt_rad / kDeg, 1.0, 60.0) * kDeg;
-    top.put("position_control", s.done());
-  }
-  {
-    Section s = top.sub("attitude_control");
-    sc.attitude.kp_A = s.vec3("kp", sc.attitude.kp_A, 0.0, 1e4);
-    sc.attitude.kd_A = s.vec3("kd", sc.attitude.kd_A, 0.0, 1e3);
-    top.put("attitude_control", s.done());
-  }
-  {
-    Section s = top.sub("filter");
-    sc.filter.gain_k_per_s = s.num("gain_k_per_s", 1.0, 0.0, 100.0);
-    sc.filter_aided = s.flag("aided", true);
-    sc.mocap_tracker_theta = s.num("mocap_tracker_theta", 0.5, 0.05, 0.99);
-    top.put("filter", s.done());
-  }
-  sc.filter.dt_s = 1.0 / sc.rates.attitude_hz;
-
-  {  // ---- sensors, as the software assumes them (their noise is the plant's)
-    Section s = top.sub("sensors");
-    Section im = s.sub("imu");
-    links::ImuLimits& il = sc.imu_limits;
-    il.accel_resolution_mps2 = im.num("accel_resolution_g", 0.0039, 1e-6, 0.1) * core::kGravity_mps2;
-    il.accel_range_mps2 = im.num("accel_range_g", 2.0, 0.5, 100.0) * core::kGravity_mps2;
-    il.gyro_resolution_rps = im.num("gyro_resolution_dps", 0.586, 1e-4, 10.0) * kDeg;
-    il.gyro_range_rps = im.num("gyro_range_dps", 300.0, 10.0, 5000.0) * kDeg;
-    s.put("imu", im.done());
-    Section mc = s.sub("mocap");
-    sc.mocap.rate_hz = mc.num("rate_hz", sc.rates.position_hz, 1.0, 1000.0);
-    sc.mocap.latency_s = mc.num("latency_ms", 5.0, 0.0, 1000.0) * 1e-3;
-    s.put("mocap", mc.done());
-    top.put("sensors", s.done());
-  }
-
-  {  // ---- Safe Module thresholds (core::SafeModuleParams; defaults stack::SafeLayerParams)
-    Section s = top.sub("safe_module");
-    stack::SafeLayerParams& sl = sc.safe;
-    core::SafeModuleParams& m = sl.module;
-    sl.rate_hz = s.num("rate_hz", sl.rate_hz, 50.0, 2000.0);
-    m.setpoint_timeout_s = s.num("setpoint_timeout_ms", m.setpoint_timeout_s * 1e3, 1.0, 10000.0) * 1e-3;
-    m.min_rate_fraction = s.num("min_rate_fraction", m.min_rate_fraction, 0.01, 1.0);
-    m.rate_window_s = s.num("rate_window_s", m.rate_window_s, 0.01, 10.0);
-    m.max_jitter_s = s.num("max_jitter_ms", m.max_jitter_s * 1e3, 0.1, 10000.0) * 1e-3;
-    m.mocap_timeout_s = s.num("mocap_timeout_ms", m.mocap_timeout_s * 1e3, 1.0, 10000.0) * 1e-3;
-    m.mocap_frozen_s = s.num("mocap_frozen_ms", m.mocap_frozen_s * 1e3, 1.0, 10000.0) * 1e-3;
-    m.imu_timeout_s = s.num("imu_timeout_ms", m.imu_timeout_s * 1e3, 1.0, 10000.0) * 1e-3;
-    m.hover_s = s.num("hover_s", m.hover_s, 0.0, 600.0);
-    m.landing_speed_mps = s.num("landing_speed_mps", m.landing_speed_mps, 0.01, 5.0);
-    top.put("safe_module", s.done());
-    m.setpoint_nominal_rate_hz = sc.rates.position_hz;
-    m.hover_controller = sc.position;
-    sl.tracker.theta = sc.mocap_tracker_theta;
-    sl.output_divider = std::max(1, static_cast<int>(std::lround(sl.rate_hz / sc.rates.position_hz)));
-  }
-  {  // ---- the attitude loop's fallback (core::AttitudeFallbackParams)
-    Section s = top.sub("attitude_fallback");
-    core::AttitudeFallbackParams& f = sc.attitude_fallback;
-    f.setpoint_timeout_s = s.num("setpoint_timeout_ms", f.setpoint_timeout_s * 1e3, 1.0, 10000.0) * 1e-3;
-    f.imu_timeout_s = s.num("imu_timeout_ms", f.imu_timeout_s * 1e3, 1.0, 1000.0) * 1e-3;
-    f.start_armed = s.flag("start_armed", f.start_armed);
-    f.blind.thrust_fraction = s.num("blind_thrust_fraction", f.blind.thrust_fraction, 0.5, 0.99);
-    f.blind.max_s = s.num("blind_max_s", f.blind.max_s, 0.01, 60.0);
-    top.put("attitude_fallback", s.done());
-    // The Safe Module's own blind descent uses the same thrust and bound.
-    sc.safe.module.blind_descent_thrust_fraction = f.blind.thrust_fraction;
-    sc.safe.module.blind_descent_max_s = f.blind.max_s;
-  }
-
-  {  // ---- VP layer, eqs. (10)-(12)
-    Section s = top.sub("vp");
-    core::VpParams& v = sc.vp;
-    v.dt_s = 1.0 / sc.rates.vp_hz;
-    v.inter_vp.collision_distance_m = s.num("collision_distance_m", 0.7, 0.05, 100.0);
-    v.inter_vp.separation_distance_m = s.num("separation_distance_m", 4.0, 0.1, 1e3);
-    v.inter_vp.stiffness_ps = s.num("stiffness_per_s", 0.5, 0.0, 100.0);
-    v.inter_vp.max_gradient_mps = s.num("max_inter_vp_action_mps", 10.0, 0.01, 100.0);
-    v.obstacle.influence_distance_m = s.num("obstacle_influence_m", 1.0, 0.01, 100.0);
-    v.obstacle.collision_margin_m = s.num("obstacle_margin_m", 0.35, 0.0, 10.0);
-    v.obstacle.gain_m4ps = s.num("obstacle_gain", 0.02, 0.0, 100.0);
-    v.obstacle.max_gradient_mps = s.num("max_obstacle_action_mps", 10.0, 0.01, 100.0);
-    v.max_speed_mps = s.num("max_speed_mps", 6.0, 0.01, 100.0);
-    v.accel_filter_tau_s = s.num("accel_filter_tau_s", 0.01, 0.0, 1.0);
-    top.put("vp", s.done());
-  }
-  {  // ---- teleoperation layer, eqs. (14)-(16)
-    Section s = top.sub("teleop");
-    sc.teleop.lambda = s.num("lambda", 20.0, 1e-3, 1e4);
-    sc.teleop.filter.time_constant_s = s.num("filter_time_constant_s", 0.05, 1e-4, 100.0);
-    sc.teleop.filter.dt_s = 1.0 / sc.rates.vp_hz;
-    top.put("teleop", s.done());
-  }
-  {
-    Section s = top.sub("pspm");
-    sc.pspm.B_Nspm = s.scalarOrVec3("B", Vec3::Constant(3.0), 0.0, 1e4);
-    sc.pspm.K_Npm = s.scalarOrVec3("K", Vec3::Constant(100.0), 0.0, 1e5);
-    sc.pspm.Kf_Npm = s.scalarOrVec3("K_f", Vec3::Zero(), 0.0, 1e5);
-    sc.pspm.E0_J = s.num("E0", 0.5, 0.0, 1e4);
-    sc.pspm.E_max_J = s.num("E_max", 1.0, 0.0, 1e4);
-    if (sc.pspm.E0_J > sc.pspm.E_max_J) s.fail(s.key("E0"), "must not exceed pspm.E_max");
-    sc.pspm.zoh_compensation = s.flag("zoh_compensation", false);
-    top.put("pspm", s.done());
-  }
-  {
-    Section s = top.sub("sets");
-    sc.control_set = s.idList("control", N, /*allow_empty=*/true);
-    sc.sensing_set = s.idList("sensing", N, /*allow_empty=*/false);
-    top.put("sets", s.done());
-  }
-  {
-    Section s = top.sub("feedback");
-    sc.feedback.num_agents = N;
-    sc.feedback.lambda = sc.teleop.lambda;
-    sc.feedback.mode = core::parseFeedbackMode(
-        s.str("mode", "velocity_and_obstacle", {"velocity_and_obstacle", "velocity", "obstacle", "leader"}));
-    sc.feedback.leader_id = s.integer("leader", 1, 1, N);
-    sc.feedback.obstacle_gain = s.num("obstacle_gain", 1.0, 0.0, 1e3);
-    top.put("feedback", s.done());
-  }
-  {
-    Section s = top.sub("network");
-    sc.network.delay_s = s.num("delay_ms", 20.0, 0.0, 10000.0) * 1e-3;
-    sc.network.jitter_s = s.num("jitter_ms", 0.0, 0.0, 10000.0) * 1e-3;
-    sc.network.loss = s.num("loss", 0.0, 0.0, 0.99);
-    sc.network.reorder = s.num("reorder", 0.0, 0.0, 1.0);
-    sc.network.duplicate = s.num("duplicate", 0.0, 0.0, 1.0);
-    top.put("network", s.done());
-  }
-  {  // ---- haptic device, eq. (3) (Omega.3), as its data sheet gives it
-    Section s = top.sub("device");
-    sc.device.half_edge_m = s.num("half_edge_m", 0.06, 0.01, 1.0);
-    sc.device.force_limit_N = s.num("force_limit_N", 10.0, 0.1, 1e3);
-    top.put("device", s.done());
-  }
-  {
-    YAML::Node ores;
-    sc.obstacles = buildObstacles(top.raw("obstacles"), top.file(), &ores);
-    top.put("obstacles", ores);
-  }
+  readHeader(top, sc);
+  readRates(top, sc);
+  readUavs(top, dir, sc);
+  readVehicle(top, sc);
+  readUavControl(top, sc);  // after the vehicle (the controllers' model) and the rates
+  readSensors(top, sc);
+  readSafeModule(top, sc);  // after the position control (its hover controller)
+  readAttitudeFallback(top, sc);
+  readVp(top, sc);
+  readTeleoperation(top, sc);  // after the formation (N for the sets)
+  readNetwork(top, sc);
+  readDevice(top, sc);
+  readObstacles(top, sc);
 }
 
 void validateSystem(const SystemConfig& sc) {
