@@ -103,8 +103,9 @@ void SafeModule::clearRuntime() {
   last_sp_ = AttitudeSetpoint{};
   t_first_sp_ = t_last_sp_ = t_last_rx_any_sp_ = 0.0;
   have_rx_any_sp_ = false;
-  arr_head_ = arr_count_ = 0;
-  gap_head_ = gap_count_ = gap_exceed_ = 0;
+  arrivals_.clear();
+  gaps_.clear();
+  gap_exceed_ = 0;
   last_rate_count_ = 0;
   pending_ = false;
   pending_reason_ = SafeReason::kNone;
@@ -173,23 +174,17 @@ void SafeModule::observeSetpoint(double t_s, const AttitudeSetpoint& sp) {
   // Jitter ring: gap since the previous good setpoint, minus the nominal period.
   if (have_sp_) {
     const auto cap = static_cast<std::size_t>(p_.jitter_window_samples);
-    if (gap_count_ == cap) {
-      const std::size_t oldest = (gap_head_ + kMaxRing - cap) % kMaxRing;
-      if (gaps_[oldest] > p_.max_jitter_s) --gap_exceed_;
-      --gap_count_;
+    if (gaps_.size() == cap) {
+      if (gaps_.oldest(0).excess_s > p_.max_jitter_s) --gap_exceed_;
+      gaps_.popOldest();
     }
     const double excess = (t_s - t_last_sp_) - period_s_;
-    gaps_[gap_head_] = excess;
-    gap_start_[gap_head_] = t_last_sp_;
-    gap_head_ = (gap_head_ + 1) % kMaxRing;
-    ++gap_count_;
+    gaps_.push(Gap{excess, t_last_sp_});
     if (excess > p_.max_jitter_s) ++gap_exceed_;
   } else {
     t_first_sp_ = t_s;
   }
-  arrivals_[arr_head_] = t_s;
-  arr_head_ = (arr_head_ + 1) % kMaxRing;
-  arr_count_ = std::min(arr_count_ + 1, kMaxRing);
+  arrivals_.push(t_s);
 
   have_sp_ = true;
   last_sp_ = sp;
@@ -328,21 +323,19 @@ AttitudeSetpoint SafeModule::sanitize(const AttitudeSetpoint& sp, double fallbac
 }
 
 double SafeModule::jitterFaultStart() const {
-  for (std::size_t k = gap_count_; k > 0; --k) {  // oldest first
-    const std::size_t i = (gap_head_ + kMaxRing - k) % kMaxRing;
-    if (gaps_[i] > p_.max_jitter_s) return gap_start_[i];
-  }
+  for (std::size_t k = 0; k < gaps_.size(); ++k)  // oldest first
+    if (gaps_.oldest(k).excess_s > p_.max_jitter_s) return gaps_.oldest(k).start_s;
   return t_last_sp_;
 }
 
 double SafeModule::jitterP99_s() const {
-  if (gap_count_ == 0) return 0.0;
+  const std::size_t n = gaps_.size();
+  if (n == 0) return 0.0;
   std::array<double, kMaxRing> tmp{};
-  for (std::size_t k = 0; k < gap_count_; ++k) tmp[k] = gaps_[(gap_head_ + kMaxRing - 1 - k) % kMaxRing];
-  const std::size_t r = static_cast<std::size_t>(
-      std::ceil(0.99 * static_cast<double>(gap_count_) - 1e-9));  // 1-based rank
+  for (std::size_t k = 0; k < n; ++k) tmp[k] = gaps_.newest(k).excess_s;
+  const std::size_t r = static_cast<std::size_t>(std::ceil(0.99 * static_cast<double>(n) - 1e-9));  // 1-based rank
   auto nth = tmp.begin() + static_cast<std::ptrdiff_t>(r - 1);
-  std::nth_element(tmp.begin(), nth, tmp.begin() + static_cast<std::ptrdiff_t>(gap_count_));
+  std::nth_element(tmp.begin(), nth, tmp.begin() + static_cast<std::ptrdiff_t>(n));
   return *nth;
 }
 
@@ -356,70 +349,77 @@ SafeOutput SafeModule::update(double t) {
     t0_ = t;
   }
   t_last_update_ = t;
-  const double mg = p_.hover_controller.quad.hoverThrust_N();
-  const bool after_grace = t - t0_ > p_.startup_grace_s;
+  const Verdicts v = evaluate(t);
+  latchTakeover(t, v);
+  const bool mocap_ok = mocapHealthy(t);
+  advanceModes(t, v, mocap_ok);
+  out_ = output(t, mocap_ok);
+  return out_;
+}
 
-  // --- Verdicts (evaluated every call, counted on rising edges). ---
-  const bool mocap_stale = have_mocap_ ? (t - t_mocap_ > p_.mocap_timeout_s) : after_grace;
-  const bool mocap_frozen =
-      have_mocap_ && mocap_repeated_ && (t - t_mocap_change_ >= p_.mocap_frozen_s);
-  const bool imu_stale = have_imu_ ? (t - t_imu_ > p_.imu_timeout_s) : after_grace;
-  const bool sp_stale = have_sp_ ? (t - t_last_sp_ > p_.setpoint_timeout_s) : after_grace;
-  bool rate_low = false;
+// Verdicts, evaluated every call and counted on rising edges.
+SafeModule::Verdicts SafeModule::evaluate(double t) {
+  const bool after_grace = t - t0_ > p_.startup_grace_s;
+  Verdicts v{};
+  v.mocap_stale = have_mocap_ ? (t - t_mocap_ > p_.mocap_timeout_s) : after_grace;
+  v.mocap_frozen = have_mocap_ && mocap_repeated_ && (t - t_mocap_change_ >= p_.mocap_frozen_s);
+  v.imu_stale = have_imu_ ? (t - t_imu_ > p_.imu_timeout_s) : after_grace;
+  v.sp_stale = have_sp_ ? (t - t_last_sp_ > p_.setpoint_timeout_s) : after_grace;
   // The rate window ends at min(t, last reception + one period): it slides while the next
   // setpoint is merely due, then stops, so a stream that stops altogether is reported as stale
   // (by its own timeout) and not as "rate low" after a few missing periods; a hole of m missing
   // setpoints shows up as m missing in the window only once the stream resumes.
-  const double t_end = std::min(t, t_last_sp_ + period_s_);
-  if (have_sp_ && t_end - t_first_sp_ >= std::max(p_.startup_grace_s, p_.rate_window_s)) {
+  v.rate_window_end_s = std::min(t, t_last_sp_ + period_s_);
+  v.rate_low = false;
+  if (have_sp_ && v.rate_window_end_s - t_first_sp_ >= std::max(p_.startup_grace_s, p_.rate_window_s)) {
     int n = 0;
-    const double since = t_end - p_.rate_window_s;
-    for (std::size_t k = 1; k <= arr_count_; ++k) {
-      if (arrivals_[(arr_head_ + kMaxRing - k) % kMaxRing] <= since) break;
-      ++n;
-    }
+    const double since = v.rate_window_end_s - p_.rate_window_s;
+    for (std::size_t k = 0; k < arrivals_.size() && arrivals_.newest(k) > since; ++k) ++n;
     last_rate_count_ = n;
-    rate_low = static_cast<double>(n) < rate_threshold_;
+    v.rate_low = static_cast<double>(n) < rate_threshold_;
   }
-  const bool jitter = have_sp_ && t - t_first_sp_ >= p_.startup_grace_s && gap_count_ > 0 &&
-                      gap_exceed_ >= exceedancesForP99(gap_count_);
-  edge(SafeReason::kMocapStale, mocap_stale);
-  edge(SafeReason::kMocapFrozen, mocap_frozen);
-  edge(SafeReason::kImuStale, imu_stale);
-  edge(SafeReason::kSetpointStale, sp_stale);
-  edge(SafeReason::kSetpointRateLow, rate_low);
-  edge(SafeReason::kSetpointJitter, jitter);
+  v.jitter = have_sp_ && t - t_first_sp_ >= p_.startup_grace_s && !gaps_.empty() &&
+             gap_exceed_ >= exceedancesForP99(gaps_.size());
+  edge(SafeReason::kMocapStale, v.mocap_stale);
+  edge(SafeReason::kMocapFrozen, v.mocap_frozen);
+  edge(SafeReason::kImuStale, v.imu_stale);
+  edge(SafeReason::kSetpointStale, v.sp_stale);
+  edge(SafeReason::kSetpointRateLow, v.rate_low);
+  edge(SafeReason::kSetpointJitter, v.jitter);
+  return v;
+}
 
-  // --- Takeover (latched), by priority. ---
-  if (!status_.taken_over) {
-    const bool pending_bad = pending_ && (pending_reason_ == SafeReason::kSetpointNonFinite ||
-                                          pending_reason_ == SafeReason::kSetpointOutOfRange);
-    if (pending_bad) {
-      takeOver(t, pending_reason_, pending_t_);
-    } else if (mocap_stale) {
-      takeOver(t, SafeReason::kMocapStale, have_mocap_ ? t_mocap_ : t0_);
-    } else if (mocap_frozen) {
-      takeOver(t, SafeReason::kMocapFrozen, t_mocap_change_);
-    } else if (imu_stale) {
-      takeOver(t, SafeReason::kImuStale, have_imu_ ? t_imu_ : t0_);
-    } else if (sp_stale) {
-      takeOver(t, SafeReason::kSetpointStale, have_sp_ ? t_last_sp_ : t0_);
-    } else if (rate_low) {
-      takeOver(t, SafeReason::kSetpointRateLow, t_end - p_.rate_window_s);
-    } else if (jitter) {
-      takeOver(t, SafeReason::kSetpointJitter, jitterFaultStart());
-    } else if (pending_) {
-      takeOver(t, pending_reason_, pending_t_);
-    }
+// The takeover (latched), by priority.
+void SafeModule::latchTakeover(double t, const Verdicts& v) {
+  if (status_.taken_over) return;
+  const bool pending_bad = pending_ && (pending_reason_ == SafeReason::kSetpointNonFinite ||
+                                        pending_reason_ == SafeReason::kSetpointOutOfRange);
+  if (pending_bad) {
+    takeOver(t, pending_reason_, pending_t_);
+  } else if (v.mocap_stale) {
+    takeOver(t, SafeReason::kMocapStale, have_mocap_ ? t_mocap_ : t0_);
+  } else if (v.mocap_frozen) {
+    takeOver(t, SafeReason::kMocapFrozen, t_mocap_change_);
+  } else if (v.imu_stale) {
+    takeOver(t, SafeReason::kImuStale, have_imu_ ? t_imu_ : t0_);
+  } else if (v.sp_stale) {
+    takeOver(t, SafeReason::kSetpointStale, have_sp_ ? t_last_sp_ : t0_);
+  } else if (v.rate_low) {
+    takeOver(t, SafeReason::kSetpointRateLow, v.rate_window_end_s - p_.rate_window_s);
+  } else if (v.jitter) {
+    takeOver(t, SafeReason::kSetpointJitter, jitterFaultStart());
+  } else if (pending_) {
+    takeOver(t, pending_reason_, pending_t_);
   }
+}
 
-  // --- Mode machine. Forward transitions may chain within one call. ---
-  const bool mocap_ok = mocapHealthy(t);
+// The mode machine. Forward transitions may chain within one call.
+void SafeModule::advanceModes(double t, const Verdicts& v, bool mocap_ok) {
   if (status_.mode == SafeMode::kWaitingForSetpoints && !status_.taken_over && have_sp_) {
     enterMode(SafeMode::kPassThrough, t);
   }
   if ((status_.mode == SafeMode::kHover || status_.mode == SafeMode::kLanding) && !mocap_ok) {
-    status_.blind_reason = mocap_frozen ? SafeReason::kMocapFrozen : SafeReason::kMocapStale;
+    status_.blind_reason = v.mocap_frozen ? SafeReason::kMocapFrozen : SafeReason::kMocapStale;
     enterMode(SafeMode::kBlindDescent, t);
   }
   if (status_.mode == SafeMode::kHover && t - status_.t_mode_entered_s >= p_.hover_s) {
@@ -433,7 +433,11 @@ SafeOutput SafeModule::update(double t) {
       t - status_.t_mode_entered_s >= p_.blind_descent_max_s) {
     enterMode(SafeMode::kLanded, t);
   }
+}
 
+// What the attitude controller gets in the current mode.
+SafeOutput SafeModule::output(double t, bool mocap_ok) {
+  const double mg = p_.hover_controller.quad.hoverThrust_N();
   SafeOutput o;
   o.mode = status_.mode;
   o.reason = status_.takeover_reason;
@@ -469,8 +473,7 @@ SafeOutput SafeModule::update(double t) {
       o.motors_enabled = false;
       break;
   }
-  out_ = o;
-  return out_;
+  return o;
 }
 
 bool SafeModule::reset() {

@@ -111,6 +111,7 @@
 #include "swarm_teleop/core/blind_descent.hpp"
 #include "swarm_teleop/core/common.hpp"
 #include "swarm_teleop/core/position_control.hpp"
+#include "swarm_teleop/core/ring_buffer.hpp"
 
 namespace swarm_teleop {
 namespace core {
@@ -253,6 +254,15 @@ class SafeModule {
   AttitudeSetpoint levelCommand(double thrust_N) const;
   AttitudeSetpoint sanitize(const AttitudeSetpoint& sp, double fallback_thrust_N) const;
   double jitterFaultStart() const;
+  /// This update's verdicts (rate and jitter windows included).
+  struct Verdicts {
+    bool mocap_stale, mocap_frozen, imu_stale, sp_stale, rate_low, jitter;
+    double rate_window_end_s;
+  };
+  Verdicts evaluate(double t);
+  void latchTakeover(double t, const Verdicts& v);
+  void advanceModes(double t, const Verdicts& v, bool mocap_ok);
+  SafeOutput output(double t, bool mocap_ok);
 
   SafeModuleParams p_;
   PositionController ctrl_;
@@ -267,11 +277,13 @@ class SafeModule {
   AttitudeSetpoint last_sp_;
   double t_first_sp_ = 0.0, t_last_sp_ = 0.0, t_last_rx_any_sp_ = 0.0;
   bool have_rx_any_sp_ = false;
-  std::array<double, kMaxRing> arrivals_{};
-  std::size_t arr_head_ = 0, arr_count_ = 0;
-  std::array<double, kMaxRing> gaps_{};       // gap - nominal period
-  std::array<double, kMaxRing> gap_start_{};  // reception time that opened the gap
-  std::size_t gap_head_ = 0, gap_count_ = 0, gap_exceed_ = 0;
+  RingBuffer<double, kMaxRing> arrivals_;  // reception times of good setpoints
+  struct Gap {
+    double excess_s;  // gap - nominal period
+    double start_s;   // reception time that opened the gap
+  };
+  RingBuffer<Gap, kMaxRing> gaps_;  // the jitter window (at most jitter_window_samples)
+  std::size_t gap_exceed_ = 0;      // gaps in the window above max_jitter_s
   int last_rate_count_ = 0;
   // Pending verdicts from observe*/trigger (bad setpoints, manual): first one wins.
   bool pending_ = false;
