@@ -14,6 +14,7 @@
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -108,6 +109,7 @@ int swarm_teleop::nodes::attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh)
   diag.start();
 
   std::uint64_t seq = 0, iter = 0;
+  bool rotor_fault_logged = false;
   st::core::AttitudeFallbackMode last_mode = st::core::AttitudeFallbackMode::kNormal;
   const int hb_div = std::max(1, sc.rates.attitude_hz / 100);  // heartbeat at 100 Hz
   ROS_INFO("attitude_node uav%d: %d Hz, LCM %s, filter %s", id, sc.rates.attitude_hz,
@@ -119,9 +121,18 @@ int swarm_teleop::nodes::attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh)
     const double t = st::ros_util::since(now, t0);
     const double imu_age_s = imu_in.has() ? t - imu_in.receivedAt_s() : std::numeric_limits<double>::infinity();
     st::stack::ImuReading imu{imu_age_s, Vec3::Zero(), Vec3::Zero()};
-    if (imu_in.has()) imu.gyro_body_rps = imu_in.value().gyro_body_rps, imu.accel_body_mps2 = imu_in.value().accel_body_mps2;
+    if (imu_in.has()) {
+      imu.gyro_body_rps = imu_in.value().gyro_body_rps;
+      imu.accel_body_mps2 = imu_in.value().accel_body_mps2;
+      imu.stamp_s = imu_in.value().stamp_s;  // the board's sample time
+    }
     const st::stack::AttitudeLayerOutput& o = layer.step(t, imu, yaw_rad, accel_ned);
     const bool imu_fresh = o.imu_fresh;
+    if (o.rotor_fault && !rotor_fault_logged) {
+      ROS_ERROR("uav%d attitude: lost rotor (residual %.2f N m): motors off", id,
+                std::max(std::abs(layer.rotorFault().residual_Nm().x()), std::abs(layer.rotorFault().residual_Nm().y())));
+      rotor_fault_logged = true;
+    }
     if (o.mode != last_mode) {  // a fallback after normal flight is news; before the first setpoint it is the start
       using FM = st::core::AttitudeFallbackMode;
       const bool fallback_mode = o.mode == FM::kBlindDescent || o.mode == FM::kOpenLoop || o.mode == FM::kStopped;
@@ -146,6 +157,7 @@ int swarm_teleop::nodes::attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh)
       hb.imu_fresh = imu_fresh;
       hb.imu_age_s = std::isfinite(imu_age_s) ? imu_age_s : 1e9;  // 1e9: no sample yet
       hb.loop_rate_hz = loop.achievedRate_hz();
+      hb.rotor_fault = o.rotor_fault;
       pub_hb.publish(hb);
     }
   });

@@ -77,6 +77,7 @@ int swarm_teleop::nodes::safeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
     // The IMU sample's age travels with the heartbeat (1e9: none yet; out-of-range ages are not news).
     if (std::isfinite(m->imu_age_s) && m->imu_age_s >= 0.0 && m->imu_age_s < 60.0)
       safe.observeImuHeartbeat(now_s(), m->imu_age_s);
+    if (m->rotor_fault) safe.observeRotorFault(now_s());
   });
   ros::Publisher pub_sp = nh.advertise<st::AttitudeSetpoint>("safe_setpoint", st::ros_util::kRecordedTopicQueue);
   ros::Publisher pub_status = nh.advertise<st::SafeStatus>("safe_status", st::ros_util::kRecordedTopicQueue, /*latch=*/true);

@@ -235,6 +235,7 @@ class SummaryAccumulator {
     oc.uav = id;
     oc.final_mode = core::toString(u.stack.safe.status().mode);
     oc.attitude_mode = core::toString(u.stack.attitude.output().mode);
+    oc.max_rotor_residual_Nm = u.stack.attitude.rotorFault().maxResidual_Nm();
     oc.taken_over = u.taken_over;
     oc.takeover_reason = core::toString(u.takeover_reason);
     oc.takeover_s = u.takeover_s;
@@ -490,7 +491,7 @@ class ScenarioRun {
         u.imu_rx_s = t;
       }
       const stack::AttitudeLayerOutput& o =
-          u.stack.stepAttitude(t, stack::ImuReading{t - u.imu_rx_s, u.imu.gyro_body_rps, u.imu.accel_body_mps2});
+          u.stack.stepAttitude(t, stack::ImuReading{t - u.imu_rx_s, u.imu.gyro_body_rps, u.imu.accel_body_mps2, u.imu.stamp_s});
       Vec4 f = o.rotor_force_N;
       if (u.faulty(FaultKind::kRotorLoss, t)) f(0) = 0.0;  // rotor 1 gives nothing
       plant_.setRotorCommands(i, f);
@@ -612,6 +613,9 @@ std::string summaryJson(const Scenario& sc, const RunSummary& S) {
     }
     s += "  \"takeovers\": [" + tk + "],\n";
     s += "  \"final_modes\": {" + modes + "},\n";
+    double max_r = 0.0;
+    for (const UavOutcome& o : S.uavs) max_r = std::max(max_r, o.max_rotor_residual_Nm);
+    jnum(&s, "max_rotor_fault_residual_Nm", max_r);
   }
   s += "  \"ticks\": {\"master\": " + std::to_string(S.ticks_master) + ", \"vp\": " + std::to_string(S.ticks_vp) +
        ", \"position\": " + std::to_string(S.ticks_position) + ", \"safe_module\": " + std::to_string(S.ticks_safe) +

@@ -304,6 +304,17 @@ void readAttitudeFallback(Section& top, SystemConfig& sc) {
   }
 }
 
+/// rotor_fault.*: core::RotorFaultParams (the attitude loop's lost-rotor detector).
+void readRotorFault(Section& top, SystemConfig& sc) {
+  Section s = top.sub("rotor_fault");
+  core::RotorFaultParams& r = sc.rotor_fault;
+  r.enabled = s.flag("enabled", r.enabled);
+  r.torque_threshold_Nm = s.num("torque_threshold_Nm", r.torque_threshold_Nm, 0.01, 10.0);
+  r.persistence_s = s.num("persistence_ms", r.persistence_s * 1e3, 0.0, 1000.0) * 1e-3;
+  r.filter_tau_s = s.num("filter_tau_ms", r.filter_tau_s * 1e3, 1.0, 1000.0) * 1e-3;
+  top.put("rotor_fault", s.done());
+}
+
 /// vp.*: eqs. (10)-(12).
 void readVp(Section& top, SystemConfig& sc) {
   {  // ---- VP layer, eqs. (10)-(12)
@@ -403,6 +414,7 @@ stack::AttitudeLayerParams attitudeLayerParams(const SystemConfig& sys) {
   p.filter_aided = sys.filter_aided;
   p.control = sys.attitude;
   p.fallback = sys.attitude_fallback;
+  p.rotor_fault = sys.rotor_fault;
   return p;
 }
 
@@ -453,6 +465,7 @@ void readSystemSections(Section& top, const std::string& dir, SystemConfig* out)
   readSensors(top, sc);
   readSafeModule(top, sc);  // after the position control (its hover controller)
   readAttitudeFallback(top, sc);
+  readRotorFault(top, sc);
   readVp(top, sc);
   readTeleoperation(top, sc);  // after the formation (N for the sets)
   readNetwork(top, sc);
@@ -474,6 +487,7 @@ void validateSystem(const SystemConfig& sc) {
     sc.network.validate();
     sc.safe.validate();
     sc.attitude_fallback.validate();
+    sc.rotor_fault.validate();
   } catch (const core::ParamError& e) {
     throw ScenarioError(sc.file + ": " + e.what());
   }

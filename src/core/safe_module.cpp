@@ -31,6 +31,7 @@ const char* toString(SafeReason r) {
     case SafeReason::kMocapFrozen: return "mocap_frozen";
     case SafeReason::kImuStale: return "imu_stale";
     case SafeReason::kManual: return "manual";
+    case SafeReason::kRotorFault: return "rotor_fault";
   }
   return "unknown";
 }
@@ -110,6 +111,8 @@ void SafeModule::clearRuntime() {
   pending_ = false;
   pending_reason_ = SafeReason::kNone;
   pending_t_ = 0.0;
+  rotor_fault_ = false;
+  t_rotor_fault_ = 0.0;
   have_mocap_ = false;
   mocap_ = UavState{};
   t_mocap_ = t_mocap_change_ = 0.0;
@@ -276,6 +279,17 @@ void SafeModule::enterMode(SafeMode m, double t) {
   }
 }
 
+void SafeModule::observeRotorFault(double t_s) {
+  if (!std::isfinite(t_s)) {
+    time_health_.count(Rejection::kNonFinite);
+    return;
+  }
+  if (status_.taken_over || rotor_fault_) return;
+  rotor_fault_ = true;
+  t_rotor_fault_ = t_s;
+  ++verdicts_[idx(SafeReason::kRotorFault)];
+}
+
 void SafeModule::takeOver(double t, SafeReason r, double t_fault) {
   status_.taken_over = true;
   status_.takeover_reason = r;
@@ -285,7 +299,9 @@ void SafeModule::takeOver(double t, SafeReason r, double t_fault) {
   // Keep the heading the position loop last asked for (no yaw jump), else the measured one.
   hold_yaw_ = have_sp_ ? last_sp_.yaw_rad : (have_mocap_ ? mocap_.yaw_rad : 0.0);
   pending_ = false;
-  if (mocapHealthy(t)) {
+  if (r == SafeReason::kRotorFault) {  // nothing to hover with: motors off
+    enterMode(SafeMode::kLanded, t);
+  } else if (mocapHealthy(t)) {
     status_.hover_point_ned_m = mocap_.pos_ned_m;
     enterMode(SafeMode::kHover, t);
   } else {
@@ -394,7 +410,9 @@ void SafeModule::latchTakeover(double t, const Verdicts& v) {
   if (status_.taken_over) return;
   const bool pending_bad = pending_ && (pending_reason_ == SafeReason::kSetpointNonFinite ||
                                         pending_reason_ == SafeReason::kSetpointOutOfRange);
-  if (pending_bad) {
+  if (rotor_fault_) {
+    takeOver(t, SafeReason::kRotorFault, t_rotor_fault_);
+  } else if (pending_bad) {
     takeOver(t, pending_reason_, pending_t_);
   } else if (v.mocap_stale) {
     takeOver(t, SafeReason::kMocapStale, have_mocap_ ? t_mocap_ : t0_);

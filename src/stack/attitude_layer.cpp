@@ -1,5 +1,7 @@
 #include "swarm_teleop/stack/attitude_layer.hpp"
 
+#include <cmath>
+
 namespace swarm_teleop {
 namespace stack {
 
@@ -7,6 +9,7 @@ void AttitudeLayerParams::validate() const {
   filter.validate();
   control.validate();
   fallback.validate();
+  rotor_fault.validate();
 }
 
 AttitudeLayer::AttitudeLayer(const AttitudeLayerParams& params)
@@ -14,7 +17,8 @@ AttitudeLayer::AttitudeLayer(const AttitudeLayerParams& params)
       filter_(p_.filter),
       attitude_(p_.control),
       mixer_(p_.control.quad),
-      fallback_(p_.fallback, p_.control.quad.hoverThrust_N()) {}
+      fallback_(p_.fallback, p_.control.quad.hoverThrust_N()),
+      rotor_fault_(p_.rotor_fault, p_.control.quad) {}
 
 void AttitudeLayer::observeSetpoint(double t_s, const core::AttitudeSetpoint& sp, bool motors_enabled) {
   fallback_.observeSetpoint(t_s, sp, motors_enabled);
@@ -39,6 +43,13 @@ const AttitudeLayerOutput& AttitudeLayer::step(double t_s, const ImuReading& imu
   } else if (fc.motors_enabled) {
     out_.rotor_force_N = core::Vec4::Constant(fc.open_loop_thrust_N / 4.0);  // no IMU: cannot stabilise
   }
+  // Judged on each new IMU sample (its time: t_s - age) while the loop stabilises with motors on.
+  if (out_.imu_fresh) {
+    const bool judge = fc.motors_enabled && fc.stabilise && !out_.rotor_fault;
+    const double t_sample = std::isfinite(imu.stamp_s) ? imu.stamp_s : t_s - imu.age_s;
+    out_.rotor_fault = rotor_fault_.step(t_sample, imu.gyro_body_rps, out_.rotor_force_N, judge);
+  }
+  if (out_.rotor_fault) out_.rotor_force_N.setZero();  // cannot fly on three rotors
   return out_;
 }
 

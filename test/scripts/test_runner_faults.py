@@ -6,14 +6,14 @@ scenario keys (docs/scenarios.md "Faults").
 
 On experiment 1 (config/scenarios/square_passage.yaml, 30 s):
   (a) clean: no takeover, every UAV's final mode pass_through, 4 of 4 past the wall;
-  (b) each of position_silent, nan_setpoint, mocap_freeze, imu_loss on UAV 2 at 8 s: exactly one
+  (b) each of position_silent, nan_setpoint, mocap_freeze, imu_loss, rotor_loss on UAV 2 at 8 s: exactly one
       takeover, of UAV 2, for the fault's reason, within 100 ms of simulated time of the onset
       (reaction_s in [0, 0.1]), UAV 2 landed at the end, every other UAV still in pass_through;
   (c) each fault run twice: byte-identical log.csv and identical takeovers;
   (d) bad fault entries (unknown kind, UAV out of range, missing at_s, unknown key) exit 2 and
       name the key.
-rotor_loss is run and its outcome printed, not asserted: no Safe Module rule detects a lost rotor
-yet (docs/scenarios.md says so). One JUnit testcase per check. Python 3 standard library only.
+A lost rotor ends "landed" with the motors off at once (nothing can hover on three rotors).
+One JUnit testcase per check. Python 3 standard library only.
 """
 import hashlib
 import json
@@ -30,6 +30,7 @@ EXPECTED_REASON = {
     "nan_setpoint": "setpoint_non_finite",
     "mocap_freeze": "mocap_frozen",
     "imu_loss": "imu_stale",
+    "rotor_loss": "rotor_fault",
 }
 ONSET_S = 8.0
 FAULTY = 2
@@ -128,14 +129,6 @@ def main():
             assert key in p.stderr, "%s: stderr does not name %s: %s" % (spec, key, p.stderr.strip()[-300:])
 
     check("bad_fault_entries_name_the_key", bad_entries)
-
-    # rotor_loss: reported, not asserted (no detection rule yet).
-    out = os.path.join(tmp, "rotor_loss")
-    p = run(runner, scenario, out, ["faults=[{kind: rotor_loss, uav: %d, at_s: %g}]" % (FAULTY, ONSET_S)], log_rate=0)
-    if p.returncode == 0:
-        s = summary(out)
-        print("    rotor_loss (not asserted): takeovers %s, final modes %s, collisions %s"
-              % (s["takeovers"], s["final_modes"], s["collisions"]))
 
     failures = sum(1 for c in cases if c[2])
     suite = ET.Element("testsuite", {"name": "runner_faults", "tests": str(len(cases)), "failures": str(failures),

@@ -255,3 +255,23 @@ TEST(UavStack, TheLayersAreWiredAsTheNodesWireThem) {
   EXPECT_EQ(ao.mode, st::core::AttitudeFallbackMode::kNormal);
   EXPECT_GT(ao.rotor_force_N.sum(), 0.0);
 }
+
+TEST(SafeLayer, ALostRotorStopsTheMotorsAtTheNextStep) {
+  // Without a report: pass-through; with one: the next step takes over, motors off, reason named.
+  const st::core::AttitudeSetpoint hover{11.8, 0.0, 0.0, 0.0};
+  st::stack::SafeLayer s(safeParams());
+  double t = 0.0;
+  for (; t < 1.0; t += 0.004) {
+    s.observeSetpoint(t, hover);
+    s.observeMocap(t, t, kStart + Vec3(1e-4 * std::sin(100.0 * t), 0.0, 0.0), Vec3::Zero());
+    s.observeImuHeartbeat(t, 0.0);
+    EXPECT_TRUE(s.step(t).out.motors_enabled);
+  }
+  EXPECT_FALSE(s.status().taken_over);
+  s.observeRotorFault(t);
+  const auto& o = s.step(t + 0.004);
+  EXPECT_EQ(o.out.mode, st::core::SafeMode::kLanded);
+  EXPECT_FALSE(o.out.motors_enabled);
+  EXPECT_EQ(s.status().takeover_reason, st::core::SafeReason::kRotorFault);
+  EXPECT_NEAR(s.status().detection_latency_s, 0.004, 1e-9);
+}

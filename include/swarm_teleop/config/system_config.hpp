@@ -95,6 +95,8 @@ struct SystemConfig {
   stack::SafeLayerParams safe;
   /// The attitude loop's IMU / setpoint-loss fallback (attitude_fallback.*).
   core::AttitudeFallbackParams attitude_fallback;
+  /// The attitude loop's lost-rotor detector (rotor_fault.*).
+  core::RotorFaultParams rotor_fault;
 
   // ---- VP control layer -------------------------------------------------------------------
   core::VpParams vp;

@@ -135,9 +135,10 @@ enum class SafeReason : std::uint8_t {
   kMocapStale,
   kMocapFrozen,
   kImuStale,
-  kManual
+  kManual,
+  kRotorFault  ///< the attitude loop reports a lost rotor: motors off at once (kLanded)
 };
-constexpr std::size_t kNumSafeReasons = 10;
+constexpr std::size_t kNumSafeReasons = 11;
 
 const char* toString(SafeMode m);
 const char* toString(SafeReason r);
@@ -226,6 +227,10 @@ class SafeModule {
   /// Requests a takeover at the next update() (reason != kNone, normally kManual). Returns false
   /// (and does nothing) for kNone or a non-finite time.
   bool trigger(double t_s, SafeReason reason = SafeReason::kManual);
+  /// The attitude loop reports at t_s that a rotor is lost (core::RotorFaultDetector). A
+  /// quadrotor cannot fly on three rotors: the next update() takes over and stops the motors
+  /// (kLanded) rather than let it tumble under thrust. First of the takeover priorities.
+  void observeRotorFault(double t_s);
   /// One attitude-rate step. Never returns non-finite values.
   SafeOutput update(double t_s);
   /// Re-arm; see header comment. Returns false when refused.
@@ -288,6 +293,8 @@ class SafeModule {
   // Pending verdicts from observe*/trigger (bad setpoints, manual): first one wins.
   bool pending_ = false;
   SafeReason pending_reason_ = SafeReason::kNone;
+  bool rotor_fault_ = false;
+  double t_rotor_fault_ = 0.0;
   double pending_t_ = 0.0;
   // Mocap.
   bool have_mocap_ = false;

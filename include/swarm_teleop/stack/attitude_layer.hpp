@@ -6,17 +6,22 @@
 // Per step: the filter follows the IMU while it is fresh (age <= fallback.imu_timeout_s), the
 // fallback decides the mode from the newest setpoint and the IMU's age, and the rotor forces
 // follow: eq. (9) on the setpoint (or the level attitude of a blind descent), equal forces when
-// the IMU is gone (open loop), zero when stopped or disarmed.
+// the IMU is gone (open loop), zero when stopped or disarmed. The rotor fault detector
+// (core::RotorFaultDetector) compares the gyro's torque with the commanded one; once it has
+// found a lost rotor the motors stay off (a quadrotor cannot fly on three), and rotor_fault
+// tells the Safe Module.
 //
 // Frames and units: body FRD, NED world, SI; times in seconds on the loop's clock.
 #pragma once
 
 #include <cstdint>
+#include <limits>
 
 #include "swarm_teleop/core/attitude_control.hpp"
 #include "swarm_teleop/core/attitude_fallback.hpp"
 #include "swarm_teleop/core/complementary_filter.hpp"
 #include "swarm_teleop/core/mixer.hpp"
+#include "swarm_teleop/core/rotor_fault_detector.hpp"
 
 namespace swarm_teleop {
 namespace stack {
@@ -27,6 +32,7 @@ struct AttitudeLayerParams {
   bool filter_aided = true;
   core::AttitudeControlParams control;  ///< eq. (9) gains and the vehicle (control.quad)
   core::AttitudeFallbackParams fallback;
+  core::RotorFaultParams rotor_fault;
   /// Throws core::ParamError naming the key.
   void validate() const;
 };
@@ -36,12 +42,16 @@ struct ImuReading {
   double age_s = 0.0;  ///< time since it was received [s]; +inf: none yet
   core::Vec3 gyro_body_rps = core::Vec3::Zero();
   core::Vec3 accel_body_mps2 = core::Vec3::Zero();
+  /// Sample time on the sensor's own clock [s] (only differences are used: the rotor fault
+  /// detector differentiates the gyro over it, free of delivery jitter). NaN: the reception time.
+  double stamp_s = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct AttitudeLayerOutput {
   core::Vec4 rotor_force_N = core::Vec4::Zero();  ///< f_1..f_4 [N]
   core::AttitudeFallbackMode mode = core::AttitudeFallbackMode::kDisarmed;
   bool imu_fresh = false;
+  bool rotor_fault = false;          ///< a lost rotor was detected (latched): motors off
   core::RollPitchEstimate estimate;  ///< the filter's (the last one while the IMU is stale)
 };
 
@@ -65,6 +75,7 @@ class AttitudeLayer {
   const core::AttitudeFallback& fallback() const { return fallback_; }
   const core::ComplementaryFilter& filter() const { return filter_; }
   const core::AttitudeController& controller() const { return attitude_; }
+  const core::RotorFaultDetector& rotorFault() const { return rotor_fault_; }
 
  private:
   AttitudeLayerParams p_;
@@ -72,6 +83,7 @@ class AttitudeLayer {
   core::AttitudeController attitude_;
   core::Mixer mixer_;
   core::AttitudeFallback fallback_;
+  core::RotorFaultDetector rotor_fault_;
   AttitudeLayerOutput out_;
 };
 

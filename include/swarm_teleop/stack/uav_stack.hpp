@@ -5,7 +5,7 @@
 //   VP layer (150 Hz) --reference--> position layer (120 Hz) --setpoint--> Safe Module (250 Hz)
 //     --safe setpoint, motors_enabled--> attitude layer (500 Hz) --> rotor forces
 //   the position layer's tracked velocity --> VP layer (y_i); the attitude layer's IMU
-//   freshness --> Safe Module (the heartbeat)
+//   age and rotor fault --> Safe Module (the heartbeat)
 //
 // Each layer's inputs come from its step function's arguments or from the layer before it,
 // delivered at once (the runner's in-process "topics"). The caller owns the schedule, the sensors
@@ -63,11 +63,13 @@ struct UavStack {
     if (o.publish) attitude.observeSetpoint(t_s, o.out.setpoint, o.out.motors_enabled);
     return o;
   }
-  /// The attitude step on the newest IMU; the IMU's age goes to the Safe Module (the heartbeat).
+  /// The attitude step on the newest IMU; the IMU's age and a lost rotor go to the Safe Module
+  /// (the heartbeat).
   const AttitudeLayerOutput& stepAttitude(double t_s, const ImuReading& imu) {
     const core::MocapTracker& tr = position.tracker();
     const AttitudeLayerOutput& o = attitude.step(t_s, imu, position.output().state.yaw_rad, tr.acceleration_ned_mps2());
     if (std::isfinite(imu.age_s)) safe.observeImuHeartbeat(t_s, imu.age_s);
+    if (o.rotor_fault) safe.observeRotorFault(t_s);
     return o;
   }
 

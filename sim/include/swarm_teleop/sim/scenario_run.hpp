@@ -69,6 +69,7 @@ struct UavOutcome {
   double takeover_s = 0.0;         ///< its time [s]
   double fault_s = 0.0;            ///< the first injected fault's onset [s] (+inf: none)
   double reaction_s = 0.0;         ///< takeover_s - fault_s (NaN without a fault)
+  double max_rotor_residual_Nm = 0.0;  ///< the rotor fault detector's largest judged residual
 };
 
 struct RunSummary {
