@@ -163,14 +163,16 @@ int swarm_teleop::nodes::attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh)
   });
   using FM = st::core::AttitudeFallbackMode;
   std::fprintf(stderr, "attitude_node uav%d: stopped; IMU rejected %llu, iterations open loop (no IMU) %llu, blind %llu, "
-           "stopped %llu, disarmed %llu, setpoints rejected %llu, gain changes %llu (refused %llu)\n", id,
+           "stopped %llu, disarmed %llu, setpoints rejected %llu, gain changes %llu (refused %llu), "
+           "rotor fault residual max %.3f N m%s\n", id,
            static_cast<unsigned long long>(imu_in.health().rejected()),
            static_cast<unsigned long long>(layer.fallback().steps(FM::kOpenLoop)),
            static_cast<unsigned long long>(layer.fallback().steps(FM::kBlindDescent)),
            static_cast<unsigned long long>(layer.fallback().steps(FM::kStopped)),
            static_cast<unsigned long long>(layer.fallback().steps(FM::kDisarmed)),
            static_cast<unsigned long long>(sp_health.rejected()), static_cast<unsigned long long>(gains.applied()),
-           static_cast<unsigned long long>(gains.refused()));
+           static_cast<unsigned long long>(gains.refused()), layer.rotorFault().maxResidual_Nm(),
+           layer.output().rotor_fault ? " (LOST ROTOR)" : "");
   return 0;
 }
 
