@@ -119,7 +119,11 @@ int swarm_teleop::nodes::attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh)
     if (st::ros_util::drainLcm(*lcm) < 0) ROS_ERROR_THROTTLE(1.0, "uav%d: LCM receive error", id);
     st::ros_util::drainRos(nh);
     const double t = st::ros_util::since(now, t0);
-    const double imu_age_s = imu_in.has() ? t - imu_in.receivedAt_s() : std::numeric_limits<double>::infinity();
+    // t is the iteration's scheduled time and a sample drained in it was received a little
+    // after it (on the wall clock): such an age is 0, not negative (the Safe Module refuses
+    // negative ages as malformed).
+    const double imu_age_s =
+        imu_in.has() ? std::max(0.0, t - imu_in.receivedAt_s()) : std::numeric_limits<double>::infinity();
     st::stack::ImuReading imu{imu_age_s, Vec3::Zero(), Vec3::Zero()};
     if (imu_in.has()) {
       imu.gyro_body_rps = imu_in.value().gyro_body_rps;
