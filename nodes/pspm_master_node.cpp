@@ -24,8 +24,9 @@
 
 #include <lcm/lcm-cpp.hpp>
 
-#include <functional>
 #include <cstdio>
+#include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -61,206 +62,233 @@ std::string joinIds(const std::vector<int>& v) {
   return s + "]";
 }
 
-int masterMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
-  const st::config::SystemConfig sc = st::ros_util::loadNodeSystem(pnh);
-  const bool realtime = st::ros_util::optionalBoolParam(pnh, "realtime", true);
-  const int priority = st::ros_util::loopPriority(pnh, st::ros_util::RtLoop::kMaster);  // its loop and LCM thread (priorities.hpp)
-  st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({}));
-  const int N = sc.formation.num_agents;
-  ros::NodeHandle mh(nh, "/master");  // the master's topics and services, wherever the node runs (nh's queue)
-
-  st::core::AgentSets sets(N);
-  sets.setControlSet(sc.control_set);
-  sets.setSensingSet(sc.sensing_set);
-  st::core::Pspm pspm(sc.pspm);
-  st::core::HapticFeedbackAggregator feedback(sc.feedback);
-  auto lcm = st::ros_util::openLcm(pnh, ll::Link::kHapticState, 0, realtime ? priority : 0);  // LCM receive thread at the loop's priority
-  auto lcm_tx = st::ros_util::openLcmTx(pnh, ll::Port::kDeviceUp, 0);  // HAPTIC_FORCE (write only)
-
-  // Reception time of every callback = the loop iteration that handles it (single thread).
-  double t_loop = 0.0;
-
-  // ---- the device (LCM): newest state in an Inbox; energy input integrated per state.
-  ll::Inbox<ll::HapticDeviceState> haptic_in;
-  const ll::HapticStateLimits haptic_limits;
-  double energy_in_J = 0.0;
-  std::uint64_t haptic_gaps = 0;
-  bool have_prev_state = false;
-  ll::HapticDeviceState prev_state;
-  struct HapticHandler {
-    std::function<void(const lcm::ReceiveBuffer*)> f;
-    void handle(const lcm::ReceiveBuffer* rb, const std::string&) { f(rb); }
-  } haptic_handler{[&](const lcm::ReceiveBuffer* rb) {
-    swarm_teleop_lcm::haptic_state_t m;
-    ll::HapticDeviceState s;
-    if (!ll::decodeLcm(rb->data, rb->data_size, &m)) return haptic_in.countMalformed();
-    const Rejection r = ll::fromLcm(m, haptic_limits, &s);
-    if (haptic_in.offer(r, static_cast<std::uint64_t>(m.seq), s, t_loop) != Rejection::kNone) return;
-    if (have_prev_state && s.seq > prev_state.seq) {  // not after a sender restart
-      if (s.seq != prev_state.seq + 1) ++haptic_gaps;
-      energy_in_J += s.human_force_N.dot(s.q_m - prev_state.q_m);
+/// The master node: its parameters, its I/O (LCM device link, y_i topics, services, outputs)
+/// and its step at rates.master_hz. One thread: callbacks run inside step() (drained there).
+class MasterNode {
+ public:
+  MasterNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
+      : pnh_(pnh),
+        sc_(st::ros_util::loadNodeSystem(pnh)),
+        realtime_(st::ros_util::optionalBoolParam(pnh, "realtime", true)),
+        priority_(st::ros_util::loopPriority(pnh, st::ros_util::RtLoop::kMaster)),
+        N_(sc_.formation.num_agents),
+        mh_(nh, "/master"),  // the master's topics and services, wherever the node runs (nh's queue)
+        sets_(N_),
+        pspm_(sc_.pspm),
+        feedback_(sc_.feedback) {
+    st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({}));
+    sets_.setControlSet(sc_.control_set);
+    sets_.setSensingSet(sc_.sensing_set);
+    lcm_ = st::ros_util::openLcm(pnh, ll::Link::kHapticState, 0, realtime_ ? priority_ : 0);  // receive thread at the loop's priority
+    lcm_tx_ = st::ros_util::openLcmTx(pnh, ll::Port::kDeviceUp, 0);  // HAPTIC_FORCE (write only)
+    lcm_->subscribe(ll::channelName(ll::Link::kHapticState), &MasterNode::onHapticState, this);
+    for (int i = 1; i <= N_; ++i) {
+      const boost::function<void(const ros::MessageEvent<st::HapticFeedback const>&)> cb =
+          [this, i](const ros::MessageEvent<st::HapticFeedback const>& ev) { onFeedback(i, ev); };
+      sub_fb_.push_back(mh_.subscribe<st::HapticFeedback>("/uav" + std::to_string(i) + "/feedback", 8, cb,
+                                                          ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay()));
     }
-    prev_state = s;
-    have_prev_state = true;
-  }};
-  lcm->subscribe(ll::channelName(ll::Link::kHapticState), &HapticHandler::handle, &haptic_handler);
-
-  // ---- y_i of every UAV (the aggregator filters N_s, duplicates, order and staleness).
-  // Hop latency VP -> master of the accepted y_i (bench_flight, docs/benchmarks.md): header
-  // stamp (the VP loop's wake) to roscpp's receipt (transport), and to this loop's handling.
-  st::ros_util::LatencyHistogram hop_fb_rx, hop_fb_loop;
-  st::core::InputHealth fb_health;
-  std::vector<ros::Subscriber> sub_fb;
-  for (int i = 1; i <= N; ++i) {
-    const boost::function<void(const ros::MessageEvent<st::HapticFeedback const>&)> on_fb =
-        [&, i](const ros::MessageEvent<st::HapticFeedback const>& ev) {
-          const st::HapticFeedback::ConstPtr m = ev.getConstMessage();
-          st::core::HapticFeedbackSample y;
-          Rejection r = st::adapters::fromMsg(*m, N, &y);
-          if (r == Rejection::kNone && y.id != i) r = Rejection::kMalformed;  // wrong sender on the topic
-          fb_health.count(r);
-          if (r != Rejection::kNone) return;
-          hop_fb_rx.record((ev.getReceiptTime() - m->header.stamp).toSec());
-          hop_fb_loop.record((ros::Time::now() - m->header.stamp).toSec());
-          feedback.receive(t_loop, y);
-        };
-    sub_fb.push_back(mh.subscribe<st::HapticFeedback>("/uav" + std::to_string(i) + "/feedback", 8, on_fb,
-                                                      ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay()));
+    srv_sets_ = mh_.advertiseService("set_agent_sets", &MasterNode::onSetAgentSets, this);
+    srv_mode_ = mh_.advertiseService("set_feedback_mode", &MasterNode::onSetFeedbackMode, this);
+    pub_q_ = mh_.advertise<st::MasterCommand>("q", st::ros_util::kRecordedTopicQueue);
+    pub_state_ = mh_.advertise<st::MasterState>("state", st::ros_util::kRecordedTopicQueue);
   }
 
-  // ---- runtime changes of N_t / N_s and of the feedback form.
-  ros::ServiceServer srv_sets = mh.advertiseService<st::SetAgentSets::Request, st::SetAgentSets::Response>(
-      "set_agent_sets", [&](st::SetAgentSets::Request& rq, st::SetAgentSets::Response& rs) {
-        const std::vector<int> c(rq.control.begin(), rq.control.end()), s(rq.sensing.begin(), rq.sensing.end());
-        try {  // validate both first: either both sets change or neither
-          st::core::AgentSets::validateIds("sets.control", c, N, true);
-          st::core::AgentSets::validateIds("sets.sensing", s, N, false);
-          sets.setControlSet(c);
-          sets.setSensingSet(s);
-          rs.ok = true;
-          rs.message = "control " + joinIds(sets.control()) + ", sensing " + joinIds(sets.sensing());
-          ROS_INFO("pspm_master: sets changed: %s", rs.message.c_str());
-        } catch (const st::core::ParamError& e) {
-          rs.ok = false;
-          rs.message = e.what();
-        }
-        return true;
-      });
-  ros::ServiceServer srv_mode = mh.advertiseService<st::SetFeedbackMode::Request, st::SetFeedbackMode::Response>(
-      "set_feedback_mode", [&](st::SetFeedbackMode::Request& rq, st::SetFeedbackMode::Response& rs) {
-        try {
-          const st::core::FeedbackMode mode = st::core::parseFeedbackMode(rq.mode);
-          if (mode == st::core::FeedbackMode::kLeader) feedback.setLeader(rq.leader);  // throws first
-          feedback.setMode(mode);
-          rs.ok = true;
-          rs.message = std::string("feedback ") + st::core::toString(mode) +
-                       (mode == st::core::FeedbackMode::kLeader ? ", leader " + std::to_string(rq.leader) : "");
-          ROS_INFO("pspm_master: %s", rs.message.c_str());
-        } catch (const st::core::ParamError& e) {
-          rs.ok = false;
-          rs.message = e.what();
-        }
-        return true;
-      });
+  int run() {
+    st::ros_util::PeriodicLoop loop({"pspm_master", static_cast<double>(sc_.rates.master_hz), realtime_, priority_});
+    const auto lockstep = st::ros_util::makeLockstepClock(pnh_, *lcm_, 0, "pspm_master");  // after HAPTIC_FORCE
+    loop.setClock(lockstep.get());
+    st::ros_util::LoopDiagnosticsPublisher diag(pnh_, "master");
+    diag.add(loop);
+    // Wake latency (now - deadline) while the device state is fresh, i.e. while sim_node runs:
+    // the flight's whole-run percentiles, beside cyclictest (bench_flight).
+    diag.addLatency("wake latency in flight", wake_flight_);
+    diag.addLatency("hop feedback->master receipt", hop_fb_rx_);
+    diag.addLatency("hop feedback->master loop", hop_fb_loop_);
+    diag.start();
+    ROS_INFO("pspm_master: %d Hz, %d UAVs, LCM %s -> %s, /master/q and /master/state at %d Hz", sc_.rates.master_hz, N_,
+             ll::channelName(ll::Link::kHapticState).c_str(), ll::channelName(ll::Link::kHapticForce).c_str(),
+             sc_.rates.vp_hz);
+    t0_ = ros::Time::now();
+    loop.run([this](const ros::Time& deadline, const ros::Time& now) { step(deadline, now); });
+    printSummary();
+    return 0;
+  }
 
-  ros::Publisher pub_q = mh.advertise<st::MasterCommand>("q", st::ros_util::kRecordedTopicQueue);
-  ros::Publisher pub_state = mh.advertise<st::MasterState>("state", st::ros_util::kRecordedTopicQueue);
+ private:
+  /// The device's state (LCM): the newest in an Inbox; the energy input integrated per state.
+  void onHapticState(const lcm::ReceiveBuffer* rb, const std::string&) {
+    swarm_teleop_lcm::haptic_state_t m;
+    ll::HapticDeviceState s;
+    if (!ll::decodeLcm(rb->data, rb->data_size, &m)) return haptic_in_.countMalformed();
+    const Rejection r = ll::fromLcm(m, haptic_limits_, &s);
+    if (haptic_in_.offer(r, static_cast<std::uint64_t>(m.seq), s, t_loop_) != Rejection::kNone) return;
+    if (have_prev_state_ && s.seq > prev_state_.seq) {  // not after a sender restart
+      if (s.seq != prev_state_.seq + 1) ++haptic_gaps_;
+      energy_in_J_ += s.human_force_N.dot(s.q_m - prev_state_.q_m);
+    }
+    prev_state_ = s;
+    have_prev_state_ = true;
+  }
+  /// y_i of UAV i (the aggregator filters N_s, duplicates, order and staleness). Hop latency
+  /// VP -> master of the accepted y_i (bench_flight, docs/benchmarks.md): header stamp (the VP
+  /// loop's wake) to roscpp's receipt (transport), and to this loop's handling.
+  void onFeedback(int i, const ros::MessageEvent<st::HapticFeedback const>& ev) {
+    const st::HapticFeedback::ConstPtr m = ev.getConstMessage();
+    st::core::HapticFeedbackSample y;
+    Rejection r = st::adapters::fromMsg(*m, N_, &y);
+    if (r == Rejection::kNone && y.id != i) r = Rejection::kMalformed;  // wrong sender on the topic
+    fb_health_.count(r);
+    if (r != Rejection::kNone) return;
+    hop_fb_rx_.record((ev.getReceiptTime() - m->header.stamp).toSec());
+    hop_fb_loop_.record((ros::Time::now() - m->header.stamp).toSec());
+    feedback_.receive(t_loop_, y);
+  }
+  /// Runtime change of N_t / N_s: both validated first, then applied together or not at all.
+  bool onSetAgentSets(st::SetAgentSets::Request& rq, st::SetAgentSets::Response& rs) {
+    const std::vector<int> c(rq.control.begin(), rq.control.end()), s(rq.sensing.begin(), rq.sensing.end());
+    try {
+      st::core::AgentSets::validateIds("sets.control", c, N_, true);
+      st::core::AgentSets::validateIds("sets.sensing", s, N_, false);
+      sets_.setControlSet(c);
+      sets_.setSensingSet(s);
+      rs.ok = true;
+      rs.message = "control " + joinIds(sets_.control()) + ", sensing " + joinIds(sets_.sensing());
+      ROS_INFO("pspm_master: sets changed: %s", rs.message.c_str());
+    } catch (const st::core::ParamError& e) {
+      rs.ok = false;
+      rs.message = e.what();
+    }
+    return true;
+  }
+  /// Runtime change of the feedback form of eq. (15).
+  bool onSetFeedbackMode(st::SetFeedbackMode::Request& rq, st::SetFeedbackMode::Response& rs) {
+    try {
+      const st::core::FeedbackMode mode = st::core::parseFeedbackMode(rq.mode);
+      if (mode == st::core::FeedbackMode::kLeader) feedback_.setLeader(rq.leader);  // throws first
+      feedback_.setMode(mode);
+      rs.ok = true;
+      rs.message = std::string("feedback ") + st::core::toString(mode) +
+                   (mode == st::core::FeedbackMode::kLeader ? ", leader " + std::to_string(rq.leader) : "");
+      ROS_INFO("pspm_master: %s", rs.message.c_str());
+    } catch (const st::core::ParamError& e) {
+      rs.ok = false;
+      rs.message = e.what();
+    }
+    return true;
+  }
 
-  st::ros_util::PeriodicLoop loop({"pspm_master", static_cast<double>(sc.rates.master_hz), realtime, priority});
-  const auto lockstep = st::ros_util::makeLockstepClock(pnh, *lcm, 0, "pspm_master");  // after HAPTIC_FORCE
-  loop.setClock(lockstep.get());
-  st::ros_util::LoopDiagnosticsPublisher diag(pnh, "master");
-  diag.add(loop);
-  // Wake latency (now - deadline) while the device state is fresh, i.e. while sim_node runs:
-  // the flight's whole-run percentiles, beside cyclictest (bench_flight).
-  st::ros_util::LatencyHistogram wake_flight;
-  diag.addLatency("wake latency in flight", wake_flight);
-  diag.addLatency("hop feedback->master receipt", hop_fb_rx);
-  diag.addLatency("hop feedback->master loop", hop_fb_loop);
-  diag.start();
-
-  bool pspm_started = false;
-  Vec3 q = Vec3::Zero(), qdot = Vec3::Zero(), tau = Vec3::Zero(), y_last = Vec3::Zero();
-  std::uint64_t force_seq = 0, q_seq = 0, stale_ticks = 0;
-  long long last_out_index = -1;  // 150 Hz outputs on the time grid floor(t * vp_hz)
-  ROS_INFO("pspm_master: %d Hz, %d UAVs, LCM %s -> %s, /master/q and /master/state at %d Hz", sc.rates.master_hz, N,
-           ll::channelName(ll::Link::kHapticState).c_str(), ll::channelName(ll::Link::kHapticForce).c_str(),
-           sc.rates.vp_hz);
-  const ros::Time t0 = ros::Time::now();
-  loop.run([&](const ros::Time& deadline, const ros::Time& now) {
-    t_loop = st::ros_util::since(now, t0);
-    const double t = t_loop;
-    if (st::ros_util::drainLcm(*lcm) < 0) ROS_ERROR_THROTTLE(1.0, "pspm_master: LCM receive error");
-    st::ros_util::drainRos(mh);
-    const bool fresh = haptic_in.fresh(t, kHapticTimeout_s);
-    if (fresh) wake_flight.record((now - deadline).toSec());
-    if (haptic_in.has()) {
-      q = haptic_in.value().q_m;
-      qdot = haptic_in.value().qdot_mps;
-      if (!pspm_started) {
-        pspm.reset(t, q);
-        pspm_started = true;
+  /// One master tick: inputs, eq. (16), HAPTIC_FORCE; q(k) and the state at rates.vp_hz.
+  void step(const ros::Time& deadline, const ros::Time& now) {
+    t_loop_ = st::ros_util::since(now, t0_);
+    const double t = t_loop_;
+    if (st::ros_util::drainLcm(*lcm_) < 0) ROS_ERROR_THROTTLE(1.0, "pspm_master: LCM receive error");
+    st::ros_util::drainRos(mh_);
+    const bool fresh = haptic_in_.fresh(t, kHapticTimeout_s);
+    if (fresh) wake_flight_.record((now - deadline).toSec());
+    if (haptic_in_.has()) {
+      q_ = haptic_in_.value().q_m;
+      qdot_ = haptic_in_.value().qdot_mps;
+      if (!pspm_started_) {
+        pspm_.reset(t, q_);
+        pspm_started_ = true;
       }
     }
-    if (pspm_started) {  // the runner's order: new y(k) -> update, then sample, then force
+    if (pspm_started_) {  // the runner's order: new y(k) -> update, then sample, then force
       Vec3 y;
-      if (feedback.hasNewData() && feedback.compute(t, sets, &y)) {
-        pspm.update(t, q, y);  // y(k) at t_k, q(t_k)
-        y_last = y;
+      if (feedback_.hasNewData() && feedback_.compute(t, sets_, &y)) {
+        pspm_.update(t, q_, y);  // y(k) at t_k, q(t_k)
+        y_last_ = y;
       }
-      pspm.sample(t, q);
+      pspm_.sample(t, q_);
     }
     if (fresh) {
-      tau = pspm.force_N(q, qdot);  // eq. (16)
+      tau_ = pspm_.force_N(q_, qdot_);  // eq. (16)
     } else {
-      tau.setZero();  // no (fresh) device state: nothing to control, command no force
-      ++stale_ticks;
-      ROS_WARN_THROTTLE(2.0, "pspm_master: haptic state %s: zero force",
-                        haptic_in.has() ? "stale" : "not received yet");
+      tau_.setZero();  // no (fresh) device state: nothing to control, command no force
+      ++stale_ticks_;
+      ROS_WARN_THROTTLE(2.0, "pspm_master: haptic state %s: zero force", haptic_in_.has() ? "stale" : "not received yet");
     }
     ll::HapticForceCommand cmd;
     cmd.stamp_s = t;
-    cmd.force_N = tau;
-    cmd.seq = ++force_seq;
+    cmd.force_N = tau_;
+    cmd.seq = ++force_seq_;
     const auto out = ll::toLcm(cmd);
-    lcm_tx->publish(ll::channelName(ll::Link::kHapticForce), &out);
-
-    const long long out_index = static_cast<long long>(t * sc.rates.vp_hz);
-    if (out_index <= last_out_index) return;
-    last_out_index = out_index;
+    lcm_tx_->publish(ll::channelName(ll::Link::kHapticForce), &out);
+    const long long out_index = static_cast<long long>(t * sc_.rates.vp_hz);  // 150 Hz on the time grid
+    if (out_index <= last_out_index_) return;
+    last_out_index_ = out_index;
+    publishOutputs(now, fresh);
+  }
+  /// /master/q (q(k) and the sets) and /master/state.
+  void publishOutputs(const ros::Time& now, bool fresh) {
     // q_ned = q_device. Without a fresh device state q(k) = 0 is sent: u^t decays to zero through
     // H on the VPs, and the sets (which travel with q(k)) still reach them.
-    st::MasterCommand mc = st::adapters::toMasterMsg(fresh ? q : Vec3::Zero(), ++q_seq, now);
-    mc.control.assign(sets.control().begin(), sets.control().end());
-    mc.sensing.assign(sets.sensing().begin(), sets.sensing().end());
-    pub_q.publish(mc);
+    st::MasterCommand mc = st::adapters::toMasterMsg(fresh ? q_ : Vec3::Zero(), ++q_seq_, now);
+    mc.control.assign(sets_.control().begin(), sets_.control().end());
+    mc.sensing.assign(sets_.sensing().begin(), sets_.sensing().end());
+    pub_q_.publish(mc);
     st::MasterState ms;
     ms.header.stamp = now;
     ms.header.frame_id = st::adapters::kWorldFrame;
-    ms.q = st::adapters::toVector3Enu(q);
-    ms.q_dot = st::adapters::toVector3Enu(qdot);
-    ms.tau = st::adapters::toVector3Enu(tau);
-    ms.f_human = st::adapters::toVector3Enu(haptic_in.has() ? haptic_in.value().human_force_N : Vec3::Zero());
-    ms.y = st::adapters::toVector3Enu(y_last);
-    ms.ybar = st::adapters::toVector3Enu(pspm.ybar_m());
-    ms.energy_J = pspm.E_J();
-    ms.energy_in_J = energy_in_J;
-    ms.passthrough = pspm.passThroughCount();
-    ms.modulated = pspm.modulatedCount();
-    pub_state.publish(ms);
-  });
-  auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
-  // The summary goes to stderr directly: after ros::shutdown() (SIGINT) rosconsole drops
-  // ROS_* output, and the loop only returns once ROS is shutting down.
-  std::fprintf(stderr, "[ INFO] pspm_master: stopped after %llu ticks; zero-force (stale device) ticks %llu, haptic states rejected "
-           "%llu (gaps %llu), y_i rejected %llu (aggregator: rejected %llu, duplicates %llu, out of order %llu), "
-           "PSPM pass %llu / modulated %llu / rejected %llu, E = %.4f J, energy in %.4f J\n",
-           u(force_seq), u(stale_ticks), u(haptic_in.health().rejected()), u(haptic_gaps), u(fb_health.rejected()),
-           u(feedback.health().rejected()), u(feedback.duplicates()), u(feedback.outOfOrder()),
-           u(pspm.passThroughCount()), u(pspm.modulatedCount()), u(pspm.health().rejected()), pspm.E_J(),
-           energy_in_J);
-  return 0;
-}
+    ms.q = st::adapters::toVector3Enu(q_);
+    ms.q_dot = st::adapters::toVector3Enu(qdot_);
+    ms.tau = st::adapters::toVector3Enu(tau_);
+    ms.f_human = st::adapters::toVector3Enu(haptic_in_.has() ? haptic_in_.value().human_force_N : Vec3::Zero());
+    ms.y = st::adapters::toVector3Enu(y_last_);
+    ms.ybar = st::adapters::toVector3Enu(pspm_.ybar_m());
+    ms.energy_J = pspm_.E_J();
+    ms.energy_in_J = energy_in_J_;
+    ms.passthrough = pspm_.passThroughCount();
+    ms.modulated = pspm_.modulatedCount();
+    pub_state_.publish(ms);
+  }
+  /// The summary goes to stderr directly: after ros::shutdown() (SIGINT) rosconsole drops
+  /// ROS_* output, and the loop only returns once ROS is shutting down.
+  void printSummary() const {
+    auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
+    std::fprintf(stderr, "[ INFO] pspm_master: stopped after %llu ticks; zero-force (stale device) ticks %llu, haptic states rejected "
+                 "%llu (gaps %llu), y_i rejected %llu (aggregator: rejected %llu, duplicates %llu, out of order %llu), "
+                 "PSPM pass %llu / modulated %llu / rejected %llu, E = %.4f J, energy in %.4f J\n",
+                 u(force_seq_), u(stale_ticks_), u(haptic_in_.health().rejected()), u(haptic_gaps_), u(fb_health_.rejected()),
+                 u(feedback_.health().rejected()), u(feedback_.duplicates()), u(feedback_.outOfOrder()),
+                 u(pspm_.passThroughCount()), u(pspm_.modulatedCount()), u(pspm_.health().rejected()), pspm_.E_J(),
+                 energy_in_J_);
+  }
+
+  // ---- parameters and core objects
+  ros::NodeHandle pnh_;
+  const st::config::SystemConfig sc_;
+  const bool realtime_;
+  const int priority_;
+  const int N_;
+  ros::NodeHandle mh_;
+  st::core::AgentSets sets_;
+  st::core::Pspm pspm_;
+  st::core::HapticFeedbackAggregator feedback_;
+  // ---- I/O
+  std::unique_ptr<lcm::LCM> lcm_, lcm_tx_;
+  std::vector<ros::Subscriber> sub_fb_;
+  ros::ServiceServer srv_sets_, srv_mode_;
+  ros::Publisher pub_q_, pub_state_;
+  // ---- inputs (reception time of every callback = the loop iteration that handles it)
+  ros::Time t0_;
+  double t_loop_ = 0.0;
+  ll::Inbox<ll::HapticDeviceState> haptic_in_;
+  const ll::HapticStateLimits haptic_limits_{};
+  bool have_prev_state_ = false;
+  ll::HapticDeviceState prev_state_;
+  st::core::InputHealth fb_health_;
+  // ---- state and figures
+  bool pspm_started_ = false;
+  Vec3 q_ = Vec3::Zero(), qdot_ = Vec3::Zero(), tau_ = Vec3::Zero(), y_last_ = Vec3::Zero();
+  double energy_in_J_ = 0.0;
+  std::uint64_t haptic_gaps_ = 0, force_seq_ = 0, q_seq_ = 0, stale_ticks_ = 0;
+  long long last_out_index_ = -1;
+  st::ros_util::LatencyHistogram wake_flight_, hop_fb_rx_, hop_fb_loop_;
+};
+
+int masterMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) { return MasterNode(nh, pnh).run(); }
 
 }  // namespace
 
