@@ -129,101 +129,124 @@ struct UavView {
   std::deque<Vec3> trail;
 };
 
-int vizMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
-  const st::config::SystemConfig sc = st::ros_util::loadNodeSystem(pnh);
-  const int N = sc.formation.num_agents;
-  const bool realtime = st::ros_util::optionalBoolParam(pnh, "realtime", false);
-  const double rate_hz = st::ros_util::optionalParam(pnh, "rate_hz", 20.0, 1.0, 100.0);
-  const int trail_length = st::ros_util::optionalIntParam(pnh, "trail_length", 200, 2, 100000);
-  const double q_scale = st::ros_util::optionalParam(pnh, "q_scale", 50.0, 0.1, 1000.0);
-  const double force_scale = st::ros_util::optionalParam(pnh, "force_scale_m_per_N", 0.3, 0.0, 100.0);
-  const double anchor_height = st::ros_util::optionalParam(pnh, "anchor_height_m", 1.5, -100.0, 100.0);
-  const double bar_height = st::ros_util::optionalParam(pnh, "energy_bar_height_m", 1.0, 1e-3, 100.0);
-  const double plane_size = st::ros_util::optionalParam(pnh, "plane_size_m", 30.0, 1e-3, 1e4);
-  const double odom_timeout = st::ros_util::optionalParam(pnh, "odom_timeout_s", 0.5, 1e-3, 60.0);
-  st::ros_util::rejectUnknownParams(
-      pnh, st::ros_util::commonParams({"rate_hz", "trail_length", "q_scale", "force_scale_m_per_N",
-                                       "anchor_height_m", "energy_bar_height_m", "plane_size_m",
-                                       "odom_timeout_s"}));
+/// viz_node's private parameters (defaults and ranges here, once).
+struct VizParams {
+  bool realtime = false;
+  double rate_hz = 20.0;
+  int trail_length = 200;
+  double q_scale = 50.0, force_scale_m_per_N = 0.3, anchor_height_m = 1.5, energy_bar_height_m = 1.0;
+  double plane_size_m = 30.0, odom_timeout_s = 0.5;
 
-  // ---- static content: obstacle shapes and the limits of each edge (validated once).
-  const st::adapters::VizPlaneParams plane{plane_size, 0.02};
-  std::vector<st::adapters::VizShape> obstacle_shapes;
-  for (const auto& o : sc.obstacles) obstacle_shapes.push_back(st::adapters::obstacleShapeEnu(o, plane));
-  std::vector<st::adapters::EdgeLimits> edge_limits;
-  for (const auto& e : sc.formation.edges) {
-    const st::adapters::EdgeLimits L{sc.vp.inter_vp.collision_distance_m, e.desired_m,
-                                     sc.vp.inter_vp.separation_distance_m};
-    L.validate();  // the scenario already guarantees d_col < d_des < d_sep; a bad one refuses to start
-    edge_limits.push_back(L);
+  static VizParams load(const ros::NodeHandle& pnh) {
+    VizParams p;
+    p.realtime = st::ros_util::optionalBoolParam(pnh, "realtime", p.realtime);
+    p.rate_hz = st::ros_util::optionalParam(pnh, "rate_hz", p.rate_hz, 1.0, 100.0);
+    p.trail_length = st::ros_util::optionalIntParam(pnh, "trail_length", p.trail_length, 2, 100000);
+    p.q_scale = st::ros_util::optionalParam(pnh, "q_scale", p.q_scale, 0.1, 1000.0);
+    p.force_scale_m_per_N = st::ros_util::optionalParam(pnh, "force_scale_m_per_N", p.force_scale_m_per_N, 0.0, 100.0);
+    p.anchor_height_m = st::ros_util::optionalParam(pnh, "anchor_height_m", p.anchor_height_m, -100.0, 100.0);
+    p.energy_bar_height_m = st::ros_util::optionalParam(pnh, "energy_bar_height_m", p.energy_bar_height_m, 1e-3, 100.0);
+    p.plane_size_m = st::ros_util::optionalParam(pnh, "plane_size_m", p.plane_size_m, 1e-3, 1e4);
+    p.odom_timeout_s = st::ros_util::optionalParam(pnh, "odom_timeout_s", p.odom_timeout_s, 1e-3, 60.0);
+    st::ros_util::rejectUnknownParams(
+        pnh, st::ros_util::commonParams({"rate_hz", "trail_length", "q_scale", "force_scale_m_per_N", "anchor_height_m",
+                                         "energy_bar_height_m", "plane_size_m", "odom_timeout_s"}));
+    return p;
   }
-  const double E_max = sc.pspm.E_max_J;
+};
 
-  double t_loop = 0.0;
-  std::vector<UavView> uav(static_cast<std::size_t>(N));
-  st::core::InputHealth odom_health, vp_health, master_health;
-  std::vector<ros::Subscriber> subs;
-  for (int i = 1; i <= N; ++i) {
-    UavView& u = uav[static_cast<std::size_t>(i - 1)];
-    const std::string ns = "/uav" + std::to_string(i);
-    subs.push_back(nh.subscribe<nav_msgs::Odometry>(ns + "/odom", 1, [&u, &odom_health, &t_loop](
-                                                                         const nav_msgs::Odometry::ConstPtr& m) {
-      const auto& p = m->pose.pose;
-      const double qn = std::sqrt(p.orientation.x * p.orientation.x + p.orientation.y * p.orientation.y +
-                                  p.orientation.z * p.orientation.z + p.orientation.w * p.orientation.w);
-      const bool ok = finite(p.position) && std::isfinite(qn) && qn > 0.5;
-      odom_health.count(ok ? Rejection::kNone : Rejection::kNonFinite);
-      if (!ok) return;
-      u.has_odom = true;
-      u.odom_rx_s = t_loop;
-      u.pos_enu = vec(p.position);
-      u.q_enu_flu = p.orientation;
-      u.q_enu_flu.x /= qn, u.q_enu_flu.y /= qn, u.q_enu_flu.z /= qn, u.q_enu_flu.w /= qn;
-    }));
-    subs.push_back(nh.subscribe<st::VpState>(ns + "/vp", 1, [&u, &vp_health, i](const st::VpState::ConstPtr& m) {
-      Rejection r = finite(m->position) ? Rejection::kNone : Rejection::kNonFinite;
-      if (r == Rejection::kNone && static_cast<int>(m->id) != i) r = Rejection::kMalformed;
-      vp_health.count(r);
-      if (r != Rejection::kNone) return;
-      u.has_vp = true;
-      u.vp_enu = vec(m->position);
-    }));
+/// The rviz markers of the flight: its parameters, its inputs (odometry, VPs, the master's
+/// state) and one MarkerArray per step.
+class VizNode {
+ public:
+  VizNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
+      : nh_(nh), pnh_(pnh), sc_(st::ros_util::loadNodeSystem(pnh)), p_(VizParams::load(pnh)),
+        N_(sc_.formation.num_agents), uav_(static_cast<std::size_t>(N_)) {
+    // Static content: obstacle shapes and the limits of each edge (validated once).
+    const st::adapters::VizPlaneParams plane{p_.plane_size_m, 0.02};
+    for (const auto& o : sc_.obstacles) obstacle_shapes_.push_back(st::adapters::obstacleShapeEnu(o, plane));
+    for (const auto& e : sc_.formation.edges) {
+      const st::adapters::EdgeLimits L{sc_.vp.inter_vp.collision_distance_m, e.desired_m,
+                                       sc_.vp.inter_vp.separation_distance_m};
+      L.validate();  // the scenario already guarantees d_col < d_des < d_sep; a bad one refuses to start
+      edge_limits_.push_back(L);
+    }
+    // The nominal start centroid anchors the master's arrows until the first odometry.
+    for (const auto& q : sc_.formation.nominal_positions_ned_m) start_centroid_ += st::adapters::nedToEnu(q);
+    if (N_ > 0) start_centroid_ /= static_cast<double>(N_);
+    for (int i = 1; i <= N_; ++i) {
+      const std::string ns = "/uav" + std::to_string(i);
+      subs_.push_back(nh.subscribe<nav_msgs::Odometry>(
+          ns + "/odom", 1, [this, i](const nav_msgs::Odometry::ConstPtr& m) { onOdom(i, *m); }));
+      subs_.push_back(nh.subscribe<st::VpState>(ns + "/vp", 1, [this, i](const st::VpState::ConstPtr& m) { onVp(i, *m); }));
+    }
+    subs_.push_back(nh.subscribe<st::MasterState>("/master/state", 1,
+                                                  [this](const st::MasterState::ConstPtr& m) { onMaster(*m); }));
+    pub_ = nh.advertise<visualization_msgs::MarkerArray>("/viz/markers", 2);
   }
-  bool has_master = false;
-  st::MasterState master;
-  subs.push_back(nh.subscribe<st::MasterState>("/master/state", 1, [&](const st::MasterState::ConstPtr& m) {
-    const bool ok = finite(m->q) && finite(m->tau) && finite(m->f_human) && std::isfinite(m->energy_J);
-    master_health.count(ok ? Rejection::kNone : Rejection::kNonFinite);
+
+  int run() {
+    st::ros_util::PeriodicLoop loop({"viz", p_.rate_hz, p_.realtime, 10});
+    st::ros_util::LoopDiagnosticsPublisher diag(pnh_, "viz");
+    diag.add(loop);
+    diag.start();
+    ROS_INFO("viz_node: %.0f Hz, %d UAVs, %zu edges, %zu obstacles -> /viz/markers", p_.rate_hz, N_,
+             sc_.formation.edges.size(), sc_.obstacles.size());
+    t0_ = ros::Time::now();
+    loop.run([this](const ros::Time&, const ros::Time& now) { step(now); });
+    auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
+    // stderr directly: after ros::shutdown() rosconsole drops ROS_* output (as the other nodes).
+    std::fprintf(stderr, "[ INFO] viz_node: stopped after %llu marker arrays; rejected odom %llu, vp %llu, master state %llu\n",
+                 u(published_), u(odom_health_.rejected()), u(vp_health_.rejected()), u(master_health_.rejected()));
+    return 0;
+  }
+
+ private:
+  void onOdom(int i, const nav_msgs::Odometry& m) {
+    const auto& p = m.pose.pose;
+    const double qn = std::sqrt(p.orientation.x * p.orientation.x + p.orientation.y * p.orientation.y +
+                                p.orientation.z * p.orientation.z + p.orientation.w * p.orientation.w);
+    const bool ok = finite(p.position) && std::isfinite(qn) && qn > 0.5;
+    odom_health_.count(ok ? Rejection::kNone : Rejection::kNonFinite);
     if (!ok) return;
-    master = *m;
-    has_master = true;
-  }));
+    UavView& u = uav_[static_cast<std::size_t>(i - 1)];
+    u.has_odom = true;
+    u.odom_rx_s = t_loop_;
+    u.pos_enu = vec(p.position);
+    u.q_enu_flu = p.orientation;
+    u.q_enu_flu.x /= qn, u.q_enu_flu.y /= qn, u.q_enu_flu.z /= qn, u.q_enu_flu.w /= qn;
+  }
+  void onVp(int i, const st::VpState& m) {
+    Rejection r = finite(m.position) ? Rejection::kNone : Rejection::kNonFinite;
+    if (r == Rejection::kNone && static_cast<int>(m.id) != i) r = Rejection::kMalformed;
+    vp_health_.count(r);
+    if (r != Rejection::kNone) return;
+    UavView& u = uav_[static_cast<std::size_t>(i - 1)];
+    u.has_vp = true;
+    u.vp_enu = vec(m.position);
+  }
+  void onMaster(const st::MasterState& m) {
+    const bool ok = finite(m.q) && finite(m.tau) && finite(m.f_human) && std::isfinite(m.energy_J);
+    master_health_.count(ok ? Rejection::kNone : Rejection::kNonFinite);
+    if (!ok) return;
+    master_ = m;
+    has_master_ = true;
+  }
 
-  ros::Publisher pub = nh.advertise<visualization_msgs::MarkerArray>("/viz/markers", 2);
-  st::ros_util::PeriodicLoop loop({"viz", rate_hz, realtime, 10});
-  st::ros_util::LoopDiagnosticsPublisher diag(pnh, "viz");
-  diag.add(loop);
-  diag.start();
-
-  // The nominal start centroid anchors the master's arrows until the first odometry.
-  Vec3 start_centroid = Vec3::Zero();
-  for (const auto& p : sc.formation.nominal_positions_ned_m) start_centroid += st::adapters::nedToEnu(p);
-  if (!sc.formation.nominal_positions_ned_m.empty())
-    start_centroid /= static_cast<double>(sc.formation.nominal_positions_ned_m.size());
-
-  std::uint64_t published = 0;
-  ROS_INFO("viz_node: %.0f Hz, %d UAVs, %zu edges, %zu obstacles -> /viz/markers", rate_hz, N,
-           sc.formation.edges.size(), sc.obstacles.size());
-  const ros::Time t0 = ros::Time::now();
-  loop.run([&](const ros::Time&, const ros::Time& now) {
-    t_loop = st::ros_util::since(now, t0);
-    st::ros_util::drainRos(nh);
+  void step(const ros::Time& now) {
+    t_loop_ = st::ros_util::since(now, t0_);
+    st::ros_util::drainRos(nh_);
     visualization_msgs::MarkerArray out;
-    auto& ms = out.markers;
-
-    // ---- obstacles
-    for (std::size_t k = 0; k < obstacle_shapes.size(); ++k) {
-      const auto& s = obstacle_shapes[k];
+    addObstacles(&out.markers, now);
+    const Vec3 anchor = addUavs(&out.markers, now) + Vec3(0, 0, p_.anchor_height_m);
+    addEdges(&out.markers, now);
+    if (has_master_) addMaster(&out.markers, anchor, now);
+    pub_.publish(out);
+    ++published_;
+  }
+  void addObstacles(std::vector<Marker>* ms, const ros::Time& now) const {
+    for (std::size_t k = 0; k < obstacle_shapes_.size(); ++k) {
+      const auto& s = obstacle_shapes_[k];
       const int type = s.type == st::adapters::VizShape::Type::kSphere     ? Marker::SPHERE
                        : s.type == st::adapters::VizShape::Type::kCylinder ? Marker::CYLINDER
                                                                           : Marker::CUBE;
@@ -232,30 +255,31 @@ int vizMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
       m.pose.orientation.x = s.orientation_enu.x(), m.pose.orientation.y = s.orientation_enu.y();
       m.pose.orientation.z = s.orientation_enu.z(), m.pose.orientation.w = s.orientation_enu.w();
       m.scale.x = s.scale_m.x(), m.scale.y = s.scale_m.y(), m.scale.z = s.scale_m.z();
-      const bool is_plane = sc.obstacles[k].kind() == st::core::ObstacleKind::kPlane;
+      const bool is_plane = sc_.obstacles[k].kind() == st::core::ObstacleKind::kPlane;
       m.color = colour(is_plane ? Rgba{0.35f, 0.35f, 0.35f, 0.35f} : Rgba{0.62f, 0.58f, 0.52f, 0.85f});
-      ms.push_back(m);
+      ms->push_back(m);
     }
-
-    // ---- UAVs, VPs, trails
+  }
+  /// UAVs, VPs and trails; returns the team's centroid (the start's before any odometry).
+  Vec3 addUavs(std::vector<Marker>* ms, const ros::Time& now) {
     Vec3 centroid = Vec3::Zero();
     int n_pos = 0;
-    for (int i = 0; i < N; ++i) {
-      UavView& u = uav[static_cast<std::size_t>(i)];
+    for (int i = 0; i < N_; ++i) {
+      UavView& u = uav_[static_cast<std::size_t>(i)];
       if (u.has_vp) {
         Marker m = marker("vp", i + 1, Marker::SPHERE, now);
         m.pose.position = point(u.vp_enu);
         m.scale.x = m.scale.y = m.scale.z = kVpDiameter_m;
         m.color = colour(uavColour(i, 0.35f));
-        ms.push_back(m);
+        ms->push_back(m);
       }
       if (!u.has_odom) continue;
-      const bool fresh = t_loop - u.odom_rx_s <= odom_timeout;
+      const bool fresh = t_loop_ - u.odom_rx_s <= p_.odom_timeout_s;
       centroid += u.pos_enu;
       ++n_pos;
       if (fresh) {
         u.trail.push_back(u.pos_enu);
-        while (static_cast<int>(u.trail.size()) > trail_length) u.trail.pop_front();
+        while (static_cast<int>(u.trail.size()) > p_.trail_length) u.trail.pop_front();
       }
       Marker body = marker("uav_body", i + 1, Marker::CYLINDER, now);
       body.pose.position = point(u.pos_enu);
@@ -263,94 +287,105 @@ int vizMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
       body.scale.x = body.scale.y = 2.0 * kBodyRadius_m;
       body.scale.z = kBodyHeight_m;
       body.color = colour(uavColour(i, fresh ? 1.f : 0.3f));
-      ms.push_back(body);
+      ms->push_back(body);
       Marker head = marker("uav_heading", i + 1, Marker::ARROW, now);
       head.pose = body.pose;  // pose form: the arrow points along the body's forward axis (FLU x)
       head.scale.x = 0.45, head.scale.y = 0.05, head.scale.z = 0.05;
       head.color = colour({0.1f, 0.1f, 0.1f, fresh ? 1.f : 0.3f});
-      ms.push_back(head);
+      ms->push_back(head);
       Marker label = marker("uav_label", i + 1, Marker::TEXT_VIEW_FACING, now);
       label.pose.position = point(u.pos_enu + Vec3(0, 0, 0.35));
       label.scale.z = 0.25;
       label.text = "uav" + std::to_string(i + 1) + (fresh ? "" : " (stale)");
       label.color = colour(uavColour(i));
-      ms.push_back(label);
+      ms->push_back(label);
       if (u.trail.size() >= 2) {
         Marker tr = marker("trails", i + 1, Marker::LINE_STRIP, now);
         tr.scale.x = 0.03;
         tr.color = colour(uavColour(i, 0.8f));
         tr.points.reserve(u.trail.size());
-        for (const Vec3& p : u.trail) tr.points.push_back(point(p));
-        ms.push_back(tr);
+        for (const Vec3& q : u.trail) tr.points.push_back(point(q));
+        ms->push_back(tr);
       }
     }
-
-    // ---- edges of G, coloured by their distance to phi^c's barriers
+    return n_pos > 0 ? Vec3(centroid / n_pos) : start_centroid_;
+  }
+  /// The edges of G, coloured by their distance to phi^c's barriers.
+  void addEdges(std::vector<Marker>* ms, const ros::Time& now) const {
     Marker edges = marker("edges", 0, Marker::LINE_LIST, now);
     edges.scale.x = 0.04;
-    for (std::size_t k = 0; k < sc.formation.edges.size(); ++k) {
-      const auto& e = sc.formation.edges[k];
-      const UavView &a = uav[static_cast<std::size_t>(e.i)], &b = uav[static_cast<std::size_t>(e.j)];
+    for (std::size_t k = 0; k < sc_.formation.edges.size(); ++k) {
+      const auto& e = sc_.formation.edges[k];
+      const UavView &a = uav_[static_cast<std::size_t>(e.i)], &b = uav_[static_cast<std::size_t>(e.j)];
       if (!a.has_odom || !b.has_odom) continue;
-      const auto c = st::adapters::edgeColour((a.pos_enu - b.pos_enu).norm(), edge_limits[k]);
-      const std_msgs::ColorRGBA col = colour({static_cast<float>(c.r), static_cast<float>(c.g),
-                                              static_cast<float>(c.b), 1.f});
+      const auto c = st::adapters::edgeColour((a.pos_enu - b.pos_enu).norm(), edge_limits_[k]);
+      const std_msgs::ColorRGBA col = colour({static_cast<float>(c.r), static_cast<float>(c.g), static_cast<float>(c.b), 1.f});
       edges.points.push_back(point(a.pos_enu));
       edges.points.push_back(point(b.pos_enu));
       edges.colors.push_back(col);
       edges.colors.push_back(col);
     }
-    ms.push_back(edges.points.empty() ? deleted("edges", 0, now) : edges);
+    ms->push_back(edges.points.empty() ? deleted("edges", 0, now) : edges);
+  }
+  /// The master: q (scaled), tau and f_human at the device tip, the energy reservoir.
+  void addMaster(std::vector<Marker>* ms, const Vec3& anchor, const ros::Time& now) const {
+    const Vec3 tip = anchor + p_.q_scale * vec(master_.q);
+    ms->push_back(arrow("master", 0, anchor, tip, 0.04, {1.f, 1.f, 1.f, 0.9f}, now));
+    Marker dev = marker("master", 1, Marker::SPHERE, now);
+    dev.pose.position = point(tip);
+    dev.scale.x = dev.scale.y = dev.scale.z = 0.15;
+    dev.color = colour({1.f, 1.f, 1.f, 1.f});
+    ms->push_back(dev);
+    ms->push_back(arrow("master", 2, tip, tip + p_.force_scale_m_per_N * vec(master_.tau), 0.04, {0.9f, 0.1f, 0.9f, 1.f}, now));
+    ms->push_back(arrow("master", 3, tip, tip + p_.force_scale_m_per_N * vec(master_.f_human), 0.04, {0.1f, 0.9f, 0.9f, 1.f}, now));
+    Marker ml = marker("master", 4, Marker::TEXT_VIEW_FACING, now);
+    ml.pose.position = point(anchor + Vec3(0, 0, -0.25));
+    ml.scale.z = 0.2;
+    ml.text = "q x" + std::to_string(static_cast<int>(std::lround(p_.q_scale))) + "  tau (magenta)  f_h (cyan)";
+    ms->push_back(ml);
+    const double E_max = sc_.pspm.E_max_J, bar_height = p_.energy_bar_height_m;
+    const double E = master_.energy_J, frac = E_max > 0.0 ? std::clamp(E / E_max, 0.0, 1.0) : 0.0;
+    const Vec3 base = anchor + Vec3(1.5, 0, 0);  // east of the anchor
+    Marker frame = marker("energy", 0, Marker::CUBE, now);
+    frame.pose.position = point(base + Vec3(0, 0, 0.5 * bar_height));
+    frame.scale.x = frame.scale.y = 0.2, frame.scale.z = bar_height;
+    frame.color = colour({0.8f, 0.8f, 0.8f, 0.25f});
+    ms->push_back(frame);
+    const double h = std::max(frac * bar_height, 1e-3);
+    Marker bar = marker("energy", 1, Marker::CUBE, now);
+    bar.pose.position = point(base + Vec3(0, 0, 0.5 * h));
+    bar.scale.x = bar.scale.y = 0.16, bar.scale.z = h;
+    bar.color = colour({static_cast<float>(1.0 - frac), static_cast<float>(frac), 0.2f, 0.9f});
+    ms->push_back(bar);
+    Marker text = marker("energy", 2, Marker::TEXT_VIEW_FACING, now);
+    text.pose.position = point(base + Vec3(0, 0, bar_height + 0.25));
+    text.scale.z = 0.25;
+    char buf[64];
+    std::snprintf(buf, sizeof(buf), "E = %.3f J / %.2f J", E, E_max);
+    text.text = buf;
+    text.color = colour({1.f, 1.f, 1.f, 1.f});
+    ms->push_back(text);
+  }
 
-    // ---- the master: q (scaled), tau and f_human at the device tip, the energy reservoir
-    const Vec3 anchor = (n_pos > 0 ? Vec3(centroid / n_pos) : start_centroid) + Vec3(0, 0, anchor_height);
-    if (has_master) {
-      const Vec3 tip = anchor + q_scale * vec(master.q);
-      ms.push_back(arrow("master", 0, anchor, tip, 0.04, {1.f, 1.f, 1.f, 0.9f}, now));
-      Marker dev = marker("master", 1, Marker::SPHERE, now);
-      dev.pose.position = point(tip);
-      dev.scale.x = dev.scale.y = dev.scale.z = 0.15;
-      dev.color = colour({1.f, 1.f, 1.f, 1.f});
-      ms.push_back(dev);
-      ms.push_back(arrow("master", 2, tip, tip + force_scale * vec(master.tau), 0.04, {0.9f, 0.1f, 0.9f, 1.f}, now));
-      ms.push_back(arrow("master", 3, tip, tip + force_scale * vec(master.f_human), 0.04, {0.1f, 0.9f, 0.9f, 1.f}, now));
-      Marker ml = marker("master", 4, Marker::TEXT_VIEW_FACING, now);
-      ml.pose.position = point(anchor + Vec3(0, 0, -0.25));
-      ml.scale.z = 0.2;
-      ml.text = "q x" + std::to_string(static_cast<int>(std::lround(q_scale))) + "  tau (magenta)  f_h (cyan)";
-      ms.push_back(ml);
+  ros::NodeHandle nh_, pnh_;
+  const st::config::SystemConfig sc_;
+  const VizParams p_;
+  const int N_;
+  std::vector<st::adapters::VizShape> obstacle_shapes_;
+  std::vector<st::adapters::EdgeLimits> edge_limits_;
+  Vec3 start_centroid_ = Vec3::Zero();
+  std::vector<UavView> uav_;
+  std::vector<ros::Subscriber> subs_;
+  ros::Publisher pub_;
+  ros::Time t0_;
+  double t_loop_ = 0.0;
+  bool has_master_ = false;
+  st::MasterState master_;
+  st::core::InputHealth odom_health_, vp_health_, master_health_;
+  std::uint64_t published_ = 0;
+};
 
-      const double E = master.energy_J, frac = E_max > 0.0 ? std::clamp(E / E_max, 0.0, 1.0) : 0.0;
-      const Vec3 base = anchor + Vec3(1.5, 0, 0);  // east of the anchor
-      Marker frame = marker("energy", 0, Marker::CUBE, now);
-      frame.pose.position = point(base + Vec3(0, 0, 0.5 * bar_height));
-      frame.scale.x = frame.scale.y = 0.2, frame.scale.z = bar_height;
-      frame.color = colour({0.8f, 0.8f, 0.8f, 0.25f});
-      ms.push_back(frame);
-      const double h = std::max(frac * bar_height, 1e-3);
-      Marker bar = marker("energy", 1, Marker::CUBE, now);
-      bar.pose.position = point(base + Vec3(0, 0, 0.5 * h));
-      bar.scale.x = bar.scale.y = 0.16, bar.scale.z = h;
-      bar.color = colour({static_cast<float>(1.0 - frac), static_cast<float>(frac), 0.2f, 0.9f});
-      ms.push_back(bar);
-      Marker text = marker("energy", 2, Marker::TEXT_VIEW_FACING, now);
-      text.pose.position = point(base + Vec3(0, 0, bar_height + 0.25));
-      text.scale.z = 0.25;
-      char buf[64];
-      std::snprintf(buf, sizeof(buf), "E = %.3f J / %.2f J", E, E_max);
-      text.text = buf;
-      text.color = colour({1.f, 1.f, 1.f, 1.f});
-      ms.push_back(text);
-    }
-    pub.publish(out);
-    ++published;
-  });
-  auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
-  // stderr directly: after ros::shutdown() rosconsole drops ROS_* output (as the other nodes).
-  std::fprintf(stderr, "[ INFO] viz_node: stopped after %llu marker arrays; rejected odom %llu, vp %llu, master state %llu\n",
-               u(published), u(odom_health.rejected()), u(vp_health.rejected()), u(master_health.rejected()));
-  return 0;
-}
+int vizMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) { return VizNode(nh, pnh).run(); }
 
 }  // namespace
 
