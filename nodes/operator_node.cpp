@@ -219,195 +219,227 @@ double deadzone(double v, double dz) {
 
 // ---------------------------------------------------------------- the node
 
-int operatorMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
-  namespace ru = st::ros_util;
-  const std::string input = ru::optionalStringParam(pnh, "input", "keyboard", {"keyboard", "joy", "script"});
-  const double rate_hz = ru::optionalParam(pnh, "rate_hz", 50.0, 1.0, 500.0);
-  // The device workspace: from the scenario when given (the same file sim_node flies).
-  double device_half_edge_m = 0.2;
-  double workspace_def = 0.06;
-  if (pnh.hasParam("scenario")) {
-    device_half_edge_m = ru::loadNodeSystem(pnh).device.half_edge_m;
-    workspace_def = std::min(device_half_edge_m, 0.2);
-  }
-  const double workspace_m = ru::optionalParam(pnh, "workspace_m", workspace_def, 1e-4, std::min(device_half_edge_m, 0.2));
-  const double step_m = ru::optionalParam(pnh, "step_m", std::min(0.01, workspace_m), 1e-4, workspace_m);
-  const double scale_m = ru::optionalParam(pnh, "scale_m", workspace_m, 1e-4, workspace_m);
-  const int axis[3] = {ru::optionalIntParam(pnh, "axis_x", 1, -1, 63), ru::optionalIntParam(pnh, "axis_y", 0, -1, 63),
-                       ru::optionalIntParam(pnh, "axis_z", 4, -1, 63)};
-  const std::vector<double> signs = ru::optionalVectorParam(pnh, "axis_signs", {1.0, -1.0, -1.0}, 3, -1.0, 1.0);
-  const double dz = ru::optionalParam(pnh, "deadzone", 0.1, 0.0, 0.9);
-  const double joy_timeout_s = ru::optionalParam(pnh, "joy_timeout_s", 0.5, 0.05, 10.0);
-  const bool release_on_exit = ru::optionalBoolParam(pnh, "release_on_exit", false);
+/// operator_node's private parameters (defaults and ranges here, once; see the header).
+struct OperatorParams {
+  std::string input = "keyboard";
+  double rate_hz = 50.0;
+  double workspace_m = 0.06, step_m = 0.01, scale_m = 0.06;
+  int axis[3] = {1, 0, 4};
+  std::vector<double> signs{1.0, -1.0, -1.0};
+  double deadzone = 0.1, joy_timeout_s = 0.5;
+  bool release_on_exit = false;
   std::vector<ScriptEntry> script;
-  if (input == "script") {
-    script = parseScript(pnh.resolveName("script"), ru::requireStringParam(pnh, "script"), workspace_m);
-  } else if (pnh.hasParam("script")) {
-    throw ParamLoadError(pnh.resolveName("script") + " is given but " + pnh.resolveName("input") + " = " + input +
-                         " (set ~input script to use it)");
+
+  static OperatorParams load(const ros::NodeHandle& pnh) {
+    namespace ru = st::ros_util;
+    OperatorParams p;
+    p.input = ru::optionalStringParam(pnh, "input", p.input, {"keyboard", "joy", "script"});
+    p.rate_hz = ru::optionalParam(pnh, "rate_hz", p.rate_hz, 1.0, 500.0);
+    // The device workspace: from the system configuration when given (the same file sim_node flies).
+    double device_half_edge_m = 0.2, workspace_def = 0.06;
+    if (pnh.hasParam("scenario")) {
+      device_half_edge_m = ru::loadNodeSystem(pnh).device.half_edge_m;
+      workspace_def = std::min(device_half_edge_m, 0.2);
+    }
+    p.workspace_m = ru::optionalParam(pnh, "workspace_m", workspace_def, 1e-4, std::min(device_half_edge_m, 0.2));
+    p.step_m = ru::optionalParam(pnh, "step_m", std::min(0.01, p.workspace_m), 1e-4, p.workspace_m);
+    p.scale_m = ru::optionalParam(pnh, "scale_m", p.workspace_m, 1e-4, p.workspace_m);
+    p.axis[0] = ru::optionalIntParam(pnh, "axis_x", p.axis[0], -1, 63);
+    p.axis[1] = ru::optionalIntParam(pnh, "axis_y", p.axis[1], -1, 63);
+    p.axis[2] = ru::optionalIntParam(pnh, "axis_z", p.axis[2], -1, 63);
+    p.signs = ru::optionalVectorParam(pnh, "axis_signs", p.signs, 3, -1.0, 1.0);
+    p.deadzone = ru::optionalParam(pnh, "deadzone", p.deadzone, 0.0, 0.9);
+    p.joy_timeout_s = ru::optionalParam(pnh, "joy_timeout_s", p.joy_timeout_s, 0.05, 10.0);
+    p.release_on_exit = ru::optionalBoolParam(pnh, "release_on_exit", p.release_on_exit);
+    if (p.input == "script") {
+      p.script = parseScript(pnh.resolveName("script"), ru::requireStringParam(pnh, "script"), p.workspace_m);
+    } else if (pnh.hasParam("script")) {
+      throw ParamLoadError(pnh.resolveName("script") + " is given but " + pnh.resolveName("input") + " = " + p.input +
+                           " (set ~input script to use it)");
+    }
+    ru::rejectUnknownParams(pnh, ru::commonParams({"input", "rate_hz", "workspace_m", "step_m", "scale_m", "axis_x",
+                                                   "axis_y", "axis_z", "axis_signs", "deadzone", "joy_timeout_s",
+                                                   "script", "release_on_exit"}));
+    if (p.input == "keyboard" && !isatty(STDIN_FILENO)) {
+      throw ParamLoadError(pnh.resolveName("input") +
+                           " = keyboard needs a terminal on stdin: run it with rosrun in a terminal (docs/operator.md), "
+                           "or use input joy / script");
+    }
+    return p;
   }
-  ru::rejectUnknownParams(pnh, ru::commonParams({"input", "rate_hz", "workspace_m", "step_m", "scale_m", "axis_x", "axis_y",
-                                                 "axis_z", "axis_signs", "deadzone", "joy_timeout_s", "script",
-                                                 "release_on_exit"}));
-  if (input == "keyboard" && !isatty(STDIN_FILENO)) {
-    throw ParamLoadError(pnh.resolveName("input") +
-                         " = keyboard needs a terminal on stdin: run it with rosrun in a terminal (docs/operator.md), "
-                         "or use input joy / script");
+};
+
+/// The live operator: reads its input (keyboard, joystick or script) and sends HAND_TARGET at
+/// rate_hz on the wall clock.
+class OperatorNode {
+ public:
+  OperatorNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
+      : nh_(nh), p_(OperatorParams::load(pnh)), lcm_(st::ros_util::openLcmTx(pnh, ll::Port::kDeviceUp, 0)),  // write only
+        channel_(ll::channelName(ll::Link::kHandTarget)),
+        // seq from the wall clock in ms: a restarted operator continues above its predecessor's
+        // seq (at <= 1 message per ms), so sim_node never takes it for a late duplicate.
+        seq0_(std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch()).count()),
+        seq_(seq0_) {
+    if (p_.input == "joy")
+      sub_joy_ = nh.subscribe<sensor_msgs::Joy>("joy", 4, [this](const sensor_msgs::Joy::ConstPtr& m) { onJoy(*m); });
+    if (p_.input == "keyboard") term_ = std::make_unique<RawTerminal>();
   }
 
-  auto lcm = ru::openLcmTx(pnh, ll::Port::kDeviceUp, 0);  // HAND_TARGET (write only)
-  const std::string channel = ll::channelName(ll::Link::kHandTarget);
+  int run() {
+    t0_ = Clock::now();
+    ROS_INFO("operator: input %s, %s on LCM at %.0f Hz (wall), workspace +-%.1f mm, step %.1f mm%s", p_.input.c_str(),
+             channel_.c_str(), p_.rate_hz, 1e3 * p_.workspace_m, 1e3 * p_.step_m,
+             p_.input == "joy" ? ", joystick on topic joy" : "");
+    if (p_.input == "keyboard") status();
+    const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / p_.rate_hz));
+    auto next = Clock::now();
+    while (ros::ok() && g_stop == 0 && quit_reason_ == nullptr) {
+      next += period;
+      waitReadingKeys(next);
+      if (quit_reason_ != nullptr || g_stop != 0) break;
+      updateTarget(std::chrono::duration<double>(Clock::now() - t0_).count());
+      if (quit_reason_ != nullptr) break;
+      send(target_, active_);
+    }
+    finish();
+    return 0;
+  }
 
-  // Joystick: the newest message, read between sends (single thread: no locking).
-  Vec3 joy_fru = Vec3::Zero();  // forward, right, up in [-1, 1]
-  double joy_wall_s = -1e300;
-  std::uint64_t joy_msgs = 0, joy_short = 0;
-  ros::Subscriber sub_joy;
-  if (input == "joy") {
-    sub_joy = nh.subscribe<sensor_msgs::Joy>("joy", 4, [&](const sensor_msgs::Joy::ConstPtr& m) {
-      ++joy_msgs;
-      Vec3 v = Vec3::Zero();
-      for (int k = 0; k < 3; ++k) {
-        if (axis[k] < 0) continue;
-        if (axis[k] >= static_cast<int>(m->axes.size())) {
-          ++joy_short;  // the pad has fewer axes than configured: that component stays 0
-          continue;
-        }
-        v(k) = signs[static_cast<std::size_t>(k)] * deadzone(m->axes[static_cast<std::size_t>(axis[k])], dz);
+ private:
+  /// Joystick: the newest message, read between sends (single thread: no locking).
+  void onJoy(const sensor_msgs::Joy& m) {
+    ++joy_msgs_;
+    Vec3 v = Vec3::Zero();
+    for (int k = 0; k < 3; ++k) {
+      if (p_.axis[k] < 0) continue;
+      if (p_.axis[k] >= static_cast<int>(m.axes.size())) {
+        ++joy_short_;  // the pad has fewer axes than configured: that component stays 0
+        continue;
       }
-      // The Joy axes are read as forward / right / up, like the keys.
-      joy_fru = Vec3(v.x(), v.y(), -v.z());
-      joy_wall_s = ros::WallTime::now().toSec();
-    });
+      v(k) = p_.signs[static_cast<std::size_t>(k)] * deadzone(m.axes[static_cast<std::size_t>(p_.axis[k])], p_.deadzone);
+    }
+    joy_fru_ = Vec3(v.x(), v.y(), -v.z());  // the Joy axes are read as forward / right / up, like the keys
+    joy_wall_s_ = ros::WallTime::now().toSec();
   }
-
-  std::unique_ptr<RawTerminal> term;
-  if (input == "keyboard") term = std::make_unique<RawTerminal>();
-
-  // seq from the wall clock in ms: a restarted operator continues above its predecessor's seq
-  // (at <= 1 message per ms), so sim_node never takes it for a late duplicate.
-  const std::int64_t seq0 =
-      std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
-  std::int64_t seq = seq0;
-  std::uint64_t sent = 0, send_errors = 0;
-  const auto t0 = Clock::now();
-  auto send = [&](const Vec3& target_m, bool active) {
-    swarm_teleop_lcm::hand_target_t m{};
-    m.utime = std::chrono::duration_cast<std::chrono::microseconds>(Clock::now() - t0).count();
-    m.seq = ++seq;
-    for (int i = 0; i < 3; ++i) m.target_m[i] = target_m(i);
-    m.active = active ? 1 : 0;
-    if (lcm->publish(channel, &m) == 0) {
-      ++sent;
-    } else {
-      ++send_errors;
-    }
-  };
-
-  Vec3 target = Vec3::Zero();  // device frame
-  bool active = true;
-  std::size_t script_next = 0;
-  const char* quit_reason = nullptr;
-  auto status = [&](const char* extra) {
-    if (input == "keyboard") {
-      std::fprintf(stderr, "\roperator: target x %+6.1f  y %+6.1f  z %+6.1f mm (x N, y E, z D) | w/s x  a/d y  r/f up/down  "
-                   "space centre  q quit %s   ",
-                   1e3 * target.x(), 1e3 * target.y(), 1e3 * target.z(), extra);
-      std::fflush(stderr);
-    } else {
-      ROS_INFO("operator: target (%.1f, %.1f, %.1f) mm, %s %s", 1e3 * target.x(), 1e3 * target.y(), 1e3 * target.z(),
-               active ? "active" : "released to the script", extra);
-    }
-  };
-  ROS_INFO("operator: input %s, %s on LCM at %.0f Hz (wall), workspace +-%.1f mm, step %.1f mm%s", input.c_str(),
-           channel.c_str(), rate_hz, 1e3 * workspace_m, 1e3 * step_m,
-           input == "joy" ? ", joystick on topic joy" : "");
-  if (input == "keyboard") status("");
-
-  const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / rate_hz));
-  auto next = Clock::now();
-  while (ros::ok() && g_stop == 0 && quit_reason == nullptr) {
-    next += period;
-    // Wait for the next send on the wall clock; the keyboard is read meanwhile.
+  /// Waits for the next send on the wall clock; the keyboard is read meanwhile.
+  void waitReadingKeys(Clock::time_point next) {
     for (;;) {
       const auto now = Clock::now();
-      if (now >= next || g_stop != 0) break;
+      if (now >= next || g_stop != 0) return;
       const int ms = static_cast<int>(std::chrono::duration_cast<std::chrono::milliseconds>(next - now).count()) + 1;
-      if (input != "keyboard") {
+      if (p_.input != "keyboard") {
         std::this_thread::sleep_until(next);
-        break;
+        return;
       }
       pollfd pfd{STDIN_FILENO, POLLIN, 0};
       if (::poll(&pfd, 1, ms) <= 0) continue;
       char buf[64];
       const ssize_t n = ::read(STDIN_FILENO, buf, sizeof buf);
       if (n == 0) {
-        quit_reason = "end of input";
-        break;
+        quit_reason_ = "end of input";
+        return;
       }
-      for (ssize_t k = 0; k < n; ++k) {
-        Vec3 fru = Vec3::Zero();
-        switch (buf[k]) {
-          case 'w': case 'W': fru.x() = 1; break;
-          case 's': case 'S': fru.x() = -1; break;
-          case 'd': case 'D': fru.y() = 1; break;
-          case 'a': case 'A': fru.y() = -1; break;
-          case 'r': case 'R': fru.z() = 1; break;
-          case 'f': case 'F': fru.z() = -1; break;
-          case ' ': target = Vec3::Zero(); break;
-          case 'q': case 'Q': quit_reason = "q pressed"; break;
-          default: continue;
-        }
-        target = clampToWorkspace(target + step_m * toDeviceFrame(fru), workspace_m);
-        status("");
-      }
-      if (quit_reason != nullptr) break;
+      for (ssize_t k = 0; k < n; ++k) key(buf[k]);
+      if (quit_reason_ != nullptr) return;
     }
-    if (quit_reason != nullptr || g_stop != 0) break;
-    const double t = std::chrono::duration<double>(Clock::now() - t0).count();
-    if (input == "joy") {
-      ru::drainRos(nh);
-      const bool fresh = ros::WallTime::now().toSec() - joy_wall_s <= joy_timeout_s;
-      target = clampToWorkspace(fresh ? Vec3(scale_m * toDeviceFrame(joy_fru)) : Vec3::Zero(), workspace_m);
-    } else if (input == "script") {
-      while (script_next < script.size() && script[script_next].t_s <= t) {
-        const ScriptEntry& e = script[script_next++];
+  }
+  void key(char c) {
+    Vec3 fru = Vec3::Zero();
+    switch (c) {
+      case 'w': case 'W': fru.x() = 1; break;
+      case 's': case 'S': fru.x() = -1; break;
+      case 'd': case 'D': fru.y() = 1; break;
+      case 'a': case 'A': fru.y() = -1; break;
+      case 'r': case 'R': fru.z() = 1; break;
+      case 'f': case 'F': fru.z() = -1; break;
+      case ' ': target_ = Vec3::Zero(); break;
+      case 'q': case 'Q': quit_reason_ = "q pressed"; break;
+      default: return;
+    }
+    target_ = clampToWorkspace(target_ + p_.step_m * toDeviceFrame(fru), p_.workspace_m);
+    status();
+  }
+  /// The joystick's or the script's target at t [s since start].
+  void updateTarget(double t) {
+    if (p_.input == "joy") {
+      st::ros_util::drainRos(nh_);
+      const bool fresh = ros::WallTime::now().toSec() - joy_wall_s_ <= p_.joy_timeout_s;
+      target_ = clampToWorkspace(fresh ? Vec3(p_.scale_m * toDeviceFrame(joy_fru_)) : Vec3::Zero(), p_.workspace_m);
+    } else if (p_.input == "script") {
+      while (script_next_ < p_.script.size() && p_.script[script_next_].t_s <= t) {
+        const ScriptEntry& e = p_.script[script_next_++];
         if (e.kind == ScriptEntry::kQuit) {
-          quit_reason = "end of ~script";
-          break;
+          quit_reason_ = "end of ~script";
+          return;
         }
-        active = e.kind == ScriptEntry::kTarget;
-        if (active) target = e.target_m;
-        status("");
+        active_ = e.kind == ScriptEntry::kTarget;
+        if (active_) target_ = e.target_m;
+        status();
       }
-      if (quit_reason != nullptr) break;
     }
-    send(target, active);
+  }
+  void send(const Vec3& target_m, bool active) {
+    swarm_teleop_lcm::hand_target_t m{};
+    m.utime = std::chrono::duration_cast<std::chrono::microseconds>(Clock::now() - t0_).count();
+    m.seq = ++seq_;
+    for (int i = 0; i < 3; ++i) m.target_m[i] = target_m(i);
+    m.active = active ? 1 : 0;
+    if (lcm_->publish(channel_, &m) == 0) ++sent_;
+    else ++send_errors_;
+  }
+  void status() const {
+    if (p_.input == "keyboard") {
+      std::fprintf(stderr, "\roperator: target x %+6.1f  y %+6.1f  z %+6.1f mm (x N, y E, z D) | w/s x  a/d y  r/f up/down  "
+                   "space centre  q quit    ", 1e3 * target_.x(), 1e3 * target_.y(), 1e3 * target_.z());
+      std::fflush(stderr);
+    } else {
+      ROS_INFO("operator: target (%.1f, %.1f, %.1f) mm, %s", 1e3 * target_.x(), 1e3 * target_.y(), 1e3 * target_.z(),
+               active_ ? "active" : "released to the script");
+    }
+  }
+  /// Leaves the device in a defined state: the centre (sim_node then holds it when we fall
+  /// silent), or back to the scenario's script with ~release_on_exit or when the script's last
+  /// word was `release`; then the summary.
+  void finish() {
+    const bool release_at_exit = p_.release_on_exit || !active_;
+    for (int k = 0; k < 3; ++k) {
+      send(Vec3::Zero(), !release_at_exit);
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    term_.reset();  // restore the terminal before the last lines
+    if (p_.input == "keyboard") std::fprintf(stderr, "\n");
+    if (quit_reason_ == nullptr) quit_reason_ = g_stop == SIGTERM ? "SIGTERM" : "SIGINT";
+    const double span = std::chrono::duration<double>(Clock::now() - t0_).count();
+    std::printf("operator: stopped (%s): %llu %s sent (%llu send errors) in %.1f s (%.1f Hz), seq %lld..%lld, "
+                "last target (%.1f, %.1f, %.1f) mm; at exit: %s%s\n",
+                quit_reason_, static_cast<unsigned long long>(sent_), channel_.c_str(),
+                static_cast<unsigned long long>(send_errors_), span, span > 0 ? static_cast<double>(sent_) / span : 0.0,
+                static_cast<long long>(seq0_ + 1), static_cast<long long>(seq_), 1e3 * target_.x(), 1e3 * target_.y(),
+                1e3 * target_.z(), release_at_exit ? "released to the scenario's script" : "centre",
+                p_.input == "joy" ? (" | joy msgs " + std::to_string(joy_msgs_) + ", missing axes " + std::to_string(joy_short_)).c_str()
+                                  : "");
+    std::fflush(stdout);
   }
 
-  // Leave the device in a defined state: the centre (sim_node then holds it when we fall
-  // silent), or back to the scenario's script with ~release_on_exit or when the script's last
-  // word was `release`.
-  const bool release_at_exit = release_on_exit || !active;
-  for (int k = 0; k < 3; ++k) {
-    send(Vec3::Zero(), !release_at_exit);
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  term.reset();  // restore the terminal before the last lines
-  if (input == "keyboard") std::fprintf(stderr, "\n");
-  if (quit_reason == nullptr) quit_reason = g_stop == SIGTERM ? "SIGTERM" : "SIGINT";
-  const double span = std::chrono::duration<double>(Clock::now() - t0).count();
-  std::printf("operator: stopped (%s): %llu %s sent (%llu send errors) in %.1f s (%.1f Hz), seq %lld..%lld, "
-              "last target (%.1f, %.1f, %.1f) mm; at exit: %s%s\n",
-              quit_reason, static_cast<unsigned long long>(sent), channel.c_str(),
-              static_cast<unsigned long long>(send_errors), span, span > 0 ? static_cast<double>(sent) / span : 0.0,
-              static_cast<long long>(seq0 + 1), static_cast<long long>(seq), 1e3 * target.x(), 1e3 * target.y(),
-              1e3 * target.z(), release_at_exit ? "released to the scenario's script" : "centre",
-              input == "joy" ? (" | joy msgs " + std::to_string(joy_msgs) + ", missing axes " + std::to_string(joy_short)).c_str()
-                             : "");
-  std::fflush(stdout);
-  return 0;
-}
+  ros::NodeHandle nh_;
+  const OperatorParams p_;
+  std::unique_ptr<lcm::LCM> lcm_;
+  const std::string channel_;
+  const std::int64_t seq0_;
+  std::int64_t seq_;
+  ros::Subscriber sub_joy_;
+  std::unique_ptr<RawTerminal> term_;
+  Clock::time_point t0_;
+  Vec3 target_ = Vec3::Zero();  // device frame
+  bool active_ = true;
+  std::size_t script_next_ = 0;
+  const char* quit_reason_ = nullptr;
+  Vec3 joy_fru_ = Vec3::Zero();  // forward, right, up in [-1, 1]
+  double joy_wall_s_ = -1e300;
+  std::uint64_t joy_msgs_ = 0, joy_short_ = 0, sent_ = 0, send_errors_ = 0;
+};
+
+int operatorMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) { return OperatorNode(nh, pnh).run(); }
 
 }  // namespace
 
