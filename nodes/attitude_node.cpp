@@ -43,140 +43,180 @@ namespace ll = swarm_teleop::links;
 using st::core::Vec3;
 using st::core::Vec4;
 
-int swarm_teleop::nodes::attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
-  const st::config::SystemConfig sc = st::ros_util::loadNodeSystem(pnh);
-  const int id = st::ros_util::loadUavId(pnh, sc.formation.num_agents);
-  const bool realtime = st::ros_util::optionalBoolParam(pnh, "realtime", true);
-  const int priority = st::ros_util::loopPriority(pnh, st::ros_util::RtLoop::kAttitude);  // its loop and LCM thread (priorities.hpp)
-  st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({}));
+namespace {
 
-  st::stack::AttitudeLayer layer(st::config::attitudeLayerParams(sc));
-  // Runtime gains of eq. (9) (dynamic_reconfigure, cfg/AttitudeGains.cfg): roll = pitch.
-  swarm_teleop::AttitudeGainsConfig gains0;
-  gains0.kp_roll_pitch = sc.attitude.kp_A.x(), gains0.kp_yaw = sc.attitude.kp_A.z();
-  gains0.kd_roll_pitch = sc.attitude.kd_A.x(), gains0.kd_yaw = sc.attitude.kd_A.z();
-  if (sc.attitude.kp_A.x() != sc.attitude.kp_A.y() || sc.attitude.kd_A.x() != sc.attitude.kd_A.y())
+swarm_teleop::AttitudeGainsConfig gainsOf(const st::core::AttitudeControlParams& p) {
+  swarm_teleop::AttitudeGainsConfig g;
+  g.kp_roll_pitch = p.kp_A.x(), g.kp_yaw = p.kp_A.z();
+  g.kd_roll_pitch = p.kd_A.x(), g.kd_yaw = p.kd_A.z();
+  if (p.kp_A.x() != p.kp_A.y() || p.kd_A.x() != p.kd_A.y())
     ROS_WARN("attitude_node: roll and pitch gains differ; a runtime change sets both to the roll_pitch value");
-  st::ros_util::GainReconfigure<swarm_teleop::AttitudeGainsConfig> gains(
-      pnh, gains0, [&](const swarm_teleop::AttitudeGainsConfig& c) {
-        layer.setGains(Vec3(c.kp_roll_pitch, c.kp_roll_pitch, c.kp_yaw), Vec3(c.kd_roll_pitch, c.kd_roll_pitch, c.kd_yaw));
-      });
-  auto lcm = st::ros_util::openLcm(pnh, ll::Link::kImu, id, realtime ? priority : 0);  // LCM receive thread at the loop's priority
-  auto lcm_tx = st::ros_util::openLcmTx(pnh, ll::Port::kUavUp, id);  // the rotor commands (write only)
+  return g;
+}
 
+/// One UAV's attitude node: the attitude layer between its IMU link, its Safe Module's
+/// safe_setpoint, the position node's odom / accel, and its outputs (rotor commands, heartbeat).
+class AttitudeNode {
+ public:
+  AttitudeNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
+      : nh_(nh), pnh_(pnh), sc_(st::ros_util::loadNodeSystem(pnh)),
+        id_(st::ros_util::loadUavId(pnh, sc_.formation.num_agents)),
+        realtime_(st::ros_util::optionalBoolParam(pnh, "realtime", true)),
+        priority_(st::ros_util::loopPriority(pnh, st::ros_util::RtLoop::kAttitude)),  // its loop and LCM thread
+        params_checked_(checkParams(pnh)),
+        layer_(st::config::attitudeLayerParams(sc_)),
+        // Runtime gains of eq. (9) (dynamic_reconfigure, cfg/AttitudeGains.cfg): roll = pitch.
+        gains_(pnh, gainsOf(sc_.attitude), [this](const swarm_teleop::AttitudeGainsConfig& c) {
+          layer_.setGains(Vec3(c.kp_roll_pitch, c.kp_roll_pitch, c.kp_yaw), Vec3(c.kd_roll_pitch, c.kd_roll_pitch, c.kd_yaw));
+        }) {
+    lcm_ = st::ros_util::openLcm(pnh, ll::Link::kImu, id_, realtime_ ? priority_ : 0);
+    lcm_tx_ = st::ros_util::openLcmTx(pnh, ll::Port::kUavUp, id_);  // the rotor commands (write only)
+    t0_ = ros::Time::now();
+    imu_handler_ = [this](const lcm::ReceiveBuffer* rb) { onImu(rb); };
+    st::ros_util::subscribeLcm(*lcm_, ll::channelName(ll::Link::kImu, id_), &imu_handler_);
+    const auto hints = ros::TransportHints().tcpNoDelay();
+    sub_sp_ = nh.subscribe<st::AttitudeSetpoint>(
+        "safe_setpoint", 4, [this](const st::AttitudeSetpoint::ConstPtr& m) { onSetpoint(*m); }, ros::VoidConstPtr(), hints);
+    sub_odom_ = nh.subscribe<nav_msgs::Odometry>(
+        "odom", 2, [this](const nav_msgs::Odometry::ConstPtr& m) { onOdom(*m); }, ros::VoidConstPtr(), hints);
+    sub_acc_ = nh.subscribe<geometry_msgs::AccelStamped>(
+        "accel", 2, [this](const geometry_msgs::AccelStamped::ConstPtr& m) {
+          const Vec3 a = st::adapters::fromEnu(m->accel.linear);
+          if (a.allFinite()) accel_ned_ = a;
+        }, ros::VoidConstPtr(), hints);
+    pub_hb_ = nh.advertise<st::Heartbeat>("attitude_status", 4);
+  }
+
+  int run() {
+    st::ros_util::PeriodicLoop loop({"attitude", static_cast<double>(sc_.rates.attitude_hz), realtime_, priority_});
+    const auto lockstep = st::ros_util::makeLockstepClock(pnh_, *lcm_, id_, "attitude");  // after the rotor command
+    loop.setClock(lockstep.get());
+    st::ros_util::LoopDiagnosticsPublisher diag(pnh_, "uav" + std::to_string(id_));
+    diag.add(loop);
+    diag.start();
+    ROS_INFO("attitude_node uav%d: %d Hz, LCM %s, filter %s", id_, sc_.rates.attitude_hz,
+             ll::channelName(ll::Link::kImu, id_).c_str(), sc_.filter_aided ? "aided" : "paper");
+    t0_ = ros::Time::now();
+    loop.run([this, &loop](const ros::Time&, const ros::Time& now) { step(now, loop.achievedRate_hz()); });
+    printSummary();
+    return 0;
+  }
+
+ private:
+  /// Before the gain server (it adds its own parameters): no unknown private parameter.
+  static bool checkParams(const ros::NodeHandle& pnh) {
+    st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({}));
+    return true;
+  }
   // ---- inputs: callbacks only store the newest value (single thread: drained in the loop).
-  ll::Inbox<st::links::ImuSample> imu_in;
-  const ll::ImuLimits imu_limits = sc.imu_limits;
-  ros::Time t0 = ros::Time::now();
-  st::ros_util::LcmHandler imu_handler = [&](const lcm::ReceiveBuffer* rb) {
+  void onImu(const lcm::ReceiveBuffer* rb) {
     swarm_teleop_lcm::imu_t m;
     st::links::ImuSample s;
-    if (!ll::decodeLcm(rb->data, rb->data_size, &m)) return imu_in.countMalformed();
-    const auto r = ll::fromLcm(m, id, imu_limits, &s);
-    imu_in.offer(r, static_cast<std::uint64_t>(m.seq), s, st::ros_util::since(ros::Time::now(), t0));
-  };
-  st::ros_util::subscribeLcm(*lcm, ll::channelName(ll::Link::kImu, id), &imu_handler);
-
-  st::core::InputHealth sp_health, odom_health;
-  double yaw_rad = 0.0;
-  Vec3 accel_ned = Vec3::Zero();
-  ros::Subscriber sub_sp = nh.subscribe<st::AttitudeSetpoint>(
-      "safe_setpoint", 4, [&](const st::AttitudeSetpoint::ConstPtr& m) {
-        st::core::AttitudeSetpoint v;
-        bool en = false;
-        const auto r = st::adapters::fromMsg(*m, &v, &en);
-        sp_health.count(r);
-        if (r != st::core::Rejection::kNone) return;
-        layer.observeSetpoint(st::ros_util::since(ros::Time::now(), t0), v, en);
-      }, ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
-  ros::Subscriber sub_odom = nh.subscribe<nav_msgs::Odometry>("odom", 2, [&](const nav_msgs::Odometry::ConstPtr& m) {
+    if (!ll::decodeLcm(rb->data, rb->data_size, &m)) return imu_in_.countMalformed();
+    const auto r = ll::fromLcm(m, id_, sc_.imu_limits, &s);
+    imu_in_.offer(r, static_cast<std::uint64_t>(m.seq), s, st::ros_util::since(ros::Time::now(), t0_));
+  }
+  void onSetpoint(const st::AttitudeSetpoint& m) {
+    st::core::AttitudeSetpoint v;
+    bool en = false;
+    const auto r = st::adapters::fromMsg(m, &v, &en);
+    sp_health_.count(r);
+    if (r == st::core::Rejection::kNone) layer_.observeSetpoint(st::ros_util::since(ros::Time::now(), t0_), v, en);
+  }
+  void onOdom(const nav_msgs::Odometry& m) {
     st::core::UavState s;
-    const auto r = st::adapters::fromOdometry(*m, &s);
-    odom_health.count(r);
-    if (r == st::core::Rejection::kNone) yaw_rad = s.yaw_rad;
-  }, ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
-  ros::Subscriber sub_acc = nh.subscribe<geometry_msgs::AccelStamped>("accel", 2, [&](const geometry_msgs::AccelStamped::ConstPtr& m) {
-    const Vec3 a = st::adapters::fromEnu(m->accel.linear);
-    if (a.allFinite()) accel_ned = a;
-  }, ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
-  ros::Publisher pub_hb = nh.advertise<st::Heartbeat>("attitude_status", 4);
+    const auto r = st::adapters::fromOdometry(m, &s);
+    odom_health_.count(r);
+    if (r == st::core::Rejection::kNone) yaw_rad_ = s.yaw_rad;
+  }
 
-  st::ros_util::PeriodicLoop loop({"attitude", static_cast<double>(sc.rates.attitude_hz), realtime, priority});
-  const auto lockstep = st::ros_util::makeLockstepClock(pnh, *lcm, id, "attitude");  // after the rotor command
-  loop.setClock(lockstep.get());
-  st::ros_util::LoopDiagnosticsPublisher diag(pnh, "uav" + std::to_string(id));
-  diag.add(loop);
-  diag.start();
-
-  std::uint64_t seq = 0, iter = 0;
-  bool rotor_fault_logged = false;
-  st::core::AttitudeFallbackMode last_mode = st::core::AttitudeFallbackMode::kNormal;
-  const int hb_div = std::max(1, sc.rates.attitude_hz / 100);  // heartbeat at 100 Hz
-  ROS_INFO("attitude_node uav%d: %d Hz, LCM %s, filter %s", id, sc.rates.attitude_hz,
-           ll::channelName(ll::Link::kImu, id).c_str(), sc.filter_aided ? "aided" : "paper");
-  t0 = ros::Time::now();
-  loop.run([&](const ros::Time&, const ros::Time& now) {
-    if (st::ros_util::drainLcm(*lcm) < 0) ROS_ERROR_THROTTLE(1.0, "uav%d: LCM receive error", id);
-    st::ros_util::drainRos(nh);
-    const double t = st::ros_util::since(now, t0);
+  void step(const ros::Time& now, double achieved_rate_hz) {
+    if (st::ros_util::drainLcm(*lcm_) < 0) ROS_ERROR_THROTTLE(1.0, "uav%d: LCM receive error", id_);
+    st::ros_util::drainRos(nh_);
+    const double t = st::ros_util::since(now, t0_);
     // t is the iteration's scheduled time and a sample drained in it was received a little
     // after it (on the wall clock): such an age is 0, not negative (the Safe Module refuses
     // negative ages as malformed).
     const double imu_age_s =
-        imu_in.has() ? std::max(0.0, t - imu_in.receivedAt_s()) : std::numeric_limits<double>::infinity();
+        imu_in_.has() ? std::max(0.0, t - imu_in_.receivedAt_s()) : std::numeric_limits<double>::infinity();
     st::stack::ImuReading imu{imu_age_s, Vec3::Zero(), Vec3::Zero()};
-    if (imu_in.has()) {
-      imu.gyro_body_rps = imu_in.value().gyro_body_rps;
-      imu.accel_body_mps2 = imu_in.value().accel_body_mps2;
-      imu.stamp_s = imu_in.value().stamp_s;  // the board's sample time
+    if (imu_in_.has()) {
+      imu.gyro_body_rps = imu_in_.value().gyro_body_rps;
+      imu.accel_body_mps2 = imu_in_.value().accel_body_mps2;
+      imu.stamp_s = imu_in_.value().stamp_s;  // the board's sample time
     }
-    const st::stack::AttitudeLayerOutput& o = layer.step(t, imu, yaw_rad, accel_ned);
-    const bool imu_fresh = o.imu_fresh;
-    if (o.rotor_fault && !rotor_fault_logged) {
-      ROS_ERROR("uav%d attitude: lost rotor (residual %.2f N m): motors off", id,
-                std::max(std::abs(layer.rotorFault().residual_Nm().x()), std::abs(layer.rotorFault().residual_Nm().y())));
-      rotor_fault_logged = true;
-    }
-    if (o.mode != last_mode) {  // a fallback after normal flight is news; before the first setpoint it is the start
-      using FM = st::core::AttitudeFallbackMode;
-      const bool fallback_mode = o.mode == FM::kBlindDescent || o.mode == FM::kOpenLoop || o.mode == FM::kStopped;
-      if (fallback_mode && layer.fallback().steps(FM::kNormal) > 0) {
-        ROS_WARN("uav%d attitude: %s (fallback)", id, st::core::toString(o.mode));
-      } else {
-        ROS_INFO("uav%d attitude: %s", id, st::core::toString(o.mode));
-      }
-      last_mode = o.mode;
-    }
-    const Vec4 f_cmd = o.rotor_force_N;
+    const st::stack::AttitudeLayerOutput& o = layer_.step(t, imu, yaw_rad_, accel_ned_);
+    logChanges(o);
     ll::RotorCommand cmd;
-    cmd.stamp_s = imu_in.has() ? imu_in.value().stamp_s : 0.0;
-    cmd.seq = ++seq;
-    cmd.rotor_force_N = f_cmd;
-    const auto out = ll::toLcm(cmd, id);
-    lcm_tx->publish(ll::channelName(ll::Link::kRotorCommand, id), &out);
-    if (++iter % hb_div == 0) {
+    cmd.stamp_s = imu_in_.has() ? imu_in_.value().stamp_s : 0.0;
+    cmd.seq = ++seq_;
+    cmd.rotor_force_N = o.rotor_force_N;
+    const auto out = ll::toLcm(cmd, id_);
+    lcm_tx_->publish(ll::channelName(ll::Link::kRotorCommand, id_), &out);
+    if (++iter_ % hb_div_ == 0) {  // the heartbeat at 100 Hz
       st::Heartbeat hb;
       hb.header.stamp = now;
-      hb.id = static_cast<std::uint32_t>(id);
-      hb.imu_fresh = imu_fresh;
+      hb.id = static_cast<std::uint32_t>(id_);
+      hb.imu_fresh = o.imu_fresh;
       hb.imu_age_s = std::isfinite(imu_age_s) ? imu_age_s : 1e9;  // 1e9: no sample yet
-      hb.loop_rate_hz = loop.achievedRate_hz();
+      hb.loop_rate_hz = achieved_rate_hz;
       hb.rotor_fault = o.rotor_fault;
-      pub_hb.publish(hb);
+      pub_hb_.publish(hb);
     }
-  });
-  using FM = st::core::AttitudeFallbackMode;
-  std::fprintf(stderr, "attitude_node uav%d: stopped; IMU rejected %llu, iterations open loop (no IMU) %llu, blind %llu, "
-           "stopped %llu, disarmed %llu, setpoints rejected %llu, gain changes %llu (refused %llu), "
-           "rotor fault residual max %.3f N m%s\n", id,
-           static_cast<unsigned long long>(imu_in.health().rejected()),
-           static_cast<unsigned long long>(layer.fallback().steps(FM::kOpenLoop)),
-           static_cast<unsigned long long>(layer.fallback().steps(FM::kBlindDescent)),
-           static_cast<unsigned long long>(layer.fallback().steps(FM::kStopped)),
-           static_cast<unsigned long long>(layer.fallback().steps(FM::kDisarmed)),
-           static_cast<unsigned long long>(sp_health.rejected()), static_cast<unsigned long long>(gains.applied()),
-           static_cast<unsigned long long>(gains.refused()), layer.rotorFault().maxResidual_Nm(),
-           layer.output().rotor_fault ? " (LOST ROTOR)" : "");
-  return 0;
-}
+  }
+  /// A fallback after normal flight is news; before the first setpoint it is the start.
+  void logChanges(const st::stack::AttitudeLayerOutput& o) {
+    if (o.rotor_fault && !rotor_fault_logged_) {
+      const Vec3& r = layer_.rotorFault().residual_Nm();
+      ROS_ERROR("uav%d attitude: lost rotor (residual %.2f N m): motors off", id_, std::max(std::abs(r.x()), std::abs(r.y())));
+      rotor_fault_logged_ = true;
+    }
+    if (o.mode == last_mode_) return;
+    using FM = st::core::AttitudeFallbackMode;
+    const bool fallback_mode = o.mode == FM::kBlindDescent || o.mode == FM::kOpenLoop || o.mode == FM::kStopped;
+    if (fallback_mode && layer_.fallback().steps(FM::kNormal) > 0) {
+      ROS_WARN("uav%d attitude: %s (fallback)", id_, st::core::toString(o.mode));
+    } else {
+      ROS_INFO("uav%d attitude: %s", id_, st::core::toString(o.mode));
+    }
+    last_mode_ = o.mode;
+  }
+  void printSummary() const {
+    using FM = st::core::AttitudeFallbackMode;
+    auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
+    const auto& fb = layer_.fallback();
+    std::fprintf(stderr, "attitude_node uav%d: stopped; IMU rejected %llu, iterations open loop (no IMU) %llu, blind %llu, "
+                 "stopped %llu, disarmed %llu, setpoints rejected %llu, gain changes %llu (refused %llu), "
+                 "rotor fault residual max %.3f N m%s\n", id_, u(imu_in_.health().rejected()), u(fb.steps(FM::kOpenLoop)),
+                 u(fb.steps(FM::kBlindDescent)), u(fb.steps(FM::kStopped)), u(fb.steps(FM::kDisarmed)),
+                 u(sp_health_.rejected()), u(gains_.applied()), u(gains_.refused()), layer_.rotorFault().maxResidual_Nm(),
+                 layer_.output().rotor_fault ? " (LOST ROTOR)" : "");
+  }
+
+  ros::NodeHandle nh_, pnh_;
+  const st::config::SystemConfig sc_;
+  const int id_;
+  const bool realtime_;
+  const int priority_;
+  const bool params_checked_;
+  st::stack::AttitudeLayer layer_;
+  st::ros_util::GainReconfigure<swarm_teleop::AttitudeGainsConfig> gains_;
+  std::unique_ptr<lcm::LCM> lcm_, lcm_tx_;
+  st::ros_util::LcmHandler imu_handler_;
+  ros::Subscriber sub_sp_, sub_odom_, sub_acc_;
+  ros::Publisher pub_hb_;
+  ros::Time t0_;
+  ll::Inbox<st::links::ImuSample> imu_in_;
+  st::core::InputHealth sp_health_, odom_health_;
+  double yaw_rad_ = 0.0;
+  Vec3 accel_ned_ = Vec3::Zero();
+  std::uint64_t seq_ = 0, iter_ = 0;
+  const int hb_div_ = std::max(1, sc_.rates.attitude_hz / 100);
+  bool rotor_fault_logged_ = false;
+  st::core::AttitudeFallbackMode last_mode_ = st::core::AttitudeFallbackMode::kNormal;
+};
+
+}  // namespace
+
+int swarm_teleop::nodes::attitudeMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) { return AttitudeNode(nh, pnh).run(); }
 

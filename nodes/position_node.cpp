@@ -35,39 +35,76 @@ namespace st = swarm_teleop;
 namespace ll = swarm_teleop::links;
 using st::core::Vec3;
 
-int swarm_teleop::nodes::positionMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
-  const st::config::SystemConfig sc = st::ros_util::loadNodeSystem(pnh);
-  const int id = st::ros_util::loadUavId(pnh, sc.formation.num_agents);
-  const bool realtime = st::ros_util::optionalBoolParam(pnh, "realtime", true);
-  const int priority = st::ros_util::loopPriority(pnh, st::ros_util::RtLoop::kPosition);  // its loop and LCM thread (priorities.hpp)
-  st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({}));
+namespace {
 
-  st::stack::PositionLayer layer(st::config::positionLayerParams(sc), sc.startPosition_ned_m(id));
-  // Runtime gains of eqs. (7)-(8) (dynamic_reconfigure, cfg/PositionGains.cfg): horizontal x = y.
-  swarm_teleop::PositionGainsConfig gains0;
-  gains0.kp_xy = sc.position.kp_p.x(), gains0.kp_z = sc.position.kp_p.z();
-  gains0.kd_xy = sc.position.kd_p.x(), gains0.kd_z = sc.position.kd_p.z();
-  if (sc.position.kp_p.x() != sc.position.kp_p.y() || sc.position.kd_p.x() != sc.position.kd_p.y())
+swarm_teleop::PositionGainsConfig gainsOf(const st::core::PositionControlParams& p) {
+  swarm_teleop::PositionGainsConfig g;
+  g.kp_xy = p.kp_p.x(), g.kp_z = p.kp_p.z();
+  g.kd_xy = p.kd_p.x(), g.kd_z = p.kd_p.z();
+  if (p.kp_p.x() != p.kp_p.y() || p.kd_p.x() != p.kd_p.y())
     ROS_WARN("position_node: x and y gains differ; a runtime change sets both to kp_xy / kd_xy");
-  st::ros_util::GainReconfigure<swarm_teleop::PositionGainsConfig> gains(
-      pnh, gains0, [&](const swarm_teleop::PositionGainsConfig& c) {
-        layer.setGains(Vec3(c.kp_xy, c.kp_xy, c.kp_z), Vec3(c.kd_xy, c.kd_xy, c.kd_z));
-      });
-  auto lcm = st::ros_util::openLcm(pnh, ll::Link::kMocap, id, realtime ? priority : 0);  // LCM receive thread at the loop's priority
+  return g;
+}
 
-  ros::Time t0 = ros::Time::now();
-  // ---- mocap: every accepted sample goes into the tracker at once (sampling stamps).
-  ll::MocapLimits mocap_limits;
-  st::core::InputHealth mocap_health;
-  ll::SeqFilter mocap_seq;
-  // The raw tracker pose as received (for rviz and the recording).
-  ros::Publisher pub_mocap = nh.advertise<geometry_msgs::PoseStamped>("mocap", 8);
-  st::ros_util::LcmHandler mocap_handler = [&](const lcm::ReceiveBuffer* rb) {
+/// One UAV's position node: the position layer between its mocap link, its VP topic and its
+/// outputs (setpoint, odom, accel, mocap, tf).
+class PositionNode {
+ public:
+  PositionNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
+      : nh_(nh), pnh_(pnh), sc_(st::ros_util::loadNodeSystem(pnh)),
+        id_(st::ros_util::loadUavId(pnh, sc_.formation.num_agents)),
+        realtime_(st::ros_util::optionalBoolParam(pnh, "realtime", true)),
+        priority_(st::ros_util::loopPriority(pnh, st::ros_util::RtLoop::kPosition)),  // its loop and LCM thread
+        params_checked_(checkParams(pnh)),
+        layer_(st::config::positionLayerParams(sc_), sc_.startPosition_ned_m(id_)),
+        // Runtime gains of eqs. (7)-(8) (dynamic_reconfigure, cfg/PositionGains.cfg): horizontal x = y.
+        gains_(pnh, gainsOf(sc_.position), [this](const swarm_teleop::PositionGainsConfig& c) {
+          layer_.setGains(Vec3(c.kp_xy, c.kp_xy, c.kp_z), Vec3(c.kd_xy, c.kd_xy, c.kd_z));
+        }) {
+    lcm_ = st::ros_util::openLcm(pnh, ll::Link::kMocap, id_, realtime_ ? priority_ : 0);
+    t0_ = ros::Time::now();
+    mocap_handler_ = [this](const lcm::ReceiveBuffer* rb) { onMocap(rb); };
+    st::ros_util::subscribeLcm(*lcm_, ll::channelName(ll::Link::kMocap, id_), &mocap_handler_);
+    sub_vp_ = nh.subscribe<st::VpState>("vp", 4, [this](const st::VpState::ConstPtr& m) { onVp(*m); },
+                                        ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
+    pub_mocap_ = nh.advertise<geometry_msgs::PoseStamped>("mocap", 8);  // the raw pose, for rviz and the bag
+    pub_sp_ = nh.advertise<st::AttitudeSetpoint>("setpoint", st::ros_util::kRecordedTopicQueue);
+    pub_odom_ = nh.advertise<nav_msgs::Odometry>("odom", st::ros_util::kRecordedTopicQueue);
+    pub_acc_ = nh.advertise<geometry_msgs::AccelStamped>("accel", 4);
+  }
+
+  int run() {
+    st::ros_util::PeriodicLoop loop({"position", static_cast<double>(sc_.rates.position_hz), realtime_, priority_});
+    const auto lockstep = st::ros_util::makeLockstepClock(pnh_, *lcm_, id_, "position");
+    loop.setClock(lockstep.get());
+    st::ros_util::LoopDiagnosticsPublisher diag(pnh_, "uav" + std::to_string(id_));
+    diag.add(loop);
+    diag.start();
+    ROS_INFO("position_node uav%d: %d Hz, mocap on %s", id_, sc_.rates.position_hz,
+             ll::channelName(ll::Link::kMocap, id_).c_str());
+    t0_ = ros::Time::now();
+    loop.run([this](const ros::Time&, const ros::Time& now) { step(now); });
+    std::fprintf(stderr, "position_node uav%d: stopped; mocap rejected %llu, VP rejected %llu, VP-hold iterations %llu, "
+                 "gain changes %llu (refused %llu)\n",
+                 id_, static_cast<unsigned long long>(mocap_health_.rejected()),
+                 static_cast<unsigned long long>(vp_health_.rejected()), static_cast<unsigned long long>(layer_.vpHoldSteps()),
+                 static_cast<unsigned long long>(gains_.applied()), static_cast<unsigned long long>(gains_.refused()));
+    return 0;
+  }
+
+ private:
+  /// Before the gain server (it adds its own parameters): no unknown private parameter.
+  static bool checkParams(const ros::NodeHandle& pnh) {
+    st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({}));
+    return true;
+  }
+  /// Every accepted pose goes into the tracker at once (sampling stamps), and out as "mocap".
+  void onMocap(const lcm::ReceiveBuffer* rb) {
     st::links::MocapSample s;
-    auto r = ll::receiveMocap(rb->data, rb->data_size, id, mocap_limits, &mocap_seq, &s);
-    if (r == st::core::Rejection::kNone && !layer.observeMocap(s.stamp_s, s.pos_ned_m, s.rpy_rad))
-      r = layer.tracker().health().last;
-    mocap_health.count(r);
+    auto r = ll::receiveMocap(rb->data, rb->data_size, id_, mocap_limits_, &mocap_seq_, &s);
+    if (r == st::core::Rejection::kNone && !layer_.observeMocap(s.stamp_s, s.pos_ned_m, s.rpy_rad))
+      r = layer_.tracker().health().last;
+    mocap_health_.count(r);
     if (r != st::core::Rejection::kNone) return;
     geometry_msgs::PoseStamped pose;
     pose.header.stamp = ros::Time::now();
@@ -78,66 +115,61 @@ int swarm_teleop::nodes::positionMain(ros::NodeHandle& nh, ros::NodeHandle& pnh)
     pose.pose.orientation.x = q.x();
     pose.pose.orientation.y = q.y();
     pose.pose.orientation.z = q.z();
-    pub_mocap.publish(pose);
-  };
-  st::ros_util::subscribeLcm(*lcm, ll::channelName(ll::Link::kMocap, id), &mocap_handler);
-
-  // ---- the VP reference.
-  st::core::InputHealth vp_health;
-  ros::Subscriber sub_vp = nh.subscribe<st::VpState>("vp", 4, [&](const st::VpState::ConstPtr& m) {
+    pub_mocap_.publish(pose);
+  }
+  void onVp(const st::VpState& m) {
     st::core::PositionReference r;
-    const auto v = st::adapters::fromMsg(*m, &r);
-    vp_health.count(v);
-    if (v != st::core::Rejection::kNone) return;
-    layer.observeReference(st::ros_util::since(ros::Time::now(), t0), r);
-  }, ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
-
-  ros::Publisher pub_sp = nh.advertise<st::AttitudeSetpoint>("setpoint", st::ros_util::kRecordedTopicQueue);
-  ros::Publisher pub_odom = nh.advertise<nav_msgs::Odometry>("odom", st::ros_util::kRecordedTopicQueue);
-  ros::Publisher pub_acc = nh.advertise<geometry_msgs::AccelStamped>("accel", 4);
-  tf2_ros::TransformBroadcaster tf;
-
-  st::ros_util::PeriodicLoop loop({"position", static_cast<double>(sc.rates.position_hz), realtime, priority});
-  const auto lockstep = st::ros_util::makeLockstepClock(pnh, *lcm, id, "position");
-  loop.setClock(lockstep.get());
-  st::ros_util::LoopDiagnosticsPublisher diag(pnh, "uav" + std::to_string(id));
-  diag.add(loop);
-  diag.start();
-  const int tf_div = st::ros_util::tfDivider(sc.rates.position_hz);
-  std::uint64_t tf_tick = 0;
-  const std::string base_frame = st::adapters::uavFrame(id, "base_link");
-  ROS_INFO("position_node uav%d: %d Hz, mocap on %s", id, sc.rates.position_hz,
-           ll::channelName(ll::Link::kMocap, id).c_str());
-  t0 = ros::Time::now();
-  loop.run([&](const ros::Time&, const ros::Time& now) {
-    if (st::ros_util::drainLcm(*lcm) < 0) ROS_ERROR_THROTTLE(1.0, "uav%d: LCM receive error", id);
-    st::ros_util::drainRos(nh);
-    const double t = st::ros_util::since(now, t0);
-    const st::stack::PositionLayerOutput& o = layer.step(t);
+    const auto v = st::adapters::fromMsg(m, &r);
+    vp_health_.count(v);
+    if (v == st::core::Rejection::kNone) layer_.observeReference(st::ros_util::since(ros::Time::now(), t0_), r);
+  }
+  void step(const ros::Time& now) {
+    if (st::ros_util::drainLcm(*lcm_) < 0) ROS_ERROR_THROTTLE(1.0, "uav%d: LCM receive error", id_);
+    st::ros_util::drainRos(nh_);
+    const st::stack::PositionLayerOutput& o = layer_.step(st::ros_util::since(now, t0_));
     if (!o.valid) return;  // nothing to control with yet: publish nothing (the Safe Module waits)
     const st::core::UavState& x = o.state;
-    pub_sp.publish(st::adapters::toMsg(o.setpoint, true, now));
+    pub_sp_.publish(st::adapters::toMsg(o.setpoint, true, now));
     const st::core::Mat3 R = st::core::rotationFromEuler(Vec3(x.roll_rad, x.pitch_rad, x.yaw_rad));
-    const nav_msgs::Odometry odom = st::adapters::toOdometry(x.pos_ned_m, x.vel_ned_mps, R, id, now);
-    pub_odom.publish(odom);
+    const nav_msgs::Odometry odom = st::adapters::toOdometry(x.pos_ned_m, x.vel_ned_mps, R, id_, now);
+    pub_odom_.publish(odom);
     geometry_msgs::AccelStamped acc;
     acc.header = odom.header;
-    acc.accel.linear = st::adapters::toVector3Enu(layer.tracker().acceleration_ned_mps2());
-    pub_acc.publish(acc);
+    acc.accel.linear = st::adapters::toVector3Enu(layer_.tracker().acceleration_ned_mps2());
+    pub_acc_.publish(acc);
     geometry_msgs::TransformStamped tr;
     tr.header = odom.header;
-    tr.child_frame_id = base_frame;
+    tr.child_frame_id = base_frame_;
     tr.transform.translation.x = odom.pose.pose.position.x;
     tr.transform.translation.y = odom.pose.pose.position.y;
     tr.transform.translation.z = odom.pose.pose.position.z;
     tr.transform.rotation = odom.pose.pose.orientation;
-    if (tf_tick++ % tf_div == 0) tf.sendTransform(tr);  // ~30 Hz (node_support.hpp kTfRate_hz)
-  });
-  std::fprintf(stderr, "position_node uav%d: stopped; mocap rejected %llu, VP rejected %llu, VP-hold iterations %llu, "
-               "gain changes %llu (refused %llu)\n",
-           id, static_cast<unsigned long long>(mocap_health.rejected()),
-           static_cast<unsigned long long>(vp_health.rejected()), static_cast<unsigned long long>(layer.vpHoldSteps()),
-           static_cast<unsigned long long>(gains.applied()), static_cast<unsigned long long>(gains.refused()));
-  return 0;
-}
+    if (tf_tick_++ % tf_div_ == 0) tf_.sendTransform(tr);  // ~30 Hz (node_support.hpp kTfRate_hz)
+  }
+
+  ros::NodeHandle nh_, pnh_;
+  const st::config::SystemConfig sc_;
+  const int id_;
+  const bool realtime_;
+  const int priority_;
+  const bool params_checked_;
+  st::stack::PositionLayer layer_;
+  st::ros_util::GainReconfigure<swarm_teleop::PositionGainsConfig> gains_;
+  std::unique_ptr<lcm::LCM> lcm_;
+  st::ros_util::LcmHandler mocap_handler_;
+  ros::Subscriber sub_vp_;
+  ros::Publisher pub_mocap_, pub_sp_, pub_odom_, pub_acc_;
+  tf2_ros::TransformBroadcaster tf_;
+  ros::Time t0_;
+  const ll::MocapLimits mocap_limits_{};
+  ll::SeqFilter mocap_seq_;
+  st::core::InputHealth mocap_health_, vp_health_;
+  const int tf_div_ = st::ros_util::tfDivider(sc_.rates.position_hz);
+  std::uint64_t tf_tick_ = 0;
+  const std::string base_frame_ = st::adapters::uavFrame(id_, "base_link");
+};
+
+}  // namespace
+
+int swarm_teleop::nodes::positionMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) { return PositionNode(nh, pnh).run(); }
 

@@ -66,160 +66,182 @@ bool contains(const std::vector<int>& v, int id) { return std::find(v.begin(), v
 
 }  // namespace
 
-int swarm_teleop::nodes::vpMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
-  const st::config::SystemConfig sc = st::ros_util::loadNodeSystem(pnh);
-  const int N = sc.formation.num_agents;
-  const int id = st::ros_util::loadUavId(pnh, N);
-  const bool realtime = st::ros_util::optionalBoolParam(pnh, "realtime", true);
-  const int priority = st::ros_util::loopPriority(pnh, st::ros_util::RtLoop::kVp);  // its loop and LCM thread (priorities.hpp)
-  st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({}));
-  const std::string own_ns = "/uav" + std::to_string(id);
-  if (nh.getNamespace() != own_ns)
-    ROS_WARN("vp_node uav%d runs in namespace '%s', not '%s': the neighbours and the master "
-             "address this VP as %s/vp and %s/feedback", id, nh.getNamespace().c_str(), own_ns.c_str(),
-             own_ns.c_str(), own_ns.c_str());
+namespace {
 
-  // ---- the stack's VP layer, built exactly as the runner builds it (0-based agent index).
-  const auto nbr = sc.formation.neighbourLists()[id - 1];
-  std::vector<st::core::NeighbourSpec> specs;
-  std::vector<Vec3> neighbour_start;
-  for (const auto& n : nbr) {
-    specs.push_back({n.j, n.desired_m});
-    neighbour_start.push_back(sc.startPosition_ned_m(n.j + 1));
+/// One UAV's VP node: the VP layer between q(k) from the master, the neighbours' VPs on G, its
+/// own odometry, and its outputs (vp, feedback y_i, tf).
+class VpNode {
+ public:
+  VpNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
+      : nh_(nh), pnh_(pnh), sc_(st::ros_util::loadNodeSystem(pnh)), N_(sc_.formation.num_agents),
+        id_(st::ros_util::loadUavId(pnh, N_)),
+        realtime_(st::ros_util::optionalBoolParam(pnh, "realtime", true)),
+        priority_(st::ros_util::loopPriority(pnh, st::ros_util::RtLoop::kVp)),  // its loop and LCM thread
+        nbr_(sc_.formation.neighbourLists()[id_ - 1]),
+        layer_(makeLayer()),
+        nbr_seq_(nbr_.size()) {
+    st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({}));
+    const std::string own_ns = "/uav" + std::to_string(id_);
+    if (nh.getNamespace() != own_ns)
+      ROS_WARN("vp_node uav%d runs in namespace '%s', not '%s': the neighbours and the master "
+               "address this VP as %s/vp and %s/feedback", id_, nh.getNamespace().c_str(), own_ns.c_str(),
+               own_ns.c_str(), own_ns.c_str());
+    st::core::AgentSets::validateIds("sets.control", sc_.control_set, N_, true);
+    st::core::AgentSets::validateIds("sets.sensing", sc_.sensing_set, N_, false);
+    layer_.setSets(contains(sc_.control_set, id_), contains(sc_.sensing_set, id_));
+    const auto hints = ros::TransportHints().tcpNoDelay();
+    for (std::size_t k = 0; k < nbr_.size(); ++k) {  // the neighbours' VPs (on G only)
+      const int jid = nbr_[k].j + 1;
+      sub_nbr_.push_back(nh.subscribe<st::VpState>("/uav" + std::to_string(jid) + "/vp", 4,
+                                                   [this, k, jid](const st::VpState::ConstPtr& m) { onNeighbour(k, jid, *m); },
+                                                   ros::VoidConstPtr(), hints));
+    }
+    const boost::function<void(const ros::MessageEvent<st::MasterCommand const>&)> on_q =
+        [this](const ros::MessageEvent<st::MasterCommand const>& ev) { onMasterCommand(ev); };
+    sub_q_ = nh.subscribe<st::MasterCommand>("/master/q", 4, on_q, ros::VoidConstPtr(), hints);
+    sub_odom_ = nh.subscribe<nav_msgs::Odometry>("odom", 2, [this](const nav_msgs::Odometry::ConstPtr& m) { onOdom(*m); },
+                                                 ros::VoidConstPtr(), hints);
+    pub_vp_ = nh.advertise<st::VpState>("vp", st::ros_util::kRecordedTopicQueue);
+    pub_fb_ = nh.advertise<st::HapticFeedback>("feedback", st::ros_util::kRecordedTopicQueue);
   }
-  st::stack::VpLayerParams lp = st::config::vpLayerParams(sc);
-  lp.velocity_timeout_s = kOdomTimeout_s;
-  st::stack::VpLayer layer(lp, id - 1, sc.startPosition_ned_m(id), specs, neighbour_start);
-  st::core::AgentSets::validateIds("sets.control", sc.control_set, N, true);
-  st::core::AgentSets::validateIds("sets.sensing", sc.sensing_set, N, false);
-  layer.setSets(contains(sc.control_set, id), contains(sc.sensing_set, id));
 
+  int run() {
+    st::ros_util::PeriodicLoop loop({"vp", static_cast<double>(sc_.rates.vp_hz), realtime_, priority_});
+    // Lockstep only: the VP loop has no hardware link of its own; it takes the lockstep clock on
+    // its UAV's link group (the on-board computer's), like the position and attitude loops.
+    std::unique_ptr<lcm::LCM> lcm;
+    if (st::ros_util::optionalBoolParam(pnh_, "lockstep", false)) lcm = st::ros_util::openLcm(pnh_, st::links::Link::kMocap, id_);
+    const auto lockstep = lcm ? st::ros_util::makeLockstepClock(pnh_, *lcm, id_, "vp") : nullptr;
+    loop.setClock(lockstep.get());
+    st::ros_util::LoopDiagnosticsPublisher diag(pnh_, "uav" + std::to_string(id_));
+    diag.add(loop);
+    diag.addLatency("hop /master/q->vp receipt", hop_q_rx_);
+    diag.addLatency("hop /master/q->vp loop", hop_q_loop_);
+    diag.start();
+    ROS_INFO("vp_node uav%d: %d Hz, %zu neighbours on G, %zu obstacles, control %s, sensing %s", id_, sc_.rates.vp_hz,
+             nbr_.size(), sc_.obstacles.size(), layer_.inControl() ? "yes" : "no", layer_.inSensing() ? "yes" : "no");
+    t0_ = ros::Time::now();
+    loop.run([this](const ros::Time&, const ros::Time& now) { step(now); });
+    printSummary();
+    return 0;
+  }
+
+ private:
+  /// The stack's VP layer, built exactly as the runner builds it (0-based agent index).
+  st::stack::VpLayer makeLayer() const {
+    std::vector<st::core::NeighbourSpec> specs;
+    std::vector<Vec3> neighbour_start;
+    for (const auto& n : nbr_) {
+      specs.push_back({n.j, n.desired_m});
+      neighbour_start.push_back(sc_.startPosition_ned_m(n.j + 1));
+    }
+    st::stack::VpLayerParams lp = st::config::vpLayerParams(sc_);
+    lp.velocity_timeout_s = kOdomTimeout_s;
+    return st::stack::VpLayer(lp, id_ - 1, sc_.startPosition_ned_m(id_), specs, neighbour_start);
+  }
   // Reception time of every callback = the loop iteration that handles it (single thread).
-  double t_loop = 0.0;
-
-  // ---- neighbours' VPs (on G only).
-  std::vector<SeqCheck> nbr_seq(nbr.size());
-  st::core::InputHealth nbr_health;
-  std::vector<ros::Subscriber> sub_nbr;
-  for (std::size_t k = 0; k < nbr.size(); ++k) {
-    const int jid = nbr[k].j + 1;  // 1-based id of neighbour k
-    sub_nbr.push_back(nh.subscribe<st::VpState>(
-        "/uav" + std::to_string(jid) + "/vp", 4,
-        [&, k, jid](const st::VpState::ConstPtr& m) {
-          Vec3 p;
-          Rejection r = st::adapters::vpPositionFromMsg(*m, &p);
-          if (r == Rejection::kNone && static_cast<int>(m->id) != jid) r = Rejection::kMalformed;
-          if (r == Rejection::kNone) r = nbr_seq[k].check(m->seq);
-          nbr_health.count(r);
-          if (r == Rejection::kNone) layer.observeNeighbour(k, p);
-        },
-        ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay()));
+  void onNeighbour(std::size_t k, int jid, const st::VpState& m) {
+    Vec3 p;
+    Rejection r = st::adapters::vpPositionFromMsg(m, &p);
+    if (r == Rejection::kNone && static_cast<int>(m.id) != jid) r = Rejection::kMalformed;
+    if (r == Rejection::kNone) r = nbr_seq_[k].check(m.seq);
+    nbr_health_.count(r);
+    if (r == Rejection::kNone) layer_.observeNeighbour(k, p);
   }
-
-  // ---- q(k) and the sets from the master.
-  SeqCheck q_seq;
-  st::core::InputHealth q_health;
-  std::uint64_t q_received = 0;
-  // Hop latency master -> VP of the accepted q(k) while odom is fresh (in flight; bench_flight,
-  // docs/benchmarks.md): header stamp (the master loop's wake) to roscpp's receipt
-  // (transport), and to this loop's handling.
-  st::ros_util::LatencyHistogram hop_q_rx, hop_q_loop;
-  double odom_rx_s = -1e9;  // (used below by odom and y_i)
-  const boost::function<void(const ros::MessageEvent<st::MasterCommand const>&)> on_q =
-      [&](const ros::MessageEvent<st::MasterCommand const>& ev) {
+  /// q(k) and the sets from the master. Hop latency master -> VP of the accepted q(k) while odom
+  /// is fresh (in flight; bench_flight, docs/benchmarks.md): header stamp (the master loop's
+  /// wake) to roscpp's receipt (transport), and to this loop's handling.
+  void onMasterCommand(const ros::MessageEvent<st::MasterCommand const>& ev) {
     const st::MasterCommand::ConstPtr m = ev.getConstMessage();
     Vec3 q;
     Rejection r = st::adapters::fromMsg(*m, &q);
     if (r == Rejection::kNone) {
       try {  // the sets travel with q(k): a malformed list rejects the whole message
-        st::core::AgentSets::validateIds("sets.control", std::vector<int>(m->control.begin(), m->control.end()), N, true);
-        st::core::AgentSets::validateIds("sets.sensing", std::vector<int>(m->sensing.begin(), m->sensing.end()), N, false);
+        st::core::AgentSets::validateIds("sets.control", std::vector<int>(m->control.begin(), m->control.end()), N_, true);
+        st::core::AgentSets::validateIds("sets.sensing", std::vector<int>(m->sensing.begin(), m->sensing.end()), N_, false);
       } catch (const st::core::ParamError&) {
         r = Rejection::kMalformed;
       }
     }
-    if (r == Rejection::kNone) r = q_seq.check(m->seq);
-    q_health.count(r);
+    if (r == Rejection::kNone) r = q_seq_.check(m->seq);
+    q_health_.count(r);
     if (r != Rejection::kNone) return;
-    if (t_loop - odom_rx_s <= kOdomTimeout_s) {
-      hop_q_rx.record((ev.getReceiptTime() - m->header.stamp).toSec());
-      hop_q_loop.record((ros::Time::now() - m->header.stamp).toSec());
+    if (t_loop_ - odom_rx_s_ <= kOdomTimeout_s) {
+      hop_q_rx_.record((ev.getReceiptTime() - m->header.stamp).toSec());
+      hop_q_loop_.record((ros::Time::now() - m->header.stamp).toSec());
     }
-    const bool was_control = layer.inControl(), was_sensing = layer.inSensing();
-    const bool in_control = std::find(m->control.begin(), m->control.end(), id) != m->control.end();
-    const bool in_sensing = std::find(m->sensing.begin(), m->sensing.end(), id) != m->sensing.end();
-    layer.setSets(in_control, in_sensing);
+    const bool was_control = layer_.inControl(), was_sensing = layer_.inSensing();
+    const bool in_control = std::find(m->control.begin(), m->control.end(), id_) != m->control.end();
+    const bool in_sensing = std::find(m->sensing.begin(), m->sensing.end(), id_) != m->sensing.end();
+    layer_.setSets(in_control, in_sensing);
     if (in_control != was_control || in_sensing != was_sensing)
-      ROS_INFO("vp_node uav%d: %s the control set, %s the sensing set", id, in_control ? "in" : "not in",
+      ROS_INFO("vp_node uav%d: %s the control set, %s the sensing set", id_, in_control ? "in" : "not in",
                in_sensing ? "in" : "not in");
     // eq. (14): only members of N_t are teledriven (the runner sends q(k) to N_t only).
-    if (layer.observeMasterCommand(t_loop, q)) ++q_received;
-  };
-  ros::Subscriber sub_q =
-      nh.subscribe<st::MasterCommand>("/master/q", 4, on_q, ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
-
-  // ---- own velocity x_dot_i (position_node's tracker).
-  st::core::InputHealth odom_health;
-  ros::Subscriber sub_odom = nh.subscribe<nav_msgs::Odometry>("odom", 2, [&](const nav_msgs::Odometry::ConstPtr& m) {
+    if (layer_.observeMasterCommand(t_loop_, q)) ++q_received_;
+  }
+  /// The UAV's own velocity x_dot_i (position_node's tracker).
+  void onOdom(const nav_msgs::Odometry& m) {
     st::core::UavState s;
-    const Rejection r = st::adapters::fromOdometry(*m, &s);
-    odom_health.count(r);
+    const Rejection r = st::adapters::fromOdometry(m, &s);
+    odom_health_.count(r);
     if (r != Rejection::kNone) return;
-    layer.observeVelocity(t_loop, s.vel_ned_mps);
-    odom_rx_s = t_loop;
-  }, ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
-
-  ros::Publisher pub_vp = nh.advertise<st::VpState>("vp", st::ros_util::kRecordedTopicQueue);
-  ros::Publisher pub_fb = nh.advertise<st::HapticFeedback>("feedback", st::ros_util::kRecordedTopicQueue);
-  tf2_ros::TransformBroadcaster tf;
-
-  st::ros_util::PeriodicLoop loop({"vp", static_cast<double>(sc.rates.vp_hz), realtime, priority});
-  // Lockstep only: the VP loop has no hardware link of its own; it takes the lockstep clock on
-  // its UAV's link group (the on-board computer's), like the position and attitude loops.
-  std::unique_ptr<lcm::LCM> lcm;
-  if (st::ros_util::optionalBoolParam(pnh, "lockstep", false)) lcm = st::ros_util::openLcm(pnh, st::links::Link::kMocap, id);
-  const auto lockstep = lcm ? st::ros_util::makeLockstepClock(pnh, *lcm, id, "vp") : nullptr;
-  loop.setClock(lockstep.get());
-  st::ros_util::LoopDiagnosticsPublisher diag(pnh, "uav" + std::to_string(id));
-  diag.add(loop);
-  diag.addLatency("hop /master/q->vp receipt", hop_q_rx);
-  diag.addLatency("hop /master/q->vp loop", hop_q_loop);
-  diag.start();
-  std::uint64_t vp_seq = 0;
-  const std::string vp_frame = st::adapters::uavFrame(id, "vp");
-  const int tf_div = st::ros_util::tfDivider(sc.rates.vp_hz);
-  std::uint64_t tf_tick = 0;
-  ROS_INFO("vp_node uav%d: %d Hz, %zu neighbours on G, %zu obstacles, control %s, sensing %s", id,
-           sc.rates.vp_hz, nbr.size(), sc.obstacles.size(), layer.inControl() ? "yes" : "no", layer.inSensing() ? "yes" : "no");
-  const ros::Time t0 = ros::Time::now();
-  loop.run([&](const ros::Time&, const ros::Time& now) {
-    t_loop = st::ros_util::since(now, t0);
-    st::ros_util::drainRos(nh);
-    const double t = t_loop;
-    const st::stack::VpLayerOutput& o = layer.step(t, sc.obstacles);  // eq. (14) through H, eq. (10)
+    layer_.observeVelocity(t_loop_, s.vel_ned_mps);
+    odom_rx_s_ = t_loop_;
+  }
+  void step(const ros::Time& now) {
+    t_loop_ = st::ros_util::since(now, t0_);
+    st::ros_util::drainRos(nh_);
+    const st::stack::VpLayerOutput& o = layer_.step(t_loop_, sc_.obstacles);  // eq. (14) through H, eq. (10)
     const st::core::VpState& s = *o.state;
-    pub_vp.publish(st::adapters::toMsg(s, id, ++vp_seq, now));
-    if (o.send_y) pub_fb.publish(st::adapters::toMsg(o.y, now));
-    else if (layer.inSensing()) ROS_WARN_THROTTLE(2.0, "vp_node uav%d: odom stale, y_i withheld", id);
+    pub_vp_.publish(st::adapters::toMsg(s, id_, ++vp_seq_, now));
+    if (o.send_y) pub_fb_.publish(st::adapters::toMsg(o.y, now));
+    else if (layer_.inSensing()) ROS_WARN_THROTTLE(2.0, "vp_node uav%d: odom stale, y_i withheld", id_);
     geometry_msgs::TransformStamped tr;
     tr.header.stamp = now;
     tr.header.frame_id = st::adapters::kWorldFrame;
-    tr.child_frame_id = vp_frame;
+    tr.child_frame_id = vp_frame_;
     const geometry_msgs::Point p = st::adapters::toPointEnu(s.p_ned_m);
     tr.transform.translation.x = p.x;
     tr.transform.translation.y = p.y;
     tr.transform.translation.z = p.z;
     tr.transform.rotation.w = 1.0;  // a VP is a point: identity orientation
-    if (tf_tick++ % tf_div == 0) tf.sendTransform(tr);  // ~30 Hz (node_support.hpp kTfRate_hz)
-  });
-  auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
-  // The summary goes to stderr directly: after ros::shutdown() (SIGINT) rosconsole drops
-  // ROS_* output, and the loop only returns once ROS is shutting down.
-  std::fprintf(stderr, "[ INFO] vp_node uav%d: stopped after %llu steps; q(k) accepted %llu (rejected: msg %llu, command %llu), "
-           "neighbour VPs rejected %llu, odom rejected %llu, VP inputs rejected %llu, speed caps %llu, "
-           "y_i sent %llu, withheld %llu\n", id, u(vp_seq), u(q_received), u(q_health.rejected()),
-           u(layer.command().health().rejected()), u(nbr_health.rejected()), u(odom_health.rejected()),
-           u(layer.vp().health().rejected()), u(layer.vp().speedCapCount()), u(layer.ySent()), u(layer.yWithheld()));
-  return 0;
-}
+    if (tf_tick_++ % tf_div_ == 0) tf_.sendTransform(tr);  // ~30 Hz (node_support.hpp kTfRate_hz)
+  }
+  /// The summary goes to stderr directly: after ros::shutdown() (SIGINT) rosconsole drops ROS_*
+  /// output, and the loop only returns once ROS is shutting down.
+  void printSummary() const {
+    auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
+    std::fprintf(stderr, "[ INFO] vp_node uav%d: stopped after %llu steps; q(k) accepted %llu (rejected: msg %llu, command %llu), "
+                 "neighbour VPs rejected %llu, odom rejected %llu, VP inputs rejected %llu, speed caps %llu, "
+                 "y_i sent %llu, withheld %llu\n", id_, u(vp_seq_), u(q_received_), u(q_health_.rejected()),
+                 u(layer_.command().health().rejected()), u(nbr_health_.rejected()), u(odom_health_.rejected()),
+                 u(layer_.vp().health().rejected()), u(layer_.vp().speedCapCount()), u(layer_.ySent()), u(layer_.yWithheld()));
+  }
+
+  ros::NodeHandle nh_, pnh_;
+  const st::config::SystemConfig sc_;
+  const int N_, id_;
+  const bool realtime_;
+  const int priority_;
+  const std::vector<st::core::NeighbourRef> nbr_;
+  st::stack::VpLayer layer_;
+  std::vector<SeqCheck> nbr_seq_;
+  SeqCheck q_seq_;
+  std::vector<ros::Subscriber> sub_nbr_;
+  ros::Subscriber sub_q_, sub_odom_;
+  ros::Publisher pub_vp_, pub_fb_;
+  tf2_ros::TransformBroadcaster tf_;
+  ros::Time t0_;
+  double t_loop_ = 0.0, odom_rx_s_ = -1e9;
+  st::core::InputHealth nbr_health_, q_health_, odom_health_;
+  st::ros_util::LatencyHistogram hop_q_rx_, hop_q_loop_;
+  std::uint64_t q_received_ = 0, vp_seq_ = 0, tf_tick_ = 0;
+  const std::string vp_frame_ = st::adapters::uavFrame(id_, "vp");
+  const int tf_div_ = st::ros_util::tfDivider(sc_.rates.vp_hz);
+};
+
+}  // namespace
+
+int swarm_teleop::nodes::vpMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) { return VpNode(nh, pnh).run(); }
 
