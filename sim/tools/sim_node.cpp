@@ -511,211 +511,252 @@ void printLinks(ll::LcmLinks& links, int n) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  const Options opt = parseArgs(argc, argv);
+namespace {
 
-  st::sim::Scenario scenario;
-  try {
-    scenario = st::sim::loadScenario(opt.scenario, opt.overrides, opt.plant_files);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "sim_node: error: %s\n", e.what());
-    return 2;
+/// The simulated test bed as a process: set up (scenario, priority, links, plant, bridge,
+/// pacer), then the event loop until the duration or a signal, then the figures.
+class SimNode {
+ public:
+  explicit SimNode(const Options& opt) : opt_(opt) {}
+
+  /// 0, or the exit code of a failed set-up (2: bad scenario or arguments, 3: LCM).
+  int setUp() {
+    try {
+      scenario_ = st::sim::loadScenario(opt_.scenario, opt_.overrides, opt_.plant_files);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "sim_node: error: %s\n", e.what());
+      return 2;
+    }
+    raisePriority();
+    if (const int rc = openLinks()) return rc;
+    if (const int rc = buildSimulation()) return rc;
+    installSignalHandlers();
+    printStartup();
+    return 0;
   }
 
-  // The simulator is the physical world: it must not be starved by the controllers' SCHED_FIFO
-  // loops (a 141 ms stall was measured without this), so it runs above them when permitted.
-  // Before any LCM subscription: LCM's receive threads start at the first subscribe and inherit
-  // this thread's policy; left at SCHED_OTHER they were starved and rotor commands waited
-  // 100 ms and more in the sockets (watchdog trips in clean flights, docs/realtime.md).
-  if (opt.realtime) {
+  int run() {
+    figures_ = std::make_unique<st::sim::FlightFigures>(scenario_.formation, scenario_.obstacles,
+                                                         scenario_.vp.inter_vp.separation_distance_m,
+                                                         scenario_.report.pass_line_north_m);
+    x_now_.resize(static_cast<std::size_t>(plant_->numUavs()));
+    fds_ = bridge_->fileDescriptors();
+    if (opt_.lockstep > 0) {
+      const int r = waitForParticipants(*bridge_, fds_, opt_);
+      if (r == 4 || r == 1) return r;
+    }
+    pacer_->start(0.0);
+    cpu0_ = cpuSeconds();
+    wall_start_ns_ = st::sim::monotonicNow_ns();
+    const int rc = loop();
+    return finish(rc);
+  }
+
+ private:
+  /// The simulator is the physical world: it must not be starved by the controllers' SCHED_FIFO
+  /// loops (a 141 ms stall was measured without this), so it runs above them when permitted.
+  /// Before any LCM subscription: LCM's receive threads start at the first subscribe and inherit
+  /// this thread's policy; left at SCHED_OTHER they were starved and rotor commands waited
+  /// 100 ms and more in the sockets (watchdog trips in clean flights, docs/realtime.md).
+  void raisePriority() const {
+    if (!opt_.realtime) return;
     const bool locked = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
     sched_param sp{};
-    // Lockstep: the loops' priority (node_support.hpp kLockstepLoopPriority), below roscpp's
+    // Lockstep: the loops' priority (ros/priorities.hpp kLockstepLoopPriority), below roscpp's
     // transport threads: the simulation waits for the loops anyway.
-    sp.sched_priority = opt.lockstep > 0 ? 45 : 90;
+    sp.sched_priority = opt_.lockstep > 0 ? 45 : 90;
     const bool fifo = sched_setscheduler(0, SCHED_FIFO, &sp) == 0;
     std::fprintf(stderr, "sim_node: %s %d, %s\n", fifo ? "SCHED_FIFO priority" : "SCHED_FIFO not permitted: SCHED_OTHER",
                  fifo ? sp.sched_priority : 0, locked ? "memory locked" : "memory not locked");
   }
-
-  // One LCM instance per port (lcm_link.hpp): each direction of each link group on a port of its
-  // own, so that no process receives another link's traffic, nor sim_node its own.
-  const std::string url = ll::resolveLcmUrl(opt.lcm_url);
-  std::unique_ptr<ll::LcmLinks> links;
-  try {
-    links = std::make_unique<ll::LcmLinks>(url, static_cast<int>(scenario.plant.initial_states.size()));
-  } catch (const std::invalid_argument& e) {
-    std::fprintf(stderr, "sim_node: error: %s\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "sim_node: error: %s\n", e.what());
-    return 3;
-  }
-  if (opt.preflight) {
+  /// One LCM instance per port (lcm_link.hpp): each direction of each link group on a port of
+  /// its own, so that no process receives another link's traffic, nor sim_node its own.
+  int openLinks() {
+    url_ = ll::resolveLcmUrl(opt_.lcm_url);
+    try {
+      links_ = std::make_unique<ll::LcmLinks>(url_, static_cast<int>(scenario_.plant.initial_states.size()));
+    } catch (const std::invalid_argument& e) {
+      std::fprintf(stderr, "sim_node: error: %s\n", e.what());
+      return 2;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "sim_node: error: %s\n", e.what());
+      return 3;
+    }
     std::string err;
-    if (!links->preflight(2.0, &err)) {
+    if (opt_.preflight && !links_->preflight(2.0, &err)) {
       std::fprintf(stderr, "sim_node: error: %s\n", err.c_str());
       return 3;
     }
+    return 0;
+  }
+  int buildSimulation() {
+    try {
+      plant_ = std::make_unique<st::sim::Plant>(scenario_.plant);
+      st::sim::SimBridgeParams bp;
+      bp.physics_hz = scenario_.rates.physics_hz;
+      bp.master_hz = scenario_.rates.master_hz;
+      bp.rotor_timeout_s = opt_.rotor_timeout_s;
+      bp.haptic_timeout_s = opt_.haptic_timeout_s;
+      bp.freeze_mocap_uav = opt_.freeze_uav;
+      bp.freeze_mocap_from_s = opt_.freeze_from_s;
+      bp.clock_hz = opt_.clock_hz;
+      bp.hand_timeout_s = opt_.hand_timeout_s;
+      bp.lockstep = opt_.lockstep > 0;
+      bp.lockstep_params.expected = std::max(1, opt_.lockstep);
+      bp.lockstep_params.grace_s = opt_.lockstep_grace_s;
+      bridge_ = std::make_unique<st::sim::SimBridge>(*plant_, *links_, bp);
+      st::sim::RealTimePacerParams pp;
+      pp.rtf = opt_.rtf;
+      // Wall clock: after a stall of its own longer than max_lag (the host froze it), sim_node
+      // re-bases its schedule instead of simulating the lost time in a burst with the controllers
+      // left behind; the stall shows as lateness and re-bases in the statistics and the truth JSON.
+      pp.max_lag_s = opt_.max_lag_s;
+      // Lockstep: the pacer only caps the rtf. Behind the cap (a slow host, a stall) it re-bases at
+      // once, so that the simulation never races to catch up.
+      if (opt_.lockstep > 0) pp.max_lag_s = 0.02;
+      pacer_ = std::make_unique<st::sim::RealTimePacer>(pp);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "sim_node: error: %s: %s\n", opt_.scenario.c_str(), e.what());
+      return 2;
+    }
+    return 0;
+  }
+  static void installSignalHandlers() {
+    struct sigaction sa {};
+    sa.sa_handler = onStopSignal;
+    sigemptyset(&sa.sa_mask);
+    sa.sa_flags = 0;  // no SA_RESTART: the pacer's sleep returns EINTR at once
+    sigaction(SIGINT, &sa, nullptr);
+    sigaction(SIGTERM, &sa, nullptr);
+  }
+  void printStartup() const {
+    const int n = plant_->numUavs();
+    char duration_buf[64];
+    std::snprintf(duration_buf, sizeof duration_buf, "duration %g s", opt_.duration_s);
+    const std::string duration_text = opt_.duration_s > 0.0 ? duration_buf : "until SIGINT/SIGTERM";
+    std::fprintf(stderr,
+                 "sim_node: scenario '%s' (%s): %d UAV(s), physics %d Hz, IMU %.0f Hz, mocap %.0f Hz, "
+                 "device %d Hz, %s %.3f, %s, LCM %s%s\n",
+                 scenario_.name.c_str(), opt_.scenario.c_str(), n, scenario_.rates.physics_hz,
+                 scenario_.plant.imu.rate_hz, scenario_.plant.mocap.rate_hz, scenario_.rates.master_hz,
+                 opt_.lockstep > 0 ? "lockstep, rtf cap" : "rtf", opt_.rtf, duration_text.c_str(), url_.c_str(),
+                 ll::isMemqUrl(url_) ? " (in-process)" : opt_.preflight ? " (preflight ok)" : " (no preflight)");
+    if (opt_.clock_hz > 0) {
+      std::fprintf(stderr, "sim_node: SIM_CLOCK at %d Hz of simulation time (every %d physics step(s)); "
+                   "HAND_TARGET staleness %.3f s\n", opt_.clock_hz, bridge_->clockDivider(), opt_.hand_timeout_s);
+    } else {
+      std::fprintf(stderr, "sim_node: SIM_CLOCK off; HAND_TARGET staleness %.3f s\n", opt_.hand_timeout_s);
+    }
+    printLinks(*links_, n);
+  }
+  void sampleTruth() {
+    for (int i = 0; i < plant_->numUavs(); ++i) x_now_[static_cast<std::size_t>(i)] = plant_->truth(i).pos_ned_m;
   }
 
-  std::unique_ptr<st::sim::Plant> plant;
-  std::unique_ptr<st::sim::SimBridge> bridge;
-  std::unique_ptr<st::sim::RealTimePacer> pacer;
-  try {
-    plant = std::make_unique<st::sim::Plant>(scenario.plant);
-    st::sim::SimBridgeParams bp;
-    bp.physics_hz = scenario.rates.physics_hz;
-    bp.master_hz = scenario.rates.master_hz;
-    bp.rotor_timeout_s = opt.rotor_timeout_s;
-    bp.haptic_timeout_s = opt.haptic_timeout_s;
-    bp.freeze_mocap_uav = opt.freeze_uav;
-    bp.freeze_mocap_from_s = opt.freeze_from_s;
-    bp.clock_hz = opt.clock_hz;
-    bp.hand_timeout_s = opt.hand_timeout_s;
-    bp.lockstep = opt.lockstep > 0;
-    bp.lockstep_params.expected = std::max(1, opt.lockstep);
-    bp.lockstep_params.grace_s = opt.lockstep_grace_s;
-    bridge = std::make_unique<st::sim::SimBridge>(*plant, *links, bp);
-    st::sim::RealTimePacerParams pp;
-    pp.rtf = opt.rtf;
-    // Wall clock: after a stall of its own longer than max_lag (the host froze it), sim_node
-    // re-bases its schedule instead of simulating the lost time in a burst with the controllers
-    // left behind; the stall shows as lateness and re-bases in the statistics and the truth JSON.
-    pp.max_lag_s = opt.max_lag_s;
-    // Lockstep: the pacer only caps the rtf. Behind the cap (a slow host, a stall) it re-bases at
-    // once, so that the simulation never races to catch up.
-    if (opt.lockstep > 0) pp.max_lag_s = 0.02;
-    pacer = std::make_unique<st::sim::RealTimePacer>(pp);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "sim_node: error: %s: %s\n", opt.scenario.c_str(), e.what());
-    return 2;
-  }
-
-  struct sigaction sa {};
-  sa.sa_handler = onStopSignal;
-  sigemptyset(&sa.sa_mask);
-  sa.sa_flags = 0;  // no SA_RESTART: the pacer's sleep returns EINTR at once
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
-
-  const int n = plant->numUavs();
-  char duration_buf[64];
-  std::snprintf(duration_buf, sizeof duration_buf, "duration %g s", opt.duration_s);
-  const std::string duration_text = opt.duration_s > 0.0 ? duration_buf : "until SIGINT/SIGTERM";
-  std::fprintf(stderr,
-               "sim_node: scenario '%s' (%s): %d UAV(s), physics %d Hz, IMU %.0f Hz, mocap %.0f Hz, "
-               "device %d Hz, %s %.3f, %s, LCM %s%s\n",
-               scenario.name.c_str(), opt.scenario.c_str(), n, scenario.rates.physics_hz,
-               scenario.plant.imu.rate_hz, scenario.plant.mocap.rate_hz, scenario.rates.master_hz,
-               opt.lockstep > 0 ? "lockstep, rtf cap" : "rtf", opt.rtf,
-               duration_text.c_str(), url.c_str(),
-               ll::isMemqUrl(url) ? " (in-process)" : opt.preflight ? " (preflight ok)" : " (no preflight)");
-  if (opt.clock_hz > 0) {
-    std::fprintf(stderr, "sim_node: SIM_CLOCK at %d Hz of simulation time (every %d physics step(s)); "
-                 "HAND_TARGET staleness %.3f s\n", opt.clock_hz, bridge->clockDivider(), opt.hand_timeout_s);
-  } else {
-    std::fprintf(stderr, "sim_node: SIM_CLOCK off; HAND_TARGET staleness %.3f s\n", opt.hand_timeout_s);
-  }
-  printLinks(*links, n);
-
-  // Ground truth for the tests and the demo summary (what a real flight cannot know).
-  st::sim::FlightFigures figures(scenario.formation, scenario.obstacles,
-                                 scenario.vp.inter_vp.separation_distance_m, scenario.report.pass_line_north_m);
-  std::vector<st::core::Vec3> x_now(static_cast<std::size_t>(plant->numUavs()));
-  double next_figures_s = 0.0;
-  std::uint64_t touchdowns = 0, last_physics_steps = 0;
-  auto sampleTruth = [&] {
-    for (int i = 0; i < plant->numUavs(); ++i) x_now[static_cast<std::size_t>(i)] = plant->truth(i).pos_ned_m;
-  };
-
-  const std::vector<int> fds = bridge->fileDescriptors();
-  LockstepWaits waits;
-  if (opt.lockstep > 0) {
-    const int r = waitForParticipants(*bridge, fds, opt);
-    if (r == 4 || r == 1) return r;
-  }
-
-  pacer->start(0.0);
-  const double cpu0 = cpuSeconds();
-  Snapshot prev{0.0, 0.0, cpu0, 0};
-  const std::int64_t stats_period_ns = static_cast<std::int64_t>(opt.stats_period_s * 1e9);
-  const std::int64_t wall_start_ns = st::sim::monotonicNow_ns();
-  std::int64_t next_stats_ns = wall_start_ns + stats_period_ns;
-  int rc = 0;
-  const char* reason = "duration reached";
-  EventLog events;
-
-  while (true) {
-    if (g_stop_signal != 0) {
-      reason = g_stop_signal == SIGINT ? "SIGINT" : "SIGTERM";
-      break;
-    }
-    const double t_next = bridge->nextEventTime_s();
-    if (opt.duration_s > 0.0 && t_next > opt.duration_s + 1e-12) break;
-    if (!pacer->waitUntil(t_next)) continue;  // interrupted by a signal: re-check the flag
-    if (bridge->service() < 0) {
-      // A signal arriving inside LCM's select() makes handleTimeout fail with EINTR: that
-      // is a stop request, not an LCM failure.
-      if (g_stop_signal != 0) continue;
-      std::fprintf(stderr, "sim_node: error: LCM failed while receiving on %s\n", url.c_str());
-      rc = 1;
-      reason = "LCM error";
-      break;
-    }
-    bridge->beginEvents();
-    if (opt.lockstep > 0 && !waitForAcks(*bridge, fds, &waits)) {
-      if (g_stop_signal != 0) continue;
-      std::fprintf(stderr, "sim_node: error: LCM failed while receiving on %s\n", url.c_str());
-      rc = 1;
-      reason = "LCM error";
-      break;
-    }
-    bridge->finishEvents();
-    const bool stepped = bridge->stats().physics_steps != last_physics_steps;
-    last_physics_steps = bridge->stats().physics_steps;
-    if (stepped) {
-      touchdowns += reportContacts(*plant, scenario.obstacles);
-    }
-    if (bridge->time_s() >= next_figures_s) {  // 100 Hz of simulated time
-      sampleTruth();
-      figures.observe(x_now);
-      next_figures_s += 0.01;
-    }
-    events.report(*bridge, n);
-    if (stats_period_ns > 0) {
-      const std::int64_t now_ns = st::sim::monotonicNow_ns();
-      if (now_ns >= next_stats_ns) {
-        const Snapshot cur{static_cast<double>(now_ns - wall_start_ns) * 1e-9, bridge->time_s(), cpuSeconds(),
-                           bridge->stats().imu_out};
-        printStats("stats", *bridge, *pacer, n, prev, cur, plant->device().q_m());
-        if (opt.lockstep > 0) {
-          std::fprintf(stderr, "sim_node: lockstep: %d participants, %llu waits, %.1f s waited, longest %.1f ms (t=%.3f s, %s), "
-                       "dropped %llu\n", bridge->lockstep().active(), static_cast<unsigned long long>(waits.waits),
-                       waits.total_s, 1e3 * waits.longest_s, waits.longest_at_s, waits.longest_by.c_str(),
-                       static_cast<unsigned long long>(bridge->lockstep().dropped()));
-        }
-        prev = cur;
-        next_stats_ns += stats_period_ns;
-        if (next_stats_ns <= now_ns) next_stats_ns = now_ns + stats_period_ns;
+  /// The event loop: pace, service LCM, run the due events (waiting for the lockstep acks),
+  /// observe the truth, print statistics. Returns 0, or 1 on an LCM failure.
+  int loop() {
+    const int n = plant_->numUavs();
+    Snapshot prev{0.0, 0.0, cpu0_, 0};
+    const std::int64_t stats_period_ns = static_cast<std::int64_t>(opt_.stats_period_s * 1e9);
+    std::int64_t next_stats_ns = wall_start_ns_ + stats_period_ns;
+    while (true) {
+      if (g_stop_signal != 0) {
+        reason_ = g_stop_signal == SIGINT ? "SIGINT" : "SIGTERM";
+        return 0;
       }
+      const double t_next = bridge_->nextEventTime_s();
+      if (opt_.duration_s > 0.0 && t_next > opt_.duration_s + 1e-12) return 0;
+      if (!pacer_->waitUntil(t_next)) continue;  // interrupted by a signal: re-check the flag
+      // A signal arriving inside LCM's select() makes handleTimeout fail with EINTR: that is a
+      // stop request, not an LCM failure.
+      if (bridge_->service() < 0) {
+        if (g_stop_signal != 0) continue;
+        return lcmFailure();
+      }
+      bridge_->beginEvents();
+      if (opt_.lockstep > 0 && !waitForAcks(*bridge_, fds_, &waits_)) {
+        if (g_stop_signal != 0) continue;
+        return lcmFailure();
+      }
+      bridge_->finishEvents();
+      observe();
+      events_.report(*bridge_, n);
+      if (stats_period_ns <= 0) continue;
+      const std::int64_t now_ns = st::sim::monotonicNow_ns();
+      if (now_ns < next_stats_ns) continue;
+      const Snapshot cur{static_cast<double>(now_ns - wall_start_ns_) * 1e-9, bridge_->time_s(), cpuSeconds(),
+                         bridge_->stats().imu_out};
+      printStats("stats", *bridge_, *pacer_, n, prev, cur, plant_->device().q_m());
+      if (opt_.lockstep > 0) printLockstep();
+      prev = cur;
+      next_stats_ns += stats_period_ns;
+      if (next_stats_ns <= now_ns) next_stats_ns = now_ns + stats_period_ns;
     }
   }
-
-  const double wall_s = static_cast<double>(st::sim::monotonicNow_ns() - wall_start_ns) * 1e-9;
-  const Snapshot start{0.0, 0.0, cpu0, 0};
-  const Snapshot end{wall_s, bridge->time_s(), cpuSeconds(), bridge->stats().imu_out};
-  std::fprintf(stderr, "sim_node: stopped (%s) after %.3f s simulated in %.3f s wall\n", reason, end.sim_s, wall_s);
-  printStats("summary", *bridge, *pacer, n, start, end, plant->device().q_m());
-  if (!opt.truth_out.empty()) {
+  int lcmFailure() {
+    std::fprintf(stderr, "sim_node: error: LCM failed while receiving on %s\n", url_.c_str());
+    reason_ = "LCM error";
+    return 1;
+  }
+  /// Ground truth for the tests and the demo summary (what a real flight cannot know).
+  void observe() {
+    const bool stepped = bridge_->stats().physics_steps != last_physics_steps_;
+    last_physics_steps_ = bridge_->stats().physics_steps;
+    if (stepped) touchdowns_ += reportContacts(*plant_, scenario_.obstacles);
+    if (bridge_->time_s() >= next_figures_s_) {  // 100 Hz of simulated time
+      sampleTruth();
+      figures_->observe(x_now_);
+      next_figures_s_ += 0.01;
+    }
+  }
+  void printLockstep() const {
+    std::fprintf(stderr, "sim_node: lockstep: %d participants, %llu waits, %.1f s waited, longest %.1f ms (t=%.3f s, %s), "
+                 "dropped %llu\n", bridge_->lockstep().active(), static_cast<unsigned long long>(waits_.waits),
+                 waits_.total_s, 1e3 * waits_.longest_s, waits_.longest_at_s, waits_.longest_by.c_str(),
+                 static_cast<unsigned long long>(bridge_->lockstep().dropped()));
+  }
+  /// The summary line and the truth JSON (--truth-out).
+  int finish(int rc) {
+    const double wall_s = static_cast<double>(st::sim::monotonicNow_ns() - wall_start_ns_) * 1e-9;
+    const Snapshot start{0.0, 0.0, cpu0_, 0};
+    const Snapshot end{wall_s, bridge_->time_s(), cpuSeconds(), bridge_->stats().imu_out};
+    std::fprintf(stderr, "sim_node: stopped (%s) after %.3f s simulated in %.3f s wall\n", reason_, end.sim_s, wall_s);
+    printStats("summary", *bridge_, *pacer_, plant_->numUavs(), start, end, plant_->device().q_m());
+    if (opt_.truth_out.empty()) return rc;
     sampleTruth();
-    figures.finish(x_now);
-    const std::string j = truthJson(scenario.name, *plant, *bridge, *pacer, figures, touchdowns, wall_s, opt, waits);
-    std::FILE* f = std::fopen(opt.truth_out.c_str(), "wb");
+    figures_->finish(x_now_);
+    const std::string j = truthJson(scenario_.name, *plant_, *bridge_, *pacer_, *figures_, touchdowns_, wall_s, opt_, waits_);
+    std::FILE* f = std::fopen(opt_.truth_out.c_str(), "wb");
     if (!f || std::fwrite(j.data(), 1, j.size(), f) != j.size() || std::fclose(f) != 0) {
-      std::fprintf(stderr, "sim_node: error: cannot write %s\n", opt.truth_out.c_str());
+      std::fprintf(stderr, "sim_node: error: cannot write %s\n", opt_.truth_out.c_str());
       return rc == 0 ? 1 : rc;
     }
+    return rc;
   }
-  return rc;
+
+  const Options opt_;
+  st::sim::Scenario scenario_;
+  std::string url_;
+  std::unique_ptr<ll::LcmLinks> links_;
+  std::unique_ptr<st::sim::Plant> plant_;
+  std::unique_ptr<st::sim::SimBridge> bridge_;
+  std::unique_ptr<st::sim::RealTimePacer> pacer_;
+  std::unique_ptr<st::sim::FlightFigures> figures_;
+  std::vector<st::core::Vec3> x_now_;
+  std::vector<int> fds_;
+  LockstepWaits waits_;
+  EventLog events_;
+  double next_figures_s_ = 0.0, cpu0_ = 0.0;
+  std::uint64_t touchdowns_ = 0, last_physics_steps_ = 0;
+  std::int64_t wall_start_ns_ = 0;
+  const char* reason_ = "duration reached";
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  SimNode node(parseArgs(argc, argv));
+  if (const int rc = node.setUp()) return rc;
+  return node.run();
 }
