@@ -217,45 +217,19 @@ SnapshotRenderer::SnapshotRenderer(const RenderStyle& style) : style_(style), im
 }
 SnapshotRenderer::~SnapshotRenderer() = default;
 
-Image SnapshotRenderer::render(const FlightFrame& frame, const Camera& cam) {
-  cam.validate();
-  const int ss = style_.supersample;
-  const int W = cam.width * ss, H = cam.height * ss;
-  Impl& im = *impl_;
-  if (!im.ctx) {
-    im.ctx = OSMesaCreateContextExt(OSMESA_RGBA, 24, 0, 0, nullptr);
-    if (!im.ctx) throw RenderError("OSMesaCreateContextExt(OSMESA_RGBA, depth 24) failed");
-  }
-  if (W != im.w || H != im.h) {
-    im.buffer.assign(static_cast<std::size_t>(W) * H * 4, 0);
-    im.w = W, im.h = H;
-  }
-  if (!OSMesaMakeCurrent(im.ctx, im.buffer.data(), GL_UNSIGNED_BYTE, W, H))
-    throw RenderError("OSMesaMakeCurrent failed for " + std::to_string(W) + "x" + std::to_string(H));
+namespace {
 
-  const RenderStyle& st = style_;
-  const double lw = st.line_width_px * ss;
-  glViewport(0, 0, W, H);
-  glClearColor(st.background.r, st.background.g, st.background.b, 1.f);
-  glClearDepth(1.0);
-  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-  glDisable(GL_LIGHTING);
-  glDisable(GL_CULL_FACE);
-  glShadeModel(GL_SMOOTH);
-  glEnable(GL_DEPTH_TEST);
-  glDepthFunc(GL_LEQUAL);
-  glDepthMask(GL_TRUE);
-  glDisable(GL_BLEND);
-  glMatrixMode(GL_PROJECTION);
-  const core::Mat4 P = cam.projection(), V = cam.view();  // column-major, as glLoadMatrixd wants
-  glLoadMatrixd(P.data());
-  glMatrixMode(GL_MODELVIEW);
-  glLoadMatrixd(V.data());
+/// Where the opaque pass drew each UAV (ENU), for the edges and the device's anchor.
+struct TeamLayout {
+  std::vector<Vec3> pos_enu;
+  std::vector<bool> drawn;
+  Vec3 centroid = Vec3::Zero();
+  int n_pos = 0;
+};
 
-  const adapters::VizPlaneParams plane{st.plane_size_m, 0.02};
-  const Vec3 eye = nedToEnu(cam.eye_ned_m);
-
-  // ---- floor: planes as opaque slabs, pushed back in depth so the grid and trails win
+/// The floor (planes as opaque slabs, pushed back in depth so the grid and trails win) and the grid.
+void drawFloor(const FlightFrame& frame, const Camera& cam, const RenderStyle& st,
+               const adapters::VizPlaneParams& plane, double lw) {
   glEnable(GL_POLYGON_OFFSET_FILL);
   glPolygonOffset(1.f, 1.f);
   for (const auto& o : frame.obstacles)
@@ -281,21 +255,23 @@ Image SnapshotRenderer::render(const FlightFrame& frame, const Camera& cam) {
     glEnd();
   }
 
-  // ---- UAVs (opaque)
+}
+
+/// The UAVs (opaque): bodies, arms, heading ticks and trails.
+TeamLayout drawUavs(const FlightFrame& frame, const RenderStyle& st, const Vec3& eye, double lw) {
   const double r = st.body_radius_m, hh = 0.5 * st.body_height_m;
   const Rgb dark{0.12f, 0.12f, 0.12f};
-  std::vector<Vec3> pos_enu(frame.uavs.size());
-  std::vector<bool> drawn(frame.uavs.size(), false);
-  Vec3 centroid = Vec3::Zero();
-  int n_pos = 0;
+  TeamLayout L;
+  L.pos_enu.resize(frame.uavs.size());
+  L.drawn.assign(frame.uavs.size(), false);
   for (std::size_t i = 0; i < frame.uavs.size(); ++i) {
     const UavFrame& u = frame.uavs[i];
     if (!u.valid || !finite(u.pos_ned_m) || !core::allFinite(u.R_ned_frd)) continue;
-    drawn[i] = true;
+    L.drawn[i] = true;
     const Vec3 p = nedToEnu(u.pos_ned_m);
-    pos_enu[i] = p;
-    centroid += p;
-    ++n_pos;
+    L.pos_enu[i] = p;
+    L.centroid += p;
+    ++L.n_pos;
     const core::Mat3 R = adapters::rotationNedFrdToEnuFlu(u.R_ned_frd);
     const Rgb c = uavColour(static_cast<int>(i));
     const int kSeg = 32;
@@ -351,7 +327,14 @@ Image SnapshotRenderer::render(const FlightFrame& frame, const Camera& cam) {
     }
   }
 
-  // ---- edges of G between the rims, coloured by the strain of phi^c (eq. (11))
+  return L;
+}
+
+/// The edges of G between the rims, coloured by the strain of phi^c (eq. (11)).
+void drawEdges(const FlightFrame& frame, const RenderStyle& st, const TeamLayout& L, double lw) {
+  const double r = st.body_radius_m;
+  const std::vector<Vec3>& pos_enu = L.pos_enu;
+  const std::vector<bool>& drawn = L.drawn;
   glLineWidth(static_cast<float>(1.5 * lw));
   glBegin(GL_LINES);
   for (const auto& e : frame.edges) {
@@ -370,7 +353,12 @@ Image SnapshotRenderer::render(const FlightFrame& frame, const Camera& cam) {
   }
   glEnd();
 
-  // ---- the master: q (scaled) from above the team, tau and f_human at the tip
+}
+
+/// The master: q (scaled) from above the team, tau and f_human at the tip.
+void drawDevice(const FlightFrame& frame, const RenderStyle& st, const TeamLayout& L, double lw) {
+  const Vec3& centroid = L.centroid;
+  const int n_pos = L.n_pos;
   if (st.draw_device && frame.device.valid && finite(frame.device.q_m) && n_pos > 0) {
     const Vec3 anchor = centroid / n_pos + Vec3(0, 0, st.anchor_height_m);
     const Vec3 tip = anchor + st.q_scale * nedToEnu(frame.device.q_m);
@@ -383,7 +371,11 @@ Image SnapshotRenderer::render(const FlightFrame& frame, const Camera& cam) {
       drawArrow(tip, tip + st.force_scale_m_per_N * nedToEnu(frame.device.f_human_N), {0.1f, 0.9f, 0.9f}, 1.5 * lw);
   }
 
-  // ---- translucent: obstacles and VPs, far to near, without depth writes
+}
+
+/// The translucent pass: obstacles and VPs, far to near, without depth writes.
+void drawTranslucent(const FlightFrame& frame, const RenderStyle& st, const adapters::VizPlaneParams& plane,
+                     const Vec3& eye, double lw) {
   struct Item {
     double dist;
     int obstacle;  // index, or -1 - uav index for a VP
@@ -426,30 +418,10 @@ Image SnapshotRenderer::render(const FlightFrame& frame, const Camera& cam) {
   glDisable(GL_BLEND);
   glFinish();
 
-  // ---- read back (bottom row first), flip, box-filter ss x ss down
-  im.pixels.resize(static_cast<std::size_t>(W) * H * 4);
-  glPixelStorei(GL_PACK_ALIGNMENT, 1);
-  glReadPixels(0, 0, W, H, GL_RGBA, GL_UNSIGNED_BYTE, im.pixels.data());
-  if (glGetError() != GL_NO_ERROR) throw RenderError("OpenGL reported an error while rendering the snapshot");
-  Image img;
-  img.width = cam.width;
-  img.height = cam.height;
-  img.rgba.assign(static_cast<std::size_t>(img.width) * img.height * 4, 255);
-  const int n = ss * ss;
-  for (int y = 0; y < img.height; ++y)
-    for (int x = 0; x < img.width; ++x) {
-      int sum[3] = {0, 0, 0};
-      for (int dy = 0; dy < ss; ++dy) {
-        const int row = H - 1 - (y * ss + dy);  // GL row 0 is the bottom
-        const std::uint8_t* p = &im.pixels[(static_cast<std::size_t>(row) * W + x * ss) * 4];
-        for (int dx = 0; dx < ss; ++dx)
-          for (int k = 0; k < 3; ++k) sum[k] += p[dx * 4 + k];
-      }
-      std::uint8_t* o = img.at(x, y);
-      for (int k = 0; k < 3; ++k) o[k] = static_cast<std::uint8_t>((sum[k] + n / 2) / n);
-    }
+}
 
-  // ---- overlay
+/// The time, the energy reservoir and the UAVs' colours over the image.
+void drawOverlay(Image& img, const FlightFrame& frame, const RenderStyle& st) {
   if (st.draw_text) {
     const int s = st.text_scale > 0 ? st.text_scale : std::max(1, img.height / 240);
     char buf[64];
@@ -475,6 +447,89 @@ Image SnapshotRenderer::render(const FlightFrame& frame, const Camera& cam) {
       drawText(img, lx, 2 * pad, id, s, uavColour(i));
     }
   }
+}
+
+}  // namespace
+
+Image SnapshotRenderer::render(const FlightFrame& frame, const Camera& cam) {
+  cam.validate();
+  const int ss = style_.supersample;
+  const int W = cam.width * ss, H = cam.height * ss;
+  beginFrame(W, H, cam);
+  const RenderStyle& st = style_;
+  const double lw = st.line_width_px * ss;
+  const adapters::VizPlaneParams plane{st.plane_size_m, 0.02};
+  const Vec3 eye = nedToEnu(cam.eye_ned_m);
+  drawFloor(frame, cam, st, plane, lw);
+  const TeamLayout team = drawUavs(frame, st, eye, lw);
+  drawEdges(frame, st, team, lw);
+  drawDevice(frame, st, team, lw);
+  drawTranslucent(frame, st, plane, eye, lw);
+  glFinish();
+  Image img = readBack(W, H, ss, cam);
+  if (st.draw_text) drawOverlay(img, frame, st);
+  return img;
+}
+
+// The OSMesa context on a W x H buffer, cleared, with the camera's matrices.
+void SnapshotRenderer::beginFrame(int W, int H, const Camera& cam) {
+  Impl& im = *impl_;
+  if (!im.ctx) {
+    im.ctx = OSMesaCreateContextExt(OSMESA_RGBA, 24, 0, 0, nullptr);
+    if (!im.ctx) throw RenderError("OSMesaCreateContextExt(OSMESA_RGBA, depth 24) failed");
+  }
+  if (W != im.w || H != im.h) {
+    im.buffer.assign(static_cast<std::size_t>(W) * H * 4, 0);
+    im.w = W, im.h = H;
+  }
+  if (!OSMesaMakeCurrent(im.ctx, im.buffer.data(), GL_UNSIGNED_BYTE, W, H))
+    throw RenderError("OSMesaMakeCurrent failed for " + std::to_string(W) + "x" + std::to_string(H));
+
+  const RenderStyle& st = style_;
+  glViewport(0, 0, W, H);
+  glClearColor(st.background.r, st.background.g, st.background.b, 1.f);
+  glClearDepth(1.0);
+  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+  glDisable(GL_LIGHTING);
+  glDisable(GL_CULL_FACE);
+  glShadeModel(GL_SMOOTH);
+  glEnable(GL_DEPTH_TEST);
+  glDepthFunc(GL_LEQUAL);
+  glDepthMask(GL_TRUE);
+  glDisable(GL_BLEND);
+  glMatrixMode(GL_PROJECTION);
+  const core::Mat4 P = cam.projection(), V = cam.view();  // column-major, as glLoadMatrixd wants
+  glLoadMatrixd(P.data());
+  glMatrixMode(GL_MODELVIEW);
+  glLoadMatrixd(V.data());
+
+}
+
+// Read back (bottom row first), flip, box-filter ss x ss down.
+Image SnapshotRenderer::readBack(int W, int H, int ss, const Camera& cam) {
+  Impl& im = *impl_;
+  im.pixels.resize(static_cast<std::size_t>(W) * H * 4);
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  glReadPixels(0, 0, W, H, GL_RGBA, GL_UNSIGNED_BYTE, im.pixels.data());
+  if (glGetError() != GL_NO_ERROR) throw RenderError("OpenGL reported an error while rendering the snapshot");
+  Image img;
+  img.width = cam.width;
+  img.height = cam.height;
+  img.rgba.assign(static_cast<std::size_t>(img.width) * img.height * 4, 255);
+  const int n = ss * ss;
+  for (int y = 0; y < img.height; ++y)
+    for (int x = 0; x < img.width; ++x) {
+      int sum[3] = {0, 0, 0};
+      for (int dy = 0; dy < ss; ++dy) {
+        const int row = H - 1 - (y * ss + dy);  // GL row 0 is the bottom
+        const std::uint8_t* p = &im.pixels[(static_cast<std::size_t>(row) * W + x * ss) * 4];
+        for (int dx = 0; dx < ss; ++dx)
+          for (int k = 0; k < 3; ++k) sum[k] += p[dx * 4 + k];
+      }
+      std::uint8_t* o = img.at(x, y);
+      for (int k = 0; k < 3; ++k) o[k] = static_cast<std::uint8_t>((sum[k] + n / 2) / n);
+    }
+
   return img;
 }
 

@@ -102,6 +102,9 @@ class SnapshotRenderer {
   const RenderStyle& style() const { return style_; }
 
  private:
+  void beginFrame(int width_px, int height_px, const Camera& cam);
+  Image readBack(int width_px, int height_px, int supersample, const Camera& cam);
+
   struct Impl;
   RenderStyle style_;
   std::unique_ptr<Impl> impl_;
