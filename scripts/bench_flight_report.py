@@ -205,71 +205,65 @@ def md_table(header, rows):
     return out
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--dir", required=True)
-    ap.add_argument("--bag", default=None)
-    a = ap.parse_args()
-    d = a.dir
+def load_window(d, bag_arg):
+    """meta.txt's window and the bag; (meta, t0, t1, bag) or an error message."""
     meta_path = os.path.join(d, "meta.txt")
     if not os.path.exists(meta_path):
-        print("bench_flight_report: %s missing (run scripts/bench_flight.sh)" % meta_path, file=sys.stderr)
-        return 1
+        return "%s missing (run scripts/bench_flight.sh)" % meta_path
     meta = read_meta(meta_path)
     if "window_start" not in meta or "window_end" not in meta:
-        print("bench_flight_report: no measurement window in %s (the flight did not start?)" % meta_path,
-              file=sys.stderr)
-        return 1
-    t0, t1 = float(meta["window_start"]), float(meta["window_end"])
-    clk = int(meta.get("clk_tck", "100"))
-    period = float(meta.get("sample_period_s", "1"))
-    bag = a.bag or os.path.join(d, "flight", "flight.bag")
+        return "no measurement window in %s (the flight did not start?)" % meta_path
+    bag = bag_arg or os.path.join(d, "flight", "flight.bag")
     if not os.path.exists(bag) and os.path.exists(bag + ".active"):
-        print("bench_flight_report: only %s.active (rosbag killed?): run 'rosbag reindex' on it" % bag, file=sys.stderr)
-        return 1
+        return "only %s.active (rosbag killed?): run 'rosbag reindex' on it" % bag
     if not os.path.exists(bag):
-        print("bench_flight_report: bag %s missing" % bag, file=sys.stderr)
-        return 1
+        return "bag %s missing" % bag
+    return meta, float(meta["window_start"]), float(meta["window_end"]), bag
 
-    ct = parse_cyclictest(os.path.join(d, "cyclictest.txt"))
-    diag = read_diagnostics(bag, t0, t1)
-    procs, machine = read_proc(os.path.join(d, "proc_samples.txt"), t0, t1, clk, period)
+
+def flight_verdict(d):
     verdict = "?"
     sp = os.path.join(d, "flight", "summary.txt")
     if os.path.exists(sp):
         for line in open(sp):
             if line.startswith("flight_monitor: ") and ("OK" in line or "FAIL" in line):
                 verdict = line.strip()
+    return verdict
 
-    # ---- the master loop
+
+def master_figures(diag):
+    """The PSPM master loop's wake latency and hops (LoopDiagnostics in the bag)."""
     mname = next((n for n in diag if n.endswith("loop pspm_master")), None)
-    master = {}
-    if mname:
-        m = diag[mname]
-        fin = m.get("final", {})
-        fiw = m.get("final_in_window", fin)
-        st = m.get("at_start", {})
-        master = {
-            "in_flight": latency_keys(fin, "wake latency in flight"),
-            "loopstats_final": {"p50_us": fnum(fiw.get("wake latency p50 [us]")),
-                                "p99_us": fnum(fiw.get("wake latency p99 [us]")),
-                                "max_us": fnum(fiw.get("wake latency max [us]")),
-                                "exec_max_us": fnum(fiw.get("exec max [us]")),
-                                "iterations": int(fnum(fiw.get("iterations", 0))),
-                                "overruns": int(fnum(fiw.get("overruns", 0))),
-                                "missed_deadlines": int(fnum(fiw.get("missed deadlines", 0))),
-                                "achieved_rate_hz": fnum(fiw.get("achieved rate [Hz]")),
-                                "sched": fiw.get("SCHED_FIFO", "?"), "memory_locked": fiw.get("memory locked", "?")},
-            "overruns_in_window": int(fnum(fiw.get("overruns", 0))) - int(fnum(st.get("overruns", 0))),
-            "missed_in_window": int(fnum(fiw.get("missed deadlines", 0))) - int(fnum(st.get("missed deadlines", 0))),
-            "iterations_in_window": int(fnum(fiw.get("iterations", 0))) - int(fnum(st.get("iterations", 0))),
-            "worst_report_p99_us": max([fnum(v.get("wake latency p99 [us]")) for _, v in m["series"]] or [float("nan")]),
-            "median_report_p99_us": sorted([fnum(v.get("wake latency p99 [us]")) for _, v in m["series"]] or
-                                           [float("nan")])[len(m["series"]) // 2] if m["series"] else float("nan"),
-            "reports_in_window": len(m["series"]),
-            "feedback_hop_receipt": latency_keys(fin, "hop feedback->master receipt"),
-            "feedback_hop_loop": latency_keys(fin, "hop feedback->master loop"),
-        }
+    if not mname:
+        return {}
+    m = diag[mname]
+    fin = m.get("final", {})
+    fiw = m.get("final_in_window", fin)
+    st = m.get("at_start", {})
+    p99s = [fnum(v.get("wake latency p99 [us]")) for _, v in m["series"]]
+    return {
+        "in_flight": latency_keys(fin, "wake latency in flight"),
+        "loopstats_final": {"p50_us": fnum(fiw.get("wake latency p50 [us]")),
+                            "p99_us": fnum(fiw.get("wake latency p99 [us]")),
+                            "max_us": fnum(fiw.get("wake latency max [us]")),
+                            "exec_max_us": fnum(fiw.get("exec max [us]")),
+                            "iterations": int(fnum(fiw.get("iterations", 0))),
+                            "overruns": int(fnum(fiw.get("overruns", 0))),
+                            "missed_deadlines": int(fnum(fiw.get("missed deadlines", 0))),
+                            "achieved_rate_hz": fnum(fiw.get("achieved rate [Hz]")),
+                            "sched": fiw.get("SCHED_FIFO", "?"), "memory_locked": fiw.get("memory locked", "?")},
+        "overruns_in_window": int(fnum(fiw.get("overruns", 0))) - int(fnum(st.get("overruns", 0))),
+        "missed_in_window": int(fnum(fiw.get("missed deadlines", 0))) - int(fnum(st.get("missed deadlines", 0))),
+        "iterations_in_window": int(fnum(fiw.get("iterations", 0))) - int(fnum(st.get("iterations", 0))),
+        "worst_report_p99_us": max(p99s or [float("nan")]),
+        "median_report_p99_us": sorted(p99s or [float("nan")])[len(m["series"]) // 2] if m["series"] else float("nan"),
+        "reports_in_window": len(m["series"]),
+        "feedback_hop_receipt": latency_keys(fin, "hop feedback->master receipt"),
+        "feedback_hop_loop": latency_keys(fin, "hop feedback->master loop"),
+    }
+
+
+def vp_hops(diag):
     vps = {}
     for n in sorted(diag):
         mm = re.match(r"^/?(uav\d+)/vp_node: loop vp$", n)
@@ -277,6 +271,10 @@ def main():
             fin = diag[n].get("final", {})
             vps[mm.group(1)] = {"receipt": latency_keys(fin, "hop /master/q->vp receipt"),
                                 "loop": latency_keys(fin, "hop /master/q->vp loop")}
+    return vps
+
+
+def loop_figures(diag):
     loops = []
     for n in sorted(diag):
         v = diag[n].get("final_in_window") or diag[n].get("final", {})
@@ -292,30 +290,28 @@ def main():
                       "missed": int(fnum(v.get("missed deadlines", 0))),
                       "missed_in_window": int(fnum(v.get("missed deadlines", 0))) - int(fnum(s0.get("missed deadlines", 0))),
                       "sched": v.get("SCHED_FIFO", "?")})
+    return loops
 
-    sampler = {}
-    sv = meta.get("sampler_cpu_ticks", "").split()
-    if len(sv) >= 5 and float(sv[4]) > 0:
-        sampler = {"cpu_pct_one_core": 100.0 * int(sv[0]) / clk / float(sv[4])}
-    result = {"sampler": sampler, "meta": meta, "window_s": t1 - t0, "flight_verdict": verdict, "cyclictest": ct, "master": master,
-              "vp_hops": vps, "loops": loops, "processes": procs, "machine": machine}
 
-    # ---- text / markdown
-    L = []
-    L.append("# ROS flight benchmark: %s, %s s flight, %s (%s cores), kernel %s, %s" % (
-        meta.get("scenario"), meta.get("duration_s"), meta.get("date_utc"), meta.get("nproc"), meta.get("kernel"),
-        "root" if meta.get("root") == "1" else "NOT root (no SCHED_FIFO: not real-time figures)"))
-    L.append("")
-    L.append("Window: %.1f s from sim_node's start (wall time). Flight: %s. Machine load in the window: %s %% of "
-             "all cores busy, steal %s %%." % (t1 - t0, verdict, fmt(machine.get("busy_pct_all_cores")),
-                                               fmt(machine.get("steal_pct_all_cores"))))
-    L.append("The sampler (bench_flight.sh's shell reading /proc; its 5-s process scans excluded) used %s %% of "
-             "one core." % fmt(sampler.get("cpu_pct_one_core")))
-    L.append("cyclictest: `%s`; master threads: %s (loop thread = the highest); build lock %s." % (
-        meta.get("cyclictest_cmd", "?"), meta.get("master_threads", "?").strip(), meta.get("build_lock", "?")))
-    L.append("")
-    L.append("## Wake latency at 2.5 kHz (400 us), beside cyclictest")
-    L.append("")
+def md_header(r):
+    meta, machine, sampler = r["meta"], r["machine"], r["sampler"]
+    return [
+        "# ROS flight benchmark: %s, %s s flight, %s (%s cores), kernel %s, %s" % (
+            meta.get("scenario"), meta.get("duration_s"), meta.get("date_utc"), meta.get("nproc"), meta.get("kernel"),
+            "root" if meta.get("root") == "1" else "NOT root (no SCHED_FIFO: not real-time figures)"),
+        "",
+        "Window: %.1f s from sim_node's start (wall time). Flight: %s. Machine load in the window: %s %% of "
+        "all cores busy, steal %s %%." % (r["window_s"], r["flight_verdict"], fmt(machine.get("busy_pct_all_cores")),
+                                          fmt(machine.get("steal_pct_all_cores"))),
+        "The sampler (bench_flight.sh's shell reading /proc; its 5-s process scans excluded) used %s %% of "
+        "one core." % fmt(sampler.get("cpu_pct_one_core")),
+        "cyclictest: `%s`; master threads: %s (loop thread = the highest); build lock %s." % (
+            meta.get("cyclictest_cmd", "?"), meta.get("master_threads", "?").strip(), meta.get("build_lock", "?")),
+        ""]
+
+
+def md_wake_latency(r):
+    ct, master = r["cyclictest"], r["master"]
     rows = []
     if ct.get("ok"):
         rows.append(["cyclictest (same priority, interval, window)", ct["p50_us"], ct["p99_us"], ct.get("p999_us"),
@@ -334,23 +330,26 @@ def main():
         rows.append(["pspm_master, LoopDiagnostics p99 per report: median / worst", None,
                      "%s / %s" % (fmt(master["median_report_p99_us"]), fmt(master["worst_report_p99_us"])), None, None,
                      master["reports_in_window"], None, None])
-    L += md_table(["", "p50 [us]", "p99 [us]", "p99.9 [us]", "max [us]", "samples", "overruns", "missed"], rows)
-    L.append("")
-    L.append("## Message hops (header stamp -> roscpp receipt / -> handled in the receiving loop)")
-    L.append("")
+    return (["## Wake latency at 2.5 kHz (400 us), beside cyclictest", ""] +
+            md_table(["", "p50 [us]", "p99 [us]", "p99.9 [us]", "max [us]", "samples", "overruns", "missed"], rows) + [""])
+
+
+def md_hops(r):
     rows = []
-    if master:
-        r, l = master["feedback_hop_receipt"], master["feedback_hop_loop"]
-        rows.append(["uav*/feedback -> pspm_master (all UAVs)", r["p50_us"], r["p99_us"], r["max_us"], l["p50_us"],
-                     l["p99_us"], l["max_us"], r["samples"]])
-    for u, v in vps.items():
-        r, l = v["receipt"], v["loop"]
-        rows.append(["/master/q -> %s/vp_node" % u, r["p50_us"], r["p99_us"], r["max_us"], l["p50_us"], l["p99_us"],
-                     l["max_us"], r["samples"]])
-    L += md_table(["hop", "receipt p50 [us]", "p99", "max", "in loop p50 [us]", "p99", "max", "samples"], rows)
-    L.append("")
-    L.append("## CPU and memory per process (CPU: % of one core over the window)")
-    L.append("")
+    if r["master"]:
+        h, l = r["master"]["feedback_hop_receipt"], r["master"]["feedback_hop_loop"]
+        rows.append(["uav*/feedback -> pspm_master (all UAVs)", h["p50_us"], h["p99_us"], h["max_us"], l["p50_us"],
+                     l["p99_us"], l["max_us"], h["samples"]])
+    for u, v in r["vp_hops"].items():
+        h, l = v["receipt"], v["loop"]
+        rows.append(["/master/q -> %s/vp_node" % u, h["p50_us"], h["p99_us"], h["max_us"], l["p50_us"], l["p99_us"],
+                     l["max_us"], h["samples"]])
+    return (["## Message hops (header stamp -> roscpp receipt / -> handled in the receiving loop)", ""] +
+            md_table(["hop", "receipt p50 [us]", "p99", "max", "in loop p50 [us]", "p99", "max", "samples"], rows) + [""])
+
+
+def md_processes(r):
+    procs = r["processes"]
     rows = []
     tot_cpu = 0.0
     for p in procs:
@@ -363,16 +362,43 @@ def main():
         rows.append([p["name"], p["pid"], c, p["vmrss_max_kib"] / 1024.0, p["vmhwm_kib"] / 1024.0, p["threads"]])
     rows.append(["total (all sampled processes)", "", tot_cpu, sum(p["vmrss_max_kib"] for p in procs) / 1024.0,
                  sum(p["vmhwm_kib"] for p in procs) / 1024.0, sum(p["threads"] for p in procs)])
-    L += md_table(["process", "pid", "CPU %", "VmRSS max [MiB]", "VmHWM [MiB]", "threads"], rows)
-    L.append("")
-    L.append("## Every loop (LoopDiagnostics, last report in the window)")
-    L.append("")
+    return (["## CPU and memory per process (CPU: % of one core over the window)", ""] +
+            md_table(["process", "pid", "CPU %", "VmRSS max [MiB]", "VmHWM [MiB]", "threads"], rows) + [""])
+
+
+def md_loops(r):
     rows = [[lp["name"], lp["nominal_hz"], lp["achieved_hz"], lp["p99_us"], lp["max_us"], lp["exec_max_us"],
              "%d / %d" % (lp["overruns_in_window"], lp["overruns"]), "%d / %d" % (lp["missed_in_window"], lp["missed"]),
-             lp["sched"]] for lp in loops]
-    L += md_table(["loop", "nominal Hz", "achieved Hz", "p99 [us]", "max [us]", "exec max [us]",
-                   "overruns window / total", "missed window / total", "SCHED_FIFO"], rows)
-    text = "\n".join(L) + "\n"
+             lp["sched"]] for lp in r["loops"]]
+    return (["## Every loop (LoopDiagnostics, last report in the window)", ""] +
+            md_table(["loop", "nominal Hz", "achieved Hz", "p99 [us]", "max [us]", "exec max [us]",
+                      "overruns window / total", "missed window / total", "SCHED_FIFO"], rows))
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--dir", required=True)
+    ap.add_argument("--bag", default=None)
+    a = ap.parse_args()
+    d = a.dir
+    w = load_window(d, a.bag)
+    if isinstance(w, str):
+        print("bench_flight_report: " + w, file=sys.stderr)
+        return 1
+    meta, t0, t1, bag = w
+    clk = int(meta.get("clk_tck", "100"))
+    period = float(meta.get("sample_period_s", "1"))
+    diag = read_diagnostics(bag, t0, t1)
+    procs, machine = read_proc(os.path.join(d, "proc_samples.txt"), t0, t1, clk, period)
+    sampler = {}
+    sv = meta.get("sampler_cpu_ticks", "").split()
+    if len(sv) >= 5 and float(sv[4]) > 0:
+        sampler = {"cpu_pct_one_core": 100.0 * int(sv[0]) / clk / float(sv[4])}
+    result = {"sampler": sampler, "meta": meta, "window_s": t1 - t0, "flight_verdict": flight_verdict(d),
+              "cyclictest": parse_cyclictest(os.path.join(d, "cyclictest.txt")), "master": master_figures(diag),
+              "vp_hops": vp_hops(diag), "loops": loop_figures(diag), "processes": procs, "machine": machine}
+    text = "\n".join(md_header(result) + md_wake_latency(result) + md_hops(result) + md_processes(result) +
+                     md_loops(result)) + "\n"
     print(text)
     with open(os.path.join(d, "bench.md"), "w") as f:
         f.write(text)
