@@ -59,21 +59,17 @@ swarm_teleop::AttitudeGainsConfig gainsOf(const st::core::AttitudeControlParams&
 class AttitudeNode {
  public:
   AttitudeNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
-      : nh_(nh), pnh_(pnh), sc_(st::ros_util::loadNodeSystem(pnh)),
-        id_(st::ros_util::loadUavId(pnh, sc_.formation.num_agents)),
-        realtime_(st::ros_util::optionalBoolParam(pnh, "realtime", true)),
-        priority_(st::ros_util::loopPriority(pnh, st::ros_util::RtLoop::kAttitude)),  // its loop and LCM thread
-        params_checked_(checkParams(pnh)),
-        layer_(st::config::attitudeLayerParams(sc_)),
+      : ctx_(nh, pnh, st::ros_util::RtLoop::kAttitude, {}),
+        layer_(st::config::attitudeLayerParams(ctx_.sc)),
         // Runtime gains of eq. (9) (dynamic_reconfigure, cfg/AttitudeGains.cfg): roll = pitch.
-        gains_(pnh, gainsOf(sc_.attitude), [this](const swarm_teleop::AttitudeGainsConfig& c) {
+        gains_(pnh, gainsOf(ctx_.sc.attitude), [this](const swarm_teleop::AttitudeGainsConfig& c) {
           layer_.setGains(Vec3(c.kp_roll_pitch, c.kp_roll_pitch, c.kp_yaw), Vec3(c.kd_roll_pitch, c.kd_roll_pitch, c.kd_yaw));
         }) {
-    lcm_ = st::ros_util::openLcm(pnh, ll::Link::kImu, id_, realtime_ ? priority_ : 0);
-    lcm_tx_ = st::ros_util::openLcmTx(pnh, ll::Port::kUavUp, id_);  // the rotor commands (write only)
+    lcm_ = st::ros_util::openLcm(pnh, ll::Link::kImu, ctx_.id, ctx_.realtime ? ctx_.priority : 0);
+    lcm_tx_ = st::ros_util::openLcmTx(pnh, ll::Port::kUavUp, ctx_.id);  // the rotor commands (write only)
     t0_ = ros::Time::now();
     imu_handler_ = [this](const lcm::ReceiveBuffer* rb) { onImu(rb); };
-    st::ros_util::subscribeLcm(*lcm_, ll::channelName(ll::Link::kImu, id_), &imu_handler_);
+    st::ros_util::subscribeLcm(*lcm_, ll::channelName(ll::Link::kImu, ctx_.id), &imu_handler_);
     const auto hints = ros::TransportHints().tcpNoDelay();
     sub_sp_ = nh.subscribe<st::AttitudeSetpoint>(
         "safe_setpoint", 4, [this](const st::AttitudeSetpoint::ConstPtr& m) { onSetpoint(*m); }, ros::VoidConstPtr(), hints);
@@ -88,14 +84,14 @@ class AttitudeNode {
   }
 
   int run() {
-    st::ros_util::PeriodicLoop loop({"attitude", static_cast<double>(sc_.rates.attitude_hz), realtime_, priority_});
-    const auto lockstep = st::ros_util::makeLockstepClock(pnh_, *lcm_, id_, "attitude");  // after the rotor command
+    st::ros_util::PeriodicLoop loop({"attitude", static_cast<double>(ctx_.sc.rates.attitude_hz), ctx_.realtime, ctx_.priority});
+    const auto lockstep = st::ros_util::makeLockstepClock(ctx_.pnh, *lcm_, ctx_.id, "attitude");  // after the rotor command
     loop.setClock(lockstep.get());
-    st::ros_util::LoopDiagnosticsPublisher diag(pnh_, "uav" + std::to_string(id_));
+    st::ros_util::LoopDiagnosticsPublisher diag(ctx_.pnh, "uav" + std::to_string(ctx_.id));
     diag.add(loop);
     diag.start();
-    ROS_INFO("attitude_node uav%d: %d Hz, LCM %s, filter %s", id_, sc_.rates.attitude_hz,
-             ll::channelName(ll::Link::kImu, id_).c_str(), sc_.filter_aided ? "aided" : "paper");
+    ROS_INFO("attitude_node uav%d: %d Hz, LCM %s, filter %s", ctx_.id, ctx_.sc.rates.attitude_hz,
+             ll::channelName(ll::Link::kImu, ctx_.id).c_str(), ctx_.sc.filter_aided ? "aided" : "paper");
     t0_ = ros::Time::now();
     loop.run([this, &loop](const ros::Time&, const ros::Time& now) { step(now, loop.achievedRate_hz()); });
     printSummary();
@@ -103,17 +99,12 @@ class AttitudeNode {
   }
 
  private:
-  /// Before the gain server (it adds its own parameters): no unknown private parameter.
-  static bool checkParams(const ros::NodeHandle& pnh) {
-    st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({}));
-    return true;
-  }
   // ---- inputs: callbacks only store the newest value (single thread: drained in the loop).
   void onImu(const lcm::ReceiveBuffer* rb) {
     swarm_teleop_lcm::imu_t m;
     st::links::ImuSample s;
     if (!ll::decodeLcm(rb->data, rb->data_size, &m)) return imu_in_.countMalformed();
-    const auto r = ll::fromLcm(m, id_, sc_.imu_limits, &s);
+    const auto r = ll::fromLcm(m, ctx_.id, ctx_.sc.imu_limits, &s);
     imu_in_.offer(r, static_cast<std::uint64_t>(m.seq), s, st::ros_util::since(ros::Time::now(), t0_));
   }
   void onSetpoint(const st::AttitudeSetpoint& m) {
@@ -131,8 +122,8 @@ class AttitudeNode {
   }
 
   void step(const ros::Time& now, double achieved_rate_hz) {
-    if (st::ros_util::drainLcm(*lcm_) < 0) ROS_ERROR_THROTTLE(1.0, "uav%d: LCM receive error", id_);
-    st::ros_util::drainRos(nh_);
+    if (st::ros_util::drainLcm(*lcm_) < 0) ROS_ERROR_THROTTLE(1.0, "uav%d: LCM receive error", ctx_.id);
+    st::ros_util::drainRos(ctx_.nh);
     const double t = st::ros_util::since(now, t0_);
     // t is the iteration's scheduled time and a sample drained in it was received a little
     // after it (on the wall clock): such an age is 0, not negative (the Safe Module refuses
@@ -151,12 +142,12 @@ class AttitudeNode {
     cmd.stamp_s = imu_in_.has() ? imu_in_.value().stamp_s : 0.0;
     cmd.seq = ++seq_;
     cmd.rotor_force_N = o.rotor_force_N;
-    const auto out = ll::toLcm(cmd, id_);
-    lcm_tx_->publish(ll::channelName(ll::Link::kRotorCommand, id_), &out);
+    const auto out = ll::toLcm(cmd, ctx_.id);
+    lcm_tx_->publish(ll::channelName(ll::Link::kRotorCommand, ctx_.id), &out);
     if (++iter_ % hb_div_ == 0) {  // the heartbeat at 100 Hz
       st::Heartbeat hb;
       hb.header.stamp = now;
-      hb.id = static_cast<std::uint32_t>(id_);
+      hb.id = static_cast<std::uint32_t>(ctx_.id);
       hb.imu_fresh = o.imu_fresh;
       hb.imu_age_s = std::isfinite(imu_age_s) ? imu_age_s : 1e9;  // 1e9: no sample yet
       hb.loop_rate_hz = achieved_rate_hz;
@@ -168,16 +159,16 @@ class AttitudeNode {
   void logChanges(const st::stack::AttitudeLayerOutput& o) {
     if (o.rotor_fault && !rotor_fault_logged_) {
       const Vec3& r = layer_.rotorFault().residual_Nm();
-      ROS_ERROR("uav%d attitude: lost rotor (residual %.2f N m): motors off", id_, std::max(std::abs(r.x()), std::abs(r.y())));
+      ROS_ERROR("uav%d attitude: lost rotor (residual %.2f N m): motors off", ctx_.id, std::max(std::abs(r.x()), std::abs(r.y())));
       rotor_fault_logged_ = true;
     }
     if (o.mode == last_mode_) return;
     using FM = st::core::AttitudeFallbackMode;
     const bool fallback_mode = o.mode == FM::kBlindDescent || o.mode == FM::kOpenLoop || o.mode == FM::kStopped;
     if (fallback_mode && layer_.fallback().steps(FM::kNormal) > 0) {
-      ROS_WARN("uav%d attitude: %s (fallback)", id_, st::core::toString(o.mode));
+      ROS_WARN("uav%d attitude: %s (fallback)", ctx_.id, st::core::toString(o.mode));
     } else {
-      ROS_INFO("uav%d attitude: %s", id_, st::core::toString(o.mode));
+      ROS_INFO("uav%d attitude: %s", ctx_.id, st::core::toString(o.mode));
     }
     last_mode_ = o.mode;
   }
@@ -187,18 +178,13 @@ class AttitudeNode {
     const auto& fb = layer_.fallback();
     std::fprintf(stderr, "attitude_node uav%d: stopped; IMU rejected %llu, iterations open loop (no IMU) %llu, blind %llu, "
                  "stopped %llu, disarmed %llu, setpoints rejected %llu, gain changes %llu (refused %llu), "
-                 "rotor fault residual max %.3f N m%s\n", id_, u(imu_in_.health().rejected()), u(fb.steps(FM::kOpenLoop)),
+                 "rotor fault residual max %.3f N m%s\n", ctx_.id, u(imu_in_.health().rejected()), u(fb.steps(FM::kOpenLoop)),
                  u(fb.steps(FM::kBlindDescent)), u(fb.steps(FM::kStopped)), u(fb.steps(FM::kDisarmed)),
                  u(sp_health_.rejected()), u(gains_.applied()), u(gains_.refused()), layer_.rotorFault().maxResidual_Nm(),
                  layer_.output().rotor_fault ? " (LOST ROTOR)" : "");
   }
 
-  ros::NodeHandle nh_, pnh_;
-  const st::config::SystemConfig sc_;
-  const int id_;
-  const bool realtime_;
-  const int priority_;
-  const bool params_checked_;
+  const st::ros_util::UavNodeContext ctx_;  // first: the parameter check precedes the gain server
   st::stack::AttitudeLayer layer_;
   st::ros_util::GainReconfigure<swarm_teleop::AttitudeGainsConfig> gains_;
   std::unique_ptr<lcm::LCM> lcm_, lcm_tx_;
@@ -211,7 +197,7 @@ class AttitudeNode {
   double yaw_rad_ = 0.0;
   Vec3 accel_ned_ = Vec3::Zero();
   std::uint64_t seq_ = 0, iter_ = 0;
-  const int hb_div_ = std::max(1, sc_.rates.attitude_hz / 100);
+  const int hb_div_ = std::max(1, ctx_.sc.rates.attitude_hz / 100);
   bool rotor_fault_logged_ = false;
   st::core::AttitudeFallbackMode last_mode_ = st::core::AttitudeFallbackMode::kNormal;
 };

@@ -51,20 +51,16 @@ swarm_teleop::PositionGainsConfig gainsOf(const st::core::PositionControlParams&
 class PositionNode {
  public:
   PositionNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
-      : nh_(nh), pnh_(pnh), sc_(st::ros_util::loadNodeSystem(pnh)),
-        id_(st::ros_util::loadUavId(pnh, sc_.formation.num_agents)),
-        realtime_(st::ros_util::optionalBoolParam(pnh, "realtime", true)),
-        priority_(st::ros_util::loopPriority(pnh, st::ros_util::RtLoop::kPosition)),  // its loop and LCM thread
-        params_checked_(checkParams(pnh)),
-        layer_(st::config::positionLayerParams(sc_), sc_.startPosition_ned_m(id_)),
+      : ctx_(nh, pnh, st::ros_util::RtLoop::kPosition, {}),
+        layer_(st::config::positionLayerParams(ctx_.sc), ctx_.sc.startPosition_ned_m(ctx_.id)),
         // Runtime gains of eqs. (7)-(8) (dynamic_reconfigure, cfg/PositionGains.cfg): horizontal x = y.
-        gains_(pnh, gainsOf(sc_.position), [this](const swarm_teleop::PositionGainsConfig& c) {
+        gains_(pnh, gainsOf(ctx_.sc.position), [this](const swarm_teleop::PositionGainsConfig& c) {
           layer_.setGains(Vec3(c.kp_xy, c.kp_xy, c.kp_z), Vec3(c.kd_xy, c.kd_xy, c.kd_z));
         }) {
-    lcm_ = st::ros_util::openLcm(pnh, ll::Link::kMocap, id_, realtime_ ? priority_ : 0);
+    lcm_ = st::ros_util::openLcm(pnh, ll::Link::kMocap, ctx_.id, ctx_.realtime ? ctx_.priority : 0);
     t0_ = ros::Time::now();
     mocap_handler_ = [this](const lcm::ReceiveBuffer* rb) { onMocap(rb); };
-    st::ros_util::subscribeLcm(*lcm_, ll::channelName(ll::Link::kMocap, id_), &mocap_handler_);
+    st::ros_util::subscribeLcm(*lcm_, ll::channelName(ll::Link::kMocap, ctx_.id), &mocap_handler_);
     sub_vp_ = nh.subscribe<st::VpState>("vp", 4, [this](const st::VpState::ConstPtr& m) { onVp(*m); },
                                         ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
     pub_mocap_ = nh.advertise<geometry_msgs::PoseStamped>("mocap", 8);  // the raw pose, for rviz and the bag
@@ -74,34 +70,29 @@ class PositionNode {
   }
 
   int run() {
-    st::ros_util::PeriodicLoop loop({"position", static_cast<double>(sc_.rates.position_hz), realtime_, priority_});
-    const auto lockstep = st::ros_util::makeLockstepClock(pnh_, *lcm_, id_, "position");
+    st::ros_util::PeriodicLoop loop({"position", static_cast<double>(ctx_.sc.rates.position_hz), ctx_.realtime, ctx_.priority});
+    const auto lockstep = st::ros_util::makeLockstepClock(ctx_.pnh, *lcm_, ctx_.id, "position");
     loop.setClock(lockstep.get());
-    st::ros_util::LoopDiagnosticsPublisher diag(pnh_, "uav" + std::to_string(id_));
+    st::ros_util::LoopDiagnosticsPublisher diag(ctx_.pnh, "uav" + std::to_string(ctx_.id));
     diag.add(loop);
     diag.start();
-    ROS_INFO("position_node uav%d: %d Hz, mocap on %s", id_, sc_.rates.position_hz,
-             ll::channelName(ll::Link::kMocap, id_).c_str());
+    ROS_INFO("position_node uav%d: %d Hz, mocap on %s", ctx_.id, ctx_.sc.rates.position_hz,
+             ll::channelName(ll::Link::kMocap, ctx_.id).c_str());
     t0_ = ros::Time::now();
     loop.run([this](const ros::Time&, const ros::Time& now) { step(now); });
     std::fprintf(stderr, "position_node uav%d: stopped; mocap rejected %llu, VP rejected %llu, VP-hold iterations %llu, "
                  "gain changes %llu (refused %llu)\n",
-                 id_, static_cast<unsigned long long>(mocap_health_.rejected()),
+                 ctx_.id, static_cast<unsigned long long>(mocap_health_.rejected()),
                  static_cast<unsigned long long>(vp_health_.rejected()), static_cast<unsigned long long>(layer_.vpHoldSteps()),
                  static_cast<unsigned long long>(gains_.applied()), static_cast<unsigned long long>(gains_.refused()));
     return 0;
   }
 
  private:
-  /// Before the gain server (it adds its own parameters): no unknown private parameter.
-  static bool checkParams(const ros::NodeHandle& pnh) {
-    st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({}));
-    return true;
-  }
   /// Every accepted pose goes into the tracker at once (sampling stamps), and out as "mocap".
   void onMocap(const lcm::ReceiveBuffer* rb) {
     st::links::MocapSample s;
-    auto r = ll::receiveMocap(rb->data, rb->data_size, id_, mocap_limits_, &mocap_seq_, &s);
+    auto r = ll::receiveMocap(rb->data, rb->data_size, ctx_.id, mocap_limits_, &mocap_seq_, &s);
     if (r == st::core::Rejection::kNone && !layer_.observeMocap(s.stamp_s, s.pos_ned_m, s.rpy_rad))
       r = layer_.tracker().health().last;
     mocap_health_.count(r);
@@ -124,14 +115,14 @@ class PositionNode {
     if (v == st::core::Rejection::kNone) layer_.observeReference(st::ros_util::since(ros::Time::now(), t0_), r);
   }
   void step(const ros::Time& now) {
-    if (st::ros_util::drainLcm(*lcm_) < 0) ROS_ERROR_THROTTLE(1.0, "uav%d: LCM receive error", id_);
-    st::ros_util::drainRos(nh_);
+    if (st::ros_util::drainLcm(*lcm_) < 0) ROS_ERROR_THROTTLE(1.0, "uav%d: LCM receive error", ctx_.id);
+    st::ros_util::drainRos(ctx_.nh);
     const st::stack::PositionLayerOutput& o = layer_.step(st::ros_util::since(now, t0_));
     if (!o.valid) return;  // nothing to control with yet: publish nothing (the Safe Module waits)
     const st::core::UavState& x = o.state;
     pub_sp_.publish(st::adapters::toMsg(o.setpoint, true, now));
     const st::core::Mat3 R = st::core::rotationFromEuler(Vec3(x.roll_rad, x.pitch_rad, x.yaw_rad));
-    const nav_msgs::Odometry odom = st::adapters::toOdometry(x.pos_ned_m, x.vel_ned_mps, R, id_, now);
+    const nav_msgs::Odometry odom = st::adapters::toOdometry(x.pos_ned_m, x.vel_ned_mps, R, ctx_.id, now);
     pub_odom_.publish(odom);
     geometry_msgs::AccelStamped acc;
     acc.header = odom.header;
@@ -147,12 +138,7 @@ class PositionNode {
     if (tf_tick_++ % tf_div_ == 0) tf_.sendTransform(tr);  // ~30 Hz (node_support.hpp kTfRate_hz)
   }
 
-  ros::NodeHandle nh_, pnh_;
-  const st::config::SystemConfig sc_;
-  const int id_;
-  const bool realtime_;
-  const int priority_;
-  const bool params_checked_;
+  const st::ros_util::UavNodeContext ctx_;  // first: the parameter check precedes the gain server
   st::stack::PositionLayer layer_;
   st::ros_util::GainReconfigure<swarm_teleop::PositionGainsConfig> gains_;
   std::unique_ptr<lcm::LCM> lcm_;
@@ -164,9 +150,9 @@ class PositionNode {
   const ll::MocapLimits mocap_limits_{};
   ll::SeqFilter mocap_seq_;
   st::core::InputHealth mocap_health_, vp_health_;
-  const int tf_div_ = st::ros_util::tfDivider(sc_.rates.position_hz);
+  const int tf_div_ = st::ros_util::tfDivider(ctx_.sc.rates.position_hz);
   std::uint64_t tf_tick_ = 0;
-  const std::string base_frame_ = st::adapters::uavFrame(id_, "base_link");
+  const std::string base_frame_ = st::adapters::uavFrame(ctx_.id, "base_link");
 };
 
 }  // namespace

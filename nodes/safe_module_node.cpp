@@ -45,20 +45,17 @@ namespace {
 class SafeModuleNode {
  public:
   SafeModuleNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
-      : nh_(nh), pnh_(pnh), sc_(st::ros_util::loadNodeSystem(pnh)),
-        id_(st::ros_util::loadUavId(pnh, sc_.formation.num_agents)),
-        realtime_(st::ros_util::optionalBoolParam(pnh, "realtime", true)),
-        priority_(st::ros_util::loopPriority(pnh, st::ros_util::RtLoop::kSafeModule)),  // its loop and LCM thread
-        safe_(layerParams(pnh, sc_)),
+      : ctx_(nh, pnh, st::ros_util::RtLoop::kSafeModule, {"startup_grace_s"}),
+        safe_(layerParams(pnh, ctx_.sc)),
         status_div_(std::max(1, static_cast<int>(safe_.params().rate_hz / 10.0))) {
     t0_ = ros::Time::now();
     sub_sp_ = nh.subscribe<st::AttitudeSetpoint>("setpoint", 8, [this](const st::AttitudeSetpoint::ConstPtr& m) { onSetpoint(*m); },
                                                  ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
     // Motion capture straight from the tracker's link (LCM "UAV<i>_MOCAP"), like position_node:
     // the Safe Module must still see the UAV when the position node is dead.
-    lcm_ = st::ros_util::openLcm(pnh, ll::Link::kMocap, id_, realtime_ ? priority_ : 0);
+    lcm_ = st::ros_util::openLcm(pnh, ll::Link::kMocap, ctx_.id, ctx_.realtime ? ctx_.priority : 0);
     mocap_handler_ = [this](const lcm::ReceiveBuffer* rb) { onMocap(rb); };
-    st::ros_util::subscribeLcm(*lcm_, ll::channelName(ll::Link::kMocap, id_), &mocap_handler_);
+    st::ros_util::subscribeLcm(*lcm_, ll::channelName(ll::Link::kMocap, ctx_.id), &mocap_handler_);
     sub_hb_ = nh.subscribe<st::Heartbeat>("attitude_status", 8, [this](const st::Heartbeat::ConstPtr& m) { onHeartbeat(*m); });
     pub_sp_ = nh.advertise<st::AttitudeSetpoint>("safe_setpoint", st::ros_util::kRecordedTopicQueue);
     pub_status_ = nh.advertise<st::SafeStatus>("safe_status", st::ros_util::kRecordedTopicQueue, /*latch=*/true);
@@ -66,10 +63,10 @@ class SafeModuleNode {
   }
 
   int run() {
-    st::ros_util::PeriodicLoop loop({"safe_module", safe_.params().rate_hz, realtime_, priority_});
-    const auto lockstep = st::ros_util::makeLockstepClock(pnh_, *lcm_, id_, "safe_module");
+    st::ros_util::PeriodicLoop loop({"safe_module", safe_.params().rate_hz, ctx_.realtime, ctx_.priority});
+    const auto lockstep = st::ros_util::makeLockstepClock(ctx_.pnh, *lcm_, ctx_.id, "safe_module");
     loop.setClock(lockstep.get());
-    st::ros_util::LoopDiagnosticsPublisher diag(pnh_, "uav" + std::to_string(id_));
+    st::ros_util::LoopDiagnosticsPublisher diag(ctx_.pnh, "uav" + std::to_string(ctx_.id));
     diag.add(loop);
     diag.start();
     loop.run([this](const ros::Time&, const ros::Time& now) { step(now); });
@@ -83,7 +80,6 @@ class SafeModuleNode {
   /// UAV with its own hover controller meanwhile); a property of the deployment, not the vehicle.
   static st::stack::SafeLayerParams layerParams(const ros::NodeHandle& pnh, const st::config::SystemConfig& sc) {
     const double grace_s = st::ros_util::optionalParam(pnh, "startup_grace_s", 15.0, 0.1, 60.0);
-    st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({"startup_grace_s"}));
     st::stack::SafeLayerParams lp = st::config::safeLayerParams(sc);
     lp.module.startup_grace_s = grace_s;
     return lp;
@@ -98,7 +94,7 @@ class SafeModuleNode {
   void onMocap(const lcm::ReceiveBuffer* rb) {
     st::links::MocapSample smp;
     // A bad or repeated sample is simply not news: the core sees the feed as stale.
-    if (ll::receiveMocap(rb->data, rb->data_size, id_, mocap_limits_, &mocap_seq_, &smp) != st::core::Rejection::kNone) return;
+    if (ll::receiveMocap(rb->data, rb->data_size, ctx_.id, mocap_limits_, &mocap_seq_, &smp) != st::core::Rejection::kNone) return;
     safe_.observeMocap(nowS(), smp.stamp_s, smp.pos_ned_m, smp.rpy_rad);
   }
   void onHeartbeat(const st::Heartbeat& m) {
@@ -120,8 +116,8 @@ class SafeModuleNode {
     return true;
   }
   void step(const ros::Time& now) {
-    if (st::ros_util::drainLcm(*lcm_) < 0) ROS_ERROR_THROTTLE(1.0, "uav%d: LCM receive error", id_);
-    st::ros_util::drainRos(nh_);
+    if (st::ros_util::drainLcm(*lcm_) < 0) ROS_ERROR_THROTTLE(1.0, "uav%d: LCM receive error", ctx_.id);
+    st::ros_util::drainRos(ctx_.nh);
     const st::stack::SafeLayerOutput& o = safe_.step(st::ros_util::since(now, t0_));
     if (o.publish) pub_sp_.publish(st::adapters::toMsg(o.out.setpoint, o.out.motors_enabled, now));
     if (o.mode_changed || ++iter_ % static_cast<std::uint64_t>(status_div_) == 0) publishStatus(o, now);
@@ -129,11 +125,11 @@ class SafeModuleNode {
   void publishStatus(const st::stack::SafeLayerOutput& o, const ros::Time& now) {
     const st::core::SafeStatus& s = safe_.status();
     if (o.mode_changed)
-      ROS_WARN_COND(s.taken_over, "uav%d safe_module: %s (%s), reaction %.1f ms", id_, st::core::toString(o.out.mode),
+      ROS_WARN_COND(s.taken_over, "uav%d safe_module: %s (%s), reaction %.1f ms", ctx_.id, st::core::toString(o.out.mode),
                     st::core::toString(s.takeover_reason), 1e3 * s.detection_latency_s);
     st::SafeStatus m;
     m.header.stamp = now;
-    m.id = static_cast<std::uint32_t>(id_);
+    m.id = static_cast<std::uint32_t>(ctx_.id);
     m.mode = st::core::toString(o.out.mode);
     m.reason = st::core::toString(s.takeover_reason);
     m.motors_enabled = o.out.motors_enabled;
@@ -142,11 +138,7 @@ class SafeModuleNode {
     pub_status_.publish(m);
   }
 
-  ros::NodeHandle nh_, pnh_;
-  const st::config::SystemConfig sc_;
-  const int id_;
-  const bool realtime_;
-  const int priority_;
+  const st::ros_util::UavNodeContext ctx_;  // first: the configuration, id, priority and parameter check
   st::stack::SafeLayer safe_;
   const int status_div_;  // safe_status at 10 Hz (and on every change)
   std::unique_ptr<lcm::LCM> lcm_;

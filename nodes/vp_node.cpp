@@ -73,22 +73,19 @@ namespace {
 class VpNode {
  public:
   VpNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
-      : nh_(nh), pnh_(pnh), sc_(st::ros_util::loadNodeSystem(pnh)), N_(sc_.formation.num_agents),
-        id_(st::ros_util::loadUavId(pnh, N_)),
-        realtime_(st::ros_util::optionalBoolParam(pnh, "realtime", true)),
-        priority_(st::ros_util::loopPriority(pnh, st::ros_util::RtLoop::kVp)),  // its loop and LCM thread
-        nbr_(sc_.formation.neighbourLists()[id_ - 1]),
+      : ctx_(nh, pnh, st::ros_util::RtLoop::kVp, {}),
+        N_(ctx_.sc.formation.num_agents),
+        nbr_(ctx_.sc.formation.neighbourLists()[ctx_.id - 1]),
         layer_(makeLayer()),
         nbr_seq_(nbr_.size()) {
-    st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({}));
-    const std::string own_ns = "/uav" + std::to_string(id_);
+    const std::string own_ns = "/uav" + std::to_string(ctx_.id);
     if (nh.getNamespace() != own_ns)
       ROS_WARN("vp_node uav%d runs in namespace '%s', not '%s': the neighbours and the master "
-               "address this VP as %s/vp and %s/feedback", id_, nh.getNamespace().c_str(), own_ns.c_str(),
+               "address this VP as %s/vp and %s/feedback", ctx_.id, nh.getNamespace().c_str(), own_ns.c_str(),
                own_ns.c_str(), own_ns.c_str());
-    st::core::AgentSets::validateIds("sets.control", sc_.control_set, N_, true);
-    st::core::AgentSets::validateIds("sets.sensing", sc_.sensing_set, N_, false);
-    layer_.setSets(contains(sc_.control_set, id_), contains(sc_.sensing_set, id_));
+    st::core::AgentSets::validateIds("sets.control", ctx_.sc.control_set, N_, true);
+    st::core::AgentSets::validateIds("sets.sensing", ctx_.sc.sensing_set, N_, false);
+    layer_.setSets(contains(ctx_.sc.control_set, ctx_.id), contains(ctx_.sc.sensing_set, ctx_.id));
     const auto hints = ros::TransportHints().tcpNoDelay();
     for (std::size_t k = 0; k < nbr_.size(); ++k) {  // the neighbours' VPs (on G only)
       const int jid = nbr_[k].j + 1;
@@ -106,20 +103,20 @@ class VpNode {
   }
 
   int run() {
-    st::ros_util::PeriodicLoop loop({"vp", static_cast<double>(sc_.rates.vp_hz), realtime_, priority_});
+    st::ros_util::PeriodicLoop loop({"vp", static_cast<double>(ctx_.sc.rates.vp_hz), ctx_.realtime, ctx_.priority});
     // Lockstep only: the VP loop has no hardware link of its own; it takes the lockstep clock on
     // its UAV's link group (the on-board computer's), like the position and attitude loops.
     std::unique_ptr<lcm::LCM> lcm;
-    if (st::ros_util::optionalBoolParam(pnh_, "lockstep", false)) lcm = st::ros_util::openLcm(pnh_, st::links::Link::kMocap, id_);
-    const auto lockstep = lcm ? st::ros_util::makeLockstepClock(pnh_, *lcm, id_, "vp") : nullptr;
+    if (st::ros_util::optionalBoolParam(ctx_.pnh, "lockstep", false)) lcm = st::ros_util::openLcm(ctx_.pnh, st::links::Link::kMocap, ctx_.id);
+    const auto lockstep = lcm ? st::ros_util::makeLockstepClock(ctx_.pnh, *lcm, ctx_.id, "vp") : nullptr;
     loop.setClock(lockstep.get());
-    st::ros_util::LoopDiagnosticsPublisher diag(pnh_, "uav" + std::to_string(id_));
+    st::ros_util::LoopDiagnosticsPublisher diag(ctx_.pnh, "uav" + std::to_string(ctx_.id));
     diag.add(loop);
     diag.addLatency("hop /master/q->vp receipt", hop_q_rx_);
     diag.addLatency("hop /master/q->vp loop", hop_q_loop_);
     diag.start();
-    ROS_INFO("vp_node uav%d: %d Hz, %zu neighbours on G, %zu obstacles, control %s, sensing %s", id_, sc_.rates.vp_hz,
-             nbr_.size(), sc_.obstacles.size(), layer_.inControl() ? "yes" : "no", layer_.inSensing() ? "yes" : "no");
+    ROS_INFO("vp_node uav%d: %d Hz, %zu neighbours on G, %zu obstacles, control %s, sensing %s", ctx_.id, ctx_.sc.rates.vp_hz,
+             nbr_.size(), ctx_.sc.obstacles.size(), layer_.inControl() ? "yes" : "no", layer_.inSensing() ? "yes" : "no");
     t0_ = ros::Time::now();
     loop.run([this](const ros::Time&, const ros::Time& now) { step(now); });
     printSummary();
@@ -133,11 +130,11 @@ class VpNode {
     std::vector<Vec3> neighbour_start;
     for (const auto& n : nbr_) {
       specs.push_back({n.j, n.desired_m});
-      neighbour_start.push_back(sc_.startPosition_ned_m(n.j + 1));
+      neighbour_start.push_back(ctx_.sc.startPosition_ned_m(n.j + 1));
     }
-    st::stack::VpLayerParams lp = st::config::vpLayerParams(sc_);
+    st::stack::VpLayerParams lp = st::config::vpLayerParams(ctx_.sc);
     lp.velocity_timeout_s = kOdomTimeout_s;
-    return st::stack::VpLayer(lp, id_ - 1, sc_.startPosition_ned_m(id_), specs, neighbour_start);
+    return st::stack::VpLayer(lp, ctx_.id - 1, ctx_.sc.startPosition_ned_m(ctx_.id), specs, neighbour_start);
   }
   // Reception time of every callback = the loop iteration that handles it (single thread).
   void onNeighbour(std::size_t k, int jid, const st::VpState& m) {
@@ -171,11 +168,11 @@ class VpNode {
       hop_q_loop_.record((ros::Time::now() - m->header.stamp).toSec());
     }
     const bool was_control = layer_.inControl(), was_sensing = layer_.inSensing();
-    const bool in_control = std::find(m->control.begin(), m->control.end(), id_) != m->control.end();
-    const bool in_sensing = std::find(m->sensing.begin(), m->sensing.end(), id_) != m->sensing.end();
+    const bool in_control = std::find(m->control.begin(), m->control.end(), ctx_.id) != m->control.end();
+    const bool in_sensing = std::find(m->sensing.begin(), m->sensing.end(), ctx_.id) != m->sensing.end();
     layer_.setSets(in_control, in_sensing);
     if (in_control != was_control || in_sensing != was_sensing)
-      ROS_INFO("vp_node uav%d: %s the control set, %s the sensing set", id_, in_control ? "in" : "not in",
+      ROS_INFO("vp_node uav%d: %s the control set, %s the sensing set", ctx_.id, in_control ? "in" : "not in",
                in_sensing ? "in" : "not in");
     // eq. (14): only members of N_t are teledriven (the runner sends q(k) to N_t only).
     if (layer_.observeMasterCommand(t_loop_, q)) ++q_received_;
@@ -191,12 +188,12 @@ class VpNode {
   }
   void step(const ros::Time& now) {
     t_loop_ = st::ros_util::since(now, t0_);
-    st::ros_util::drainRos(nh_);
-    const st::stack::VpLayerOutput& o = layer_.step(t_loop_, sc_.obstacles);  // eq. (14) through H, eq. (10)
+    st::ros_util::drainRos(ctx_.nh);
+    const st::stack::VpLayerOutput& o = layer_.step(t_loop_, ctx_.sc.obstacles);  // eq. (14) through H, eq. (10)
     const st::core::VpState& s = *o.state;
-    pub_vp_.publish(st::adapters::toMsg(s, id_, ++vp_seq_, now));
+    pub_vp_.publish(st::adapters::toMsg(s, ctx_.id, ++vp_seq_, now));
     if (o.send_y) pub_fb_.publish(st::adapters::toMsg(o.y, now));
-    else if (layer_.inSensing()) ROS_WARN_THROTTLE(2.0, "vp_node uav%d: odom stale, y_i withheld", id_);
+    else if (layer_.inSensing()) ROS_WARN_THROTTLE(2.0, "vp_node uav%d: odom stale, y_i withheld", ctx_.id);
     geometry_msgs::TransformStamped tr;
     tr.header.stamp = now;
     tr.header.frame_id = st::adapters::kWorldFrame;
@@ -214,16 +211,13 @@ class VpNode {
     auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
     std::fprintf(stderr, "[ INFO] vp_node uav%d: stopped after %llu steps; q(k) accepted %llu (rejected: msg %llu, command %llu), "
                  "neighbour VPs rejected %llu, odom rejected %llu, VP inputs rejected %llu, speed caps %llu, "
-                 "y_i sent %llu, withheld %llu\n", id_, u(vp_seq_), u(q_received_), u(q_health_.rejected()),
+                 "y_i sent %llu, withheld %llu\n", ctx_.id, u(vp_seq_), u(q_received_), u(q_health_.rejected()),
                  u(layer_.command().health().rejected()), u(nbr_health_.rejected()), u(odom_health_.rejected()),
                  u(layer_.vp().health().rejected()), u(layer_.vp().speedCapCount()), u(layer_.ySent()), u(layer_.yWithheld()));
   }
 
-  ros::NodeHandle nh_, pnh_;
-  const st::config::SystemConfig sc_;
-  const int N_, id_;
-  const bool realtime_;
-  const int priority_;
+  const st::ros_util::UavNodeContext ctx_;  // first: the configuration, id, priority and parameter check
+  const int N_;
   const std::vector<st::core::NeighbourRef> nbr_;
   st::stack::VpLayer layer_;
   std::vector<SeqCheck> nbr_seq_;
@@ -237,8 +231,8 @@ class VpNode {
   st::core::InputHealth nbr_health_, q_health_, odom_health_;
   st::ros_util::LatencyHistogram hop_q_rx_, hop_q_loop_;
   std::uint64_t q_received_ = 0, vp_seq_ = 0, tf_tick_ = 0;
-  const std::string vp_frame_ = st::adapters::uavFrame(id_, "vp");
-  const int tf_div_ = st::ros_util::tfDivider(sc_.rates.vp_hz);
+  const std::string vp_frame_ = st::adapters::uavFrame(ctx_.id, "vp");
+  const int tf_div_ = st::ros_util::tfDivider(ctx_.sc.rates.vp_hz);
 };
 
 }  // namespace

@@ -35,6 +35,13 @@ config::SystemConfig loadNodeSystem(const ros::NodeHandle& pnh) {
 
 int loadUavId(const ros::NodeHandle& pnh, int num_uavs) { return requireIntParam(pnh, "id", 1, num_uavs); }
 
+UavNodeContext::UavNodeContext(const ros::NodeHandle& nh_in, const ros::NodeHandle& pnh_in, RtLoop loop,
+                               const std::vector<std::string>& extra_params)
+    : nh(nh_in), pnh(pnh_in), sc(loadNodeSystem(pnh_in)), id(loadUavId(pnh_in, sc.formation.num_agents)),
+      realtime(optionalBoolParam(pnh_in, "realtime", true)), priority(loopPriority(pnh_in, loop)) {
+  rejectUnknownParams(pnh, commonParams(extra_params));
+}
+
 namespace {
 
 // ~lcm_url; absent or empty means $LCM_DEFAULT_URL, else the ttl=0 default.

@@ -42,6 +42,22 @@ namespace ros_util {
 config::SystemConfig loadNodeSystem(const ros::NodeHandle& pnh);
 /// ~id in [1, N].
 int loadUavId(const ros::NodeHandle& pnh, int num_uavs);
+
+/// What every per-UAV node reads the same way, in this order: its system configuration, its
+/// id, ~realtime (default true), its loop's SCHED_FIFO priority, and the check that no private
+/// parameter is unknown (the common ones and `extra_params`). Construct it first: before a
+/// dynamic_reconfigure server adds parameters of its own.
+struct UavNodeContext {
+  UavNodeContext(const ros::NodeHandle& nh, const ros::NodeHandle& pnh, RtLoop loop,
+                 const std::vector<std::string>& extra_params = {});
+  ros::NodeHandle nh, pnh;
+  config::SystemConfig sc;
+  int id;
+  bool realtime;
+  int priority;
+  /// "uav<id>".
+  std::string uavName() const { return "uav" + std::to_string(id); }
+};
 /// Opens LCM to READ `link` of UAV `uav_id` (1-based; ignored for the device links) on
 /// links::linkUrl(base, link, uav_id), base = ~lcm_url (or the default): the port of that
 /// link's direction (lcm_link.hpp's table), so the node receives only what it reads (e.g. UAV
