@@ -234,9 +234,9 @@ void readUavControl(Section& top, SystemConfig& sc) {
   }
   {
     Section s = top.sub("filter");
-    sc.filter.gain_k_per_s = s.num("gain_k_per_s", 1.0, 0.0, 100.0);
+    sc.filter.gain_k_per_s = s.num("gain_k_per_s", sc.filter.gain_k_per_s, 0.0, 100.0);
     sc.filter_aided = s.flag("aided", true);
-    sc.mocap_tracker_theta = s.num("mocap_tracker_theta", 0.5, 0.05, 0.99);
+    sc.mocap_tracker_theta = s.num("mocap_tracker_theta", core::MocapTrackerParams{}.theta, 0.05, 0.99);
     top.put("filter", s.done());
   }
   sc.filter.dt_s = 1.0 / sc.rates.attitude_hz;
@@ -321,16 +321,16 @@ void readVp(Section& top, SystemConfig& sc) {
     Section s = top.sub("vp");
     core::VpParams& v = sc.vp;
     v.dt_s = 1.0 / sc.rates.vp_hz;
-    v.inter_vp.collision_distance_m = s.num("collision_distance_m", 0.7, 0.05, 100.0);
-    v.inter_vp.separation_distance_m = s.num("separation_distance_m", 4.0, 0.1, 1e3);
-    v.inter_vp.stiffness_ps = s.num("stiffness_per_s", 0.5, 0.0, 100.0);
-    v.inter_vp.max_gradient_mps = s.num("max_inter_vp_action_mps", 10.0, 0.01, 100.0);
-    v.obstacle.influence_distance_m = s.num("obstacle_influence_m", 1.0, 0.01, 100.0);
-    v.obstacle.collision_margin_m = s.num("obstacle_margin_m", 0.35, 0.0, 10.0);
-    v.obstacle.gain_m4ps = s.num("obstacle_gain", 0.02, 0.0, 100.0);
-    v.obstacle.max_gradient_mps = s.num("max_obstacle_action_mps", 10.0, 0.01, 100.0);
-    v.max_speed_mps = s.num("max_speed_mps", 6.0, 0.01, 100.0);
-    v.accel_filter_tau_s = s.num("accel_filter_tau_s", 0.01, 0.0, 1.0);
+    v.inter_vp.collision_distance_m = s.num("collision_distance_m", v.inter_vp.collision_distance_m, 0.05, 100.0);
+    v.inter_vp.separation_distance_m = s.num("separation_distance_m", v.inter_vp.separation_distance_m, 0.1, 1e3);
+    v.inter_vp.stiffness_ps = s.num("stiffness_per_s", v.inter_vp.stiffness_ps, 0.0, 100.0);
+    v.inter_vp.max_gradient_mps = s.num("max_inter_vp_action_mps", v.inter_vp.max_gradient_mps, 0.01, 100.0);
+    v.obstacle.influence_distance_m = s.num("obstacle_influence_m", v.obstacle.influence_distance_m, 0.01, 100.0);
+    v.obstacle.collision_margin_m = s.num("obstacle_margin_m", v.obstacle.collision_margin_m, 0.0, 10.0);
+    v.obstacle.gain_m4ps = s.num("obstacle_gain", v.obstacle.gain_m4ps, 0.0, 100.0);
+    v.obstacle.max_gradient_mps = s.num("max_obstacle_action_mps", v.obstacle.max_gradient_mps, 0.01, 100.0);
+    v.max_speed_mps = s.num("max_speed_mps", v.max_speed_mps, 0.01, 100.0);
+    v.accel_filter_tau_s = s.num("accel_filter_tau_s", v.accel_filter_tau_s, 0.0, 1.0);
     top.put("vp", s.done());
   }
 }
@@ -340,18 +340,18 @@ void readTeleoperation(Section& top, SystemConfig& sc) {
   const int N = sc.formation.num_agents;
   {  // ---- teleoperation layer, eqs. (14)-(16)
     Section s = top.sub("teleop");
-    sc.teleop.lambda = s.num("lambda", 20.0, 1e-3, 1e4);
-    sc.teleop.filter.time_constant_s = s.num("filter_time_constant_s", 0.05, 1e-4, 100.0);
+    sc.teleop.lambda = s.num("lambda", sc.teleop.lambda, 1e-3, 1e4);
+    sc.teleop.filter.time_constant_s = s.num("filter_time_constant_s", sc.teleop.filter.time_constant_s, 1e-4, 100.0);
     sc.teleop.filter.dt_s = 1.0 / sc.rates.vp_hz;
     top.put("teleop", s.done());
   }
   {
     Section s = top.sub("pspm");
-    sc.pspm.B_Nspm = s.scalarOrVec3("B", Vec3::Constant(3.0), 0.0, 1e4);
-    sc.pspm.K_Npm = s.scalarOrVec3("K", Vec3::Constant(100.0), 0.0, 1e5);
-    sc.pspm.Kf_Npm = s.scalarOrVec3("K_f", Vec3::Zero(), 0.0, 1e5);
-    sc.pspm.E0_J = s.num("E0", 0.5, 0.0, 1e4);
-    sc.pspm.E_max_J = s.num("E_max", 1.0, 0.0, 1e4);
+    sc.pspm.B_Nspm = s.scalarOrVec3("B", sc.pspm.B_Nspm, 0.0, 1e4);
+    sc.pspm.K_Npm = s.scalarOrVec3("K", sc.pspm.K_Npm, 0.0, 1e5);
+    sc.pspm.Kf_Npm = s.scalarOrVec3("K_f", sc.pspm.Kf_Npm, 0.0, 1e5);
+    sc.pspm.E0_J = s.num("E0", sc.pspm.E0_J, 0.0, 1e4);
+    sc.pspm.E_max_J = s.num("E_max", sc.pspm.E_max_J, 0.0, 1e4);
     if (sc.pspm.E0_J > sc.pspm.E_max_J) s.fail(s.key("E0"), "must not exceed pspm.E_max");
     sc.pspm.zoh_compensation = s.flag("zoh_compensation", false);
     top.put("pspm", s.done());
@@ -368,8 +368,8 @@ void readTeleoperation(Section& top, SystemConfig& sc) {
     sc.feedback.lambda = sc.teleop.lambda;
     sc.feedback.mode = core::parseFeedbackMode(
         s.str("mode", "velocity_and_obstacle", {"velocity_and_obstacle", "velocity", "obstacle", "leader"}));
-    sc.feedback.leader_id = s.integer("leader", 1, 1, N);
-    sc.feedback.obstacle_gain = s.num("obstacle_gain", 1.0, 0.0, 1e3);
+    sc.feedback.leader_id = s.integer("leader", sc.feedback.leader_id, 1, N);
+    sc.feedback.obstacle_gain = s.num("obstacle_gain", sc.feedback.obstacle_gain, 0.0, 1e3);
     top.put("feedback", s.done());
   }
 }

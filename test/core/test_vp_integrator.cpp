@@ -400,6 +400,7 @@ TEST(VirtualPoint, NoOvershootIntoObstacleBarrier) {
 
 TEST(VirtualPoint, SmoothBoundedAcceleration) {
   VpParams prm;
+  prm.accel_filter_tau_s = 0.05;  // a slow filter, so that the peak stays below max_accel_mps2
   VirtualPoint vp(prm, 0, Vec3::Zero(), {});
   const std::vector<Vec3> none_n;
   const std::vector<Obstacle> none_o;

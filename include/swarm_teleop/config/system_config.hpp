@@ -87,7 +87,7 @@ struct SystemConfig {
   /// paper, ComplementaryFilter::updateCompensated); false: Section III-B exactly.
   bool filter_aided = true;
   /// Memory theta of the mocap alpha-beta-gamma tracker (core/mocap_tracker.hpp), [0.05, 0.99].
-  double mocap_tracker_theta = 0.5;
+  double mocap_tracker_theta = core::MocapTrackerParams{}.theta;
   links::ImuLimits imu_limits;  ///< the IMU's ranges and resolutions (data sheet)
   MocapAssumptions mocap;
   /// The Safe Module's thresholds and rate (safe_module.*); its hover controller and nominal

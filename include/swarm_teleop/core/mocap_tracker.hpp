@@ -25,8 +25,9 @@ namespace swarm_teleop {
 namespace core {
 
 struct MocapTrackerParams {
-  /// Fading-memory factor theta, [0.05, 0.99]. Default 0.8 (memory ~ 5 samples at 120 Hz).
-  double theta = 0.8;
+  /// Fading-memory factor theta, [0.05, 0.99]. Default 0.5 (memory ~ 2 samples at 120 Hz: the
+  /// flight's; less lag on x_dot for the position loop than a longer memory).
+  double theta = 0.5;
   /// Latency of the tracker's samples [s], [0, 1]: outputs are predicted forward by it. Default 0.
   double latency_s = 0.0;
   /// A gap between samples longer than this [s] re-initialises, (0, 10]. Default 0.1.

@@ -68,8 +68,9 @@ struct VpParams {
   int max_substeps = 64;
   /// |u^t| accepted [m/s], (0, 100]; larger commands are scaled down and counted.
   double max_ut_mps = 10.0;
-  /// Time constant of the p_ddot low-pass [s], [0, 10] (0 = no filtering). Default 0.05.
-  double accel_filter_tau_s = 0.05;
+  /// Time constant of the p_ddot low-pass [s], [0, 10] (0 = no filtering). Default 0.01 (the
+  /// flight's: little lag on the feed-forward of eq. (7)).
+  double accel_filter_tau_s = 0.01;
   /// Clamp of the raw finite-difference acceleration [m/s^2], (0, 1e4]. Default 50.
   double max_raw_accel_mps2 = 50.0;
   /// Bound of the output p_ddot [m/s^2], (0, 1e4]. Default 10.
