@@ -41,13 +41,19 @@ bool RotorFaultDetector::step(double t_s, const Vec3& gyro_body_rps, const Vec4&
   } else {
     // The rotor forces over the step that ended now: the motor lag driven by the command.
     // Exact mean of the first-order response over the step: c + (f0 - c) tau/dt (1 - e^(-dt/tau)).
-    const double tm = q_.motor_time_constant_s, decay = std::exp(-dt / tm);
-    const Vec4 f_mean = f_cmd_ + (f_exp_ - f_cmd_) * (tm / dt) * (1.0 - decay);
+    if (dt != dt_cached_) {  // the same step as last time (the usual case): the factors are known
+      dt_cached_ = dt;
+      decay_ = std::exp(-dt / q_.motor_time_constant_s);
+      mean_gain_ = (q_.motor_time_constant_s / dt) * (1.0 - decay_);
+      filter_a_ = 1.0 - std::exp(-dt / p_.filter_tau_s);
+    }
+    const double decay = decay_;
+    const Vec4 f_mean = f_cmd_ + (f_exp_ - f_cmd_) * mean_gain_;
     f_exp_ = f_cmd_ + (f_exp_ - f_cmd_) * decay;
     const Vec3 tau_exp = mixer_.wrenchFromRotorForces(f_mean).torque_body_Nm;
     const Vec3 w_mid = 0.5 * (gyro_body_rps + w_prev_);
     const Vec3 tau_meas = J_ * ((gyro_body_rps - w_prev_) / dt) + w_mid.cross(J_ * w_mid);
-    const double a = 1.0 - std::exp(-dt / p_.filter_tau_s);
+    const double a = filter_a_;
     meas_f_ += a * (tau_meas - meas_f_);
     exp_f_ += a * (tau_exp - exp_f_);
     r_ = meas_f_ - exp_f_;

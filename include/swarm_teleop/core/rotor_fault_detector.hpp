@@ -72,6 +72,7 @@ class RotorFaultDetector {
   bool faulted_ = false;
   double t_fault_s_ = 0.0;
   double max_r_ = 0.0;
+  double dt_cached_ = -1.0, decay_ = 0.0, mean_gain_ = 0.0, filter_a_ = 0.0;  // factors of the last step length
 };
 
 }  // namespace core
