@@ -106,8 +106,10 @@ TEST(RealTimePacer, NeverEarlyAndRebasesAfterAStall) {
   pp.rtf = 4.0;
   pp.max_lag_s = 0.05;
   st::sim::RealTimePacer pacer(pp);
-  pacer.start(0.0);
+  // The reference is read before start(): the pacer's own origin is then at or after it, so a
+  // preemption between the two can only make an event look late, never early.
   const std::int64_t t0 = st::sim::monotonicNow_ns();
+  pacer.start(0.0);
   double worst_early_s = 0.0;
   for (int k = 1; k <= 200; ++k) {  // 200 events of 1 ms sim = 50 ms wall at rtf 4
     const double t = 1e-3 * k;
