@@ -102,11 +102,10 @@ std::string resolvedParamsJson(const Scenario& scenario) {
 Scenario loadScenario(const std::string& file, const std::vector<std::string>& overrides,
                       const std::vector<std::string>& plant_files) {
   YAML::Node root = config::loadConfigTree(file, plant_files, overrides);
-  const std::string dir = file.find('/') == std::string::npos ? "." : file.substr(0, file.rfind('/'));
 
   Scenario sc;
   Section top(root, "", &file);
-  config::readSystemSections(top, dir, &sc);
+  config::readSystemSections(top, &sc);
 
   // ---- the plant: the simulated hardware as the system specifies it, and its physics
   sc.plant.quadrotor.vehicle = sc.vehicle;
@@ -219,9 +218,7 @@ Scenario loadScenario(const std::string& file, const std::vector<std::string>& o
     throw ScenarioError(file + ": " + e.what());
   }
 
-  YAML::Emitter em;
-  em << resolved;
-  sc.resolved_yaml = em.c_str();
+  sc.resolved_yaml = config::emitYaml(resolved);
   return sc;
 }
 

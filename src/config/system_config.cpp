@@ -455,8 +455,9 @@ YAML::Node loadConfigTree(const std::string& file, const std::vector<std::string
   return root;
 }
 
-void readSystemSections(Section& top, const std::string& dir, SystemConfig* out) {
+void readSystemSections(Section& top, SystemConfig* out) {
   SystemConfig& sc = *out;
+  const std::string dir = directoryOf(top.file());
   readHeader(top, sc);
   readRates(top, sc);
   readUavs(top, dir, sc);
@@ -497,14 +498,18 @@ SystemConfig loadSystemConfig(const std::string& file, const std::vector<std::st
   YAML::Node root = loadConfigTree(file, {}, overrides);
   SystemConfig sc;
   Section top(root, "", &file);
-  readSystemSections(top, directoryOf(file), &sc);
+  readSystemSections(top, &sc);
   for (const auto& k : simulatorSections()) top.skip(k);
   YAML::Node resolved = top.done();
   validateSystem(sc);
+  sc.resolved_yaml = emitYaml(resolved);
+  return sc;
+}
+
+std::string emitYaml(const YAML::Node& resolved) {
   YAML::Emitter em;
   em << resolved;
-  sc.resolved_yaml = em.c_str();
-  return sc;
+  return em.c_str();
 }
 
 }  // namespace config

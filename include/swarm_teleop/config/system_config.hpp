@@ -141,9 +141,11 @@ SystemConfig loadSystemConfig(const std::string& file, const std::vector<std::st
 YAML::Node loadConfigTree(const std::string& file, const std::vector<std::string>& extra_files,
                           const std::vector<std::string>& overrides);
 /// Reads the system sections of `top` (the file's root) into *out, recording the resolved
-/// values in `top`; the caller reads its own sections and calls top.done(). `dir` is the
-/// file's directory (formation files are relative to it).
-void readSystemSections(detail::Section& top, const std::string& dir, SystemConfig* out);
+/// values in `top`; the caller reads its own sections and calls top.done(). Formation files
+/// are relative to top.file()'s directory.
+void readSystemSections(detail::Section& top, SystemConfig* out);
+/// A resolved tree as YAML text (block style), for resolved_yaml.
+std::string emitYaml(const YAML::Node& resolved);
 /// The core's validation of every system part (a backstop: names the core's keys).
 void validateSystem(const SystemConfig& sys);
 
