@@ -38,7 +38,7 @@ pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet-float64)
 # the hardware links, generated separately by cmake/swarm_teleop_lcm.cmake).
 add_message_files(DIRECTORY msg FILES
   VpState.msg HapticFeedback.msg MasterCommand.msg MasterState.msg AttitudeSetpoint.msg SafeStatus.msg
-  Heartbeat.msg)
+  Heartbeat.msg TrackingWindow.msg)
 add_service_files(DIRECTORY srv FILES SetAgentSets.srv SetFeedbackMode.srv SafeCommand.srv)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
 # Runtime gains (dynamic_reconfigure): cfg/*.cfg -> swarm_teleop/<Name>Config.h, before catkin_package.
@@ -204,6 +204,10 @@ if(CATKIN_ENABLE_TESTING)
   # The runner flies the nodes' stack with the Safe Module: each fault caught within 100 ms, lands.
   catkin_run_tests_target(script test_runner_faults test_runner_faults.xml
     COMMAND "/usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/scripts/test_runner_faults.py $<TARGET_FILE:scenario_runner> ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_runner_faults.xml"
+    DEPENDENCIES scenario_runner)
+  # The imperfect-communication campaign, quick grid: E(k) >= 0, (17), no collision or separation.
+  catkin_run_tests_target(script test_network_campaign test_network_campaign.xml
+    COMMAND "/usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/scripts/test_network_campaign.py $<TARGET_FILE:scenario_runner> ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_network_campaign.xml"
     DEPENDENCIES scenario_runner)
   # The paper's figures: paper_figures.py on short runner flights; PNG validity, not
   # blank, and the plotted numbers agree with the runner's own summary.

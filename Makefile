@@ -5,6 +5,7 @@
 #   make demo    deps + build + the main job (see README.md)
 #   make bench   deps + build + the scenario-runner benchmark (prints figures, never fails on time)
 #   make bench-flight  the ROS flight beside cyclictest: latency, CPU, memory (needs make build; root)
+#   make campaign  deps + build + the reliability campaigns (docs/reliability.md; minutes, both cores)
 SHELL := /bin/bash
 PY    := /usr/bin/python3
 JOBS  ?= 2
@@ -13,10 +14,10 @@ COLCON_BUILD_ARGS := --executor sequential \
 export ROS_HOSTNAME ?= localhost
 export ROS_MASTER_URI ?= http://localhost:11311
 
-.PHONY: deps build test demo bench bench-flight clean help
+.PHONY: deps build test demo bench bench-flight campaign clean help
 
 help:
-	@sed -n '2,7p' Makefile
+	@sed -n '2,8p' Makefile
 
 deps:
 	@bash scripts/deps.sh
@@ -37,6 +38,10 @@ demo: build
 
 bench: build
 	@bash scripts/bench_runner.sh install/swarm_teleop/lib/swarm_teleop/scenario_runner
+
+campaign: build
+	@$(PY) scripts/campaign_network.py --runner install/swarm_teleop/lib/swarm_teleop/scenario_runner \
+	  --out out/campaign_network --plot out/campaign_network/reliability_network.png
 
 # No prerequisites on purpose (not part of make test): run make build first.
 bench-flight:

@@ -100,6 +100,10 @@
        a rostest's test node (the test files pass its name). -->
   <arg name="monitor" default="false"/>
   <arg name="monitor_node" default="$(eval '/flight_monitor' if arg('monitor') else '')"/>
+  <!-- Where the monitor reads the VP-UAV tracking error: viz_node's tracking probe (C++, in the
+       node that reads /uav<i>/vp and /uav<i>/odom anyway), or "" for the monitor to read those
+       streams itself (without viz). A test file passes the same to its test node. -->
+  <arg name="monitor_tracking" default="$(eval '/viz/tracking' if arg('viz') else '')"/>
   <arg name="gate" value="$(eval arg('lockstep') and (arg('record') or arg('monitor_node') != ''))"/>
   <arg name="participants" value="$(eval 1 + 4 * int(arg('num_uavs')) + (1 if arg('link') else 0) + (1 if arg('gate') else 0))"/>
   <arg name="lockstep_args" value="$(eval ('--lockstep %d' % int(arg('participants'))) if arg('lockstep') else '')"/>
@@ -166,6 +170,8 @@
     <param name="lcm_url" value="$(arg lcm_url)"/>
     <param name="recorder" value="$(eval '/record' if arg('record') else '')"/>
     <param name="monitor" value="$(arg monitor_node)"/>
+    <param name="monitor_tracking" value="$(arg monitor_tracking)"/>
+    <param name="probe" value="$(eval '/viz' if arg('monitor_tracking') else '')"/>
     <param name="num_uavs" value="$(arg num_uavs)"/>
     <rosparam param="topics" subst_value="true">$(eval str(['/tf', '/master/state', '/master/q', '/diagnostics'] + (['/viz/markers'] if arg('viz') else [])))</rosparam>
     <rosparam param="uav_topics" subst_value="true">$(eval str(arg('record_uav_topics').split()))</rosparam>
@@ -180,6 +186,7 @@
     <param name="truth_file" value="$(arg truth_out)"/>
     <param name="report" value="$(arg report)"/>
     <param name="fault_after_s" value="0"/>
+    <param name="tracking_topic" value="$(arg monitor_tracking)"/>
     <!-- Wall seconds for the whole flight. In lockstep the host sets the pace: allow down to
          rtf 0.1 (a stall of simulated time fails sooner, after ~stall_timeout_s = 60 s). -->
     <param name="timeout_s" value="$(eval float(arg('duration')) / min(float(arg('rtf')), 0.1 if arg('lockstep') else float(arg('rtf'))) + 120)"/>

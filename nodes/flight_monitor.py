@@ -19,6 +19,12 @@ the flight with that message instead of waiting out the whole timeout.
 The host's share is reported apart from the control's: sim_node's achieved rtf, in lockstep the
 participants and the longest wait for one, in wall-clock mode sim_node's worst lateness and
 schedule re-bases (a host stall) and the rotor watchdog trips.
+The VP-UAV tracking error: with ~tracking_topic (e.g. /viz/tracking, viz_node's tracking probe,
+docs/ros.md) the windows published there, their maximum (for a faulted UAV, over the windows
+whose newest pair is before the injection); without it (""), this node reads /uav<i>/vp and
+/uav<i>/odom itself and pairs them the same way (each odometry with the VP of the nearest
+header stamp within 10 ms, from 1 s after the first odometry). The probe is the light way:
+C++ in a node that reads those streams anyway, where Python here took about 10 % of a core.
 Figures are printed and written to ~report (JSON).
 Faults (~faults, a list of "uav:kind"): kill_position (rosnode kill of its position_node),
 nan_setpoint (a NaN attitude setpoint published on its setpoint topic), freeze_mocap (injected
@@ -38,12 +44,14 @@ import rosnode
 import rospy
 import rostest
 from diagnostic_msgs.msg import DiagnosticArray
-from swarm_teleop.msg import AttitudeSetpoint, MasterState, SafeStatus
+from swarm_teleop.msg import AttitudeSetpoint, SafeStatus, TrackingWindow
 
 _U32 = struct.Struct("<I")
 _STAMP = struct.Struct("<3I")     # std_msgs/Header: seq, stamp.secs, stamp.nsecs (then frame_id)
 _POINT = struct.Struct("<3d")     # geometry_msgs/Point
 _VP_SKIP = 4 + 8                  # VpState after its header: id (uint32), seq (uint64), then position
+_MASTER_SKIP = 6 * 24             # MasterState after its header: q, q_dot, tau, f_human, y, ybar (Vector3)
+_MASTER_TAIL = struct.Struct("<2d2Q")  # energy_J, energy_in_J, passthrough, modulated
 
 
 def _after_header(buff):
@@ -67,6 +75,12 @@ def odom_stamp_position(buff):
     return stamp, _POINT.unpack_from(buff, k + 4 + n)
 
 
+def master_energy(buff):
+    """(energy_J, energy_in_J, passthrough, modulated) of a serialized swarm_teleop/MasterState."""
+    _, k = _after_header(buff)
+    return _MASTER_TAIL.unpack_from(buff, k + _MASTER_SKIP)
+
+
 EXPECTED_REASON = {"kill_position": "setpoint_stale", "nan_setpoint": "setpoint_non_finite",
                    "freeze_mocap": "mocap_frozen"}
 
@@ -88,6 +102,7 @@ class FlightCheck(unittest.TestCase):
         self.max_tracking = rospy.get_param("~max_tracking_error_m", 0.15)
         self.min_rate_fraction = rospy.get_param("~min_rate_fraction", 0.95)
         self.expect_through = rospy.get_param("~expect_through", True)
+        self.tracking_topic = rospy.get_param("~tracking_topic", "")
         self.faults = {}
         for f in rospy.get_param("~faults", []):
             uav, kind = f.split(":")
@@ -106,17 +121,22 @@ class FlightCheck(unittest.TestCase):
         self.nominal = {}
         self.overruns = {}
         self.injected = {}
+        self.probe = {"windows": 0, "odom_received": 0, "vp_received": 0, "rejected": 0}
+        if self.tracking_topic:
+            rospy.Subscriber(self.tracking_topic, TrackingWindow, self.on_window, queue_size=100)
         for i in range(1, self.n + 1):
-            # The two 120-150 Hz streams per UAV are read raw (rospy.AnyMsg): only the stamp and the
-            # position are unpacked, not the whole message (Odometry has two 36-double
-            # covariances): the monitor's CPU is taken from the flight it watches.
-            rospy.Subscriber("/uav%d/vp" % i, rospy.AnyMsg, self.on_vp, i, tcp_nodelay=True)
-            rospy.Subscriber("/uav%d/odom" % i, rospy.AnyMsg, self.on_odom, i, tcp_nodelay=True)
+            if not self.tracking_topic:
+                # The two 120-150 Hz streams per UAV read raw (rospy.AnyMsg): only the stamp and
+                # the position are unpacked, not the whole message (Odometry has two 36-double
+                # covariances): the monitor's CPU is taken from the flight it watches.
+                rospy.Subscriber("/uav%d/vp" % i, rospy.AnyMsg, self.on_vp, i, tcp_nodelay=True)
+                rospy.Subscriber("/uav%d/odom" % i, rospy.AnyMsg, self.on_odom, i, tcp_nodelay=True)
             rospy.Subscriber("/uav%d/safe_status" % i, SafeStatus, self.on_status, i)
         rospy.Subscriber("/diagnostics", DiagnosticArray, self.on_diag)
         self.master = {"samples": 0, "min_energy_J": float("inf"), "energy_in_J": 0.0, "passthrough": 0,
                        "modulated": 0}
-        rospy.Subscriber("/master/state", MasterState, self.on_master)
+        # 150 Hz, read raw as well: only the energy fields are unpacked.
+        rospy.Subscriber("/master/state", rospy.AnyMsg, self.on_master)
         self.nan_pub = {i: rospy.Publisher("/uav%d/setpoint" % i, AttitudeSetpoint, queue_size=1)
                         for i, k in self.faults.items() if k == "nan_setpoint"}
 
@@ -137,6 +157,27 @@ class FlightCheck(unittest.TestCase):
             if i in self.faults and i in self.injected and stamp >= self.injected[i]:
                 return  # a faulted UAV is no longer tracking its VP by design
             self.odom.setdefault(i, []).append((stamp, p[0], p[1], p[2]))
+
+    def on_window(self, m):
+        """One window of the tracking probe (the pairs are made there, by the same rule as
+        compute_tracking())."""
+        now = rospy.get_time()
+        with self.lock:
+            self.probe.update(windows=self.probe["windows"] + 1, odom_received=m.odom_received,
+                              vp_received=m.vp_received, rejected=m.rejected)
+            if self.first_odom is None and not m.first_odom.is_zero():
+                self.first_odom = now
+                self.first_odom_stamp = m.first_odom.to_sec()
+            if self.first_odom is not None:
+                self.last_odom = now
+            for k in range(min(self.n, len(m.pairs))):
+                i = k + 1
+                if m.pairs[k] == 0:
+                    continue
+                if i in self.faults and i in self.injected and m.last_odom[k].to_sec() >= self.injected[i]:
+                    continue  # a faulted UAV is no longer tracking its VP by design
+                self.tracking[i] = max(self.tracking[i], m.max_error_m[k])
+                self.tracking_samples += m.pairs[k]
 
     def compute_tracking(self):
         """VP-UAV tracking error per UAV: each odometry paired with the VP of the nearest header
@@ -160,11 +201,12 @@ class FlightCheck(unittest.TestCase):
                 self.tracking_samples += 1
 
     def on_master(self, m):
+        energy, energy_in, passthrough, modulated = master_energy(m._buff)
         with self.lock:
             self.master["samples"] += 1
-            self.master["min_energy_J"] = min(self.master["min_energy_J"], m.energy_J)
-            self.master["energy_in_J"] = m.energy_in_J
-            self.master["passthrough"], self.master["modulated"] = m.passthrough, m.modulated
+            self.master["min_energy_J"] = min(self.master["min_energy_J"], energy)
+            self.master["energy_in_J"] = energy_in
+            self.master["passthrough"], self.master["modulated"] = passthrough, modulated
 
     def on_status(self, m, i):
         if os.path.exists(self.truth_file):
@@ -240,9 +282,12 @@ class FlightCheck(unittest.TestCase):
             truth = json.load(f)
 
         with self.lock:
-            self.compute_tracking()
+            if not self.tracking_topic:
+                self.compute_tracking()
             rate_summary = {k: (min(v), sum(v) / len(v), self.nominal[k]) for k, v in self.rates.items() if v}
             report = {"truth": truth, "tracking_error_m": self.tracking, "tracking_samples": self.tracking_samples,
+                      "tracking_source": self.tracking_topic or "raw /uav<i>/vp and /uav<i>/odom",
+                      "tracking_probe": dict(self.probe) if self.tracking_topic else None,
                       "loop_rates_hz": {k: {"min": a, "mean": b, "nominal": c} for k, (a, b, c) in rate_summary.items()},
                       "takeovers": {str(i): {"reason": r, "reaction_s": rt, "takeover_time": tt,
                                              "after_injection_s": (tt - self.injected[i]) if i in self.injected else None}

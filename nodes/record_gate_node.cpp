@@ -12,14 +12,17 @@
 // the ROS master's system state (every 0.1 s wall) until
 // the recorder node (~recorder, default "/record", or an anonymous "/record_<...>") subscribes to every topic of ~topics and to
 // /uav<i>/<suffix> for every i in 1..~num_uavs and suffix in ~uav_topics, and has been so for
-// ~settle_s, and the monitor node ~monitor (if not empty) subscribes to /uav<i>/vp, /uav<i>/odom
-// and /master/state (flight_monitor.py's tracking and energy figures) (0.5 s
+// ~settle_s, and the monitor node ~monitor (if not empty) subscribes to /master/state and either
+// ~monitor_tracking (if not empty: the tracking probe's topic, /viz/tracking) or /uav<i>/vp and
+// /uav<i>/odom (flight_monitor.py's tracking and energy figures), and the probe's node ~probe (if
+// not empty, /viz) to /uav<i>/vp and /uav<i>/odom (0.5 s
 // wall: for the publishers' side of the connections); meanwhile it keeps itself alive in the
 // lockstep (a HELLO every 0.5 s: it is due and must not be dropped as overdue). Then it acks
 // with a next deadline at the end of time, so it never holds the flight again. After
 // ~timeout_s (default 60 s wall) without the recorder it lets the flight go on, with an error.
 //
 // Private parameters (unknown ones are refused): ~recorder ("" = none), ~monitor ("" = none),
+// ~monitor_tracking ("" = none), ~probe ("" = none),
 // ~topics (list of names), ~num_uavs
 // (int, [0, 10000]), ~uav_topics (list of suffixes), ~settle_s, ~timeout_s, ~lcm_url, and
 // the common ones (node_support.hpp). Needs ~lockstep true (else it only logs and exits 0).
@@ -87,6 +90,10 @@ int gateMain(ros::NodeHandle&, ros::NodeHandle& pnh) {
   };
   const std::string recorder = nodeName("recorder");
   const std::string monitor = nodeName("monitor");
+  const std::string probe = nodeName("probe");
+  std::string monitor_tracking;
+  if (pnh.hasParam("monitor_tracking") && !pnh.getParam("monitor_tracking", monitor_tracking))
+    throw st::ros_util::ParamLoadError(pnh.resolveName("monitor_tracking") + ": expected a topic name (a string, may be empty)");
   if (recorder.empty() && monitor.empty()) {
     ROS_INFO("record_gate: neither ~recorder nor ~monitor: nothing to wait for");
   }
@@ -104,18 +111,27 @@ int gateMain(ros::NodeHandle&, ros::NodeHandle& pnh) {
     }
     wanted.emplace_back(recorder, topics);
   }
+  std::vector<std::string> streams;  // what the tracking is paired from
+  for (int i = 1; i <= num_uavs; ++i) {
+    for (const char* sfx : {"vp", "odom"}) streams.push_back("/uav" + std::to_string(i) + "/" + sfx);
+  }
   if (!monitor.empty()) {
     std::vector<std::string> mt{"/master/state"};
-    for (int i = 1; i <= num_uavs; ++i) {
-      for (const char* sfx : {"vp", "odom"}) mt.push_back("/uav" + std::to_string(i) + "/" + sfx);
+    if (monitor_tracking.empty()) {
+      mt.insert(mt.end(), streams.begin(), streams.end());
+    } else {
+      mt.push_back(monitor_tracking);
     }
     wanted.emplace_back(monitor, mt);
   }
-  std::string who = recorder.empty() ? monitor : monitor.empty() ? recorder : recorder + " and " + monitor;
+  if (!probe.empty()) wanted.emplace_back(probe, streams);
+  std::string who;
+  for (const auto& w : wanted) who += (who.empty() ? "" : " and ") + w.first;
   const double settle_s = st::ros_util::optionalParam(pnh, "settle_s", 0.5, 0.0, 10.0);
   const double timeout_s = st::ros_util::optionalParam(pnh, "timeout_s", 60.0, 1.0, 3600.0);
   st::ros_util::rejectUnknownParams(
-      pnh, st::ros_util::commonParams({"recorder", "monitor", "topics", "num_uavs", "uav_topics", "settle_s", "timeout_s"}));
+      pnh, st::ros_util::commonParams({"recorder", "monitor", "monitor_tracking", "probe", "topics", "num_uavs",
+                                       "uav_topics", "settle_s", "timeout_s"}));
   if (!st::ros_util::optionalBoolParam(pnh, "lockstep", false)) {
     ROS_INFO("record_gate: ~lockstep is false: nothing to hold");
     return 0;

@@ -6,7 +6,13 @@
 //      (VpState, vp_node), /master/state (MasterState, pspm_master_node), i = 1..N, and the
 //      scenario (~scenario, as every node: formation G, obstacles, vp.inter_vp's d_col / d_sep,
 //      pspm.E_max_J).
-// out: /viz/markers (visualization_msgs/MarkerArray, frame "world" ENU, every marker every tick,
+// out: /viz/tracking (TrackingWindow, every tick): the VP-UAV tracking error of the window, every
+//      odometry paired with the VP of the nearest header stamp (the tracking probe,
+//      include/swarm_teleop/adapters/tracking_probe.hpp): flight_monitor.py reads this instead
+//      of both 120-150 Hz streams of every UAV (a C++ reader here costs a fraction of a Python one,
+//      and this node takes those streams anyway). Every odometry and VP is taken (queues of
+//      kStreamQueue, 1.7 s at 150 Hz and 10 Hz), the markers draw the newest.
+//      /viz/markers (visualization_msgs/MarkerArray, frame "world" ENU, every marker every tick,
 //      so a bag replay that starts or seeks anywhere shows the whole scene at once). Namespaces:
 //        obstacles   one CUBE / SPHERE / CYLINDER per obstacle (planes: a 30 m slab)
 //        uav_body    flat cylinder of the collision radius (0.25 m, the Bullet shape), one colour
@@ -43,9 +49,11 @@
 #include <vector>
 
 #include "swarm_teleop/MasterState.h"
+#include "swarm_teleop/TrackingWindow.h"
 #include "swarm_teleop/VpState.h"
 #include "swarm_teleop/adapters/frames.hpp"
 #include "swarm_teleop/adapters/ros_conversions.hpp"
+#include "swarm_teleop/adapters/tracking_probe.hpp"
 #include "swarm_teleop/adapters/viz_geometry.hpp"
 #include "swarm_teleop/ros/loop_diagnostics.hpp"
 #include "swarm_teleop/ros/node_support.hpp"
@@ -62,6 +70,7 @@ namespace {
 constexpr double kBodyRadius_m = 0.25;  // sim/bullet_quadrotor.hpp collision_radius_m
 constexpr double kBodyHeight_m = 0.06;
 constexpr double kVpDiameter_m = 0.3;
+constexpr std::uint32_t kStreamQueue = 256;  // per /uav<i>/odom and /uav<i>/vp: every message reaches the probe
 
 struct Rgba {
   float r, g, b, a;
@@ -161,7 +170,7 @@ class VizNode {
  public:
   VizNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
       : nh_(nh), pnh_(pnh), sc_(st::ros_util::loadNodeSystem(pnh)), p_(VizParams::load(pnh)),
-        N_(sc_.formation.num_agents), uav_(static_cast<std::size_t>(N_)) {
+        N_(sc_.formation.num_agents), uav_(static_cast<std::size_t>(N_)), probe_(N_) {
     // Static content: obstacle shapes and the limits of each edge (validated once).
     const st::adapters::VizPlaneParams plane{p_.plane_size_m, 0.02};
     for (const auto& o : sc_.obstacles) obstacle_shapes_.push_back(st::adapters::obstacleShapeEnu(o, plane));
@@ -177,12 +186,16 @@ class VizNode {
     for (int i = 1; i <= N_; ++i) {
       const std::string ns = "/uav" + std::to_string(i);
       subs_.push_back(nh.subscribe<nav_msgs::Odometry>(
-          ns + "/odom", 1, [this, i](const nav_msgs::Odometry::ConstPtr& m) { onOdom(i, *m); }));
-      subs_.push_back(nh.subscribe<st::VpState>(ns + "/vp", 1, [this, i](const st::VpState::ConstPtr& m) { onVp(i, *m); }));
+          ns + "/odom", kStreamQueue, [this, i](const nav_msgs::Odometry::ConstPtr& m) { onOdom(i, *m); },
+          ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay()));
+      subs_.push_back(nh.subscribe<st::VpState>(ns + "/vp", kStreamQueue,
+                                                [this, i](const st::VpState::ConstPtr& m) { onVp(i, *m); },
+                                                ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay()));
     }
     subs_.push_back(nh.subscribe<st::MasterState>("/master/state", 1,
                                                   [this](const st::MasterState::ConstPtr& m) { onMaster(*m); }));
     pub_ = nh.advertise<visualization_msgs::MarkerArray>("/viz/markers", 2);
+    pub_tracking_ = nh.advertise<st::TrackingWindow>("/viz/tracking", 16);
   }
 
   int run() {
@@ -190,14 +203,15 @@ class VizNode {
     st::ros_util::LoopDiagnosticsPublisher diag(pnh_, "viz");
     diag.add(loop);
     diag.start();
-    ROS_INFO("viz_node: %.0f Hz, %d UAVs, %zu edges, %zu obstacles -> /viz/markers", p_.rate_hz, N_,
+    ROS_INFO("viz_node: %.0f Hz, %d UAVs, %zu edges, %zu obstacles -> /viz/markers, /viz/tracking", p_.rate_hz, N_,
              sc_.formation.edges.size(), sc_.obstacles.size());
     t0_ = ros::Time::now();
     loop.run([this](const ros::Time&, const ros::Time& now) { step(now); });
     auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
     // stderr directly: after ros::shutdown() rosconsole drops ROS_* output (as the other nodes).
-    std::fprintf(stderr, "[ INFO] viz_node: stopped after %llu marker arrays; rejected odom %llu, vp %llu, master state %llu\n",
-                 u(published_), u(odom_health_.rejected()), u(vp_health_.rejected()), u(master_health_.rejected()));
+    std::fprintf(stderr, "[ INFO] viz_node: stopped after %llu marker arrays, %llu VP-odometry pairs; rejected odom %llu, vp %llu, master state %llu\n",
+                 u(published_), u(probe_.totalPairs()), u(odom_health_.rejected()), u(vp_health_.rejected()),
+                 u(master_health_.rejected()));
     return 0;
   }
 
@@ -215,6 +229,8 @@ class VizNode {
     u.pos_enu = vec(p.position);
     u.q_enu_flu = p.orientation;
     u.q_enu_flu.x /= qn, u.q_enu_flu.y /= qn, u.q_enu_flu.z /= qn, u.q_enu_flu.w /= qn;
+    probe_.addOdom(i, m.header.stamp.toSec(), u.pos_enu);
+    ++odom_rx_;
   }
   void onVp(int i, const st::VpState& m) {
     Rejection r = finite(m.position) ? Rejection::kNone : Rejection::kNonFinite;
@@ -224,6 +240,8 @@ class VizNode {
     UavView& u = uav_[static_cast<std::size_t>(i - 1)];
     u.has_vp = true;
     u.vp_enu = vec(m.position);
+    probe_.addVp(i, m.header.stamp.toSec(), u.vp_enu);
+    ++vp_rx_;
   }
   void onMaster(const st::MasterState& m) {
     const bool ok = finite(m.q) && finite(m.tau) && finite(m.f_human) && std::isfinite(m.energy_J);
@@ -243,6 +261,24 @@ class VizNode {
     if (has_master_) addMaster(&out.markers, anchor, now);
     pub_.publish(out);
     ++published_;
+    publishTracking(now);
+  }
+  /// The tracking probe's window since the previous tick.
+  void publishTracking(const ros::Time& now) {
+    probe_.process(now.toSec());
+    st::TrackingWindow w;
+    w.header.stamp = now;
+    w.header.frame_id = st::adapters::kWorldFrame;
+    if (probe_.hasFirstOdom()) w.first_odom = ros::Time(probe_.firstOdom_s());
+    for (const st::adapters::TrackingWindowUav& x : probe_.takeWindow()) {
+      w.max_error_m.push_back(x.max_error_m);
+      w.pairs.push_back(x.pairs);
+      w.last_odom.push_back(x.pairs > 0 ? ros::Time(x.last_odom_s) : ros::Time());
+    }
+    w.odom_received = odom_rx_;
+    w.vp_received = vp_rx_;
+    w.rejected = odom_health_.rejected() + vp_health_.rejected();
+    pub_tracking_.publish(w);
   }
   void addObstacles(std::vector<Marker>* ms, const ros::Time& now) const {
     for (std::size_t k = 0; k < obstacle_shapes_.size(); ++k) {
@@ -376,7 +412,9 @@ class VizNode {
   Vec3 start_centroid_ = Vec3::Zero();
   std::vector<UavView> uav_;
   std::vector<ros::Subscriber> subs_;
-  ros::Publisher pub_;
+  ros::Publisher pub_, pub_tracking_;
+  st::adapters::TrackingProbe probe_;
+  std::uint64_t odom_rx_ = 0, vp_rx_ = 0;
   ros::Time t0_;
   double t_loop_ = 0.0;
   bool has_master_ = false;

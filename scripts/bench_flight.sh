@@ -113,6 +113,22 @@ now() { local t; t=$EPOCHREALTIME; echo "${t/,/.}"; }
   echo "build_lock ${BENCH_BUILD_LOCK_STATE:-?}"
 } > "$meta"
 
+# The machine's speed, so that CPU figures of different hosts (or of one VM on different days)
+# can be compared: scenario_runner on swarm.yaml, N = 256, 3 s simulated, pinned to CPU 1.
+runner=$root/install/swarm_teleop/lib/swarm_teleop/scenario_runner
+speed="?"
+if [ -x "$runner" ]; then
+  pin=(); taskset -c 1 true >/dev/null 2>&1 && pin=(taskset -c 1)
+  rm -rf "$out/machine_speed"
+  if "${pin[@]}" "$runner" --scenario "$root/config/scenarios/swarm.yaml" --set uavs.count=256 --log-rate 0 \
+      --duration 3 --quiet --out "$out/machine_speed" > "$out/machine_speed.log" 2>&1; then
+    speed=$(/usr/bin/python3 -c 'import json,sys; print("%.0f" % json.load(open(sys.argv[1]))["uav_seconds_per_wall_second"])' \
+      "$out/machine_speed/summary.json" 2>/dev/null || echo "?")
+  fi
+fi
+echo "machine_speed_uav_s_per_s $speed" >> "$meta"
+echo "$prog: machine speed $speed UAV-s per wall-s (scenario_runner, N = 256, one core)"
+
 echo "$prog: flight $scenario, ${duration} s, recording${BENCH_LAUNCH_ARGS:+, $BENCH_LAUNCH_ARGS}; output in $out"
 "$root/scripts/flight.sh" --record --scenario "$scenario" --duration "$duration" --out "$fdir" \
   -- lockstep:=false ${BENCH_LAUNCH_ARGS:-} > "$out/flight_stdout.txt" 2>&1 8>&- 9>&- &

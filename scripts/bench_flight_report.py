@@ -305,6 +305,9 @@ def md_header(r):
                                           fmt(machine.get("steal_pct_all_cores"))),
         "The sampler (bench_flight.sh's shell reading /proc; its 5-s process scans excluded) used %s %% of "
         "one core." % fmt(sampler.get("cpu_pct_one_core")),
+        "Machine speed: %s %s; CPU %s." % (meta.get("machine_speed_uav_s_per_s", "?"),
+                                          "UAV-s per wall-s (scenario_runner, swarm.yaml, N = 256, one core, before the flight)",
+                                          meta.get("cpu", "?")),
         "cyclictest: `%s`; master threads: %s (loop thread = the highest); build lock %s." % (
             meta.get("cyclictest_cmd", "?"), meta.get("master_threads", "?").strip(), meta.get("build_lock", "?")),
         ""]

@@ -46,7 +46,8 @@ std::string jvec(const Vec3& v) {
 std::string jcounts(const NetworkLinkCounts& c) {
   return "{\"sent\": " + std::to_string(c.sent) + ", \"lost\": " + std::to_string(c.lost) +
          ", \"reordered\": " + std::to_string(c.reordered) + ", \"duplicated\": " +
-         std::to_string(c.duplicated) + ", \"delivered\": " + std::to_string(c.delivered) + "}";
+         std::to_string(c.duplicated) + ", \"delivered\": " + std::to_string(c.delivered) +
+         ", \"outage_lost\": " + std::to_string(c.outage_lost) + "}";
 }
 }  // namespace
 
@@ -67,10 +68,17 @@ std::string summaryJson(const Scenario& sc, const RunSummary& S) {
   jnum(&s, "max_tracking_error_m", S.max_tracking_error_m);
   jnum(&s, "min_energy_reservoir_J", S.min_energy_reservoir_J);
   jnum(&s, "master_energy_in_J", S.master_energy_in_J);
+  s += "  \"master_passivity\": {\"bound_J\": " + std::to_string(S.master_bound_J) + ", \"min_energy_in_J\": " +
+       std::to_string(S.min_master_energy_in_J) + ", \"margin_J\": " +
+       std::to_string(S.min_master_energy_in_J - S.master_bound_J) + ", \"violations\": " +
+       std::to_string(S.master_bound_violations) + "},\n";
   jnum(&s, "cf_rms_error_deg", S.cf_rms_error_deg);
   jnum(&s, "cf_max_error_deg", S.cf_max_error_deg);
   jnum(&s, "final_max_edge_error_m", S.final_max_edge_error_m);
-  if (S.uavs_past_line >= 0) jint(&s, "uavs_past_line", S.uavs_past_line);
+  if (S.uavs_past_line >= 0) {
+    jint(&s, "uavs_past_line", S.uavs_past_line);
+    s += "  \"all_past_line_s\": " + (S.all_past_line_s >= 0.0 ? std::to_string(S.all_past_line_s) : std::string("null")) + ",\n";
+  }
   jnum(&s, "min_uav_altitude_m", S.min_uav_altitude_m);
   if (S.steady.valid) {
     const SteadyState& t = S.steady;

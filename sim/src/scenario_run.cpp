@@ -156,6 +156,9 @@ class SummaryAccumulator {
     const int N = sc_.numUavs();
     for (int i = 0; i < N; ++i) x_now_[i] = plant.truth(i).pos_ned_m;
     figures_.observe(x_now_);
+    if (S.all_past_line_s < 0.0 && std::isfinite(sc_.report.pass_line_north_m) &&
+        std::all_of(x_now_.begin(), x_now_.end(), [&](const Vec3& x) { return x.x() > sc_.report.pass_line_north_m; }))
+      S.all_past_line_s = t;
     for (int i = 0; i < N; ++i)
       S.max_tracking_error_m = std::max(S.max_tracking_error_m, (uavs[i].stack.vp.vp().state().p_ned_m - x_now_[i]).norm());
     if (!steady_on_ || t < sc_.report.steady_from_s) return;
@@ -207,7 +210,7 @@ class SummaryAccumulator {
     S.device_saturations = plant.device().saturationCount();
     auto addCounts = [](NetworkLinkCounts* a, const NetworkLinkCounts& b) {
       a->sent += b.sent; a->lost += b.lost; a->reordered += b.reordered;
-      a->duplicated += b.duplicated; a->delivered += b.delivered;
+      a->duplicated += b.duplicated; a->delivered += b.delivered; a->outage_lost += b.outage_lost;
     };
     std::uint64_t rej = pspm.health().rejected() + feedback.health().rejected() +
                         plant.device().health().rejected() + plant.hand().health().rejected();
@@ -332,6 +335,11 @@ class ScenarioRun {
     buildUavs();
     pspm_.reset(0.0, plant_.device().q_m());
     acc_.S.min_energy_reservoir_J = pspm_.E_J();
+    {  // the right side of (17): kappa(0) + P(0) + E(0); ybar(0) = q(0) after reset()
+      const Vec3 q0 = plant_.device().q_m();
+      const double P0 = 0.5 * q0.dot(sc.pspm.Kf_Npm.cwiseProduct(q0));
+      acc_.S.master_bound_J = -(plant_.device().kineticEnergy_J() + P0 + pspm_.E_J());
+    }
   }
 
   RunSummary run() {
@@ -424,6 +432,8 @@ class ScenarioRun {
     pspm_.sample(t, plant_.device().q_m());
     tau_N_ = pspm_.force_N(plant_.device().q_m(), plant_.device().qdot_mps());
     acc_.S.master_energy_in_J += plant_.stepDevice(tau_N_);
+    acc_.S.min_master_energy_in_J = std::min(acc_.S.min_master_energy_in_J, acc_.S.master_energy_in_J);
+    if (acc_.S.master_energy_in_J < acc_.S.master_bound_J - 1e-9) ++acc_.S.master_bound_violations;  // (17)
     acc_.S.min_energy_reservoir_J = std::min(acc_.S.min_energy_reservoir_J, pspm_.E_J());
     ++acc_.S.ticks_master;
   }

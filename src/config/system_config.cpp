@@ -383,6 +383,11 @@ void readNetwork(Section& top, SystemConfig& sc) {
     sc.network.loss = s.num("loss", 0.0, 0.0, 0.99);
     sc.network.reorder = s.num("reorder", 0.0, 0.0, 1.0);
     sc.network.duplicate = s.num("duplicate", 0.0, 0.0, 1.0);
+    sc.network.reorder_extra_s = s.num("reorder_extra_ms", sc.network.reorder_extra_s * 1e3, 1e-3, 10000.0) * 1e-3;
+    sc.network.dup_lag_s = s.num("dup_lag_ms", sc.network.dup_lag_s * 1e3, 1e-3, 10000.0) * 1e-3;
+    sc.network.burst_len = s.num("burst_len", 1.0, 1.0, 1e4);
+    sc.network.outage_at_s = s.num("outage_at_s", 0.0, 0.0, 1e6);
+    sc.network.outage_s = s.num("outage_s", 0.0, 0.0, 1e6);
     top.put("network", s.done());
   }
 }

@@ -21,7 +21,7 @@ if len(sys.argv) > 3:
     sys.path.insert(0, sys.argv[3])
 import rospy  # noqa: E402
 from nav_msgs.msg import Odometry  # noqa: E402
-from swarm_teleop.msg import VpState  # noqa: E402
+from swarm_teleop.msg import MasterState, VpState  # noqa: E402
 
 sys.path.insert(0, os.path.join(os.path.abspath(sys.argv[1]), "nodes"))
 import flight_monitor  # noqa: E402  (nodes/flight_monitor.py)
@@ -53,6 +53,19 @@ class RawReaders(unittest.TestCase):
             stamp, p = flight_monitor.vp_stamp_position(serialized(m))
             self.assertEqual(stamp, m.header.stamp.secs + 1e-9 * m.header.stamp.nsecs)
             self.assertEqual(p, (m.position.x, m.position.y, m.position.z))
+
+    def test_master_state(self):
+        for frame in ("", "world", "m" * 70):
+            m = MasterState()
+            m.header.stamp, m.header.frame_id = self.stamp(), frame
+            for v in (m.q, m.q_dot, m.tau, m.f_human, m.y, m.ybar):  # neighbours must not leak in
+                v.x, v.y, v.z = self.point()
+            m.energy_J, m.energy_in_J = self.rng.uniform(0, 10), self.rng.uniform(-10, 10)
+            m.passthrough, m.modulated = 2 ** 40 + 3, 17
+            self.assertEqual(flight_monitor.master_energy(serialized(m)),
+                             (m.energy_J, m.energy_in_J, m.passthrough, m.modulated))
+            with self.assertRaises(struct.error):
+                flight_monitor.master_energy(serialized(m)[:-1])
 
     def test_odometry(self):
         for frame, child in (("", ""), ("world", "uav1/base_link"), ("w" * 100, "c" * 257)):

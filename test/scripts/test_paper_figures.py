@@ -292,7 +292,7 @@ class BagFigures(unittest.TestCase):
             got = fj["max_tracking_error_per_uav_m"][i]
             print("      uav%s tracking %.4f vs %.4f m" % (i, got, v))
             # Same pairing rule as flight_monitor, but it pairs only with VPs already delivered to it.
-            self.assertLess(abs(got - v), 0.1 * v + 0.005, "uav%s tracking %.4f vs report %.4f" % (i, got, v))
+            self.assertLess(abs(got - v), 0.03 * v + 0.002, "uav%s tracking %.4f vs report %.4f" % (i, got, v))
         truth = rep.get("truth", {})
         if "min_interdistance_m" in truth:
             print("      min inter-UAV %.4f (odometry) vs %.4f m (truth)" % (fj["min_interdistance_m"],

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <limits>
 #include <map>
+#include <utility>
 #include <vector>
 
 #include "core/test_support.hpp"
@@ -295,6 +296,60 @@ TEST(NetworkLink, DeterministicBySeed) {
               da.size(), db.size(), da == db ? "yes" : "no", dc.size(), same_prefix);
 }
 
+// Gilbert's chain: the long-run loss is `loss`, the mean burst is burst_len messages, and the
+// bursts are real (much longer than independent losses of the same rate would give).
+TEST(NetworkLink, BurstLossKeepsTheRateAndTheMeanBurstLength) {
+  for (const auto& [loss, burst] : std::vector<std::pair<double, double>>{{0.25, 10.0}, {0.5, 20.0}, {0.1, 3.0}}) {
+    NetworkLinkParams p;
+    p.loss = loss;
+    p.burst_len = burst;
+    NetworkLink<Msg> link(p, 7);
+    const std::uint64_t n = 400000;
+    const auto d = runLink(link, n, 1, 1e-3);
+    std::vector<bool> got(n, false);
+    for (const auto& x : d) got[x.id] = true;
+    std::uint64_t bursts = 0, lost = 0;
+    for (std::uint64_t k = 0; k < n; ++k) {
+      if (got[k]) continue;
+      ++lost;
+      if (k == 0 || got[k - 1]) ++bursts;
+    }
+    const double rate = static_cast<double>(lost) / n, mean_burst = static_cast<double>(lost) / bursts;
+    std::printf("[net] burst loss %.2f / %.0f: rate %.4f, mean burst %.2f messages (%lu bursts)\n", loss, burst, rate,
+                mean_burst, static_cast<unsigned long>(bursts));
+    EXPECT_EQ(lost, link.counts().lost);
+    EXPECT_NEAR(rate, loss, 0.02 * std::max(1.0, burst / 5.0));  // correlated: wider than 5 sigma of iid
+    EXPECT_NEAR(mean_burst, burst, 0.05 * burst);
+    EXPECT_GT(mean_burst, 2.0 / (1.0 - loss));  // independent losses: mean run 1 / (1 - loss)
+  }
+  // burst_len 1 is the independent model, draw for draw (the same stream as before the key).
+  NetworkLinkParams a, b;
+  a.loss = b.loss = 0.3;
+  b.burst_len = 1.0;
+  NetworkLink<Msg> la(a, 5), lb(b, 5);
+  EXPECT_EQ(runLink(la, 5000, 1, 1e-3), runLink(lb, 5000, 1, 1e-3));
+}
+
+// An outage loses exactly what is sent in [at, at + length), with no random draw for it.
+TEST(NetworkLink, OutageLosesExactlyItsWindow) {
+  NetworkLinkParams p;
+  p.delay_s = 0.05;
+  p.outage_at_s = 1.0;
+  p.outage_s = 0.5;
+  NetworkLink<Msg> link(p, 3);
+  const auto d = runLink(link, 3000, 1, 1e-3);  // sent at k ms, k = 0..2999
+  std::uint64_t in_window = 0;
+  for (const auto& x : d) in_window += x.sent_s >= 1.0 - 1e-12 && x.sent_s < 1.5 - 1e-12;
+  EXPECT_EQ(in_window, 0u);
+  EXPECT_EQ(link.counts().outage_lost, 500u);
+  EXPECT_EQ(link.counts().lost, 500u);
+  EXPECT_EQ(d.size(), 2500u);
+  for (const auto& x : d) {  // the others untouched: delivered at the first poll tick after the delay
+    EXPECT_GE(x.polled_s - x.sent_s, 0.05 - 1e-9);
+    EXPECT_LE(x.polled_s - x.sent_s, 0.05 + 1e-3 + 1e-9);
+  }
+}
+
 TEST(NetworkLink, ValidationNamesTheKey) {
   const auto bad = [](auto edit, const char* key) {
     NetworkLinkParams p;
@@ -320,6 +375,11 @@ TEST(NetworkLink, ValidationNamesTheKey) {
   bad([](NetworkLinkParams& p) { p.duplicate = 1.01; }, "network.duplicate");
   bad([](NetworkLinkParams& p) { p.dup_lag_s = 0.0; }, "network.dup_lag_s");
   bad([](NetworkLinkParams& p) { p.dup_lag_s = 11.0; }, "network.dup_lag_s");
+  bad([](NetworkLinkParams& p) { p.burst_len = 0.5; }, "network.burst_len");
+  bad([&](NetworkLinkParams& p) { p.burst_len = nan; }, "network.burst_len");
+  bad([](NetworkLinkParams& p) { p.burst_len = 5.0, p.loss = 0.6; }, "network.loss (with burst_len > 1)");
+  bad([](NetworkLinkParams& p) { p.outage_at_s = -1.0; }, "network.outage_at_s");
+  bad([&](NetworkLinkParams& p) { p.outage_s = nan; }, "network.outage_s");
   // Edges are accepted.
   NetworkLinkParams ok;
   ok.delay_s = 10.0;

@@ -1,8 +1,14 @@
 // The master <-> UAV "Internet" link of Section II-D, one direction, for messages of type T:
-// constant delay plus jitter, random loss, reordering and duplication, all from a seed.
+// constant delay plus jitter, random or bursty loss, an outage, reordering and duplication, all
+// from a seed.
 //
 // Per sent message (in this order of random draws, so runs are reproducible):
-//   lost       with probability loss                        -> never delivered
+//   outage     sent in [outage_at_s, outage_at_s + outage_s)   -> never delivered (no draw)
+//   lost       burst_len = 1: with probability loss (independent)  -> never delivered
+//              burst_len > 1: Gilbert's two-state chain, one step per message: in the bad state
+//              every message is lost; good -> bad with p = loss / (burst_len (1 - loss)), bad ->
+//              good with p = 1 / burst_len, so the long-run loss is `loss` and the mean burst
+//              is burst_len messages
 //   latency    = delay_s + jitter_s * u,  u ~ U[0, 1)
 //   reordered  with probability reorder: latency += reorder_extra_s * (1 + u'), so it arrives
 //              after messages sent up to ~reorder_extra_s later
@@ -20,6 +26,7 @@
 // Counts: delivered includes duplicates; once drained, delivered = sent - lost + duplicated.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -40,6 +47,9 @@ struct NetworkLinkParams {
   double reorder_extra_s = 0.02; ///< extra hold-back of a reordered message [s], (0, 10]
   double duplicate = 0.0;        ///< probability a message is delivered twice, [0, 1]
   double dup_lag_s = 0.005;      ///< lag of a duplicate after the original [s], (0, 10]
+  double burst_len = 1.0;        ///< mean length of a loss burst [messages], [1, 1e4]; 1: independent
+  double outage_at_s = 0.0;      ///< start of an outage (sender's time) [s], [0, 1e6]
+  double outage_s = 0.0;         ///< its length [s], [0, 1e6]; 0: none
 
   /// Throws core::ParamError naming the key ("network.<field>").
   void validate() const {
@@ -50,11 +60,16 @@ struct NetworkLinkParams {
     core::requireAbove("network.reorder_extra_s", reorder_extra_s, 0.0, 10.0);
     core::requireInRange("network.duplicate", duplicate, 0.0, 1.0);
     core::requireAbove("network.dup_lag_s", dup_lag_s, 0.0, 10.0);
+    core::requireInRange("network.burst_len", burst_len, 1.0, 1e4);
+    if (burst_len > 1.0) core::requireInRange("network.loss (with burst_len > 1)", loss, 0.0, 0.5);
+    core::requireInRange("network.outage_at_s", outage_at_s, 0.0, 1e6);
+    core::requireInRange("network.outage_s", outage_s, 0.0, 1e6);
   }
 };
 
 struct NetworkLinkCounts {
   std::uint64_t sent = 0, lost = 0, reordered = 0, duplicated = 0, delivered = 0;
+  std::uint64_t outage_lost = 0;  ///< of `lost`: sent during the outage
 };
 
 template <typename T>
@@ -71,7 +86,12 @@ class NetworkLink {
     }
     health_.count(core::Rejection::kNone);
     ++counts_.sent;
-    if (uniform_(rng_) < p_.loss) {
+    if (p_.outage_s > 0.0 && t_s >= p_.outage_at_s && t_s < p_.outage_at_s + p_.outage_s) {
+      ++counts_.lost;
+      ++counts_.outage_lost;
+      return;
+    }
+    if (dropped()) {
       ++counts_.lost;
       return;
     }
@@ -109,11 +129,21 @@ class NetworkLink {
   }
 
   std::size_t inFlight() const { return queue_.size(); }
+  bool inBurst() const { return bad_; }
   const NetworkLinkCounts& counts() const { return counts_; }
   const NetworkLinkParams& params() const { return p_; }
   const core::InputHealth& health() const { return health_; }
 
  private:
+  /// One draw: independent loss, or one step of Gilbert's chain (burst_len > 1).
+  bool dropped() {
+    const double u = uniform_(rng_);
+    if (p_.burst_len <= 1.0) return u < p_.loss;
+    const double p_bad_to_good = 1.0 / p_.burst_len;
+    const double p_good_to_bad = std::min(1.0, p_.loss / (p_.burst_len * (1.0 - p_.loss)));
+    bad_ = bad_ ? !(u < p_bad_to_good) : (u < p_good_to_bad);
+    return bad_;
+  }
   struct Item {
     double deliver_s;
     std::uint64_t seq;
@@ -130,6 +160,7 @@ class NetworkLink {
   std::priority_queue<Item, std::vector<Item>, Later> queue_;
   std::uint64_t next_seq_ = 0;
   double last_in_order_s_ = -1e300;
+  bool bad_ = false;  ///< Gilbert's chain: in a loss burst
   NetworkLinkCounts counts_;
   core::InputHealth health_;
 };

@@ -85,6 +85,14 @@ struct RunSummary {
   double max_tracking_error_m = 0.0;
   double min_energy_reservoir_J = 0.0;
   double master_energy_in_J = 0.0;
+  /// Master passivity (17): int_0^t f^T q_dot dt >= -(kappa(0) + P(0) + E(0)) at every t.
+  /// The bound's right side [J] (kappa: the device's kinetic energy, P = ||q - ybar||_K^2/2 +
+  /// ||q||_Kf^2/2, both at the start), the smallest running integral [J], and the master steps
+  /// at which the integral was below the bound (more than 1e-9 J).
+  double master_bound_J = 0.0;
+  double min_master_energy_in_J = 0.0;
+  std::uint64_t master_bound_violations = 0;
+  double all_past_line_s = -1.0;          ///< first 100 Hz sample with every UAV past the line; -1 = never
   double cf_rms_error_deg = 0.0;
   double cf_max_error_deg = 0.0;
   double final_max_edge_error_m = 0.0;    ///< |d_ij - desired| at the end, over G

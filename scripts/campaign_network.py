@@ -1,0 +1,282 @@
+#!/usr/bin/python3
+"""Imperfect-communication campaign: the scenario runner over a grid of master <-> UAV link
+impairments (docs/reliability.md). Python 3 standard library; matplotlib for the plot only.
+
+    campaign_network.py --runner PATH [--quick] [--scenarios a,b] [--jobs N] [--out DIR]
+                        [--plot FILE] [--table FILE]
+
+The grid (each direction of every UAV's link, config network.*, sim/.../network_link.hpp):
+  delay      0, 100, 250, 500 ms one way, with jitter of a fifth of it (0, 20, 50, 100 ms)
+  loss       none | 25 % independent | 50 % in bursts (Gilbert, mean 20 messages = 133 ms at 150 Hz)
+  misorder   none | 25 % reordered (held back 50-100 ms) and 25 % duplicated
+  outage     none | 2 s with nothing delivered, from 8 s (the team at the gap)
+4 x 3 x 2 x 2 = 48 cases per scenario (--quick: delay 0 and 500 ms, loss none and bursts: 16).
+The reference of each scenario is the undelayed, unimpaired case (delay 0, everything none).
+
+Every case is flown twice: with the paper's PSPM (pspm.zoh_compensation false, the default) and
+with the sampled-data compensation of the held force (true; include/swarm_teleop/core/pspm.hpp).
+For every case it asserts what Theorem 1 and PSPM promise whatever the network does:
+  * E(k) >= 0 at every master step (summary min_energy_reservoir_J), in both flights;
+  * the master bound (17), int f^T q_dot dt >= -(kappa(0) + P(0) + E(0)), at every master step
+    (summary master_passivity.violations == 0) in the compensated flight. (17) is a statement
+    about the continuous-time controller: the paper's PSPM, held over each 0.4 ms step, leaks
+    ||dq||_K^2 / 2 per step, so its margin is reported (it may dip below 0 by that leak), and
+    asserted only where the leak is booked;
+  * no collision (UAV-UAV or UAV-obstacle contact in Bullet) and no separation, in both;
+and reports how the task degrades: the time at which every UAV is past the gap (pass line),
+and the haptic force's error against the reference's, RMS over the run of |tau(t) - tau_ref(t)|
+(log.csv at 100 Hz), also relative to the RMS of tau_ref. It also checks that each impairment
+really happened (lost / reordered / duplicated / outage counts > 0 where asked).
+Prints a progress line with an ETA; writes DIR/results.json and DIR/table.md (and --plot,
+--table copies). Exit status: 0 when every invariant held, 1 when one did not, 2 on usage.
+"""
+import argparse
+import csv
+import itertools
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+
+DELAYS_MS = (0, 100, 250, 500)
+LOSS = (("none", {}), ("iid25", {"network.loss": 0.25}),
+        ("burst50", {"network.loss": 0.5, "network.burst_len": 20}))
+MISORDER = (("none", {}), ("reorder25+dup25", {"network.reorder": 0.25, "network.duplicate": 0.25}))
+OUTAGE = (("none", {}), ("2s", {"network.outage_at_s": 8.0, "network.outage_s": 2.0}))
+SCENARIOS = ("square_passage", "tetrahedron_ground_obstacle")
+
+
+def cases(quick):
+    delays = (0, 500) if quick else DELAYS_MS
+    loss = (LOSS[0], LOSS[2]) if quick else LOSS
+    for d, (ln, lk), (mn, mk), (on, ok) in itertools.product(delays, loss, MISORDER, OUTAGE):
+        sets = {"network.delay_ms": d, "network.jitter_ms": d / 5.0}
+        if mk:
+            sets["network.reorder_extra_ms"] = 50.0
+        sets.update(lk)
+        sets.update(mk)
+        sets.update(ok)
+        yield {"delay_ms": d, "jitter_ms": d / 5.0, "loss": ln, "misorder": mn, "outage": on, "sets": sets}
+
+
+def case_name(c):
+    return "d%03d_%s_%s_%s" % (c["delay_ms"], c["loss"], c["misorder"].replace("+", "_"), c["outage"])
+
+
+def run_case(runner, scenario_file, out, sets):
+    cmd = [runner, "--scenario", scenario_file, "--out", out, "--quiet", "--log-rate", "100"]
+    for k, v in sorted(sets.items()):
+        cmd += ["--set", "%s=%s" % (k, v)]
+    p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=900)
+    if p.returncode != 0:
+        raise RuntimeError("%s: exit %d: %s" % (" ".join(cmd), p.returncode, p.stderr.strip()[-500:]))
+    with open(os.path.join(out, "summary.json")) as f:
+        return json.load(f)
+
+
+def read_tau(out):
+    """(t, tau) rows of log.csv; the log is dropped after reading (it is large)."""
+    path = os.path.join(out, "log.csv")
+    rows = []
+    with open(path) as f:
+        r = csv.reader(f)
+        head = next(r)
+        it, ix = head.index("t"), head.index("tau_0")
+        for row in r:
+            rows.append((float(row[it]), float(row[ix]), float(row[ix + 1]), float(row[ix + 2])))
+    os.remove(path)
+    return rows
+
+
+def force_error(rows, ref):
+    """RMS |tau - tau_ref| [N] over the common samples, and the RMS of |tau_ref| [N]."""
+    n = min(len(rows), len(ref))
+    if n == 0:
+        return float("nan"), float("nan")
+    se = sr = 0.0
+    for a, b in zip(rows[:n], ref[:n]):
+        if abs(a[0] - b[0]) > 1e-6:
+            raise RuntimeError("log rows not on the same time grid: %g vs %g" % (a[0], b[0]))
+        se += sum((a[k] - b[k]) ** 2 for k in (1, 2, 3))
+        sr += sum(b[k] ** 2 for k in (1, 2, 3))
+    return math.sqrt(se / n), math.sqrt(sr / n)
+
+
+def check(c, s, bound17):
+    """The invariants of one flight: a list of failure messages (empty: held). bound17: assert
+    (17) (the compensated PSPM), else only report it."""
+    bad = []
+    if s["min_energy_reservoir_J"] < 0.0:
+        bad.append("E(k) < 0: min %.6g J" % s["min_energy_reservoir_J"])
+    mp = s["master_passivity"]
+    if bound17 and mp["violations"] != 0:
+        bad.append("master bound (17) violated at %d steps (margin %.6g J)" % (mp["violations"], mp["margin_J"]))
+    if s["collisions"] != 0:
+        bad.append("%d collisions (UAV-UAV %d)" % (s["collisions"], s["uav_uav_contacts"]))
+    if s["separations"] != 0:
+        bad.append("%d separations" % s["separations"])
+    net = s["network"]
+    for d in ("downlink", "uplink"):
+        n = net[d]
+        if c["loss"] != "none" and n["lost"] - n["outage_lost"] == 0:
+            bad.append("%s: loss asked, none happened" % d)
+        if c["misorder"] != "none" and (n["reordered"] == 0 or n["duplicated"] == 0):
+            bad.append("%s: reordering/duplication asked, none happened" % d)
+        if c["outage"] != "none" and n["outage_lost"] == 0:
+            bad.append("%s: outage asked, nothing lost in it" % d)
+    return bad
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--runner", required=True)
+    ap.add_argument("--quick", action="store_true", help="16 cases of square_passage (make test)")
+    ap.add_argument("--scenarios", default=None, help="comma-separated names in config/scenarios")
+    ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--out", default="out/campaign_network")
+    ap.add_argument("--plot", default=None, help="also write the plot here (PNG)")
+    ap.add_argument("--table", default=None, help="also write the Markdown table here")
+    a = ap.parse_args()
+    if not os.access(a.runner, os.X_OK):
+        print("campaign_network: %s is not an executable scenario_runner (make build)" % a.runner, file=sys.stderr)
+        return 2
+    src = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    names = a.scenarios.split(",") if a.scenarios else (["square_passage"] if a.quick else list(SCENARIOS))
+    for n in names:
+        if not os.path.isfile(os.path.join(src, "config/scenarios", n + ".yaml")):
+            print("campaign_network: no scenario config/scenarios/%s.yaml" % n, file=sys.stderr)
+            return 2
+    os.makedirs(a.out, exist_ok=True)
+    grid = list(cases(a.quick))
+    jobs = [(n, c, z) for n in names for c in grid for z in (False, True)]
+    t0 = time.time()
+    done = [0]
+    results = {}
+
+    def one(job):
+        name, c, zoh = job
+        out = os.path.join(a.out, name, case_name(c) + ("_zoh" if zoh else ""))
+        sets = dict(c["sets"], **{"pspm.zoh_compensation": "true" if zoh else "false"})
+        s = run_case(a.runner, os.path.join(src, "config/scenarios", name + ".yaml"), out, sets)
+        rows = read_tau(out)
+        done[0] += 1
+        el = time.time() - t0
+        eta = el / done[0] * (len(jobs) - done[0])
+        print("campaign_network: %3d / %d  %-28s %-50s %5.0f s elapsed, ETA %4.0f s" % (
+            done[0], len(jobs), name, case_name(c) + (" zoh" if zoh else ""), el, eta), flush=True)
+        return name, c, zoh, s, rows
+
+    with ThreadPoolExecutor(max_workers=max(1, a.jobs)) as ex:
+        outs = list(ex.map(one, jobs))
+    refs, comp = {}, {}
+    for name, c, zoh, s, rows in outs:
+        if zoh:
+            comp[(name, case_name(c))] = s
+        elif c["delay_ms"] == 0 and c["loss"] == "none" and c["misorder"] == "none" and c["outage"] == "none":
+            refs[name] = rows
+    failures = 0
+    for name, c, zoh, s, rows in outs:
+        if zoh:
+            continue
+        z = comp[(name, case_name(c))]
+        err, ref_rms = force_error(rows, refs[name])
+        bad = check(c, s, False) + ["compensated PSPM: " + b for b in check(c, z, True)]
+        failures += bool(bad)
+        results.setdefault(name, []).append({
+            "case": case_name(c), "delay_ms": c["delay_ms"], "jitter_ms": c["jitter_ms"], "loss": c["loss"],
+            "misorder": c["misorder"], "outage": c["outage"], "sets": c["sets"],
+            "min_E_J": s["min_energy_reservoir_J"], "passivity_margin_J": s["master_passivity"]["margin_J"],
+            "passivity_violations": s["master_passivity"]["violations"], "collisions": s["collisions"],
+            "zoh": {"min_E_J": z["min_energy_reservoir_J"], "passivity_margin_J": z["master_passivity"]["margin_J"],
+                    "passivity_violations": z["master_passivity"]["violations"], "collisions": z["collisions"],
+                    "separations": z["separations"], "all_past_line_s": z.get("all_past_line_s")},
+            "separations": s["separations"], "uavs_past_line": s.get("uavs_past_line"),
+            "all_past_line_s": s.get("all_past_line_s"), "min_interdistance_m": s["min_interdistance_m"],
+            "min_obstacle_clearance_m": s["min_obstacle_clearance_m"], "max_tracking_error_m": s["max_tracking_error_m"],
+            "pspm_modulated": s["pspm_modulated"], "takeovers": len(s["takeovers"]),
+            "force_error_rms_N": err, "force_ref_rms_N": ref_rms, "network": s["network"], "failures": bad})
+    for name in results:
+        results[name].sort(key=lambda r: (r["delay_ms"], r["loss"], r["misorder"], r["outage"]))
+    paper_viol = sum(1 for rs in results.values() for r in rs if r["passivity_violations"])
+    summary = {"quick": a.quick, "scenarios": names, "cases": len(jobs) // 2, "flights": len(jobs),
+               "cases_failed": failures, "paper_pspm_cases_below_17": paper_viol,
+               "wall_s": time.time() - t0, "results": results}
+    with open(os.path.join(a.out, "results.json"), "w") as f:
+        json.dump(summary, f, indent=1)
+    md = table(summary)
+    with open(os.path.join(a.out, "table.md"), "w") as f:
+        f.write(md)
+    if a.table:
+        with open(a.table, "w") as f:
+            f.write(md)
+    if a.plot:
+        plot(summary, a.plot)
+    print(md)
+    print("campaign_network: %d cases (%d flights), %d failed, %.0f s; paper's PSPM below (17) by its sampled-data "
+          "leak in %d cases; %s" % (summary["cases"], len(jobs), failures, summary["wall_s"], paper_viol,
+                                    os.path.join(a.out, "results.json")))
+    for name in results:
+        for r in results[name]:
+            for b in r["failures"]:
+                print("campaign_network: FAILED %s %s: %s" % (name, r["case"], b))
+    return 1 if failures else 0
+
+
+def table(summary):
+    lines = []
+    for name, rs in summary["results"].items():
+        lines += ["", "**%s** (%d cases; reference: delay 0, no impairment)" % (name, len(rs)), "",
+                  "| delay / jitter [ms] | loss | reorder+dup | outage | min E(k) [J] | (17) margin [J]: paper / compensated | collisions / separations "
+                  "| all past the gap [s] | min inter-UAV [m] | min clearance [m] | tracking [m] | PSPM modulated | force error RMS [N] (rel.) |",
+                  "|---|---|---|---|---:|---:|---|---:|---:|---:|---:|---:|---:|"]
+        for r in rs:
+            past = "%.2f" % r["all_past_line_s"] if r["all_past_line_s"] is not None else "never (%s)" % r["uavs_past_line"]
+            rel = r["force_error_rms_N"] / r["force_ref_rms_N"] if r["force_ref_rms_N"] > 0 else float("nan")
+            lines.append("| %d / %d | %s | %s | %s | %.3f | %.4f / %.4f | %d / %d | %s | %.3f | %.3f | %.3f | %d | %.3f (%.0f %%) |" % (
+                r["delay_ms"], r["jitter_ms"], r["loss"], r["misorder"], r["outage"], min(r["min_E_J"], r["zoh"]["min_E_J"]),
+                r["passivity_margin_J"], r["zoh"]["passivity_margin_J"],
+                r["collisions"] + r["zoh"]["collisions"], r["separations"] + r["zoh"]["separations"], past, r["min_interdistance_m"], r["min_obstacle_clearance_m"],
+                r["max_tracking_error_m"], r["pspm_modulated"], r["force_error_rms_N"], 100 * rel))
+    return "\n".join(lines) + "\n"
+
+
+def plot(summary, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    names = list(summary["results"])
+    fig, axes = plt.subplots(len(names), 2, figsize=(11, 3.6 * len(names)), squeeze=False)
+    for row, name in enumerate(names):
+        rs = summary["results"][name]
+        combos = sorted({(r["loss"], r["misorder"], r["outage"]) for r in rs})
+        colour = {"none": "tab:blue", "iid25": "tab:orange", "burst50": "tab:red"}
+        for combo in combos:
+            pts = sorted((r["delay_ms"], r) for r in rs if (r["loss"], r["misorder"], r["outage"]) == combo)
+            d = [p[0] for p in pts]
+            style = dict(color=colour.get(combo[0], "k"), linestyle="-" if combo[1] == "none" else ":",
+                         marker="o" if combo[2] == "none" else "x", label="loss %s, %s, outage %s" % combo)
+            past = [p[1]["all_past_line_s"] if p[1]["all_past_line_s"] is not None else float("nan") for p in pts]
+            axes[row][0].plot(d, past, **style)
+            axes[row][1].plot(d, [p[1]["force_error_rms_N"] for p in pts], **style)
+        axes[row][0].set_title("%s: time until every UAV is past the gap\n(no point: not all past within the run)" % name,
+                               fontsize=10)
+        axes[row][0].set_xlabel("one-way delay [ms] (jitter = delay / 5)")
+        axes[row][0].set_ylabel("[s]")
+        axes[row][1].set_title("%s: haptic force error vs undelayed, RMS" % name, fontsize=10)
+        axes[row][1].set_xlabel("one-way delay [ms] (jitter = delay / 5)")
+        axes[row][1].set_ylabel("[N]")
+        for ax in axes[row]:
+            ax.grid(alpha=0.3)
+    axes[0][1].legend(fontsize=7, loc="upper left")
+    fig.suptitle("Every case: E(k) >= 0, no collision, no separation; bound (17) held with the compensated PSPM\n"
+                 "colour: loss; dotted: 25 % reordered + 25 % duplicated; x: a 2 s outage from 8 s", fontsize=10)
+    fig.tight_layout(rect=(0, 0, 1, 0.95))
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

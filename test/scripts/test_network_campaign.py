@@ -1,0 +1,116 @@
+#!/usr/bin/env python3
+"""The quick imperfect-communication campaign (scripts/campaign_network.py --quick, docs/reliability.md)
+in make test: 16 link cases of experiment 1, each flown with the paper's PSPM and with the
+compensated one.
+
+    test_network_campaign.py PATH_TO_scenario_runner PACKAGE_SOURCE_DIR JUNIT_XML_OUT
+
+One JUnit testcase per case: E(k) >= 0 at every master step, (17) at every master step (the
+compensated PSPM), no collision, no separation, and every asked impairment really happened.
+Plus:
+  * degradation_is_measured: the impaired cases differ from the reference (haptic force error
+    > 0 in each), the reference has none, and at 500 ms PSPM had to modulate;
+  * checker_flags_violations: the campaign's own checker, fed summaries with E < 0, a (17)
+    violation, a collision, a separation and an impairment that did not happen, flags each
+    (the assertions above can fail).
+Python 3 standard library only.
+"""
+import copy
+import importlib.util
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+import xml.etree.ElementTree as ET
+
+
+def main():
+    runner, src, xml_out = sys.argv[1], sys.argv[2], sys.argv[3]
+    spec = importlib.util.spec_from_file_location("campaign_network", os.path.join(src, "scripts/campaign_network.py"))
+    cn = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(cn)
+    out = tempfile.mkdtemp(prefix="network_campaign_")
+    t0 = time.time()
+    p = subprocess.run([sys.executable, os.path.join(src, "scripts/campaign_network.py"), "--runner", runner, "--quick",
+                        "--out", out], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=1200)
+    print(p.stdout[-6000:])
+    wall = time.time() - t0
+    cases = []  # (name, failure message or None, seconds)
+    res_path = os.path.join(out, "results.json")
+    if not os.path.isfile(res_path):
+        cases.append(("campaign_ran", "campaign_network.py exited %d without results" % p.returncode, wall))
+        rs = []
+    else:
+        with open(res_path) as f:
+            res = json.load(f)
+        rs = res["results"]["square_passage"]
+        cases.append(("campaign_ran", None if len(rs) == 16 else "expected 16 cases, got %d" % len(rs), wall))
+        for r in rs:
+            cases.append((r["case"], "; ".join(r["failures"]) or None, 0.0))
+
+    def degradation():
+        if not rs:
+            return "no results"
+        ref = [r for r in rs if r["delay_ms"] == 0 and r["loss"] == r["misorder"] == r["outage"] == "none"]
+        if len(ref) != 1 or ref[0]["force_error_rms_N"] != 0.0:
+            return "the reference case must have zero force error against itself"
+        flat = [r["case"] for r in rs if r is not ref[0] and not r["force_error_rms_N"] > 1e-6]
+        if flat:
+            return "impaired cases with no effect on the haptic force: %s" % flat
+        if not any(r["pspm_modulated"] > 0 for r in rs if r["delay_ms"] == 500):
+            return "PSPM never modulated at 500 ms: the campaign does not reach PSPM's regime"
+        return None
+
+    def checker():
+        c = {"loss": "burst50", "misorder": "reorder25+dup25", "outage": "2s"}
+        link = {"sent": 10, "lost": 5, "reordered": 2, "duplicated": 2, "delivered": 9, "outage_lost": 2}
+        good = {"min_energy_reservoir_J": 0.1, "collisions": 0, "uav_uav_contacts": 0, "separations": 0,
+                "master_passivity": {"violations": 0, "margin_J": 0.1}, "network": {"downlink": link, "uplink": link}}
+        if cn.check(c, good, True):
+            return "a good summary was flagged: %s" % cn.check(c, good, True)
+        bad_ones = []
+        for path, value in ((("min_energy_reservoir_J",), -1e-9), (("master_passivity", "violations"), 1),
+                            (("collisions",), 1), (("separations",), 2), (("network", "uplink", "reordered"), 0),
+                            (("network", "downlink", "outage_lost"), 0)):
+            s = copy.deepcopy(good)
+            d = s
+            for k in path[:-1]:
+                d = d[k]
+            d[path[-1]] = value
+            if not cn.check(c, s, True):
+                bad_ones.append("/".join(path))
+        s = copy.deepcopy(good)
+        s["master_passivity"]["violations"] = 3
+        if cn.check(c, s, False):
+            return "with bound17 false, (17) must be reported, not flagged"
+        return ("not flagged: %s" % bad_ones) if bad_ones else None
+
+    for name, fn in (("degradation_is_measured", degradation), ("checker_flags_violations", checker)):
+        t = time.time()
+        try:
+            msg = fn()
+        except Exception as e:  # noqa: BLE001 -- a crash of the check is its failure
+            msg = "%s: %s" % (type(e).__name__, e)
+        cases.append((name, msg, time.time() - t))
+
+    failures = sum(1 for _, m, _ in cases if m)
+    suite = ET.Element("testsuite", {"name": "network_campaign", "tests": str(len(cases)), "failures": str(failures),
+                                     "errors": "0", "time": "%.3f" % (time.time() - t0)})
+    for name, msg, dt in cases:
+        tc = ET.SubElement(suite, "testcase", {"classname": "network_campaign", "name": name, "time": "%.3f" % dt})
+        if msg:
+            ET.SubElement(tc, "failure", {"message": msg[:500]})
+            print("FAIL %s: %s" % (name, msg))
+        else:
+            print("ok   %s" % name)
+    os.makedirs(os.path.dirname(os.path.abspath(xml_out)), exist_ok=True)
+    ET.ElementTree(suite).write(xml_out, encoding="utf-8", xml_declaration=True)
+    shutil.rmtree(out, ignore_errors=True)
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
