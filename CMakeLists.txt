@@ -209,6 +209,10 @@ if(CATKIN_ENABLE_TESTING)
   catkin_run_tests_target(script test_network_campaign test_network_campaign.xml
     COMMAND "/usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/scripts/test_network_campaign.py $<TARGET_FILE:scenario_runner> ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_network_campaign.xml"
     DEPENDENCIES scenario_runner)
+  # The Monte Carlo safety campaign, reduced (200 of the 1000 seeds of make campaign).
+  catkin_run_tests_target(script test_montecarlo_campaign test_montecarlo_campaign.xml
+    COMMAND "/usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/scripts/test_montecarlo_campaign.py $<TARGET_FILE:scenario_runner> ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_montecarlo_campaign.xml"
+    DEPENDENCIES scenario_runner)
   # The paper's figures: paper_figures.py on short runner flights; PNG validity, not
   # blank, and the plotted numbers agree with the runner's own summary.
   catkin_run_tests_target(script test_paper_figures test_paper_figures.xml

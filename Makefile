@@ -40,8 +40,10 @@ bench: build
 	@bash scripts/bench_runner.sh install/swarm_teleop/lib/swarm_teleop/scenario_runner
 
 campaign: build
-	@$(PY) scripts/campaign_network.py --runner install/swarm_teleop/lib/swarm_teleop/scenario_runner \
-	  --out out/campaign_network --plot out/campaign_network/reliability_network.png
+	@rc=0; $(PY) scripts/campaign_network.py --runner install/swarm_teleop/lib/swarm_teleop/scenario_runner \
+	  --out out/campaign_network --plot out/campaign_network/reliability_network.png; rc=$$?; \
+	$(PY) scripts/campaign_montecarlo.py --runner install/swarm_teleop/lib/swarm_teleop/scenario_runner \
+	  --runs 1000 --out out/campaign_montecarlo || rc=1; exit $$rc
 
 # No prerequisites on purpose (not part of make test): run make build first.
 bench-flight:

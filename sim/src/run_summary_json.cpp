@@ -61,6 +61,18 @@ std::string summaryJson(const Scenario& sc, const RunSummary& S) {
   jint(&s, "collisions", static_cast<long long>(S.collisions));
   jint(&s, "uav_uav_contacts", static_cast<long long>(S.uav_uav_contacts));
   jint(&s, "uav_obstacle_contacts", static_cast<long long>(S.uav_obstacle_contacts));
+  s += "  \"contacts_by_kind\": {\"uav_uav_in_g\": " + std::to_string(S.contacts_uav_uav_in_g) +
+       ", \"uav_uav_not_in_g\": " + std::to_string(S.contacts_uav_uav_not_in_g) + ", \"floor\": " +
+       std::to_string(S.contacts_floor) + ", \"obstacle\": " + std::to_string(S.contacts_obstacle) + "},\n";
+  {
+    std::string ev;
+    for (const RunSummary::Contact& c : S.contact_events) {
+      ev += std::string(ev.empty() ? "" : ", ") + "{\"t_s\": " + std::to_string(c.t_s) + ", \"uav\": " +
+            std::to_string(c.uav) + ", \"" + (c.with_uav ? "other_uav" : "obstacle") + "\": " + std::to_string(c.other) +
+            ", \"kind\": \"" + c.what + "\"}";
+    }
+    s += "  \"contact_events\": [" + ev + "],\n";
+  }
   jnum(&s, "min_interdistance_m", S.min_interdistance_m);
   jnum(&s, "max_edge_distance_m", S.max_edge_distance_m);
   jint(&s, "separations", static_cast<long long>(S.separations));

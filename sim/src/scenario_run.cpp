@@ -513,6 +513,27 @@ class ScenarioRun {
   void stepPhysics() {
     plant_.stepPhysics();
     ++acc_.S.ticks_physics;
+    for (const ContactEvent& e : plant_.newContactEvents()) classifyContact(e);
+  }
+  /// Books one new contact by what it hit (summary contacts_by_kind and contact_events).
+  void classifyContact(const ContactEvent& e) {
+    RunSummary& S = acc_.S;
+    const bool with_uav = e.tag_b == BodyTag::kUav;
+    const char* what = "obstacle";
+    if (with_uav) {
+      const auto& nb = uavs_[static_cast<std::size_t>(e.id_a)].neighbour_ids;
+      const bool in_g = std::find(nb.begin(), nb.end(), e.id_b) != nb.end();
+      what = in_g ? "uav_in_g" : "uav_not_in_g";
+      ++(in_g ? S.contacts_uav_uav_in_g : S.contacts_uav_uav_not_in_g);
+    } else if (e.id_b >= 0 && e.id_b < static_cast<int>(sc_.obstacles.size()) &&
+               sc_.obstacles[static_cast<std::size_t>(e.id_b)].kind() == core::ObstacleKind::kPlane) {
+      what = "floor";
+      ++S.contacts_floor;
+    } else {
+      ++S.contacts_obstacle;
+    }
+    if (S.contact_events.size() < RunSummary::kMaxContactEventsListed)
+      S.contact_events.push_back({e.time_s, e.id_a + 1, with_uav, with_uav ? e.id_b + 1 : e.id_b, what});
   }
 
   void progress(double t, double wall_s) const {

@@ -93,6 +93,20 @@ struct RunSummary {
   double min_master_energy_in_J = 0.0;
   std::uint64_t master_bound_violations = 0;
   double all_past_line_s = -1.0;          ///< first 100 Hz sample with every UAV past the line; -1 = never
+  /// Contact events by what they hit: UAV-UAV pairs that are edges of G (the pairs eq. (11)
+  /// keeps apart) and those that are not, UAV-floor (a plane obstacle: touchdowns) and UAV-other
+  /// obstacle. Their sum is uav_uav_contacts + uav_obstacle_contacts.
+  std::uint64_t contacts_uav_uav_in_g = 0, contacts_uav_uav_not_in_g = 0, contacts_floor = 0, contacts_obstacle = 0;
+  /// The first contact events (at most kMaxContactEventsListed), for a replay.
+  struct Contact {
+    double t_s;
+    int uav;       ///< 1-based
+    bool with_uav;
+    int other;     ///< 1-based UAV id, or 0-based obstacle index
+    const char* what;  ///< "uav_in_g", "uav_not_in_g", "floor", "obstacle"
+  };
+  std::vector<Contact> contact_events;
+  static constexpr std::size_t kMaxContactEventsListed = 32;
   double cf_rms_error_deg = 0.0;
   double cf_max_error_deg = 0.0;
   double final_max_edge_error_m = 0.0;    ///< |d_ij - desired| at the end, over G
