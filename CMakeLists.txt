@@ -192,6 +192,12 @@ if(CATKIN_ENABLE_TESTING)
   swarm_teleop_add_gtests(sim swarm_teleop_sim)        # tier 2: Bullet vs eqs. (1)-(2)
   swarm_teleop_add_gtests(adapters swarm_teleop_adapters)  # frames and ROS conversions
 
+  # The fuzz corpus replayed through the fuzz harnesses (make fuzz runs them under libFuzzer).
+  catkin_add_gtest(test_fuzz_corpus test/fuzz/test_fuzz_corpus.cpp test/fuzz/fuzz_lcm_links.cpp
+                   test/fuzz/fuzz_ros_adapters.cpp test/fuzz/fuzz_system_config.cpp WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  target_link_libraries(test_fuzz_corpus swarm_teleop_links swarm_teleop_adapters swarm_teleop_config gtest_main)
+  target_include_directories(test_fuzz_corpus PRIVATE ${PROJECT_SOURCE_DIR}/test/fuzz)
+
   # The whole core composed in closed loop: experiment 1 on the core's own models.
   catkin_run_tests_target(script test_core_demo test_core_demo.xml
     COMMAND "${PROJECT_SOURCE_DIR}/test/scripts/run_core_demo.sh $<TARGET_FILE:core_demo> ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_core_demo.xml"

@@ -6,6 +6,7 @@
 #   make bench   deps + build + the scenario-runner benchmark (prints figures, never fails on time)
 #   make bench-flight  the ROS flight beside cyclictest: latency, CPU, memory (needs make build; root)
 #   make campaign  deps + build + the reliability campaigns (docs/reliability.md; minutes, both cores)
+#   make fuzz    deps + build + libFuzzer (clang-14, ASan, UBSan) on each harness, FUZZ_SECONDS each
 SHELL := /bin/bash
 PY    := /usr/bin/python3
 JOBS  ?= 2
@@ -14,10 +15,10 @@ COLCON_BUILD_ARGS := --executor sequential \
 export ROS_HOSTNAME ?= localhost
 export ROS_MASTER_URI ?= http://localhost:11311
 
-.PHONY: deps build test demo bench bench-flight campaign clean help
+.PHONY: deps build test demo bench bench-flight campaign fuzz clean help
 
 help:
-	@sed -n '2,8p' Makefile
+	@sed -n '2,9p' Makefile
 
 deps:
 	@bash scripts/deps.sh
@@ -44,6 +45,10 @@ campaign: build
 	  --out out/campaign_network --plot out/campaign_network/reliability_network.png; rc=$$?; \
 	$(PY) scripts/campaign_montecarlo.py --runner install/swarm_teleop/lib/swarm_teleop/scenario_runner \
 	  --runs 1000 --out out/campaign_montecarlo || rc=1; exit $$rc
+
+fuzz: build
+	@bash scripts/deps.sh --fuzz
+	@bash scripts/fuzz.sh
 
 # No prerequisites on purpose (not part of make test): run make build first.
 bench-flight:

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs, idempotently and only what is missing, every Debian 12 package swarm_teleop needs.
 # ROS 1 comes from Debian's own packages (into /usr; there is no /opt/ros). Keep this list in
-# step with package.xml (rosdep keys) -- see docs/dependencies.md.
+# step with package.xml (rosdep keys) -- see docs/dependencies.md. `deps.sh --fuzz`: only the
+# extra packages of make fuzz (clang-14, libFuzzer).
 set -euo pipefail
 PKGS=(
   # build tools
@@ -24,6 +25,10 @@ PKGS=(
   libgtest-dev libgmock-dev googletest xvfb x11-utils imagemagick rt-tests python3-matplotlib python3-numpy python3-pil
   python3-yaml iproute2 procps python3-nav-msgs
 )
+# make fuzz only (scripts/fuzz.sh): clang with libFuzzer and the sanitizers.
+if [ "${1:-}" = "--fuzz" ]; then
+  PKGS=(clang-14 libfuzzer-14-dev libclang-rt-14-dev llvm-14)
+fi
 missing=()
 for p in "${PKGS[@]}"; do
   if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then

@@ -81,7 +81,10 @@ HapticFeedback toMsg(const core::HapticFeedbackSample& y, const ros::Time& stamp
 
 Rejection fromMsg(const HapticFeedback& m, int num_agents, core::HapticFeedbackSample* out) {
   if (!finite(m.velocity) || !finite(m.obstacle_action)) return Rejection::kNonFinite;
-  if (m.id < 1 || static_cast<int>(m.id) > num_agents || m.seq == 0) return Rejection::kMalformed;
+  // Compared unsigned: an id >= 2^31 cast to int first would turn negative and pass (found by
+  // the fuzz harness test/fuzz/fuzz_ros_adapters.cpp).
+  if (num_agents < 1 || m.id < 1 || m.id > static_cast<std::uint32_t>(num_agents) || m.seq == 0)
+    return Rejection::kMalformed;
   out->id = static_cast<int>(m.id);
   out->seq = m.seq;
   out->vel_ned_mps = fromEnu(m.velocity);

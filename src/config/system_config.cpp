@@ -32,6 +32,8 @@ void applyOverride(YAML::Node root, const std::string& spec, const std::string& 
   } catch (const YAML::Exception& e) {
     throw ScenarioError(file + ": --set " + path + ": value is not valid YAML: " + e.what());
   }
+  const std::string shape = yamlShapeError(value, path);
+  if (!shape.empty()) throw ScenarioError(file + ": --set " + shape);
   std::vector<std::string> parts;
   std::stringstream ss(path);
   for (std::string p; std::getline(ss, p, '.');) {
@@ -147,6 +149,8 @@ YAML::Node loadYamlFile(const std::string& file) {
     throw ScenarioError(file + ": YAML syntax error: " + e.what());
   }
   if (!root.IsMap()) throw ScenarioError(file + ": expected a map at the top level");
+  const std::string shape = yamlShapeError(root);
+  if (!shape.empty()) throw ScenarioError(file + ": " + shape);
   return root;
 }
 

@@ -6,14 +6,37 @@
 namespace swarm_teleop {
 namespace config {
 
+std::string yamlShapeError(const YAML::Node& node, const std::string& path, int depth) {
+  const std::string where = path.empty() ? std::string("<root>") : path;
+  if (depth > kMaxYamlDepth) return where + ": nested more than " + std::to_string(kMaxYamlDepth) + " levels deep";
+  if (node.IsMap()) {
+    for (const auto& kv : node) {
+      if (!kv.first.IsScalar()) return where + ": a key must be a plain name, not a map or a list";
+      const std::string k = kv.first.Scalar();
+      const std::string e = yamlShapeError(kv.second, path.empty() ? k : path + "." + k, depth + 1);
+      if (!e.empty()) return e;
+    }
+  } else if (node.IsSequence()) {
+    for (std::size_t i = 0; i < node.size(); ++i) {
+      const std::string e = yamlShapeError(node[i], where + "[" + std::to_string(i) + "]", depth + 1);
+      if (!e.empty()) return e;
+    }
+  }
+  return "";
+}
+
 Node Node::loadFile(const std::string& file) {
+  YAML::Node n;
   try {
-    return Node(YAML::LoadFile(file), "", file);
+    n = YAML::LoadFile(file);
   } catch (const YAML::BadFile&) {
     throw ConfigError(file + ": cannot open file");
   } catch (const YAML::Exception& e) {
     throw ConfigError(file + ": YAML syntax error: " + e.what());
   }
+  const std::string shape = yamlShapeError(n);
+  if (!shape.empty()) throw ConfigError(file + ": " + shape);
+  return Node(n, "", file);
 }
 
 void Node::fail(const std::string& msg) const {

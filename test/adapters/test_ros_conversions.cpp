@@ -124,6 +124,11 @@ TEST(RosConversions, BadMessagesAreRejectedAndChangeNothing) {
   swarm_teleop::HapticFeedback hm = adapters::toMsg(y, ros::Time(1));
   hm.id = 9;
   EXPECT_EQ(adapters::fromMsg(hm, 4, &out), Rejection::kMalformed);
+  for (std::uint32_t id : {0u, 0x80000001u, 0xFFFFFFFFu}) {  // 2^31 + 1 cast to int is negative: must not pass
+    hm.id = id;
+    EXPECT_EQ(adapters::fromMsg(hm, 4, &out), Rejection::kMalformed) << "id " << id;
+    EXPECT_EQ(out.id, 0);
+  }
   hm.id = 1;
   hm.seq = 0;
   EXPECT_EQ(adapters::fromMsg(hm, 4, &out), Rejection::kMalformed);

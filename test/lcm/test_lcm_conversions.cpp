@@ -300,6 +300,29 @@ TEST(LcmValidation, RangesAtTheirEdges) {
 
 // ---------------------------------------------------------------- streams
 
+// A string length field of 0 or below made lcm-gen's decoder throw (std::string::assign with
+// length - 1): decodeLcm must call that malformed, leave the message as it was, and never throw.
+TEST(LcmValidation, BadStringLengthIsMalformedNotAThrow) {
+  st::links::LockstepReport r;
+  r.name = "vp_node";
+  r.seq = 1;
+  const swarm_teleop_lcm::lockstep_ack_t good = st::links::toLcm(r);
+  std::vector<std::uint8_t> buf(static_cast<std::size_t>(good.getEncodedSize()));
+  ASSERT_EQ(good.encode(buf.data(), 0, static_cast<int>(buf.size())), static_cast<int>(buf.size()));
+  for (std::int32_t len : {0, -1, -100000, std::numeric_limits<std::int32_t>::min()}) {
+    std::vector<std::uint8_t> bad = buf;
+    for (int k = 0; k < 4; ++k) bad[8 + k] = static_cast<std::uint8_t>(static_cast<std::uint32_t>(len) >> (24 - 8 * k));  // after the 8-byte hash, big-endian
+    swarm_teleop_lcm::lockstep_ack_t m = good;
+    bool ok = true;
+    EXPECT_NO_THROW(ok = st::links::decodeLcm(bad.data(), static_cast<std::uint32_t>(bad.size()), &m)) << "length " << len;
+    EXPECT_FALSE(ok) << "length " << len;
+    EXPECT_EQ(m.name, "vp_node");  // untouched
+  }
+  swarm_teleop_lcm::lockstep_ack_t m;
+  EXPECT_TRUE(st::links::decodeLcm(buf.data(), static_cast<std::uint32_t>(buf.size()), &m));
+  EXPECT_EQ(m.name, "vp_node");
+}
+
 TEST(LcmStreams, SeqFilterDuplicatesReorderAndRestart) {
   ll::SeqFilter f;
   EXPECT_EQ(f.check(10), Rejection::kNone);

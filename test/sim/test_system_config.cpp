@@ -5,9 +5,11 @@
 #include <gtest/gtest.h>
 
 #include <dirent.h>
+#include <unistd.h>
 
+#include <cstdio>
+#include <fstream>
 #include <functional>
-
 #include <string>
 #include <vector>
 
@@ -98,6 +100,28 @@ TEST(SystemConfig, ASectionBelongsToOneFile) {
   EXPECT_NE(e.find("already given by"), std::string::npos) << e;
   const std::string missing = errorOf([&] { st::sim::loadScenario(kSystem, {}, {"config/plant/none.yaml"}); });
   EXPECT_NE(missing.find("config/plant/none.yaml: cannot open file"), std::string::npos) << missing;
+}
+
+// A map or a list as a key (valid YAML, in no key of this schema) and absurd nesting are errors
+// naming the place, in both loaders and in --set, never another exception (found by the fuzz
+// harness test/fuzz/fuzz_system_config.cpp: a map key escaped as YAML::TypedBadConversion).
+TEST(SystemConfig, NonScalarKeysAndDeepNestingAreErrorsNamingThePlace) {
+  const std::string f = "/tmp/swarm_teleop_test_shape_" + std::to_string(::getpid()) + ".yaml";
+  auto write = [&](const std::string& text) { std::ofstream(f) << text; };
+  write("name: x\nuavs: {&formation: {type: square}}\n");
+  std::string e = errorOf([&] { st::config::loadSystemConfig(f); });
+  EXPECT_NE(e.find("uavs: a key must be a plain name"), std::string::npos) << e;
+  e = errorOf([&] { st::sim::loadScenario(f, {}, {}); });
+  EXPECT_NE(e.find("a key must be a plain name"), std::string::npos) << e;
+  write("name: x\n? [1, 2]\n: 3\n");
+  e = errorOf([&] { st::config::loadSystemConfig(f); });
+  EXPECT_NE(e.find("<root>: a key must be a plain name"), std::string::npos) << e;
+  write("name: x\nvp: " + std::string(40, '[') + std::string(40, ']') + "\n");
+  e = errorOf([&] { st::config::loadSystemConfig(f); });
+  EXPECT_NE(e.find("nested more than 32 levels deep"), std::string::npos) << e;
+  e = errorOf([&] { st::config::loadSystemConfig(kSystem, {"vp={{a: 1}: 2}"}); });
+  EXPECT_NE(e.find("--set vp: a key must be a plain name"), std::string::npos) << e;
+  std::remove(f.c_str());
 }
 
 TEST(SystemConfig, TheSimulatedHardwareIsAsTheSystemSpecifiesIt) {

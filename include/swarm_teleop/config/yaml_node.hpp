@@ -20,6 +20,13 @@ class ConfigError : public std::runtime_error {
   explicit ConfigError(const std::string& what) : std::runtime_error(what) {}
 };
 
+/// Checks the shape every configuration tree must have before it is read: each map key is a
+/// scalar (YAML also allows a map or a list as a key, which no key of this schema is) and the
+/// nesting is at most kMaxYamlDepth deep. Returns "" when it holds, else "PATH: what is wrong"
+/// (for the caller's error, with the file).
+constexpr int kMaxYamlDepth = 32;
+std::string yamlShapeError(const YAML::Node& node, const std::string& path = "", int depth = 0);
+
 /// A YAML node together with its dotted path and the file it came from.
 class Node {
  public:

@@ -19,6 +19,9 @@
 #pragma once
 
 #include <cstdint>
+#include <exception>
+#include <limits>
+#include <utility>
 #include <string>
 
 #include "swarm_teleop/core/common.hpp"
@@ -178,11 +181,39 @@ core::Rejection fromLcm(const swarm_teleop_lcm::hand_target_t& msg, const HandTa
 /// kMalformed; next_due_ns < -1 -> kOutOfRange.
 core::Rejection fromLcm(const swarm_teleop_lcm::lockstep_ack_t& msg, LockstepReport* out);
 
+/// Checks, before lcm-gen's decoder runs, the length fields that it trusts. LCM 1.4's generated
+/// code decodes a string as assign(p, length - 1) after checking only length <= bytes left: a
+/// length of 0 or a negative one throws std::length_error, and INT32_MIN (length - 1 wraps to
+/// INT32_MAX) reads 2 GB past the datagram (found by test/fuzz/fuzz_lcm_links.cpp). Types
+/// without a string need no check; lockstep_ack_t's only string, `name`, is its first field,
+/// right after the 8-byte fingerprint.
+template <typename Msg>
+bool lengthFieldsSafe(const void*, std::uint32_t) { return true; }
+template <>
+inline bool lengthFieldsSafe<swarm_teleop_lcm::lockstep_ack_t>(const void* data, std::uint32_t size) {
+  if (size < 12) return false;
+  const auto* b = static_cast<const std::uint8_t*>(data) + 8;
+  const std::int64_t len = static_cast<std::int32_t>((std::uint32_t{b[0]} << 24) | (std::uint32_t{b[1]} << 16) |
+                                                     (std::uint32_t{b[2]} << 8) | std::uint32_t{b[3]});
+  return len >= 1 && len <= static_cast<std::int64_t>(size) - 12;
+}
+
 /// Decodes an LCM payload into `msg`; false when the payload is not a valid encoding of the
-/// type (wrong fingerprint, truncated): the caller counts it as Rejection::kMalformed.
+/// type (wrong fingerprint, truncated, a bad length field): the caller counts it as
+/// Rejection::kMalformed. `msg` is written only on success. Such a datagram would otherwise have
+/// ended the receiving process (above); any exception of a decoder also means malformed.
 template <typename Msg>
 bool decodeLcm(const void* data, std::uint32_t size, Msg* msg) {
-  return msg->decode(data, 0, static_cast<int>(size)) == static_cast<int>(size);
+  if (size > static_cast<std::uint32_t>(std::numeric_limits<int>::max())) return false;
+  if (!lengthFieldsSafe<Msg>(data, size)) return false;
+  try {
+    Msg m;
+    if (m.decode(data, 0, static_cast<int>(size)) != static_cast<int>(size)) return false;
+    *msg = std::move(m);
+    return true;
+  } catch (const std::exception&) {
+    return false;
+  }
 }
 
 // ---------------------------------------------------------------- streams
