@@ -22,7 +22,9 @@ import subprocess
 import sys
 import tempfile
 import time
-import xml.etree.ElementTree as ET
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from campaign_junit import run_checks, write_suite  # noqa: E402
 
 RUNS = 200
 
@@ -85,23 +87,9 @@ def main():
                     return "seed %d: %s %r in the campaign, %r in the replay" % (seed, k, row[k], again[k])
         return None
 
-    for name, fn in (("bar_holds", bar), ("draws_cover_the_space", coverage), ("replay_is_exact", replay)):
-        t = time.time()
-        try:
-            msg = fn() if rows else "no results"
-        except Exception as e:  # noqa: BLE001 -- a crash of the check is its failure
-            msg = "%s: %s" % (type(e).__name__, e)
-        cases.append((name, msg, time.time() - t))
-    failures = sum(1 for _, m, _ in cases if m)
-    suite = ET.Element("testsuite", {"name": "montecarlo_campaign", "tests": str(len(cases)), "failures": str(failures),
-                                     "errors": "0", "time": "%.3f" % (time.time() - t0)})
-    for name, msg, dt in cases:
-        tc = ET.SubElement(suite, "testcase", {"classname": "montecarlo_campaign", "name": name, "time": "%.3f" % dt})
-        if msg:
-            ET.SubElement(tc, "failure", {"message": msg[:500]})
-        print("%s %s%s" % ("FAIL" if msg else "ok  ", name, (": " + msg) if msg else ""))
-    os.makedirs(os.path.dirname(os.path.abspath(xml_out)), exist_ok=True)
-    ET.ElementTree(suite).write(xml_out, encoding="utf-8", xml_declaration=True)
+    checks = (("bar_holds", bar), ("draws_cover_the_space", coverage), ("replay_is_exact", replay))
+    run_checks(cases, [(n, f if rows else (lambda: "no results")) for n, f in checks])
+    failures = write_suite("montecarlo_campaign", cases, xml_out, t0)
     shutil.rmtree(out, ignore_errors=True)
     return 1 if failures else 0
 

@@ -24,7 +24,9 @@ import subprocess
 import sys
 import tempfile
 import time
-import xml.etree.ElementTree as ET
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from campaign_junit import run_checks, write_suite  # noqa: E402
 
 
 def main():
@@ -88,26 +90,8 @@ def main():
             return "with bound17 false, (17) must be reported, not flagged"
         return ("not flagged: %s" % bad_ones) if bad_ones else None
 
-    for name, fn in (("degradation_is_measured", degradation), ("checker_flags_violations", checker)):
-        t = time.time()
-        try:
-            msg = fn()
-        except Exception as e:  # noqa: BLE001 -- a crash of the check is its failure
-            msg = "%s: %s" % (type(e).__name__, e)
-        cases.append((name, msg, time.time() - t))
-
-    failures = sum(1 for _, m, _ in cases if m)
-    suite = ET.Element("testsuite", {"name": "network_campaign", "tests": str(len(cases)), "failures": str(failures),
-                                     "errors": "0", "time": "%.3f" % (time.time() - t0)})
-    for name, msg, dt in cases:
-        tc = ET.SubElement(suite, "testcase", {"classname": "network_campaign", "name": name, "time": "%.3f" % dt})
-        if msg:
-            ET.SubElement(tc, "failure", {"message": msg[:500]})
-            print("FAIL %s: %s" % (name, msg))
-        else:
-            print("ok   %s" % name)
-    os.makedirs(os.path.dirname(os.path.abspath(xml_out)), exist_ok=True)
-    ET.ElementTree(suite).write(xml_out, encoding="utf-8", xml_declaration=True)
+    run_checks(cases, (("degradation_is_measured", degradation), ("checker_flags_violations", checker)))
+    failures = write_suite("network_campaign", cases, xml_out, t0)
     shutil.rmtree(out, ignore_errors=True)
     return 1 if failures else 0
 
