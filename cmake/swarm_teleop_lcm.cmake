@@ -86,7 +86,8 @@ target_include_directories(swarm_teleop_sim_lcm PUBLIC
   $<BUILD_INTERFACE:${SWARM_TELEOP_LCM_ROOT}/sim/include> $<INSTALL_INTERFACE:include>)
 target_link_libraries(swarm_teleop_sim_lcm PUBLIC swarm_teleop_sim swarm_teleop_links)
 
-add_executable(sim_node ${SWARM_TELEOP_LCM_ROOT}/sim/tools/sim_node.cpp ${SWARM_TELEOP_LCM_ROOT}/sim/tools/sim_node_options.cpp)
+add_executable(sim_node ${SWARM_TELEOP_LCM_ROOT}/sim/tools/sim_node.cpp ${SWARM_TELEOP_LCM_ROOT}/sim/tools/sim_node_options.cpp
+                        ${SWARM_TELEOP_LCM_ROOT}/sim/tools/sim_node_lockstep.cpp)
 target_link_libraries(sim_node swarm_teleop_sim_lcm swarm_teleop_sim swarm_teleop_config)
 
 install(TARGETS swarm_teleop_links swarm_teleop_sim_lcm
