@@ -211,6 +211,10 @@ if(CATKIN_ENABLE_TESTING)
   catkin_run_tests_target(script test_runner_faults test_runner_faults.xml
     COMMAND "/usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/scripts/test_runner_faults.py $<TARGET_FILE:scenario_runner> ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_runner_faults.xml"
     DEPENDENCIES scenario_runner)
+  # Every Safe Module rule from both sides of its threshold, second faults, restart, master lost.
+  catkin_run_tests_target(script test_runner_thresholds test_runner_thresholds.xml
+    COMMAND "/usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/scripts/test_runner_thresholds.py $<TARGET_FILE:scenario_runner> ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_runner_thresholds.xml"
+    DEPENDENCIES scenario_runner)
   # The imperfect-communication campaign, quick grid: E(k) >= 0, (17), no collision or separation.
   catkin_run_tests_target(script test_network_campaign test_network_campaign.xml
     COMMAND "/usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/scripts/test_network_campaign.py $<TARGET_FILE:scenario_runner> ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_network_campaign.xml"

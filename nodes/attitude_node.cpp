@@ -105,6 +105,10 @@ class AttitudeNode {
     st::links::ImuSample s;
     if (!ll::decodeLcm(rb->data, rb->data_size, &m)) return imu_in_.countMalformed();
     const auto r = ll::fromLcm(m, ctx_.id, ctx_.sc.imu_limits, &s);
+    if (r == st::core::Rejection::kNone && !ll::usableByAttitudeLoop(s)) {  // a gyro at full scale: no sample
+      ++imu_saturated_;
+      return;
+    }
     imu_in_.offer(r, static_cast<std::uint64_t>(m.seq), s, st::ros_util::since(ros::Time::now(), t0_));
   }
   void onSetpoint(const st::AttitudeSetpoint& m) {
@@ -152,6 +156,9 @@ class AttitudeNode {
       hb.imu_age_s = std::isfinite(imu_age_s) ? imu_age_s : 1e9;  // 1e9: no sample yet
       hb.loop_rate_hz = achieved_rate_hz;
       hb.rotor_fault = o.rotor_fault;
+      const Vec3 rpy_enu = st::adapters::rpyNedToEnu(Vec3(o.estimate.roll_rad, o.estimate.pitch_rad, 0.0));
+      hb.roll_rad = rpy_enu.x();
+      hb.pitch_rad = rpy_enu.y();
       pub_hb_.publish(hb);
     }
   }
@@ -176,9 +183,9 @@ class AttitudeNode {
     using FM = st::core::AttitudeFallbackMode;
     auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
     const auto& fb = layer_.fallback();
-    std::fprintf(stderr, "attitude_node uav%d: stopped; IMU rejected %llu, iterations open loop (no IMU) %llu, blind %llu, "
+    std::fprintf(stderr, "attitude_node uav%d: stopped; IMU rejected %llu, gyro saturated %llu, iterations open loop (no IMU) %llu, blind %llu, "
                  "stopped %llu, disarmed %llu, setpoints rejected %llu, gain changes %llu (refused %llu), "
-                 "rotor fault residual max %.3f N m%s\n", ctx_.id, u(imu_in_.health().rejected()), u(fb.steps(FM::kOpenLoop)),
+                 "rotor fault residual max %.3f N m%s\n", ctx_.id, u(imu_in_.health().rejected()), u(imu_saturated_), u(fb.steps(FM::kOpenLoop)),
                  u(fb.steps(FM::kBlindDescent)), u(fb.steps(FM::kStopped)), u(fb.steps(FM::kDisarmed)),
                  u(sp_health_.rejected()), u(gains_.applied()), u(gains_.refused()), layer_.rotorFault().maxResidual_Nm(),
                  layer_.output().rotor_fault ? " (LOST ROTOR)" : "");
@@ -193,6 +200,7 @@ class AttitudeNode {
   ros::Publisher pub_hb_;
   ros::Time t0_;
   ll::Inbox<st::links::ImuSample> imu_in_;
+  std::uint64_t imu_saturated_ = 0;  ///< samples with a gyro axis at full scale (unusable)
   st::core::InputHealth sp_health_, odom_health_;
   double yaw_rad_ = 0.0;
   Vec3 accel_ned_ = Vec3::Zero();

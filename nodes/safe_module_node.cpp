@@ -101,6 +101,10 @@ class SafeModuleNode {
     // The IMU sample's age travels with the heartbeat (1e9: none yet; out-of-range ages are not news).
     if (std::isfinite(m.imu_age_s) && m.imu_age_s >= 0.0 && m.imu_age_s < 60.0) safe_.observeImuHeartbeat(nowS(), m.imu_age_s);
     if (m.rotor_fault) safe_.observeRotorFault(nowS());
+    if (m.imu_fresh) {  // the estimate, back to the core's NED/FRD (non-finite: counted by the core)
+      const Vec3 rpy_ned = st::adapters::rpyEnuToNed(Vec3(m.roll_rad, m.pitch_rad, 0.0));
+      safe_.observeAttitudeEstimate(nowS(), rpy_ned.x(), rpy_ned.y());
+    }
   }
   bool onCommand(st::SafeCommand::Request& rq, st::SafeCommand::Response& rs) {
     if (rq.command == "land") {

@@ -224,6 +224,7 @@ def outcome(meta, s):
                 min_interdistance_m=s["min_interdistance_m"], min_obstacle_clearance_m=s["min_obstacle_clearance_m"],
                 max_tracking_error_m=s["max_tracking_error_m"], min_E_J=s["min_energy_reservoir_J"],
                 passivity_margin_J=s["master_passivity"]["margin_J"], passivity_violations=s["master_passivity"]["violations"],
+                max_attitude_error_deg=s["max_attitude_error_deg"], max_mocap_innovation_m=s["max_mocap_innovation_m"],
                 takeovers=takeovers, uavs_past_line=s.get("uavs_past_line"), wall_s=s["wall_time_s"],
                 sim_s=s["sim_time_s"])
 
@@ -265,7 +266,9 @@ def report(rows, args, wall):
     for label, key in (("min inter-UAV distance [m]", "min_interdistance_m"),
                        ("min UAV-obstacle clearance [m]", "min_obstacle_clearance_m"),
                        ("max VP-UAV tracking error [m]", "max_tracking_error_m"), ("min E(k) [J]", "min_E_J"),
-                       ("(17) margin [J]", "passivity_margin_J")):
+                       ("(17) margin [J]", "passivity_margin_J"),
+                       ("max attitude estimate error [deg] (Safe Module, low-passed)", "max_attitude_error_deg"),
+                       ("max mocap prediction error [m] (Safe Module)", "max_mocap_innovation_m")):
         v = [r[key] for r in rows if r[key] is not None and math.isfinite(r[key])]
         lines.append("| %s | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f |" % (
             label, min(v), pct(v, 0.01), pct(v, 0.05), pct(v, 0.5), pct(v, 0.95), max(v)))

@@ -113,13 +113,21 @@ std::string summaryJson(const Scenario& sc, const RunSummary& S) {
       if (!o.taken_over) continue;
       tk += std::string(tk.empty() ? "" : ", ") + "{\"uav\": " + id + ", \"reason\": \"" + o.takeover_reason +
             "\", \"at_s\": " + std::to_string(o.takeover_s) + ", \"reaction_s\": " +
-            (std::isfinite(o.reaction_s) ? std::to_string(o.reaction_s) : std::string("null")) + "}";
+            (std::isfinite(o.reaction_s) ? std::to_string(o.reaction_s) : std::string("null")) +
+            ", \"blind_reason\": \"" + o.blind_reason + "\"}";
     }
     s += "  \"takeovers\": [" + tk + "],\n";
     s += "  \"final_modes\": {" + modes + "},\n";
     double max_r = 0.0;
     for (const UavOutcome& o : S.uavs) max_r = std::max(max_r, o.max_rotor_residual_Nm);
     jnum(&s, "max_rotor_fault_residual_Nm", max_r);
+    double max_innov = 0.0, max_att = 0.0;  // the margins of the mocap jump and attitude rules
+    for (const UavOutcome& o : S.uavs) {
+      max_innov = std::max(max_innov, o.max_mocap_innovation_m);
+      max_att = std::max(max_att, o.max_attitude_error_rad);
+    }
+    jnum(&s, "max_mocap_innovation_m", max_innov);
+    jnum(&s, "max_attitude_error_deg", max_att * 180.0 / 3.14159265358979323846);
   }
   s += "  \"ticks\": {\"master\": " + std::to_string(S.ticks_master) + ", \"vp\": " + std::to_string(S.ticks_vp) +
        ", \"position\": " + std::to_string(S.ticks_position) + ", \"safe_module\": " + std::to_string(S.ticks_safe) +

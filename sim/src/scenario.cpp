@@ -54,22 +54,48 @@ std::vector<OperatorKeyframe> buildScript(YAML::Node list, const std::string& fi
   return script;
 }
 
+/// Per kind: its magnitude's default and range (lo == hi == 0: the kind takes no magnitude).
+struct FaultMagnitude {
+  double def, lo, hi;
+};
+FaultMagnitude magnitudeOf(FaultKind k) {
+  switch (k) {
+    case FaultKind::kSetpointRate: return {0.5, 0.0, 1.0};
+    case FaultKind::kSetpointStall: return {0.03, 0.001, 1.0};
+    case FaultKind::kSetpointTilt: return {1.0, -3.2, 3.2};
+    case FaultKind::kMocapJump: return {0.5, -100.0, 100.0};
+    case FaultKind::kImuBias: return {0.3, -10.0, 10.0};
+    case FaultKind::kRotorDegrade: return {0.5, 0.0, 1.0};
+    case FaultKind::kClockJump: return {1.0, 0.0, 1e4};
+    default: return {0.0, 0.0, 0.0};
+  }
+}
+
 std::vector<FaultSpec> buildFaults(YAML::Node list, const std::string& file, int num_uavs, double duration_s,
                                    YAML::Node* resolved) {
   std::vector<FaultSpec> faults;
   YAML::Node out(YAML::NodeType::Sequence);
+  std::vector<std::string> kinds;
+  for (int k = 0; k < kNumFaultKinds; ++k) kinds.push_back(toString(static_cast<FaultKind>(k)));
   if (list && !list.IsNull()) {
     if (!list.IsSequence()) throw ScenarioError(file + ": faults: expected a list of {kind, uav, at_s}");
     for (std::size_t i = 0; i < list.size(); ++i) {
       Section s(list[i], "faults[" + std::to_string(i) + "]", &file);
       FaultSpec f;
-      const std::string kind = s.str("kind", "", {"position_silent", "nan_setpoint", "mocap_freeze", "imu_loss", "rotor_loss"});
-      for (FaultKind k : {FaultKind::kPositionSilent, FaultKind::kNanSetpoint, FaultKind::kMocapFreeze,
-                          FaultKind::kImuLoss, FaultKind::kRotorLoss})
-        if (kind == toString(k)) f.kind = k;
+      const std::string kind = s.str("kind", "", kinds);
+      for (int k = 0; k < kNumFaultKinds; ++k)
+        if (kind == kinds[static_cast<std::size_t>(k)]) f.kind = static_cast<FaultKind>(k);
       if (!s.has("uav")) s.fail(s.key("uav"), "missing required key");
       f.uav = s.integer("uav", 1, 1, num_uavs);
       f.at_s = s.req("at_s", 0.0, duration_s);
+      if (s.has("duration_s")) f.duration_s = s.num("duration_s", 1.0, 1e-6, 1e6);
+      else if (f.kind == FaultKind::kPositionRestart) f.duration_s = 2.0;  // a process restart takes seconds
+      const FaultMagnitude m = magnitudeOf(f.kind);
+      if (m.lo == 0.0 && m.hi == 0.0) {
+        if (s.has("magnitude")) s.fail(s.key("magnitude"), "fault kind " + kind + " takes no magnitude");
+      } else {
+        f.magnitude = s.num("magnitude", m.def, m.lo, m.hi);
+      }
       faults.push_back(f);
       YAML::Node r = s.done();
       r.SetStyle(YAML::EmitterStyle::Flow);
@@ -86,11 +112,22 @@ const char* toString(FaultKind kind) {
   switch (kind) {
     case FaultKind::kPositionSilent: return "position_silent";
     case FaultKind::kNanSetpoint: return "nan_setpoint";
+    case FaultKind::kSetpointRate: return "setpoint_rate";
+    case FaultKind::kSetpointStall: return "setpoint_stall";
+    case FaultKind::kSetpointTilt: return "setpoint_tilt";
     case FaultKind::kMocapFreeze: return "mocap_freeze";
+    case FaultKind::kMocapDropout: return "mocap_dropout";
+    case FaultKind::kMocapJump: return "mocap_jump";
     case FaultKind::kImuLoss: return "imu_loss";
+    case FaultKind::kImuSaturation: return "imu_saturation";
+    case FaultKind::kImuBias: return "imu_bias";
     case FaultKind::kRotorLoss: return "rotor_loss";
+    case FaultKind::kRotorDegrade: return "rotor_degrade";
+    case FaultKind::kPositionRestart: return "position_restart";
+    case FaultKind::kMasterLost: return "master_lost";
+    case FaultKind::kClockJump: return "clock_jump";
   }
-  return "?";
+  return "unknown";
 }
 
 std::string resolvedParamsJson(const Scenario& scenario) {

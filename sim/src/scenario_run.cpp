@@ -51,13 +51,43 @@ struct UavRun {
   double imu_rx_s = -std::numeric_limits<double>::infinity();
   links::MocapSample last_mocap;       // the pose a mocap_freeze repeats
   bool have_mocap = false;
-  /// Onset of each fault kind [s] (+inf: none), indexed by FaultKind.
-  std::array<double, 5> fault_at{};
+  std::vector<FaultSpec> faults;       // this UAV's, in the file's order
   bool taken_over = false;
   double takeover_s = 0.0;
   core::SafeReason takeover_reason = core::SafeReason::kNone;
-  bool faulty(FaultKind k, double t) const { return t >= fault_at[static_cast<int>(k)]; }
-  double firstFault_s() const { return *std::min_element(fault_at.begin(), fault_at.end()); }
+  // Fault state.
+  std::vector<core::AttitudeSetpoint> held;  // setpoint_stall: held back, then delivered at once
+  double rate_credit = 0.0;                  // setpoint_rate: the fraction delivered, accumulated
+  bool restarted = false;                    // position_restart: the fresh layer has started
+
+  /// True once the first position_restart fault's dead time is over.
+  bool firstRestartEnded(double t) const {
+    for (const FaultSpec& f : faults)
+      if (f.kind == FaultKind::kPositionRestart) return t >= f.at_s + f.duration_s;
+    return false;
+  }
+  /// The active fault of this kind at t (the first listed), or nullptr.
+  const FaultSpec* active(FaultKind k, double t) const {
+    for (const FaultSpec& f : faults)
+      if (f.kind == k && f.activeAt(t)) return &f;
+    return nullptr;
+  }
+  bool faulty(FaultKind k, double t) const { return active(k, t) != nullptr; }
+  double firstFault_s() const {
+    double first = std::numeric_limits<double>::infinity();
+    for (const FaultSpec& f : faults) first = std::min(first, f.at_s);
+    return first;
+  }
+  /// clock_jump: how far this UAV's clock is behind simulated time at t [s].
+  double clockLag_s(double t) const {
+    double lag = 0.0;
+    for (const FaultSpec& f : faults)
+      if (f.kind == FaultKind::kClockJump && t >= f.at_s) lag += f.magnitude;
+    return lag;
+  }
+  /// The stack's time for simulated time t, and for a sensor stamp taken at stamp_s.
+  double now(double t) { return stack.clockNow(t - clockLag_s(t)); }
+  double stamp(double stamp_s) const { return stack.clockStamp(stamp_s - clockLag_s(stamp_s)); }
 };
 
 long long gcdll(long long a, long long b) { return b == 0 ? a : gcdll(b, a % b); }
@@ -239,6 +269,9 @@ class SummaryAccumulator {
     oc.final_mode = core::toString(u.stack.safe.status().mode);
     oc.attitude_mode = core::toString(u.stack.attitude.output().mode);
     oc.max_rotor_residual_Nm = u.stack.attitude.rotorFault().maxResidual_Nm();
+    oc.max_mocap_innovation_m = u.stack.safe.module().maxMocapInnovation_m();
+    oc.max_attitude_error_rad = u.stack.safe.module().maxAttitudeError_rad();
+    oc.blind_reason = core::toString(u.stack.safe.status().blind_reason);
     oc.taken_over = u.taken_over;
     oc.takeover_reason = core::toString(u.takeover_reason);
     oc.takeover_s = u.takeover_s;
@@ -385,8 +418,9 @@ class ScenarioRun {
   }
 
   void buildUavs() {
-    const stack::UavStackParams params{config::vpLayerParams(sc_), config::positionLayerParams(sc_),
-                                       config::safeLayerParams(sc_), config::attitudeLayerParams(sc_)};
+    stack_params_ = stack::UavStackParams{config::vpLayerParams(sc_), config::positionLayerParams(sc_),
+                                          config::safeLayerParams(sc_), config::attitudeLayerParams(sc_)};
+    const stack::UavStackParams& params = stack_params_;
     const auto nbr = sc_.formation.neighbourLists();
     uavs_.reserve(N_);
     const double hover_rotor_N = sc_.vehicle.hoverThrust_N() / 4.0;
@@ -402,25 +436,23 @@ class ScenarioRun {
       uavs_.push_back(UavRun{stack::UavStack(params, i, sc_.startPosition_ned_m(i + 1), ns, ns_start),
                              NetworkLink<DownMsg>(sc_.network, core::deriveSeed(sc_.seed, core::kDownlinkStream, i)),
                              NetworkLink<UpMsg>(sc_.network, core::deriveSeed(sc_.seed, core::kUplinkStream, i)),
-                             ids, {}, -std::numeric_limits<double>::infinity(), {}, false, {}, false, 0.0,
-                             core::SafeReason::kNone});
+                             ids});
       UavRun& u = uavs_.back();
-      u.fault_at.fill(std::numeric_limits<double>::infinity());
       u.stack.vp.setSets(sets_.inControl(i + 1), sets_.inSensing(i + 1));
       plant_.setRotorCommands(i, Vec4::Constant(hover_rotor_N));
     }
-    for (const FaultSpec& f : sc_.faults) {
-      double& at = uavs_[f.uav - 1].fault_at[static_cast<int>(f.kind)];
-      at = std::min(at, f.at_s);
-    }
+    for (const FaultSpec& f : sc_.faults) uavs_[f.uav - 1].faults.push_back(f);
   }
 
   /// Network deliveries and the master loop (eq. (16) on the device (3)); y(k) from eq. (15).
   void stepLinksAndMaster(double t, bool do_master) {
     for (UavRun& u : uavs_) {
-      u.downlink.poll(t, [&](const DownMsg& m) { u.stack.vp.observeMasterCommand(t, m.q_m); });
+      const bool lost = u.faulty(FaultKind::kMasterLost, t);  // what is in flight is lost too
+      u.downlink.poll(t, [&](const DownMsg& m) {
+        if (!lost) u.stack.vp.observeMasterCommand(u.now(t), m.q_m);
+      });
       u.uplink.poll(t, [&](const UpMsg& m) {
-        feedback_.receive(t, core::HapticFeedbackSample{m.id, m.seq, m.xdot_ned_mps, m.uo_ned_mps});
+        if (!lost) feedback_.receive(t, core::HapticFeedbackSample{m.id, m.seq, m.xdot_ned_mps, m.uo_ned_mps});
       });
     }
     Vec3 y;
@@ -443,9 +475,10 @@ class ScenarioRun {
     const Vec3 q_now = plant_.device().q_m();
     for (int i = 0; i < N_; ++i) {
       UavRun& u = uavs_[i];
-      if (sets_.inControl(i + 1)) u.downlink.send(t, DownMsg{t, q_now});
-      const stack::VpLayerOutput& o = u.stack.stepVp(t, sc_.obstacles);
-      if (o.send_y) u.uplink.send(t, UpMsg{o.y.id, o.y.seq, o.y.vel_ned_mps, o.y.obstacle_ned_mps});
+      const bool lost = u.faulty(FaultKind::kMasterLost, t);
+      if (sets_.inControl(i + 1) && !lost) u.downlink.send(t, DownMsg{t, q_now});
+      const stack::VpLayerOutput& o = u.stack.stepVp(u.now(t), sc_.obstacles);
+      if (o.send_y && !lost) u.uplink.send(t, UpMsg{o.y.id, o.y.seq, o.y.vel_ned_mps, o.y.obstacle_ned_mps});
     }
     for (UavRun& u : uavs_)  // the neighbours' VPs of this step, for the next one
       for (std::size_t k = 0; k < u.neighbour_ids.size(); ++k)
@@ -457,8 +490,14 @@ class ScenarioRun {
   void stepPosition(double t) {
     for (int i = 0; i < N_; ++i) {
       UavRun& u = uavs_[i];
+      const double tu = u.now(t);
+      const bool dead = u.faulty(FaultKind::kPositionRestart, t);
+      if (!dead && !u.restarted && u.firstRestartEnded(t)) {  // a fresh process: no memory
+        u.stack.position = stack::PositionLayer(stack_params_.position, u.last_mocap.pos_ned_m);
+        u.restarted = true;
+      }
       MocapSample m;
-      if (plant_.pollMocap(i, &m)) {
+      if (plant_.pollMocap(i, &m) && !u.faulty(FaultKind::kMocapDropout, t)) {
         if (u.faulty(FaultKind::kMocapFreeze, t) && u.have_mocap) {  // the tracker repeats its last pose
           m.pos_ned_m = u.last_mocap.pos_ned_m;
           m.rpy_rad = u.last_mocap.rpy_rad;
@@ -466,25 +505,47 @@ class ScenarioRun {
           u.last_mocap = m;
           u.have_mocap = true;
         }
-        u.stack.position.observeMocap(m.stamp_s, m.pos_ned_m, m.rpy_rad);
-        u.stack.safe.observeMocap(t, m.stamp_s, m.pos_ned_m, m.rpy_rad);
+        if (const FaultSpec* f = u.active(FaultKind::kMocapJump, t)) m.pos_ned_m.x() += f->magnitude;
+        const double stamp = u.stamp(m.stamp_s);
+        if (!dead) u.stack.position.observeMocap(stamp, m.pos_ned_m, m.rpy_rad);
+        u.stack.safe.observeMocap(tu, stamp, m.pos_ned_m, m.rpy_rad);
       }
-      const stack::PositionLayerOutput& o = u.stack.stepPosition(t);
-      if (!o.valid || u.faulty(FaultKind::kPositionSilent, t)) continue;
-      if (u.faulty(FaultKind::kNanSetpoint, t)) u.stack.safe.observeInvalidSetpoint(t);
-      else u.stack.deliverSetpoint(t, o.setpoint);
+      if (dead) continue;
+      const stack::PositionLayerOutput& o = u.stack.stepPosition(tu);
+      if (!o.valid) continue;
+      deliverSetpoint(u, t, tu, o.setpoint);
     }
     ++acc_.S.ticks_position;
   }
+  /// The setpoint faults between the position loop and the Safe Module.
+  static void deliverSetpoint(UavRun& u, double t, double tu, core::AttitudeSetpoint sp) {
+    if (u.faulty(FaultKind::kPositionSilent, t)) return;
+    if (u.faulty(FaultKind::kNanSetpoint, t)) return u.stack.safe.observeInvalidSetpoint(tu);
+    if (const FaultSpec* f = u.active(FaultKind::kSetpointRate, t)) {
+      u.rate_credit += f->magnitude;
+      if (u.rate_credit < 1.0) return;
+      u.rate_credit -= 1.0;
+    }
+    if (const FaultSpec* f = u.active(FaultKind::kSetpointTilt, t)) sp.roll_rad = f->magnitude;
+    const FaultSpec* stall = u.active(FaultKind::kSetpointStall, t);
+    if (stall && std::fmod(t - stall->at_s, kStallEvery_s) < stall->magnitude) {
+      u.held.push_back(sp);  // held back ...
+      return;
+    }
+    for (const core::AttitudeSetpoint& h : u.held) u.stack.deliverSetpoint(tu, h);  // ... then all at once
+    u.held.clear();
+    u.stack.deliverSetpoint(tu, sp);
+  }
+  static constexpr double kStallEvery_s = 0.25;  ///< setpoint_stall: one stall per this
 
   /// Safe Module: watches the setpoints, the mocap and the IMU heartbeat; takes over.
   void stepSafe(double t) {
     for (UavRun& u : uavs_) {
-      u.stack.stepSafe(t);
+      u.stack.stepSafe(u.now(t));
       const core::SafeStatus& st = u.stack.safe.status();
       if (st.taken_over && !u.taken_over) {
         u.taken_over = true;
-        u.takeover_s = st.t_takeover_s;
+        u.takeover_s = t;  // simulated time (the status is on the stack's clock)
         u.takeover_reason = st.takeover_reason;
       }
     }
@@ -495,15 +556,22 @@ class ScenarioRun {
   void stepAttitude(double t) {
     for (int i = 0; i < N_; ++i) {
       UavRun& u = uavs_[i];
-      const ImuSample imu = plant_.sampleImu(i);  // always sampled: the noise streams stay the same
-      if (!u.faulty(FaultKind::kImuLoss, t)) {
+      ImuSample imu = plant_.sampleImu(i);  // always sampled: the noise streams stay the same
+      if (const FaultSpec* f = u.active(FaultKind::kImuBias, t)) imu.gyro_body_rps.x() += f->magnitude;
+      if (u.faulty(FaultKind::kImuSaturation, t)) {
+        imu.gyro_body_rps.x() = sc_.imu_limits.gyro_range_rps;
+        imu.gyro_saturated = true;
+      }
+      if (!u.faulty(FaultKind::kImuLoss, t) && links::usableByAttitudeLoop(imu)) {
         u.imu = imu;
         u.imu_rx_s = t;
       }
-      const stack::AttitudeLayerOutput& o =
-          u.stack.stepAttitude(t, stack::ImuReading{t - u.imu_rx_s, u.imu.gyro_body_rps, u.imu.accel_body_mps2, u.imu.stamp_s});
+      const double tu = u.now(t);
+      const stack::AttitudeLayerOutput& o = u.stack.stepAttitude(
+          tu, stack::ImuReading{t - u.imu_rx_s, u.imu.gyro_body_rps, u.imu.accel_body_mps2, u.stamp(u.imu.stamp_s)});
       Vec4 f = o.rotor_force_N;
       if (u.faulty(FaultKind::kRotorLoss, t)) f(0) = 0.0;  // rotor 1 gives nothing
+      if (const FaultSpec* d = u.active(FaultKind::kRotorDegrade, t)) f(0) *= 1.0 - d->magnitude;
       plant_.setRotorCommands(i, f);
       acc_.filterError(o.estimate, core::eulerFromRotation(plant_.truth(i).R_body_to_ned));
     }
@@ -549,6 +617,7 @@ class ScenarioRun {
   Plant plant_;
   core::AgentSets sets_;
   std::vector<UavRun> uavs_;
+  stack::UavStackParams stack_params_;
   core::Pspm pspm_;
   core::HapticFeedbackAggregator feedback_;
   Vec3 tau_N_ = Vec3::Zero(), y_last_ = Vec3::Zero();

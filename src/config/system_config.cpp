@@ -280,6 +280,10 @@ void readSafeModule(Section& top, SystemConfig& sc) {
     m.mocap_timeout_s = s.num("mocap_timeout_ms", m.mocap_timeout_s * 1e3, 1.0, 10000.0) * 1e-3;
     m.mocap_frozen_s = s.num("mocap_frozen_ms", m.mocap_frozen_s * 1e3, 1.0, 10000.0) * 1e-3;
     m.imu_timeout_s = s.num("imu_timeout_ms", m.imu_timeout_s * 1e3, 1.0, 10000.0) * 1e-3;
+    m.mocap_max_jump_m = s.num("mocap_max_jump_m", m.mocap_max_jump_m, 0.001, 100.0);
+    m.max_attitude_error_rad = s.num("max_attitude_error_deg", m.max_attitude_error_rad / kDeg, 0.1, 180.0) * kDeg;
+    m.attitude_error_tau_s = s.num("attitude_error_tau_ms", m.attitude_error_tau_s * 1e3, 1.0, 10000.0) * 1e-3;
+    m.clock_jump_tolerance_s = s.num("clock_jump_tolerance_ms", m.clock_jump_tolerance_s * 1e3, 0.1, 10000.0) * 1e-3;
     m.hover_s = s.num("hover_s", m.hover_s, 0.0, 600.0);
     m.landing_speed_mps = s.num("landing_speed_mps", m.landing_speed_mps, 0.01, 5.0);
     top.put("safe_module", s.done());

@@ -1,5 +1,7 @@
 #include "swarm_teleop/core/safe_module.hpp"
 
+#include "swarm_teleop/core/rotation.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -32,6 +34,9 @@ const char* toString(SafeReason r) {
     case SafeReason::kImuStale: return "imu_stale";
     case SafeReason::kManual: return "manual";
     case SafeReason::kRotorFault: return "rotor_fault";
+    case SafeReason::kMocapJump: return "mocap_jump";
+    case SafeReason::kAttitudeMismatch: return "attitude_mismatch";
+    case SafeReason::kClockJump: return "clock_jump";
   }
   return "unknown";
 }
@@ -72,6 +77,10 @@ void SafeModuleParams::validate() const {
   requireAbove("safe_module.mocap_timeout_s", mocap_timeout_s, 0.0, 10.0);
   requireAbove("safe_module.mocap_frozen_s", mocap_frozen_s, 0.0, 10.0);
   requireAbove("safe_module.imu_timeout_s", imu_timeout_s, 0.0, 10.0);
+  requireAbove("safe_module.mocap_max_jump_m", mocap_max_jump_m, 0.0, 100.0);
+  requireAbove("safe_module.max_attitude_error_rad", max_attitude_error_rad, 0.0, kPi);
+  requireAbove("safe_module.attitude_error_tau_s", attitude_error_tau_s, 0.0, 10.0);
+  requireAbove("safe_module.clock_jump_tolerance_s", clock_jump_tolerance_s, 0.0, 10.0);
   requireInRange("safe_module.startup_grace_s", startup_grace_s, 0.0, 60.0);
   requireInRange("safe_module.hover_s", hover_s, 0.0, 600.0);
   requireAbove("safe_module.landing_speed_mps", landing_speed_mps, 0.0, 5.0);
@@ -90,7 +99,7 @@ void SafeModuleParams::validate() const {
 }
 
 SafeModule::SafeModule(const SafeModuleParams& params)
-    : p_(params), ctrl_((params.validate(), params.hover_controller)) {
+    : p_(params), ctrl_((params.validate(), params.hover_controller)), clock_(params.clock_jump_tolerance_s) {
   period_s_ = 1.0 / p_.setpoint_nominal_rate_hz;
   rate_threshold_ = p_.min_rate_fraction * p_.rate_window_s * p_.setpoint_nominal_rate_hz;
   clearRuntime();
@@ -117,6 +126,16 @@ void SafeModule::clearRuntime() {
   mocap_ = UavState{};
   t_mocap_ = t_mocap_change_ = 0.0;
   mocap_repeated_ = false;
+  mocap_stamp_ = 0.0;
+  mocap_jumped_ = false;
+  t_mocap_jump_ = 0.0;
+  att_err_roll_ = att_err_pitch_ = 0.0;
+  have_att_err_ = att_mismatch_ = false;
+  have_estimate_ = false;
+  t_estimate_ = est_roll_ = est_pitch_ = 0.0;
+  t_att_mismatch_ = 0.0;
+  clock_jumped_ = false;
+  t_clock_jump_ = 0.0;
   have_imu_ = false;
   t_imu_ = 0.0;
   have_wait_point_ = false;
@@ -147,7 +166,23 @@ bool SafeModule::setpointValid(const AttitudeSetpoint& sp, SafeReason* why) cons
   return true;
 }
 
-void SafeModule::observeSetpoint(double t_s, const AttitudeSetpoint& sp) {
+double SafeModule::clockIn(double t_s) {
+  const std::uint64_t before = clock_.jumps();
+  const double t = clock_.toInternal(t_s);
+  if (clock_.jumps() != before) observeClockJump(t);
+  return t;
+}
+
+void SafeModule::observeClockJump(double t_internal_s) {
+  ++verdicts_[idx(SafeReason::kClockJump)];
+  if (!clock_jumped_) {
+    clock_jumped_ = true;
+    t_clock_jump_ = t_internal_s;
+  }
+}
+
+void SafeModule::observeSetpoint(double t_in_s, const AttitudeSetpoint& sp) {
+  const double t_s = clockIn(t_in_s);
   if (!std::isfinite(t_s)) {
     time_health_.count(Rejection::kNonFinite);
     return;
@@ -194,7 +229,8 @@ void SafeModule::observeSetpoint(double t_s, const AttitudeSetpoint& sp) {
   t_last_sp_ = t_s;
 }
 
-void SafeModule::observeMocap(double t_s, const UavState& s) {
+void SafeModule::observeMocap(double t_in_s, const UavState& s, double stamp_s) {
+  const double t_s = clockIn(t_in_s);
   if (!std::isfinite(t_s)) {
     time_health_.count(Rejection::kNonFinite);
     return;
@@ -214,6 +250,8 @@ void SafeModule::observeMocap(double t_s, const UavState& s) {
     return;
   }
   mocap_health_.count(Rejection::kNone);
+  const double stamp = std::isfinite(stamp_s) ? clock_.shift(stamp_s) : t_s;  // same clock, same offset
+  judgeMocap(t_s, s, stamp);
   // Exact comparison on purpose: a live tracker never repeats a position bit for bit (noise),
   // a dead one re-sends its last buffer.
   if (have_mocap_ && s.pos_ned_m == mocap_.pos_ned_m) {
@@ -224,6 +262,7 @@ void SafeModule::observeMocap(double t_s, const UavState& s) {
   }
   mocap_ = s;
   t_mocap_ = t_s;
+  mocap_stamp_ = stamp;
   have_mocap_ = true;
   if (!have_wait_point_) {
     have_wait_point_ = true;
@@ -232,7 +271,56 @@ void SafeModule::observeMocap(double t_s, const UavState& s) {
   }
 }
 
-void SafeModule::observeImuHeartbeat(double t_s, double imu_age_s) {
+// The jump and attitude-mismatch rules, on each valid sample before it becomes the newest.
+void SafeModule::judgeMocap(double t_s, const UavState& s, double stamp) {
+  if (have_mocap_ && t_s - t_mocap_ <= p_.mocap_timeout_s && stamp > mocap_stamp_) {
+    const double dt = stamp - mocap_stamp_;
+    const double innovation = (s.pos_ned_m - (mocap_.pos_ned_m + mocap_.vel_ned_mps * dt)).norm();
+    max_innovation_m_ = std::max(max_innovation_m_, innovation);
+    if (innovation > p_.mocap_max_jump_m) {
+      ++verdicts_[idx(SafeReason::kMocapJump)];
+      if (!mocap_jumped_) {
+        mocap_jumped_ = true;
+        t_mocap_jump_ = t_s;
+      }
+    }
+  }
+  // Attitude: the attitude loop's estimate against what the mocap measures, while it flies.
+  if (!out_.motors_enabled || !started_ || !have_estimate_ || t_s - t_estimate_ > p_.imu_timeout_s) {
+    have_att_err_ = false;
+    return;
+  }
+  const double e_roll = wrapAngle(est_roll_ - s.roll_rad);
+  const double e_pitch = wrapAngle(est_pitch_ - s.pitch_rad);
+  if (!have_att_err_) {  // (re)starts from zero: one sample alone cannot fire the rule
+    att_err_roll_ = att_err_pitch_ = 0.0;
+    have_att_err_ = true;
+  } else if (have_mocap_ && stamp > mocap_stamp_) {
+    const double a = 1.0 - std::exp(-std::min(stamp - mocap_stamp_, 1.0) / p_.attitude_error_tau_s);
+    att_err_roll_ += a * (e_roll - att_err_roll_);
+    att_err_pitch_ += a * (e_pitch - att_err_pitch_);
+  }
+  const double err = std::max(std::abs(att_err_roll_), std::abs(att_err_pitch_));
+  max_attitude_error_rad_ = std::max(max_attitude_error_rad_, err);
+  const bool mismatch = err > p_.max_attitude_error_rad;
+  if (mismatch && !att_mismatch_) t_att_mismatch_ = t_s;
+  att_mismatch_ = mismatch;
+}
+
+void SafeModule::observeAttitudeEstimate(double t_in_s, double roll_rad, double pitch_rad) {
+  const double t_s = clockIn(t_in_s);
+  if (!std::isfinite(t_s) || !std::isfinite(roll_rad) || !std::isfinite(pitch_rad)) {
+    time_health_.count(Rejection::kNonFinite);
+    return;
+  }
+  have_estimate_ = true;
+  t_estimate_ = t_s;
+  est_roll_ = roll_rad;
+  est_pitch_ = pitch_rad;
+}
+
+void SafeModule::observeImuHeartbeat(double t_in_s, double imu_age_s) {
+  const double t_s = clockIn(t_in_s);
   if (!std::isfinite(t_s) || !std::isfinite(imu_age_s)) {
     time_health_.count(Rejection::kNonFinite);
     return;
@@ -248,7 +336,8 @@ void SafeModule::observeImuHeartbeat(double t_s, double imu_age_s) {
   have_imu_ = true;
 }
 
-bool SafeModule::trigger(double t_s, SafeReason reason) {
+bool SafeModule::trigger(double t_in_s, SafeReason reason) {
+  const double t_s = clockIn(t_in_s);
   if (reason == SafeReason::kNone || !std::isfinite(t_s)) return false;
   ++verdicts_[idx(reason)];
   if (!status_.taken_over && !pending_) {
@@ -260,7 +349,7 @@ bool SafeModule::trigger(double t_s, SafeReason reason) {
 }
 
 bool SafeModule::mocapHealthy(double t) const {
-  return have_mocap_ && (t - t_mocap_ <= p_.mocap_timeout_s) &&
+  return have_mocap_ && !mocap_jumped_ && (t - t_mocap_ <= p_.mocap_timeout_s) &&
          !(mocap_repeated_ && t - t_mocap_change_ >= p_.mocap_frozen_s);
 }
 
@@ -279,12 +368,13 @@ void SafeModule::enterMode(SafeMode m, double t) {
   }
 }
 
-void SafeModule::observeRotorFault(double t_s) {
+void SafeModule::observeRotorFault(double t_in_s) {
+  const double t_s = clockIn(t_in_s);
   if (!std::isfinite(t_s)) {
     time_health_.count(Rejection::kNonFinite);
     return;
   }
-  if (status_.taken_over || rotor_fault_) return;
+  if (rotor_fault_) return;  // also during a takeover: advanceModes() stops the motors
   rotor_fault_ = true;
   t_rotor_fault_ = t_s;
   ++verdicts_[idx(SafeReason::kRotorFault)];
@@ -305,10 +395,14 @@ void SafeModule::takeOver(double t, SafeReason r, double t_fault) {
     status_.hover_point_ned_m = mocap_.pos_ned_m;
     enterMode(SafeMode::kHover, t);
   } else {
-    status_.blind_reason = active_[idx(SafeReason::kMocapFrozen)] ? SafeReason::kMocapFrozen
-                                                                   : SafeReason::kMocapStale;
+    status_.blind_reason = blindReason();
     enterMode(SafeMode::kBlindDescent, t);
   }
+}
+
+SafeReason SafeModule::blindReason() const {
+  if (mocap_jumped_) return SafeReason::kMocapJump;
+  return active_[idx(SafeReason::kMocapFrozen)] ? SafeReason::kMocapFrozen : SafeReason::kMocapStale;
 }
 
 AttitudeSetpoint SafeModule::levelCommand(double thrust_N) const {
@@ -355,7 +449,8 @@ double SafeModule::jitterP99_s() const {
   return *nth;
 }
 
-SafeOutput SafeModule::update(double t) {
+SafeOutput SafeModule::update(double t_s) {
+  const double t = clockIn(t_s);
   if (!std::isfinite(t) || (started_ && t < t_last_update_)) {
     time_health_.count(!std::isfinite(t) ? Rejection::kNonFinite : Rejection::kMalformed);
     return out_;
@@ -379,7 +474,9 @@ SafeModule::Verdicts SafeModule::evaluate(double t) {
   Verdicts v{};
   v.mocap_stale = have_mocap_ ? (t - t_mocap_ > p_.mocap_timeout_s) : after_grace;
   v.mocap_frozen = have_mocap_ && mocap_repeated_ && (t - t_mocap_change_ >= p_.mocap_frozen_s);
+  v.mocap_jump = mocap_jumped_;
   v.imu_stale = have_imu_ ? (t - t_imu_ > p_.imu_timeout_s) : after_grace;
+  v.attitude_mismatch = att_mismatch_;
   v.sp_stale = have_sp_ ? (t - t_last_sp_ > p_.setpoint_timeout_s) : after_grace;
   // The rate window ends at min(t, last reception + one period): it slides while the next
   // setpoint is merely due, then stops, so a stream that stops altogether is reported as stale
@@ -399,6 +496,7 @@ SafeModule::Verdicts SafeModule::evaluate(double t) {
   edge(SafeReason::kMocapStale, v.mocap_stale);
   edge(SafeReason::kMocapFrozen, v.mocap_frozen);
   edge(SafeReason::kImuStale, v.imu_stale);
+  edge(SafeReason::kAttitudeMismatch, v.attitude_mismatch);
   edge(SafeReason::kSetpointStale, v.sp_stale);
   edge(SafeReason::kSetpointRateLow, v.rate_low);
   edge(SafeReason::kSetpointJitter, v.jitter);
@@ -414,12 +512,18 @@ void SafeModule::latchTakeover(double t, const Verdicts& v) {
     takeOver(t, SafeReason::kRotorFault, t_rotor_fault_);
   } else if (pending_bad) {
     takeOver(t, pending_reason_, pending_t_);
+  } else if (clock_jumped_) {
+    takeOver(t, SafeReason::kClockJump, t_clock_jump_);
   } else if (v.mocap_stale) {
     takeOver(t, SafeReason::kMocapStale, have_mocap_ ? t_mocap_ : t0_);
   } else if (v.mocap_frozen) {
     takeOver(t, SafeReason::kMocapFrozen, t_mocap_change_);
+  } else if (v.mocap_jump) {
+    takeOver(t, SafeReason::kMocapJump, t_mocap_jump_);
   } else if (v.imu_stale) {
     takeOver(t, SafeReason::kImuStale, have_imu_ ? t_imu_ : t0_);
+  } else if (v.attitude_mismatch) {
+    takeOver(t, SafeReason::kAttitudeMismatch, t_att_mismatch_);
   } else if (v.sp_stale) {
     takeOver(t, SafeReason::kSetpointStale, have_sp_ ? t_last_sp_ : t0_);
   } else if (v.rate_low) {
@@ -433,11 +537,16 @@ void SafeModule::latchTakeover(double t, const Verdicts& v) {
 
 // The mode machine. Forward transitions may chain within one call.
 void SafeModule::advanceModes(double t, const Verdicts& v, bool mocap_ok) {
+  if (rotor_fault_ && status_.taken_over && status_.mode != SafeMode::kLanded) {
+    enterMode(SafeMode::kLanded, t);  // a rotor lost during a takeover: nothing to land with
+    return;
+  }
   if (status_.mode == SafeMode::kWaitingForSetpoints && !status_.taken_over && have_sp_) {
     enterMode(SafeMode::kPassThrough, t);
   }
   if ((status_.mode == SafeMode::kHover || status_.mode == SafeMode::kLanding) && !mocap_ok) {
-    status_.blind_reason = v.mocap_frozen ? SafeReason::kMocapFrozen : SafeReason::kMocapStale;
+    status_.blind_reason = mocap_jumped_ ? SafeReason::kMocapJump
+                           : v.mocap_frozen ? SafeReason::kMocapFrozen : SafeReason::kMocapStale;
     enterMode(SafeMode::kBlindDescent, t);
   }
   if (status_.mode == SafeMode::kHover && t - status_.t_mode_entered_s >= p_.hover_s) {

@@ -36,7 +36,8 @@ void SafeLayer::observeInvalidSetpoint(double t_s) {
 
 void SafeLayer::observeMocap(double t_s, double stamp_s, const core::Vec3& pos_ned_m, const core::Vec3& rpy_rad) {
   tracker_.update(stamp_s, pos_ned_m);
-  safe_.observeMocap(t_s, core::UavState{pos_ned_m, tracker_.velocity_ned_mps(), rpy_rad.x(), rpy_rad.y(), rpy_rad.z()});
+  safe_.observeMocap(t_s, core::UavState{pos_ned_m, tracker_.velocity_ned_mps(), rpy_rad.x(), rpy_rad.y(), rpy_rad.z()},
+                     stamp_s);
 }
 
 const SafeLayerOutput& SafeLayer::step(double t_s) {

@@ -26,6 +26,7 @@ using swarm_teleop::core::testing::kMocapNoise_m;
 TEST(SafeModule, ResetSemanticsAndManualTrigger) {
   SafeModuleParams prm;
   prm.hover_s = 0.5;
+  prm.mocap_max_jump_m = 10.0;  // this test moves the mocap by metres in one sample (touch-down)
   SafeModule sm(prm);
   UavState s;
   s.pos_ned_m = Vec3(1.0, 2.0, -1.5);

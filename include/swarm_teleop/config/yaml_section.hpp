@@ -161,6 +161,10 @@ class Section {
   }
   std::string str(const std::string& k, const std::string& def,
                   std::initializer_list<const char*> allowed = {}) {
+    return str(k, def, std::vector<std::string>(allowed.begin(), allowed.end()));
+  }
+  /// A string, one of `allowed` (when not empty).
+  std::string str(const std::string& k, const std::string& def, const std::vector<std::string>& allowed) {
     std::string v = def;
     if (has(k)) {
       YAML::Node n = raw(k);
@@ -169,10 +173,9 @@ class Section {
     } else {
       used_.insert(k);
     }
-    if (allowed.size() > 0 &&
-        std::none_of(allowed.begin(), allowed.end(), [&](const char* a) { return v == a; })) {
+    if (!allowed.empty() && std::find(allowed.begin(), allowed.end(), v) == allowed.end()) {
       std::string list;
-      for (const char* a : allowed) list += std::string(list.empty() ? "" : ", ") + a;
+      for (const std::string& a : allowed) list += (list.empty() ? "" : ", ") + a;
       fail(key(k), "'" + v + "' is not one of: " + list);
     }
     out_[k] = v;

@@ -5,7 +5,8 @@
 // erroneous frequencies, excessive jitter, etc.)". This is the ROS-free logic; the node feeds it
 // time-stamped receptions and calls update() at the attitude rate.
 //
-// Inputs (all times t_s [s] on ONE monotonic clock, the time of reception, not necessarily from 0):
+// Inputs (all times t_s [s] on ONE clock, the time of reception, not necessarily from 0; a
+// backward jump of that clock is kClockJump below):
 //   observeSetpoint(t, sp)   every AttitudeSetpoint coming from the position controller;
 //   observeMocap(t, state)   every motion-capture sample (NED position/velocity, roll/pitch/yaw);
 //   observeImuHeartbeat(t, age)  the attitude side reporting that its IMU/filter loop is alive,
@@ -39,6 +40,24 @@
 //                        >= mocap_frozen_s: the tracker keeps sending a dead value;
 //   kImuStale            t - (last heartbeat) > imu_timeout_s (never: startup_grace_s after the
 //                        first update());
+//   kMocapJump           a valid mocap sample lies more than mocap_max_jump_m from where the previous
+//                        one and its velocity put the UAV at the new sample's time (stamp
+//                        difference, else reception difference; only when the previous sample is
+//                        younger than mocap_timeout_s). A tracker that swapped markers or
+//                        re-identified a body: the position is no longer trusted (latched), so a
+//                        takeover flies the blind descent;
+//   kAttitudeMismatch    the attitude loop's roll/pitch estimate (observeAttitudeEstimate) and the
+//                        attitude the mocap measures differ, low-passed over attitude_error_tau_s,
+//                        by more than max_attitude_error_rad in roll or pitch: the estimate is
+//                        wrong (a gyro bias step, a broken filter), so the attitude loop holds a
+//                        wrong attitude. Judged on each mocap sample while the motors run and the
+//                        estimate is younger than imu_timeout_s;
+//   kClockJump           an input or update time earlier than the latest time seen by more than
+//                        clock_jump_tolerance_s: the clock went backwards (simulated time restarted
+//                        or looped). The module keeps its own monotonic clock (MonotonicClock:
+//                        internal time = input time + clockOffset_s(); on a jump the offset grows
+//                        by the jump, so every timer keeps running; status times are internal).
+//                        Smaller backward steps (threads racing) are ignored and counted;
 //   kManual              trigger().
 // Rate and jitter give no verdict before startup_grace_s (and rate_window_s) after the first
 // setpoint: the windows must be full of real data first.
@@ -61,7 +80,7 @@
 //                         ground and would otherwise push down at minimum thrust forever); then
 //   kLanded               motors_enabled = false, thrust 0, level attitude. Terminal until reset().
 //   kBlindDescent         takeover (or, from kHover/kLanding, a later mocap verdict) while the
-//                         mocap is stale/frozen/absent: no position feedback, so level attitude
+//                         mocap is stale/frozen/absent or has jumped: no position feedback, so level attitude
 //                         (roll = pitch = 0; the attitude side has its own roll/pitch estimate),
 //                         the last known yaw, thrust = blind_descent_thrust_fraction m g, i.e. a
 //                         constant (1 - fraction) g descent acceleration; after blind_descent_max_s
@@ -72,8 +91,9 @@
 //   stale data a controlled hover + landing is the best it can do, so it is handled like a
 //   setpoint fault (kHover/kLanding or kBlindDescent when mocap is also bad).
 // When several verdicts fire in the same update(), the reported reason is the first in this
-// priority: bad setpoint (non-finite, out of range; in order of reception), mocap stale, mocap
-// frozen, IMU stale, setpoint stale, rate, jitter, manual. Every one is still counted.
+// priority: rotor fault, bad setpoint (non-finite, out of range; in order of reception), clock
+// jump, mocap stale, mocap frozen, mocap jump, IMU stale, attitude mismatch, setpoint stale,
+// rate, jitter, manual. Every one is still counted.
 //
 // Bad setpoints NEVER pass: observeSetpoint() validates and flags; the very next update() takes
 // over and outputs the takeover command instead, so the attitude side never sees the bad value.
@@ -106,10 +126,12 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 
 #include "swarm_teleop/core/attitude_control.hpp"
 #include "swarm_teleop/core/blind_descent.hpp"
 #include "swarm_teleop/core/common.hpp"
+#include "swarm_teleop/core/monotonic_clock.hpp"
 #include "swarm_teleop/core/position_control.hpp"
 #include "swarm_teleop/core/ring_buffer.hpp"
 
@@ -136,9 +158,12 @@ enum class SafeReason : std::uint8_t {
   kMocapFrozen,
   kImuStale,
   kManual,
-  kRotorFault  ///< the attitude loop reports a lost rotor: motors off at once (kLanded)
+  kRotorFault,  ///< the attitude loop reports a lost rotor: motors off at once (kLanded)
+  kMocapJump,
+  kAttitudeMismatch,
+  kClockJump
 };
-constexpr std::size_t kNumSafeReasons = 11;
+constexpr std::size_t kNumSafeReasons = 14;
 
 const char* toString(SafeMode m);
 const char* toString(SafeReason r);
@@ -168,6 +193,20 @@ struct SafeModuleParams {
   double mocap_frozen_s = 0.08;
   /// Max age of the attitude side's IMU heartbeat [s], (0, 10]. 0.02 = 10 periods at 500 Hz.
   double imu_timeout_s = 0.02;
+  /// Largest distance of a mocap sample from its prediction [m], (0, 100]. Default 0.1: a
+  /// healthy track's prediction error is millimetres (noise 0.5 mm; 7 m/s^2 over a 60 ms gap:
+  /// 13 mm), a swapped marker or a re-identified body is decimetres to metres.
+  double mocap_max_jump_m = 0.1;
+  /// Largest low-passed roll or pitch difference between the attitude loop's estimate and the
+  /// mocap's attitude [rad], (0, pi]. docs/reliability.md gives the clean flights' largest value
+  /// and a gyro bias step's steady error (bias / the filter gain k).
+  double max_attitude_error_rad = 10.0 * kPi / 180.0;
+  /// Time constant of that low-pass [s], (0, 10]. Default 0.2: the mocap's latency during fast
+  /// rotations averages out, a steady offset does not.
+  double attitude_error_tau_s = 0.2;
+  /// Backward time steps up to this are ignored (counted); larger ones are kClockJump [s],
+  /// (0, 10]. Default 0.02.
+  double clock_jump_tolerance_s = 0.02;
   /// No rate/jitter verdicts before this long after the first setpoint; no "never received"
   /// verdicts (setpoint, mocap, IMU) before this long after the first update() [s], [0, 60].
   double startup_grace_s = 1.0;
@@ -220,16 +259,21 @@ class SafeModule {
   explicit SafeModule(const SafeModuleParams& params);
 
   void observeSetpoint(double t_s, const AttitudeSetpoint& sp);
-  void observeMocap(double t_s, const UavState& state);
+  /// stamp_s: the sample's time on the mocap clock (NaN: use t_s), for the jump rule.
+  void observeMocap(double t_s, const UavState& state, double stamp_s = std::numeric_limits<double>::quiet_NaN());
   /// imu_age_s >= 0: the age of the attitude loop's newest IMU sample at t_s (the IMU rule
   /// judges that sample's age). A negative age is kMalformed, a non-finite one kNonFinite.
   void observeImuHeartbeat(double t_s, double imu_age_s = 0.0);
+  /// The attitude loop's complementary-filter estimate at t_s [rad] (ZYX, NED/FRD), for
+  /// kAttitudeMismatch. Non-finite values are counted and ignored.
+  void observeAttitudeEstimate(double t_s, double roll_rad, double pitch_rad);
   /// Requests a takeover at the next update() (reason != kNone, normally kManual). Returns false
   /// (and does nothing) for kNone or a non-finite time.
   bool trigger(double t_s, SafeReason reason = SafeReason::kManual);
   /// The attitude loop reports at t_s that a rotor is lost (core::RotorFaultDetector). A
   /// quadrotor cannot fly on three rotors: the next update() takes over and stops the motors
-  /// (kLanded) rather than let it tumble under thrust. First of the takeover priorities.
+  /// (kLanded) rather than let it tumble under thrust. First of the takeover priorities; during a
+  /// takeover for another reason it ends the hover, landing or blind descent the same way.
   void observeRotorFault(double t_s);
   /// One attitude-rate step. Never returns non-finite values.
   SafeOutput update(double t_s);
@@ -247,8 +291,21 @@ class SafeModule {
   const InputHealth& mocapHealth() const { return mocap_health_; }
   const InputHealth& timeHealth() const { return time_health_; }
   const SafeModuleParams& params() const { return p_; }
+  /// Internal time - input time [s]: the backward clock jumps absorbed so far (0 without any).
+  double clockOffset_s() const { return clock_.offset_s(); }
+  /// The caller's own clock guard (stack/uav_stack.hpp) saw a backward jump and hands this
+  /// module times already made monotonic: the same verdict as a jump seen here.
+  void observeClockJump(double t_s);
+  /// Largest mocap prediction error [m] and low-passed attitude error [rad] seen so far (the
+  /// margins of the jump and mismatch rules in a clean flight).
+  double maxMocapInnovation_m() const { return max_innovation_m_; }
+  double maxAttitudeError_rad() const { return max_attitude_error_rad_; }
 
  private:
+  /// Maps an input time to the internal monotonic clock; detects a backward jump.
+  double clockIn(double t_s);
+  void judgeMocap(double t_s, const UavState& s, double stamp);
+  SafeReason blindReason() const;
   void clearRuntime();
   bool setpointValid(const AttitudeSetpoint& sp, SafeReason* why) const;
   bool mocapHealthy(double t) const;
@@ -261,7 +318,7 @@ class SafeModule {
   double jitterFaultStart() const;
   /// This update's verdicts (rate and jitter windows included).
   struct Verdicts {
-    bool mocap_stale, mocap_frozen, imu_stale, sp_stale, rate_low, jitter;
+    bool mocap_stale, mocap_frozen, mocap_jump, imu_stale, attitude_mismatch, sp_stale, rate_low, jitter;
     double rate_window_end_s;
   };
   Verdicts evaluate(double t);
@@ -301,6 +358,19 @@ class SafeModule {
   UavState mocap_;
   double t_mocap_ = 0.0, t_mocap_change_ = 0.0;
   bool mocap_repeated_ = false;
+  double mocap_stamp_ = 0.0;
+  bool mocap_jumped_ = false;  // latched: the position is not trusted any more
+  double t_mocap_jump_ = 0.0;
+  double max_innovation_m_ = 0.0;
+  // Attitude mismatch: low-passed (commanded - measured) roll and pitch.
+  double att_err_roll_ = 0.0, att_err_pitch_ = 0.0;
+  bool have_att_err_ = false, att_mismatch_ = false, have_estimate_ = false;
+  double t_estimate_ = 0.0, est_roll_ = 0.0, est_pitch_ = 0.0;
+  double t_att_mismatch_ = 0.0, max_attitude_error_rad_ = 0.0;
+  // Clock (kept across reset(): the internal clock never goes back).
+  MonotonicClock clock_;
+  bool clock_jumped_ = false;
+  double t_clock_jump_ = 0.0;
   // IMU heartbeat.
   bool have_imu_ = false;
   double t_imu_ = 0.0;

@@ -26,6 +26,13 @@ struct ImuSample {
   std::uint64_t seq = 0;                            ///< 1, 2, ... per produced sample
 };
 
+/// Whether the attitude loop may use a sample: not when a gyro axis sat at its full scale (the
+/// rate is unknown beyond it; the filter would integrate a wrong rate and the controller damp a
+/// wrong one). An unusable sample counts as no sample: the IMU's age grows, the attitude loop's
+/// fallback and the Safe Module's imu_stale rule take it from there. A clipped accelerometer axis
+/// is the complementary filter's business (it stops trusting the accelerometer).
+inline bool usableByAttitudeLoop(const ImuSample& s) { return !s.gyro_saturated; }
+
 /// One pose of a UAV from the motion-capture system.
 struct MocapSample {
   double stamp_s = 0.0;                           ///< time the pose was sampled [s]

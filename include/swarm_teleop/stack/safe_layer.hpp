@@ -60,8 +60,14 @@ class SafeLayer {
   void observeMocap(double t_s, double stamp_s, const core::Vec3& pos_ned_m, const core::Vec3& rpy_rad);
   /// The attitude loop reports at t_s that its newest IMU sample is imu_age_s old.
   void observeImuHeartbeat(double t_s, double imu_age_s) { safe_.observeImuHeartbeat(t_s, imu_age_s); }
+  /// The attitude loop's roll/pitch estimate [rad] (NED/FRD).
+  void observeAttitudeEstimate(double t_s, double roll_rad, double pitch_rad) {
+    safe_.observeAttitudeEstimate(t_s, roll_rad, pitch_rad);
+  }
   /// The attitude loop reports a lost rotor (motors off at the next step).
   void observeRotorFault(double t_s) { safe_.observeRotorFault(t_s); }
+  /// The caller's clock guard saw the clock jump back (core::SafeReason::kClockJump).
+  void observeClockJump(double t_s) { safe_.observeClockJump(t_s); }
   const SafeLayerOutput& step(double t_s);
 
   bool trigger(double t_s, core::SafeReason reason = core::SafeReason::kManual) { return safe_.trigger(t_s, reason); }

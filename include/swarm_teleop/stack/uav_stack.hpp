@@ -5,7 +5,12 @@
 //   VP layer (150 Hz) --reference--> position layer (120 Hz) --setpoint--> Safe Module (250 Hz)
 //     --safe setpoint, motors_enabled--> attitude layer (500 Hz) --> rotor forces
 //   the position layer's tracked velocity --> VP layer (y_i); the attitude layer's IMU
-//   age and rotor fault --> Safe Module (the heartbeat)
+//   age, attitude estimate and rotor fault --> Safe Module (the heartbeat)
+//
+// Clock: the caller hands every layer times that went through clockNow() (and sensor stamps
+// through clockStamp()): one core::MonotonicClock for the whole stack, so a clock that jumps back
+// (simulated time restarted) cannot stall a layer's timers; the jump goes to the Safe Module as
+// its kClockJump verdict.
 //
 // Each layer's inputs come from its step function's arguments or from the layer before it,
 // delivered at once (the runner's in-process "topics"). The caller owns the schedule, the sensors
@@ -17,6 +22,7 @@
 #include <cmath>
 #include <vector>
 
+#include "swarm_teleop/core/monotonic_clock.hpp"
 #include "swarm_teleop/stack/attitude_layer.hpp"
 #include "swarm_teleop/stack/position_layer.hpp"
 #include "swarm_teleop/stack/safe_layer.hpp"
@@ -40,7 +46,18 @@ struct UavStack {
       : vp(params.vp, index, start_ned_m, neighbours, neighbour_start_ned_m),
         position(params.position, start_ned_m),
         safe(params.safe),
-        attitude(params.attitude) {}
+        attitude(params.attitude),
+        clock(params.safe.module.clock_jump_tolerance_s) {}
+
+  /// The stack's monotonic time for the caller's clock reading t_s [s].
+  double clockNow(double t_s) {
+    const auto before = clock.jumps();
+    const double t = clock.toInternal(t_s);
+    if (clock.jumps() != before) safe.observeClockJump(t);
+    return t;
+  }
+  /// A sensor stamp taken on the same clock, on the stack's time.
+  double clockStamp(double stamp_s) const { return clock.shift(stamp_s); }
 
   /// The VP step; its state becomes the position layer's reference.
   const VpLayerOutput& stepVp(double t_s, const std::vector<core::Obstacle>& obstacles) {
@@ -69,6 +86,7 @@ struct UavStack {
     const core::MocapTracker& tr = position.tracker();
     const AttitudeLayerOutput& o = attitude.step(t_s, imu, position.output().state.yaw_rad, tr.acceleration_ned_mps2());
     if (std::isfinite(imu.age_s)) safe.observeImuHeartbeat(t_s, imu.age_s);
+    if (o.imu_fresh) safe.observeAttitudeEstimate(t_s, o.estimate.roll_rad, o.estimate.pitch_rad);
     if (o.rotor_fault) safe.observeRotorFault(t_s);
     return o;
   }
@@ -77,6 +95,7 @@ struct UavStack {
   PositionLayer position;
   SafeLayer safe;
   AttitudeLayer attitude;
+  core::MonotonicClock clock;
 };
 
 }  // namespace stack

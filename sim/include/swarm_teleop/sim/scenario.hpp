@@ -46,19 +46,37 @@ struct ReportSpec {
 };
 
 /// A fault injected by the runner into one UAV's stack or plant (scenario key `faults`, a list of
-/// {kind, uav, at_s}), from at_s to the end of the run:
-///   position_silent  the position loop's setpoints stop reaching the Safe Module (a dead loop)
-///   nan_setpoint     the setpoints it receives are NaN (a broken sender)
-///   mocap_freeze     the motion capture repeats the UAV's last pose (a frozen tracker)
-///   imu_loss         the attitude loop receives no IMU sample (and reports no IMU heartbeat)
-///   rotor_loss       rotor 1 (front) gives no thrust (a dead motor or propeller)
-enum class FaultKind { kPositionSilent, kNanSetpoint, kMocapFreeze, kImuLoss, kRotorLoss };
+/// {kind, uav, at_s, duration_s, magnitude}), active in [at_s, at_s + duration_s) (duration_s
+/// omitted: to the end of the run). docs/scenarios.md "Faults" lists what each kind does, the
+/// meaning, unit and default of its magnitude, and the Safe Module rule it meets.
+enum class FaultKind {
+  kPositionSilent,   ///< the position loop's setpoints stop reaching the Safe Module
+  kNanSetpoint,      ///< the setpoints it receives are NaN
+  kSetpointRate,     ///< only a fraction (magnitude) of the setpoints arrive
+  kSetpointStall,    ///< every 0.25 s the setpoints are held back magnitude [s], then arrive at once
+  kSetpointTilt,     ///< the setpoints arrive with roll = magnitude [rad]
+  kMocapFreeze,      ///< the motion capture repeats the UAV's last pose
+  kMocapDropout,     ///< no mocap sample arrives
+  kMocapJump,        ///< the mocap position is offset by magnitude [m] north
+  kImuLoss,          ///< the attitude loop receives no IMU sample
+  kImuSaturation,    ///< the gyro's x axis reads its full scale (flagged saturated)
+  kImuBias,          ///< a gyro bias step of magnitude [rad/s] about body x
+  kRotorLoss,        ///< rotor 1 (front) gives no thrust
+  kRotorDegrade,     ///< rotor 1 loses the fraction magnitude of its thrust
+  kPositionRestart,  ///< the position layer dies, and after duration_s a fresh one starts
+  kMasterLost,       ///< no message between the master and this UAV, either way
+  kClockJump         ///< at at_s the UAV's clock steps back by magnitude [s]
+};
+constexpr int kNumFaultKinds = 16;
 const char* toString(FaultKind kind);
 
 struct FaultSpec {
   FaultKind kind = FaultKind::kPositionSilent;
   int uav = 1;        ///< 1-based id in [1, N]
   double at_s = 0.0;  ///< onset [s], [0, duration_s]
+  double duration_s = std::numeric_limits<double>::infinity();  ///< (0, inf]; inf: to the end
+  double magnitude = 0.0;  ///< kind-specific (see FaultKind); the kind's default when omitted
+  bool activeAt(double t_s) const { return t_s >= at_s && t_s < at_s + duration_s; }
 };
 
 /// The system configuration (the flight software's part, inherited) and the simulator's.

@@ -70,6 +70,9 @@ struct UavOutcome {
   double fault_s = 0.0;            ///< the first injected fault's onset [s] (+inf: none)
   double reaction_s = 0.0;         ///< takeover_s - fault_s (NaN without a fault)
   double max_rotor_residual_Nm = 0.0;  ///< the rotor fault detector's largest judged residual
+  double max_mocap_innovation_m = 0.0;  ///< the Safe Module's largest mocap prediction error
+  double max_attitude_error_rad = 0.0;  ///< its largest low-passed attitude error
+  std::string blind_reason;             ///< the mocap verdict behind a blind descent ("none")
 };
 
 struct RunSummary {
