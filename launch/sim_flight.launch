@@ -58,6 +58,8 @@
   <arg name="lcm_url" default=""/>
   <!-- required: a dying node ends the flight (false in the fault-injection tests). -->
   <arg name="required" default="true"/>
+  <!-- respawn_position: a dead position_node is restarted after 1 s (fault tests, required:=false). -->
+  <arg name="respawn_position" default="false"/>
   <!-- Extra sim_node arguments, e.g. the fault injection "-\-freeze-mocap 4:8.0". -->
   <arg name="sim_args" default=""/>
   <!-- The simulator starts after the nodes are up (20 processes take seconds on 2 cores), so that
@@ -109,7 +111,7 @@
   <arg name="lockstep_args" value="$(eval ('--lockstep %d' % int(arg('participants'))) if arg('lockstep') else '')"/>
   <arg name="realtime_args" value="$(eval '' if arg('realtime') else '--no-realtime')"/>
   <node pkg="swarm_teleop" type="sim_node" name="sim" output="screen" required="$(arg required)"
-        launch-prefix="bash -c 'sleep $(arg sim_delay); exec $0 $@'"
+        launch-prefix="bash -c 'sleep $(arg sim_delay); exec &quot;$0&quot; &quot;$@&quot;'"
         args="--scenario $(arg scenario_file) $(arg plant_args) --rtf $(arg rtf) --duration $(arg duration) --stats-period 5 --truth-out $(arg truth_out) --clock-hz $(arg clock_hz) $(arg lockstep_args) $(arg realtime_args) $(arg sim_args)"/>
 
   <!-- The master (2.5 kHz PSPM loop). -->
@@ -130,6 +132,7 @@
     <arg name="link" value="$(arg link)"/>
     <arg name="lockstep" value="$(arg lockstep)"/>
     <arg name="stack" value="$(arg uav_stack)"/>
+    <arg name="respawn_position" value="$(arg respawn_position)"/>
   </include>
 
   <!-- Fly it yourself (docs/operator.md): operator:=joy (a joystick driver publishing

@@ -14,6 +14,9 @@
   <!-- lockstep: every loop on sim_node's lockstep clock (LCM), not on /clock (remapped away). -->
   <arg name="lockstep" default="false"/>
   <arg name="stack" default="false"/>
+  <!-- respawn_position: roslaunch restarts a dead position_node after 1 s (the restart fault of
+       the fault flight; with required:=false only: roslaunch refuses both). -->
+  <arg name="respawn_position" default="false"/>
   <group ns="uav$(arg id)">
     <remap if="$(arg lockstep)" from="/clock" to="/lockstep/unused_clock"/>
     <!-- Each layer's private parameters (uav<id>/<layer>/...), the same for both forms. -->
@@ -42,7 +45,8 @@
     <remap if="$(arg link)" from="feedback" to="feedback_tx"/>
     <group unless="$(arg stack)">
       <node pkg="swarm_teleop" type="vp_node" name="vp_node" output="screen" required="$(arg required)"/>
-      <node pkg="swarm_teleop" type="position_node" name="position_node" output="screen" required="$(arg required)"/>
+      <node pkg="swarm_teleop" type="position_node" name="position_node" output="screen" required="$(arg required)"
+            respawn="$(arg respawn_position)" respawn_delay="1"/>
       <node pkg="swarm_teleop" type="safe_module_node" name="safe_module" output="screen" required="$(arg required)"/>
       <node pkg="swarm_teleop" type="attitude_node" name="attitude_node" output="screen" required="$(arg required)"/>
     </group>

@@ -8,6 +8,7 @@
   <arg name="link" default="false"/>
   <arg name="lockstep" default="false"/>
   <arg name="stack" default="false"/>
+  <arg name="respawn_position" default="false"/>
   <include file="$(find swarm_teleop)/launch/uav.launch">
     <arg name="id" value="$(arg id)"/>
     <arg name="scenario_file" value="$(arg scenario_file)"/>
@@ -17,6 +18,7 @@
     <arg name="link" value="$(arg link)"/>
     <arg name="lockstep" value="$(arg lockstep)"/>
     <arg name="stack" value="$(arg stack)"/>
+    <arg name="respawn_position" value="$(arg respawn_position)"/>
   </include>
   <include if="$(eval arg('id') > 1)" file="$(find swarm_teleop)/launch/uavs.launch">
     <arg name="id" value="$(eval arg('id') - 1)"/>
@@ -27,5 +29,6 @@
     <arg name="link" value="$(arg link)"/>
     <arg name="lockstep" value="$(arg lockstep)"/>
     <arg name="stack" value="$(arg stack)"/>
+    <arg name="respawn_position" value="$(arg respawn_position)"/>
   </include>
 </launch>

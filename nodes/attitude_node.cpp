@@ -59,7 +59,7 @@ swarm_teleop::AttitudeGainsConfig gainsOf(const st::core::AttitudeControlParams&
 class AttitudeNode {
  public:
   AttitudeNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
-      : ctx_(nh, pnh, st::ros_util::RtLoop::kAttitude, {}),
+      : ctx_(nh, pnh, st::ros_util::RtLoop::kAttitude, st::ros_util::GainReconfigure<swarm_teleop::AttitudeGainsConfig>::paramNames()),
         layer_(st::config::attitudeLayerParams(ctx_.sc)),
         // Runtime gains of eq. (9) (dynamic_reconfigure, cfg/AttitudeGains.cfg): roll = pitch.
         gains_(pnh, gainsOf(ctx_.sc.attitude), [this](const swarm_teleop::AttitudeGainsConfig& c) {

@@ -27,8 +27,14 @@ header stamp within 10 ms, from 1 s after the first odometry). The probe is the 
 C++ in a node that reads those streams anyway, where Python here took about 10 % of a core.
 Figures are printed and written to ~report (JSON).
 Faults (~faults, a list of "uav:kind"): kill_position (rosnode kill of its position_node),
-nan_setpoint (a NaN attitude setpoint published on its setpoint topic), freeze_mocap (injected
-by sim_node --freeze-mocap; listed here so that it is checked).
+restart_position (the same, restarted by roslaunch: launch respawn_position:=true; the takeover
+must stay latched), nan_setpoint (a NaN attitude setpoint published on its setpoint topic),
+~kill_master (the master node killed: the clean UAVs' u^t must decay to zero without a takeover),
+and the hardware's
+faults that sim_node injects at ~fault_after_s of simulated time (--freeze-mocap, or the
+scenario key faults: docs/scenarios.md), listed here so that they are checked: freeze_mocap,
+mocap_dropout, mocap_jump, imu_saturation, imu_bias, rotor_loss, rotor_degrade. Each must
+give its takeover within SIM_FAULT_BOUND_S of the onset.
 """
 import bisect
 import json
@@ -44,7 +50,7 @@ import rosnode
 import rospy
 import rostest
 from diagnostic_msgs.msg import DiagnosticArray
-from swarm_teleop.msg import AttitudeSetpoint, SafeStatus, TrackingWindow
+from swarm_teleop.msg import AttitudeSetpoint, SafeStatus, TrackingWindow, VpState
 
 _U32 = struct.Struct("<I")
 _STAMP = struct.Struct("<3I")     # std_msgs/Header: seq, stamp.secs, stamp.nsecs (then frame_id)
@@ -81,8 +87,15 @@ def master_energy(buff):
     return _MASTER_TAIL.unpack_from(buff, k + _MASTER_SKIP)
 
 
-EXPECTED_REASON = {"kill_position": "setpoint_stale", "nan_setpoint": "setpoint_non_finite",
-                   "freeze_mocap": "mocap_frozen"}
+EXPECTED_REASON = {"kill_position": "setpoint_stale", "restart_position": "setpoint_stale",
+                   "nan_setpoint": "setpoint_non_finite",
+                   "freeze_mocap": "mocap_frozen", "mocap_freeze": "mocap_frozen", "mocap_dropout": "mocap_stale",
+                   "mocap_jump": "mocap_jump", "imu_saturation": "imu_stale", "imu_bias": "attitude_mismatch",
+                   "rotor_loss": "rotor_fault", "rotor_degrade": "rotor_fault"}
+# Injected by sim_node (simulated time): the takeover must follow the onset within this [s]. A
+# gyro bias shows slowly: the filter's estimate drifts with its own 1 s time constant.
+SIM_FAULT_BOUND_S = {"freeze_mocap": 0.2, "mocap_freeze": 0.2, "mocap_dropout": 0.2, "mocap_jump": 0.2,
+                     "imu_saturation": 0.2, "imu_bias": 3.0, "rotor_loss": 0.2, "rotor_degrade": 1.0}
 
 
 class FlightCheck(unittest.TestCase):
@@ -103,6 +116,10 @@ class FlightCheck(unittest.TestCase):
         self.min_rate_fraction = rospy.get_param("~min_rate_fraction", 0.95)
         self.expect_through = rospy.get_param("~expect_through", True)
         self.tracking_topic = rospy.get_param("~tracking_topic", "")
+        # ~kill_master: the master lost (rosnode kill /master at the injection time): no takeover
+        # of a clean UAV, and its teleoperation command u^t (14) decays to zero once stale.
+        self.kill_master = rospy.get_param("~kill_master", False)
+        self.ut_after_kill = {}  # clean UAV -> largest |u^t| from 1.5 s after the kill on
         self.faults = {}
         for f in rospy.get_param("~faults", []):
             uav, kind = f.split(":")
@@ -132,6 +149,10 @@ class FlightCheck(unittest.TestCase):
                 rospy.Subscriber("/uav%d/vp" % i, rospy.AnyMsg, self.on_vp, i, tcp_nodelay=True)
                 rospy.Subscriber("/uav%d/odom" % i, rospy.AnyMsg, self.on_odom, i, tcp_nodelay=True)
             rospy.Subscriber("/uav%d/safe_status" % i, SafeStatus, self.on_status, i)
+        if self.kill_master:
+            for i in range(1, self.n + 1):
+                if i not in self.faults:
+                    rospy.Subscriber("/uav%d/vp" % i, VpState, self.on_vp_command, i)
         rospy.Subscriber("/diagnostics", DiagnosticArray, self.on_diag)
         self.master = {"samples": 0, "min_energy_J": float("inf"), "energy_in_J": 0.0, "passthrough": 0,
                        "modulated": 0}
@@ -208,6 +229,14 @@ class FlightCheck(unittest.TestCase):
             self.master["energy_in_J"] = energy_in
             self.master["passthrough"], self.master["modulated"] = passthrough, modulated
 
+    def on_vp_command(self, m, i):
+        t_kill = self.injected.get("master")
+        if t_kill is None or m.header.stamp.to_sec() < t_kill + 1.5:
+            return
+        u = math.sqrt(m.u_t.x ** 2 + m.u_t.y ** 2 + m.u_t.z ** 2)
+        with self.lock:
+            self.ut_after_kill[i] = max(self.ut_after_kill.get(i, 0.0), u)
+
     def on_status(self, m, i):
         if os.path.exists(self.truth_file):
             return  # the simulator has stopped: the takeovers that follow are expected
@@ -262,8 +291,11 @@ class FlightCheck(unittest.TestCase):
         # first odometry.
         t_inject = self.fault_after if rospy.get_param("/use_sim_time", False) else self.first_odom + self.fault_after
         self.wait_until(lambda: rospy.get_time() >= t_inject, t_end, "the injection time")
+        if self.kill_master:
+            self.injected["master"] = rospy.get_time()
+            rosnode.kill_nodes(["/master"])
         for i, kind in sorted(self.faults.items()):
-            if kind == "kill_position":
+            if kind in ("kill_position", "restart_position"):
                 self.injected[i] = rospy.get_time()
                 rosnode.kill_nodes(["/uav%d/position_node" % i])
             elif kind == "nan_setpoint":
@@ -273,8 +305,8 @@ class FlightCheck(unittest.TestCase):
                 m.motors_enabled = True
                 self.injected[i] = rospy.get_time()
                 self.nan_pub[i].publish(m)
-            elif kind == "freeze_mocap":
-                self.injected[i] = rospy.get_time()  # sim_node freezes it at the same sim time
+            elif kind in SIM_FAULT_BOUND_S:
+                self.injected[i] = t_inject  # sim_node injects it at this simulated time
         self.wait_until(lambda: os.path.exists(self.truth_file), t_end, "sim_node's ground truth")
         self.assertTrue(os.path.exists(self.truth_file), "sim_node wrote no ground truth within the timeout")
         time.sleep(0.5)
@@ -296,7 +328,8 @@ class FlightCheck(unittest.TestCase):
                       "master": dict(self.master),
                       "loop_overruns": {k: {"overruns": o, "missed_deadlines": m, "wake_latency_max_us": w}
                                         for k, (o, m, w) in self.overruns.items()},
-                      "faults": {str(i): k for i, k in self.faults.items()}}
+                      "faults": {str(i): k for i, k in self.faults.items()},
+                      "master_lost_max_ut_mps": {str(i): u for i, u in self.ut_after_kill.items()}}
         if "--rostest" in sys.argv:
             print(json.dumps(report, indent=1, sort_keys=True))
         if self.report_file:
@@ -342,11 +375,26 @@ class FlightCheck(unittest.TestCase):
             # (NaN) to the takeover. The takeover must also follow the injection (the monitor's
             # rosnode kill / publication, which take their own time to act: within 1 s).
             self.assertLessEqual(rt, 0.1, "uav%d: %s: the Safe Module took %.0f ms" % (i, kind, 1e3 * rt))
-            if kind != "freeze_mocap":
+            if kind in SIM_FAULT_BOUND_S:
+                self.assertGreaterEqual(tt - self.injected[i], 0.0, "uav%d: takeover before the onset" % i)
+                self.assertLessEqual(tt - self.injected[i], SIM_FAULT_BOUND_S[kind], "uav%d: %s: takeover %.3f s after "
+                                     "the onset" % (i, kind, tt - self.injected[i]))
+            else:
                 self.assertGreaterEqual(tt - self.injected[i], 0.0, "uav%d: takeover before the injection" % i)
                 self.assertLessEqual(tt - self.injected[i], 1.0, "uav%d: takeover %.3f s after the injection" %
                                      (i, tt - self.injected[i]))
             self.assertEqual(self.status[i].mode, "landed", "uav%d did not land (mode %s)" % (i, self.status[i].mode))
+            if kind == "restart_position":  # roslaunch restarted it; the takeover stays latched
+                self.assertTrue(rosnode.rosnode_ping("/uav%d/position_node" % i, max_count=1),
+                                "uav%d: the position node was not restarted" % i)
+        # ---- the master lost: the clean UAVs' command decays to zero (stale after 0.5 s)
+        if self.kill_master:
+            clean = [i for i in range(1, self.n + 1) if i not in self.faults]
+            for i in clean:
+                self.assertIn(i, self.ut_after_kill, "uav%d: no VP state after the master was lost" % i)
+                self.assertLess(self.ut_after_kill[i], 0.01, "uav%d: |u^t| %.3f m/s 1.5 s after the master was "
+                                "lost" % (i, self.ut_after_kill[i]))
+                self.assertNotIn(i, self.takeovers, "uav%d: takeover after the master was lost" % i)
 
 
 def print_summary(report):

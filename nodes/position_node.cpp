@@ -51,7 +51,7 @@ swarm_teleop::PositionGainsConfig gainsOf(const st::core::PositionControlParams&
 class PositionNode {
  public:
   PositionNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
-      : ctx_(nh, pnh, st::ros_util::RtLoop::kPosition, {}),
+      : ctx_(nh, pnh, st::ros_util::RtLoop::kPosition, st::ros_util::GainReconfigure<swarm_teleop::PositionGainsConfig>::paramNames()),
         layer_(st::config::positionLayerParams(ctx_.sc), ctx_.sc.startPosition_ned_m(ctx_.id)),
         // Runtime gains of eqs. (7)-(8) (dynamic_reconfigure, cfg/PositionGains.cfg): horizontal x = y.
         gains_(pnh, gainsOf(ctx_.sc.position), [this](const swarm_teleop::PositionGainsConfig& c) {

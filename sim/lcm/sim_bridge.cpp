@@ -25,8 +25,11 @@ void SimBridgeParams::validate() const {
   core::requireInRange("sim_node.master_hz", master_hz, 100, 10000);
   core::requireAbove("sim_node.rotor_timeout_s", rotor_timeout_s, 0.0, 10.0);
   core::requireAbove("sim_node.haptic_timeout_s", haptic_timeout_s, 0.0, 10.0);
-  core::requireInRange("sim_node.freeze_mocap_uav", freeze_mocap_uav, 0, 4096);
-  core::requireInRange("sim_node.freeze_mocap_from_s", freeze_mocap_from_s, 0.0, 1e7);
+  for (std::size_t i = 0; i < faults.size(); ++i)
+    if (!isPlantFault(faults[i].kind))
+      throw core::ParamError("faults[" + std::to_string(i) + "].kind: " + toString(faults[i].kind) +
+                             " is a fault of the flight software, which the simulator cannot inject; in the ROS "
+                             "flight a test injects it (flight_monitor ~faults), the scenario runner injects it itself");
   core::requireInRange("sim_node.clock_hz", clock_hz, 0, physics_hz);
   if (clock_hz > 0 && physics_hz % clock_hz != 0) {
     std::ostringstream os;
@@ -62,7 +65,8 @@ void requireRate(const std::string& key, double period_s, int rate_hz, const std
 }  // namespace
 
 SimBridge::SimBridge(Plant& plant, links::LcmLinks& links, const SimBridgeParams& params)
-    : plant_(plant), links_(links), p_(params) {
+    : plant_(plant), links_(links), p_(params),
+      faults_(params.faults, plant.numUavs(), params.gyro_range_rps) {
   p_.validate();
   const PlantParams& pp = plant_.params();
   requireRate("plant.physics_dt_s", pp.physics_dt_s, p_.physics_hz, "rates.physics_hz");
@@ -82,6 +86,10 @@ SimBridge::SimBridge(Plant& plant, links::LcmLinks& links, const SimBridgeParams
   device_period_ = base_hz_ / p_.master_hz;
 
   num_uavs_ = plant_.numUavs();
+  for (std::size_t i = 0; i < p_.faults.size(); ++i)
+    if (p_.faults[i].uav < 1 || p_.faults[i].uav > num_uavs_)
+      throw core::ParamError("faults[" + std::to_string(i) + "].uav: " + std::to_string(p_.faults[i].uav) +
+                             " is not a UAV of this flight (1.." + std::to_string(num_uavs_) + ")");
   rotor_.resize(static_cast<std::size_t>(num_uavs_));
   rotor_timed_out_.assign(static_cast<std::size_t>(num_uavs_), 0);
   for (int i = 0; i < num_uavs_; ++i) {
@@ -248,7 +256,9 @@ void SimBridge::beginEvents() {
   if (begun_physics_) {
     if (physics_index_ % static_cast<std::uint64_t>(imu_div_) == 0) {
       for (int i = 0; i < num_uavs_; ++i) {
-        const msg::imu_t m = links::toLcm(plant_.sampleImu(i), i + 1);
+        links::ImuSample smp = plant_.sampleImu(i);  // always sampled: the noise streams stay the same
+        if (!faults_.imu(i, time_s(), &smp)) continue;
+        const msg::imu_t m = links::toLcm(smp, i + 1);
         if (imu_lcm_[static_cast<std::size_t>(i)]->publish(imu_channel_[static_cast<std::size_t>(i)], &m) == 0) {
           ++stats_.imu_out;
         } else {
@@ -381,7 +391,9 @@ void SimBridge::physicsTick() {
       ++stats_.startup_hold_steps;  // keep the initial (hover) rotor forces
     } else if (inbox.fresh(now, p_.rotor_timeout_s)) {
       rotor_timed_out_[k] = 0;
-      plant_.setRotorCommands(i, inbox.value().rotor_force_N);
+      core::Vec4 f = inbox.value().rotor_force_N;
+      faults_.rotors(i, now, &f);  // fault injection
+      plant_.setRotorCommands(i, f);
     } else {
       if (!rotor_timed_out_[k]) {
         rotor_timed_out_[k] = 1;
@@ -397,14 +409,7 @@ void SimBridge::physicsTick() {
   MocapSample s;
   for (int i = 0; i < num_uavs_; ++i) {
     if (!plant_.pollMocap(i, &s)) continue;
-    if (p_.freeze_mocap_uav == i + 1 && s.stamp_s >= p_.freeze_mocap_from_s) {
-      if (!frozen_valid_) {
-        frozen_ = s;
-        frozen_valid_ = true;
-      }
-      s.pos_ned_m = frozen_.pos_ned_m;  // fault injection: the values stop changing
-      s.rpy_rad = frozen_.rpy_rad;
-    }
+    if (!faults_.mocap(i, time_s(), &s)) continue;  // fault injection
     const msg::mocap_t m = links::toLcm(s, i + 1);
     if (mocap_lcm_[static_cast<std::size_t>(i)]->publish(mocap_channel_[static_cast<std::size_t>(i)], &m) == 0) {
       ++stats_.mocap_out;

@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <limits>
 #include <numeric>
+#include <utility>
 
 #include <array>
 
@@ -16,6 +17,7 @@
 #include "swarm_teleop/core/rotation.hpp"
 #include "swarm_teleop/sim/flight_figures.hpp"
 #include "swarm_teleop/sim/plant.hpp"
+#include "swarm_teleop/sim/plant_faults.hpp"
 #include "swarm_teleop/stack/uav_stack.hpp"
 
 namespace swarm_teleop {
@@ -43,14 +45,15 @@ struct UpMsg {  // y_i(k) of one UAV
 /// One UAV in the runner: the per-UAV stack that the nodes fly (stack/uav_stack.hpp, Safe Module
 /// included), its two network links to the master, and what its faults need.
 struct UavRun {
+  UavRun(stack::UavStack s, NetworkLink<DownMsg> down, NetworkLink<UpMsg> up, std::vector<int> ids)
+      : stack(std::move(s)), downlink(std::move(down)), uplink(std::move(up)), neighbour_ids(std::move(ids)) {}
   stack::UavStack stack;
   NetworkLink<DownMsg> downlink;
   NetworkLink<UpMsg> uplink;
   std::vector<int> neighbour_ids;      // 0-based
   links::ImuSample imu;                // the newest IMU sample the attitude layer received
   double imu_rx_s = -std::numeric_limits<double>::infinity();
-  links::MocapSample last_mocap;       // the pose a mocap_freeze repeats
-  bool have_mocap = false;
+  links::MocapSample last_mocap;       // the newest sample delivered (where a restart begins)
   std::vector<FaultSpec> faults;       // this UAV's, in the file's order
   bool taken_over = false;
   double takeover_s = 0.0;
@@ -357,6 +360,7 @@ class ScenarioRun {
         N_(sc.numUavs()),
         plant_(sc.plant),
         sets_(N_),
+        plant_faults_(sc.faults, N_, sc.imu_limits.gyro_range_rps),
         pspm_(sc.pspm),
         feedback_(sc.feedback),
         acc_(sc, sc.pspm.E0_J),
@@ -433,10 +437,9 @@ class ScenarioRun {
         ns_start.push_back(sc_.startPosition_ned_m(n.j + 1));
         ids.push_back(n.j);
       }
-      uavs_.push_back(UavRun{stack::UavStack(params, i, sc_.startPosition_ned_m(i + 1), ns, ns_start),
-                             NetworkLink<DownMsg>(sc_.network, core::deriveSeed(sc_.seed, core::kDownlinkStream, i)),
-                             NetworkLink<UpMsg>(sc_.network, core::deriveSeed(sc_.seed, core::kUplinkStream, i)),
-                             ids});
+      uavs_.emplace_back(stack::UavStack(params, i, sc_.startPosition_ned_m(i + 1), ns, ns_start),
+                         NetworkLink<DownMsg>(sc_.network, core::deriveSeed(sc_.seed, core::kDownlinkStream, i)),
+                         NetworkLink<UpMsg>(sc_.network, core::deriveSeed(sc_.seed, core::kUplinkStream, i)), ids);
       UavRun& u = uavs_.back();
       u.stack.vp.setSets(sets_.inControl(i + 1), sets_.inSensing(i + 1));
       plant_.setRotorCommands(i, Vec4::Constant(hover_rotor_N));
@@ -497,15 +500,8 @@ class ScenarioRun {
         u.restarted = true;
       }
       MocapSample m;
-      if (plant_.pollMocap(i, &m) && !u.faulty(FaultKind::kMocapDropout, t)) {
-        if (u.faulty(FaultKind::kMocapFreeze, t) && u.have_mocap) {  // the tracker repeats its last pose
-          m.pos_ned_m = u.last_mocap.pos_ned_m;
-          m.rpy_rad = u.last_mocap.rpy_rad;
-        } else {
-          u.last_mocap = m;
-          u.have_mocap = true;
-        }
-        if (const FaultSpec* f = u.active(FaultKind::kMocapJump, t)) m.pos_ned_m.x() += f->magnitude;
+      if (plant_.pollMocap(i, &m) && plant_faults_.mocap(i, t, &m)) {
+        u.last_mocap = m;
         const double stamp = u.stamp(m.stamp_s);
         if (!dead) u.stack.position.observeMocap(stamp, m.pos_ned_m, m.rpy_rad);
         u.stack.safe.observeMocap(tu, stamp, m.pos_ned_m, m.rpy_rad);
@@ -557,12 +553,7 @@ class ScenarioRun {
     for (int i = 0; i < N_; ++i) {
       UavRun& u = uavs_[i];
       ImuSample imu = plant_.sampleImu(i);  // always sampled: the noise streams stay the same
-      if (const FaultSpec* f = u.active(FaultKind::kImuBias, t)) imu.gyro_body_rps.x() += f->magnitude;
-      if (u.faulty(FaultKind::kImuSaturation, t)) {
-        imu.gyro_body_rps.x() = sc_.imu_limits.gyro_range_rps;
-        imu.gyro_saturated = true;
-      }
-      if (!u.faulty(FaultKind::kImuLoss, t) && links::usableByAttitudeLoop(imu)) {
+      if (plant_faults_.imu(i, t, &imu) && links::usableByAttitudeLoop(imu)) {
         u.imu = imu;
         u.imu_rx_s = t;
       }
@@ -570,8 +561,7 @@ class ScenarioRun {
       const stack::AttitudeLayerOutput& o = u.stack.stepAttitude(
           tu, stack::ImuReading{t - u.imu_rx_s, u.imu.gyro_body_rps, u.imu.accel_body_mps2, u.stamp(u.imu.stamp_s)});
       Vec4 f = o.rotor_force_N;
-      if (u.faulty(FaultKind::kRotorLoss, t)) f(0) = 0.0;  // rotor 1 gives nothing
-      if (const FaultSpec* d = u.active(FaultKind::kRotorDegrade, t)) f(0) *= 1.0 - d->magnitude;
+      plant_faults_.rotors(i, t, &f);
       plant_.setRotorCommands(i, f);
       acc_.filterError(o.estimate, core::eulerFromRotation(plant_.truth(i).R_body_to_ned));
     }
@@ -618,6 +608,7 @@ class ScenarioRun {
   core::AgentSets sets_;
   std::vector<UavRun> uavs_;
   stack::UavStackParams stack_params_;
+  PlantFaults plant_faults_;  ///< the hardware's faults; the flight software's are in UavRun
   core::Pspm pspm_;
   core::HapticFeedbackAggregator feedback_;
   Vec3 tau_N_ = Vec3::Zero(), y_last_ = Vec3::Zero();

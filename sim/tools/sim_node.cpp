@@ -351,8 +351,15 @@ class SimNode {
       bp.master_hz = scenario_.rates.master_hz;
       bp.rotor_timeout_s = opt_.rotor_timeout_s;
       bp.haptic_timeout_s = opt_.haptic_timeout_s;
-      bp.freeze_mocap_uav = opt_.freeze_uav;
-      bp.freeze_mocap_from_s = opt_.freeze_from_s;
+      bp.faults = scenario_.faults;  // the hardware's; SimBridgeParams::validate refuses the others
+      if (opt_.freeze_uav > 0) {
+        st::sim::FaultSpec f;
+        f.kind = st::sim::FaultKind::kMocapFreeze;
+        f.uav = opt_.freeze_uav;
+        f.at_s = opt_.freeze_from_s;
+        bp.faults.push_back(f);
+      }
+      bp.gyro_range_rps = scenario_.imu_limits.gyro_range_rps;
       bp.clock_hz = opt_.clock_hz;
       bp.hand_timeout_s = opt_.hand_timeout_s;
       bp.lockstep = opt_.lockstep > 0;

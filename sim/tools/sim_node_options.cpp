@@ -28,6 +28,8 @@ const char* kUsage =
     "  --truth-out FILE     write the ground-truth figures (contacts, distances) as JSON at exit\n"
     "  --no-realtime        do not try SCHED_FIFO (priority 90, above the nodes) and mlockall\n"
     "  --freeze-mocap I:T   fault injection: UAV I's mocap repeats its last pose from T s on\n"
+    "                       (as faults=[{kind: mocap_freeze, uav: I, at_s: T}]; the scenario's other\n"
+    "                       hardware faults, docs/scenarios.md, are injected too)\n"
     "  --lcm-url URL        LCM base URL (default: $LCM_DEFAULT_URL, else " "udpm://239.255.76.67:7667?ttl=0);\n"
     "                       device links on its port and port + 1, UAV i's on port + 3i - 1 ..\n"
     "                       port + 3i + 1 (memq://: one bus)\n"

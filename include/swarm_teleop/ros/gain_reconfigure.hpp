@@ -12,6 +12,9 @@
 //   back (rqt_reconfigure, dynamic_reconfigure.client) is the set that is still running; a
 //   refused value never reaches the controller. dynamic_reconfigure itself clamps each value to
 //   the .cfg's [min, max] before the node sees it.
+// - Restarts: the server leaves the .cfg's keys under the node's namespace. A restarted node
+//   accepts them (paramNames() for its unknown-parameter check), and `initial` overrides them,
+//   so a restart starts from the scenario's gains, not from the last runtime change.
 // - Threading: the server's service callbacks run on the node handle's callback queue, i.e. in
 //   the node's loop thread when the loop drains the global queue (ros_util::drainRos), so
 //   `apply` never races the controller.
@@ -23,6 +26,7 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "swarm_teleop/core/common.hpp"
 
@@ -33,6 +37,14 @@ template <class Config>
 class GainReconfigure {
  public:
   using Apply = std::function<void(const Config&)>;
+
+  /// The .cfg's parameter names. The server keeps them on the parameter server under the node's
+  /// namespace, where a restarted node finds them: its unknown-parameter check must accept them.
+  static std::vector<std::string> paramNames() {
+    std::vector<std::string> names;
+    for (const auto& d : Config::__getParamDescriptions__()) names.push_back(d->name);
+    return names;
+  }
 
   GainReconfigure(const ros::NodeHandle& pnh, const Config& initial, Apply apply)
       : server_(pnh), current_(initial), apply_(std::move(apply)), name_(pnh.getNamespace()) {

@@ -77,6 +77,7 @@
 #include "swarm_teleop/links/lcm_conversions.hpp"
 #include "swarm_teleop/sim/lcm/lockstep_coordinator.hpp"
 #include "swarm_teleop/sim/plant.hpp"
+#include "swarm_teleop/sim/plant_faults.hpp"
 
 namespace lcm {
 class LCM;
@@ -96,11 +97,11 @@ struct SimBridgeParams {
   double rotor_timeout_s = 0.1;
   /// Haptic force staleness [s, simulation time], (0, 10]. Default 0.05.
   double haptic_timeout_s = 0.05;
-  /// Fault injection for the Safe Module tests: from freeze_mocap_from_s [s, simulation time] on,
-  /// UAV freeze_mocap_uav's (1-based; 0 = off) tracker keeps sending its last pose (a frozen
-  /// motion-capture feed: new seq and stamps, the same values).
-  int freeze_mocap_uav = 0;
-  double freeze_mocap_from_s = 0.0;
+  /// Fault injection: the hardware's faults (PlantFaults: the mocap, IMU and rotor kinds of the
+  /// scenario key `faults`), on simulation time. A frozen mocap keeps its new seq and stamps.
+  std::vector<FaultSpec> faults;
+  /// The gyro's full scale [rad/s], for imu_saturation (the system's sensors.imu range).
+  double gyro_range_rps = 300.0 * core::kPi / 180.0;
   /// SIM_CLOCK rate [Hz], [0, physics_hz]: 0 = off, else an integer dividing physics_hz.
   /// Default 1000 (every physics step at the default 1 kHz).
   int clock_hz = 1000;
@@ -239,8 +240,7 @@ class SimBridge {
   lcm::LCM* device_down_lcm_ = nullptr;
   lcm::LCM* device_up_lcm_ = nullptr;
   SimBridgeParams p_;
-  MocapSample frozen_;         // fault injection (freeze_mocap_uav)
-  bool frozen_valid_ = false;
+  PlantFaults faults_;  // fault injection
   int num_uavs_ = 0;
   std::int64_t base_hz_ = 0, physics_period_ = 0, device_period_ = 0;
   int imu_div_ = 1;
