@@ -164,7 +164,7 @@ if(SWARM_TELEOP_WITH_LCM)
   catkin_install_python(PROGRAMS nodes/world_frames.py nodes/flight_monitor.py test/ros/flight_disturber.py
     DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
   install(FILES test/ros/flight_clean.test test/ros/flight_faults.test test/ros/flight_faults_sensors.test test/ros/flight_impaired.test
-    test/ros/flight_stalls.test DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/test/ros)
+    test/ros/flight_stalls.test test/ros/soak.test DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/test/ros)
 endif()
 
 install(TARGETS swarm_teleop_core swarm_teleop_stack swarm_teleop_config swarm_teleop_sim swarm_teleop_viz_geometry swarm_teleop_adapters swarm_teleop_ros

@@ -7,6 +7,8 @@
 #   make bench-flight  the ROS flight beside cyclictest: latency, CPU, memory (needs make build; root)
 #   make campaign  deps + build + the reliability campaigns (docs/reliability.md; minutes, both cores)
 #   make fuzz    deps + build + libFuzzer (clang-14, ASan, UBSan) on each harness, FUZZ_SECONDS each
+#   make soak    deps + build + 30-min lockstep and 30-min wall-clock ROS flights, memory per process (1 h+)
+#   make soak-asan  the lockstep soak on an AddressSanitizer build (build_asan/, install_asan/)
 SHELL := /bin/bash
 PY    := /usr/bin/python3
 JOBS  ?= 2
@@ -15,10 +17,10 @@ COLCON_BUILD_ARGS := --executor sequential \
 export ROS_HOSTNAME ?= localhost
 export ROS_MASTER_URI ?= http://localhost:11311
 
-.PHONY: deps build test demo bench bench-flight campaign fuzz clean help
+.PHONY: deps build test demo bench bench-flight campaign fuzz soak soak-asan clean help
 
 help:
-	@sed -n '2,9p' Makefile
+	@sed -n '2,11p' Makefile
 
 deps:
 	@bash scripts/deps.sh
@@ -50,9 +52,20 @@ fuzz: build
 	@bash scripts/deps.sh --fuzz
 	@bash scripts/fuzz.sh
 
+SOAK_SECONDS ?= 1800
+soak: build
+	@$(PY) scripts/soak.py --mode both --duration $(SOAK_SECONDS) --out out/soak
+
+# The nodes and the simulator built with -fsanitize=address in a tree of their own.
+soak-asan: deps
+	@MAKEFLAGS=-j$(JOBS) colcon build --build-base build_asan --install-base install_asan --executor sequential \
+	  --cmake-args -DPYTHON_EXECUTABLE=$(PY) -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+	  "-DCMAKE_CXX_FLAGS=-fsanitize=address -fno-omit-frame-pointer" -DCATKIN_ENABLE_TESTING=OFF
+	@$(PY) scripts/soak.py --mode lockstep --duration $(SOAK_SECONDS) --prefix install_asan --asan --out out/soak_asan
+
 # No prerequisites on purpose (not part of make test): run make build first.
 bench-flight:
 	@bash scripts/bench_flight.sh
 
 clean:
-	rm -rf build install log
+	rm -rf build install log build_asan install_asan
