@@ -18,6 +18,7 @@
 #include "swarm_teleop/sim/flight_figures.hpp"
 #include "swarm_teleop/sim/plant.hpp"
 #include "swarm_teleop/sim/plant_faults.hpp"
+#include "swarm_teleop/sim/stack_faults.hpp"
 #include "swarm_teleop/stack/uav_stack.hpp"
 
 namespace swarm_teleop {
@@ -45,8 +46,10 @@ struct UpMsg {  // y_i(k) of one UAV
 /// One UAV in the runner: the per-UAV stack that the nodes fly (stack/uav_stack.hpp, Safe Module
 /// included), its two network links to the master, and what its faults need.
 struct UavRun {
-  UavRun(stack::UavStack s, NetworkLink<DownMsg> down, NetworkLink<UpMsg> up, std::vector<int> ids)
-      : stack(std::move(s)), downlink(std::move(down)), uplink(std::move(up)), neighbour_ids(std::move(ids)) {}
+  UavRun(stack::UavStack s, NetworkLink<DownMsg> down, NetworkLink<UpMsg> up, std::vector<int> ids,
+         StackFaults f)
+      : stack(std::move(s)), downlink(std::move(down)), uplink(std::move(up)), neighbour_ids(std::move(ids)),
+        faults(std::move(f)) {}
   stack::UavStack stack;
   NetworkLink<DownMsg> downlink;
   NetworkLink<UpMsg> uplink;
@@ -54,43 +57,16 @@ struct UavRun {
   links::ImuSample imu;                // the newest IMU sample the attitude layer received
   double imu_rx_s = -std::numeric_limits<double>::infinity();
   links::MocapSample last_mocap;       // the newest sample delivered (where a restart begins)
-  std::vector<FaultSpec> faults;       // this UAV's, in the file's order
+  StackFaults faults;                  // this UAV's faults of the flight software's side
+  double first_fault_s = std::numeric_limits<double>::infinity();  // of any kind
   bool taken_over = false;
   double takeover_s = 0.0;
   core::SafeReason takeover_reason = core::SafeReason::kNone;
-  // Fault state.
-  std::vector<core::AttitudeSetpoint> held;  // setpoint_stall: held back, then delivered at once
-  double rate_credit = 0.0;                  // setpoint_rate: the fraction delivered, accumulated
-  bool restarted = false;                    // position_restart: the fresh layer has started
 
-  /// True once the first position_restart fault's dead time is over.
-  bool firstRestartEnded(double t) const {
-    for (const FaultSpec& f : faults)
-      if (f.kind == FaultKind::kPositionRestart) return t >= f.at_s + f.duration_s;
-    return false;
-  }
-  /// The active fault of this kind at t (the first listed), or nullptr.
-  const FaultSpec* active(FaultKind k, double t) const {
-    for (const FaultSpec& f : faults)
-      if (f.kind == k && f.activeAt(t)) return &f;
-    return nullptr;
-  }
-  bool faulty(FaultKind k, double t) const { return active(k, t) != nullptr; }
-  double firstFault_s() const {
-    double first = std::numeric_limits<double>::infinity();
-    for (const FaultSpec& f : faults) first = std::min(first, f.at_s);
-    return first;
-  }
-  /// clock_jump: how far this UAV's clock is behind simulated time at t [s].
-  double clockLag_s(double t) const {
-    double lag = 0.0;
-    for (const FaultSpec& f : faults)
-      if (f.kind == FaultKind::kClockJump && t >= f.at_s) lag += f.magnitude;
-    return lag;
-  }
+  bool faulty(FaultKind k, double t) const { return faults.active(k, t); }
   /// The stack's time for simulated time t, and for a sensor stamp taken at stamp_s.
-  double now(double t) { return stack.clockNow(t - clockLag_s(t)); }
-  double stamp(double stamp_s) const { return stack.clockStamp(stamp_s - clockLag_s(stamp_s)); }
+  double now(double t) { return stack.clockNow(t - faults.clockLag_s(t)); }
+  double stamp(double stamp_s) const { return stack.clockStamp(stamp_s - faults.clockLag_s(stamp_s)); }
 };
 
 long long gcdll(long long a, long long b) { return b == 0 ? a : gcdll(b, a % b); }
@@ -278,7 +254,7 @@ class SummaryAccumulator {
     oc.taken_over = u.taken_over;
     oc.takeover_reason = core::toString(u.takeover_reason);
     oc.takeover_s = u.takeover_s;
-    oc.fault_s = u.firstFault_s();
+    oc.fault_s = u.first_fault_s;
     oc.reaction_s = u.taken_over && std::isfinite(oc.fault_s) ? u.takeover_s - oc.fault_s
                                                               : std::numeric_limits<double>::quiet_NaN();
     return oc;
@@ -439,12 +415,16 @@ class ScenarioRun {
       }
       uavs_.emplace_back(stack::UavStack(params, i, sc_.startPosition_ned_m(i + 1), ns, ns_start),
                          NetworkLink<DownMsg>(sc_.network, core::deriveSeed(sc_.seed, core::kDownlinkStream, i)),
-                         NetworkLink<UpMsg>(sc_.network, core::deriveSeed(sc_.seed, core::kUplinkStream, i)), ids);
+                         NetworkLink<UpMsg>(sc_.network, core::deriveSeed(sc_.seed, core::kUplinkStream, i)), ids,
+                         StackFaults(sc_.faults, i + 1));
       UavRun& u = uavs_.back();
       u.stack.vp.setSets(sets_.inControl(i + 1), sets_.inSensing(i + 1));
       plant_.setRotorCommands(i, Vec4::Constant(hover_rotor_N));
     }
-    for (const FaultSpec& f : sc_.faults) uavs_[f.uav - 1].faults.push_back(f);
+    for (const FaultSpec& f : sc_.faults) {
+      double& first = uavs_[f.uav - 1].first_fault_s;
+      first = std::min(first, f.at_s);
+    }
   }
 
   /// Network deliveries and the master loop (eq. (16) on the device (3)); y(k) from eq. (15).
@@ -495,10 +475,8 @@ class ScenarioRun {
       UavRun& u = uavs_[i];
       const double tu = u.now(t);
       const bool dead = u.faulty(FaultKind::kPositionRestart, t);
-      if (!dead && !u.restarted && u.firstRestartEnded(t)) {  // a fresh process: no memory
+      if (!dead && u.faults.restartDue(t))  // a fresh process: no memory
         u.stack.position = stack::PositionLayer(stack_params_.position, u.last_mocap.pos_ned_m);
-        u.restarted = true;
-      }
       MocapSample m;
       if (plant_.pollMocap(i, &m) && plant_faults_.mocap(i, t, &m)) {
         u.last_mocap = m;
@@ -509,30 +487,10 @@ class ScenarioRun {
       if (dead) continue;
       const stack::PositionLayerOutput& o = u.stack.stepPosition(tu);
       if (!o.valid) continue;
-      deliverSetpoint(u, t, tu, o.setpoint);
+      u.faults.deliverSetpoint(t, tu, o.setpoint, &u.stack);
     }
     ++acc_.S.ticks_position;
   }
-  /// The setpoint faults between the position loop and the Safe Module.
-  static void deliverSetpoint(UavRun& u, double t, double tu, core::AttitudeSetpoint sp) {
-    if (u.faulty(FaultKind::kPositionSilent, t)) return;
-    if (u.faulty(FaultKind::kNanSetpoint, t)) return u.stack.safe.observeInvalidSetpoint(tu);
-    if (const FaultSpec* f = u.active(FaultKind::kSetpointRate, t)) {
-      u.rate_credit += f->magnitude;
-      if (u.rate_credit < 1.0) return;
-      u.rate_credit -= 1.0;
-    }
-    if (const FaultSpec* f = u.active(FaultKind::kSetpointTilt, t)) sp.roll_rad = f->magnitude;
-    const FaultSpec* stall = u.active(FaultKind::kSetpointStall, t);
-    if (stall && std::fmod(t - stall->at_s, kStallEvery_s) < stall->magnitude) {
-      u.held.push_back(sp);  // held back ...
-      return;
-    }
-    for (const core::AttitudeSetpoint& h : u.held) u.stack.deliverSetpoint(tu, h);  // ... then all at once
-    u.held.clear();
-    u.stack.deliverSetpoint(tu, sp);
-  }
-  static constexpr double kStallEvery_s = 0.25;  ///< setpoint_stall: one stall per this
 
   /// Safe Module: watches the setpoints, the mocap and the IMU heartbeat; takes over.
   void stepSafe(double t) {
@@ -608,7 +566,7 @@ class ScenarioRun {
   core::AgentSets sets_;
   std::vector<UavRun> uavs_;
   stack::UavStackParams stack_params_;
-  PlantFaults plant_faults_;  ///< the hardware's faults; the flight software's are in UavRun
+  PlantFaults plant_faults_;  ///< the hardware's faults; the flight software's: UavRun::faults
   core::Pspm pspm_;
   core::HapticFeedbackAggregator feedback_;
   Vec3 tau_N_ = Vec3::Zero(), y_last_ = Vec3::Zero();

@@ -1,6 +1,5 @@
 #include "swarm_teleop/core/safe_module.hpp"
 
-#include "swarm_teleop/core/rotation.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -99,7 +98,11 @@ void SafeModuleParams::validate() const {
 }
 
 SafeModule::SafeModule(const SafeModuleParams& params)
-    : p_(params), ctrl_((params.validate(), params.hover_controller)), clock_(params.clock_jump_tolerance_s) {
+    : p_(params),
+      ctrl_((params.validate(), params.hover_controller)),
+      checks_(EstimateCheckParams{params.mocap_max_jump_m, params.mocap_timeout_s, params.max_attitude_error_rad,
+                                  params.attitude_error_tau_s, params.imu_timeout_s}),
+      clock_(params.clock_jump_tolerance_s) {
   period_s_ = 1.0 / p_.setpoint_nominal_rate_hz;
   rate_threshold_ = p_.min_rate_fraction * p_.rate_window_s * p_.setpoint_nominal_rate_hz;
   clearRuntime();
@@ -126,14 +129,7 @@ void SafeModule::clearRuntime() {
   mocap_ = UavState{};
   t_mocap_ = t_mocap_change_ = 0.0;
   mocap_repeated_ = false;
-  mocap_stamp_ = 0.0;
-  mocap_jumped_ = false;
-  t_mocap_jump_ = 0.0;
-  att_err_roll_ = att_err_pitch_ = 0.0;
-  have_att_err_ = att_mismatch_ = false;
-  have_estimate_ = false;
-  t_estimate_ = est_roll_ = est_pitch_ = 0.0;
-  t_att_mismatch_ = 0.0;
+  checks_.reset();
   clock_jumped_ = false;
   t_clock_jump_ = 0.0;
   have_imu_ = false;
@@ -251,7 +247,7 @@ void SafeModule::observeMocap(double t_in_s, const UavState& s, double stamp_s) 
   }
   mocap_health_.count(Rejection::kNone);
   const double stamp = std::isfinite(stamp_s) ? clock_.shift(stamp_s) : t_s;  // same clock, same offset
-  judgeMocap(t_s, s, stamp);
+  if (checks_.observeMocap(t_s, stamp, s, started_ && out_.motors_enabled)) ++verdicts_[idx(SafeReason::kMocapJump)];
   // Exact comparison on purpose: a live tracker never repeats a position bit for bit (noise),
   // a dead one re-sends its last buffer.
   if (have_mocap_ && s.pos_ned_m == mocap_.pos_ned_m) {
@@ -262,7 +258,6 @@ void SafeModule::observeMocap(double t_in_s, const UavState& s, double stamp_s) 
   }
   mocap_ = s;
   t_mocap_ = t_s;
-  mocap_stamp_ = stamp;
   have_mocap_ = true;
   if (!have_wait_point_) {
     have_wait_point_ = true;
@@ -271,52 +266,13 @@ void SafeModule::observeMocap(double t_in_s, const UavState& s, double stamp_s) 
   }
 }
 
-// The jump and attitude-mismatch rules, on each valid sample before it becomes the newest.
-void SafeModule::judgeMocap(double t_s, const UavState& s, double stamp) {
-  if (have_mocap_ && t_s - t_mocap_ <= p_.mocap_timeout_s && stamp > mocap_stamp_) {
-    const double dt = stamp - mocap_stamp_;
-    const double innovation = (s.pos_ned_m - (mocap_.pos_ned_m + mocap_.vel_ned_mps * dt)).norm();
-    max_innovation_m_ = std::max(max_innovation_m_, innovation);
-    if (innovation > p_.mocap_max_jump_m) {
-      ++verdicts_[idx(SafeReason::kMocapJump)];
-      if (!mocap_jumped_) {
-        mocap_jumped_ = true;
-        t_mocap_jump_ = t_s;
-      }
-    }
-  }
-  // Attitude: the attitude loop's estimate against what the mocap measures, while it flies.
-  if (!out_.motors_enabled || !started_ || !have_estimate_ || t_s - t_estimate_ > p_.imu_timeout_s) {
-    have_att_err_ = false;
-    return;
-  }
-  const double e_roll = wrapAngle(est_roll_ - s.roll_rad);
-  const double e_pitch = wrapAngle(est_pitch_ - s.pitch_rad);
-  if (!have_att_err_) {  // (re)starts from zero: one sample alone cannot fire the rule
-    att_err_roll_ = att_err_pitch_ = 0.0;
-    have_att_err_ = true;
-  } else if (have_mocap_ && stamp > mocap_stamp_) {
-    const double a = 1.0 - std::exp(-std::min(stamp - mocap_stamp_, 1.0) / p_.attitude_error_tau_s);
-    att_err_roll_ += a * (e_roll - att_err_roll_);
-    att_err_pitch_ += a * (e_pitch - att_err_pitch_);
-  }
-  const double err = std::max(std::abs(att_err_roll_), std::abs(att_err_pitch_));
-  max_attitude_error_rad_ = std::max(max_attitude_error_rad_, err);
-  const bool mismatch = err > p_.max_attitude_error_rad;
-  if (mismatch && !att_mismatch_) t_att_mismatch_ = t_s;
-  att_mismatch_ = mismatch;
-}
-
 void SafeModule::observeAttitudeEstimate(double t_in_s, double roll_rad, double pitch_rad) {
   const double t_s = clockIn(t_in_s);
   if (!std::isfinite(t_s) || !std::isfinite(roll_rad) || !std::isfinite(pitch_rad)) {
     time_health_.count(Rejection::kNonFinite);
     return;
   }
-  have_estimate_ = true;
-  t_estimate_ = t_s;
-  est_roll_ = roll_rad;
-  est_pitch_ = pitch_rad;
+  checks_.observeEstimate(t_s, roll_rad, pitch_rad);
 }
 
 void SafeModule::observeImuHeartbeat(double t_in_s, double imu_age_s) {
@@ -349,7 +305,7 @@ bool SafeModule::trigger(double t_in_s, SafeReason reason) {
 }
 
 bool SafeModule::mocapHealthy(double t) const {
-  return have_mocap_ && !mocap_jumped_ && (t - t_mocap_ <= p_.mocap_timeout_s) &&
+  return have_mocap_ && !checks_.jumped() && (t - t_mocap_ <= p_.mocap_timeout_s) &&
          !(mocap_repeated_ && t - t_mocap_change_ >= p_.mocap_frozen_s);
 }
 
@@ -401,7 +357,7 @@ void SafeModule::takeOver(double t, SafeReason r, double t_fault) {
 }
 
 SafeReason SafeModule::blindReason() const {
-  if (mocap_jumped_) return SafeReason::kMocapJump;
+  if (checks_.jumped()) return SafeReason::kMocapJump;
   return active_[idx(SafeReason::kMocapFrozen)] ? SafeReason::kMocapFrozen : SafeReason::kMocapStale;
 }
 
@@ -474,9 +430,9 @@ SafeModule::Verdicts SafeModule::evaluate(double t) {
   Verdicts v{};
   v.mocap_stale = have_mocap_ ? (t - t_mocap_ > p_.mocap_timeout_s) : after_grace;
   v.mocap_frozen = have_mocap_ && mocap_repeated_ && (t - t_mocap_change_ >= p_.mocap_frozen_s);
-  v.mocap_jump = mocap_jumped_;
+  v.mocap_jump = checks_.jumped();
   v.imu_stale = have_imu_ ? (t - t_imu_ > p_.imu_timeout_s) : after_grace;
-  v.attitude_mismatch = att_mismatch_;
+  v.attitude_mismatch = checks_.mismatch();
   v.sp_stale = have_sp_ ? (t - t_last_sp_ > p_.setpoint_timeout_s) : after_grace;
   // The rate window ends at min(t, last reception + one period): it slides while the next
   // setpoint is merely due, then stops, so a stream that stops altogether is reported as stale
@@ -519,11 +475,11 @@ void SafeModule::latchTakeover(double t, const Verdicts& v) {
   } else if (v.mocap_frozen) {
     takeOver(t, SafeReason::kMocapFrozen, t_mocap_change_);
   } else if (v.mocap_jump) {
-    takeOver(t, SafeReason::kMocapJump, t_mocap_jump_);
+    takeOver(t, SafeReason::kMocapJump, checks_.jumpAt_s());
   } else if (v.imu_stale) {
     takeOver(t, SafeReason::kImuStale, have_imu_ ? t_imu_ : t0_);
   } else if (v.attitude_mismatch) {
-    takeOver(t, SafeReason::kAttitudeMismatch, t_att_mismatch_);
+    takeOver(t, SafeReason::kAttitudeMismatch, checks_.mismatchSince_s());
   } else if (v.sp_stale) {
     takeOver(t, SafeReason::kSetpointStale, have_sp_ ? t_last_sp_ : t0_);
   } else if (v.rate_low) {
@@ -545,7 +501,7 @@ void SafeModule::advanceModes(double t, const Verdicts& v, bool mocap_ok) {
     enterMode(SafeMode::kPassThrough, t);
   }
   if ((status_.mode == SafeMode::kHover || status_.mode == SafeMode::kLanding) && !mocap_ok) {
-    status_.blind_reason = mocap_jumped_ ? SafeReason::kMocapJump
+    status_.blind_reason = checks_.jumped() ? SafeReason::kMocapJump
                            : v.mocap_frozen ? SafeReason::kMocapFrozen : SafeReason::kMocapStale;
     enterMode(SafeMode::kBlindDescent, t);
   }

@@ -131,6 +131,7 @@
 #include "swarm_teleop/core/attitude_control.hpp"
 #include "swarm_teleop/core/blind_descent.hpp"
 #include "swarm_teleop/core/common.hpp"
+#include "swarm_teleop/core/estimate_checks.hpp"
 #include "swarm_teleop/core/monotonic_clock.hpp"
 #include "swarm_teleop/core/position_control.hpp"
 #include "swarm_teleop/core/ring_buffer.hpp"
@@ -298,13 +299,12 @@ class SafeModule {
   void observeClockJump(double t_s);
   /// Largest mocap prediction error [m] and low-passed attitude error [rad] seen so far (the
   /// margins of the jump and mismatch rules in a clean flight).
-  double maxMocapInnovation_m() const { return max_innovation_m_; }
-  double maxAttitudeError_rad() const { return max_attitude_error_rad_; }
+  double maxMocapInnovation_m() const { return checks_.maxInnovation_m(); }
+  double maxAttitudeError_rad() const { return checks_.maxAttitudeError_rad(); }
 
  private:
   /// Maps an input time to the internal monotonic clock; detects a backward jump.
   double clockIn(double t_s);
-  void judgeMocap(double t_s, const UavState& s, double stamp);
   SafeReason blindReason() const;
   void clearRuntime();
   bool setpointValid(const AttitudeSetpoint& sp, SafeReason* why) const;
@@ -358,15 +358,7 @@ class SafeModule {
   UavState mocap_;
   double t_mocap_ = 0.0, t_mocap_change_ = 0.0;
   bool mocap_repeated_ = false;
-  double mocap_stamp_ = 0.0;
-  bool mocap_jumped_ = false;  // latched: the position is not trusted any more
-  double t_mocap_jump_ = 0.0;
-  double max_innovation_m_ = 0.0;
-  // Attitude mismatch: low-passed (commanded - measured) roll and pitch.
-  double att_err_roll_ = 0.0, att_err_pitch_ = 0.0;
-  bool have_att_err_ = false, att_mismatch_ = false, have_estimate_ = false;
-  double t_estimate_ = 0.0, est_roll_ = 0.0, est_pitch_ = 0.0;
-  double t_att_mismatch_ = 0.0, max_attitude_error_rad_ = 0.0;
+  EstimateChecks checks_;  // the mocap jump (latched) and attitude mismatch rules
   // Clock (kept across reset(): the internal clock never goes back).
   MonotonicClock clock_;
   bool clock_jumped_ = false;
