@@ -1,6 +1,5 @@
 #include "swarm_teleop/core/safe_module.hpp"
 
-
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -419,7 +418,7 @@ SafeOutput SafeModule::update(double t_s) {
   const Verdicts v = evaluate(t);
   latchTakeover(t, v);
   const bool mocap_ok = mocapHealthy(t);
-  advanceModes(t, v, mocap_ok);
+  advanceModes(t, mocap_ok);
   out_ = output(t, mocap_ok);
   return out_;
 }
@@ -492,7 +491,7 @@ void SafeModule::latchTakeover(double t, const Verdicts& v) {
 }
 
 // The mode machine. Forward transitions may chain within one call.
-void SafeModule::advanceModes(double t, const Verdicts& v, bool mocap_ok) {
+void SafeModule::advanceModes(double t, bool mocap_ok) {
   if (rotor_fault_ && status_.taken_over && status_.mode != SafeMode::kLanded) {
     enterMode(SafeMode::kLanded, t);  // a rotor lost during a takeover: nothing to land with
     return;
@@ -501,8 +500,7 @@ void SafeModule::advanceModes(double t, const Verdicts& v, bool mocap_ok) {
     enterMode(SafeMode::kPassThrough, t);
   }
   if ((status_.mode == SafeMode::kHover || status_.mode == SafeMode::kLanding) && !mocap_ok) {
-    status_.blind_reason = checks_.jumped() ? SafeReason::kMocapJump
-                           : v.mocap_frozen ? SafeReason::kMocapFrozen : SafeReason::kMocapStale;
+    status_.blind_reason = blindReason();  // active_ holds this update's verdicts (evaluate())
     enterMode(SafeMode::kBlindDescent, t);
   }
   if (status_.mode == SafeMode::kHover && t - status_.t_mode_entered_s >= p_.hover_s) {

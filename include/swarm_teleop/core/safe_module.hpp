@@ -323,7 +323,7 @@ class SafeModule {
   };
   Verdicts evaluate(double t);
   void latchTakeover(double t, const Verdicts& v);
-  void advanceModes(double t, const Verdicts& v, bool mocap_ok);
+  void advanceModes(double t, bool mocap_ok);
   SafeOutput output(double t, bool mocap_ok);
 
   SafeModuleParams p_;
