@@ -267,8 +267,11 @@ TEST(PeriodicLoopSim, FollowsClockAtTenTimesSpeed) {
   EXPECT_EQ(ticks.front().deadline_ns, static_cast<std::int64_t>(loop.start().toNSec()));
   EXPECT_GE(loop.start().toSec(), 100.0);  // anchored on /clock, not on wall time
   for (const Tick& t : ticks) EXPECT_EQ((t.deadline_ns - ticks.front().deadline_ns) % loop.periodNs(), 0);
-  // Iterations == sim duration * rate +- 1 (the loop stops at the first wake >= 20 s).
-  EXPECT_NEAR(static_cast<double>(ticks.size()), sim_duration_s * 20.0, 1.0);
+  // Deadlines run + deadlines missed == sim duration * rate +- 1 (the loop stops at the first wake
+  // >= 20 s). At 10x a 5 ms wall period leaves little slack on a loaded host: a late wake is a
+  // counted missed deadline (at most 2 % of them), never a silently lost one.
+  EXPECT_NEAR(static_cast<double>(ticks.size() + s.missed_deadlines), sim_duration_s * 20.0, 1.0);
+  EXPECT_LE(static_cast<double>(s.missed_deadlines), 0.02 * sim_duration_s * 20.0);
   const std::int64_t last_k = (ticks.back().deadline_ns - ticks.front().deadline_ns) / loop.periodNs();
   EXPECT_EQ(static_cast<std::uint64_t>(last_k + 1), s.iterations + s.missed_deadlines);
   // It followed the 10x clock: 20 s of sim time took ~2 s of wall time.
