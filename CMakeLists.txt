@@ -163,7 +163,7 @@ if(SWARM_TELEOP_WITH_LCM)
   install(TARGETS swarm_teleop_node_support LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
   catkin_install_python(PROGRAMS nodes/world_frames.py nodes/flight_monitor.py test/ros/flight_disturber.py
     DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-  install(FILES test/ros/flight_clean.test test/ros/flight_faults.test test/ros/flight_faults_sensors.test test/ros/flight_impaired.test
+  install(FILES test/ros/flight_clean.test test/ros/flight_faults.test test/ros/flight_faults_sensors.test test/ros/flight_faults_clock.test test/ros/flight_impaired.test
     test/ros/flight_stalls.test test/ros/soak.test DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/test/ros)
 endif()
 
@@ -255,7 +255,7 @@ if(CATKIN_ENABLE_TESTING)
     # Lockstep simulated time, the participant's side, on memq:// (no ROS master).
     catkin_add_gtest(test_lockstep_clock test/ros/test_lockstep_clock.cpp)
     target_link_libraries(test_lockstep_clock swarm_teleop_node_support gtest_main)
-    foreach(flight flight_clean flight_faults flight_faults_sensors flight_impaired flight_stalls)
+    foreach(flight flight_clean flight_faults flight_faults_sensors flight_faults_clock flight_impaired flight_stalls)
       catkin_run_tests_target(script test_ros_${flight} test_ros_${flight}.xml
         COMMAND "${PROJECT_SOURCE_DIR}/test/scripts/test_ros_flight.sh ${PROJECT_SOURCE_DIR} ${flight}.test ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_ros_${flight}.xml")
     endforeach()

@@ -33,13 +33,15 @@ must stay latched), nan_setpoint (a NaN attitude setpoint published on its setpo
 and the hardware's
 faults that sim_node injects at ~fault_after_s of simulated time (--freeze-mocap, or the
 scenario key faults: docs/scenarios.md), listed here so that they are checked: freeze_mocap,
-mocap_dropout, mocap_jump, imu_saturation, imu_bias, rotor_loss, rotor_degrade. Each must
-give its takeover within SIM_FAULT_BOUND_S of the onset.
+mocap_dropout, mocap_jump, imu_saturation, imu_loss, imu_bias, rotor_loss, rotor_degrade, and
+clock_jump (in lockstep, the UAV's clock steps back). Each must give its takeover within
+SIM_FAULT_BOUND_S of the onset.
 """
 import bisect
 import json
 import math
 import os
+import socket
 import struct
 import sys
 import threading
@@ -91,11 +93,34 @@ EXPECTED_REASON = {"kill_position": "setpoint_stale", "restart_position": "setpo
                    "nan_setpoint": "setpoint_non_finite",
                    "freeze_mocap": "mocap_frozen", "mocap_freeze": "mocap_frozen", "mocap_dropout": "mocap_stale",
                    "mocap_jump": "mocap_jump", "imu_saturation": "imu_stale", "imu_bias": "attitude_mismatch",
-                   "rotor_loss": "rotor_fault", "rotor_degrade": "rotor_fault"}
+                   "rotor_loss": "rotor_fault", "rotor_degrade": "rotor_fault", "imu_loss": "imu_stale",
+                   "clock_jump": "clock_jump"}
 # Injected by sim_node (simulated time): the takeover must follow the onset within this [s]. A
 # gyro bias shows slowly: the filter's estimate drifts with its own 1 s time constant.
 SIM_FAULT_BOUND_S = {"freeze_mocap": 0.2, "mocap_freeze": 0.2, "mocap_dropout": 0.2, "mocap_jump": 0.2,
-                     "imu_saturation": 0.2, "imu_bias": 3.0, "rotor_loss": 0.2, "rotor_degrade": 1.0}
+                     "imu_saturation": 0.2, "imu_bias": 3.0, "rotor_loss": 0.2, "rotor_degrade": 1.0,
+                     "imu_loss": 0.2, "clock_jump": 0.2}
+# A UAV whose clock stepped back reports its takeover on its own clock (behind simulated time):
+# for it the onset is compared with the monitor's own time of receipt of the takeover.
+ON_RECEIPT = ("clock_jump",)
+
+
+def send_foreign_lcm(uav, count):
+    """count LCM datagrams (LCM's short-message format: magic "LC02", sequence number, channel,
+    NUL, payload) on channel FOREIGN_TEST to UAV uav's mocap port (lcm_link.hpp: base + 3 uav),
+    ttl 0, 5 ms apart. The payload is never decoded: no node subscribes to that channel."""
+    url = os.environ.get("LCM_DEFAULT_URL") or "udpm://239.255.76.67:7667?ttl=0"
+    host_port = url[len("udpm://"):].split("?")[0]
+    group, _, port = host_port.partition(":")
+    port = int(port or 7667) + 3 * uav
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_TTL, 0)
+    sock.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_LOOP, 1)
+    for k in range(count):
+        sock.sendto(struct.pack(">II", 0x4c433032, k) + b"FOREIGN_TEST\0" + b"\x00" * 8, (group or "239.255.76.67", port))
+        time.sleep(0.005)
+    sock.close()
+    print("flight_monitor: sent %d foreign LCM datagrams to %s:%d (uav%d's mocap port)" % (count, group, port, uav))
 
 
 class FlightCheck(unittest.TestCase):
@@ -120,6 +145,12 @@ class FlightCheck(unittest.TestCase):
         # of a clean UAV, and its teleoperation command u^t (14) decays to zero once stale.
         self.kill_master = rospy.get_param("~kill_master", False)
         self.ut_after_kill = {}  # clean UAV -> largest |u^t| from 1.5 s after the kill on
+        # ~foreign_lcm_uav (0 = off): at the injection time, ~foreign_lcm_count LCM datagrams on a
+        # channel of no link are sent to that UAV's mocap port. Every process reading that port
+        # must count them all as foreign (and fly on as before), and no other process any.
+        self.foreign_uav = rospy.get_param("~foreign_lcm_uav", 0)
+        self.foreign_count = rospy.get_param("~foreign_lcm_count", 20)
+        self.foreign = {}  # loop key -> "foreign LCM messages" of its process
         self.faults = {}
         for f in rospy.get_param("~faults", []):
             uav, kind = f.split(":")
@@ -260,6 +291,7 @@ class FlightCheck(unittest.TestCase):
                 # Cumulative counters of the loop: the last report is the whole flight's.
                 self.overruns[key] = (int(float(vals.get("overruns", 0))), int(float(vals.get("missed deadlines", 0))),
                                       float(vals.get("wake latency max [us]", 0.0)))
+                self.foreign[key] = int(float(vals.get("foreign LCM messages", 0)))
                 if flying:
                     self.rates.setdefault(key, []).append(float(vals["achieved rate [Hz]"]))
 
@@ -294,6 +326,8 @@ class FlightCheck(unittest.TestCase):
         if self.kill_master:
             self.injected["master"] = rospy.get_time()
             rosnode.kill_nodes(["/master"])
+        if self.foreign_uav:
+            send_foreign_lcm(self.foreign_uav, self.foreign_count)
         for i, kind in sorted(self.faults.items()):
             if kind in ("kill_position", "restart_position"):
                 self.injected[i] = rospy.get_time()
@@ -322,8 +356,10 @@ class FlightCheck(unittest.TestCase):
                       "tracking_probe": dict(self.probe) if self.tracking_topic else None,
                       "loop_rates_hz": {k: {"min": a, "mean": b, "nominal": c} for k, (a, b, c) in rate_summary.items()},
                       "takeovers": {str(i): {"reason": r, "reaction_s": rt, "takeover_time": tt,
-                                             "after_injection_s": (tt - self.injected[i]) if i in self.injected else None}
-                                    for i, (r, tt, rt, _) in self.takeovers.items()},
+                                             "after_injection_s": ((t_recv if self.faults.get(i) in ON_RECEIPT else tt) -
+                                                                   self.injected[i]) if i in self.injected else None}
+                                    for i, (r, tt, rt, t_recv) in self.takeovers.items()},
+                      "foreign_lcm_messages": dict(self.foreign),
                       "final_modes": {str(i): s.mode for i, s in self.status.items()},
                       "master": dict(self.master),
                       "loop_overruns": {k: {"overruns": o, "missed_deadlines": m, "wake_latency_max_us": w}
@@ -376,9 +412,10 @@ class FlightCheck(unittest.TestCase):
             # rosnode kill / publication, which take their own time to act: within 1 s).
             self.assertLessEqual(rt, 0.1, "uav%d: %s: the Safe Module took %.0f ms" % (i, kind, 1e3 * rt))
             if kind in SIM_FAULT_BOUND_S:
-                self.assertGreaterEqual(tt - self.injected[i], 0.0, "uav%d: takeover before the onset" % i)
-                self.assertLessEqual(tt - self.injected[i], SIM_FAULT_BOUND_S[kind], "uav%d: %s: takeover %.3f s after "
-                                     "the onset" % (i, kind, tt - self.injected[i]))
+                t_seen = self.takeovers[i][3] if kind in ON_RECEIPT else tt
+                self.assertGreaterEqual(t_seen - self.injected[i], 0.0, "uav%d: takeover before the onset" % i)
+                self.assertLessEqual(t_seen - self.injected[i], SIM_FAULT_BOUND_S[kind], "uav%d: %s: takeover %.3f s "
+                                     "after the onset" % (i, kind, t_seen - self.injected[i]))
             else:
                 self.assertGreaterEqual(tt - self.injected[i], 0.0, "uav%d: takeover before the injection" % i)
                 self.assertLessEqual(tt - self.injected[i], 1.0, "uav%d: takeover %.3f s after the injection" %
@@ -387,6 +424,19 @@ class FlightCheck(unittest.TestCase):
             if kind == "restart_position":  # roslaunch restarted it; the takeover stays latched
                 self.assertTrue(rosnode.rosnode_ping("/uav%d/position_node" % i, max_count=1),
                                 "uav%d: the position node was not restarted" % i)
+        # ---- foreign LCM traffic: counted by every reader of the port it was sent to, by no other
+        if self.foreign_uav:
+            readers = ["uav%d %s" % (self.foreign_uav, layer) for layer in ("position", "safe_module", "vp")]
+            for key, n in sorted(self.foreign.items()):
+                if key in readers:
+                    self.assertGreaterEqual(n, 0.9 * self.foreign_count, "%s: %d of %d foreign LCM messages counted"
+                                            % (key, n, self.foreign_count))
+                    self.assertLessEqual(n, self.foreign_count, "%s: %d foreign LCM messages counted, %d sent"
+                                         % (key, n, self.foreign_count))
+                else:
+                    self.assertEqual(n, 0, "%s: foreign LCM messages counted on a port they were not sent to" % key)
+            for key in readers:
+                self.assertIn(key, self.foreign, "no diagnostics of %s" % key)
         # ---- the master lost: the clean UAVs' command decays to zero (stale after 0.5 s)
         if self.kill_master:
             clean = [i for i in range(1, self.n + 1) if i not in self.faults]

@@ -13,6 +13,7 @@
 #include "swarm_teleop/sim/lcm/real_time_pacer.hpp"
 
 #include "swarm_teleop/links/lcm_link.hpp"
+#include "swarm_teleop/sim/stack_faults.hpp"
 
 namespace swarm_teleop {
 namespace sim {
@@ -25,11 +26,18 @@ void SimBridgeParams::validate() const {
   core::requireInRange("sim_node.master_hz", master_hz, 100, 10000);
   core::requireAbove("sim_node.rotor_timeout_s", rotor_timeout_s, 0.0, 10.0);
   core::requireAbove("sim_node.haptic_timeout_s", haptic_timeout_s, 0.0, 10.0);
-  for (std::size_t i = 0; i < faults.size(); ++i)
+  for (std::size_t i = 0; i < faults.size(); ++i) {
+    if (faults[i].kind == FaultKind::kClockJump) {
+      if (!lockstep)
+        throw core::ParamError("faults[" + std::to_string(i) + "].kind: clock_jump needs lockstep (--lockstep N): "
+                               "on wall time the simulator does not own the nodes' clocks");
+      continue;
+    }
     if (!isPlantFault(faults[i].kind))
       throw core::ParamError("faults[" + std::to_string(i) + "].kind: " + toString(faults[i].kind) +
                              " is a fault of the flight software, which the simulator cannot inject; in the ROS "
                              "flight a test injects it (flight_monitor ~faults), the scenario runner injects it itself");
+  }
   core::requireInRange("sim_node.clock_hz", clock_hz, 0, physics_hz);
   if (clock_hz > 0 && physics_hz % clock_hz != 0) {
     std::ostringstream os;
@@ -90,6 +98,10 @@ SimBridge::SimBridge(Plant& plant, links::LcmLinks& links, const SimBridgeParams
     if (p_.faults[i].uav < 1 || p_.faults[i].uav > num_uavs_)
       throw core::ParamError("faults[" + std::to_string(i) + "].uav: " + std::to_string(p_.faults[i].uav) +
                              " is not a UAV of this flight (1.." + std::to_string(num_uavs_) + ")");
+  for (const FaultSpec& f : p_.faults) clock_jumps_ = clock_jumps_ || f.kind == FaultKind::kClockJump;
+  if (clock_jumps_ && links_.shared())
+    throw core::ParamError("faults: clock_jump needs one LCM port per UAV (a udpm:// URL): on " +
+                           links_.portUrl(links::Port::kDeviceDown) + " every group hears one clock");
   rotor_.resize(static_cast<std::size_t>(num_uavs_));
   rotor_timed_out_.assign(static_cast<std::size_t>(num_uavs_), 0);
   for (int i = 0; i < num_uavs_; ++i) {
@@ -124,6 +136,19 @@ SimBridge::SimBridge(Plant& plant, links::LcmLinks& links, const SimBridgeParams
                                                                &SimBridge::onHapticForce, this));
   subs_.emplace_back(device_up_lcm_, device_up_lcm_->subscribe(links::channelName(links::Link::kHandTarget),
                                                                &SimBridge::onHandTarget, this));
+  // Whatever else arrives on a port the simulator reads is counted and dropped.
+  const auto countForeign = [this](lcm::LCM* l, std::unique_ptr<links::ForeignChannels> f) {
+    subs_.emplace_back(l, links::subscribeForeignChannels(*l, f.get()));
+    foreign_.push_back(std::move(f));
+  };
+  if (links_.shared()) {
+    countForeign(device_up_lcm_, std::make_unique<links::ForeignChannels>(std::vector<std::string>{}, true));
+  } else {
+    countForeign(device_up_lcm_, std::make_unique<links::ForeignChannels>(links::channelsOnPort(links::Port::kDeviceUp)));
+    for (int i = 0; i < num_uavs_; ++i)
+      countForeign(up_lcm_[static_cast<std::size_t>(i)],
+                   std::make_unique<links::ForeignChannels>(links::channelsOnPort(links::Port::kUavUp, i + 1)));
+  }
   lockstep_clock_channel_ = links::channelName(links::Link::kLockstepClock);
   if (p_.lockstep) {
     lockstep_ = std::make_unique<LockstepCoordinator>(p_.lockstep_params);
@@ -258,6 +283,7 @@ void SimBridge::beginEvents() {
       for (int i = 0; i < num_uavs_; ++i) {
         links::ImuSample smp = plant_.sampleImu(i);  // always sampled: the noise streams stay the same
         if (!faults_.imu(i, time_s(), &smp)) continue;
+        if (clock_jumps_) smp.stamp_s -= 1e-9 * static_cast<double>(clockLag_ns(i));  // on the UAV's clock
         const msg::imu_t m = links::toLcm(smp, i + 1);
         if (imu_lcm_[static_cast<std::size_t>(i)]->publish(imu_channel_[static_cast<std::size_t>(i)], &m) == 0) {
           ++stats_.imu_out;
@@ -323,9 +349,9 @@ void SimBridge::republishLockstepClock() {
 void SimBridge::publishLockstepClock(bool device, bool uavs) {
   links::SimClockSample c;
   c.sim_time_ns = begun_ ? eventTime_ns() : -1;
-  const auto send = [&](lcm::LCM* l) {
+  const auto send = [&](lcm::LCM* l, std::int64_t lag_ns = 0) {
     msg::sim_clock_t m{};
-    m.sim_time_ns = c.sim_time_ns;
+    m.sim_time_ns = c.sim_time_ns >= 0 ? c.sim_time_ns - lag_ns : c.sim_time_ns;
     m.seq = static_cast<std::int64_t>(++lockstep_seq_);
     if (l->publish(lockstep_clock_channel_, &m) == 0) {
       ++stats_.lockstep_clock_out;
@@ -340,9 +366,16 @@ void SimBridge::publishLockstepClock(bool device, bool uavs) {
   // On every downlink port of the group: each participant hears it where it reads its sensors.
   if (device) send(device_down_lcm_);
   if (uavs) {
-    for (lcm::LCM* l : imu_lcm_) send(l);
-    for (lcm::LCM* l : mocap_lcm_) send(l);
+    for (int i = 0; i < num_uavs_; ++i) {
+      const std::int64_t lag_ns = clock_jumps_ ? clockLag_ns(i) : 0;
+      send(imu_lcm_[static_cast<std::size_t>(i)], lag_ns);
+      send(mocap_lcm_[static_cast<std::size_t>(i)], lag_ns);
+    }
   }
+}
+
+std::int64_t SimBridge::clockLag_ns(int uav_index) const {
+  return std::llround(1e9 * sim::clockLag_s(p_.faults, uav_index + 1, 1e-9 * static_cast<double>(eventTime_ns())));
 }
 
 void SimBridge::onLockstepAck(const lcm::ReceiveBuffer* rbuf, int group) {
@@ -355,6 +388,11 @@ void SimBridge::onLockstepAck(const lcm::ReceiveBuffer* rbuf, int group) {
   }
   ++stats_.lockstep_reports;
   if (!lockstep_) return;
+  if (clock_jumps_ && group >= 1 && group <= num_uavs_) {  // the group's clock -> simulated time
+    const std::int64_t lag_ns = clockLag_ns(group - 1);
+    if (r.clock_ns >= 0) r.clock_ns += lag_ns;
+    if (r.next_due_ns >= 0) r.next_due_ns += lag_ns;
+  }
   const LockstepChange change = lockstep_->onReport(r, group, monotonicNow_ns() * 1e-9);
   switch (change) {
     case LockstepChange::kJoined:
@@ -380,6 +418,18 @@ std::vector<std::string> SimBridge::takeLockstepLog() {
 }
 
 std::vector<int> SimBridge::fileDescriptors() const { return links_.receiveFileDescriptors(); }
+
+std::uint64_t SimBridge::foreignMessages() const {
+  std::uint64_t n = 0;
+  for (const auto& f : foreign_) n += f->count();
+  return n;
+}
+
+std::string SimBridge::lastForeignChannel() const {
+  for (const auto& f : foreign_)
+    if (f->count() > 0) return f->last();
+  return "";
+}
 
 void SimBridge::physicsTick() {
   const double now = time_s();
@@ -410,6 +460,11 @@ void SimBridge::physicsTick() {
   for (int i = 0; i < num_uavs_; ++i) {
     if (!plant_.pollMocap(i, &s)) continue;
     if (!faults_.mocap(i, time_s(), &s)) continue;  // fault injection
+    if (clock_jumps_) {  // on the UAV's clock
+      const double lag_s = 1e-9 * static_cast<double>(clockLag_ns(i));
+      s.stamp_s -= lag_s;
+      s.deliver_s -= lag_s;
+    }
     const msg::mocap_t m = links::toLcm(s, i + 1);
     if (mocap_lcm_[static_cast<std::size_t>(i)]->publish(mocap_channel_[static_cast<std::size_t>(i)], &m) == 0) {
       ++stats_.mocap_out;

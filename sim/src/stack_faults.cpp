@@ -7,7 +7,7 @@
 namespace swarm_teleop {
 namespace sim {
 
-StackFaults::StackFaults(const std::vector<FaultSpec>& faults, int uav_id) {
+StackFaults::StackFaults(const std::vector<FaultSpec>& faults, int uav_id) : uav_id_(uav_id) {
   for (const FaultSpec& f : faults)
     if (f.uav == uav_id && !isPlantFault(f.kind)) faults_.push_back(f);
 }
@@ -18,12 +18,14 @@ const FaultSpec* StackFaults::find(FaultKind kind, double t_s) const {
   return nullptr;
 }
 
-double StackFaults::clockLag_s(double t_s) const {
+double clockLag_s(const std::vector<FaultSpec>& faults, int uav_id, double t_s) {
   double lag = 0.0;
-  for (const FaultSpec& f : faults_)
-    if (f.kind == FaultKind::kClockJump && t_s >= f.at_s) lag += f.magnitude;
+  for (const FaultSpec& f : faults)
+    if (f.kind == FaultKind::kClockJump && f.uav == uav_id && t_s >= f.at_s) lag += f.magnitude;
   return lag;
 }
+
+double StackFaults::clockLag_s(double t_s) const { return sim::clockLag_s(faults_, uav_id_, t_s); }
 
 bool StackFaults::restartDue(double t_s) {
   if (restarted_) return false;

@@ -108,14 +108,16 @@ void printStats(const char* tag, const st::sim::SimBridge& b, const st::sim::Rea
   const st::core::InputHealth& hh = b.handInbox().health();
   std::fprintf(stderr,
                "sim_node: %s t=%.3f s rtf=%.3f (asked %.3f) | out imu=%llu (%.1f Hz/UAV wall) mocap=%llu "
-               "haptic=%llu | in msgs=%llu rotor %s; force %s; unknown=%llu | watchdog trips=%llu "
+               "haptic=%llu | in msgs=%llu rotor %s; force %s; unknown=%llu foreign=%llu%s | watchdog trips=%llu "
                "(%llu UAV-steps) force stale=%llu steps | late=%llu max_late=%.2f ms rebases=%llu | cpu=%.0f%% | "
                "clock out=%llu | hand %s: target %s; overrides=%llu timeouts=%llu releases=%llu live=%llu "
                "hold=%llu steps; q=(%.2f, %.2f, %.2f) mm\n",
                tag, now.sim_s, rtf, pacer.params().rtf, static_cast<unsigned long long>(s.imu_out), imu_hz,
                static_cast<unsigned long long>(s.mocap_out), static_cast<unsigned long long>(s.haptic_state_out),
                static_cast<unsigned long long>(s.messages_in), healthText(rh).c_str(), healthText(fh).c_str(),
-               static_cast<unsigned long long>(s.unknown_channel), static_cast<unsigned long long>(s.rotor_timeouts),
+               static_cast<unsigned long long>(s.unknown_channel), static_cast<unsigned long long>(b.foreignMessages()),
+               b.foreignMessages() > 0 ? (" (last " + b.lastForeignChannel() + ")").c_str() : "",
+               static_cast<unsigned long long>(s.rotor_timeouts),
                static_cast<unsigned long long>(s.rotor_timeout_steps),
                static_cast<unsigned long long>(s.haptic_stale_steps),
                static_cast<unsigned long long>(pacer.lateEvents()), pacer.maxLate_s() * 1e3,

@@ -3,6 +3,8 @@
 #include <diagnostic_msgs/DiagnosticStatus.h>
 
 #include <algorithm>
+#include <mutex>
+#include <utility>
 #include <cmath>
 #include <stdexcept>
 
@@ -89,6 +91,48 @@ LoopDiagnosticTask::LoopDiagnosticTask(const PeriodicLoop& loop, const LoopDiagn
   th_.validate();
 }
 
+namespace {
+
+struct ProcessCountEntry {
+  std::string key;
+  std::function<ProcessCount()> read;
+  std::uint64_t warned = 0;  // the count last logged
+};
+struct ProcessCounts {
+  std::mutex mutex;
+  std::vector<ProcessCountEntry> entries;
+};
+ProcessCounts& processCounts() {
+  static ProcessCounts* c = new ProcessCounts;  // never destroyed: diagnostics threads may outlive statics
+  return *c;
+}
+
+void addProcessCounts(diagnostic_updater::DiagnosticStatusWrapper& stat) {
+  ProcessCounts& c = processCounts();
+  std::lock_guard<std::mutex> lk(c.mutex);
+  for (ProcessCountEntry& e : c.entries) {
+    const ProcessCount n = e.read();
+    stat.add(e.key, n.count);
+    if (n.count == 0) continue;
+    stat.add(e.key + ": last", n.detail);
+    if (n.count > e.warned) {
+      e.warned = n.count;
+      ROS_WARN("%s: %s: %llu (last: %s)", ros::this_node::getName().c_str(), e.key.c_str(),
+               static_cast<unsigned long long>(n.count), n.detail.c_str());
+    }
+  }
+}
+
+}  // namespace
+
+void registerProcessCount(const std::string& key, std::function<ProcessCount()> read) {
+  ProcessCounts& c = processCounts();
+  std::lock_guard<std::mutex> lk(c.mutex);
+  for (const ProcessCountEntry& e : c.entries)
+    if (e.key == key) return;  // once per process
+  c.entries.push_back(ProcessCountEntry{key, std::move(read), 0});
+}
+
 void LoopDiagnosticTask::run(diagnostic_updater::DiagnosticStatusWrapper& stat) {
   // Copy under the loop's mutex, then sort outside it (snapshot() of a copy).
   const core::LoopStats copy = loop_.stats();
@@ -134,6 +178,7 @@ void LoopDiagnosticTask::run(diagnostic_updater::DiagnosticStatusWrapper& stat) 
   stat.add("missed deadlines", s.missed_deadlines);
   stat.add("SCHED_FIFO", rt.fifo ? "yes (priority " + std::to_string(rt.priority) + ")" : std::string("no"));
   stat.add("memory locked", rt.memory_locked ? "yes" : "no");
+  addProcessCounts(stat);
   for (const auto& l : latencies_) {
     const LatencyHistogram::Summary h = l.second->summary();
     stat.add(l.first + " p50 [us]", h.p50_s * 1e6);

@@ -7,6 +7,10 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
+#include <cstdio>
+#include <deque>
+#include <mutex>
 #include <cerrno>
 #include <random>
 #include <thread>
@@ -16,7 +20,9 @@
 #include <sched.h>
 #include <stdexcept>
 
+#include "swarm_teleop/ros/loop_diagnostics.hpp"
 #include "swarm_teleop/ros/params.hpp"
+#include "swarm_teleop/links/foreign_channels.hpp"
 #include "swarm_teleop/links/lcm_conversions.hpp"
 #include "swarm_teleop/links/lcm_link.hpp"
 #include "swarm_teleop_lcm/lockstep_ack_t.hpp"
@@ -52,7 +58,49 @@ std::string baseLcmUrl(const ros::NodeHandle& pnh) {
   return links::resolveLcmUrl(cli);
 }
 
+// Every ForeignChannels that openLcm attached, for the process's lifetime: never destroyed, so
+// that a handler never outlives its counter whatever the order in which instances close.
+struct ForeignRegistry {
+  std::mutex mutex;
+  std::deque<std::pair<std::string, std::unique_ptr<links::ForeignChannels>>> entries;  // (url, counter)
+};
+ForeignRegistry& foreignRegistry() {
+  static ForeignRegistry* r = new ForeignRegistry;
+  return *r;
+}
+
+void countForeignTraffic(lcm::LCM& lcm, const std::string& url, links::Link link, int uav_id) {
+  if (link == links::Link::kLockstepClock || link == links::Link::kLockstepAck) return;  // on every port of a group
+  std::unique_ptr<links::ForeignChannels> f =
+      links::isMemqUrl(url) ? std::make_unique<links::ForeignChannels>(std::vector<std::string>{}, true)
+                            : std::make_unique<links::ForeignChannels>(links::channelsOnPort(links::portOf(link), uav_id));
+  if (links::subscribeForeignChannels(lcm, f.get()) == nullptr) return;
+  ForeignRegistry& r = foreignRegistry();
+  {
+    std::lock_guard<std::mutex> lk(r.mutex);
+    r.entries.emplace_back(url, std::move(f));
+  }
+  registerProcessCount("foreign LCM messages", [] {
+    const ForeignLcmTraffic t = foreignLcmTraffic();
+    return ProcessCount{t.count, "'" + t.last_channel + "' on " + t.last_url + ", dropped"};
+  });
+}
+
 }  // namespace
+
+ForeignLcmTraffic foreignLcmTraffic() {
+  ForeignRegistry& r = foreignRegistry();
+  std::lock_guard<std::mutex> lk(r.mutex);
+  ForeignLcmTraffic t;
+  for (const auto& e : r.entries) {
+    const std::uint64_t n = e.second->count();
+    if (n == 0) continue;
+    t.count += n;
+    t.last_channel = e.second->last();
+    t.last_url = e.first;
+  }
+  return t;
+}
 
 std::unique_ptr<lcm::LCM> openLcm(const ros::NodeHandle& pnh, links::Link link, int uav_id,
                                   int recv_fifo_priority) {
@@ -65,6 +113,7 @@ std::unique_ptr<lcm::LCM> openLcm(const ros::NodeHandle& pnh, links::Link link, 
   if (!lcm->good()) throw std::runtime_error("cannot open LCM on " + url);
   std::string err;
   if (!links::lcmMulticastPreflight(*lcm, url, 1.0, &err)) throw std::runtime_error(err);
+  countForeignTraffic(*lcm, url, link, uav_id);
   return lcm;
 }
 
@@ -141,13 +190,25 @@ void LockstepClock::onClock(const lcm::ReceiveBuffer* rb) {
     ++rejected_;
     return;
   }
-  sim_seen_ = true;
-  if (m.sim_time_ns < 0) return;  // sim_node is there, the simulation has not started
-  if (m.sim_time_ns < now_ns_) {  // older than what we have: a reordered datagram or an old sim_node
+  // sim_node numbers every clock it sends (repeats included), so the order of the datagrams is
+  // the order of their seq: an older seq is a reordered or duplicated datagram (or an earlier
+  // sim_node's). A newer seq with an older time is simulated time stepping back (a clock_jump
+  // fault: this group's clock steps back, as a host clock that is stepped): taken, counted, and
+  // the last ack is void (it vouched for a deadline of the old timeline).
+  if (static_cast<std::uint64_t>(m.seq) <= last_clock_seq_) {
     ++rejected_;
     return;
   }
-  if (m.sim_time_ns == now_ns_) {
+  last_clock_seq_ = static_cast<std::uint64_t>(m.seq);
+  sim_seen_ = true;
+  if (m.sim_time_ns < 0) return;  // sim_node is there, the simulation has not started
+  if (now_ns_ >= 0 && m.sim_time_ns < now_ns_) {
+    ++jumps_back_;
+    next_due_ns_ = -1;
+    ROS_WARN("lockstep %s: simulated time stepped back by %.3f ms (%.6f s -> %.6f s)", name_.c_str(),
+             1e-6 * static_cast<double>(now_ns_ - m.sim_time_ns), 1e-9 * static_cast<double>(now_ns_),
+             1e-9 * static_cast<double>(m.sim_time_ns));
+  } else if (m.sim_time_ns == now_ns_) {
     ++repeats_;
     if (next_due_ns_ > now_ns_) send(ll::LockstepKind::kAck);  // sim_node still waits: our ack was lost
     return;
@@ -160,7 +221,8 @@ void LockstepClock::onClock(const lcm::ReceiveBuffer* rb) {
 bool LockstepClock::waitUntil(std::int64_t deadline_ns, const std::function<bool()>& stop) {
   double last_hello = -1e9, last_clock = wallNow_s(), last_warn = last_clock;
   const std::int64_t start_ns = now_ns_;
-  while (now_ns_ < deadline_ns) {
+  const std::uint64_t jumps_before = jumps_back_;
+  while (now_ns_ < deadline_ns && jumps_back_ == jumps_before) {  // a step back ends the wait: the caller re-anchors
     if (stop()) return false;
     const double now = wallNow_s();
     if (now_ns_ < 0 && now - last_hello >= 0.2) {  // not counted in yet (or sim_node not up)
@@ -253,6 +315,14 @@ void processPriority() {
   (void)sched_setscheduler(0, SCHED_FIFO, &sp);  // refused: PeriodicLoop warns once, runs on
 }
 
+// At exit, on stderr beside the nodes' own summaries: the foreign LCM traffic, if any.
+void printForeignTraffic(const char* name) {
+  const ForeignLcmTraffic t = foreignLcmTraffic();
+  if (t.count == 0) return;
+  std::fprintf(stderr, "%s: %llu LCM message(s) on channels foreign to their port were dropped (last: '%s' on %s)\n",
+               name, static_cast<unsigned long long>(t.count), t.last_channel.c_str(), t.last_url.c_str());
+}
+
 // One body on its own queue; exceptions become a ROS_FATAL naming `who` and exit code 2.
 int runBody(const std::string& who, NodeBody body, ros::NodeHandle nh, ros::NodeHandle pnh) {
   ros::CallbackQueue queue;
@@ -271,7 +341,9 @@ int runBody(const std::string& who, NodeBody body, ros::NodeHandle nh, ros::Node
 int runNode(const char* name, NodeBody main_body, int argc, char** argv) {
   processPriority();
   ros::init(argc, argv, name);
-  return runBody(ros::this_node::getName(), main_body, ros::NodeHandle(), ros::NodeHandle("~"));
+  const int rc = runBody(ros::this_node::getName(), main_body, ros::NodeHandle(), ros::NodeHandle("~"));
+  printForeignTraffic(name);
+  return rc;
 }
 
 int runStack(const char* name, const std::vector<StackLayer>& layers, int argc, char** argv) {
@@ -292,6 +364,7 @@ int runStack(const char* name, const std::vector<StackLayer>& layers, int argc, 
     });
   }
   for (std::thread& t : threads) t.join();
+  printForeignTraffic(name);
   for (int r : rc) {
     if (r != 0) return r;
   }

@@ -180,10 +180,24 @@ void PeriodicLoop::publishStats(const ros::Time& now, bool force) {
 bool PeriodicLoop::sleepUntilDeadline(std::int64_t deadline_ns) {
   jumped_back_ = false;
   if (clock_ != nullptr) {
-    // The external clock never goes back (it rejects that itself) and waits for this loop.
+    // The external clock waits for this loop. It may step back (a lockstep clock_jump), during
+    // the body (the body's LCM drain took the clock) or during the wait (which then returns):
+    // either way the deadline grid lies in the future, and run() re-anchors it.
+    const auto wentBack = [this] {
+      const std::int64_t now_ns = clock_->now_ns();
+      const bool back = last_clock_ns_ >= 0 && now_ns < last_clock_ns_;
+      last_clock_ns_ = now_ns;
+      return back;
+    };
+    if (wentBack()) {
+      jumped_back_ = true;
+      return ros::ok() && !stop_requested_.load();
+    }
     if (clock_->now_ns() >= deadline_ns) return ros::ok() && !stop_requested_.load();
     clock_->reportDone(deadline_ns);
-    return clock_->waitUntil(deadline_ns, [this] { return !ros::ok() || stop_requested_.load(); });
+    if (!clock_->waitUntil(deadline_ns, [this] { return !ros::ok() || stop_requested_.load(); })) return false;
+    jumped_back_ = wentBack();
+    return true;
   }
   std::int64_t prev_ns = rosNowNs();
   if (ros::Time::isSimTime()) {
@@ -259,7 +273,7 @@ void PeriodicLoop::run(const Body& body) {
     if (jumped_back_) {
       // The clock of record went backwards: the old grid lies in the future. Re-anchor at
       // the new present and shift the stats epoch so stats times stay monotonic.
-      const std::int64_t now_ns = rosNowNs();
+      const std::int64_t now_ns = clock_ != nullptr ? clock_->now_ns() : rosNowNs();
       stats_epoch_ns_ -= deadline_ns - now_ns;
       start_ns = now_ns;
       start_ns_.store(start_ns);

@@ -19,10 +19,12 @@
 #include <string>
 #include <vector>
 
+#include "swarm_teleop/links/foreign_channels.hpp"
 #include "swarm_teleop/links/lcm_conversions.hpp"
 #include "swarm_teleop/links/lcm_link.hpp"
 #include "swarm_teleop/sim/lcm/real_time_pacer.hpp"
 #include "swarm_teleop/sim/lcm/sim_bridge.hpp"
+#include "swarm_teleop/sim/stack_faults.hpp"
 #include "swarm_teleop/sim/plant.hpp"
 
 namespace st = swarm_teleop;
@@ -334,6 +336,29 @@ TEST(SimBridge, InconsistentScheduleIsRefusedNamingTheKey) {
   p = st::sim::SimBridgeParams{};
   p.rotor_timeout_s = 0.0;
   EXPECT_THROW(st::sim::SimBridge(plant, links, p), st::core::ParamError);
+  // A clock jump is the lockstep clock of one UAV's group stepping back: refused without
+  // lockstep, and on one shared instance (memq://), where every group hears the same clock.
+  p = st::sim::SimBridgeParams{};
+  st::sim::FaultSpec jump;
+  jump.kind = st::sim::FaultKind::kClockJump;
+  jump.uav = 1;
+  jump.at_s = 1.0;
+  jump.magnitude = 0.03;
+  p.faults.push_back(jump);
+  const auto refusal = [&](const st::sim::SimBridgeParams& q) {
+    try {
+      st::sim::SimBridge b(plant, links, q);
+    } catch (const st::core::ParamError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no ParamError");
+  };
+  EXPECT_NE(refusal(p).find("clock_jump needs lockstep"), std::string::npos) << refusal(p);
+  p.lockstep = true;
+  EXPECT_NE(refusal(p).find("clock_jump needs one LCM port per UAV"), std::string::npos) << refusal(p);
+  EXPECT_DOUBLE_EQ(st::sim::clockLag_s(p.faults, 1, 0.999), 0.0);
+  EXPECT_DOUBLE_EQ(st::sim::clockLag_s(p.faults, 1, 1.0), 0.03);
+  EXPECT_DOUBLE_EQ(st::sim::clockLag_s(p.faults, 2, 5.0), 0.0);
 }
 
 // ---------------------------------------------------------------- LcmLinks: one port per direction of each link group
@@ -402,6 +427,8 @@ struct SplitResult {
   int dev_haptic = 0, dev_clock = 0, dev_total = 0;  // on the device downlink
   int imu_sent_per_uav = 0, mocap_sent_per_uav = 0, haptic_sent = 0, clock_sent = 0;
   int rotor2_accepted = 0, rotor1_accepted = 0, bridge_messages_in = 0;
+  int bridge_foreign = 0, imu2_foreign = 0;  // counted as foreign to their port
+  char bridge_last_foreign[32] = {0};
   int num_urls = 0, num_receive_urls = 0;
   char err[1024] = {0};
 };
@@ -447,6 +474,8 @@ SplitResult runSplitLinksInPrivateNetns() {
       lcm::LCM up2(ll::portUrl(base, ll::Port::kUavUp, 2));  // write only
       ChannelCounter ci, cm, cd;
       imu2.subscribe(".*", &ChannelCounter::on, &ci);
+      ll::ForeignChannels imu2_foreign(ll::channelsOnPort(ll::Port::kUavImu, 2));
+      ll::subscribeForeignChannels(imu2, &imu2_foreign);
       mocap2.subscribe(".*", &ChannelCounter::on, &cm);
       dev.subscribe(".*", &ChannelCounter::on, &cd);
       // Wait until the listeners' sockets are up (LCM opens them on the first subscription).
@@ -497,6 +526,9 @@ SplitResult runSplitLinksInPrivateNetns() {
       r.rotor2_accepted = static_cast<int>(bridge.rotorInbox(1).health().accepted);
       r.rotor1_accepted = static_cast<int>(bridge.rotorInbox(0).health().accepted);
       r.bridge_messages_in = static_cast<int>(bridge.stats().messages_in);
+      r.bridge_foreign = static_cast<int>(bridge.foreignMessages());
+      std::snprintf(r.bridge_last_foreign, sizeof r.bridge_last_foreign, "%s", bridge.lastForeignChannel().c_str());
+      r.imu2_foreign = static_cast<int>(imu2_foreign.count());
       finish(0);
     } catch (const std::exception& ex) {
       std::snprintf(r.err, sizeof r.err, "%s", ex.what());
@@ -545,4 +577,9 @@ TEST(LcmLinks, UdpmEachPortCarriesOneDirectionOfOneLinkGroup) {
   EXPECT_EQ(r.rotor2_accepted, 3);
   EXPECT_EQ(r.rotor1_accepted, 0);
   EXPECT_EQ(r.bridge_messages_in, 3);
+  // What did arrive on a port not its own was counted as foreign there and dropped: UAV 2's
+  // commands on UAV 1's uplink (the simulator), and on UAV 2's IMU downlink (a reader of it).
+  EXPECT_EQ(r.bridge_foreign, 5);
+  EXPECT_STREQ(r.bridge_last_foreign, "UAV2_ROTOR_CMD");
+  EXPECT_EQ(r.imu2_foreign, 4);
 }

@@ -1,7 +1,7 @@
 // Lockstep simulated time, the participant's side (ros_util::LockstepClock, node_support.hpp) on
 // memq://, with the test playing sim_node: HELLO until the first clock, the clock sets ROS time,
-// an ack only for real progress, a repeated clock re-acked (a lost ack healed), a backwards clock
-// rejected, a stop request honoured while waiting, and BYE at the end. PeriodicLoop on this clock
+// an ack only for real progress, a repeated clock re-acked (a lost ack healed), a reordered clock
+// rejected, a step back of simulated time followed, a stop request honoured while waiting, and BYE at the end. PeriodicLoop on this clock
 // is exercised by every lockstep flight (test_ros_flight_*).
 #include <gtest/gtest.h>
 
@@ -106,15 +106,43 @@ TEST(LockstepClock, HelloAckRepeatBackwardsStopAndBye) {
     EXPECT_EQ(sim.got.back().next_due_ns, 2000000);
     EXPECT_EQ(ros::Time::now().toNSec(), 2000000u);
 
-    // Backwards: rejected, time does not move back.
-    sim.clock(1500000);
+    // A reordered (or duplicated) datagram, an older seq: rejected, time does not move.
+    sim.clock(3000000);
+    {
+      msg::sim_clock_t old{};
+      old.sim_time_ns = 2500000;
+      old.seq = sim.seq - 1;
+      lcm.publish("LOCKSTEP_CLOCK", &old);
+    }
+    EXPECT_TRUE(clock.waitUntil(3000000, [] { return false; }));
+    sim.drain();  // one bus: this also hands the queued old datagram to the clock
+    EXPECT_EQ(clock.rejected(), 1u);
+    clock.reportDone(4000000);
+    EXPECT_EQ(clock.now_ns(), 3000000);
+    EXPECT_EQ(clock.jumpsBack(), 0u);
+
+    // Simulated time steps back (a newer seq, an older time: sim_node's clock_jump): taken, counted,
+    // ROS time follows, and a wait in progress for the old timeline's deadline returns at once.
+    sim.clock(2000000);
+    EXPECT_TRUE(clock.waitUntil(4000000, [] { return false; }));
+    EXPECT_EQ(clock.jumpsBack(), 1u);
+    EXPECT_EQ(clock.now_ns(), 2000000);
+    EXPECT_EQ(ros::Time::now().toNSec(), 2000000u);
+    // The ack of the old timeline is void: a repeat of the new time is not answered with it.
+    const int acks_before = sim.count(ll::LockstepKind::kAck);
+    sim.clock(2000000);
+    (void)lcm.handleTimeout(50);
+    sim.drain();
+    EXPECT_EQ(sim.count(ll::LockstepKind::kAck), acks_before);
+    // From there on, time goes forward as before.
+    clock.reportDone(3000000);
     sim.clock(3000000);
     EXPECT_TRUE(clock.waitUntil(3000000, [] { return false; }));
-    EXPECT_EQ(clock.rejected(), 1u);
     EXPECT_EQ(clock.now_ns(), 3000000);
-    std::printf("LockstepClock: %d HELLOs before the clock, %llu clock advances, %llu repeated, %llu rejected, %llu acks\n",
+    std::printf("LockstepClock: %d HELLOs before the clock, %llu clock advances, %llu repeated, %llu rejected, %llu acks, %llu steps back\n",
                 hellos, static_cast<unsigned long long>(clock.clocks()), static_cast<unsigned long long>(clock.repeats()),
-                static_cast<unsigned long long>(clock.rejected()), static_cast<unsigned long long>(clock.acks()));
+                static_cast<unsigned long long>(clock.rejected()), static_cast<unsigned long long>(clock.acks()),
+                static_cast<unsigned long long>(clock.jumpsBack()));
   }
   sim.drain();
   ASSERT_FALSE(sim.got.empty());

@@ -4,7 +4,10 @@
 // Per loop one DiagnosticStatus "loop <name>" with key/values:
 //   nominal rate [Hz], achieved rate [Hz] (iterations per ROS-time second since the previous
 //   report; the LoopStats window rate on the first report), wake latency p50/p99/max [us],
-//   exec max [us], iterations, overruns, missed deadlines, realtime (FIFO / memory locked).
+//   exec max [us], iterations, overruns, missed deadlines, realtime (FIFO / memory locked),
+//   and every process-wide count registered with registerProcessCount (node_support.hpp's
+//   "foreign LCM messages"): "<key>" and, when it is not 0, "<key>: last" with its detail. A
+//   count that grows is also logged once as a ROS warning, by whichever loop sees it first.
 // Levels (thresholds are fractions of the nominal rate, in (0, 1], warn >= error):
 //   OK    achieved >= warn_rate_fraction * nominal         (default 0.95)
 //   WARN  error_rate_fraction * nominal <= achieved < warn (default 0.80), or no iterations
@@ -31,6 +34,7 @@
 #include <array>
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <utility>
 #include <vector>
@@ -89,6 +93,15 @@ class LatencyHistogram {
 };
 
 /// diagnostic_updater task for one loop. The loop must outlive the task.
+/// A process-wide count and what to say about its last event (e.g. the channel it came on).
+struct ProcessCount {
+  std::uint64_t count = 0;
+  std::string detail;
+};
+/// Registers a count that every loop's diagnostics of this process show under `key` (read on
+/// the diagnostics thread; `read` must be thread-safe and stay valid for the process's life).
+void registerProcessCount(const std::string& key, std::function<ProcessCount()> read);
+
 class LoopDiagnosticTask : public diagnostic_updater::DiagnosticTask {
  public:
   LoopDiagnosticTask(const PeriodicLoop& loop, const LoopDiagnosticsThresholds& th = {});

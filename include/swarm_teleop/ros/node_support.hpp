@@ -68,6 +68,17 @@ struct UavNodeContext {
 /// pass the priority of the loop that consumes the data (ScopedFifoPriority below).
 std::unique_ptr<lcm::LCM> openLcm(const ros::NodeHandle& pnh, links::Link link, int uav_id,
                                   int recv_fifo_priority = 0);
+/// LCM traffic on channels foreign to their port (links/foreign_channels.hpp) that reached this
+/// process: every instance that openLcm opened counts it (a ForeignChannels on the port's channels
+/// of lcm_link.hpp's table; on memq://, any link channel), and drops it. Each loop's diagnostics
+/// show the count ("foreign LCM messages", loop_diagnostics.hpp's registerProcessCount), a ROS
+/// warning names the channel when it grows, and runNode / runStack print it at exit.
+struct ForeignLcmTraffic {
+  std::uint64_t count = 0;
+  std::string last_channel;  ///< of the last instance that saw any
+  std::string last_url;
+};
+ForeignLcmTraffic foreignLcmTraffic();
 /// Opens LCM to WRITE on `port` (of UAV `uav_id`, or the device's): publishing only, so no
 /// receive socket is ever opened (never subscribe to, handle or getFileno it). No preflight (it
 /// would subscribe); a publish error is the caller's to count. Throws as openLcm.
@@ -102,7 +113,10 @@ class ScopedFifoPriority {
 /// same instance, after its outputs: sim_node steps on only when every participant is done.
 /// - Before the first clock it sends HELLO every 0.2 s (wall), so sim_node can count it in.
 /// - A repeated clock (sim_node re-sends while it waits) is answered with the last ack again,
-///   which heals a lost datagram; an older one is rejected and counted.
+///   which heals a lost datagram. Datagrams are ordered by their seq: an older seq (reordered,
+///   duplicated) is rejected and counted. A newer seq with an older time is simulated time
+///   stepping back (sim_node's clock_jump fault): ROS time follows it back, it is counted
+///   (jumpsBack()), and a wait in progress returns, so that PeriodicLoop re-anchors its grid.
 /// - No clock for warn_after_s of wall time: a warning every warn_after_s (sim_node missing,
 ///   stopped, or waiting for a participant that never came).
 /// - At destruction (node shutdown, rosnode kill): BYE, so sim_node drops it at once.
@@ -132,7 +146,8 @@ class LockstepClock : public LoopClock {
   const std::string& name() const { return name_; }
   std::uint64_t clocks() const { return clocks_; }          ///< clock advances
   std::uint64_t repeats() const { return repeats_; }        ///< repeated clocks (re-acked when done)
-  std::uint64_t rejected() const { return rejected_; }      ///< bad or backwards clocks
+  std::uint64_t rejected() const { return rejected_; }      ///< bad, reordered or duplicated clocks
+  std::uint64_t jumpsBack() const { return jumps_back_; }   ///< steps back of simulated time
   std::uint64_t acks() const { return acks_; }
   double longestWait_s() const { return longest_wait_s_; }  ///< wall, between two clocks while waiting
 
@@ -146,7 +161,8 @@ class LockstepClock : public LoopClock {
   double warn_after_s_;
   std::int64_t instance_ = 0;
   std::int64_t now_ns_ = -1, next_due_ns_ = -1;
-  std::uint64_t seq_ = 0, clocks_ = 0, repeats_ = 0, rejected_ = 0, acks_ = 0;
+  std::uint64_t seq_ = 0, clocks_ = 0, repeats_ = 0, rejected_ = 0, acks_ = 0, jumps_back_ = 0;
+  std::uint64_t last_clock_seq_ = 0;  // seq of the newest clock taken
   bool sim_seen_ = false;
   double longest_wait_s_ = 0.0;
   std::function<void(const lcm::ReceiveBuffer*)> handler_;

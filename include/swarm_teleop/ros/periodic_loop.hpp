@@ -33,7 +33,8 @@
 //     reads (0 when it joined before the simulation started, so every loop's grid is aligned),
 //     runs every grid point the clock has passed, back to back, and never skips one (the clock
 //     waits for it instead); before each wait it reports its next deadline (reportDone), which
-//     is what lets the clock go on.
+//     is what lets the clock go on. If that clock steps back (a clock_jump fault of sim_node),
+//     the grid is re-anchored at the new time, as on a backward step of the wall clock.
 //
 // Callback queues: run() does NOT spin. The caller owns the callback queues: the body must
 //   service its queue without blocking (e.g. ros::getGlobalCallbackQueue()->callAvailable()
@@ -163,6 +164,7 @@ class PeriodicLoop {
   std::int64_t last_publish_ns_ = 0;
   std::int64_t stats_epoch_ns_ = 0;  // origin of the seconds fed to stats_
   bool jumped_back_ = false;         // set by sleepUntilDeadline
+  std::int64_t last_clock_ns_ = -1;  // external clock: its time at the last look (a step back re-anchors)
 };
 
 }  // namespace ros_util

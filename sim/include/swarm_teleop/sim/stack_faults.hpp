@@ -21,6 +21,10 @@
 namespace swarm_teleop {
 namespace sim {
 
+/// How far UAV uav_id's clock is behind simulated time at t_s [s]: the sum of the magnitudes of
+/// its clock_jump faults with at_s <= t_s. (StackFaults::clockLag_s; sim_node's lockstep clock.)
+double clockLag_s(const std::vector<FaultSpec>& faults, int uav_id, double t_s);
+
 class StackFaults {
  public:
   static constexpr double kStallEvery_s = 0.25;
@@ -39,6 +43,7 @@ class StackFaults {
 
  private:
   const FaultSpec* find(FaultKind kind, double t_s) const;
+  int uav_id_;
   std::vector<FaultSpec> faults_;
   std::vector<core::AttitudeSetpoint> held_;  // setpoint_stall
   double rate_credit_ = 0.0;                  // setpoint_rate

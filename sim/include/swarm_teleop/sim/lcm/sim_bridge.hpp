@@ -75,6 +75,7 @@
 #include "swarm_teleop/core/common.hpp"
 #include "swarm_teleop/links/lcm_link.hpp"
 #include "swarm_teleop/links/lcm_conversions.hpp"
+#include "swarm_teleop/links/foreign_channels.hpp"
 #include "swarm_teleop/sim/lcm/lockstep_coordinator.hpp"
 #include "swarm_teleop/sim/plant.hpp"
 #include "swarm_teleop/sim/plant_faults.hpp"
@@ -99,6 +100,9 @@ struct SimBridgeParams {
   double haptic_timeout_s = 0.05;
   /// Fault injection: the hardware's faults (PlantFaults: the mocap, IMU and rotor kinds of the
   /// scenario key `faults`), on simulation time. A frozen mocap keeps its new seq and stamps.
+  /// With lockstep and one port per UAV, also clock_jump: from at_s on, UAV uav's group is sent
+  /// a lockstep clock magnitude [s] behind simulated time (its on-board clock stepped back), and
+  /// its sensor stamps are on that clock; its acks are mapped back (clockLag_ns).
   std::vector<FaultSpec> faults;
   /// The gyro's full scale [rad/s], for imu_saturation (the system's sensors.imu range).
   double gyro_range_rps = 300.0 * core::kPi / 180.0;
@@ -206,6 +210,10 @@ class SimBridge {
   int clockDivider() const { return clock_div_; }
 
   const SimBridgeStats& stats() const { return stats_; }
+  /// Messages received on a channel that is not one of its port's (links/foreign_channels.hpp),
+  /// dropped, and the last such channel ("" before the first).
+  std::uint64_t foreignMessages() const;
+  std::string lastForeignChannel() const;
   const links::Inbox<links::RotorCommand>& rotorInbox(int i) const { return rotor_[static_cast<std::size_t>(i)]; }
   const links::Inbox<links::HapticForceCommand>& hapticInbox() const { return haptic_; }
   const links::Inbox<links::HandTarget>& handInbox() const { return hand_; }
@@ -241,6 +249,9 @@ class SimBridge {
   lcm::LCM* device_up_lcm_ = nullptr;
   SimBridgeParams p_;
   PlantFaults faults_;  // fault injection
+  bool clock_jumps_ = false;  // any clock_jump fault (lockstep only)
+  /// How far UAV `uav_index` (0-based) group's clock is behind simulated time now [ns].
+  std::int64_t clockLag_ns(int uav_index) const;
   int num_uavs_ = 0;
   std::int64_t base_hz_ = 0, physics_period_ = 0, device_period_ = 0;
   int imu_div_ = 1;
@@ -262,6 +273,7 @@ class SimBridge {
   links::HandTargetLimits hand_limits_;
   HandMode hand_mode_ = HandMode::kScript;
   std::vector<std::pair<lcm::LCM*, lcm::Subscription*>> subs_;
+  std::vector<std::unique_ptr<links::ForeignChannels>> foreign_;  // one per receiving port
   SimBridgeStats stats_;
   bool begun_ = false, begun_physics_ = false, begun_device_ = false;
   std::string lockstep_clock_channel_;
