@@ -163,7 +163,7 @@ if(SWARM_TELEOP_WITH_LCM)
   install(TARGETS swarm_teleop_node_support LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
   catkin_install_python(PROGRAMS nodes/world_frames.py nodes/flight_monitor.py test/ros/flight_disturber.py
     DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-  install(FILES test/ros/flight_clean.test test/ros/flight_faults.test test/ros/flight_faults_sensors.test test/ros/flight_faults_clock.test test/ros/flight_impaired.test
+  install(FILES test/ros/flight_clean.test test/ros/flight_faults.test test/ros/flight_faults_sensors.test test/ros/flight_faults_clock.test test/ros/flight_multihost.test test/ros/flight_impaired.test
     test/ros/flight_stalls.test test/ros/soak.test DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/test/ros)
 endif()
 
@@ -259,6 +259,9 @@ if(CATKIN_ENABLE_TESTING)
       catkin_run_tests_target(script test_ros_${flight} test_ros_${flight}.xml
         COMMAND "${PROJECT_SOURCE_DIR}/test/scripts/test_ros_flight.sh ${PROJECT_SOURCE_DIR} ${flight}.test ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_ros_${flight}.xml")
     endforeach()
+    # The same flight over a bed of hosts (network namespaces, a bridge, ROS and LCM across them).
+    catkin_run_tests_target(script test_ros_flight_multihost test_ros_flight_multihost.xml
+      COMMAND "${PROJECT_SOURCE_DIR}/test/scripts/test_ros_multihost.sh ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_ros_flight_multihost.xml")
   endif()
 
   # The layering (docs/architecture.md): the core ROS-, LCM- and Bullet-free, the links without

@@ -123,7 +123,17 @@
     <param name="lcm_url" value="$(arg lcm_url)"/>
   </node>
 
-  <include file="$(find swarm_teleop)/launch/uavs.launch">
+  <!-- Where the UAVs' nodes run (docs/deployment.md):
+       launch_uavs:=true (default) from here: on this host, or with uav_machine_prefix:=uav on
+         the roslaunch machines uav1 ... uavN (SSH), which machines_file defines (a launch file of
+         <machine> tags: launch/machines_example.launch);
+       launch_uavs:=false each UAV host starts its own (roslaunch swarm_teleop uav.launch id:=i
+         ... there, as the multi-host test bed does); sim_node still counts their participants. -->
+  <arg name="launch_uavs" default="true"/>
+  <arg name="uav_machine_prefix" default=""/>
+  <arg name="machines_file" default=""/>
+  <include if="$(eval arg('machines_file') != '')" file="$(arg machines_file)"/>
+  <include if="$(arg launch_uavs)" file="$(find swarm_teleop)/launch/uavs.launch">
     <arg name="id" value="$(arg num_uavs)"/>
     <arg name="scenario_file" value="$(arg scenario_file)"/>
     <arg name="realtime" value="$(arg realtime)"/>
@@ -133,6 +143,7 @@
     <arg name="lockstep" value="$(arg lockstep)"/>
     <arg name="stack" value="$(arg uav_stack)"/>
     <arg name="respawn_position" value="$(arg respawn_position)"/>
+    <arg name="machine_prefix" value="$(arg uav_machine_prefix)"/>
   </include>
 
   <!-- Fly it yourself (docs/operator.md): operator:=joy (a joystick driver publishing

@@ -17,6 +17,10 @@
   <!-- respawn_position: roslaunch restarts a dead position_node after 1 s (the restart fault of
        the fault flight; with required:=false only: roslaunch refuses both). -->
   <arg name="respawn_position" default="false"/>
+  <!-- machine: the roslaunch <machine> that runs this UAV's nodes ("" = this host). On a real
+       team each UAV's on-board computer is one (docs/deployment.md); sim_flight.launch passes
+       uav_machine_prefix + id. -->
+  <arg name="machine" default=""/>
   <group ns="uav$(arg id)">
     <remap if="$(arg lockstep)" from="/clock" to="/lockstep/unused_clock"/>
     <!-- Each layer's private parameters (uav<id>/<layer>/...), the same for both forms. -->
@@ -44,12 +48,15 @@
     <remap if="$(arg link)" from="/master/q" to="/uav$(arg id)/link/q"/>
     <remap if="$(arg link)" from="feedback" to="feedback_tx"/>
     <group unless="$(arg stack)">
-      <node pkg="swarm_teleop" type="vp_node" name="vp_node" output="screen" required="$(arg required)"/>
+      <node pkg="swarm_teleop" type="vp_node" name="vp_node" output="screen" required="$(arg required)" machine="$(arg machine)"/>
       <node pkg="swarm_teleop" type="position_node" name="position_node" output="screen" required="$(arg required)"
-            respawn="$(arg respawn_position)" respawn_delay="1"/>
-      <node pkg="swarm_teleop" type="safe_module_node" name="safe_module" output="screen" required="$(arg required)"/>
-      <node pkg="swarm_teleop" type="attitude_node" name="attitude_node" output="screen" required="$(arg required)"/>
+            respawn="$(arg respawn_position)" respawn_delay="1" machine="$(arg machine)"/>
+      <node pkg="swarm_teleop" type="safe_module_node" name="safe_module" output="screen" required="$(arg required)"
+            machine="$(arg machine)"/>
+      <node pkg="swarm_teleop" type="attitude_node" name="attitude_node" output="screen" required="$(arg required)"
+            machine="$(arg machine)"/>
     </group>
-    <node if="$(arg stack)" pkg="swarm_teleop" type="uav_stack_node" name="stack" output="screen" required="$(arg required)"/>
+    <node if="$(arg stack)" pkg="swarm_teleop" type="uav_stack_node" name="stack" output="screen" required="$(arg required)"
+          machine="$(arg machine)"/>
   </group>
 </launch>

@@ -9,6 +9,8 @@
   <arg name="lockstep" default="false"/>
   <arg name="stack" default="false"/>
   <arg name="respawn_position" default="false"/>
+  <!-- machine_prefix: UAV i's nodes run on the roslaunch machine machine_prefix + i ("" = here). -->
+  <arg name="machine_prefix" default=""/>
   <include file="$(find swarm_teleop)/launch/uav.launch">
     <arg name="id" value="$(arg id)"/>
     <arg name="scenario_file" value="$(arg scenario_file)"/>
@@ -19,6 +21,7 @@
     <arg name="lockstep" value="$(arg lockstep)"/>
     <arg name="stack" value="$(arg stack)"/>
     <arg name="respawn_position" value="$(arg respawn_position)"/>
+    <arg name="machine" value="$(eval (arg('machine_prefix') + str(arg('id'))) if arg('machine_prefix') else '')"/>
   </include>
   <include if="$(eval arg('id') > 1)" file="$(find swarm_teleop)/launch/uavs.launch">
     <arg name="id" value="$(eval arg('id') - 1)"/>
@@ -30,5 +33,6 @@
     <arg name="lockstep" value="$(arg lockstep)"/>
     <arg name="stack" value="$(arg stack)"/>
     <arg name="respawn_position" value="$(arg respawn_position)"/>
+    <arg name="machine_prefix" value="$(arg machine_prefix)"/>
   </include>
 </launch>

@@ -2,7 +2,7 @@
 """Monte Carlo safety campaign: seeded random flights of the scenario runner (docs/reliability.md).
 
     campaign_montecarlo.py --runner PATH [--runs N] [--first-seed S] [--jobs J] [--out DIR]
-                           [--duration S] [--plot FILE] [--report FILE]
+                           [--duration S] [--plot FILE] [--report FILE] [--set KEY=VALUE ...]
     campaign_montecarlo.py --runner PATH --replay SEED [--out DIR]
 
 Each run is drawn from its seed alone (Python's random.Random(seed)), so any run can be flown
@@ -200,12 +200,14 @@ def draw(seed, duration, obstacle_margin=None):
     return sc, meta
 
 
-def fly(runner, scenario, out, log_rate=0):
+def fly(runner, scenario, out, log_rate=0, overrides=()):
     os.makedirs(out, exist_ok=True)
     path = os.path.join(out, "scenario.yaml")
     with open(path, "w") as f:  # JSON is YAML: the runner reads it as is
         json.dump(scenario, f, indent=1)
     cmd = [runner, "--scenario", path, "--out", out, "--quiet", "--log-rate", str(log_rate)]
+    for o in overrides:
+        cmd += ["--set", o]
     p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=1800)
     if p.returncode != 0:
         raise RuntimeError("%s: exit %d: %s" % (" ".join(cmd), p.returncode, p.stderr.strip()[-800:]))
@@ -247,6 +249,8 @@ def report(rows, args, wall):
                  len(rows), args.first_seed, args.first_seed + args.runs - 1, args.duration, len(nom), len(imp),
                  ("%.2f m" % args.obstacle_margin) if args.obstacle_margin else "the default (0.35 m)", wall, args.jobs),
              ""]
+    if args.set:
+        lines += ["Overrides of every run: %s." % ", ".join("`%s`" % o for o in args.set), ""]
     lines += ["| | nominal communication | impaired communication | all |", "|---|---:|---:|---:|"]
 
     def count(key, rs):
@@ -360,6 +364,9 @@ def main():
     ap.add_argument("--obstacle-margin", type=float, default=0.0,
                     help="vp.obstacle_margin_m r_c of every run [m]; 0 (default) = the library default, 0.35 m: the "
                          "0.25 m body + 0.1 m for the VP-UAV tracking error")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="an override for every run, passed to scenario_runner --set (repeatable), e.g. "
+                         "vp.obstacle_braking_mps2=0")
     a = ap.parse_args()
     if not os.access(a.runner, os.X_OK):
         print("campaign_montecarlo: %s is not an executable scenario_runner (make build)" % a.runner, file=sys.stderr)
@@ -375,7 +382,7 @@ def main():
     if a.replay is not None:
         sc, meta = draw(a.replay, a.duration, margin)
         out = os.path.join(a.out, "replay_%d" % a.replay)
-        s, cmd = fly(a.runner, sc, out, log_rate=100)
+        s, cmd = fly(a.runner, sc, out, log_rate=100, overrides=a.set)
         print("campaign_montecarlo: seed %d: %s" % (a.replay, sc["description"]))
         print("  " + " ".join(cmd))
         print(json.dumps(outcome(meta, s), indent=1))
@@ -389,7 +396,7 @@ def main():
         sc, meta = draw(seed, a.duration, margin)
         out = os.path.join(tmp, str(seed))
         try:
-            s, _ = fly(a.runner, sc, out)
+            s, _ = fly(a.runner, sc, out, overrides=a.set)
         except (RuntimeError, subprocess.TimeoutExpired, OSError, ValueError) as e:
             print("campaign_montecarlo: ERROR seed %d: %s" % (seed, e), flush=True)
             return dict(meta, error=str(e)[-300:])

@@ -339,6 +339,7 @@ void readVp(Section& top, SystemConfig& sc) {
     v.obstacle.max_gradient_mps = s.num("max_obstacle_action_mps", v.obstacle.max_gradient_mps, 0.01, 100.0);
     v.max_speed_mps = s.num("max_speed_mps", v.max_speed_mps, 0.01, 100.0);
     v.accel_filter_tau_s = s.num("accel_filter_tau_s", v.accel_filter_tau_s, 0.0, 1.0);
+    v.obstacle_braking_mps2 = s.num("obstacle_braking_mps2", v.obstacle_braking_mps2, 0.0, 100.0);
     top.put("vp", s.done());
   }
 }

@@ -1,6 +1,7 @@
 #include "swarm_teleop/core/vp_integrator.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <sstream>
 #include <utility>
@@ -21,6 +22,7 @@ void VpParams::validate() const {
   requireInRange("vp.accel_filter_tau_s", accel_filter_tau_s, 0.0, 10.0);
   requireAbove("vp.max_raw_accel_mps2", max_raw_accel_mps2, 0.0, 1e4);
   requireAbove("vp.max_accel_mps2", max_accel_mps2, 0.0, 1e4);
+  requireInRange("vp.obstacle_braking_mps2", obstacle_braking_mps2, 0.0, 100.0);
   if (dt_s > max_dt_s) {
     std::ostringstream os;
     os << "vp.dt_s = " << dt_s << " must be <= vp.max_dt_s = " << max_dt_s;
@@ -43,6 +45,14 @@ VirtualPoint::VirtualPoint(const VpParams& params, int id, const Vec3& p0_ned_m,
   }
   valid_.assign(neighbours_.size(), 1);
   state_.p_ned_m = p0_ned_m;
+  // The braking curve reaches the speed cap at r_c + v_cap^2 / (2 a_b): no VP is faster.
+  if (params_.obstacle_braking_mps2 > 0.0)
+    braking_range_m_ = obs_pot_.margin_m() + params_.max_speed_mps * params_.max_speed_mps / (2.0 * params_.obstacle_braking_mps2);
+}
+
+double VirtualPoint::brakingSpeed_mps(double delta_m) const {
+  if (!(params_.obstacle_braking_mps2 > 0.0)) return std::numeric_limits<double>::infinity();
+  return std::sqrt(2.0 * params_.obstacle_braking_mps2 * std::max(0.0, delta_m - obs_pot_.margin_m()));
 }
 
 void VirtualPoint::reset(const Vec3& p0_ned_m) {
@@ -57,7 +67,7 @@ void VirtualPoint::reset(const Vec3& p0_ned_m) {
 Vec3 VirtualPoint::field(const Vec3& p, const Vec3& ut, const Vec3* nbr,
                          const unsigned char* valid, const Obstacle* obstacles,
                          std::size_t n_obstacles, Vec3* uc_out, Vec3* uo_out,
-                         double* clearance_out) const {
+                         double* clearance_out, bool* braked_out) const {
   Vec3 uc = Vec3::Zero();
   Vec3 uo = Vec3::Zero();
   double clearance = std::numeric_limits<double>::infinity();
@@ -74,16 +84,35 @@ Vec3 VirtualPoint::field(const Vec3& p, const Vec3& ut, const Vec3* nbr,
   }
   // eq. (12): obstacles within the influence distance only (O_i).
   const double d_infl = obs_pot_.influence_m();
+  const double reach = std::max(d_infl, braking_range_m_);
+  Vec3 v = ut + uc;
+  int n_near = 0;
   for (std::size_t r = 0; r < n_obstacles; ++r) {
     const ObstacleQuery q = obstacles[r].query(p);
+    if (!(q.distance_m < reach)) continue;
+    if (n_near < kMaxBraking) near_[n_near++] = q;
     if (!(q.distance_m < d_infl)) continue;
     uo -= obs_pot_.gradient(q.distance_m, q.normal_ned);
     clearance = std::min(clearance, q.distance_m - obs_pot_.margin_m());
   }
+  v += uo;  // eq. (10)
+  // The braking curve (header): at most v_max(delta) toward each obstacle within reach.
+  bool braked = false;
+  if (braking_range_m_ > 0.0) {
+    for (int k = 0; k < n_near; ++k) {
+      const double approach = -v.dot(near_[k].normal_ned);  // > 0: toward the obstacle
+      const double allowed = brakingSpeed_mps(near_[k].distance_m);
+      if (approach > allowed) {
+        v += (approach - allowed) * near_[k].normal_ned;
+        braked = true;
+      }
+    }
+  }
   if (uc_out) *uc_out = uc;
   if (uo_out) *uo_out = uo;
   if (clearance_out) *clearance_out = clearance;
-  return ut + uc + uo;  // eq. (10)
+  if (braked_out) *braked_out = braked;
+  return v;
 }
 
 const VpState& VirtualPoint::step(double dt, const Vec3& u_t, const Vec3* nbr,
@@ -141,7 +170,8 @@ const VpState& VirtualPoint::step(double dt, const Vec3& u_t, const Vec3* nbr,
   const Vec3 p0 = state_.p_ned_m;
   Vec3 uc, uo;
   double clearance = 0.0;
-  Vec3 f = field(p0, ut, nb, valid_.data(), obstacles, n_obstacles, &uc, &uo, &clearance);
+  bool braked = false, braked_now = false;
+  Vec3 f = field(p0, ut, nb, valid_.data(), obstacles, n_obstacles, &uc, &uo, &clearance, &braked);
   const Vec3 f0 = f;
 
   // Adaptive sub-stepped explicit Euler with a path-length cap (see header).
@@ -169,9 +199,11 @@ const VpState& VirtualPoint::step(double dt, const Vec3& u_t, const Vec3* nbr,
     ++n;
     if (capped || t_rem <= 0.0) break;
     if (n >= params_.max_substeps) { ++substep_limits_; break; }
-    f = field(p, ut, nb, valid_.data(), obstacles, n_obstacles, nullptr, nullptr, &clearance);
+    f = field(p, ut, nb, valid_.data(), obstacles, n_obstacles, nullptr, nullptr, &clearance, &braked_now);
+    braked = braked || braked_now;
   }
   if (capped) ++speed_caps_;
+  if (braked) ++brakings_;
   if (!p.allFinite()) p = p0;  // defensive; cannot happen with finite saturated fields
 
   Vec3 dp;
@@ -198,6 +230,7 @@ const VpState& VirtualPoint::step(double dt, const Vec3& u_t, const Vec3* nbr,
   state_.uo_ned_mps = uo;
   state_.substeps = n;
   state_.speed_capped = capped;
+  state_.braked = braked;
   return state_;
 }
 

@@ -30,6 +30,20 @@
 // each activation is counted (speedCapCount()). The eq. (10) value itself (ut + uc + uo in
 // VpState) always satisfies the identity to rounding.
 //
+// Obstacle braking (a departure from the paper, on by default; obstacle_braking_mps2 = 0 gives
+// eq. (10) as it is): the VP is kinematic and eq. (12) can stop it within a few centimetres,
+// which its UAV, a mass with a tilt limit tracking it through (7), cannot follow: at 2 m/s the
+// UAV overshot its stopped VP by 0.4-0.6 m into the obstacle (the Monte Carlo campaign,
+// docs/reliability.md). So the velocity of eq. (10) is limited toward each obstacle within
+// braking range: its component along the obstacle's inward normal is at most
+//     v_max(delta) = sqrt(2 a_b max(0, delta - r_c)),     a_b = obstacle_braking_mps2,
+// the speed from which a body braking at a_b stops at the collision margin r_c. Only the
+// approaching component is reduced (the rest of p_dot is kept), so the VP slows down along a
+// braking curve its UAV can follow, from delta = r_c + v^2 / (2 a_b) on (beyond eq. (12)'s
+// influence distance for a fast VP). Every limited step is counted (brakingCount()). Like the
+// speed cap, it breaks the exact sum identity of Proposition 1 while it acts; it never adds
+// speed, and it acts only on VPs approaching an obstacle faster than the braking curve.
+//
 // Smooth acceleration for the position controller (eq. 7 feed-forward): ddp is the finite
 // difference of dp over the step, clamped to max_raw_accel_mps2, passed through a first-order
 // low-pass with time constant accel_filter_tau_s, and clamped to max_accel_mps2 (NED, m/s^2).
@@ -75,6 +89,9 @@ struct VpParams {
   double max_raw_accel_mps2 = 50.0;
   /// Bound of the output p_ddot [m/s^2], (0, 1e4]. Default 10.
   double max_accel_mps2 = 10.0;
+  /// a_b of the obstacle braking curve [m/s^2], [0, 100]; 0 = off (eq. (10) unchanged).
+  /// Default 2: well inside what the UAV can brake (g tan 30 deg = 5.7 m/s^2 at the tilt limit).
+  double obstacle_braking_mps2 = 2.0;
 
   /// Throws ParamError naming "vp.<key>" (or "inter_vp.<key>", "obstacle_potential.<key>").
   void validate() const;
@@ -90,7 +107,7 @@ struct NeighbourSpec {
 struct VpState {
   Vec3 p_ned_m = Vec3::Zero();       ///< VP position p_i(k+1) [m]
   /// VP velocity over the last step [m/s] = (p(k+1) - p(k)) / dt; equals eq. (10) at p(k)
-  /// exactly when the step was a single unclamped Euler step. |.| <= max_speed_mps.
+  /// exactly when the step was a single unclamped Euler step and not braked. |.| <= max_speed_mps.
   Vec3 dp_ned_mps = Vec3::Zero();
   Vec3 ddp_ned_mps2 = Vec3::Zero();  ///< smoothed p_ddot [m/s^2], |.| <= max_accel_mps2
   Vec3 ut_ned_mps = Vec3::Zero();    ///< u^t_i used (after rejection/clamping) [m/s]
@@ -98,6 +115,7 @@ struct VpState {
   Vec3 uo_ned_mps = Vec3::Zero();    ///< u^o_i of eq. (12) at p(k) [m/s]
   int substeps = 0;                  ///< sub-steps of the last step (0 = held or at rest)
   bool speed_capped = false;         ///< the per-step displacement cap acted
+  bool braked = false;               ///< the obstacle braking curve limited the last step
 };
 
 class VirtualPoint {
@@ -124,10 +142,14 @@ class VirtualPoint {
 
     /// Right-hand side of eq. (10) at position p with the given (finite) u^t, neighbours
   /// (entries with valid[k] == 0 skipped; valid may be null = all valid) and obstacles.
-  /// Writes u^c, u^o and the smallest barrier clearance [m] (+inf if none in range).
+  /// Writes u^c, u^o and the smallest barrier clearance [m] (+inf if none in range). With
+  /// obstacle braking on, the returned velocity is limited by the braking curve (header), and
+  /// *braked_out (if not null) says whether it acted.
   Vec3 field(const Vec3& p_ned_m, const Vec3& u_t_ned_mps, const Vec3* neighbour_pos_ned_m,
              const unsigned char* valid, const Obstacle* obstacles, std::size_t n_obstacles,
-             Vec3* uc_out, Vec3* uo_out, double* clearance_out) const;
+             Vec3* uc_out, Vec3* uo_out, double* clearance_out, bool* braked_out = nullptr) const;
+  /// v_max(delta) of the braking curve [m/s] (+inf when braking is off).
+  double brakingSpeed_mps(double delta_m) const;
 
   /// Re-initialises position, clears velocity/acceleration filter (health kept).
   void reset(const Vec3& p0_ned_m);
@@ -141,6 +163,7 @@ class VirtualPoint {
   const ObstaclePotential& obstaclePotential() const { return obs_pot_; }
   std::uint64_t speedCapCount() const { return speed_caps_; }
   std::uint64_t substepLimitCount() const { return substep_limits_; }
+  std::uint64_t brakingCount() const { return brakings_; }
 
  private:
   VpParams params_;
@@ -148,10 +171,13 @@ class VirtualPoint {
   std::vector<NeighbourSpec> neighbours_;
   std::vector<InterVpPotential> edge_pot_;
   std::vector<unsigned char> valid_;  // per-step neighbour validity (preallocated)
+  static constexpr int kMaxBraking = 16;  // obstacles within braking reach considered per evaluation
+  mutable ObstacleQuery near_[kMaxBraking];  // scratch of field() (a VirtualPoint is not shared)
   ObstaclePotential obs_pot_;
   VpState state_;
   InputHealth health_;
-  std::uint64_t speed_caps_ = 0, substep_limits_ = 0;
+  std::uint64_t speed_caps_ = 0, substep_limits_ = 0, brakings_ = 0;
+  double braking_range_m_ = 0.0;  // delta beyond which no obstacle can limit (fastest VP)
   bool have_prev_dp_ = false;
 };
 

@@ -1,0 +1,87 @@
+#!/usr/bin/env bash
+# The ROS flight on several hosts (docs/deployment.md): a bed of network namespaces on one
+# machine (scripts/multihost_bed.sh): the ground station (ROS master, sim_node, PSPM master,
+# viewers, monitor) and one host per UAV running that UAV's nodes, joined by a bridge with no
+# route out. ROS across hosts (ROS_MASTER_URI, ROS_IP per host) and LCM multicast over the
+# bridge (ttl=1) carry the flight, in lockstep. The monitor (test/ros/flight_multihost.test)
+# asserts the single-host flight's outcomes. The bed is torn down at the end, also on failure.
+#   test_ros_multihost.sh PACKAGE_SOURCE_DIR XML_OUT [NUM_UAVS]
+set -euo pipefail
+src=$1 xml=$2 n=${3:-4}
+name=flight_multihost
+out=/tmp/swarm_teleop_$name
+rm -rf "$out"; mkdir -p "$out" "$(dirname "$xml")"
+fail_xml() {
+  printf '<?xml version="1.0"?>\n<testsuite name="%s" tests="1" failures="1" errors="0"><testcase classname="%s" name="%s"><failure message="%s"/></testcase></testsuite>\n' \
+    "$name" "$name" "$name" "$1" > "$xml"
+  echo "test_ros_multihost: FAIL: $1" >&2
+  exit 1
+}
+[ -f "$src/install/setup.sh" ] || fail_xml "install/setup.sh missing (colcon build first)"
+# shellcheck disable=SC1091
+. "$src/scripts/multihost_bed.sh"
+prefix=stmh$$
+pids=()
+teardown() {
+  local p
+  for p in "${pids[@]}"; do kill -INT "$p" 2>/dev/null || true; done
+  sleep 2
+  for p in "${pids[@]}"; do kill -9 "$p" 2>/dev/null || true; done
+  bed_down "$prefix" "$n"
+}
+trap teardown EXIT
+trap 'exit 130' INT TERM
+bed_up "$prefix" "$n" > "$out/bed.log" 2>&1 || { cat "$out/bed.log" >&2; fail_xml "the bed could not be set up (root? iproute2?): see $out/bed.log"; }
+echo "test_ros_multihost: bed $prefix: $(bed_hosts "$n") on $BED_NET.0/24, LCM $BED_LCM_URL"
+share=$src/install/swarm_teleop/share/swarm_teleop
+for h in $(bed_hosts "$n"); do mkdir -p "$out/$h"; done
+# Runs a command on a host of the bed with the install's environment and a log directory of its own.
+on() {
+  local host=$1
+  shift
+  bed_exec "$prefix" "$host" bash -c 'set +u; COLCON_CURRENT_PREFIX=$0/install . $0/install/setup.sh; export ROS_LOG_DIR=$1/ros_logs ROS_HOME=$1/ros_home; cd $1; shift; exec "$@"' \
+    "$src" "$out/$host" "$@"
+}
+on gs roscore -p 11311 > "$out/gs/roscore.log" 2>&1 &
+pids+=($!)
+disown $!  # killed by teardown: no job report
+for _ in $(seq 1 60); do
+  on gs rosparam list > /dev/null 2>&1 && break
+  sleep 0.5
+done
+on gs rosparam list > /dev/null 2>&1 || fail_xml "no ROS master on the ground station ($(bed_addr gs)) within 30 s"
+for ((i = 1; i <= n; ++i)); do
+  on "uav$i" roslaunch --wait swarm_teleop uav.launch id:=$i scenario_file:="$share/config/scenarios/square_passage.yaml" \
+    lockstep:=true required:=false > "$out/uav$i/roslaunch.log" 2>&1 &
+  pids+=($!)
+  disown $!
+done
+rc=0
+on gs rostest --reuse-master --results-base-dir "$out/results" swarm_teleop $name.test out:="$out" \
+  > "$out/rostest.log" 2>&1 || rc=$?
+# Which host each node ran on, from the ROS master: the UAVs' nodes must be on their own hosts.
+on gs rosnode list > "$out/nodes.txt" 2>/dev/null || true
+hosts_rc=0
+for ((i = 1; i <= n; ++i)); do
+  for node in vp_node position_node safe_module attitude_node; do
+    uri=$(on gs rosnode info "/uav$i/$node" 2>/dev/null | sed -n 's/^contacting node \(http[^ ]*\).*/\1/p' | head -1 || true)
+    case "$uri" in
+      "http://$(bed_addr "uav$i"):"*) echo "test_ros_multihost: /uav$i/$node on uav$i's host: $uri" ;;
+      *) echo "test_ros_multihost: /uav$i/$node is not on uav$i's host ($(bed_addr "uav$i")): '$uri'" ;;
+    esac
+  done
+done | tee "$out/hosts.log"
+grep -q "is not on" "$out/hosts.log" && hosts_rc=1
+res=$(find "$out/results" -name "rosunit-*.xml" 2>/dev/null | head -1 || true)
+[ -n "$res" ] || { tail -40 "$out/rostest.log" >&2; fail_xml "rostest wrote no result (exit $rc); see $out/rostest.log"; }
+cp "$res" "$xml"
+grep -q 'errors="0"' "$xml" || sed -i 's/<testsuite /<testsuite errors="0" /' "$xml"
+[ -f "$out/report.json" ] && cat "$out/report.json"
+if [ "$hosts_rc" = 0 ]; then
+  case_xml='<testcase classname="'$name'" name="nodes_on_their_hosts"/>'
+else
+  case_xml='<testcase classname="'$name'" name="nodes_on_their_hosts"><failure message="a UAV node ran on the wrong host: see '$out'/hosts.log"/></testcase>'
+fi
+sed -i "s#</testsuite>#$case_xml</testsuite>#" "$xml"
+grep -q '<failure' "$xml" && exit 1
+exit 0
