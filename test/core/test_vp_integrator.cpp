@@ -398,6 +398,41 @@ TEST(VirtualPoint, NoOvershootIntoObstacleBarrier) {
               "%.3f m (plain explicit Euler at 150 Hz)\n", worst_overshoot, euler_overshoot);
 }
 
+// The obstacle braking curve (vp.obstacle_braking_mps2): approaching a wall at 2 m/s, the VP's
+// speed toward it never exceeds sqrt(2 a_b (delta - r_c)) (to one step of the curve), it stops
+// at the same equilibrium as eq. (10), its velocity along the wall is untouched, and with a_b = 0
+// nothing brakes.
+TEST(VirtualPoint, ObstacleBrakingCurveBoundsTheApproach) {
+  VpParams prm;
+  prm.obstacle_braking_mps2 = 1.0;
+  const Obstacle wall = Obstacle::plane(Vec3::Zero(), Vec3(-1.0, 0.0, 0.0));  // free space at x < 0
+  const std::vector<Obstacle> obs = {wall};
+  VirtualPoint braked(prm, 0, Vec3(-4.0, 0.0, -2.0), {});
+  VirtualPoint paper(VpParams{}, 0, Vec3(-4.0, 0.0, -2.0), {});
+  const Vec3 ut(2.0, 0.3, 0.0);  // toward the wall, and along it
+  double worst_excess = -1e9, first_brake_delta = -1.0;
+  for (int k = 0; k < 150 * 6; ++k) {
+    const double delta = wall.distance_m(braked.state().p_ned_m);
+    const VpState& s = braked.step(kDt, ut, {}, obs);
+    paper.step(kDt, ut, {}, obs);
+    if (s.braked && first_brake_delta < 0.0) first_brake_delta = delta;
+    worst_excess = std::max(worst_excess, s.dp_ned_mps.x() - braked.brakingSpeed_mps(delta));
+    if (s.braked) EXPECT_NEAR(s.dp_ned_mps.y(), 0.3, 1e-9) << "the tangential velocity is kept";
+  }
+  EXPECT_GT(braked.brakingCount(), 0u);
+  EXPECT_EQ(paper.brakingCount(), 0u);
+  // It starts braking where the curve meets 2 m/s: delta = r_c + v^2 / (2 a_b) = 2.35 m.
+  EXPECT_NEAR(first_brake_delta, prm.obstacle.collision_margin_m + 2.0 * 2.0 / 2.0, 0.02);
+  EXPECT_LT(worst_excess, 1e-9) << "faster toward the wall than the braking curve";
+  EXPECT_NEAR(wall.distance_m(braked.state().p_ned_m), wall.distance_m(paper.state().p_ned_m), 1e-3);
+  std::printf("braking curve a_b = 1 m/s^2: braking from %.3f m, %llu of %d steps braked, final clearance %.4f m "
+              "(eq. (10) alone: %.4f m)\n", first_brake_delta, static_cast<unsigned long long>(braked.brakingCount()),
+              150 * 6, wall.distance_m(braked.state().p_ned_m), wall.distance_m(paper.state().p_ned_m));
+  VpParams bad;
+  bad.obstacle_braking_mps2 = -1.0;
+  EXPECT_THROW(bad.validate(), ParamError);
+}
+
 TEST(VirtualPoint, SmoothBoundedAcceleration) {
   VpParams prm;
   prm.accel_filter_tau_s = 0.05;  // a slow filter, so that the peak stays below max_accel_mps2

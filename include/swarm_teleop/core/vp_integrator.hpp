@@ -30,8 +30,9 @@
 // each activation is counted (speedCapCount()). The eq. (10) value itself (ut + uc + uo in
 // VpState) always satisfies the identity to rounding.
 //
-// Obstacle braking (a departure from the paper, on by default; obstacle_braking_mps2 = 0 gives
-// eq. (10) as it is): the VP is kinematic and eq. (12) can stop it within a few centimetres,
+// Obstacle braking (a departure from the paper, off by default: obstacle_braking_mps2 = 0 is
+// eq. (10) as it is; docs/reliability.md has what it does in the Monte Carlo campaign): the VP
+// is kinematic and eq. (12) can stop it within a few centimetres,
 // which its UAV, a mass with a tilt limit tracking it through (7), cannot follow: at 2 m/s the
 // UAV overshot its stopped VP by 0.4-0.6 m into the obstacle (the Monte Carlo campaign,
 // docs/reliability.md). So the velocity of eq. (10) is limited toward each obstacle within
@@ -89,9 +90,9 @@ struct VpParams {
   double max_raw_accel_mps2 = 50.0;
   /// Bound of the output p_ddot [m/s^2], (0, 1e4]. Default 10.
   double max_accel_mps2 = 10.0;
-  /// a_b of the obstacle braking curve [m/s^2], [0, 100]; 0 = off (eq. (10) unchanged).
-  /// Default 2: well inside what the UAV can brake (g tan 30 deg = 5.7 m/s^2 at the tilt limit).
-  double obstacle_braking_mps2 = 2.0;
+  /// a_b of the obstacle braking curve [m/s^2], [0, 100]; 0 (default) = off: eq. (10) as it
+  /// is. The UAV itself brakes at up to g tan 30 deg = 5.7 m/s^2 at the tilt limit.
+  double obstacle_braking_mps2 = 0.0;
 
   /// Throws ParamError naming "vp.<key>" (or "inter_vp.<key>", "obstacle_potential.<key>").
   void validate() const;
