@@ -13,12 +13,9 @@ src=$1 test_file=$2 xml=$3
 name=$(basename "$test_file" .test)
 out=/tmp/swarm_teleop_$name
 rm -rf "$out"; mkdir -p "$out" "$(dirname "$xml")"
-fail_xml() {
-  printf '<?xml version="1.0"?>\n<testsuite name="%s" tests="1" failures="1" errors="0"><testcase classname="%s" name="%s"><failure message="%s"/></testcase></testsuite>\n' \
-    "$name" "$name" "$name" "$1" > "$xml"
-  echo "test_ros_flight: FAIL: $1" >&2
-  exit 1
-}
+# shellcheck disable=SC1091
+. "$(dirname "$0")/junit.sh"
+fail_xml() { junit_fail "$xml" "$name" "$name" "$1"; }
 [ -f "$src/install/setup.sh" ] || fail_xml "install/setup.sh missing (colcon build first)"
 # shellcheck disable=SC1091
 . "$src/scripts/bag_ram.sh"   # a recorded bag is written to RAM, then moved to $out (see the file)

@@ -29,13 +29,10 @@ mkdir -p "$(dirname "$out")"
 tmp=$(mktemp -d /tmp/test_sim_node_netns.XXXXXX)
 trap 'rm -rf "$tmp"' EXIT
 
-esc() { sed -e 's/&/\&amp;/g' -e 's/</\&lt;/g' -e 's/>/\&gt;/g' -e 's/"/\&quot;/g'; }
-fail_xml() {  # name message log
-  printf '<?xml version="1.0"?>\n<testsuite name="sim_node_netns" tests="1" failures="1" errors="0"><testcase classname="sim_node_netns" name="%s"><failure message="%s">%s</failure></testcase></testsuite>\n' \
-    "$1" "$(printf '%s' "$2" | esc)" "$(printf '%s' "$3" | esc)" > "$out"
-  echo "test_sim_node_netns: FAIL: $2" >&2
-  exit 1
-}
+# shellcheck disable=SC1091
+. "$(dirname "$0")/junit.sh"
+esc() { junit_esc; }
+fail_xml() { junit_fail "$out" sim_node_netns "$1" "$2" "$3"; }  # case message log
 
 for exe in sim_node lcm_test_client; do
   [ -x "$bin_dir/$exe" ] || fail_xml setup "$bin_dir/$exe not found or not executable" ""
