@@ -379,6 +379,7 @@ TEST(VirtualPoint, NoOvershootIntoObstacleBarrier) {
     plain.max_substep_m = 1.0;
     plain.max_speed_mps = 100.0;
     plain.max_ut_mps = 100.0;
+    plain.obstacle_braking_mps2 = 0.0;  // the paper's eq. (10), one Euler step
     VirtualPoint vp_euler(plain, 0, start, {});
     std::vector<Obstacle> obs = {wall};
     double min_d = 1e9, min_d_euler = 1e9;
@@ -408,7 +409,9 @@ TEST(VirtualPoint, ObstacleBrakingCurveBoundsTheApproach) {
   const Obstacle wall = Obstacle::plane(Vec3::Zero(), Vec3(-1.0, 0.0, 0.0));  // free space at x < 0
   const std::vector<Obstacle> obs = {wall};
   VirtualPoint braked(prm, 0, Vec3(-4.0, 0.0, -2.0), {});
-  VirtualPoint paper(VpParams{}, 0, Vec3(-4.0, 0.0, -2.0), {});
+  VpParams paper_prm;
+  paper_prm.obstacle_braking_mps2 = 0.0;  // eq. (10) as it is
+  VirtualPoint paper(paper_prm, 0, Vec3(-4.0, 0.0, -2.0), {});
   const Vec3 ut(2.0, 0.3, 0.0);  // toward the wall, and along it
   double worst_excess = -1e9, first_brake_delta = -1.0;
   for (int k = 0; k < 150 * 6; ++k) {

@@ -30,9 +30,9 @@
 // each activation is counted (speedCapCount()). The eq. (10) value itself (ut + uc + uo in
 // VpState) always satisfies the identity to rounding.
 //
-// Obstacle braking (a departure from the paper, off by default: obstacle_braking_mps2 = 0 is
-// eq. (10) as it is; docs/reliability.md has what it does in the Monte Carlo campaign): the VP
-// is kinematic and eq. (12) can stop it within a few centimetres,
+// Obstacle braking (a departure from the paper, on by default with a_b = 1 m/s^2;
+// obstacle_braking_mps2 = 0 is eq. (10) as it is): the VP is kinematic and eq. (12) can stop it
+// within a few centimetres,
 // which its UAV, a mass with a tilt limit tracking it through (7), cannot follow: at 2 m/s the
 // UAV overshot its stopped VP by 0.4-0.6 m into the obstacle (the Monte Carlo campaign,
 // docs/reliability.md). So the velocity of eq. (10) is limited toward each obstacle within
@@ -43,7 +43,10 @@
 // braking curve its UAV can follow, from delta = r_c + v^2 / (2 a_b) on (beyond eq. (12)'s
 // influence distance for a fast VP). Every limited step is counted (brakingCount()). Like the
 // speed cap, it breaks the exact sum identity of Proposition 1 while it acts; it never adds
-// speed, and it acts only on VPs approaching an obstacle faster than the braking curve.
+// speed, and it acts only on VPs approaching an obstacle faster than the braking curve: in the
+// paper's gentle experiments (the five scenarios of config/scenarios) it never does, and their
+// flights are the same with it as without. In the 1000-run Monte Carlo campaign it removed two of
+// the three runs whose UAV hit an obstacle its VP had stopped in front of (docs/reliability.md).
 //
 // Smooth acceleration for the position controller (eq. 7 feed-forward): ddp is the finite
 // difference of dp over the step, clamped to max_raw_accel_mps2, passed through a first-order
@@ -90,9 +93,10 @@ struct VpParams {
   double max_raw_accel_mps2 = 50.0;
   /// Bound of the output p_ddot [m/s^2], (0, 1e4]. Default 10.
   double max_accel_mps2 = 10.0;
-  /// a_b of the obstacle braking curve [m/s^2], [0, 100]; 0 (default) = off: eq. (10) as it
-  /// is. The UAV itself brakes at up to g tan 30 deg = 5.7 m/s^2 at the tilt limit.
-  double obstacle_braking_mps2 = 0.0;
+  /// a_b of the obstacle braking curve [m/s^2], [0, 100]; 0 = off: eq. (10) as it is. Default
+  /// 1: the UAV itself brakes at up to g tan 30 deg = 5.7 m/s^2 at the tilt limit, but it must
+  /// also catch up with its VP's turns (2 m/s^2 let seed 336 of the campaign through, 1 did not).
+  double obstacle_braking_mps2 = 1.0;
 
   /// Throws ParamError naming "vp.<key>" (or "inter_vp.<key>", "obstacle_potential.<key>").
   void validate() const;
