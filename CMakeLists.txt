@@ -113,6 +113,9 @@ target_link_libraries(swarm_teleop_ros PUBLIC swarm_teleop_core ${catkin_LIBRARI
 # The deterministic scenario runner: no ROS master, no LCM.
 add_executable(scenario_runner sim/tools/scenario_runner.cpp)
 target_link_libraries(scenario_runner swarm_teleop_sim)
+# The machine's reference for the runner's physics (make bench): raw Bullet, N free bodies.
+add_executable(bench_bullet sim/tools/bench_bullet.cpp)
+target_link_libraries(bench_bullet PRIVATE PkgConfig::BULLET)
 
 # LCM hardware links: message types (lcm-gen at build time), the LCM bridge and sim_node.
 option(SWARM_TELEOP_WITH_LCM "Build the LCM types, the LCM bridge and sim_node" ON)
@@ -170,7 +173,7 @@ endif()
 install(TARGETS swarm_teleop_core swarm_teleop_stack swarm_teleop_config swarm_teleop_sim swarm_teleop_viz_geometry swarm_teleop_adapters swarm_teleop_ros
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
-install(TARGETS core_demo scenario_runner RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(TARGETS core_demo scenario_runner bench_bullet RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY include/swarm_teleop/ sim/include/swarm_teleop/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 install(DIRECTORY config launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 

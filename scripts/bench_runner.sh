@@ -3,7 +3,7 @@
 #
 #   scripts/bench_runner.sh PATH_TO_scenario_runner
 #   env: BENCH_DURATION (simulated seconds per run, default 10)
-#        BENCH_COUNTS   (team sizes on config/scenarios/swarm.yaml, default "4 16 64 256")
+#        BENCH_COUNTS   (team sizes on config/scenarios/swarm.yaml, default "4 16 64 256 1024")
 #
 # Each run is `scenario_runner --scenario config/scenarios/swarm.yaml --set uavs.count=N
 # --log-rate 0 --duration D --quiet`, pinned to CPU 1 with `taskset -c 1` when available (one
@@ -11,6 +11,11 @@
 # wall_time_s (the simulation loop, logging included, start-up excluded),
 # uav_seconds_per_wall_second and wall_time_by_layer_s. One more row runs square_passage at its
 # default log rate (100 Hz log.csv) to show the cost of logging.
+# Per team size also: the run's peak memory (VmHWM of the runner, read from /proc while it runs),
+# and bench_bullet (beside the runner): raw Bullet stepping of the same N free bodies, pinned the
+# same way, as the machine's own reference. At the end: a least-squares fit of the cost per
+# UAV-second against N, the memory per UAV (the slope of peak memory in N), the cost at the
+# largest N against N = 64, and the runner's cost per UAV and physics step against raw Bullet's.
 # The table is printed and written to out/bench_runner.txt (relative to the package root).
 set -u
 
@@ -25,7 +30,8 @@ if [ ! -x "$RUNNER" ]; then
 fi
 PKG_DIR=$(cd "$(dirname "$0")/.." && pwd)
 DURATION=${BENCH_DURATION:-10}
-COUNTS=${BENCH_COUNTS:-"4 16 64 256"}
+COUNTS=${BENCH_COUNTS:-"4 16 64 256 1024"}
+BULLET=$(dirname "$RUNNER")/bench_bullet
 OUT_DIR="$PKG_DIR/out"
 mkdir -p "$OUT_DIR"
 TABLE="$OUT_DIR/bench_runner.txt"
@@ -71,13 +77,35 @@ COST=""
   echo "$HEADER"
 } | tee "$TABLE"
 
+# Runs a command, sampling its VmHWM (peak resident set, kB) from /proc every 0.2 s; the last
+# sample is written to $1. Returns the command's exit status.
+with_peak_rss() {
+  local out=$1 pid peak=0 v
+  shift
+  "$@" &
+  pid=$!
+  while kill -0 "$pid" 2>/dev/null; do
+    v=$(awk '/^VmHWM:/ {print $2}' "/proc/$pid/status" 2>/dev/null || true)
+    [ -n "$v" ] && peak=$v
+    sleep 0.2
+  done
+  echo "$peak" > "$out"
+  wait "$pid"
+}
+: > "$WORK/points"
 for N in $COUNTS; do
   d="$WORK/swarm_$N"
-  if "${PIN[@]}" "$RUNNER" --scenario "$PKG_DIR/config/scenarios/swarm.yaml" --out "$d" \
+  if with_peak_rss "$WORK/rss_$N" "${PIN[@]}" "$RUNNER" --scenario "$PKG_DIR/config/scenarios/swarm.yaml" --out "$d" \
       --set uavs.count="$N" --log-rate 0 --duration "$DURATION" --quiet >"$WORK/stdout_$N" 2>"$WORK/stderr_$N"; then
     line=$(row swarm "$d/summary.json")
     echo "$line" | tee -a "$TABLE"
     COST="$COST  N=$N: $(echo "$line" | awk '{print $6}') us"
+    bullet_ns=nan
+    if [ -x "$BULLET" ] && "${PIN[@]}" "$BULLET" --uavs "$N" --seconds "$DURATION" > "$WORK/bullet_$N" 2>&1; then
+      bullet_ns=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["ns_per_body_step"])' "$WORK/bullet_$N")
+    fi
+    physics_hz=$(python3 -c 'import json,sys; s=json.load(open(sys.argv[1])); print(s["ticks"]["physics"] / s["sim_time_s"])' "$d/summary.json")
+    echo "$N $(echo "$line" | awk '{print $6}') $(cat "$WORK/rss_$N") $bullet_ns $physics_hz" >> "$WORK/points"
   else
     echo "bench_runner: swarm N=$N failed:" >&2
     cat "$WORK/stderr_$N" >&2
@@ -86,6 +114,28 @@ for N in $COUNTS; do
 done
 
 echo "# cost per UAV-second (constant = linear growth of wall time in N):$COST" | tee -a "$TABLE"
+python3 - "$WORK/points" <<'EOF' | tee -a "$TABLE"
+import math, sys
+pts = [l.split() for l in open(sys.argv[1]) if l.strip()]
+n = [float(p[0]) for p in pts]; us = [float(p[1]) for p in pts]; rss = [float(p[2]) for p in pts]
+bullet_ns = [float(p[3]) for p in pts]; hz = [float(p[4]) for p in pts]
+print("# %6s %10s %9s %15s %15s %6s" % ("N", "us/UAV-s", "peak MB", "ns/UAV-step", "Bullet ns/step", "ratio"))
+for i in range(len(n)):
+    per_step_ns = 1e3 * us[i] / hz[i]  # the whole stack's cost per UAV and physics step
+    ratio = per_step_ns / bullet_ns[i] if bullet_ns[i] > 0 else float("nan")
+    print("# %6d %10.1f %9.1f %15.1f %15.1f %6.1f" % (n[i], us[i], rss[i] / 1024.0, per_step_ns, bullet_ns[i], ratio))
+if len(n) >= 2:
+    mn, mu, mr = sum(n) / len(n), sum(us) / len(us), sum(rss) / len(rss)
+    sxx = sum((x - mn) ** 2 for x in n)
+    b = sum((x - mn) * (y - mu) for x, y in zip(n, us)) / sxx
+    print("# fit: cost per UAV-second = %.1f us + %.4f us x N (least squares over N = %s)" %
+          (mu - b * mn, b, ", ".join("%d" % x for x in n)))
+    print("# memory: %.1f kB per UAV (slope of the runner's peak resident memory in N)" %
+          (sum((x - mn) * (y - mr) for x, y in zip(n, rss)) / sxx))
+    if 64.0 in n:
+        print("# cost at N = %d against N = 64: %.2f x (aim: at most 1.5)" % (n[-1], us[-1] / us[n.index(64.0)]))
+    print("# speed at N = %d: %.0f UAV-s per wall-s (aim: at least 1024 at N = 1024)" % (n[-1], 1e6 / us[-1]))
+EOF
 
 d="$WORK/square_passage"
 if "${PIN[@]}" "$RUNNER" --scenario "$PKG_DIR/config/scenarios/square_passage.yaml" --out "$d" \
