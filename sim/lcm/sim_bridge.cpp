@@ -460,11 +460,7 @@ void SimBridge::physicsTick() {
   for (int i = 0; i < num_uavs_; ++i) {
     if (!plant_.pollMocap(i, &s)) continue;
     if (!faults_.mocap(i, time_s(), &s)) continue;  // fault injection
-    if (clock_jumps_) {  // on the UAV's clock
-      const double lag_s = 1e-9 * static_cast<double>(clockLag_ns(i));
-      s.stamp_s -= lag_s;
-      s.deliver_s -= lag_s;
-    }
+    if (clock_jumps_) s.stamp_s -= 1e-9 * static_cast<double>(clockLag_ns(i));  // on the UAV's clock
     const msg::mocap_t m = links::toLcm(s, i + 1);
     if (mocap_lcm_[static_cast<std::size_t>(i)]->publish(mocap_channel_[static_cast<std::size_t>(i)], &m) == 0) {
       ++stats_.mocap_out;

@@ -90,7 +90,16 @@ Vec3 VirtualPoint::field(const Vec3& p, const Vec3& ut, const Vec3* nbr,
   for (std::size_t r = 0; r < n_obstacles; ++r) {
     const ObstacleQuery q = obstacles[r].query(p);
     if (!(q.distance_m < reach)) continue;
-    if (n_near < kMaxBraking) near_[n_near++] = q;
+    if (braking_range_m_ > 0.0) {  // keep the kMaxBraking nearest for the braking curve
+      if (n_near < kMaxBraking) {
+        near_[n_near++] = q;
+      } else {
+        int far = 0;
+        for (int k = 1; k < kMaxBraking; ++k)
+          if (near_[k].distance_m > near_[far].distance_m) far = k;
+        if (q.distance_m < near_[far].distance_m) near_[far] = q;
+      }
+    }
     if (!(q.distance_m < d_infl)) continue;
     uo -= obs_pot_.gradient(q.distance_m, q.normal_ned);
     clearance = std::min(clearance, q.distance_m - obs_pot_.margin_m());

@@ -428,6 +428,18 @@ TEST(VirtualPoint, ObstacleBrakingCurveBoundsTheApproach) {
   EXPECT_NEAR(first_brake_delta, prm.obstacle.collision_margin_m + 2.0 * 2.0 / 2.0, 0.02);
   EXPECT_LT(worst_excess, 1e-9) << "faster toward the wall than the braking curve";
   EXPECT_NEAR(wall.distance_m(braked.state().p_ned_m), wall.distance_m(paper.state().p_ned_m), 1e-3);
+  // More obstacles within braking reach than it keeps: 20 spheres 6-9 m away listed first, the
+  // wall last. The wall is the nearest, so it is the one that brakes, the same way.
+  std::vector<Obstacle> many;
+  for (int k = 0; k < 20; ++k) many.push_back(Obstacle::sphere(Vec3(-10.0, -6.0 - 0.15 * k, -2.0), 0.5));
+  many.push_back(wall);
+  VirtualPoint crowded(prm, 0, Vec3(-4.0, 0.0, -2.0), {});
+  VirtualPoint alone(prm, 0, Vec3(-4.0, 0.0, -2.0), {});
+  for (int k = 0; k < 150 * 6; ++k) {
+    crowded.step(kDt, ut, {}, many);
+    alone.step(kDt, ut, {}, obs);
+    ASSERT_NEAR(crowded.state().dp_ned_mps.x(), alone.state().dp_ned_mps.x(), 1e-9) << "step " << k;
+  }
   std::printf("braking curve a_b = 1 m/s^2: braking from %.3f m, %llu of %d steps braked, final clearance %.4f m "
               "(eq. (10) alone: %.4f m)\n", first_brake_delta, static_cast<unsigned long long>(braked.brakingCount()),
               150 * 6, wall.distance_m(braked.state().p_ned_m), wall.distance_m(paper.state().p_ned_m));

@@ -176,7 +176,7 @@ class VirtualPoint {
   std::vector<NeighbourSpec> neighbours_;
   std::vector<InterVpPotential> edge_pot_;
   std::vector<unsigned char> valid_;  // per-step neighbour validity (preallocated)
-  static constexpr int kMaxBraking = 16;  // obstacles within braking reach considered per evaluation
+  static constexpr int kMaxBraking = 16;  // the nearest obstacles within braking reach, per evaluation
   mutable ObstacleQuery near_[kMaxBraking];  // scratch of field() (a VirtualPoint is not shared)
   ObstaclePotential obs_pot_;
   VpState state_;
