@@ -8,7 +8,7 @@ chosen UAVs, waits for sim_node's ground truth (written when its --duration ends
   * every loop's achieved rate (from /diagnostics) >= min_rate_fraction of nominal;
   * faulted UAVs: takeover for the right reason within 100 ms, then landed (motors off);
   * ground truth: no UAV-UAV contact, no collision (floor touchdowns are counted apart), and
-    for a clean flight all UAVs through the passage with no separation;
+    for a clean flight all UAVs through the passage (when the scenario has a line) with no separation;
   * passivity (Theorem 1 via PSPM, eq. (16)): the master's energy reservoir E(k) >= 0 in every
     /master/state sample (min E, the PSPM pass/modulate counts and int f^T q_dot are reported).
 Times: ROS time (simulated in lockstep and with sim_time:=true) for stamps, the start of the
@@ -376,7 +376,8 @@ class FlightCheck(unittest.TestCase):
         self.assertEqual(truth["uav_uav_contacts"], 0, "UAV-UAV contact")
         self.assertEqual(truth["collisions"], 0, "UAV-obstacle collision (touchdowns excluded)")
         if not self.faults and self.expect_through:
-            self.assertEqual(truth["uavs_past_line"], truth["num_uavs"], "not all UAVs through the passage")
+            if truth["uavs_past_line"] >= 0:  # -1: the scenario has no line to pass (free space)
+                self.assertEqual(truth["uavs_past_line"], truth["num_uavs"], "not all UAVs through the passage")
             self.assertEqual(truth["separations"], 0)
         # ---- passivity: E(k) >= 0 throughout (PSPM's guarantee, whatever the links do)
         self.assertGreater(self.master["samples"], 100, "too few /master/state samples")
@@ -450,7 +451,8 @@ class FlightCheck(unittest.TestCase):
 def print_summary(report):
     t = report["truth"]
     print("flight_monitor: %s, %d UAVs, %.1f s simulated" % (t["scenario"], t["num_uavs"], t["sim_time_s"]))
-    print("  through the passage              %s / %d" % (t["uavs_past_line"], t["num_uavs"]))
+    print("  through the passage              %s" % ("%s / %d" % (t["uavs_past_line"], t["num_uavs"]) if t["uavs_past_line"] >= 0
+                                                       else "- (no line in this scenario)"))
     print("  collisions / UAV-UAV / touchdowns %d / %d / %d" % (t["collisions"], t["uav_uav_contacts"], t["touchdowns"]))
     print("  separations                      %d" % t["separations"])
     print("  min inter-UAV distance           %.3f m" % t["min_interdistance_m"])
