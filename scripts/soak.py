@@ -20,7 +20,8 @@ A C++ process of the project whose memory grows by more than LEAK_KB after the w
 and fails the soak, as does a failed flight check. Python processes (the monitor, rosmaster,
 roslaunch) are reported only: their interpreters' heaps are not the project's code.
 --asan: the install tree is an AddressSanitizer build (make soak-asan); every sanitizer report
-(ASAN_OPTIONS log_path) fails the soak and is listed.
+(ASAN_OPTIONS log_path, LeakSanitizer's at each process's exit included) fails the soak and is
+listed. The memory growth is then reported, not judged: ASan's quarantine holds freed memory.
 Writes OUT/<mode>/{report.json, memory.csv} and OUT/report.md, OUT/memory.png.
 """
 import argparse
@@ -180,7 +181,10 @@ def run_mode(mode, a, course):
         report["monitor_failure"] = None if passed else txt[:2000]
     else:
         report["monitor_failure"] = "rostest wrote no result (exit %s), see %s/rostest.log" % (rc, out)
-    leaks = {k: v for k, v in mem.items() if v["cpp"] and v["growth_kB"] > LEAK_KB}
+    # Under AddressSanitizer the resident memory is no measure of leaks: its quarantine keeps
+    # freed memory (up to 256 MB per process) before reuse, so RSS grows without one. There
+    # LeakSanitizer judges, at each process's exit, and its reports are the asan_reports below.
+    leaks = {} if a.asan else {k: v for k, v in mem.items() if v["cpp"] and v["growth_kB"] > LEAK_KB}
     report["leaks"] = sorted(leaks)
     asan = sorted(os.listdir(asan_dir)) if a.asan and os.path.isdir(asan_dir) else []
     report["asan_reports"] = asan
