@@ -53,9 +53,38 @@ for ((i = 1; i <= n; ++i)); do
   pids+=($!)
   disown $!
 done
+# CPU of every process of the bed, per host (the namespaces share the machine's /proc): sampled
+# every 2 s while the flight runs (the ground station's processes end with it); the last sample of
+# each process is its utime + stime.
+sample_cpu() {
+  local h p name
+  set +eu +o pipefail  # a process may end between listing and reading it
+  while true; do
+    for h in $(bed_hosts "$n"); do
+      for p in $(ip netns pids "${prefix}_$h" 2>/dev/null); do
+        name=$(tr '\0' '\n' < "/proc/$p/cmdline" 2>/dev/null | sed -n 's/^__name:=//p' | head -1)
+        [ -n "$name" ] || name=$(tr '\0' '\n' < "/proc/$p/cmdline" 2>/dev/null | awk 'NR == 1 || /\.py$/ {n = $0} END {print n}')
+        [ -n "$name" ] || name=$(cat "/proc/$p/comm" 2>/dev/null)
+        [ -n "$name" ] || name=pid$p
+        echo "$p $h ${name##*/} $(sed 's/^.*) //' "/proc/$p/stat" 2>/dev/null | awk '{print $12 + $13}')"
+      done
+    done >> "$out/cpu_samples.txt"
+    sleep 2
+  done
+}
+sample_cpu &
+pids+=($!)
+disown $!
 rc=0
 on gs rostest --reuse-master --results-base-dir "$out/results" swarm_teleop $name.test out:="$out" \
   > "$out/rostest.log" 2>&1 || rc=$?
+wall=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["wall_time_s"])' "$out/truth.json" 2>/dev/null || echo 0)
+awk -v t="$(getconf CLK_TCK)" -v w="$wall" 'NF == 4 && $4 != "" { last[$1] = $4; who[$1] = $2 " " $3 }
+  END { for (p in last) { s = last[p] / t; printf "%-5s %-24s %8.2f s %6.1f %%\n", substr(who[p], 1, index(who[p], " ") - 1),
+        substr(who[p], index(who[p], " ") + 1), s, (w > 0 ? 100 * s / w : 0) } }' "$out/cpu_samples.txt" 2>/dev/null |
+  sort -k1,1 -k3,3nr > "$out/cpu_per_process.txt" || true
+echo "test_ros_multihost: CPU per process over the flight's $wall s of wall time (% of one core):"
+cat "$out/cpu_per_process.txt"
 # Which host each node ran on, from the ROS master: the UAVs' nodes must be on their own hosts.
 on gs rosnode list > "$out/nodes.txt" 2>/dev/null || true
 hosts_rc=0
