@@ -11,10 +11,10 @@
 # wall_time_s (the simulation loop, logging included, start-up excluded),
 # uav_seconds_per_wall_second and wall_time_by_layer_s. One more row runs square_passage at its
 # default log rate (100 Hz log.csv) to show the cost of logging.
-# Per team size also: the run's peak memory (VmHWM of the runner, read from /proc while it runs),
+# Per team size also: the run's peak memory (the runner's maximum resident set, from getrusage),
 # and bench_bullet (beside the runner): raw Bullet stepping of the same N free bodies, pinned the
-# same way, as the machine's own reference. At the end: a least-squares fit of the cost per
-# UAV-second against N, the memory per UAV (the slope of peak memory in N), the cost at the
+# same way, as the machine's own reference. At the end: a least-squares fit of the wall time per
+# simulated second against N (a fixed cost plus a cost per UAV), the memory per UAV (the slope of peak memory in N), the cost at the
 # largest N against N = 64, and the runner's cost per UAV and physics step against raw Bullet's.
 # The table is printed and written to out/bench_runner.txt (relative to the package root).
 set -u
@@ -77,20 +77,13 @@ COST=""
   echo "$HEADER"
 } | tee "$TABLE"
 
-# Runs a command, sampling its VmHWM (peak resident set, kB) from /proc every 0.2 s; the last
-# sample is written to $1. Returns the command's exit status.
+# Runs a command and writes its peak resident memory (getrusage's ru_maxrss of the child, kB)
+# to $1. Returns the command's exit status.
 with_peak_rss() {
-  local out=$1 pid peak=0 v
-  shift
-  "$@" &
-  pid=$!
-  while kill -0 "$pid" 2>/dev/null; do
-    v=$(awk '/^VmHWM:/ {print $2}' "/proc/$pid/status" 2>/dev/null || true)
-    [ -n "$v" ] && peak=$v
-    sleep 0.2
-  done
-  echo "$peak" > "$out"
-  wait "$pid"
+  python3 -c 'import resource, subprocess, sys
+rc = subprocess.run(sys.argv[2:]).returncode
+open(sys.argv[1], "w").write("%d\n" % resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)
+sys.exit(rc)' "$@"
 }
 : > "$WORK/points"
 for N in $COUNTS; do
@@ -125,11 +118,25 @@ for i in range(len(n)):
     ratio = per_step_ns / bullet_ns[i] if bullet_ns[i] > 0 else float("nan")
     print("# %6d %10.1f %9.1f %15.1f %15.1f %6.1f" % (n[i], us[i], rss[i] / 1024.0, per_step_ns, bullet_ns[i], ratio))
 if len(n) >= 2:
-    mn, mu, mr = sum(n) / len(n), sum(us) / len(us), sum(rss) / len(rss)
+    mn, mr = sum(n) / len(n), sum(rss) / len(rss)
     sxx = sum((x - mn) ** 2 for x in n)
-    b = sum((x - mn) * (y - mu) for x, y in zip(n, us)) / sxx
-    print("# fit: cost per UAV-second = %.1f us + %.4f us x N (least squares over N = %s)" %
-          (mu - b * mn, b, ", ".join("%d" % x for x in n)))
+    # The whole run's cost per simulated second, C(N) = N x us/UAV-s = a + b N + c N^2 (least
+    # squares): a is what does not grow with the team (the master at 2.5 kHz, the operator), b the
+    # cost of one more UAV, c what grows faster than the team (0 for a flat cost per UAV).
+    tot = [x * y for x, y in zip(n, us)]
+    if len(n) >= 3:
+        S = lambda k: sum(x ** k for x in n)
+        T = lambda k: sum(y * x ** k for x, y in zip(n, tot))
+        m = [[S(0), S(1), S(2)], [S(1), S(2), S(3)], [S(2), S(3), S(4)]]
+        r = [T(0), T(1), T(2)]
+        det = lambda q: (q[0][0] * (q[1][1] * q[2][2] - q[1][2] * q[2][1]) - q[0][1] * (q[1][0] * q[2][2] - q[1][2] * q[2][0])
+                         + q[0][2] * (q[1][0] * q[2][1] - q[1][1] * q[2][0]))
+        d = det(m)
+        coef = [det([[r[i] if j == k else m[i][j] for j in range(3)] for i in range(3)]) / d for k in range(3)]
+        a, b, c = coef
+        print("# fit: wall time per simulated second = %.0f us + %.1f us x N + %.5f us x N^2 (least squares over N = %s);"
+              " at N = %d the N^2 term is %.0f %% of the cost" % (a, b, c, ", ".join("%d" % x for x in n), n[-1],
+                                                                 100 * c * n[-1] ** 2 / tot[-1]))
     print("# memory: %.1f kB per UAV (slope of the runner's peak resident memory in N)" %
           (sum((x - mn) * (y - mr) for x, y in zip(n, rss)) / sxx))
     if 64.0 in n:
