@@ -69,6 +69,12 @@ add_library(swarm_teleop_lcm_types INTERFACE)
 target_include_directories(swarm_teleop_lcm_types INTERFACE
   $<BUILD_INTERFACE:${SWARM_TELEOP_LCM_GEN_DIR}> $<INSTALL_INTERFACE:include>)
 target_link_libraries(swarm_teleop_lcm_types INTERFACE PkgConfig::LCM)
+# LCM 1.3's lcm_coretypes.h encodes and decodes doubles through an int64_t pointer to them
+# (__double_encode_array): type punning that strict aliasing lets the optimiser reorder. With
+# -O2 a message filled and encoded in one function went out with its doubles zero
+# (test_lcm_reader's DoublesSurviveEncodeAndDecodeInOneFunction). Every user of the types
+# compiles without that assumption.
+target_compile_options(swarm_teleop_lcm_types INTERFACE -fno-strict-aliasing)
 # Followed transitively: every target linking the types waits for the headers.
 add_dependencies(swarm_teleop_lcm_types swarm_teleop_lcm_gen)
 
