@@ -1,6 +1,8 @@
 // Channel names, URL resolution and the multicast preflight (lcm_link.hpp).
 #include "swarm_teleop/links/lcm_link.hpp"
 
+#include "swarm_teleop/links/lcm_reader.hpp"
+
 #include <lcm/lcm-cpp.hpp>
 
 #include <arpa/inet.h>
@@ -17,6 +19,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <functional>
 #include <random>
 #include <sstream>
 #include <stdexcept>
@@ -193,6 +196,53 @@ std::string failureMessage(const std::string& url, double timeout_s) {
   return os.str();
 }
 
+// The probe's transport: subscribe (returns a handle), publish, handle for up to ms, unsubscribe.
+struct ProbeOps {
+  std::function<void*(const std::string&, Probe*)> subscribe;
+  std::function<void(const std::string&, const std::string&)> publish;
+  std::function<void(int)> handle;
+  std::function<void(const std::string&, void*)> unsubscribe;
+};
+
+// Publishes a random token every 50 ms on a channel no one else uses (pid + a per-process
+// counter) and handles until it comes back or timeout_s passes.
+bool runProbe(const ProbeOps& ops, double timeout_s) {
+  static std::atomic<unsigned> counter{0};
+  std::random_device rd;
+  std::mt19937_64 rng((static_cast<std::uint64_t>(rd()) << 32) ^ rd() ^
+                      static_cast<std::uint64_t>(
+                          std::chrono::steady_clock::now().time_since_epoch().count()));
+  std::ostringstream ch, tok;
+  ch << "SWARM_TELEOP_PREFLIGHT_" << ::getpid() << "_" << counter++;
+  tok << std::hex << rng() << rng();
+  Probe probe;
+  probe.token = tok.str();
+  const std::string channel = ch.str();
+  void* sub = ops.subscribe(channel, &probe);
+
+  using Clock = std::chrono::steady_clock;
+  const auto start = Clock::now();
+  const auto end = start + std::chrono::duration_cast<Clock::duration>(
+                               std::chrono::duration<double>(timeout_s));
+  auto next_publish = start;
+  while (!probe.received) {
+    const auto now = Clock::now();
+    if (now >= end) break;
+    if (now >= next_publish) {
+      // A failing publish (ENETUNREACH without a route) is not fatal: keep probing until the
+      // timeout, the message is worded from the route table afterwards.
+      ops.publish(channel, probe.token);
+      next_publish = now + std::chrono::milliseconds(50);
+    }
+    const auto wait = std::min(end, next_publish) - Clock::now();
+    const int wait_ms = static_cast<int>(std::max<long long>(
+        0, std::chrono::duration_cast<std::chrono::milliseconds>(wait).count()));
+    ops.handle(std::max(1, wait_ms));
+  }
+  ops.unsubscribe(channel, sub);
+  return probe.received;
+}
+
 }  // namespace
 
 bool lcmMulticastPreflight(lcm::LCM& lcm, const std::string& url, double timeout_s,
@@ -217,44 +267,52 @@ bool lcmMulticastPreflight(lcm::LCM& lcm, const std::string& url, double timeout
     }
     return false;
   }
-  // A channel no one else uses: pid + a per-process counter + a random token.
-  static std::atomic<unsigned> counter{0};
-  std::random_device rd;
-  std::mt19937_64 rng((static_cast<std::uint64_t>(rd()) << 32) ^ rd() ^
-                      static_cast<std::uint64_t>(
-                          std::chrono::steady_clock::now().time_since_epoch().count()));
-  std::ostringstream ch, tok;
-  ch << "SWARM_TELEOP_PREFLIGHT_" << ::getpid() << "_" << counter++;
-  tok << std::hex << rng() << rng();
-  Probe probe;
-  probe.token = tok.str();
-  const std::string channel = ch.str();
-  lcm::Subscription* sub = lcm.subscribe(channel, &Probe::onMessage, &probe);
-
-  using Clock = std::chrono::steady_clock;
-  const auto start = Clock::now();
-  const auto end = start + std::chrono::duration_cast<Clock::duration>(
-                               std::chrono::duration<double>(timeout_s));
-  auto next_publish = start;
-  while (!probe.received) {
-    const auto now = Clock::now();
-    if (now >= end) break;
-    if (now >= next_publish) {
-      // A failing publish (ENETUNREACH without a route) is not fatal: keep probing until the
-      // timeout, the message is worded from the route table afterwards.
-      lcm.publish(channel, probe.token.data(), static_cast<unsigned>(probe.token.size()));
-      next_publish = now + std::chrono::milliseconds(50);
-    }
-    const auto wait = std::min(end, next_publish) - Clock::now();
-    const int wait_ms = static_cast<int>(std::max<long long>(
-        0, std::chrono::duration_cast<std::chrono::milliseconds>(wait).count()));
-    lcm.handleTimeout(std::max(1, wait_ms));
-  }
-  lcm.unsubscribe(sub);
-  if (probe.received) return true;
+  const ProbeOps ops{
+      [&lcm](const std::string& ch, Probe* p) { return static_cast<void*>(lcm.subscribe(ch, &Probe::onMessage, p)); },
+      [&lcm](const std::string& ch, const std::string& token) {
+        lcm.publish(ch, token.data(), static_cast<unsigned>(token.size()));
+      },
+      [&lcm](int ms) { lcm.handleTimeout(ms); },
+      [&lcm](const std::string&, void* sub) { lcm.unsubscribe(static_cast<lcm::Subscription*>(sub)); }};
+  if (runProbe(ops, timeout_s)) return true;
   if (error) *error = failureMessage(url, timeout_s);
   return false;
 }
+
+bool lcmReaderPreflight(LcmReader& reader, double timeout_s, std::string* error) {
+  const std::string& url = reader.url();
+  if (!reader.direct()) {
+    if (isMemqUrl(url)) return true;
+    if (error) *error = "lcmReaderPreflight: " + url + " is not a udpm:// URL: nothing to check";
+    return false;
+  }
+  if (!(timeout_s > 0.0) || !std::isfinite(timeout_s)) {
+    if (error) *error = "lcmReaderPreflight: timeout_s must be finite and > 0";
+    return false;
+  }
+  lcm::LCM tx(url);  // sends only: no receive socket, no receive thread
+  if (!tx.good()) {
+    if (error) *error = "LCM could not be opened on " + url + " to send the preflight probe; " + fixAdvice();
+    return false;
+  }
+  LcmReader::Handler handler;
+  const ProbeOps ops{
+      [&reader, &handler](const std::string& ch, Probe* p) {
+        handler = [p](const lcm::ReceiveBuffer* rb) { p->onMessage(rb, std::string()); };
+        reader.subscribe(ch, &handler);
+        return static_cast<void*>(&handler);
+      },
+      [&tx](const std::string& ch, const std::string& token) {
+        tx.publish(ch, token.data(), static_cast<unsigned>(token.size()));
+      },
+      [&reader](int ms) { reader.handleTimeout(ms); },
+      [&reader](const std::string& ch, void*) { reader.unsubscribe(ch); }};
+  if (runProbe(ops, timeout_s)) return true;
+  if (error) *error = failureMessage(url, timeout_s);
+  return false;
+}
+
+std::string lcmMulticastFixAdvice() { return fixAdvice(); }
 
 bool lcmMulticastPreflight(const std::string& url, double timeout_s, std::string* error) {
   if (isMemqUrl(url)) return true;
@@ -350,7 +408,7 @@ int LcmLinks::indexFor(const std::string& url) {
     }
     throw std::runtime_error("LCM could not be opened on " + url + why);
   }
-  instances_.push_back({url, inst.get()});
+  instances_.push_back({url, inst.get(), false, nullptr});
   owned_.push_back(std::move(inst));
   return static_cast<int>(instances_.size()) - 1;
 }
@@ -386,14 +444,18 @@ LcmLinks::LcmLinks(const std::string& base_url, int num_uavs) : num_uavs_(num_ua
     instances_[static_cast<std::size_t>(k)].receives |= u.second;
   }
   if (instances_.size() == 1) instances_[0].receives = true;
-  // getFileno() starts an instance's receive side: only on the instances that read.
+  // The receiving side: a reader of the port's socket (lcm_reader.hpp) on a udpm port of its
+  // own, so that the lcm::LCM, which only publishes, never starts a receive thread; the port's
+  // own instance when all ports share one (memq://) or LCM's receive thread is asked for.
+  const bool through_lcm = instances_.size() == 1 || udpmModeFromEnvironment() == LcmReader::Udpm::kThroughLcm;
   for (Instance& inst : instances_) {
-    if (inst.receives) inst.fd = inst.lcm->getFileno();
+    if (!inst.receives) continue;
+    inst.reader = through_lcm ? std::make_unique<LcmReader>(*inst.lcm, inst.url) : std::make_unique<LcmReader>(inst.url);
   }
 }
 
 LcmLinks::LcmLinks(lcm::LCM& shared, const std::string& label) : num_uavs_(0), any_uav_(true) {
-  instances_.push_back({label, &shared, true, shared.getFileno()});
+  instances_.push_back({label, &shared, true, std::make_unique<LcmReader>(shared, label)});
 }
 
 LcmLinks::~LcmLinks() = default;
@@ -408,6 +470,14 @@ lcm::LCM& LcmLinks::port(Port port, int uav_id) {
 }
 
 lcm::LCM& LcmLinks::forLink(Link link, int uav_id) { return port(portOf(link), uav_id); }
+
+LcmReader& LcmLinks::reader(Port port, int uav_id) {
+  const lcm::LCM& l = this->port(port, uav_id);  // checks the id
+  for (Instance& i : instances_) {
+    if (i.lcm == &l && i.reader) return *i.reader;
+  }
+  throw std::logic_error("LcmLinks::reader: " + portUrl(port, uav_id) + " is a port the simulator writes, not reads");
+}
 
 const std::string& LcmLinks::portUrl(Port port, int uav_id) const {
   if (any_uav_ && (!isPerUav(port) || uav_id >= 1)) return instances_[0].url;
@@ -435,70 +505,44 @@ std::vector<std::string> LcmLinks::receiveUrls() const {
 std::vector<int> LcmLinks::receiveFileDescriptors() const {
   std::vector<int> out;
   for (const Instance& i : instances_) {
-    if (i.receives && i.fd >= 0) out.push_back(i.fd);
+    if (i.reader) out.push_back(i.reader->fileno());
   }
   return out;
 }
 
-namespace {
-
-// handleTimeout(0) until the instance has nothing queued. Returns false on an LCM error (*n
-// keeps the count); *interrupted is set on EINTR.
-bool drainOne(lcm::LCM& lcm, int max_messages, int* n, bool* interrupted) {
-  while (*n < max_messages) {
-    const int r = lcm.handleTimeout(0);
-    if (r < 0) {
-      if (errno == EINTR) {
-        *interrupted = true;
-        return true;
-      }
-      return false;
-    }
-    if (r == 0) return true;
-    ++*n;
-  }
-  return true;
-}
-
-}  // namespace
-
 int LcmLinks::handleAllNonBlocking(int max_messages) {
   int n = 0;
-  bool interrupted = false;
-  if (instances_.size() == 1) {
-    return drainOne(*instances_[0].lcm, max_messages, &n, &interrupted) ? n : -1;
-  }
-  // Several receiving instances: one poll() tells which have data, so that an idle link costs
-  // nothing (handleTimeout(0) on each would be one select() per instance per call, i.e. per
-  // event at 3 kHz in sim_node). A fixed small array: no allocation per call (beyond 64 the
-  // remaining instances are polled on the next round of the loop).
+  if (instances_.size() == 1) return instances_[0].reader->drain(max_messages);
+  // Several receiving ports: one poll() tells which have data, so that an idle link costs
+  // nothing (a read of each would be one system call per port per call, i.e. per event at
+  // 3 kHz in sim_node). A fixed small array: no allocation per call (beyond 64 the remaining
+  // ports are polled in the next batch).
   constexpr std::size_t kBatch = 64;
   pollfd pfd[kBatch];
-  Instance* inst[kBatch];
+  LcmReader* rd[kBatch];
   std::size_t k = 0;
+  bool interrupted = false;
   const auto flush = [&]() -> bool {
     if (k == 0) return true;
     const int r = ::poll(pfd, static_cast<nfds_t>(k), 0);
     const std::size_t count = k;
     k = 0;
     if (r < 0) {
-      if (errno == EINTR) interrupted = true;
-      return errno == EINTR;
+      interrupted = errno == EINTR;
+      return interrupted;
     }
-    for (std::size_t j = 0; j < count && r > 0 && !interrupted && n < max_messages; ++j) {
+    for (std::size_t j = 0; j < count && r > 0 && n < max_messages; ++j) {
       if ((pfd[j].revents & (POLLIN | POLLERR | POLLHUP)) == 0) continue;
-      if (!drainOne(*inst[j]->lcm, max_messages, &n, &interrupted)) return false;
+      const int got = rd[j]->drain(max_messages - n);
+      if (got < 0) return false;
+      n += got;
     }
     return true;
   };
   for (Instance& i : instances_) {
-    if (!i.receives || interrupted || n >= max_messages) continue;
-    if (i.fd < 0) {  // no descriptor to poll: drain it directly
-      if (!drainOne(*i.lcm, max_messages, &n, &interrupted)) return -1;
-      continue;
-    }
-    pfd[k] = pollfd{i.fd, POLLIN, 0};
-    inst[k++] = &i;
+    if (!i.reader || interrupted || n >= max_messages) continue;
+    pfd[k] = pollfd{i.reader->fileno(), POLLIN, 0};
+    rd[k++] = i.reader.get();
     if (k == kBatch && !flush()) return -1;
   }
   if (!flush()) return -1;
@@ -509,7 +553,9 @@ bool LcmLinks::preflight(double timeout_s, std::string* error) {
   for (Instance& inst : instances_) {
     if (!inst.receives) continue;  // a preflight subscribes: it would open the receive side
     std::string err;
-    if (!lcmMulticastPreflight(*inst.lcm, inst.url, timeout_s, &err)) {
+    const bool ok = inst.reader && inst.reader->direct() ? lcmReaderPreflight(*inst.reader, timeout_s, &err)
+                                                         : lcmMulticastPreflight(*inst.lcm, inst.url, timeout_s, &err);
+    if (!ok) {
       if (error) {
         // The preflight's messages name the URL already; make sure a caller's wording does too.
         *error = err.find(inst.url) == std::string::npos ? "LCM link " + inst.url + ": " + err : err;

@@ -5,9 +5,10 @@
 // UAV 2's IMU downlink carries UAV2_IMU and LOCKSTEP_CLOCK, and nothing else. A datagram on any
 // other channel there comes from a misconfigured or unexpected sender: another flight on the
 // same port range, a tool publishing on the wrong port, or an attacker on the network. LCM
-// itself drops a message that no handler subscribes to, silently; a ForeignChannels subscribed
-// to every channel of the instance (subscribeForeignChannels) counts it first, and remembers the
-// last such channel, so that a diagnostic can name it. Nothing else happens to the message: it
+// itself drops a message that no handler subscribes to, silently; a ForeignChannels counts it
+// first (given every message without a handler by LcmReader::setForeignCounter, or subscribed
+// to every channel of an lcm::LCM by subscribeForeignChannels), and remembers the last such
+// channel, so that a diagnostic can name it. Nothing else happens to the message: it
 // never reaches a decoder, a controller or the motors. Not counted: the multicast preflight's
 // probe channels (SWARM_TELEOP_PREFLIGHT_*) and LCM_SELF_TEST, which LCM's udpm provider sends
 // when an instance opens its receive socket (so every reader of a port hears each newcomer's).

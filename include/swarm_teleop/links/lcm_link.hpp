@@ -55,6 +55,8 @@ class LCM;
 namespace swarm_teleop {
 namespace links {
 
+class LcmReader;
+
 /// The default LCM URL: UDP multicast group 239.255.76.67 port 7667 (LCM's default), ttl=0 so
 /// that no packet leaves the host (or the network namespace).
 constexpr const char* kDefaultLcmUrl = "udpm://239.255.76.67:7667?ttl=0";
@@ -102,6 +104,10 @@ int uavIdFromChannel(const std::string& channel, Link link);
 /// True for LCM's in-process provider ("memq://..."), which needs no network.
 bool isMemqUrl(const std::string& url);
 
+/// What to do when multicast does not work on this host (scripts/netns_run.sh, a route on lo,
+/// or memq://): the advice that the preflight's messages end with.
+std::string lcmMulticastFixAdvice();
+
 /// Checks that LCM on `url` delivers a process's own messages: opens an LCM instance on `url`,
 /// publishes a probe (a random token) on a unique channel every 50 ms and waits up to
 /// `timeout_s` [s] (> 0) to receive it on the same instance. memq:// URLs pass immediately.
@@ -136,10 +142,11 @@ std::string portUrl(const std::string& base_url, Port port, int uav_id = 0);
 std::string linkUrl(const std::string& base_url, Link link, int uav_id = 0);
 
 /// The LCM instances of a process, one per port (portUrl), for the simulator's side of every
-/// link: it publishes on the downlink ports and reads the uplink ports. Only the uplink instances
-/// receive (subscribe, getFileno, handle, preflight), so that sim_node never reads back its own
-/// sensor traffic. Ports whose URLs coincide (memq://, other non-udpm providers) share one
-/// instance, which then also receives. Not thread-safe (like lcm::LCM).
+/// link: it publishes on the downlink ports and reads the uplink ports. Only the uplink ports
+/// receive, each through a LcmReader (reader(); lcm_reader.hpp), so that sim_node never reads
+/// back its own sensor traffic and no LCM receive thread runs. Ports whose URLs coincide
+/// (memq://, other non-udpm providers) share one instance, which then also receives (its reader
+/// reads through it). Not thread-safe (like lcm::LCM).
 class LcmLinks {
  public:
   /// Opens the device ports and UAV 1..num_uavs's ports (num_uavs in [0, 99999]), each on its
@@ -159,6 +166,10 @@ class LcmLinks {
   lcm::LCM& port(Port port, int uav_id = 0);
   /// port(portOf(link), uav_id).
   lcm::LCM& forLink(Link link, int uav_id = 0);
+  /// The reader of a port the simulator reads (an uplink, or the one shared instance): the
+  /// port's socket read directly on udpm:// (lcm_reader.hpp). std::logic_error for a port it
+  /// only writes; std::out_of_range as port().
+  LcmReader& reader(Port port, int uav_id = 0);
   /// The URL of port(port, uav_id).
   const std::string& portUrl(Port port, int uav_id = 0) const;
 
@@ -170,13 +181,12 @@ class LcmLinks {
   std::vector<std::string> urls() const;
   /// The URLs of the receiving instances (the uplinks; the one instance when shared()).
   std::vector<std::string> receiveUrls() const;
-  /// The receiving instances' LCM file descriptors (for poll()).
+  /// The receiving ports' descriptors (for poll()).
   std::vector<int> receiveFileDescriptors() const;
 
-  /// Dispatches every message already received on any receiving instance, never blocking (at
-  /// most max_messages): handleTimeout(0) on each instance with data until it has none. Stops early
-  /// (returning the count so far) when interrupted by a signal (EINTR). Returns the number of
-  /// messages handled, or -1 on an LCM error.
+  /// Dispatches every message already received on any receiving port, never blocking (at most
+  /// max_messages): drains each reader with data. Stops early (returning the count so far) when
+  /// interrupted by a signal (EINTR). Returns the number of messages handled, or -1 on an error.
   int handleAllNonBlocking(int max_messages = 1 << 30);
 
   /// lcmMulticastPreflight on each receiving instance; on the first failure returns false with
@@ -188,7 +198,7 @@ class LcmLinks {
     std::string url;
     lcm::LCM* lcm = nullptr;
     bool receives = false;
-    int fd = -1;  // getFileno() of a receiving instance (-1: unknown or not receiving)
+    std::unique_ptr<LcmReader> reader;  // a receiving instance's reader (nullptr: publishes only)
   };
   static constexpr int kPortsPerUav = 3;
   static constexpr int kDevicePorts = 2;
