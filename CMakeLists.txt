@@ -253,8 +253,6 @@ if(CATKIN_ENABLE_TESTING)
   if(SWARM_TELEOP_WITH_LCM)
     # Runtime gains (dynamic_reconfigure) on the real nodes; LCM on memq://, no network.
     add_rostest(test/ros/reconfigure.test DEPENDENCIES position_node attitude_node)
-    catkin_add_gtest(test_scoped_priority test/ros/test_scoped_priority.cpp)
-    target_link_libraries(test_scoped_priority swarm_teleop_node_support gtest_main)
     # Lockstep simulated time, the participant's side, on memq:// (no ROS master).
     catkin_add_gtest(test_lockstep_clock test/ros/test_lockstep_clock.cpp)
     target_link_libraries(test_lockstep_clock swarm_teleop_node_support gtest_main)

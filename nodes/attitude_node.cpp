@@ -65,7 +65,7 @@ class AttitudeNode {
         gains_(pnh, gainsOf(ctx_.sc.attitude), [this](const swarm_teleop::AttitudeGainsConfig& c) {
           layer_.setGains(Vec3(c.kp_roll_pitch, c.kp_roll_pitch, c.kp_yaw), Vec3(c.kd_roll_pitch, c.kd_roll_pitch, c.kd_yaw));
         }) {
-    lcm_ = st::ros_util::openLcm(pnh, ll::Link::kImu, ctx_.id, ctx_.realtime ? ctx_.priority : 0);
+    lcm_ = st::ros_util::openLcm(pnh, ll::Link::kImu, ctx_.id);
     lcm_tx_ = st::ros_util::openLcmTx(pnh, ll::Port::kUavUp, ctx_.id);  // the rotor commands (write only)
     t0_ = ros::Time::now();
     imu_handler_ = [this](const lcm::ReceiveBuffer* rb) { onImu(rb); };
@@ -194,7 +194,8 @@ class AttitudeNode {
   const st::ros_util::UavNodeContext ctx_;  // first: the parameter check precedes the gain server
   st::stack::AttitudeLayer layer_;
   st::ros_util::GainReconfigure<swarm_teleop::AttitudeGainsConfig> gains_;
-  std::unique_ptr<lcm::LCM> lcm_, lcm_tx_;
+  std::unique_ptr<ll::LcmReader> lcm_;
+  std::unique_ptr<lcm::LCM> lcm_tx_;
   st::ros_util::LcmHandler imu_handler_;
   ros::Subscriber sub_sp_, sub_odom_, sub_acc_;
   ros::Publisher pub_hb_;

@@ -91,7 +91,7 @@ int linkMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   st::ros_util::PeriodicLoop loop({"link", kLoopHz, realtime, priority});
   // Lockstep only: the emulated network delays in simulated time, so it takes part. It has no
   // link group of its own; UAV 1's carries the 1 kHz physics clock, the rate of this loop.
-  std::unique_ptr<lcm::LCM> lcm;
+  std::unique_ptr<st::links::LcmReader> lcm;
   if (st::ros_util::optionalBoolParam(pnh, "lockstep", false)) lcm = st::ros_util::openLcm(pnh, st::links::Link::kMocap, 1);
   const auto lockstep = lcm ? st::ros_util::makeLockstepClock(pnh, *lcm, 1, "link") : nullptr;
   loop.setClock(lockstep.get());

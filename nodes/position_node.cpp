@@ -57,7 +57,7 @@ class PositionNode {
         gains_(pnh, gainsOf(ctx_.sc.position), [this](const swarm_teleop::PositionGainsConfig& c) {
           layer_.setGains(Vec3(c.kp_xy, c.kp_xy, c.kp_z), Vec3(c.kd_xy, c.kd_xy, c.kd_z));
         }) {
-    lcm_ = st::ros_util::openLcm(pnh, ll::Link::kMocap, ctx_.id, ctx_.realtime ? ctx_.priority : 0);
+    lcm_ = st::ros_util::openLcm(pnh, ll::Link::kMocap, ctx_.id);
     t0_ = ros::Time::now();
     mocap_handler_ = [this](const lcm::ReceiveBuffer* rb) { onMocap(rb); };
     st::ros_util::subscribeLcm(*lcm_, ll::channelName(ll::Link::kMocap, ctx_.id), &mocap_handler_);
@@ -141,7 +141,7 @@ class PositionNode {
   const st::ros_util::UavNodeContext ctx_;  // first: the parameter check precedes the gain server
   st::stack::PositionLayer layer_;
   st::ros_util::GainReconfigure<swarm_teleop::PositionGainsConfig> gains_;
-  std::unique_ptr<lcm::LCM> lcm_;
+  std::unique_ptr<ll::LcmReader> lcm_;
   st::ros_util::LcmHandler mocap_handler_;
   ros::Subscriber sub_vp_;
   ros::Publisher pub_mocap_, pub_sp_, pub_odom_, pub_acc_;

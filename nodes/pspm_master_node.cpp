@@ -79,9 +79,10 @@ class MasterNode {
     st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({}));
     sets_.setControlSet(sc_.control_set);
     sets_.setSensingSet(sc_.sensing_set);
-    lcm_ = st::ros_util::openLcm(pnh, ll::Link::kHapticState, 0, realtime_ ? priority_ : 0);  // receive thread at the loop's priority
+    lcm_ = st::ros_util::openLcm(pnh, ll::Link::kHapticState, 0);  // read by the loop thread itself
     lcm_tx_ = st::ros_util::openLcmTx(pnh, ll::Port::kDeviceUp, 0);  // HAPTIC_FORCE (write only)
-    lcm_->subscribe(ll::channelName(ll::Link::kHapticState), &MasterNode::onHapticState, this);
+    on_haptic_state_ = [this](const lcm::ReceiveBuffer* rb) { onHapticState(rb); };
+    st::ros_util::subscribeLcm(*lcm_, ll::channelName(ll::Link::kHapticState), &on_haptic_state_);
     for (int i = 1; i <= N_; ++i) {
       const boost::function<void(const ros::MessageEvent<st::HapticFeedback const>&)> cb =
           [this, i](const ros::MessageEvent<st::HapticFeedback const>& ev) { onFeedback(i, ev); };
@@ -117,7 +118,7 @@ class MasterNode {
 
  private:
   /// The device's state (LCM): the newest in an Inbox; the energy input integrated per state.
-  void onHapticState(const lcm::ReceiveBuffer* rb, const std::string&) {
+  void onHapticState(const lcm::ReceiveBuffer* rb) {
     swarm_teleop_lcm::haptic_state_t m;
     ll::HapticDeviceState s;
     if (!ll::decodeLcm(rb->data, rb->data_size, &m)) return haptic_in_.countMalformed();
@@ -267,7 +268,9 @@ class MasterNode {
   st::core::Pspm pspm_;
   st::core::HapticFeedbackAggregator feedback_;
   // ---- I/O
-  std::unique_ptr<lcm::LCM> lcm_, lcm_tx_;
+  std::unique_ptr<ll::LcmReader> lcm_;
+  std::unique_ptr<lcm::LCM> lcm_tx_;
+  st::ros_util::LcmHandler on_haptic_state_;
   std::vector<ros::Subscriber> sub_fb_;
   ros::ServiceServer srv_sets_, srv_mode_;
   ros::Publisher pub_q_, pub_state_;

@@ -53,7 +53,7 @@ class SafeModuleNode {
                                                  ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
     // Motion capture straight from the tracker's link (LCM "UAV<i>_MOCAP"), like position_node:
     // the Safe Module must still see the UAV when the position node is dead.
-    lcm_ = st::ros_util::openLcm(pnh, ll::Link::kMocap, ctx_.id, ctx_.realtime ? ctx_.priority : 0);
+    lcm_ = st::ros_util::openLcm(pnh, ll::Link::kMocap, ctx_.id);
     mocap_handler_ = [this](const lcm::ReceiveBuffer* rb) { onMocap(rb); };
     st::ros_util::subscribeLcm(*lcm_, ll::channelName(ll::Link::kMocap, ctx_.id), &mocap_handler_);
     sub_hb_ = nh.subscribe<st::Heartbeat>("attitude_status", 8, [this](const st::Heartbeat::ConstPtr& m) { onHeartbeat(*m); });
@@ -145,7 +145,7 @@ class SafeModuleNode {
   const st::ros_util::UavNodeContext ctx_;  // first: the configuration, id, priority and parameter check
   st::stack::SafeLayer safe_;
   const int status_div_;  // safe_status at 10 Hz (and on every change)
-  std::unique_ptr<lcm::LCM> lcm_;
+  std::unique_ptr<ll::LcmReader> lcm_;
   st::ros_util::LcmHandler mocap_handler_;
   ros::Subscriber sub_sp_, sub_hb_;
   ros::Publisher pub_sp_, pub_status_;

@@ -106,7 +106,7 @@ class VpNode {
     st::ros_util::PeriodicLoop loop({"vp", static_cast<double>(ctx_.sc.rates.vp_hz), ctx_.realtime, ctx_.priority});
     // Lockstep only: the VP loop has no hardware link of its own; it takes the lockstep clock on
     // its UAV's link group (the on-board computer's), like the position and attitude loops.
-    std::unique_ptr<lcm::LCM> lcm;
+    std::unique_ptr<st::links::LcmReader> lcm;
     if (st::ros_util::optionalBoolParam(ctx_.pnh, "lockstep", false)) lcm = st::ros_util::openLcm(ctx_.pnh, st::links::Link::kMocap, ctx_.id);
     const auto lockstep = lcm ? st::ros_util::makeLockstepClock(ctx_.pnh, *lcm, ctx_.id, "vp") : nullptr;
     loop.setClock(lockstep.get());

@@ -109,10 +109,10 @@ SimBridge::SimBridge(Plant& plant, links::LcmLinks& links, const SimBridgeParams
     mocap_channel_.push_back(links::channelName(links::Link::kMocap, i + 1));
     imu_lcm_.push_back(&links_.port(links::Port::kUavImu, i + 1));  // throws when links_ serves fewer UAVs
     mocap_lcm_.push_back(&links_.port(links::Port::kUavMocap, i + 1));
-    up_lcm_.push_back(&links_.port(links::Port::kUavUp, i + 1));
+    up_rx_.push_back(&links_.reader(links::Port::kUavUp, i + 1));
   }
   device_down_lcm_ = &links_.port(links::Port::kDeviceDown);
-  device_up_lcm_ = &links_.port(links::Port::kDeviceUp);
+  device_up_rx_ = &links_.reader(links::Port::kDeviceUp);
   haptic_state_channel_ = links::channelName(links::Link::kHapticState);
   clock_channel_ = links::channelName(links::Link::kSimClock);
   clock_div_ = p_.clock_hz > 0 ? p_.physics_hz / p_.clock_hz : 0;
@@ -121,55 +121,64 @@ SimBridge::SimBridge(Plant& plant, links::LcmLinks& links, const SimBridgeParams
   rotor_limits_ = links::RotorLimits::from(pp.quadrotor.vehicle);
 
   if (links_.shared()) {
-    // One instance for everything: one regex subscription for all UAVs, since LCM matches every
-    // message against every subscription (N exact ones would cost O(N) per message).
-    subs_.emplace_back(device_up_lcm_, device_up_lcm_->subscribe(links::channelRegex(links::Link::kRotorCommand),
-                                                                 &SimBridge::onRotorCommand, this));
+    // One instance for everything: one regex subscription for all UAVs (LCM matches every
+    // message against every subscription: N exact ones would cost O(N) per message), which also
+    // sees, and counts, a command on the channel of a UAV that does not exist.
+    lcm::LCM* l = device_up_rx_->lcmInstance();
+    lcm_rotor_sub_ = l->subscribe(links::channelRegex(links::Link::kRotorCommand), &SimBridge::onRotorCommand, this);
   } else {
-    // One uplink port per UAV: each carries only its UAV's commands, subscribe the exact channel.
+    // One uplink port per UAV: each carries only its UAV's commands, by their exact channel.
     for (int i = 0; i < num_uavs_; ++i) {
-      lcm::LCM* l = up_lcm_[static_cast<std::size_t>(i)];
-      subs_.emplace_back(l, l->subscribe(links::channelName(links::Link::kRotorCommand, i + 1), &SimBridge::onRotorCommand, this));
+      const std::string ch = links::channelName(links::Link::kRotorCommand, i + 1);
+      subscribe(up_rx_[static_cast<std::size_t>(i)], ch, [this, ch](const lcm::ReceiveBuffer* rb) { onRotorCommand(rb, ch); });
     }
   }
-  subs_.emplace_back(device_up_lcm_, device_up_lcm_->subscribe(links::channelName(links::Link::kHapticForce),
-                                                               &SimBridge::onHapticForce, this));
-  subs_.emplace_back(device_up_lcm_, device_up_lcm_->subscribe(links::channelName(links::Link::kHandTarget),
-                                                               &SimBridge::onHandTarget, this));
+  const std::string force_ch = links::channelName(links::Link::kHapticForce);
+  const std::string hand_ch = links::channelName(links::Link::kHandTarget);
+  subscribe(device_up_rx_, force_ch, [this, force_ch](const lcm::ReceiveBuffer* rb) { onHapticForce(rb, force_ch); });
+  subscribe(device_up_rx_, hand_ch, [this, hand_ch](const lcm::ReceiveBuffer* rb) { onHandTarget(rb, hand_ch); });
   // Whatever else arrives on a port the simulator reads is counted and dropped.
-  const auto countForeign = [this](lcm::LCM* l, std::unique_ptr<links::ForeignChannels> f) {
-    subs_.emplace_back(l, links::subscribeForeignChannels(*l, f.get()));
+  const auto countForeign = [this](links::LcmReader* r, std::unique_ptr<links::ForeignChannels> f) {
+    r->setForeignCounter(f.get());
     foreign_.push_back(std::move(f));
   };
   if (links_.shared()) {
-    countForeign(device_up_lcm_, std::make_unique<links::ForeignChannels>(std::vector<std::string>{}, true));
+    countForeign(device_up_rx_, std::make_unique<links::ForeignChannels>(std::vector<std::string>{}, true));
   } else {
-    countForeign(device_up_lcm_, std::make_unique<links::ForeignChannels>(links::channelsOnPort(links::Port::kDeviceUp)));
+    countForeign(device_up_rx_, std::make_unique<links::ForeignChannels>(links::channelsOnPort(links::Port::kDeviceUp)));
     for (int i = 0; i < num_uavs_; ++i)
-      countForeign(up_lcm_[static_cast<std::size_t>(i)],
+      countForeign(up_rx_[static_cast<std::size_t>(i)],
                    std::make_unique<links::ForeignChannels>(links::channelsOnPort(links::Port::kUavUp, i + 1)));
   }
   lockstep_clock_channel_ = links::channelName(links::Link::kLockstepClock);
   if (p_.lockstep) {
     lockstep_ = std::make_unique<LockstepCoordinator>(p_.lockstep_params);
     // Each link group's acks on its uplink port, beside its commands.
-    auto subscribeAcks = [this](lcm::LCM* l, int group) {
-      ack_handlers_.push_back(std::make_unique<AckHandler>(AckHandler{this, group}));
-      subs_.emplace_back(l, l->subscribe(links::channelName(links::Link::kLockstepAck), &AckHandler::handle, ack_handlers_.back().get()));
+    const std::string ack_ch = links::channelName(links::Link::kLockstepAck);
+    auto subscribeAcks = [this, &ack_ch](links::LcmReader* r, int group) {
+      subscribe(r, ack_ch, [this, group](const lcm::ReceiveBuffer* rb) { onLockstepAck(rb, group); });
     };
     if (links_.shared()) {
-      subscribeAcks(device_up_lcm_, LockstepCoordinator::kSharedGroup);
+      subscribeAcks(device_up_rx_, LockstepCoordinator::kSharedGroup);
     } else {
-      subscribeAcks(device_up_lcm_, 0);
-      for (int i = 0; i < num_uavs_; ++i) subscribeAcks(up_lcm_[static_cast<std::size_t>(i)], i + 1);
+      subscribeAcks(device_up_rx_, 0);
+      for (int i = 0; i < num_uavs_; ++i) subscribeAcks(up_rx_[static_cast<std::size_t>(i)], i + 1);
     }
   }
 }
 
+void SimBridge::subscribe(links::LcmReader* reader, const std::string& channel, links::LcmReader::Handler handler) {
+  handlers_.push_back(std::move(handler));
+  reader->subscribe(channel, &handlers_.back());
+  rx_subs_.emplace_back(reader, channel);
+}
+
 SimBridge::~SimBridge() {
-  for (const auto& s : subs_) {
-    if (s.second != nullptr) s.first->unsubscribe(s.second);
-  }
+  if (lcm_rotor_sub_ != nullptr) device_up_rx_->lcmInstance()->unsubscribe(lcm_rotor_sub_);
+  for (const auto& s : rx_subs_) s.first->unsubscribe(s.second);
+  // The readers belong to links_, which outlives this: they must not count into foreign_ after it.
+  for (links::LcmReader* r : up_rx_) r->setForeignCounter(nullptr);
+  if (device_up_rx_ != nullptr) device_up_rx_->setForeignCounter(nullptr);
 }
 
 int SimBridge::service(int max_messages) {

@@ -311,9 +311,9 @@ class SimNode {
  private:
   /// The simulator is the physical world: it must not be starved by the controllers' SCHED_FIFO
   /// loops (a 141 ms stall was measured without this), so it runs above them when permitted.
-  /// Before any LCM subscription: LCM's receive threads start at the first subscribe and inherit
-  /// this thread's policy; left at SCHED_OTHER they were starved and rotor commands waited
-  /// 100 ms and more in the sockets (watchdog trips in clean flights, docs/realtime.md).
+  /// Before the links open: any thread started later inherits this policy (with
+  /// SWARM_TELEOP_LCM_RECEIVE_THREAD=1, LCM's receive threads; left at SCHED_OTHER they were
+  /// starved and rotor commands waited 100 ms and more in the sockets, docs/realtime.md).
   void raisePriority() const {
     if (!opt_.realtime) return;
     const bool locked = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;

@@ -68,12 +68,12 @@ ForeignRegistry& foreignRegistry() {
   return *r;
 }
 
-void countForeignTraffic(lcm::LCM& lcm, const std::string& url, links::Link link, int uav_id) {
+void countForeignTraffic(links::LcmReader& reader, const std::string& url, links::Link link, int uav_id) {
   if (link == links::Link::kLockstepClock || link == links::Link::kLockstepAck) return;  // on every port of a group
   std::unique_ptr<links::ForeignChannels> f =
       links::isMemqUrl(url) ? std::make_unique<links::ForeignChannels>(std::vector<std::string>{}, true)
                             : std::make_unique<links::ForeignChannels>(links::channelsOnPort(links::portOf(link), uav_id));
-  if (links::subscribeForeignChannels(lcm, f.get()) == nullptr) return;
+  reader.setForeignCounter(f.get());
   ForeignRegistry& r = foreignRegistry();
   {
     std::lock_guard<std::mutex> lk(r.mutex);
@@ -101,19 +101,20 @@ ForeignLcmTraffic foreignLcmTraffic() {
   return t;
 }
 
-std::unique_ptr<lcm::LCM> openLcm(const ros::NodeHandle& pnh, links::Link link, int uav_id,
-                                  int recv_fifo_priority) {
+std::unique_ptr<links::LcmReader> openLcm(const ros::NodeHandle& pnh, links::Link link, int uav_id) {
   // The port of the link's direction: the node never sees the other UAVs', the device's or its
   // own outgoing traffic.
   const std::string url = links::linkUrl(baseLcmUrl(pnh), link, uav_id);
-  // The preflight's subscribe starts LCM's receive thread, which inherits this thread's policy.
-  const ScopedFifoPriority rt(recv_fifo_priority);
-  auto lcm = std::make_unique<lcm::LCM>(url);
-  if (!lcm->good()) throw std::runtime_error("cannot open LCM on " + url);
+  auto reader = std::make_unique<links::LcmReader>(url, links::udpmModeFromEnvironment());  // throws naming the URL
   std::string err;
-  if (!links::lcmMulticastPreflight(*lcm, url, 1.0, &err)) throw std::runtime_error(err);
-  countForeignTraffic(*lcm, url, link, uav_id);
-  return lcm;
+  const bool ok = reader->direct() ? links::lcmReaderPreflight(*reader, 1.0, &err)
+                                   : links::lcmMulticastPreflight(*reader->lcmInstance(), url, 1.0, &err);
+  if (!ok) throw std::runtime_error(err);
+  countForeignTraffic(*reader, url, link, uav_id);
+  registerProcessCount("malformed LCM datagrams", [] {
+    return ProcessCount{links::lcmReaderDroppedInProcess(), "not LCM's format, or fragments of large messages: dropped"};
+  });
+  return reader;
 }
 
 std::unique_ptr<lcm::LCM> openLcmTx(const ros::NodeHandle& pnh, links::Port port, int uav_id) {
@@ -123,49 +124,28 @@ std::unique_ptr<lcm::LCM> openLcmTx(const ros::NodeHandle& pnh, links::Port port
   return lcm;
 }
 
-ScopedFifoPriority::ScopedFifoPriority(int priority) {
-  if (priority <= 0) return;
-  sched_param old{};
-  old_policy_ = sched_getscheduler(0);
-  if (old_policy_ < 0 || sched_getparam(0, &old) != 0) return;
-  old_priority_ = old.sched_priority;
-  sched_param sp{};
-  sp.sched_priority = priority;
-  changed_ = sched_setscheduler(0, SCHED_FIFO, &sp) == 0;  // refused: nothing changes
-}
-
-ScopedFifoPriority::~ScopedFifoPriority() {
-  if (!changed_) return;
-  sched_param sp{};
-  sp.sched_priority = old_priority_;
-  (void)sched_setscheduler(0, old_policy_, &sp);
-}
-
 namespace {
 double wallNow_s() { return ros::WallTime::now().toSec(); }
 }  // namespace
 
-LockstepClock::LockstepClock(lcm::LCM& rx, std::unique_ptr<lcm::LCM> tx, std::string name, double warn_after_s)
+LockstepClock::LockstepClock(links::LcmReader& rx, std::unique_ptr<lcm::LCM> tx, std::string name, double warn_after_s)
     : LockstepClock(rx, *tx, std::move(name), warn_after_s) {
   owned_tx_ = std::move(tx);
 }
 
-LockstepClock::LockstepClock(lcm::LCM& rx, lcm::LCM& tx, std::string name, double warn_after_s)
+LockstepClock::LockstepClock(links::LcmReader& rx, lcm::LCM& tx, std::string name, double warn_after_s)
     : rx_(rx), tx_(tx), name_(std::move(name)), warn_after_s_(warn_after_s) {
   namespace ll = links;
   std::random_device rd;
   instance_ = (static_cast<std::int64_t>(rd()) << 31) ^ static_cast<std::int64_t>(rd()) ^ static_cast<std::int64_t>(getpid());
   ack_channel_ = ll::channelName(ll::Link::kLockstepAck);
   handler_ = [this](const lcm::ReceiveBuffer* rb) { onClock(rb); };
-  sub_ = rx_.subscribeFunction(
-      ll::channelName(ll::Link::kLockstepClock),
-      +[](const lcm::ReceiveBuffer* rb, const std::string&, std::function<void(const lcm::ReceiveBuffer*)>* h) { (*h)(rb); },
-      &handler_);
+  rx_.subscribe(ll::channelName(ll::Link::kLockstepClock), &handler_);
 }
 
 LockstepClock::~LockstepClock() {
   send(links::LockstepKind::kBye);
-  if (sub_ != nullptr) rx_.unsubscribe(sub_);
+  rx_.unsubscribe(links::channelName(links::Link::kLockstepClock));
 }
 
 void LockstepClock::send(links::LockstepKind kind) {
@@ -259,7 +239,7 @@ int loopPriority(const ros::NodeHandle& pnh, RtLoop loop) {
   return optionalBoolParam(pnh, "lockstep", false) ? kLockstepLoopPriority : wallClockPriority(loop);
 }
 
-std::unique_ptr<LockstepClock> makeLockstepClock(const ros::NodeHandle& pnh, lcm::LCM& rx, int uav_id,
+std::unique_ptr<LockstepClock> makeLockstepClock(const ros::NodeHandle& pnh, links::LcmReader& rx, int uav_id,
                                                  const std::string& loop_name) {
   if (!optionalBoolParam(pnh, "lockstep", false)) return nullptr;
   bool use_sim_time = false;
@@ -274,20 +254,9 @@ std::unique_ptr<LockstepClock> makeLockstepClock(const ros::NodeHandle& pnh, lcm
                                          pnh.getNamespace() + ":" + loop_name);
 }
 
-void subscribeLcm(lcm::LCM& lcm, const std::string& channel, LcmHandler* handler) {
-  lcm.subscribeFunction(
-      channel, +[](const lcm::ReceiveBuffer* rb, const std::string&, LcmHandler* h) { (*h)(rb); }, handler);
-}
+void subscribeLcm(links::LcmReader& lcm, const std::string& channel, LcmHandler* handler) { lcm.subscribe(channel, handler); }
 
-int drainLcm(lcm::LCM& lcm) {
-  int n = 0;
-  for (;;) {
-    const int r = lcm.handleTimeout(0);
-    if (r < 0) return errno == EINTR ? n : -1;
-    if (r == 0) return n;
-    ++n;
-  }
-}
+int drainLcm(links::LcmReader& lcm) { return lcm.drain(); }
 
 void drainRos(const ros::NodeHandle& nh) {
   auto* q = dynamic_cast<ros::CallbackQueue*>(nh.getCallbackQueue());

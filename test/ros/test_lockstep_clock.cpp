@@ -60,7 +60,8 @@ TEST(LockstepClock, HelloAckRepeatBackwardsStopAndBye) {
   sim.lcm = &lcm;
   lcm.subscribe("LOCKSTEP_ACK", &SimSide::onAck, &sim);
   {
-    ru::LockstepClock clock(lcm, lcm, "/test:loop");  // memq: the one bus both ways
+    ll::LcmReader rx(lcm);                           // memq: the one bus both ways
+    ru::LockstepClock clock(rx, lcm, "/test:loop");
     EXPECT_EQ(clock.now_ns(), -1);
 
     // No sim_node yet: HELLO every 0.2 s, and the wait ends on a stop request.

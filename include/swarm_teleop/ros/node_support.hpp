@@ -25,6 +25,7 @@
 #include "swarm_teleop/ros/priorities.hpp"
 #include "swarm_teleop/links/lcm_conversions.hpp"
 #include "swarm_teleop/links/lcm_link.hpp"
+#include "swarm_teleop/links/lcm_reader.hpp"
 #include "swarm_teleop/config/system_config.hpp"
 
 namespace lcm {
@@ -61,13 +62,11 @@ struct UavNodeContext {
 /// Opens LCM to READ `link` of UAV `uav_id` (1-based; ignored for the device links) on
 /// links::linkUrl(base, link, uav_id), base = ~lcm_url (or the default): the port of that
 /// link's direction (lcm_link.hpp's table), so the node receives only what it reads (e.g. UAV
-/// i's IMU and the lockstep clock, never the rotor commands). Runs the multicast preflight;
-/// throws std::runtime_error with the preflight's advice on failure, std::invalid_argument on a
-/// bad URL. recv_fifo_priority > 0: the instance's receive thread (LCM starts it at the first
-/// subscribe, here the multicast preflight's) runs SCHED_FIFO at that priority when permitted:
-/// pass the priority of the loop that consumes the data (ScopedFifoPriority below).
-std::unique_ptr<lcm::LCM> openLcm(const ros::NodeHandle& pnh, links::Link link, int uav_id,
-                                  int recv_fifo_priority = 0);
+/// i's IMU and the lockstep clock, never the rotor commands). A links::LcmReader: on udpm:// the
+/// loop thread reads the port's socket itself, with no receive thread of LCM's (lcm_reader.hpp).
+/// Runs the multicast preflight; throws std::runtime_error with the preflight's advice on
+/// failure, std::invalid_argument on a bad URL.
+std::unique_ptr<links::LcmReader> openLcm(const ros::NodeHandle& pnh, links::Link link, int uav_id);
 /// LCM traffic on channels foreign to their port (links/foreign_channels.hpp) that reached this
 /// process: every instance that openLcm opened counts it (a ForeignChannels on the port's channels
 /// of lcm_link.hpp's table; on memq://, any link channel), and drops it. Each loop's diagnostics
@@ -85,26 +84,6 @@ ForeignLcmTraffic foreignLcmTraffic();
 std::unique_ptr<lcm::LCM> openLcmTx(const ros::NodeHandle& pnh, links::Port port, int uav_id);
 /// A raw LCM message handler (the node decodes with links/lcm_conversions.hpp).
 using LcmHandler = std::function<void(const lcm::ReceiveBuffer*)>;
-/// While alive, the calling thread runs SCHED_FIFO `priority` (when permitted; 0 = no change);
-/// the old policy is restored at destruction. For creating threads that must inherit a
-/// real-time priority: LCM's udpm provider starts its receive thread at the FIRST subscribe, and
-/// that thread inherits the subscriber's policy. At SCHED_OTHER (sim_node used to subscribe
-/// before raising itself) or below the loops (the nodes' SCHED_FIFO 50), the receive thread was
-/// starved on 2 cores and datagrams waited 100 ms and more: rotor watchdog trips, stale IMU /
-/// mocap takeovers (docs/realtime.md). Used by openLcm.
-class ScopedFifoPriority {
- public:
-  explicit ScopedFifoPriority(int priority);
-  ~ScopedFifoPriority();
-  ScopedFifoPriority(const ScopedFifoPriority&) = delete;
-  ScopedFifoPriority& operator=(const ScopedFifoPriority&) = delete;
-
- private:
-  bool changed_ = false;
-  int old_policy_ = 0;
-  int old_priority_ = 0;
-};
-
 /// Lockstep simulated time, the participant's side (docs/realtime.md "Lockstep";
 /// sim/include/swarm_teleop/sim/lcm/lockstep_coordinator.hpp for sim_node's): a LoopClock fed by
 /// LOCKSTEP_CLOCK on the node's own link-group instance, which also sets ROS time
@@ -129,9 +108,9 @@ class LockstepClock : public LoopClock {
   /// a downlink port of its group, which the clock's waits also dispatch) and sends HELLO / ACK /
   /// BYE on `tx` (the group's uplink port; may be `rx` on memq://). `name` identifies the
   /// participant in sim_node's logs.
-  LockstepClock(lcm::LCM& rx, lcm::LCM& tx, std::string name, double warn_after_s = 10.0);
+  LockstepClock(links::LcmReader& rx, lcm::LCM& tx, std::string name, double warn_after_s = 10.0);
   /// As above, owning `tx`.
-  LockstepClock(lcm::LCM& rx, std::unique_ptr<lcm::LCM> tx, std::string name, double warn_after_s = 10.0);
+  LockstepClock(links::LcmReader& rx, std::unique_ptr<lcm::LCM> tx, std::string name, double warn_after_s = 10.0);
   ~LockstepClock() override;  ///< BYE
   LockstepClock(const LockstepClock&) = delete;
   LockstepClock& operator=(const LockstepClock&) = delete;
@@ -155,7 +134,7 @@ class LockstepClock : public LoopClock {
   void onClock(const lcm::ReceiveBuffer* rb);
   void send(links::LockstepKind kind);
   std::unique_ptr<lcm::LCM> owned_tx_;
-  lcm::LCM& rx_;
+  links::LcmReader& rx_;
   lcm::LCM& tx_;
   std::string name_, ack_channel_;
   double warn_after_s_;
@@ -166,7 +145,6 @@ class LockstepClock : public LoopClock {
   bool sim_seen_ = false;
   double longest_wait_s_ = 0.0;
   std::function<void(const lcm::ReceiveBuffer*)> handler_;
-  lcm::Subscription* sub_ = nullptr;
 };
 
 /// The SCHED_FIFO priority of `loop` (priorities.hpp's table): kLockstepLoopPriority when
@@ -177,13 +155,13 @@ int loopPriority(const ros::NodeHandle& pnh, RtLoop loop);
 /// instance) and answering on its own instance on the uplink port of group `uav_id` (0: the
 /// device's), named "<node name>:<loop_name>"; else nullptr. Throws ParamLoadError when
 /// /use_sim_time is true and /clock is not remapped away.
-std::unique_ptr<LockstepClock> makeLockstepClock(const ros::NodeHandle& pnh, lcm::LCM& rx, int uav_id,
+std::unique_ptr<LockstepClock> makeLockstepClock(const ros::NodeHandle& pnh, links::LcmReader& rx, int uav_id,
                                                  const std::string& loop_name);
 
 /// Subscribes `handler` (which must outlive the subscription) to `channel`.
-void subscribeLcm(lcm::LCM& lcm, const std::string& channel, LcmHandler* handler);
+void subscribeLcm(links::LcmReader& lcm, const std::string& channel, LcmHandler* handler);
 /// Handles every LCM message already received, never waits. Returns how many (-1 on error).
-int drainLcm(lcm::LCM& lcm);
+int drainLcm(links::LcmReader& lcm);
 /// Calls every ROS callback already queued on `nh`'s callback queue (the global one unless set;
 /// runNode and runStack give each body its own), never waits.
 void drainRos(const ros::NodeHandle& nh);

@@ -12,8 +12,8 @@
 //
 // Wall clock: each loop above roscpp's transport threads, as deadlines on the wall clock demand,
 // and the innermost loop highest. Lockstep: every loop below the transport threads, so that a
-// ROS message between two layers is delivered before the loops run on. Each loop's LCM receive
-// thread runs at its loop's priority (ros_util::openLcm). sim_node, in the simulator, cannot
+// ROS message between two layers is delivered before the loops run on. Each loop reads its LCM
+// port in its own thread (ros_util::openLcm, links::LcmReader). sim_node, in the simulator, cannot
 // include this header; its 90 / 45 are the same numbers (sim/tools/sim_node.cpp).
 #pragma once
 

@@ -50,11 +50,13 @@
 // Links (lcm_link.hpp, LcmLinks): UAV i's IMU and mocap are published on its two downlink ports
 // and its rotor commands received on its uplink port (the exact channel UAV{i}_ROTOR_CMD); the
 // device's HAPTIC_STATE and SIM_CLOCK go out on the device downlink, HAPTIC_FORCE and HAND_TARGET
-// come in on the device uplink. sim_node reads only the uplinks. When one instance serves every link
-// (memq://, LcmLinks(lcm)) one regex subscription covers all UAVs, as every message is matched
-// against every subscription of an instance (N exact ones would cost O(N) per message).
+// come in on the device uplink. sim_node reads only the uplinks, each through its port's
+// links::LcmReader (on udpm://, the socket read directly, no LCM receive thread). When one
+// instance serves every link (memq://, LcmLinks(lcm)) one regex subscription covers all UAVs, as
+// every message is matched against every subscription of an instance (N exact ones would cost
+// O(N) per message).
 //
-// Receiving: service() drains every link without blocking (handleTimeout(0)); the handlers only decode,
+// Receiving: service() drains every link without blocking; the handlers only decode,
 // validate (lcm_conversions.hpp) and store the newest value in an Inbox stamped with the current
 // simulation time. Messages with a wrong uav_id, NaN/Inf, out-of-range values, a bad encoding or
 // an old seq are rejected and counted, never applied. A rotor command on the channel of a UAV
@@ -67,6 +69,7 @@
 #pragma once
 
 #include <cstdint>
+#include <deque>
 #include <memory>
 #include <string>
 #include <utility>
@@ -76,6 +79,7 @@
 #include "swarm_teleop/links/lcm_link.hpp"
 #include "swarm_teleop/links/lcm_conversions.hpp"
 #include "swarm_teleop/links/foreign_channels.hpp"
+#include "swarm_teleop/links/lcm_reader.hpp"
 #include "swarm_teleop/sim/lcm/lockstep_coordinator.hpp"
 #include "swarm_teleop/sim/plant.hpp"
 #include "swarm_teleop/sim/plant_faults.hpp"
@@ -235,18 +239,17 @@ class SimBridge {
   void onLockstepAck(const lcm::ReceiveBuffer* rbuf, int group);
   void publishLockstepClock(bool device, bool uavs);
   void publishHapticState();
-  struct AckHandler {
-    SimBridge* bridge;
-    int group;
-    void handle(const lcm::ReceiveBuffer* rbuf, const std::string&) { bridge->onLockstepAck(rbuf, group); }
-  };
+  /// Subscribes `handler` to `channel` on `reader`, kept here for the bridge's life.
+  void subscribe(links::LcmReader* reader, const std::string& channel, links::LcmReader::Handler handler);
 
   Plant& plant_;
   links::LcmLinks& links_;
-  // links_.port(...), cached for the publishing hot path; UAV i's at [i - 1].
-  std::vector<lcm::LCM*> imu_lcm_, mocap_lcm_, up_lcm_;
+  // links_.port(...), cached for the publishing hot path, and links_.reader(...) of the ports
+  // read; UAV i's at [i - 1].
+  std::vector<lcm::LCM*> imu_lcm_, mocap_lcm_;
+  std::vector<links::LcmReader*> up_rx_;
   lcm::LCM* device_down_lcm_ = nullptr;
-  lcm::LCM* device_up_lcm_ = nullptr;
+  links::LcmReader* device_up_rx_ = nullptr;
   SimBridgeParams p_;
   PlantFaults faults_;  // fault injection
   bool clock_jumps_ = false;  // any clock_jump fault (lockstep only)
@@ -272,14 +275,15 @@ class SimBridge {
   links::Inbox<links::HandTarget> hand_;
   links::HandTargetLimits hand_limits_;
   HandMode hand_mode_ = HandMode::kScript;
-  std::vector<std::pair<lcm::LCM*, lcm::Subscription*>> subs_;
+  std::deque<links::LcmReader::Handler> handlers_;  // stable addresses for the readers
+  std::vector<std::pair<links::LcmReader*, std::string>> rx_subs_;
+  lcm::Subscription* lcm_rotor_sub_ = nullptr;  // the shared instance's one regex subscription
   std::vector<std::unique_ptr<links::ForeignChannels>> foreign_;  // one per receiving port
   SimBridgeStats stats_;
   bool begun_ = false, begun_physics_ = false, begun_device_ = false;
   std::string lockstep_clock_channel_;
   std::uint64_t lockstep_seq_ = 0;
   std::unique_ptr<LockstepCoordinator> lockstep_;
-  std::vector<std::unique_ptr<AckHandler>> ack_handlers_;
   std::vector<std::string> lockstep_log_;
 };
 
