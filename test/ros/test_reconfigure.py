@@ -3,7 +3,7 @@
 
 Properties checked (each could fail):
   - the servers start with the SCENARIO's gains (square_passage: eqs. (7)-(8) kp 8, kd 5.5;
-    eq. (9) kp [64, 64, 16], kd [14, 14, 8]), not the .cfg defaults;
+    eq. (9) kp [100, 100, 16], kd [18, 18, 8]), not the .cfg defaults;
   - a valid change is applied and reported back;
   - a value that dynamic_reconfigure's range admits but the core refuses (0: the gains must be
     > 0) is refused as a whole: the server reports the set that is still running, and the
@@ -35,7 +35,7 @@ class Reconfigure(unittest.TestCase):
         print("initial attitude gains:", {k: a[k] for k in ("kp_roll_pitch", "kp_yaw", "kd_roll_pitch", "kd_yaw")})
         self.assertAlmostEqual(p["kp_xy"], 8.0)
         self.assertAlmostEqual(p["kd_z"], 5.5)
-        self.assertAlmostEqual(a["kp_roll_pitch"], 64.0)
+        self.assertAlmostEqual(a["kp_roll_pitch"], 100.0)
         self.assertAlmostEqual(a["kp_yaw"], 16.0)
         self.assertAlmostEqual(a["kd_yaw"], 8.0)
 

@@ -45,10 +45,15 @@ struct AttitudeEstimate {
 };
 
 struct AttitudeControlParams {
-  /// k_pA of eq. (9) per Euler axis (roll, pitch, yaw) [1/s^2], each in (0, 1e4].
-  Vec3 kp_A = Vec3(64.0, 64.0, 16.0);
-  /// k_dA of eq. (9) per Euler axis [1/s], each in (0, 1e3].
-  Vec3 kd_A = Vec3(14.0, 14.0, 8.0);
+  /// k_pA of eq. (9) per Euler axis (roll, pitch, yaw) [1/s^2], each in (0, 1e4]. Default
+  /// roll/pitch 100 with k_dA 18: natural frequency 10 rad/s, damping ratio 0.9 (the paper gives no
+  /// values). The inner loop's lag, with the 47 ms motor time constant, sets the VP-UAV tracking
+  /// error where the VPs brake at the obstacles of experiment 1: with 64 / 14 (8 rad/s) the
+  /// worst error over 40 noise seeds reached 0.1008 m (median 0.089), at the paper's bar of 5 % of
+  /// the 2 m edge; with 100 / 18 it is 0.086 m (median 0.072). docs/scenarios.md, "UAV control".
+  Vec3 kp_A = Vec3(100.0, 100.0, 16.0);
+  /// k_dA of eq. (9) per Euler axis [1/s], each in (0, 1e3]. Default roll/pitch 18, yaw 8.
+  Vec3 kd_A = Vec3(18.0, 18.0, 8.0);
   /// Setpoints with |roll| or |pitch| at or above this are rejected [rad], (0, pi/2).
   double max_setpoint_tilt_rad = 1.2;
   /// Body-rate plausibility limit [rad/s], (0, 1000].
