@@ -10,8 +10,13 @@ The grid (each direction of every UAV's link, config network.*, sim/.../network_
   loss       none | 25 % independent | 50 % in bursts (Gilbert, mean 20 messages = 133 ms at 150 Hz)
   misorder   none | 25 % reordered (held back 50-100 ms) and 25 % duplicated
   outage     none | 2 s with nothing delivered, from 8 s (the team at the gap)
-4 x 3 x 2 x 2 = 48 cases per scenario (--quick: delay 0 and 500 ms, loss none and bursts: 16).
-The reference of each scenario is the undelayed, unimpaired case (delay 0, everything none).
+  reservoir  the scenario's PSPM reservoir (E(0) 0.5 J, ceiling 1 J), and at every delay with no
+             other impairment a starved one (E(0) 0.02 J, ceiling 0.1 J): with the large
+             reservoir the flights seldom drain it, so PSPM passes y(k) through unmodulated;
+             the starved cases are the ones that exercise its modulation (eq. (18)'s second line)
+4 x 3 x 2 x 2 + 4 = 52 cases per scenario (--quick: delay 0 and 500 ms, loss none and bursts: 18).
+The reference of each scenario is the undelayed, unimpaired case (delay 0, everything none, the
+scenario's reservoir).
 
 Every case is flown twice: with the paper's PSPM (pspm.zoh_compensation false, the default) and
 with the sampled-data compensation of the held force (true; include/swarm_teleop/core/pspm.hpp).
@@ -46,6 +51,7 @@ LOSS = (("none", {}), ("iid25", {"network.loss": 0.25}),
         ("burst50", {"network.loss": 0.5, "network.burst_len": 20}))
 MISORDER = (("none", {}), ("reorder25+dup25", {"network.reorder": 0.25, "network.duplicate": 0.25}))
 OUTAGE = (("none", {}), ("2s", {"network.outage_at_s": 8.0, "network.outage_s": 2.0}))
+STARVED = {"pspm.E0": 0.02, "pspm.E_max": 0.1}  # J: a reservoir that the flight drains
 SCENARIOS = ("square_passage", "tetrahedron_ground_obstacle")
 
 
@@ -59,11 +65,18 @@ def cases(quick):
         sets.update(lk)
         sets.update(mk)
         sets.update(ok)
-        yield {"delay_ms": d, "jitter_ms": d / 5.0, "loss": ln, "misorder": mn, "outage": on, "sets": sets}
+        yield {"delay_ms": d, "jitter_ms": d / 5.0, "loss": ln, "misorder": mn, "outage": on, "reservoir": "default",
+               "sets": sets}
+    for d in delays:
+        sets = {"network.delay_ms": d, "network.jitter_ms": d / 5.0}
+        sets.update(STARVED)
+        yield {"delay_ms": d, "jitter_ms": d / 5.0, "loss": "none", "misorder": "none", "outage": "none",
+               "reservoir": "starved", "sets": sets}
 
 
 def case_name(c):
-    return "d%03d_%s_%s_%s" % (c["delay_ms"], c["loss"], c["misorder"].replace("+", "_"), c["outage"])
+    return "d%03d_%s_%s_%s%s" % (c["delay_ms"], c["loss"], c["misorder"].replace("+", "_"), c["outage"],
+                                 "_starved" if c["reservoir"] == "starved" else "")
 
 
 def run_case(runner, scenario_file, out, sets):
@@ -175,7 +188,8 @@ def main():
     for name, c, zoh, s, rows in outs:
         if zoh:
             comp[(name, case_name(c))] = s
-        elif c["delay_ms"] == 0 and c["loss"] == "none" and c["misorder"] == "none" and c["outage"] == "none":
+        elif (c["delay_ms"] == 0 and c["loss"] == "none" and c["misorder"] == "none" and c["outage"] == "none"
+              and c["reservoir"] == "default"):
             refs[name] = rows
     failures = 0
     for name, c, zoh, s, rows in outs:
@@ -187,7 +201,7 @@ def main():
         failures += bool(bad)
         results.setdefault(name, []).append({
             "case": case_name(c), "delay_ms": c["delay_ms"], "jitter_ms": c["jitter_ms"], "loss": c["loss"],
-            "misorder": c["misorder"], "outage": c["outage"], "sets": c["sets"],
+            "misorder": c["misorder"], "outage": c["outage"], "reservoir": c["reservoir"], "sets": c["sets"],
             "min_E_J": s["min_energy_reservoir_J"], "passivity_margin_J": s["master_passivity"]["margin_J"],
             "passivity_violations": s["master_passivity"]["violations"], "collisions": s["collisions"],
             "zoh": {"min_E_J": z["min_energy_reservoir_J"], "passivity_margin_J": z["master_passivity"]["margin_J"],
@@ -199,7 +213,7 @@ def main():
             "pspm_modulated": s["pspm_modulated"], "takeovers": len(s["takeovers"]),
             "force_error_rms_N": err, "force_ref_rms_N": ref_rms, "network": s["network"], "failures": bad})
     for name in results:
-        results[name].sort(key=lambda r: (r["delay_ms"], r["loss"], r["misorder"], r["outage"]))
+        results[name].sort(key=lambda r: (r["delay_ms"], r["loss"], r["misorder"], r["outage"], r["reservoir"]))
     paper_viol = sum(1 for rs in results.values() for r in rs if r["passivity_violations"])
     summary = {"quick": a.quick, "scenarios": names, "cases": len(jobs) // 2, "flights": len(jobs),
                "cases_failed": failures, "paper_pspm_cases_below_17": paper_viol,
@@ -229,14 +243,14 @@ def table(summary):
     lines = []
     for name, rs in summary["results"].items():
         lines += ["", "**%s** (%d cases; reference: delay 0, no impairment)" % (name, len(rs)), "",
-                  "| delay / jitter [ms] | loss | reorder+dup | outage | min E(k) [J] | (17) margin [J]: paper / compensated | collisions / separations "
+                  "| delay / jitter [ms] | loss | reorder+dup | outage | reservoir | min E(k) [J] | (17) margin [J]: paper / compensated | collisions / separations "
                   "| all past the gap [s] | min inter-UAV [m] | min clearance [m] | tracking [m] | PSPM modulated | force error RMS [N] (rel.) |",
-                  "|---|---|---|---|---:|---:|---|---:|---:|---:|---:|---:|---:|"]
+                  "|---|---|---|---|---|---:|---:|---|---:|---:|---:|---:|---:|---:|"]
         for r in rs:
             past = "%.2f" % r["all_past_line_s"] if r["all_past_line_s"] is not None else "never (%s)" % r["uavs_past_line"]
             rel = r["force_error_rms_N"] / r["force_ref_rms_N"] if r["force_ref_rms_N"] > 0 else float("nan")
-            lines.append("| %d / %d | %s | %s | %s | %.3f | %.4f / %.4f | %d / %d | %s | %.3f | %.3f | %.3f | %d | %.3f (%.0f %%) |" % (
-                r["delay_ms"], r["jitter_ms"], r["loss"], r["misorder"], r["outage"], min(r["min_E_J"], r["zoh"]["min_E_J"]),
+            lines.append("| %d / %d | %s | %s | %s | %s | %.3f | %.4f / %.4f | %d / %d | %s | %.3f | %.3f | %.3f | %d | %.3f (%.0f %%) |" % (
+                r["delay_ms"], r["jitter_ms"], r["loss"], r["misorder"], r["outage"], r["reservoir"], min(r["min_E_J"], r["zoh"]["min_E_J"]),
                 r["passivity_margin_J"], r["zoh"]["passivity_margin_J"],
                 r["collisions"] + r["zoh"]["collisions"], r["separations"] + r["zoh"]["separations"], past, r["min_interdistance_m"], r["min_obstacle_clearance_m"],
                 r["max_tracking_error_m"], r["pspm_modulated"], r["force_error_rms_N"], 100 * rel))
@@ -251,13 +265,16 @@ def plot(summary, path):
     fig, axes = plt.subplots(len(names), 2, figsize=(11, 3.6 * len(names)), squeeze=False)
     for row, name in enumerate(names):
         rs = summary["results"][name]
-        combos = sorted({(r["loss"], r["misorder"], r["outage"]) for r in rs})
+        combos = sorted({(r["loss"], r["misorder"], r["outage"], r["reservoir"]) for r in rs})
         colour = {"none": "tab:blue", "iid25": "tab:orange", "burst50": "tab:red"}
         for combo in combos:
-            pts = sorted((r["delay_ms"], r) for r in rs if (r["loss"], r["misorder"], r["outage"]) == combo)
+            pts = sorted(((r["delay_ms"], r) for r in rs if (r["loss"], r["misorder"], r["outage"], r["reservoir"]) == combo),
+                         key=lambda p: p[0])
             d = [p[0] for p in pts]
-            style = dict(color=colour.get(combo[0], "k"), linestyle="-" if combo[1] == "none" else ":",
-                         marker="o" if combo[2] == "none" else "x", label="loss %s, %s, outage %s" % combo)
+            starved = combo[3] == "starved"
+            style = dict(color="tab:green" if starved else colour.get(combo[0], "k"),
+                         linestyle="-" if combo[1] == "none" else ":", marker="o" if combo[2] == "none" else "x",
+                         label="starved reservoir (E(0) 0.02 J)" if starved else "loss %s, %s, outage %s" % combo[:3])
             past = [p[1]["all_past_line_s"] if p[1]["all_past_line_s"] is not None else float("nan") for p in pts]
             axes[row][0].plot(d, past, **style)
             axes[row][1].plot(d, [p[1]["force_error_rms_N"] for p in pts], **style)
@@ -272,7 +289,7 @@ def plot(summary, path):
             ax.grid(alpha=0.3)
     axes[0][1].legend(fontsize=7, loc="upper left")
     fig.suptitle("Every case: E(k) >= 0, no collision, no separation; bound (17) held with the compensated PSPM\n"
-                 "colour: loss; dotted: 25 % reordered + 25 % duplicated; x: a 2 s outage from 8 s", fontsize=10)
+                 "colour: loss (green: starved reservoir); dotted: 25 % reordered + 25 % duplicated; x: a 2 s outage from 8 s", fontsize=10)
     fig.tight_layout(rect=(0, 0, 1, 0.95))
     fig.savefig(path, dpi=90)
     plt.close(fig)

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The quick imperfect-communication campaign (scripts/campaign_network.py --quick, docs/reliability.md)
-in make test: 16 link cases of experiment 1, each flown with the paper's PSPM and with the
-compensated one.
+in make test: 18 link cases of experiment 1 (16 impairments with the scenario's reservoir, and a
+starved reservoir at 0 and 500 ms), each flown with the paper's PSPM and with the compensated one.
 
     test_network_campaign.py PATH_TO_scenario_runner PACKAGE_SOURCE_DIR JUNIT_XML_OUT
 
@@ -9,7 +9,8 @@ One JUnit testcase per case: E(k) >= 0 at every master step, (17) at every maste
 compensated PSPM), no collision, no separation, and every asked impairment really happened.
 Plus:
   * degradation_is_measured: the impaired cases differ from the reference (haptic force error
-    > 0 in each), the reference has none, and at 500 ms PSPM had to modulate;
+    > 0 in each), the reference has none, and PSPM had to modulate in each starved case (the
+    campaign reaches PSPM's regime, at 0 and at 500 ms);
   * checker_flags_violations: the campaign's own checker, fed summaries with E < 0, a (17)
     violation, a collision, a separation and an impairment that did not happen, flags each
     (the assertions above can fail).
@@ -49,21 +50,26 @@ def main():
         with open(res_path) as f:
             res = json.load(f)
         rs = res["results"]["square_passage"]
-        cases.append(("campaign_ran", None if len(rs) == 16 else "expected 16 cases, got %d" % len(rs), wall))
+        cases.append(("campaign_ran", None if len(rs) == 18 else "expected 18 cases, got %d" % len(rs), wall))
         for r in rs:
             cases.append((r["case"], "; ".join(r["failures"]) or None, 0.0))
 
     def degradation():
         if not rs:
             return "no results"
-        ref = [r for r in rs if r["delay_ms"] == 0 and r["loss"] == r["misorder"] == r["outage"] == "none"]
+        ref = [r for r in rs if r["delay_ms"] == 0 and r["loss"] == r["misorder"] == r["outage"] == "none"
+               and r["reservoir"] == "default"]
         if len(ref) != 1 or ref[0]["force_error_rms_N"] != 0.0:
             return "the reference case must have zero force error against itself"
         flat = [r["case"] for r in rs if r is not ref[0] and not r["force_error_rms_N"] > 1e-6]
         if flat:
             return "impaired cases with no effect on the haptic force: %s" % flat
-        if not any(r["pspm_modulated"] > 0 for r in rs if r["delay_ms"] == 500):
-            return "PSPM never modulated at 500 ms: the campaign does not reach PSPM's regime"
+        starved = [r for r in rs if r["reservoir"] == "starved"]
+        if sorted(r["delay_ms"] for r in starved) != [0, 500]:
+            return "expected a starved-reservoir case at 0 and at 500 ms, got %s" % [r["case"] for r in starved]
+        idle = [r["case"] for r in starved if not r["pspm_modulated"] > 0]
+        if idle:
+            return "PSPM never modulated in %s: the campaign does not reach PSPM's regime" % idle
         return None
 
     def checker():
