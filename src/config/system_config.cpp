@@ -234,6 +234,7 @@ void readUavControl(Section& top, SystemConfig& sc) {
     Section s = top.sub("attitude_control");
     sc.attitude.kp_A = s.vec3("kp", sc.attitude.kp_A, 0.0, 1e4);
     sc.attitude.kd_A = s.vec3("kd", sc.attitude.kd_A, 0.0, 1e3);
+    sc.attitude.max_tilt_rate_rps = s.num("max_tilt_rate_dps", sc.attitude.max_tilt_rate_rps / kDeg, 1.0, 5000.0) * kDeg;
     top.put("attitude_control", s.done());
   }
   {

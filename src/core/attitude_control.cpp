@@ -13,6 +13,7 @@ void AttitudeControlParams::validate() const {
   }
   requireAbove("attitude.max_setpoint_tilt_rad", max_setpoint_tilt_rad, 0.0, kPi / 2.0 - 1e-6);
   requireAbove("attitude.max_rate_rps", max_rate_rps, 0.0, 1000.0);
+  requireAbove("attitude.max_tilt_rate_rps", max_tilt_rate_rps, 0.0, 1000.0);
   quad.validate();
 }
 
@@ -85,7 +86,14 @@ AttitudeCommand AttitudeController::update(const AttitudeSetpoint& setpoint,
 
   const AttitudeSetpoint& sp = last_setpoint_;
   const Vec3 eta(estimate.roll_rad, estimate.pitch_rad, estimate.yaw_rad);
-  const Vec3 eta_d(sp.roll_rad, sp.pitch_rad, sp.yaw_rad);
+  Vec3 eta_d(sp.roll_rad, sp.pitch_rad, sp.yaw_rad);
+  // The tilt-rate guard: roll and pitch errors clamped to max_tilt_rate k_dA / k_pA, so that a
+  // large swing approaches at most max_tilt_rate_rps (the rate at which k_pA e = k_dA eta_dot).
+  for (int i = 0; i < 2; ++i) {
+    const double e_max = p_.max_tilt_rate_rps * p_.kd_A(i) / p_.kp_A(i);
+    const double e = wrapAngle(eta_d(i) - eta(i));
+    if (std::abs(e) > e_max) eta_d(i) = eta(i) + std::copysign(e_max, e);
+  }
   const Vec3 gamma = torqueLaw(eta, eta_d, estimate.rate_body_rps);
 
   AttitudeCommand cmd;

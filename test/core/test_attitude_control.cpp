@@ -211,6 +211,78 @@ TEST(AttitudeControl, ClosedLoopConvergesForAllGridPairs) {
               worst_a(2), worst_b(0), worst_b(1), worst_b(2));
 }
 
+namespace {
+// The same closed loop as settleTime, with the given params: the largest body rate [rad/s] of a
+// swing from start to goal, and the final rotation error [rad] after T seconds.
+double swingPeakRate(const AttitudeControlParams& params, const Vec3& start, const Vec3& goal, double T,
+                     double* final_err) {
+  AttitudeController ctl{params};
+  Mixer mixer(kQuad);
+  RigidBodyState s0;
+  s0.R_body_to_ned = rotationFromEuler(start);
+  RigidBodyModel model(kQuad, s0);
+  RotorModel rotors(kQuad, Vec4::Constant(kQuad.hoverThrust_N() / 4.0));
+  const double dt = 0.0005;
+  AttitudeSetpoint sp{kQuad.hoverThrust_N(), goal(0), goal(1), goal(2)};
+  Vec4 cmd = rotors.force_N();
+  double peak = 0.0;
+  for (int k = 0; k < static_cast<int>(T / dt); ++k) {
+    if (k % 4 == 0) {
+      const Vec3 eta = model.euler();
+      const AttitudeCommand ac =
+          ctl.update(sp, AttitudeEstimate{eta(0), eta(1), eta(2), model.state().rate_body_rps});
+      cmd = mixer.mix(ac.thrust_N, ac.torque_body_Nm).rotor_force_N;
+    }
+    const Wrench w = mixer.wrenchFromRotorForces(rotors.step(dt, cmd));
+    model.step(dt, w.thrust_N, w.torque_body_Nm);
+    peak = std::max(peak, model.state().rate_body_rps.norm());
+  }
+  *final_err = Eigen::AngleAxisd(rotationFromEuler(goal).transpose() * model.state().R_body_to_ned).angle();
+  return peak;
+}
+}  // namespace
+
+// The tilt-rate guard: a 60 deg pitch swing, from braking at the position loop's 30 deg tilt
+// limit to accelerating at it (as when a link outage ends and every VP steps to full speed),
+// stays under the gyro's 300 deg/s range with the guard, and goes beyond it without (so the
+// assertion can fail); small errors are not touched.
+TEST(AttitudeControl, TiltRateGuardKeepsSwingsInsideTheGyroRange) {
+  const double gyro_range_rps = 300.0 * kPi / 180.0;
+  const Vec3 from(0.0, 0.52, 0.0), to(0.0, -0.52, 0.0);
+  AttitudeControlParams guarded;
+  AttitudeControlParams unguarded;
+  unguarded.max_tilt_rate_rps = 1000.0;
+  double err_g = 0.0, err_u = 0.0;
+  const double peak_g = swingPeakRate(guarded, from, to, 2.0, &err_g);
+  const double peak_u = swingPeakRate(unguarded, from, to, 2.0, &err_u);
+  std::printf("tilt-rate guard: 60 deg pitch swing, peak rate %.2f rad/s guarded (limit %.2f), %.2f rad/s "
+              "unguarded (gyro range %.2f)\n", peak_g, guarded.max_tilt_rate_rps, peak_u, gyro_range_rps);
+  EXPECT_LT(peak_g, 1.2 * guarded.max_tilt_rate_rps);
+  EXPECT_LT(peak_g, gyro_range_rps);
+  EXPECT_GT(peak_u, gyro_range_rps);
+  EXPECT_LT(err_g, 0.01);  // it still gets there
+  EXPECT_LT(err_u, 0.01);
+
+  // Below the clamp (36 deg at the defaults) update() is eq. (9) itself.
+  AttitudeController ctl{guarded};
+  const AttitudeEstimate est{0.05, -0.1, 0.2, Vec3(0.3, -0.2, 0.1)};
+  const AttitudeSetpoint sp{kQuad.hoverThrust_N(), 0.3, 0.2, 0.1};
+  const Vec3 eta(est.roll_rad, est.pitch_rad, est.yaw_rad);
+  const Vec3 law = ctl.torqueLaw(eta, Vec3(sp.roll_rad, sp.pitch_rad, sp.yaw_rad), est.rate_body_rps);
+  const AttitudeCommand c = ctl.update(sp, est);
+  if (!c.torque_saturated) {
+    EXPECT_NEAR((c.torque_body_Nm - law).norm(), 0.0, 1e-12);
+  }
+  // Beyond it, the error is clamped: the torque is that of the clamped setpoint.
+  const AttitudeSetpoint far{kQuad.hoverThrust_N(), 0.05, 1.0, 0.2};
+  const double e_max = guarded.max_tilt_rate_rps * guarded.kd_A(1) / guarded.kp_A(1);
+  const Vec3 law_far = ctl.torqueLaw(eta, Vec3(0.05, -0.1 + e_max, 0.2), est.rate_body_rps);
+  const AttitudeCommand cf = ctl.update(far, est);
+  if (!cf.torque_saturated) {
+    EXPECT_NEAR((cf.torque_body_Nm - law_far).norm(), 0.0, 1e-12);
+  }
+}
+
 TEST(AttitudeControl, BadSetpointKeepsRegulatingBadEstimateHoldsCommand) {
   AttitudeController ctl{AttitudeControlParams{}};
   const AttitudeSetpoint good{12.0, 0.1, -0.1, 0.5};
@@ -281,6 +353,9 @@ TEST(AttitudeControl, ParamErrorsNameTheKey) {
   p = AttitudeControlParams{};
   p.max_setpoint_tilt_rad = 2.0;
   expectKey(p, "attitude.max_setpoint_tilt_rad");
+  p = AttitudeControlParams{};
+  p.max_tilt_rate_rps = 0.0;
+  expectKey(p, "attitude.max_tilt_rate_rps");
   p = AttitudeControlParams{};
   p.quad.mass_kg = 0.0;
   expectKey(p, "quadrotor.mass_kg");

@@ -9,6 +9,15 @@
 //   * The yaw error psi_d - psi is wrapped to (-pi, pi] so the vehicle turns the short way.
 //   * The torque is saturated per axis to what the rotors can deliver at the commanded thrust
 //     (Mixer::torqueCapacity), so the PD term does not wind the request far beyond the mixer.
+//   * Tilt-rate guard (update(), not torqueLaw()): the roll and pitch errors are clamped to
+//     +-max_tilt_rate_rps k_dA / k_pA, so a large swing of the setpoint is approached at no more
+//     than max_tilt_rate_rps (where k_pA e = k_dA eta_dot) instead of as fast as the gains go.
+//     The gyro clips at +-300 deg/s (ADXRS610, Section III-A), and a clipped sample is no use to
+//     the complementary filter: the attitude loop drops it, and a swing that clipped for longer
+//     than the Safe Module's IMU timeout read as a dead IMU (seen in a Monte Carlo run: a 2 s
+//     outage ended with a 1.1 m/s step of every VP, and 15 of 16 UAVs took over on imu_stale).
+//     Errors below the clamp (36 deg at the defaults) are untouched, so is normal flight. Like
+//     PX4's MC_ROLLRATE_MAX / MC_PITCHRATE_MAX (220 deg/s).
 //
 // Bad input policy (counted in health()):
 //   * rejected setpoint (non-finite, |roll|/|pitch| >= max_setpoint_tilt_rad, thrust outside
@@ -50,7 +59,7 @@ struct AttitudeControlParams {
   /// values). The inner loop's lag, with the 47 ms motor time constant, sets the VP-UAV tracking
   /// error where the VPs brake at the obstacles of experiment 1: with 64 / 14 (8 rad/s) the
   /// worst error over 40 noise seeds reached 0.1008 m (median 0.089), at the paper's bar of 5 % of
-  /// the 2 m edge; with 100 / 18 it is 0.086 m (median 0.072). docs/scenarios.md, "UAV control".
+  /// the 2 m edge; with 100 / 18 it is 0.086 m (median 0.072). docs/results.md, "What it took".
   Vec3 kp_A = Vec3(100.0, 100.0, 16.0);
   /// k_dA of eq. (9) per Euler axis [1/s], each in (0, 1e3]. Default roll/pitch 18, yaw 8.
   Vec3 kd_A = Vec3(18.0, 18.0, 8.0);
@@ -58,6 +67,9 @@ struct AttitudeControlParams {
   double max_setpoint_tilt_rad = 1.2;
   /// Body-rate plausibility limit [rad/s], (0, 1000].
   double max_rate_rps = 35.0;
+  /// Tilt-rate guard [rad/s], (0, 1000]: the fastest a roll/pitch error is closed (see above).
+  /// Default 3.5 (200 deg/s, two thirds of the gyro's 300 deg/s range).
+  double max_tilt_rate_rps = 3.5;
   /// Vehicle (J, rotor limits for the torque saturation).
   QuadrotorParams quad;
 
