@@ -149,9 +149,14 @@ TEST(AttitudeControl, TorqueLawIsEquation9) {
 
 namespace {
 // Attitude loop at 500 Hz, model at 2 kHz, mixer + rotor lag; truth attitude as feedback.
-// Returns the time [s] after which the attitude error stays below tol (or -1).
-double settleTime(const Vec3& start, const Vec3& goal, double T, double tol, double* max_force) {
-  AttitudeController ctl{AttitudeControlParams{}};
+struct SwingRun {
+  double settled_at_s = -1.0;  ///< time after which the error stays below tol (-1: never)
+  double peak_rate_rps = 0.0;  ///< largest body rate norm
+  double final_error_rad = 0.0;
+  double max_force_N = 0.0;    ///< largest rotor force
+};
+SwingRun flySwing(const AttitudeControlParams& params, const Vec3& start, const Vec3& goal, double T, double tol) {
+  AttitudeController ctl{params};
   Mixer mixer(kQuad);
   RigidBodyState s0;
   s0.R_body_to_ned = rotationFromEuler(start);
@@ -161,7 +166,7 @@ double settleTime(const Vec3& start, const Vec3& goal, double T, double tol, dou
   const int ratio = 4;
   AttitudeSetpoint sp{kQuad.hoverThrust_N(), goal(0), goal(1), goal(2)};
   Vec4 cmd = rotors.force_N();
-  double settled_at = -1.0;
+  SwingRun run;
   const int steps = static_cast<int>(T / dt);
   for (int k = 0; k < steps; ++k) {
     if (k % ratio == 0) {
@@ -171,19 +176,26 @@ double settleTime(const Vec3& start, const Vec3& goal, double T, double tol, dou
       cmd = mixer.mix(ac.thrust_N, ac.torque_body_Nm).rotor_force_N;
     }
     const Vec4& f = rotors.step(dt, cmd);
-    *max_force = std::max(*max_force, f.maxCoeff());
+    run.max_force_N = std::max(run.max_force_N, f.maxCoeff());
     const Wrench w = mixer.wrenchFromRotorForces(f);
     model.step(dt, w.thrust_N, w.torque_body_Nm);
+    run.peak_rate_rps = std::max(run.peak_rate_rps, model.state().rate_body_rps.norm());
     // Error as the rotation angle between R and R_d (independent of the Euler split).
     const Mat3 Re = rotationFromEuler(goal).transpose() * model.state().R_body_to_ned;
-    const double err = Eigen::AngleAxisd(Re).angle();
-    if (err > tol || model.state().rate_body_rps.norm() > 0.05) {
-      settled_at = -1.0;
-    } else if (settled_at < 0.0) {
-      settled_at = (k + 1) * dt;
+    run.final_error_rad = Eigen::AngleAxisd(Re).angle();
+    if (run.final_error_rad > tol || model.state().rate_body_rps.norm() > 0.05) {
+      run.settled_at_s = -1.0;
+    } else if (run.settled_at_s < 0.0) {
+      run.settled_at_s = (k + 1) * dt;
     }
   }
-  return settled_at;
+  return run;
+}
+// The default controller's settle time [s] from start to goal (or -1).
+double settleTime(const Vec3& start, const Vec3& goal, double T, double tol, double* max_force) {
+  const SwingRun run = flySwing(AttitudeControlParams{}, start, goal, T, tol);
+  *max_force = std::max(*max_force, run.max_force_N);
+  return run.settled_at_s;
 }
 }  // namespace
 
@@ -211,37 +223,6 @@ TEST(AttitudeControl, ClosedLoopConvergesForAllGridPairs) {
               worst_a(2), worst_b(0), worst_b(1), worst_b(2));
 }
 
-namespace {
-// The same closed loop as settleTime, with the given params: the largest body rate [rad/s] of a
-// swing from start to goal, and the final rotation error [rad] after T seconds.
-double swingPeakRate(const AttitudeControlParams& params, const Vec3& start, const Vec3& goal, double T,
-                     double* final_err) {
-  AttitudeController ctl{params};
-  Mixer mixer(kQuad);
-  RigidBodyState s0;
-  s0.R_body_to_ned = rotationFromEuler(start);
-  RigidBodyModel model(kQuad, s0);
-  RotorModel rotors(kQuad, Vec4::Constant(kQuad.hoverThrust_N() / 4.0));
-  const double dt = 0.0005;
-  AttitudeSetpoint sp{kQuad.hoverThrust_N(), goal(0), goal(1), goal(2)};
-  Vec4 cmd = rotors.force_N();
-  double peak = 0.0;
-  for (int k = 0; k < static_cast<int>(T / dt); ++k) {
-    if (k % 4 == 0) {
-      const Vec3 eta = model.euler();
-      const AttitudeCommand ac =
-          ctl.update(sp, AttitudeEstimate{eta(0), eta(1), eta(2), model.state().rate_body_rps});
-      cmd = mixer.mix(ac.thrust_N, ac.torque_body_Nm).rotor_force_N;
-    }
-    const Wrench w = mixer.wrenchFromRotorForces(rotors.step(dt, cmd));
-    model.step(dt, w.thrust_N, w.torque_body_Nm);
-    peak = std::max(peak, model.state().rate_body_rps.norm());
-  }
-  *final_err = Eigen::AngleAxisd(rotationFromEuler(goal).transpose() * model.state().R_body_to_ned).angle();
-  return peak;
-}
-}  // namespace
-
 // The tilt-rate guard: a 60 deg pitch swing, from braking at the position loop's 30 deg tilt
 // limit to accelerating at it (as when a link outage ends and every VP steps to full speed),
 // stays under the gyro's 300 deg/s range with the guard, and goes beyond it without (so the
@@ -252,16 +233,16 @@ TEST(AttitudeControl, TiltRateGuardKeepsSwingsInsideTheGyroRange) {
   AttitudeControlParams guarded;
   AttitudeControlParams unguarded;
   unguarded.max_tilt_rate_rps = 1000.0;
-  double err_g = 0.0, err_u = 0.0;
-  const double peak_g = swingPeakRate(guarded, from, to, 2.0, &err_g);
-  const double peak_u = swingPeakRate(unguarded, from, to, 2.0, &err_u);
+  const SwingRun g = flySwing(guarded, from, to, 2.0, 0.01);
+  const SwingRun u = flySwing(unguarded, from, to, 2.0, 0.01);
+  const double peak_g = g.peak_rate_rps, peak_u = u.peak_rate_rps;
   std::printf("tilt-rate guard: 60 deg pitch swing, peak rate %.2f rad/s guarded (limit %.2f), %.2f rad/s "
               "unguarded (gyro range %.2f)\n", peak_g, guarded.max_tilt_rate_rps, peak_u, gyro_range_rps);
   EXPECT_LT(peak_g, 1.2 * guarded.max_tilt_rate_rps);
   EXPECT_LT(peak_g, gyro_range_rps);
   EXPECT_GT(peak_u, gyro_range_rps);
-  EXPECT_LT(err_g, 0.01);  // it still gets there
-  EXPECT_LT(err_u, 0.01);
+  EXPECT_LT(g.final_error_rad, 0.01);  // it still gets there
+  EXPECT_LT(u.final_error_rad, 0.01);
 
   // Below the clamp (36 deg at the defaults) update() is eq. (9) itself.
   AttitudeController ctl{guarded};
