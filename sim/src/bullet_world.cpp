@@ -4,6 +4,8 @@
 
 #include "swarm_teleop/sim/bullet_world.hpp"
 
+#include "swarm_teleop/sim/free_flight_clearance.hpp"
+
 #include <btBulletDynamicsCommon.h>
 
 #include <algorithm>
@@ -40,6 +42,7 @@ void BulletWorldParams::validate() const {
   core::requireInRange("bullet_world.solver_iterations", solver_iterations, 1, 1000);
   core::requireInRange("bullet_world.obstacle_friction", obstacle_friction, 0.0, 10.0);
   core::requireInRange("bullet_world.obstacle_restitution", obstacle_restitution, 0.0, 1.0);
+  core::requireInRange("bullet_world.shortcut_clearance_m", shortcut_clearance_m, 0.05, 10.0);
 }
 
 struct BulletWorld::Impl {
@@ -64,7 +67,17 @@ struct BulletWorld::Impl {
   std::vector<ContactEvent> new_events;
   core::InputHealth health;
 
-  explicit Impl(const BulletWorldParams& params) : p(params) {
+  // The free-flight shortcut (header): the UAV bodies in insertion order, their bounding radii,
+  // the static obstacles' geometry, and the positions gathered for the clearance test.
+  std::vector<btRigidBody*> uavs;
+  std::vector<double> uav_radius_m;
+  std::vector<core::Obstacle> obstacles;
+  std::vector<core::Vec3> uav_pos_m;
+  FreeFlightClearance clearance;
+  std::uint64_t shortcut_steps = 0;
+
+  explicit Impl(const BulletWorldParams& params)
+      : p(params), clearance(params.shortcut_clearance_m) {
     world.setGravity(btVector3(0.0, 0.0, core::kGravity_mps2));  // NED: gravity along +z
     world.getSolverInfo().m_numIterations = p.solver_iterations;
   }
@@ -73,7 +86,75 @@ struct BulletWorld::Impl {
   }
 
   void updateContacts();
+  bool shortcutApplies();
+  void integrateFreeBodies(double dt_s);
 };
+
+// Everything stepSimulation would do beyond integrating each body on its own needs a contact
+// point, a constraint or a body the shortcut does not model; rule each of them out, cheapest first.
+bool BulletWorld::Impl::shortcutApplies() {
+  if (!p.free_flight_shortcut || uavs.empty()) return false;
+  if (world.getNumConstraints() != 0) return false;
+  if (world.getNumCollisionObjects() !=
+      static_cast<int>(uavs.size() + obstacle_bodies.size())) {
+    return false;
+  }
+  const int n_manifolds = dispatcher.getNumManifolds();
+  for (int i = 0; i < n_manifolds; ++i) {
+    if (dispatcher.getManifoldByIndexInternal(i)->getNumContacts() > 0) return false;
+  }
+  uav_pos_m.resize(uavs.size());
+  for (std::size_t i = 0; i < uavs.size(); ++i) {
+    const btRigidBody& b = *uavs[i];
+    // Bodies as BulletQuadrotor builds them: dynamic, never asleep, no CCD, gyroscopic term
+    // implicit in the body frame only (the one the integration below reproduces).
+    if (b.isStaticOrKinematicObject() || b.getActivationState() != DISABLE_DEACTIVATION ||
+        b.getCcdSquareMotionThreshold() != 0.0 ||
+        (b.getFlags() & (BT_ENABLE_GYROSCOPIC_FORCE_EXPLICIT |
+                         BT_ENABLE_GYROSCOPIC_FORCE_IMPLICIT_WORLD |
+                         BT_ENABLE_GYROSCOPIC_FORCE_IMPLICIT_BODY)) !=
+            BT_ENABLE_GYROSCOPIC_FORCE_IMPLICIT_BODY) {
+      return false;
+    }
+    const btVector3& o = b.getWorldTransform().getOrigin();
+    uav_pos_m[i] = core::Vec3(o.x(), o.y(), o.z());
+  }
+  return clearance.clear(uav_pos_m, uav_radius_m);
+}
+
+// One body's share of stepSimulation(dt, 0) when it has no contact and no constraint, as Bullet
+// 3.24 computes it, so that the result is bit-identical:
+//  - applyGravity(): the total force gains m g;
+//  - predictUnconstraintMotion: applyDamping (velocities are integrated by the solver), skipped
+//    when it is the identity;
+//  - the solver's body setup (initSolverBody, convertBodies): external impulses
+//    F m^-1 dt and (tau^T I_w^-1) dt, plus the implicit body-frame gyroscopic impulse;
+//  - its write-back: velocity + zero solver delta (kept: it turns -0 into +0 as Bullet does)
+//    + the external impulse;
+//  - integrateTransforms: hit fraction 1, the exponential-map transform (no CCD), which also
+//    updates the world inertia tensor;
+//  - clearForces().
+// The islands, broadphase and narrowphase leave a body without contact points untouched.
+void BulletWorld::Impl::integrateFreeBodies(double dt_s) {
+  const btVector3 zero(0.0, 0.0, 0.0);
+  for (btRigidBody* b : uavs) {
+    b->applyGravity();
+    // applyDamping scales the velocities by pow(1 - damping, dt): exactly 1 for zero damping
+    // (pow(1, y) = 1 by the C standard), so it is skipped then (its pow was 2 % of a 512-UAV
+    // run). BulletQuadrotor never turns on Bullet's "additional damping".
+    if (b->getLinearDamping() != 0.0 || b->getAngularDamping() != 0.0) b->applyDamping(dt_s);
+    const btVector3 force_impulse = b->getTotalForce() * b->getInvMass() * dt_s;
+    btVector3 torque_impulse = b->getTotalTorque() * b->getInvInertiaTensorWorld() * dt_s;
+    torque_impulse += b->computeGyroscopicImpulseImplicit_Body(dt_s);
+    b->setLinearVelocity((b->getLinearVelocity() + zero) + force_impulse);
+    b->setAngularVelocity((b->getAngularVelocity() + zero) + torque_impulse);
+    b->setHitFraction(1.0);
+    btTransform predicted;
+    b->predictIntegratedTransform(dt_s, predicted);
+    b->proceedToTransform(predicted);
+    b->clearForces();
+  }
+}
 
 void BulletWorld::Impl::updateContacts() {
   scratch.clear();
@@ -184,6 +265,8 @@ int BulletWorld::addObstacle(const core::Obstacle& o) {
   body->setUserIndex(static_cast<int>(BodyTag::kObstacle));
   body->setUserIndex2(id);
   impl_->world.addRigidBody(body.get());
+  impl_->obstacles.push_back(o);
+  impl_->clearance.setObstacles(impl_->obstacles);
   impl_->obstacle_shapes.push_back(std::move(shape));
   impl_->obstacle_bodies.push_back(std::move(body));
   return id;
@@ -202,8 +285,13 @@ bool BulletWorld::step(double dt_s) {
     return false;
   }
   impl_->health.count(core::Rejection::kNone);
-  // maxSubSteps = 0: Bullet's "variable step" mode, exactly one internal step of dt_s.
-  impl_->world.stepSimulation(dt_s, 0);
+  if (impl_->shortcutApplies()) {
+    impl_->integrateFreeBodies(dt_s);
+    ++impl_->shortcut_steps;
+  } else {
+    // maxSubSteps = 0: Bullet's "variable step" mode, exactly one internal step of dt_s.
+    impl_->world.stepSimulation(dt_s, 0);
+  }
   impl_->time_s += dt_s;
   ++impl_->steps;
   impl_->updateContacts();
@@ -217,17 +305,31 @@ const std::vector<ContactEvent>& BulletWorld::newContactEventsLastStep() const {
   return impl_->new_events;
 }
 const core::InputHealth& BulletWorld::health() const { return impl_->health; }
+std::uint64_t BulletWorld::shortcutStepCount() const { return impl_->shortcut_steps; }
+std::uint64_t BulletWorld::clearanceCheckCount() const { return impl_->clearance.fullChecks(); }
 
 int BulletWorld::addUavBody(btRigidBody* body) {
   const int id = impl_->next_uav_id++;  // never reused, so an old pair key cannot come back
   body->setUserIndex(static_cast<int>(BodyTag::kUav));
   body->setUserIndex2(id);
   impl_->world.addRigidBody(body);
+  btVector3 center;
+  btScalar radius = 0.0;
+  body->getCollisionShape()->getBoundingSphere(center, radius);  // centre 0 for our shapes
+  impl_->uavs.push_back(body);
+  impl_->uav_radius_m.push_back(center.length() + radius);
+  impl_->clearance.invalidate();
   return id;
 }
 
 void BulletWorld::removeUavBody(btRigidBody* body) {
   impl_->world.removeRigidBody(body);
+  auto it = std::find(impl_->uavs.begin(), impl_->uavs.end(), body);
+  if (it != impl_->uavs.end()) {
+    impl_->uav_radius_m.erase(impl_->uav_radius_m.begin() + (it - impl_->uavs.begin()));
+    impl_->uavs.erase(it);
+  }
+  impl_->clearance.invalidate();
 }
 
 btDiscreteDynamicsWorld& BulletWorld::dynamicsWorld() { return impl_->world; }

@@ -83,6 +83,8 @@ core::Vec3 Plant::trueSpecificForceBody_mps2(int i) const {
 
 const ContactCounts& Plant::contacts() const { return world_->contacts(); }
 
+std::uint64_t Plant::shortcutStepCount() const { return world_->shortcutStepCount(); }
+
 const std::vector<ContactEvent>& Plant::newContactEvents() const { return world_->newContactEventsLastStep(); }
 
 double Plant::stepDevice(const core::Vec3& tau_N) {

@@ -132,7 +132,8 @@ std::string summaryJson(const Scenario& sc, const RunSummary& S) {
   s += "  \"ticks\": {\"master\": " + std::to_string(S.ticks_master) + ", \"vp\": " + std::to_string(S.ticks_vp) +
        ", \"position\": " + std::to_string(S.ticks_position) + ", \"safe_module\": " + std::to_string(S.ticks_safe) +
        ", \"attitude\": " + std::to_string(S.ticks_attitude) +
-       ", \"physics\": " + std::to_string(S.ticks_physics) + ", \"log_rows\": " + std::to_string(S.log_rows) + "},\n";
+       ", \"physics\": " + std::to_string(S.ticks_physics) +
+       ", \"physics_shortcut\": " + std::to_string(S.ticks_physics_shortcut) + ", \"log_rows\": " + std::to_string(S.log_rows) + "},\n";
   s += "  \"wall_time_by_layer_s\": {\"master\": " + std::to_string(S.wall_master_s) + ", \"vp\": " +
        std::to_string(S.wall_vp_s) + ", \"position\": " + std::to_string(S.wall_position_s) +
        ", \"safe_module\": " + std::to_string(S.wall_safe_s) + ", \"attitude\": " + std::to_string(S.wall_attitude_s) + ", \"physics\": " +

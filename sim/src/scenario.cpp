@@ -210,6 +210,13 @@ Scenario loadScenario(const std::string& file, const std::vector<std::string>& o
       sc.plant.device.viscous_damping_Nspm = s.num("viscous_damping_Nspm", 0.0, 0.0, 100.0);
       pl.put("device", s.done());
     }
+    {
+      Section s = pl.sub("physics");
+      BulletWorldParams& w = sc.plant.world;
+      w.free_flight_shortcut = s.flag("free_flight_shortcut", w.free_flight_shortcut);
+      w.shortcut_clearance_m = s.num("shortcut_clearance_m", w.shortcut_clearance_m, 0.05, 10.0);
+      pl.put("physics", s.done());
+    }
     top.put("plant", pl.done());
   }
   {  // ---- the simulated operator

@@ -381,6 +381,7 @@ class ScenarioRun {
     }
     RunSummary S = acc_.finish(plant_, uavs_, pspm_, feedback_);
     S.wall_time_s = seconds(wall0, Clock::now());
+    S.ticks_physics_shortcut = plant_.shortcutStepCount();
     S.sim_time_s = static_cast<double>(c.ticks) / static_cast<double>(c.base_hz);
     S.uav_seconds_per_wall_second = S.wall_time_s > 0 ? N_ * S.sim_time_s / S.wall_time_s : 0.0;
     return S;

@@ -14,6 +14,18 @@
 // Determinism: step() calls stepSimulation(dt, 0): exactly one internal step of exactly dt, no
 // Bullet sub-stepping and no interpolation, so the caller owns the schedule. Same inputs in the
 // same order give bit-identical results.
+//
+// Free-flight shortcut (BulletWorldParams::free_flight_shortcut, on by default): while every
+// UAV is provably farther than a safety margin from every other body, no contact point can
+// exist, and Bullet's step reduces to integrating each body on its own. step() then does that
+// integration itself, with Bullet's own per-body functions in the order stepSimulation calls
+// them (gravity, damping, the solver's external impulses and implicit gyroscopic term, the
+// write-back, the exponential-map transform update), skipping the broadphase, the narrowphase,
+// the islands and the solver setup. The bodies' states are bit-identical to Bullet's step
+// (test_bullet_world_shortcut); after a contact the shortcut resumes once the clearance holds
+// again. "Provably clear" is checked on bounding spheres: a spatial hash gives each UAV a
+// distance budget it may drift from its anchor, half its clearance less the margin, and the
+// hash is rebuilt only when some UAV has used its budget.
 #pragma once
 
 #if defined(BT_BULLET_VERSION) && !defined(BT_USE_DOUBLE_PRECISION)
@@ -53,6 +65,10 @@ struct BulletWorldParams {
   /// as friction_a * friction_b and restitution_a * restitution_b.
   double obstacle_friction = 0.8;
   double obstacle_restitution = 0.0;
+  /// Integrate the bodies directly, without Bullet's collision pipeline and solver, while no
+  /// UAV is within shortcut_clearance_m [m], [0.05, 10], of another body (see the header).
+  bool free_flight_shortcut = true;
+  double shortcut_clearance_m = 0.1;
 
   /// Throws core::ParamError naming the key ("bullet_world.<field>").
   void validate() const;
@@ -107,6 +123,10 @@ class BulletWorld {
   const std::vector<ContactEvent>& newContactEventsLastStep() const;
   /// Refused step() calls (bad dt).
   const core::InputHealth& health() const;
+  /// Steps taken by the free-flight shortcut (the rest went through stepSimulation), and the
+  /// clearance checks (spatial-hash rebuilds) made for it.
+  std::uint64_t shortcutStepCount() const;
+  std::uint64_t clearanceCheckCount() const;
 
   // --- for sim-internal code (bullet_quadrotor.cpp); users need no Bullet header ---------
   /// Adds a dynamic UAV body (tags it kUav with a fresh UAV id, which is returned).

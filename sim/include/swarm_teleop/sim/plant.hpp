@@ -78,6 +78,8 @@ class Plant {
   /// True specific force of UAV i over the last physics step [m/s^2, body].
   core::Vec3 trueSpecificForceBody_mps2(int i) const;
   const ContactCounts& contacts() const;
+  /// Physics steps the world took by its free-flight shortcut (BulletWorld::shortcutStepCount).
+  std::uint64_t shortcutStepCount() const;
   /// The contact episodes that started in the last physics step.
   const std::vector<ContactEvent>& newContactEvents() const;
   const BulletQuadrotor& quadrotor(int i) const { return *uavs_[i].body; }

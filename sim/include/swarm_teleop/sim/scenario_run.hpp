@@ -122,6 +122,8 @@ struct RunSummary {
   std::uint64_t rejected_inputs = 0;      ///< sum of every unit's InputHealth rejections
   std::uint64_t ticks_master = 0, ticks_vp = 0, ticks_position = 0, ticks_safe = 0, ticks_attitude = 0,
                 ticks_physics = 0, log_rows = 0;
+  /// Physics steps taken by the free-flight shortcut (BulletWorldParams::free_flight_shortcut).
+  std::uint64_t ticks_physics_shortcut = 0;
   /// Wall time per layer [s] (where the time goes; measured with steady_clock per layer).
   double wall_master_s = 0.0, wall_vp_s = 0.0, wall_position_s = 0.0, wall_safe_s = 0.0, wall_attitude_s = 0.0,
          wall_physics_s = 0.0, wall_log_s = 0.0, wall_figures_s = 0.0;
