@@ -24,11 +24,38 @@ void FlightFigures::observe(const std::vector<core::Vec3>& x) {
     if (sep && !separated_[e]) ++separations_;  // an episode counts once
     separated_[e] = sep;
   }
+  lowerMinInterdistance(x);
+  for (const auto& xi : x) {
+    for (const auto& o : obstacles_) min_clearance_m_ = std::min(min_clearance_m_, o.distance_m(xi));
+    min_altitude_m_ = std::min(min_altitude_m_, -xi.z());
+  }
+}
+
+void FlightFigures::lowerMinInterdistance(const std::vector<core::Vec3>& x) {
   const std::size_t n = x.size();
+  // Each pair as the all-pairs loop below computes it (lower index first), so that both paths
+  // give the same bits.
+  const auto pairSq = [&](std::size_t i, std::size_t j) {
+    return i < j ? (x[i] - x[j]).squaredNorm() : (x[j] - x[i]).squaredNorm();
+  };
+  // The sweep's reach: the smallest distance so far, widened by a hair so that the rounding of
+  // the square root can never hide a pair that would lower it.
+  const double reach_m = std::sqrt(min_sq_) * (1.0 + 1e-9);
+  bool finite = std::isfinite(reach_m) && n >= kSweepFromUavs && n <= 0xFFFFFFFFu;
+  for (std::size_t i = 0; i < n && finite; ++i) finite = core::allFinite(x[i]);
+  if (finite) {
+    by_north_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) by_north_[i] = {x[i].x(), static_cast<std::uint32_t>(i)};
+    std::sort(by_north_.begin(), by_north_.end());
+    for (std::size_t a = 0; a < n; ++a) {
+      for (std::size_t b = a + 1; b < n && by_north_[b].first - by_north_[a].first < reach_m; ++b) {
+        min_sq_ = std::min(min_sq_, pairSq(by_north_[a].second, by_north_[b].second));
+      }
+    }
+    return;
+  }
   for (std::size_t i = 0; i < n; ++i) {
     for (std::size_t j = i + 1; j < n; ++j) min_sq_ = std::min(min_sq_, (x[i] - x[j]).squaredNorm());
-    for (const auto& o : obstacles_) min_clearance_m_ = std::min(min_clearance_m_, o.distance_m(x[i]));
-    min_altitude_m_ = std::min(min_altitude_m_, -x[i].z());
   }
 }
 

@@ -8,21 +8,7 @@ namespace swarm_teleop {
 namespace sim {
 
 namespace {
-
 constexpr double kFarOut_m = 1e6;
-constexpr std::int64_t kKeyOffset = std::int64_t{1} << 20;  // cells per axis: 2^21
-
-// Cell index of one coordinate, then the three packed into 21 bits each.
-std::int64_t cellIndex(double x_m, double cell_m) {
-  return static_cast<std::int64_t>(std::floor(x_m / cell_m));
-}
-std::uint64_t cellKey(std::int64_t ix, std::int64_t iy, std::int64_t iz) {
-  const auto pack = [](std::int64_t i) {
-    return static_cast<std::uint64_t>(i + kKeyOffset) & 0x1FFFFFu;
-  };
-  return (pack(ix) << 42) | (pack(iy) << 21) | pack(iz);
-}
-
 }  // namespace
 
 FreeFlightClearance::FreeFlightClearance(double margin_m, double cell_m)
@@ -80,35 +66,16 @@ bool FreeFlightClearance::fullCheck(const std::vector<core::Vec3>& pos_m,
   const double cell = std::max(cell_m_, 4.0 * r_max + 2.0 * margin_m_);
   const double far_gap = cell - 2.0 * r_max;  // > margin: the cap of every clearance
 
-  cells_.resize(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const core::Vec3& p = pos_m[i];
-    cells_[i] = {cellKey(cellIndex(p.x(), cell), cellIndex(p.y(), cell), cellIndex(p.z(), cell)),
-                 static_cast<int>(i)};
-  }
-  std::sort(cells_.begin(), cells_.end());
+  if (!hash_.build(pos_m, cell)) return false;
 
   anchor_m_ = pos_m;
   budget_m_.assign(n, 0.0);
   for (std::size_t i = 0; i < n; ++i) {
     const core::Vec3& p = pos_m[i];
     double gap = far_gap;
-    const std::int64_t ix = cellIndex(p.x(), cell), iy = cellIndex(p.y(), cell),
-                       iz = cellIndex(p.z(), cell);
-    for (std::int64_t dx = -1; dx <= 1; ++dx) {
-      for (std::int64_t dy = -1; dy <= 1; ++dy) {
-        for (std::int64_t dz = -1; dz <= 1; ++dz) {
-          const std::uint64_t key = cellKey(ix + dx, iy + dy, iz + dz);
-          auto it = std::lower_bound(cells_.begin(), cells_.end(),
-                                     std::make_pair(key, std::numeric_limits<int>::min()));
-          for (; it != cells_.end() && it->first == key; ++it) {
-            const auto j = static_cast<std::size_t>(it->second);
-            if (j == i) continue;
-            gap = std::min(gap, (p - pos_m[j]).norm() - radius_m[i] - radius_m[j]);
-          }
-        }
-      }
-    }
+    hash_.forEachNear(i, [&](std::size_t j) {
+      if (j != i) gap = std::min(gap, (p - pos_m[j]).norm() - radius_m[i] - radius_m[j]);
+    });
     for (const core::Obstacle& o : obstacles_) gap = std::min(gap, o.distance_m(p) - radius_m[i]);
     const double budget = 0.5 * (gap - margin_m_);
     if (!(budget > 0.0)) return false;

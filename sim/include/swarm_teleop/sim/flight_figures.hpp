@@ -4,10 +4,17 @@
 // of G, separation episodes (an edge longer than d_s), minimum distance of a UAV centre to an
 // obstacle surface, minimum altitude, and at the end the UAVs past a line and the formation's
 // edge error. NED, SI.
+//
+// The minimum inter-UAV distance is exact at every sample without visiting every pair: only a
+// pair closer than the smallest distance d seen so far can lower it, and such a pair is less
+// than d apart in North, so a sweep over the UAVs sorted by North that looks only d ahead finds
+// every one of them (O(N log N + N k) per sample, k the UAVs within d in North, instead of
+// O(N^2); teams below kSweepFromUavs visit every pair).
 #pragma once
 
 #include <cstdint>
 #include <limits>
+#include <utility>
 #include <vector>
 
 #include "swarm_teleop/core/formation.hpp"
@@ -36,7 +43,11 @@ class FlightFigures {
   double finalMaxEdgeError_m() const { return final_edge_error_m_; }
   std::uint64_t samples() const { return samples_; }
 
+  static constexpr std::size_t kSweepFromUavs = 32;
+
  private:
+  void lowerMinInterdistance(const std::vector<core::Vec3>& x_ned_m);
+
   core::Formation formation_;
   std::vector<core::Obstacle> obstacles_;
   double d_sep_m_, pass_line_m_;
@@ -48,6 +59,7 @@ class FlightFigures {
   std::uint64_t separations_ = 0, samples_ = 0;
   int past_line_ = -1;
   double final_edge_error_m_ = 0.0;
+  std::vector<std::pair<double, std::uint32_t>> by_north_;  // (North [m], UAV index), sorted
 };
 
 }  // namespace sim

@@ -22,9 +22,9 @@
 
 #include "swarm_teleop/core/common.hpp"
 #include "swarm_teleop/core/obstacles.hpp"
+#include "swarm_teleop/sim/spatial_hash.hpp"
 
 #include <cstdint>
-#include <utility>
 #include <vector>
 
 namespace swarm_teleop {
@@ -64,7 +64,7 @@ class FreeFlightClearance {
   int skip_ = 0;
   std::vector<core::Vec3> anchor_m_;
   std::vector<double> budget_m_;
-  std::vector<std::pair<std::uint64_t, int>> cells_;  // (cell key, UAV index), sorted
+  SpatialHash hash_;
   std::uint64_t full_checks_ = 0;
 };
 
