@@ -16,7 +16,12 @@
 # same way, as the machine's own reference. At the end: a least-squares fit of the wall time per
 # simulated second against N (a fixed cost plus a cost per UAV), the memory per UAV (the slope of peak memory in N), the cost at the
 # largest N against N = 64, and the runner's cost per UAV and physics step against raw Bullet's.
-# The table is printed and written to out/bench_runner.txt (relative to the package root).
+# Each team size is flown a second time with Bullet's own step for every physics step
+# (--set plant.physics.free_flight_shortcut=false), the same outputs at the cost before the
+# free-flight shortcut.
+# The table is printed and written to out/bench_runner.txt, the picture (speed and cost per UAV
+# step against N, the runner with and without the shortcut and raw Bullet) to
+# out/bench_runner.png (relative to the package root).
 set -u
 
 if [ $# -lt 1 ]; then
@@ -98,7 +103,13 @@ for N in $COUNTS; do
       bullet_ns=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["ns_per_body_step"])' "$WORK/bullet_$N")
     fi
     physics_hz=$(python3 -c 'import json,sys; s=json.load(open(sys.argv[1])); print(s["ticks"]["physics"] / s["sim_time_s"])' "$d/summary.json")
-    echo "$N $(echo "$line" | awk '{print $6}') $(cat "$WORK/rss_$N") $bullet_ns $physics_hz" >> "$WORK/points"
+    us_bullet_step=nan  # the same run with Bullet's step for every physics step
+    if "${PIN[@]}" "$RUNNER" --scenario "$PKG_DIR/config/scenarios/swarm.yaml" --out "$d.bullet" \
+        --set uavs.count="$N" --set plant.physics.free_flight_shortcut=false --log-rate 0 \
+        --duration "$DURATION" --quiet >/dev/null 2>&1; then
+      us_bullet_step=$(row swarm "$d.bullet/summary.json" | awk '{print $6}')
+    fi
+    echo "$N $(echo "$line" | awk '{print $6}') $(cat "$WORK/rss_$N") $bullet_ns $physics_hz $us_bullet_step" >> "$WORK/points"
   else
     echo "bench_runner: swarm N=$N failed:" >&2
     cat "$WORK/stderr_$N" >&2
@@ -112,11 +123,14 @@ import math, sys
 pts = [l.split() for l in open(sys.argv[1]) if l.strip()]
 n = [float(p[0]) for p in pts]; us = [float(p[1]) for p in pts]; rss = [float(p[2]) for p in pts]
 bullet_ns = [float(p[3]) for p in pts]; hz = [float(p[4]) for p in pts]
-print("# %6s %10s %9s %15s %15s %6s" % ("N", "us/UAV-s", "peak MB", "ns/UAV-step", "Bullet ns/step", "ratio"))
+us_bullet_step = [float(p[5]) for p in pts]
+print("# %6s %10s %9s %15s %15s %6s %22s" % ("N", "us/UAV-s", "peak MB", "ns/UAV-step", "Bullet ns/step", "ratio",
+                                            "us/UAV-s, Bullet step"))
 for i in range(len(n)):
     per_step_ns = 1e3 * us[i] / hz[i]  # the whole stack's cost per UAV and physics step
     ratio = per_step_ns / bullet_ns[i] if bullet_ns[i] > 0 else float("nan")
-    print("# %6d %10.1f %9.1f %15.1f %15.1f %6.1f" % (n[i], us[i], rss[i] / 1024.0, per_step_ns, bullet_ns[i], ratio))
+    print("# %6d %10.1f %9.1f %15.1f %15.1f %6.1f %22.1f" % (n[i], us[i], rss[i] / 1024.0, per_step_ns, bullet_ns[i],
+                                                           ratio, us_bullet_step[i]))
 if len(n) >= 2:
     mn, mr = sum(n) / len(n), sum(rss) / len(rss)
     sxx = sum((x - mn) ** 2 for x in n)
@@ -143,6 +157,13 @@ if len(n) >= 2:
         print("# cost at N = %d against N = 64: %.2f x (aim: at most 1.5)" % (n[-1], us[-1] / us[n.index(64.0)]))
     print("# speed at N = %d: %.0f UAV-s per wall-s (aim: at least 1024 at N = 1024)" % (n[-1], 1e6 / us[-1]))
 EOF
+
+PLOT_PY=/usr/bin/python3; [ -x "$PLOT_PY" ] || PLOT_PY=python3  # matplotlib: Debian's python3-matplotlib (make deps)
+if "$PLOT_PY" "$PKG_DIR/scripts/plot_bench_runner.py" "$WORK/points" "$OUT_DIR/bench_runner.png" >/dev/null 2>"$WORK/plot_err"; then
+  echo "# picture: $OUT_DIR/bench_runner.png" | tee -a "$TABLE"
+else
+  echo "bench_runner: no picture ($(tail -n 1 "$WORK/plot_err"))" >&2
+fi
 
 d="$WORK/square_passage"
 if "${PIN[@]}" "$RUNNER" --scenario "$PKG_DIR/config/scenarios/square_passage.yaml" --out "$d" \

@@ -14,16 +14,5 @@ const char* toString(Rejection r) {
   return "unknown";
 }
 
-void InputHealth::count(Rejection r) {
-  last = r;
-  switch (r) {
-    case Rejection::kNone: ++accepted; break;
-    case Rejection::kNonFinite: ++non_finite; break;
-    case Rejection::kOutOfRange: ++out_of_range; break;
-    case Rejection::kStale: ++stale; break;
-    case Rejection::kMalformed: ++malformed; break;
-  }
-}
-
 }  // namespace core
 }  // namespace swarm_teleop

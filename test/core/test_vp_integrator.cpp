@@ -420,7 +420,9 @@ TEST(VirtualPoint, ObstacleBrakingCurveBoundsTheApproach) {
     paper.step(kDt, ut, {}, obs);
     if (s.braked && first_brake_delta < 0.0) first_brake_delta = delta;
     worst_excess = std::max(worst_excess, s.dp_ned_mps.x() - braked.brakingSpeed_mps(delta));
-    if (s.braked) EXPECT_NEAR(s.dp_ned_mps.y(), 0.3, 1e-9) << "the tangential velocity is kept";
+    if (s.braked) {
+      EXPECT_NEAR(s.dp_ned_mps.y(), 0.3, 1e-9) << "the tangential velocity is kept";
+    }
   }
   EXPECT_GT(braked.brakingCount(), 0u);
   EXPECT_EQ(paper.brakingCount(), 0u);

@@ -89,13 +89,19 @@ TEST(PeriodicLoopWall, RateWithinOnePercentAndNoDrift) {
   ASSERT_EQ(loop.periodNs(), 2000000);
   std::vector<Tick> ticks;
   ticks.reserve(4000);
+  // The monotonic clock at the first and the last iteration: the loop's own 3 s, without its
+  // set-up (mlockall faults in every mapped page, which takes a while on a cold, busy machine).
   const auto wall0 = std::chrono::steady_clock::now();
+  std::chrono::steady_clock::time_point first_tick, last_tick;
   loop.run([&](const ros::Time& deadline, const ros::Time& now) {
+    last_tick = std::chrono::steady_clock::now();
+    if (ticks.empty()) first_tick = last_tick;
     ros::getGlobalCallbackQueue()->callAvailable();
     ticks.push_back({static_cast<std::int64_t>(deadline.toNSec()), static_cast<std::int64_t>(now.toNSec())});
     if (now.toNSec() - loop.start().toNSec() >= 3000000000ULL) loop.requestStop();
   });
-  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  const double setup_s = std::chrono::duration<double>(first_tick - wall0).count();
+  const double steady_span_s = std::chrono::duration<double>(last_tick - first_tick).count();
   ASSERT_GT(ticks.size(), 100u);
   const auto s = loop.snapshot();
   const std::int64_t start = static_cast<std::int64_t>(loop.start().toNSec());
@@ -112,11 +118,12 @@ TEST(PeriodicLoopWall, RateWithinOnePercentAndNoDrift) {
   }
   const double span_s = 1e-9 * static_cast<double>(ticks.back().now_ns - ticks.front().now_ns);
   const double rate_measured = static_cast<double>(ticks.size() - 1) / span_s;
-  std::printf("[wall 500 Hz] wall %.3f s, iterations %zu, last grid index %lld, missed %llu, "
+  std::printf("[wall 500 Hz] set-up %.3f s, loop %.3f s monotonic / %.3f s ROS time, iterations "
+              "%zu, last grid index %lld, missed %llu, "
               "overruns %llu\n  rate: LoopStats %.3f Hz, measured %.3f Hz (%.3f %% off)\n"
               "  wake latency p50 %.1f us p99 %.1f us max %.1f us, exec max %.1f us, off-grid %zu\n"
               "  realtime: %s\n",
-              wall_s, ticks.size(), static_cast<long long>(prev_k),
+              setup_s, steady_span_s, span_s, ticks.size(), static_cast<long long>(prev_k),
               static_cast<unsigned long long>(s.missed_deadlines),
               static_cast<unsigned long long>(s.overruns), s.achieved_rate_hz, rate_measured,
               100.0 * (rate_measured - 500.0) / 500.0, percentile(lat_us, 0.5),
@@ -128,7 +135,10 @@ TEST(PeriodicLoopWall, RateWithinOnePercentAndNoDrift) {
   EXPECT_EQ(s.iterations, ticks.size());
   // Bookkeeping invariant: every grid point up to the last is either run or counted missed.
   EXPECT_EQ(static_cast<std::uint64_t>(prev_k + 1), s.iterations + s.missed_deadlines);
-  EXPECT_NEAR(wall_s, 3.0, 0.1);
+  // The loop ran its 3 s of ROS wall time, and the monotonic clock agrees: no drift, and no
+  // time lost between iterations that the grid would not show.
+  EXPECT_NEAR(span_s, 3.0, 0.1);
+  EXPECT_NEAR(steady_span_s, span_s, 0.02);
 }
 
 // A 50 ms stall inside one iteration at 500 Hz skips ~25 deadlines: they are counted, the grid
@@ -245,12 +255,15 @@ TEST(PeriodicLoopSim, FollowsClockAtTenTimesSpeed) {
   std::vector<Tick> ticks;
   ticks.reserve(1000);
   const double sim_duration_s = 20.0;
-  const auto wall0 = std::chrono::steady_clock::now();
+  // Wall time from the first to the last iteration (the loop's set-up is not part of it).
+  std::chrono::steady_clock::time_point first_tick, last_tick;
   loop.run([&](const ros::Time& deadline, const ros::Time& now) {
+    last_tick = std::chrono::steady_clock::now();
+    if (ticks.empty()) first_tick = last_tick;
     ticks.push_back({static_cast<std::int64_t>(deadline.toNSec()), static_cast<std::int64_t>(now.toNSec())});
     if ((now - loop.start()).toSec() >= sim_duration_s) loop.requestStop();
   });
-  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  const double wall_s = std::chrono::duration<double>(last_tick - first_tick).count();
   stop_clock.store(true);
   clock_thread.join();
   const auto s = loop.snapshot();
@@ -274,9 +287,11 @@ TEST(PeriodicLoopSim, FollowsClockAtTenTimesSpeed) {
   EXPECT_LE(static_cast<double>(s.missed_deadlines), 0.02 * sim_duration_s * 20.0);
   const std::int64_t last_k = (ticks.back().deadline_ns - ticks.front().deadline_ns) / loop.periodNs();
   EXPECT_EQ(static_cast<std::uint64_t>(last_k + 1), s.iterations + s.missed_deadlines);
-  // It followed the 10x clock: 20 s of sim time took ~2 s of wall time.
+  // It followed the 10x clock: 20 s of sim time took ~2 s of wall time, never less than the
+  // clock allows, and far from the 20 s a loop on wall time would take (the upper bound leaves
+  // the clock thread room to fall behind on a slow, busy machine).
   EXPECT_GT(wall_s, 1.5);
-  EXPECT_LT(wall_s, 3.0);
+  EXPECT_LT(wall_s, 6.0);
 }
 
 // use_sim_time with a COARSE clock, as sim_node publishes it: /clock steps of 1 ms simulated

@@ -87,7 +87,17 @@ struct InputHealth {
   std::uint64_t malformed = 0;
   Rejection last = Rejection::kNone;
 
-  void count(Rejection r);
+  /// Counts one input (inline: every sensor sample and message of every loop passes here).
+  void count(Rejection r) {
+    last = r;
+    switch (r) {
+      case Rejection::kNone: ++accepted; break;
+      case Rejection::kNonFinite: ++non_finite; break;
+      case Rejection::kOutOfRange: ++out_of_range; break;
+      case Rejection::kStale: ++stale; break;
+      case Rejection::kMalformed: ++malformed; break;
+    }
+  }
   std::uint64_t rejected() const { return non_finite + out_of_range + stale + malformed; }
 };
 
