@@ -179,6 +179,13 @@ core::RigidBodyState BulletQuadrotor::state() const {
   return s;
 }
 
+core::Mat3 BulletQuadrotor::attitude() const { return toEigen(impl_->body->getWorldTransform().getBasis()); }
+
+core::Vec3 BulletQuadrotor::rateBody_rps() const {
+  const btRigidBody& b = *impl_->body;
+  return toEigen(b.getWorldTransform().getBasis()).transpose() * toEigen(b.getAngularVelocity());
+}
+
 void BulletQuadrotor::setState(const core::RigidBodyState& s) {
   requireValidState(s);
   btRigidBody& b = *impl_->body;

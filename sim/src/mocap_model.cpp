@@ -43,6 +43,12 @@ MocapModel::MocapModel(const MocapParams& params, std::uint64_t seed) : p_(param
   p_.validate();
 }
 
+bool MocapModel::wantsOffer(double t_s) const {
+  if (!std::isfinite(t_s) || t_s < last_t_s_ || t_s > kMaxTime_s) return true;  // observe() counts it
+  const double x = (t_s + kTimeEps_s) * p_.rate_hz;  // as in observe()
+  return x >= 0.0 && static_cast<std::uint64_t>(std::floor(x)) >= next_k_;
+}
+
 void MocapModel::observe(double t_s, const core::RigidBodyState& truth) {
   if (!std::isfinite(t_s) || !core::allFinite(truth.pos_ned_m) ||
       !core::allFinite(truth.R_body_to_ned)) {

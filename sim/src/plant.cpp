@@ -65,17 +65,21 @@ void Plant::stepPhysics() {
   world_->step(dt);
   ++steps_;
   const double t = time_s();
-  for (auto& u : uavs_) u.mocap.observe(t, u.body->state());
+  for (auto& u : uavs_) {
+    if (u.mocap.wantsOffer(t)) u.mocap.observe(t, u.body->state());
+  }
 }
 
 ImuSample Plant::sampleImu(int i) {
   Uav& u = uavs_[i];
-  return u.imu.measure(time_s(), u.body->specificForceBody_mps2(), u.body->state().rate_body_rps);
+  return u.imu.measure(time_s(), u.body->specificForceBody_mps2(), u.body->rateBody_rps());
 }
 
 bool Plant::pollMocap(int i, MocapSample* out) { return uavs_[i].mocap.poll(time_s(), out); }
 
 core::RigidBodyState Plant::truth(int i) const { return uavs_[i].body->state(); }
+
+core::Mat3 Plant::trueAttitude(int i) const { return uavs_[i].body->attitude(); }
 
 core::Vec3 Plant::trueSpecificForceBody_mps2(int i) const {
   return uavs_[i].body->specificForceBody_mps2();

@@ -154,8 +154,8 @@ class SummaryAccumulator {
   }
 
   /// The filter's estimate against the truth, once per attitude step and UAV.
-  void filterError(const core::RollPitchEstimate& est, const Vec3& true_rpy) {
-    const double er = est.roll_rad - true_rpy.x(), ep = est.pitch_rad - true_rpy.y();
+  void filterError(const core::RollPitchEstimate& est, const Eigen::Vector2d& true_rp) {
+    const double er = est.roll_rad - true_rp.x(), ep = est.pitch_rad - true_rp.y();
     cf_sq_ += er * er + ep * ep;
     cf_max_ = std::max({cf_max_, std::abs(er), std::abs(ep)});
     cf_n_ += 2;
@@ -522,7 +522,7 @@ class ScenarioRun {
       Vec4 f = o.rotor_force_N;
       plant_faults_.rotors(i, t, &f);
       plant_.setRotorCommands(i, f);
-      acc_.filterError(o.estimate, core::eulerFromRotation(plant_.truth(i).R_body_to_ned));
+      acc_.filterError(o.estimate, core::rollPitchFromRotation(plant_.trueAttitude(i)));
     }
     ++acc_.S.ticks_attitude;
   }

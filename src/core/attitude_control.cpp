@@ -32,14 +32,16 @@ void AttitudeController::setGains(const Vec3& kp_A, const Vec3& kd_A) {
 }
 
 Vec3 AttitudeController::torqueLaw(const Vec3& eta, const Vec3& eta_d, const Vec3& w) const {
+  // T(eta) and T^{-1}(eta) at the same angles: one sin/cos pair each for roll and pitch.
+  const RollPitchTrig rp(eta(0), eta(1));
   // eq. (4): eta_dot = T(eta) w (T guarded near cos(theta) = 0).
-  const Vec3 eta_dot = eulerRateMatrix(eta) * w;
+  const Vec3 eta_dot = eulerRateMatrix(rp) * w;
   Vec3 e = eta_d - eta;
   e(0) = wrapAngle(e(0));
   e(2) = wrapAngle(e(2));  // yaw error the short way round
   const Vec3 v = -p_.kd_A.cwiseProduct(eta_dot) + p_.kp_A.cwiseProduct(e);
   // eq. (9): gamma = J T^{-1}(eta) v; T^{-1} is bounded everywhere.
-  return J_ * (eulerRateMatrixInverse(eta) * v);
+  return J_ * (eulerRateMatrixInverse(rp) * v);
 }
 
 bool AttitudeController::setpointValid(const AttitudeSetpoint& s, Rejection* why) const {

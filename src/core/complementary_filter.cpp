@@ -62,7 +62,7 @@ bool ComplementaryFilter::accept(const Vec3& w, const Vec3& a) {
 RollPitchEstimate ComplementaryFilter::update(const Vec3& w, const Vec3& a) {
   if (!accept(w, a)) return est_;
   health_.count(Rejection::kNone);
-  return step(w, a, accelTrust(a));
+  return step(w, a, accelTrust(a), RollPitchTrig(est_.roll_rad, est_.pitch_rad));
 }
 
 RollPitchEstimate ComplementaryFilter::updateCompensated(const Vec3& w, const Vec3& a,
@@ -77,15 +77,17 @@ RollPitchEstimate ComplementaryFilter::updateCompensated(const Vec3& w, const Ve
     return est_;
   }
   health_.count(Rejection::kNone);
-  const Mat3 R_hat = rotationFromEuler(Vec3(est_.roll_rad, est_.pitch_rad, yaw));
+  const RollPitchTrig rp(est_.roll_rad, est_.pitch_rad);
+  const Mat3 R_hat = rotationFromEuler(rp, yaw);
   const Vec3 a_gravity = a - R_hat.transpose() * accel_ned;  // = -g R^T e3 when exact
   // A clipped raw axis still means no trust; otherwise judge the compensated vector.
   const bool clipped = a.cwiseAbs().maxCoeff() >= 0.995 * p_.accel_saturation_mps2;
   const double trust = clipped ? 0.0 : accelTrust(a_gravity);
-  return step(w, a_gravity, trust);
+  return step(w, a_gravity, trust, rp);
 }
 
-RollPitchEstimate ComplementaryFilter::step(const Vec3& w, const Vec3& a, double trust) {
+RollPitchEstimate ComplementaryFilter::step(const Vec3& w, const Vec3& a, double trust,
+                                            const RollPitchTrig& rp) {
   last_trust_ = trust;
   const double a_phi = accelRoll(a);
   const double a_theta = accelPitch(a);
@@ -98,8 +100,7 @@ RollPitchEstimate ComplementaryFilter::step(const Vec3& w, const Vec3& a, double
   initialised_ = true;
 
   // First two rows of eq. (4): Euler rates of roll and pitch at the current estimate.
-  const Vec3 eta_hat(est_.roll_rad, est_.pitch_rad, 0.0);
-  const Vec3 eta_dot = eulerRateMatrix(eta_hat) * w;
+  const Vec3 eta_dot = eulerRateMatrix(rp) * w;
 
   // Exact zero-order-hold step of x' = w_eta + k_eff (a_eta - x).
   const double k = p_.gain_k_per_s * trust;

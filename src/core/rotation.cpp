@@ -21,19 +21,25 @@ Mat3 skew(const Vec3& a) {
   return S;
 }
 
-Mat3 rotX(double phi) {
-  const double c = std::cos(phi), s = std::sin(phi);
+namespace {
+
+Mat3 rotXFrom(double c, double s) {
   Mat3 R;
   R << 1, 0, 0, 0, c, -s, 0, s, c;
   return R;
 }
 
-Mat3 rotY(double theta) {
-  const double c = std::cos(theta), s = std::sin(theta);
+Mat3 rotYFrom(double c, double s) {
   Mat3 R;
   R << c, 0, s, 0, 1, 0, -s, 0, c;
   return R;
 }
+
+}  // namespace
+
+Mat3 rotX(double phi) { return rotXFrom(std::cos(phi), std::sin(phi)); }
+
+Mat3 rotY(double theta) { return rotYFrom(std::cos(theta), std::sin(theta)); }
 
 Mat3 rotZ(double psi) {
   const double c = std::cos(psi), s = std::sin(psi);
@@ -42,10 +48,12 @@ Mat3 rotZ(double psi) {
   return R;
 }
 
-Mat3 rotationFromEuler(const Vec3& eta) {
+Mat3 rotationFromEuler(const RollPitchTrig& rp, double psi) {
   // After eq. (5): R(eta) = Re3(psi) Re2(theta) Re1(phi).
-  return rotZ(eta(2)) * rotY(eta(1)) * rotX(eta(0));
+  return rotZ(psi) * rotYFrom(rp.c_theta, rp.s_theta) * rotXFrom(rp.c_phi, rp.s_phi);
 }
+
+Mat3 rotationFromEuler(const Vec3& eta) { return rotationFromEuler(RollPitchTrig(eta(0), eta(1)), eta(2)); }
 
 Vec3 eulerFromRotation(const Mat3& R) {
   // R(2,0) = -sin(theta); R(2,1) = sin(phi)cos(theta); R(2,2) = cos(phi)cos(theta);
@@ -62,10 +70,18 @@ Vec3 eulerFromRotation(const Mat3& R) {
   return Vec3(wrapAngle(phi), theta, wrapAngle(psi));
 }
 
-Mat3 eulerRateMatrix(const Vec3& eta) {
-  const double sp = std::sin(eta(0)), cp = std::cos(eta(0));
-  double ct = std::cos(eta(1));
-  const double st = std::sin(eta(1));
+Eigen::Vector2d rollPitchFromRotation(const Mat3& R) {
+  // The first two components of eulerFromRotation, computed the same way.
+  const double s_theta = std::clamp(-R(2, 0), -1.0, 1.0);
+  const double theta = std::asin(s_theta);
+  if (std::abs(s_theta) > 1.0 - 1e-12) return Eigen::Vector2d(0.0, theta);
+  return Eigen::Vector2d(wrapAngle(std::atan2(R(2, 1), R(2, 2))), theta);
+}
+
+Mat3 eulerRateMatrix(const RollPitchTrig& rp) {
+  const double sp = rp.s_phi, cp = rp.c_phi;
+  double ct = rp.c_theta;
+  const double st = rp.s_theta;
   // Singularity guard (see kMinCosPitch): keep the sign, bound the magnitude from below.
   if (std::abs(ct) < kMinCosPitch) ct = (ct < 0.0 ? -kMinCosPitch : kMinCosPitch);
   const double tt = st / ct;
@@ -76,15 +92,19 @@ Mat3 eulerRateMatrix(const Vec3& eta) {
   return T;
 }
 
-Mat3 eulerRateMatrixInverse(const Vec3& eta) {
-  const double sp = std::sin(eta(0)), cp = std::cos(eta(0));
-  const double st = std::sin(eta(1)), ct = std::cos(eta(1));
+Mat3 eulerRateMatrix(const Vec3& eta) { return eulerRateMatrix(RollPitchTrig(eta(0), eta(1))); }
+
+Mat3 eulerRateMatrixInverse(const RollPitchTrig& rp) {
+  const double sp = rp.s_phi, cp = rp.c_phi;
+  const double st = rp.s_theta, ct = rp.c_theta;
   Mat3 Ti;
   Ti << 1.0, 0.0, -st,  //
       0.0, cp, sp * ct,  //
       0.0, -sp, cp * ct;
   return Ti;
 }
+
+Mat3 eulerRateMatrixInverse(const Vec3& eta) { return eulerRateMatrixInverse(RollPitchTrig(eta(0), eta(1))); }
 
 Mat3 reorthonormalize(const Mat3& R) {
   Eigen::Quaterniond q(R);

@@ -137,3 +137,24 @@ TEST(Rotation, ReorthonormalizeRepairsDrift) {
     EXPECT_LT((fixed - R).norm(), 1e-3);
   }
 }
+
+// The shared-trigonometry overloads give bit-identical results to the Vec3 ones, and
+// rollPitchFromRotation gives the first two components of eulerFromRotation, gimbal lock included.
+TEST(Rotation, SharedTrigOverloadsAreBitIdentical) {
+  std::mt19937 rng(21);
+  for (int i = 0; i < 5000; ++i) {
+    const Vec3 e = (i % 50 == 0) ? Vec3(0.3, ((i / 50) % 2 ? 1.0 : -1.0) * kPi / 2.0, -2.0)
+                                 : randomEuler(rng, 1.57);
+    const RollPitchTrig rp(e(0), e(1));
+    const Mat3 R = rotationFromEuler(e);
+    const Mat3 A[3][2] = {{R, rotationFromEuler(rp, e(2))},
+                          {eulerRateMatrix(e), eulerRateMatrix(rp)},
+                          {eulerRateMatrixInverse(e), eulerRateMatrixInverse(rp)}};
+    for (const auto& pair : A)
+      for (int k = 0; k < 9; ++k) ASSERT_EQ(pair[0](k), pair[1](k)) << "eta " << e.transpose();
+    const Vec3 full = eulerFromRotation(R);
+    const Eigen::Vector2d rpb = rollPitchFromRotation(R);
+    ASSERT_EQ(full(0), rpb(0));
+    ASSERT_EQ(full(1), rpb(1));
+  }
+}

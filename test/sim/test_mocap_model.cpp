@@ -311,3 +311,45 @@ TEST(MocapModel, BadInputIsCountedAndIgnored) {
   EXPECT_EQ(h.out_of_range, 1u);
   EXPECT_EQ(h.accepted, 1u);
 }
+
+// wantsOffer() is exact: a model offered only when it wants gives the same samples, bit for bit,
+// as one offered at every physics step, for noisy samples with dropouts at several rates.
+TEST(MocapModel, SkippingUnwantedOffersChangesNoSample) {
+  for (double rate : {120.0, 100.0, 333.0, 1000.0, 7.3}) {
+    MocapParams p;
+    p.rate_hz = rate;
+    p.dropout = 0.1;
+    MocapModel every(p, 9), wanted(p, 9);
+    int offers = 0, samples = 0;
+    for (int n = 0; n <= 5000; ++n) {
+      const double t = n * kPhysDt;
+      every.observe(t, stateAt(t));
+      if (wanted.wantsOffer(t)) {
+        wanted.observe(t, stateAt(t));
+        ++offers;
+      }
+      MocapSample a, b;
+      const bool ga = every.poll(t, &a), gb = wanted.poll(t, &b);
+      ASSERT_EQ(ga, gb) << "rate " << rate << " t " << t;
+      if (!ga) continue;
+      ++samples;
+      ASSERT_EQ(a.seq, b.seq);
+      ASSERT_EQ(a.stamp_s, b.stamp_s);
+      for (int i = 0; i < 3; ++i) {
+        ASSERT_EQ(a.pos_ned_m(i), b.pos_ned_m(i));
+        ASSERT_EQ(a.rpy_rad(i), b.rpy_rad(i));
+      }
+    }
+    EXPECT_EQ(every.samplesTaken(), wanted.samplesTaken());
+    EXPECT_EQ(every.samplesDropped(), wanted.samplesDropped());
+    EXPECT_GT(samples, 0);
+    // At rate < 1 kHz most offers are not wanted: that is the saving.
+    if (rate < 500.0) EXPECT_LT(offers, 5001 * rate / 1000.0 + 2) << "rate " << rate;
+  }
+  // Bad times are always wanted, so that observe() counts them.
+  MocapModel m(MocapParams{}, 1);
+  EXPECT_TRUE(m.wantsOffer(std::numeric_limits<double>::quiet_NaN()));
+  m.observe(1.0, stateAt(1.0));
+  EXPECT_FALSE(m.wantsOffer(1.0));
+  EXPECT_TRUE(m.wantsOffer(0.5));  // earlier than the last offer: observe() counts it stale
+}

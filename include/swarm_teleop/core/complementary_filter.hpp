@@ -35,6 +35,7 @@
 #pragma once
 
 #include "swarm_teleop/core/common.hpp"
+#include "swarm_teleop/core/rotation.hpp"
 
 namespace swarm_teleop {
 namespace core {
@@ -104,7 +105,8 @@ class ComplementaryFilter {
 
  private:
   bool accept(const Vec3& w, const Vec3& a);
-  RollPitchEstimate step(const Vec3& w, const Vec3& a_gravity, double trust);
+  /// rp: the sines and cosines of the current estimate (shared with updateCompensated's R_hat).
+  RollPitchEstimate step(const Vec3& w, const Vec3& a_gravity, double trust, const RollPitchTrig& rp);
 
   ComplementaryFilterParams p_;
   RollPitchEstimate est_;

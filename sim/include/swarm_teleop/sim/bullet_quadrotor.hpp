@@ -89,6 +89,10 @@ class BulletQuadrotor {
   /// R body -> NED, body rate [rad/s, body] (Bullet's world-frame angular velocity rotated
   /// into the body frame).
   core::RigidBodyState state() const;
+  /// The parts of state() alone, computed the same way (bit-identical), for callers that need
+  /// only one: R body -> NED, and the body rate [rad/s, body].
+  core::Mat3 attitude() const;
+  core::Vec3 rateBody_rps() const;
   /// Teleports the body (finite, R a rotation within 1e-6, else core::ParamError): sets pose,
   /// velocities, clears pending forces and the accelerometer history. Rotor forces unchanged.
   void setState(const core::RigidBodyState& s);

@@ -62,6 +62,11 @@ class MocapModel {
   /// are taken at the first offer at or after each scheduled instant k / rate_hz.
   void observe(double t_s, const core::RigidBodyState& truth);
 
+  /// False when an offer at t_s would take nothing: t_s is finite, in range, not earlier than the
+  /// last offer and its newest scheduled instant was taken already. Such an offer changes only
+  /// the offer counts in health(), so a caller may skip it and save reading the truth.
+  bool wantsOffer(double t_s) const;
+
   /// The newest sample whose deliver_s <= t_s and that was not returned before; older due
   /// samples are skipped (counted in skipped()). Returns false when nothing new is due.
   bool poll(double t_s, MocapSample* out);

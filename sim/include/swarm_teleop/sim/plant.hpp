@@ -75,6 +75,8 @@ class Plant {
   bool pollMocap(int i, MocapSample* out);
   /// Ground truth of UAV i.
   core::RigidBodyState truth(int i) const;
+  /// The true attitude of UAV i alone (R body -> NED), as in truth(i).
+  core::Mat3 trueAttitude(int i) const;
   /// True specific force of UAV i over the last physics step [m/s^2, body].
   core::Vec3 trueSpecificForceBody_mps2(int i) const;
   const ContactCounts& contacts() const;
