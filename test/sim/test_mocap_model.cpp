@@ -344,7 +344,9 @@ TEST(MocapModel, SkippingUnwantedOffersChangesNoSample) {
     EXPECT_EQ(every.samplesDropped(), wanted.samplesDropped());
     EXPECT_GT(samples, 0);
     // At rate < 1 kHz most offers are not wanted: that is the saving.
-    if (rate < 500.0) EXPECT_LT(offers, 5001 * rate / 1000.0 + 2) << "rate " << rate;
+    if (rate < 500.0) {
+      EXPECT_LT(offers, 5001 * rate / 1000.0 + 2) << "rate " << rate;
+    }
   }
   // Bad times are always wanted, so that observe() counts them.
   MocapModel m(MocapParams{}, 1);

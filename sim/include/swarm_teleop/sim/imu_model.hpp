@@ -29,6 +29,7 @@
 #include <random>
 
 #include "swarm_teleop/core/common.hpp"
+#include "swarm_teleop/sim/ziggurat_normal.hpp"
 #include "swarm_teleop/links/samples.hpp"
 
 namespace swarm_teleop {
@@ -93,7 +94,7 @@ class ImuModel {
  private:
   ImuParams p_;
   std::mt19937_64 rng_;
-  std::normal_distribution<double> gauss_{0.0, 1.0};
+  ZigguratNormal gauss_;  // N(0, 1), ziggurat_normal.hpp
   core::Vec3 bias_a_ = core::Vec3::Zero(), bias_w_ = core::Vec3::Zero();
   ImuSample last_;
   double last_t_s_ = -1e300;

@@ -28,6 +28,7 @@
 #include <random>
 
 #include "swarm_teleop/core/common.hpp"
+#include "swarm_teleop/sim/ziggurat_normal.hpp"
 #include "swarm_teleop/core/rigid_body_model.hpp"
 #include "swarm_teleop/links/samples.hpp"
 
@@ -80,7 +81,7 @@ class MocapModel {
  private:
   MocapParams p_;
   std::mt19937_64 rng_;
-  std::normal_distribution<double> gauss_{0.0, 1.0};
+  ZigguratNormal gauss_;  // N(0, 1), ziggurat_normal.hpp
   std::uniform_real_distribution<double> uniform_{0.0, 1.0};
   std::deque<MocapSample> in_flight_;
   std::uint64_t next_k_ = 0, taken_ = 0, dropped_ = 0, skipped_ = 0;

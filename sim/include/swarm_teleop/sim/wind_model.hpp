@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "swarm_teleop/core/common.hpp"
+#include "swarm_teleop/sim/ziggurat_normal.hpp"
 
 namespace swarm_teleop {
 namespace sim {
@@ -61,7 +62,7 @@ class WindModel {
  private:
   WindParams p_;
   std::mt19937_64 rng_;
-  std::normal_distribution<double> gauss_{0.0, 1.0};
+  ZigguratNormal gauss_;  // N(0, 1), ziggurat_normal.hpp
   core::Vec3 turb_ = core::Vec3::Zero(), force_ = core::Vec3::Zero();
   double t_ = 0.0;
   // OU coefficients a and sqrt(1 - a^2) std for the last dt (dt is normally constant).
