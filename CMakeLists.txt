@@ -154,7 +154,8 @@ if(SWARM_TELEOP_WITH_LCM)
   add_executable(uav_stack_node nodes/uav_stack_node.cpp)
   target_link_libraries(uav_stack_node swarm_teleop_uav_layers)
   install(TARGETS uav_stack_node RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-  set(SWARM_TELEOP_NODES pspm_master_node viz_node sim_clock_node operator_node link_emulator_node record_gate_node)
+  set(SWARM_TELEOP_NODES pspm_master_node viz_node sim_clock_node operator_node link_emulator_node record_gate_node
+    setpoint_fault_relay_node)
   foreach(node ${SWARM_TELEOP_NODES})
     if(EXISTS ${PROJECT_SOURCE_DIR}/nodes/${node}.cpp)
       add_executable(${node} nodes/${node}.cpp)
@@ -166,7 +167,7 @@ if(SWARM_TELEOP_WITH_LCM)
   install(TARGETS swarm_teleop_node_support LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
   catkin_install_python(PROGRAMS nodes/world_frames.py nodes/flight_monitor.py test/ros/flight_disturber.py
     DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-  install(FILES test/ros/flight_clean.test test/ros/flight_faults.test test/ros/flight_faults_sensors.test test/ros/flight_faults_clock.test test/ros/flight_multihost.test test/ros/flight_impaired.test
+  install(FILES test/ros/flight_clean.test test/ros/flight_faults.test test/ros/flight_faults_sensors.test test/ros/flight_faults_clock.test test/ros/flight_faults_setpoint.test test/ros/flight_multihost.test test/ros/flight_impaired.test
     test/ros/flight_stalls.test test/ros/soak.test DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/test/ros)
 endif()
 
@@ -256,7 +257,8 @@ if(CATKIN_ENABLE_TESTING)
     # Lockstep simulated time, the participant's side, on memq:// (no ROS master).
     catkin_add_gtest(test_lockstep_clock test/ros/test_lockstep_clock.cpp)
     target_link_libraries(test_lockstep_clock swarm_teleop_node_support gtest_main)
-    foreach(flight flight_clean flight_faults flight_faults_sensors flight_faults_clock flight_impaired flight_stalls)
+    foreach(flight flight_clean flight_faults flight_faults_sensors flight_faults_clock flight_faults_setpoint flight_impaired
+        flight_stalls)
       catkin_run_tests_target(script test_ros_${flight} test_ros_${flight}.xml
         COMMAND "${PROJECT_SOURCE_DIR}/test/scripts/test_ros_flight.sh ${PROJECT_SOURCE_DIR} ${flight}.test ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_ros_${flight}.xml")
     endforeach()

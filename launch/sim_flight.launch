@@ -130,6 +130,10 @@
        launch_uavs:=false each UAV host starts its own (roslaunch swarm_teleop uav.launch id:=i
          ... there, as the multi-host test bed does); sim_node still counts their participants. -->
   <arg name="launch_uavs" default="true"/>
+  <!-- setpoint_fault_uavs: ids (e.g. "2 3") whose position-node setpoints reach their Safe Module
+       through setpoint_fault_relay_node, with the faults of its ~faults parameter
+       (/uav<i>/setpoint_fault_relay/faults; test_ros_flight_faults_setpoint). -->
+  <arg name="setpoint_fault_uavs" default=""/>
   <arg name="uav_machine_prefix" default=""/>
   <arg name="machines_file" default=""/>
   <include if="$(eval arg('machines_file') != '')" file="$(arg machines_file)"/>
@@ -144,6 +148,7 @@
     <arg name="stack" value="$(arg uav_stack)"/>
     <arg name="respawn_position" value="$(arg respawn_position)"/>
     <arg name="machine_prefix" value="$(arg uav_machine_prefix)"/>
+    <arg name="setpoint_fault_uavs" value="$(arg setpoint_fault_uavs)"/>
   </include>
 
   <!-- Fly it yourself (docs/operator.md): operator:=joy (a joystick driver publishing

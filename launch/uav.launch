@@ -21,6 +21,10 @@
        team each UAV's on-board computer is one (docs/deployment.md); sim_flight.launch passes
        uav_machine_prefix + id. -->
   <arg name="machine" default=""/>
+  <!-- setpoint_faults: the position node's setpoints reach the Safe Module through
+       setpoint_fault_relay_node (a test tool: the faults of the setpoint stream, its ~faults param,
+       docs/ros.md "Tests"). One process per layer only. -->
+  <arg name="setpoint_faults" default="false"/>
   <group ns="uav$(arg id)">
     <remap if="$(arg lockstep)" from="/clock" to="/lockstep/unused_clock"/>
     <!-- Each layer's private parameters (uav<id>/<layer>/...), the same for both forms. -->
@@ -50,7 +54,16 @@
     <group unless="$(arg stack)">
       <node pkg="swarm_teleop" type="vp_node" name="vp_node" output="screen" required="$(arg required)" machine="$(arg machine)"/>
       <node pkg="swarm_teleop" type="position_node" name="position_node" output="screen" required="$(arg required)"
-            respawn="$(arg respawn_position)" respawn_delay="1" machine="$(arg machine)"/>
+            respawn="$(arg respawn_position)" respawn_delay="1" machine="$(arg machine)">
+        <remap if="$(arg setpoint_faults)" from="setpoint" to="setpoint_raw"/>
+      </node>
+      <node if="$(arg setpoint_faults)" pkg="swarm_teleop" type="setpoint_fault_relay_node" name="setpoint_fault_relay"
+            output="screen" required="$(arg required)" machine="$(arg machine)">
+        <!-- Not a lockstep participant: it acts on ROS time, the simulated /clock. -->
+        <remap from="/clock" to="/clock"/>
+        <param name="scenario" value="$(arg scenario_file)"/>
+        <param name="id" value="$(arg id)"/>
+      </node>
       <node pkg="swarm_teleop" type="safe_module_node" name="safe_module" output="screen" required="$(arg required)"
             machine="$(arg machine)"/>
       <node pkg="swarm_teleop" type="attitude_node" name="attitude_node" output="screen" required="$(arg required)"

@@ -11,6 +11,8 @@
   <arg name="respawn_position" default="false"/>
   <!-- machine_prefix: UAV i's nodes run on the roslaunch machine machine_prefix + i ("" = here). -->
   <arg name="machine_prefix" default=""/>
+  <!-- setpoint_fault_uavs: ids (space-separated) whose setpoints go through setpoint_fault_relay_node. -->
+  <arg name="setpoint_fault_uavs" default=""/>
   <include file="$(find swarm_teleop)/launch/uav.launch">
     <arg name="id" value="$(arg id)"/>
     <arg name="scenario_file" value="$(arg scenario_file)"/>
@@ -21,6 +23,7 @@
     <arg name="lockstep" value="$(arg lockstep)"/>
     <arg name="stack" value="$(arg stack)"/>
     <arg name="respawn_position" value="$(arg respawn_position)"/>
+    <arg name="setpoint_faults" value="$(eval str(arg('id')) in arg('setpoint_fault_uavs').split())"/>
     <arg name="machine" value="$(eval (arg('machine_prefix') + str(arg('id'))) if arg('machine_prefix') else '')"/>
   </include>
   <include if="$(eval arg('id') > 1)" file="$(find swarm_teleop)/launch/uavs.launch">
@@ -34,5 +37,6 @@
     <arg name="stack" value="$(arg stack)"/>
     <arg name="respawn_position" value="$(arg respawn_position)"/>
     <arg name="machine_prefix" value="$(arg machine_prefix)"/>
+    <arg name="setpoint_fault_uavs" value="$(arg setpoint_fault_uavs)"/>
   </include>
 </launch>

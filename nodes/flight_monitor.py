@@ -34,8 +34,9 @@ and the hardware's
 faults that sim_node injects at ~fault_after_s of simulated time (--freeze-mocap, or the
 scenario key faults: docs/scenarios.md), listed here so that they are checked: freeze_mocap,
 mocap_dropout, mocap_jump, imu_saturation, imu_loss, imu_bias, rotor_loss, rotor_degrade, and
-clock_jump (in lockstep, the UAV's clock steps back). Each must give its takeover within
-SIM_FAULT_BOUND_S of the onset.
+clock_jump (in lockstep, the UAV's clock steps back), and the faults of the setpoint stream
+that setpoint_fault_relay_node applies at their onset (launch setpoint_fault_uavs): setpoint_rate,
+setpoint_stall, setpoint_tilt. Each must give its takeover within SIM_FAULT_BOUND_S of the onset.
 """
 import bisect
 import json
@@ -94,12 +95,20 @@ EXPECTED_REASON = {"kill_position": "setpoint_stale", "restart_position": "setpo
                    "freeze_mocap": "mocap_frozen", "mocap_freeze": "mocap_frozen", "mocap_dropout": "mocap_stale",
                    "mocap_jump": "mocap_jump", "imu_saturation": "imu_stale", "imu_bias": "attitude_mismatch",
                    "rotor_loss": "rotor_fault", "rotor_degrade": "rotor_fault", "imu_loss": "imu_stale",
-                   "clock_jump": "clock_jump"}
-# Injected by sim_node (simulated time): the takeover must follow the onset within this [s]. A
-# gyro bias shows slowly: the filter's estimate drifts with its own 1 s time constant.
+                   "clock_jump": "clock_jump", "setpoint_rate": "setpoint_rate_low",
+                   "setpoint_stall": "setpoint_jitter", "setpoint_tilt": "setpoint_out_of_range"}
+# Injected at a simulated time, by sim_node or (the setpoint stream's) setpoint_fault_relay_node:
+# the takeover must follow the onset within this [s]. A gyro bias shows slowly: the filter's
+# estimate drifts with its own 1 s time constant. The rate and jitter rules judge a window of
+# setpoints (0.5 s; the p99 of the gaps), so they need several stalls or a window's worth.
 SIM_FAULT_BOUND_S = {"freeze_mocap": 0.2, "mocap_freeze": 0.2, "mocap_dropout": 0.2, "mocap_jump": 0.2,
                      "imu_saturation": 0.2, "imu_bias": 3.0, "rotor_loss": 0.2, "rotor_degrade": 1.0,
-                     "imu_loss": 0.2, "clock_jump": 0.2}
+                     "imu_loss": 0.2, "clock_jump": 0.2, "setpoint_rate": 1.0, "setpoint_stall": 1.5,
+                     "setpoint_tilt": 0.2}
+# The Safe Module's own reaction (its detection latency) is bounded by 100 ms, except for the
+# rules that judge a window: from the window's (or the first stall's) start, the runner's bounds
+# (test_runner_thresholds).
+REACTION_BOUND_S = {"setpoint_rate": 0.6, "setpoint_stall": 1.1}
 # A UAV whose clock stepped back reports its takeover on its own clock (behind simulated time):
 # for it the onset is compared with the monitor's own time of receipt of the takeover.
 ON_RECEIPT = ("clock_jump",)
@@ -132,6 +141,9 @@ class FlightCheck(unittest.TestCase):
         self.truth_file = rospy.get_param("~truth_file")
         self.report_file = rospy.get_param("~report", "")
         self.fault_after = rospy.get_param("~fault_after_s", 10.0)
+        # UAVs with faults below their thresholds (not in ~faults): in a fault flight their
+        # no-takeover is asserted, not only reported as for the untouched ones.
+        self.below_threshold = set(int(i) for i in rospy.get_param("~below_threshold_uavs", []))
         self.timeout = rospy.get_param("~timeout_s", 120.0)
         self.stall_timeout = rospy.get_param("~stall_timeout_s", 60.0)
         # Before the flight's clock starts (simulated time 0: the nodes start up, sim_node waits
@@ -392,6 +404,8 @@ class FlightCheck(unittest.TestCase):
         for i in range(1, self.n + 1):
             if i in self.faults:
                 continue
+            if i in self.below_threshold:
+                self.assertNotIn(i, self.takeovers, "uav%d: taken over by faults below their thresholds" % i)
             if self.faults and i in self.takeovers:
                 # Known weakness (docs/ros.md): in the fault flight the untouched UAV's topics
                 # can stall past the Safe Module's timeouts right after the injections (its
@@ -411,7 +425,8 @@ class FlightCheck(unittest.TestCase):
             # (the last setpoint of a killed node, the frozen pose's first repeat) or the bad one
             # (NaN) to the takeover. The takeover must also follow the injection (the monitor's
             # rosnode kill / publication, which take their own time to act: within 1 s).
-            self.assertLessEqual(rt, 0.1, "uav%d: %s: the Safe Module took %.0f ms" % (i, kind, 1e3 * rt))
+            self.assertLessEqual(rt, REACTION_BOUND_S.get(kind, 0.1), "uav%d: %s: the Safe Module took %.0f ms" %
+                                 (i, kind, 1e3 * rt))
             if kind in SIM_FAULT_BOUND_S:
                 t_seen = self.takeovers[i][3] if kind in ON_RECEIPT else tt
                 self.assertGreaterEqual(t_seen - self.injected[i], 0.0, "uav%d: takeover before the onset" % i)

@@ -76,10 +76,13 @@ class SafeModuleNode {
  private:
   /// The thresholds are the system configuration's safe_module.* (stack::SafeLayerParams). The
   /// start-up grace is the node's: a launch of ~20 processes on 2 cores takes seconds, so in the
-  /// wall-clock flight it waits that long for the first setpoint and mocap (the module holds the
-  /// UAV with its own hover controller meanwhile); a property of the deployment, not the vehicle.
+  /// wall-clock flight it waits that long (15 s) for the first setpoint and mocap (the module holds
+  /// the UAV with its own hover controller meanwhile), and the rate and jitter rules judge only
+  /// from then on; a property of the deployment, not the vehicle. In lockstep simulated time
+  /// waits at 0 until every loop has joined, so no start-up time passes in it: the core's 1 s.
   static st::stack::SafeLayerParams layerParams(const ros::NodeHandle& pnh, const st::config::SystemConfig& sc) {
-    const double grace_s = st::ros_util::optionalParam(pnh, "startup_grace_s", 15.0, 0.1, 60.0);
+    const bool lockstep = st::ros_util::optionalBoolParam(pnh, "lockstep", false);
+    const double grace_s = st::ros_util::optionalParam(pnh, "startup_grace_s", lockstep ? 1.0 : 15.0, 0.1, 60.0);
     st::stack::SafeLayerParams lp = st::config::safeLayerParams(sc);
     lp.module.startup_grace_s = grace_s;
     return lp;

@@ -1,13 +1,45 @@
 #include "swarm_teleop/sim/stack_faults.hpp"
 
 #include <cmath>
+#include <utility>
 
 #include "swarm_teleop/sim/plant_faults.hpp"
 
 namespace swarm_teleop {
 namespace sim {
 
-StackFaults::StackFaults(const std::vector<FaultSpec>& faults, int uav_id) : uav_id_(uav_id) {
+namespace {
+
+// The scenario's kinds of the setpoint stream, as links::SetpointFault kinds.
+bool setpointKind(FaultKind k, links::SetpointFault::Kind* out) {
+  using L = links::SetpointFault::Kind;
+  switch (k) {
+    case FaultKind::kPositionSilent: *out = L::kSilent; return true;
+    case FaultKind::kNanSetpoint: *out = L::kNan; return true;
+    case FaultKind::kSetpointRate: *out = L::kRate; return true;
+    case FaultKind::kSetpointStall: *out = L::kStall; return true;
+    case FaultKind::kSetpointTilt: *out = L::kTilt; return true;
+    default: return false;
+  }
+}
+
+links::SetpointFaults setpointFaultsOf(const std::vector<FaultSpec>& faults, int uav_id) {
+  std::vector<links::SetpointFault> out;
+  for (const FaultSpec& f : faults) {
+    links::SetpointFault s;
+    if (f.uav != uav_id || !setpointKind(f.kind, &s.kind)) continue;
+    s.at_s = f.at_s;
+    s.duration_s = f.duration_s;
+    s.magnitude = f.magnitude;
+    out.push_back(s);
+  }
+  return links::SetpointFaults(std::move(out));
+}
+
+}  // namespace
+
+StackFaults::StackFaults(const std::vector<FaultSpec>& faults, int uav_id)
+    : uav_id_(uav_id), setpoint_(setpointFaultsOf(faults, uav_id)) {
   for (const FaultSpec& f : faults)
     if (f.uav == uav_id && !isPlantFault(f.kind)) faults_.push_back(f);
 }
@@ -37,23 +69,16 @@ bool StackFaults::restartDue(double t_s) {
   return false;
 }
 
-void StackFaults::deliverSetpoint(double t_s, double t_stack_s, core::AttitudeSetpoint sp, stack::UavStack* stack) {
-  if (active(FaultKind::kPositionSilent, t_s)) return;
-  if (active(FaultKind::kNanSetpoint, t_s)) return stack->safe.observeInvalidSetpoint(t_stack_s);
-  if (const FaultSpec* f = find(FaultKind::kSetpointRate, t_s)) {
-    rate_credit_ += f->magnitude;
-    if (rate_credit_ < 1.0) return;
-    rate_credit_ -= 1.0;
+void StackFaults::deliverSetpoint(double t_s, double t_stack_s, const core::AttitudeSetpoint& sp,
+                                  stack::UavStack* stack) {
+  using Fate = links::SetpointFaults::Fate;
+  switch (setpoint_.route(t_s, sp, &arriving_)) {
+    case Fate::kWithheld: return;
+    case Fate::kInvalid: return stack->safe.observeInvalidSetpoint(t_stack_s);
+    case Fate::kDelivered:
+      for (const core::AttitudeSetpoint& a : arriving_) stack->deliverSetpoint(t_stack_s, a);
+      return;
   }
-  if (const FaultSpec* f = find(FaultKind::kSetpointTilt, t_s)) sp.roll_rad = f->magnitude;
-  const FaultSpec* stall = find(FaultKind::kSetpointStall, t_s);
-  if (stall && std::fmod(t_s - stall->at_s, kStallEvery_s) < stall->magnitude) {
-    held_.push_back(sp);  // held back ...
-    return;
-  }
-  for (const core::AttitudeSetpoint& h : held_) stack->deliverSetpoint(t_stack_s, h);  // ... then all at once
-  held_.clear();
-  stack->deliverSetpoint(t_stack_s, sp);
 }
 
 }  // namespace sim

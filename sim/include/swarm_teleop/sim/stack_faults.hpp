@@ -1,12 +1,15 @@
 // The faults of the flight software's side (scenario key `faults`, docs/scenarios.md "Faults"),
 // which the scenario runner applies between the layers of one UAV's stack (stack/uav_stack.hpp);
-// the hardware's are PlantFaults (plant_faults.hpp). In the ROS flight a test injects these
-// (a killed node, a NaN setpoint, the master killed: flight_monitor), never sim_node.
+// the hardware's are PlantFaults (plant_faults.hpp). In the ROS flight a test injects these:
+// a killed node, a NaN setpoint and the master killed by flight_monitor, and the faults of the
+// setpoint stream by setpoint_fault_relay_node, through links::SetpointFaults, the code this
+// class applies them with; never sim_node.
 //   position_silent   the position loop's setpoints stop reaching the Safe Module;
 //   nan_setpoint      they arrive as NaN;
 //   setpoint_rate     only the fraction magnitude of them arrives, evenly spread;
 //   setpoint_stall    every kStallEvery_s they are held back magnitude [s], then arrive at once;
-//   setpoint_tilt     they arrive with roll = magnitude [rad];
+//   setpoint_tilt     they arrive with roll = magnitude [rad] and pitch = 0: a tilt of magnitude
+//   (these five: links/setpoint_faults.hpp);
 //   position_restart  the position layer is dead; after duration_s a fresh one starts;
 //   master_lost       no message between the master and this UAV, either way;
 //   clock_jump        from at_s on this UAV's clock is magnitude [s] behind (summed over jumps).
@@ -15,6 +18,7 @@
 
 #include <vector>
 
+#include "swarm_teleop/links/setpoint_faults.hpp"
 #include "swarm_teleop/sim/scenario.hpp"
 #include "swarm_teleop/stack/uav_stack.hpp"
 
@@ -27,7 +31,7 @@ double clockLag_s(const std::vector<FaultSpec>& faults, int uav_id, double t_s);
 
 class StackFaults {
  public:
-  static constexpr double kStallEvery_s = 0.25;
+  static constexpr double kStallEvery_s = links::SetpointFaults::kStallEvery_s;
 
   /// The faults of UAV uav_id (1-based) in `faults`, of the flight software's kinds.
   StackFaults(const std::vector<FaultSpec>& faults, int uav_id);
@@ -38,15 +42,15 @@ class StackFaults {
   /// True once, at the first call after the first position_restart's dead time.
   bool restartDue(double t_s);
   /// The position loop's setpoint at t_s on its way to the Safe Module of `stack` (t_stack_s:
-  /// the stack's clock): withheld, corrupted, held back or delivered.
-  void deliverSetpoint(double t_s, double t_stack_s, core::AttitudeSetpoint sp, stack::UavStack* stack);
+  /// the stack's clock): through links::SetpointFaults (withheld, NaN, held back or delivered).
+  void deliverSetpoint(double t_s, double t_stack_s, const core::AttitudeSetpoint& sp, stack::UavStack* stack);
 
  private:
   const FaultSpec* find(FaultKind kind, double t_s) const;
   int uav_id_;
   std::vector<FaultSpec> faults_;
-  std::vector<core::AttitudeSetpoint> held_;  // setpoint_stall
-  double rate_credit_ = 0.0;                  // setpoint_rate
+  links::SetpointFaults setpoint_;             // position_silent ... setpoint_tilt
+  std::vector<core::AttitudeSetpoint> arriving_;  // deliverSetpoint's buffer
   bool restarted_ = false;                    // position_restart
 };
 
