@@ -3,7 +3,9 @@
 #   make build   colcon build of the catkin package swarm_teleop
 #   make test    deps + build + every test; prints "N passed, N failed"
 #   make demo    deps + build + the main job (see README.md)
-#   make bench   deps + build + the scenario-runner benchmark (prints figures, never fails on time)
+#   make bench   deps + build + the scenario-runner benchmark, then the wall-clock flight over the
+#                multi-host bed (CPU per process and host, hop latencies; root); prints figures,
+#                never fails on time
 #   make bench-flight  the ROS flight beside cyclictest: latency, CPU, memory (needs make build; root)
 #   make campaign  deps + build + the reliability campaigns (docs/reliability.md; minutes, both cores)
 #   make fuzz    deps + build + libFuzzer (clang-14, ASan, UBSan) on each harness, FUZZ_SECONDS each
@@ -41,6 +43,7 @@ demo: build
 
 bench: build
 	@bash scripts/bench_runner.sh install/swarm_teleop/lib/swarm_teleop/scenario_runner
+	@bash scripts/bench_multihost.sh
 
 campaign: build
 	@rc=0; $(PY) scripts/campaign_network.py --runner install/swarm_teleop/lib/swarm_teleop/scenario_runner \

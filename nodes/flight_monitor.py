@@ -180,6 +180,9 @@ class FlightCheck(unittest.TestCase):
         self.rates = {}
         self.nominal = {}
         self.overruns = {}
+        # Message hops across processes (and hosts), from the loops' diagnostics: "<loop key>:
+        # <hop label>" -> {p50_us, p99_us, max_us, samples}, the last (cumulative) report.
+        self.hops = {}
         self.injected = {}
         self.probe = {"windows": 0, "odom_received": 0, "vp_received": 0, "rejected": 0}
         if self.tracking_topic:
@@ -304,6 +307,13 @@ class FlightCheck(unittest.TestCase):
                 self.overruns[key] = (int(float(vals.get("overruns", 0))), int(float(vals.get("missed deadlines", 0))),
                                       float(vals.get("wake latency max [us]", 0.0)))
                 self.foreign[key] = int(float(vals.get("foreign LCM messages", 0)))
+                for k in vals:
+                    if k.startswith("hop ") and k.endswith(" p50 [us]"):
+                        label = k[:-len(" p50 [us]")]
+                        self.hops["%s: %s" % (key, label)] = {
+                            q: float(vals.get("%s %s" % (label, suffix), "nan"))
+                            for q, suffix in (("p50_us", "p50 [us]"), ("p99_us", "p99 [us]"), ("max_us", "max [us]"),
+                                              ("samples", "samples"))}
                 if flying:
                     self.rates.setdefault(key, []).append(float(vals["achieved rate [Hz]"]))
 
@@ -377,6 +387,7 @@ class FlightCheck(unittest.TestCase):
                       "loop_overruns": {k: {"overruns": o, "missed_deadlines": m, "wake_latency_max_us": w}
                                         for k, (o, m, w) in self.overruns.items()},
                       "faults": {str(i): k for i, k in self.faults.items()},
+                      "hop_latency_us": dict(self.hops),
                       "master_lost_max_ut_mps": {str(i): u for i, u in self.ut_after_kill.items()}}
         if "--rostest" in sys.argv:
             print(json.dumps(report, indent=1, sort_keys=True))

@@ -6,8 +6,11 @@
 # bridge (ttl=1) carry the flight, in lockstep. The monitor (test/ros/flight_multihost.test)
 # asserts the single-host flight's outcomes. The bed is torn down at the end, also on failure.
 #   test_ros_multihost.sh PACKAGE_SOURCE_DIR XML_OUT [NUM_UAVS]
+#   env: MULTIHOST_LOCKSTEP (default true; false: the wall-clock flight, as make bench flies it)
 set -euo pipefail
 src=$1 xml=$2 n=${3:-4}
+lockstep=${MULTIHOST_LOCKSTEP:-true}
+case "$lockstep" in true|false) ;; *) echo "test_ros_multihost: MULTIHOST_LOCKSTEP must be true or false, got '$lockstep'" >&2; exit 2 ;; esac
 name=flight_multihost
 out=/tmp/swarm_teleop_$name
 rm -rf "$out"; mkdir -p "$out" "$(dirname "$xml")"
@@ -49,7 +52,7 @@ done
 on gs rosparam list > /dev/null 2>&1 || fail_xml "no ROS master on the ground station ($(bed_addr gs)) within 30 s"
 for ((i = 1; i <= n; ++i)); do
   on "uav$i" roslaunch --wait swarm_teleop uav.launch id:=$i scenario_file:="$share/config/scenarios/square_passage.yaml" \
-    lockstep:=true required:=false > "$out/uav$i/roslaunch.log" 2>&1 &
+    lockstep:=$lockstep required:=false > "$out/uav$i/roslaunch.log" 2>&1 &
   pids+=($!)
   disown $!
 done
@@ -76,7 +79,7 @@ sample_cpu &
 pids+=($!)
 disown $!
 rc=0
-on gs rostest --reuse-master --results-base-dir "$out/results" swarm_teleop $name.test out:="$out" \
+on gs rostest --reuse-master --results-base-dir "$out/results" swarm_teleop $name.test out:="$out" lockstep:=$lockstep \
   > "$out/rostest.log" 2>&1 || rc=$?
 wall=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["wall_time_s"])' "$out/truth.json" 2>/dev/null || echo 0)
 awk -v t="$(getconf CLK_TCK)" -v w="$wall" 'NF == 4 && $4 != "" { last[$1] = $4; who[$1] = $2 " " $3 }
