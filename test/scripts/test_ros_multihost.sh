@@ -66,7 +66,9 @@ sample_cpu() {
     for h in $(bed_hosts "$n"); do
       for p in $(ip netns pids "${prefix}_$h" 2>/dev/null); do
         name=$(tr '\0' '\n' < "/proc/$p/cmdline" 2>/dev/null | sed -n 's/^__name:=//p' | head -1)
-        [ -n "$name" ] || name=$(tr '\0' '\n' < "/proc/$p/cmdline" 2>/dev/null | awk 'NR == 1 || /\.py$/ {n = $0} END {print n}')
+        # Otherwise the script a Python interpreter runs (roslaunch, rosmaster, ...), or the program.
+        [ -n "$name" ] || name=$(tr '\0' '\n' < "/proc/$p/cmdline" 2>/dev/null |
+          awk 'NR == 1 {n = $0; py = ($0 ~ /python[0-9.]*$/); next} py && NR == 2 {n = $0} /\.py$/ {n = $0} END {print n}')
         [ -n "$name" ] || name=$(cat "/proc/$p/comm" 2>/dev/null)
         [ -n "$name" ] || name=pid$p
         echo "$p $h ${name##*/} $(sed 's/^.*) //' "/proc/$p/stat" 2>/dev/null | awk '{print $12 + $13}')"
