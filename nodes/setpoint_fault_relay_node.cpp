@@ -26,6 +26,7 @@
 #include <cstdio>
 #include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "swarm_teleop/AttitudeSetpoint.h"
