@@ -26,7 +26,9 @@ whose newest pair is before the injection); without it (""), this node reads /ua
 header stamp within 10 ms, from 1 s after the first odometry). The probe is the light way:
 C++ in a node that reads those streams anyway, where Python here took about 10 % of a core.
 Figures are printed and written to ~report (JSON).
-Faults (~faults, a list of "uav:kind"): kill_position (rosnode kill of its position_node),
+~below_threshold_uavs (list of ids): UAVs given faults just below their thresholds; their
+no-takeover is asserted even in a fault flight (an untouched UAV's takeover there is only
+reported). Faults (~faults, a list of "uav:kind"): kill_position (rosnode kill of its position_node),
 restart_position (the same, restarted by roslaunch: launch respawn_position:=true; the takeover
 must stay latched), nan_setpoint (a NaN attitude setpoint published on its setpoint topic),
 ~kill_master (the master node killed: the clean UAVs' u^t must decay to zero without a takeover),
