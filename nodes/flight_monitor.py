@@ -28,7 +28,8 @@ C++ in a node that reads those streams anyway, where Python here took about 10 %
 Figures are printed and written to ~report (JSON).
 ~below_threshold_uavs (list of ids): UAVs given faults just below their thresholds; their
 no-takeover is asserted even in a fault flight (an untouched UAV's takeover there is only
-reported). Faults (~faults, a list of "uav:kind"): kill_position (rosnode kill of its position_node),
+reported), and their tracking is reported, not held to the bar (a mocap offset or a gyro bias
+below its threshold moves the UAV off its VP). Faults (~faults, a list of "uav:kind"): kill_position (rosnode kill of its position_node),
 restart_position (the same, restarted by roslaunch: launch respawn_position:=true; the takeover
 must stay latched), nan_setpoint (a NaN attitude setpoint published on its setpoint topic),
 ~kill_master (the master node killed: the clean UAVs' u^t must decay to zero without a takeover),
@@ -418,7 +419,12 @@ class FlightCheck(unittest.TestCase):
             if i in self.faults:
                 continue
             if i in self.below_threshold:
+                # Its faults are real, only too small for a takeover: a mocap offset or a gyro bias
+                # below the thresholds moves the UAV off its VP, so the tracking bar is not its.
                 self.assertNotIn(i, self.takeovers, "uav%d: taken over by faults below their thresholds" % i)
+                print("flight_monitor: uav%d (faults below the thresholds): not taken over, tracking %.3f m" %
+                      (i, self.tracking[i]))
+                continue
             if self.faults and i in self.takeovers:
                 # Known weakness (docs/ros.md): in the fault flight the untouched UAV's topics
                 # can stall past the Safe Module's timeouts right after the injections (its
