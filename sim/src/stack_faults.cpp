@@ -40,8 +40,9 @@ links::SetpointFaults setpointFaultsOf(const std::vector<FaultSpec>& faults, int
 
 StackFaults::StackFaults(const std::vector<FaultSpec>& faults, int uav_id)
     : uav_id_(uav_id), setpoint_(setpointFaultsOf(faults, uav_id)) {
-  for (const FaultSpec& f : faults)
-    if (f.uav == uav_id && !isPlantFault(f.kind)) faults_.push_back(f);
+  links::SetpointFault::Kind unused;
+  for (const FaultSpec& f : faults)  // the setpoint stream's kinds live in setpoint_ alone
+    if (f.uav == uav_id && !isPlantFault(f.kind) && !setpointKind(f.kind, &unused)) faults_.push_back(f);
 }
 
 const FaultSpec* StackFaults::find(FaultKind kind, double t_s) const {

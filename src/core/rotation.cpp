@@ -55,27 +55,22 @@ Mat3 rotationFromEuler(const RollPitchTrig& rp, double psi) {
 
 Mat3 rotationFromEuler(const Vec3& eta) { return rotationFromEuler(RollPitchTrig(eta(0), eta(1)), eta(2)); }
 
-Vec3 eulerFromRotation(const Mat3& R) {
-  // R(2,0) = -sin(theta); R(2,1) = sin(phi)cos(theta); R(2,2) = cos(phi)cos(theta);
-  // R(1,0) = cos(theta)sin(psi); R(0,0) = cos(theta)cos(psi).
-  const double s_theta = std::clamp(-R(2, 0), -1.0, 1.0);
-  const double theta = std::asin(s_theta);
-  if (std::abs(s_theta) > 1.0 - 1e-12) {
-    // Gimbal lock: only psi -/+ phi is defined; choose phi = 0.
-    // With phi = 0: R(0,1) = -sin(psi), R(1,1) = cos(psi).
-    return Vec3(0.0, theta, wrapAngle(std::atan2(-R(0, 1), R(1, 1))));
-  }
-  const double phi = std::atan2(R(2, 1), R(2, 2));
-  const double psi = std::atan2(R(1, 0), R(0, 0));
-  return Vec3(wrapAngle(phi), theta, wrapAngle(psi));
-}
-
 Eigen::Vector2d rollPitchFromRotation(const Mat3& R) {
-  // The first two components of eulerFromRotation, computed the same way.
+  // R(2,0) = -sin(theta); R(2,1) = sin(phi)cos(theta); R(2,2) = cos(phi)cos(theta).
   const double s_theta = std::clamp(-R(2, 0), -1.0, 1.0);
   const double theta = std::asin(s_theta);
+  // Gimbal lock: only psi -/+ phi is defined; choose phi = 0.
   if (std::abs(s_theta) > 1.0 - 1e-12) return Eigen::Vector2d(0.0, theta);
   return Eigen::Vector2d(wrapAngle(std::atan2(R(2, 1), R(2, 2))), theta);
+}
+
+Vec3 eulerFromRotation(const Mat3& R) {
+  const Eigen::Vector2d rp = rollPitchFromRotation(R);
+  // R(1,0) = cos(theta)sin(psi), R(0,0) = cos(theta)cos(psi); at gimbal lock (phi = 0)
+  // R(0,1) = -sin(psi), R(1,1) = cos(psi).
+  const bool lock = std::abs(std::clamp(-R(2, 0), -1.0, 1.0)) > 1.0 - 1e-12;
+  const double psi = lock ? std::atan2(-R(0, 1), R(1, 1)) : std::atan2(R(1, 0), R(0, 0));
+  return Vec3(rp.x(), rp.y(), wrapAngle(psi));
 }
 
 Mat3 eulerRateMatrix(const RollPitchTrig& rp) {

@@ -36,6 +36,8 @@ class StackFaults {
   /// The faults of UAV uav_id (1-based) in `faults`, of the flight software's kinds.
   StackFaults(const std::vector<FaultSpec>& faults, int uav_id);
 
+  /// Whether a fault of `kind` (a restart, master_lost, clock_jump; not one of the setpoint
+  /// stream's kinds, which deliverSetpoint applies) is active at t_s.
   bool active(FaultKind kind, double t_s) const { return find(kind, t_s) != nullptr; }
   /// How far the UAV's clock is behind simulated time at t_s [s] (clock_jump).
   double clockLag_s(double t_s) const;
