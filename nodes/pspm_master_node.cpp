@@ -1,9 +1,9 @@
 // pspm_master_node (one, rates.master_hz = 2.5 kHz): the master side of the teleoperation layer
 // of Section II-D, i.e. what scenario_run.cpp's master block does, distributed:
 //   LCM "HAPTIC_STATE" (device q, q_dot, human force, applied force; the USB link)
-//   /uav<i>/feedback (HapticFeedback y_i, i = 1..N) -> HapticFeedbackAggregator, eq. (15)
-//   on each new y(k): Pspm::update(t_k, q(t_k), y(k)) -> ybar(k), E(k)   (PSPM of [10])
-//   every tick: Pspm::sample(t, q); tau = Pspm::force_N(q, q_dot), eq. (16) -> LCM "HAPTIC_FORCE"
+//   /uav<i>/feedback (HapticFeedback y_i, i = 1..N) -> the master side (stack::MasterSide, the
+//   runner's own): on each new y(k) of eq. (15), Pspm::update(t_k, q(t_k), y(k)) -> ybar(k), E(k)
+//   (PSPM of [10]); every tick Pspm::sample(t, q) and tau of eq. (16) -> LCM "HAPTIC_FORCE"
 // and for the UAVs and the recording, at rates.vp_hz (150 Hz):
 //   /master/q      (MasterCommand: q(k) with seq, plus N_t and N_s). The device frame is
 //                  x North, y East, z Down, so q_ned = q_device (as in the runner); the adapter
@@ -36,9 +36,8 @@
 #include "swarm_teleop/SetAgentSets.h"
 #include "swarm_teleop/SetFeedbackMode.h"
 #include "swarm_teleop/adapters/ros_conversions.hpp"
-#include "swarm_teleop/core/agent_sets.hpp"
 #include "swarm_teleop/core/haptic_feedback.hpp"
-#include "swarm_teleop/core/pspm.hpp"
+#include "swarm_teleop/stack/master_side.hpp"
 #include "swarm_teleop/ros/loop_diagnostics.hpp"
 #include "swarm_teleop/ros/node_support.hpp"
 #include "swarm_teleop/ros/params.hpp"
@@ -73,12 +72,8 @@ class MasterNode {
         priority_(st::ros_util::loopPriority(pnh, st::ros_util::RtLoop::kMaster)),
         N_(sc_.formation.num_agents),
         mh_(nh, "/master"),  // the master's topics and services, wherever the node runs (nh's queue)
-        sets_(N_),
-        pspm_(sc_.pspm),
-        feedback_(sc_.feedback) {
+        master_(sc_.pspm, sc_.feedback, sc_.control_set, sc_.sensing_set) {
     st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({}));
-    sets_.setControlSet(sc_.control_set);
-    sets_.setSensingSet(sc_.sensing_set);
     lcm_ = st::ros_util::openLcm(pnh, ll::Link::kHapticState, 0);  // read by the loop thread itself
     lcm_tx_ = st::ros_util::openLcmTx(pnh, ll::Port::kDeviceUp, 0);  // HAPTIC_FORCE (write only)
     on_haptic_state_ = [this](const lcm::ReceiveBuffer* rb) { onHapticState(rb); };
@@ -143,18 +138,15 @@ class MasterNode {
     if (r != Rejection::kNone) return;
     hop_fb_rx_.record((ev.getReceiptTime() - m->header.stamp).toSec());
     hop_fb_loop_.record((ros::Time::now() - m->header.stamp).toSec());
-    feedback_.receive(t_loop_, y);
+    master_.receive(t_loop_, y);
   }
   /// Runtime change of N_t / N_s: both validated first, then applied together or not at all.
   bool onSetAgentSets(st::SetAgentSets::Request& rq, st::SetAgentSets::Response& rs) {
     const std::vector<int> c(rq.control.begin(), rq.control.end()), s(rq.sensing.begin(), rq.sensing.end());
     try {
-      st::core::AgentSets::validateIds("sets.control", c, N_, true);
-      st::core::AgentSets::validateIds("sets.sensing", s, N_, false);
-      sets_.setControlSet(c);
-      sets_.setSensingSet(s);
+      master_.setSets(c, s);
       rs.ok = true;
-      rs.message = "control " + joinIds(sets_.control()) + ", sensing " + joinIds(sets_.sensing());
+      rs.message = "control " + joinIds(master_.sets().control()) + ", sensing " + joinIds(master_.sets().sensing());
       ROS_INFO("pspm_master: sets changed: %s", rs.message.c_str());
     } catch (const st::core::ParamError& e) {
       rs.ok = false;
@@ -166,8 +158,7 @@ class MasterNode {
   bool onSetFeedbackMode(st::SetFeedbackMode::Request& rq, st::SetFeedbackMode::Response& rs) {
     try {
       const st::core::FeedbackMode mode = st::core::parseFeedbackMode(rq.mode);
-      if (mode == st::core::FeedbackMode::kLeader) feedback_.setLeader(rq.leader);  // throws first
-      feedback_.setMode(mode);
+      master_.setFeedbackMode(mode, rq.leader);
       rs.ok = true;
       rs.message = std::string("feedback ") + st::core::toString(mode) +
                    (mode == st::core::FeedbackMode::kLeader ? ", leader " + std::to_string(rq.leader) : "");
@@ -190,21 +181,12 @@ class MasterNode {
     if (haptic_in_.has()) {
       q_ = haptic_in_.value().q_m;
       qdot_ = haptic_in_.value().qdot_mps;
-      if (!pspm_started_) {
-        pspm_.reset(t, q_);
-        pspm_started_ = true;
-      }
+      if (!master_.started()) master_.start(t, q_);
     }
-    if (pspm_started_) {  // the runner's order: new y(k) -> update, then sample, then force
-      Vec3 y;
-      if (feedback_.hasNewData() && feedback_.compute(t, sets_, &y)) {
-        pspm_.update(t, q_, y);  // y(k) at t_k, q(t_k)
-        y_last_ = y;
-      }
-      pspm_.sample(t, q_);
-    }
+    // The runner's order (stack::MasterSide): new y(k) -> PSPM update, then sample, then eq. (16).
+    const Vec3 tau = master_.step(t, q_, qdot_);
     if (fresh) {
-      tau_ = pspm_.force_N(q_, qdot_);  // eq. (16)
+      tau_ = tau;
     } else {
       tau_.setZero();  // no (fresh) device state: nothing to control, command no force
       ++stale_ticks_;
@@ -226,8 +208,8 @@ class MasterNode {
     // q_ned = q_device. Without a fresh device state q(k) = 0 is sent: u^t decays to zero through
     // H on the VPs, and the sets (which travel with q(k)) still reach them.
     st::MasterCommand mc = st::adapters::toMasterMsg(fresh ? q_ : Vec3::Zero(), ++q_seq_, now);
-    mc.control.assign(sets_.control().begin(), sets_.control().end());
-    mc.sensing.assign(sets_.sensing().begin(), sets_.sensing().end());
+    mc.control.assign(master_.sets().control().begin(), master_.sets().control().end());
+    mc.sensing.assign(master_.sets().sensing().begin(), master_.sets().sensing().end());
     pub_q_.publish(mc);
     st::MasterState ms;
     ms.header.stamp = now;
@@ -236,24 +218,27 @@ class MasterNode {
     ms.q_dot = st::adapters::toVector3Enu(qdot_);
     ms.tau = st::adapters::toVector3Enu(tau_);
     ms.f_human = st::adapters::toVector3Enu(haptic_in_.has() ? haptic_in_.value().human_force_N : Vec3::Zero());
-    ms.y = st::adapters::toVector3Enu(y_last_);
-    ms.ybar = st::adapters::toVector3Enu(pspm_.ybar_m());
-    ms.energy_J = pspm_.E_J();
+    const st::core::Pspm& pspm = master_.pspm();
+    ms.y = st::adapters::toVector3Enu(master_.lastY_m());
+    ms.ybar = st::adapters::toVector3Enu(pspm.ybar_m());
+    ms.energy_J = pspm.E_J();
     ms.energy_in_J = energy_in_J_;
-    ms.passthrough = pspm_.passThroughCount();
-    ms.modulated = pspm_.modulatedCount();
+    ms.passthrough = pspm.passThroughCount();
+    ms.modulated = pspm.modulatedCount();
     pub_state_.publish(ms);
   }
   /// The summary goes to stderr directly: after ros::shutdown() (SIGINT) rosconsole drops
   /// ROS_* output, and the loop only returns once ROS is shutting down.
   void printSummary() const {
     auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
+    const st::core::Pspm& pspm = master_.pspm();
+    const st::core::HapticFeedbackAggregator& fb = master_.feedback();
     std::fprintf(stderr, "[ INFO] pspm_master: stopped after %llu ticks; zero-force (stale device) ticks %llu, haptic states rejected "
                  "%llu (gaps %llu), y_i rejected %llu (aggregator: rejected %llu, duplicates %llu, out of order %llu), "
                  "PSPM pass %llu / modulated %llu / rejected %llu, E = %.4f J, energy in %.4f J\n",
                  u(force_seq_), u(stale_ticks_), u(haptic_in_.health().rejected()), u(haptic_gaps_), u(fb_health_.rejected()),
-                 u(feedback_.health().rejected()), u(feedback_.duplicates()), u(feedback_.outOfOrder()),
-                 u(pspm_.passThroughCount()), u(pspm_.modulatedCount()), u(pspm_.health().rejected()), pspm_.E_J(),
+                 u(fb.health().rejected()), u(fb.duplicates()), u(fb.outOfOrder()),
+                 u(pspm.passThroughCount()), u(pspm.modulatedCount()), u(pspm.health().rejected()), pspm.E_J(),
                  energy_in_J_);
   }
 
@@ -264,9 +249,7 @@ class MasterNode {
   const int priority_;
   const int N_;
   ros::NodeHandle mh_;
-  st::core::AgentSets sets_;
-  st::core::Pspm pspm_;
-  st::core::HapticFeedbackAggregator feedback_;
+  st::stack::MasterSide master_;  // the sets, eq. (15), PSPM and eq. (16)
   // ---- I/O
   std::unique_ptr<ll::LcmReader> lcm_;
   std::unique_ptr<lcm::LCM> lcm_tx_;
@@ -283,8 +266,7 @@ class MasterNode {
   ll::HapticDeviceState prev_state_;
   st::core::InputHealth fb_health_;
   // ---- state and figures
-  bool pspm_started_ = false;
-  Vec3 q_ = Vec3::Zero(), qdot_ = Vec3::Zero(), tau_ = Vec3::Zero(), y_last_ = Vec3::Zero();
+  Vec3 q_ = Vec3::Zero(), qdot_ = Vec3::Zero(), tau_ = Vec3::Zero();
   double energy_in_J_ = 0.0;
   std::uint64_t haptic_gaps_ = 0, force_seq_ = 0, q_seq_ = 0, stale_ticks_ = 0;
   long long last_out_index_ = -1;

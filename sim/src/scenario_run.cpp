@@ -11,15 +11,13 @@
 
 #include <array>
 
-#include "swarm_teleop/core/agent_sets.hpp"
-#include "swarm_teleop/core/haptic_feedback.hpp"
-#include "swarm_teleop/core/pspm.hpp"
 #include "swarm_teleop/core/rotation.hpp"
 #include "swarm_teleop/sim/flight_figures.hpp"
 #include "swarm_teleop/sim/plant.hpp"
 #include "swarm_teleop/sim/plant_faults.hpp"
 #include "swarm_teleop/sim/stack_faults.hpp"
-#include "swarm_teleop/stack/uav_stack.hpp"
+#include "swarm_teleop/stack/master_side.hpp"
+#include "swarm_teleop/stack/team.hpp"
 
 namespace swarm_teleop {
 namespace sim {
@@ -43,17 +41,15 @@ struct UpMsg {  // y_i(k) of one UAV
   Vec3 uo_ned_mps;
 };
 
-/// One UAV in the runner: the per-UAV stack that the nodes fly (stack/uav_stack.hpp, Safe Module
-/// included), its two network links to the master, and what its faults need.
+/// One UAV in the runner besides its stack (the team's, stack/team.hpp: the per-UAV stack that
+/// the nodes fly, Safe Module included): its two network links to the master, and what its
+/// faults need.
 struct UavRun {
-  UavRun(stack::UavStack s, NetworkLink<DownMsg> down, NetworkLink<UpMsg> up, std::vector<int> ids,
-         StackFaults f)
-      : stack(std::move(s)), downlink(std::move(down)), uplink(std::move(up)), neighbour_ids(std::move(ids)),
-        faults(std::move(f)) {}
-  stack::UavStack stack;
+  UavRun(stack::UavStack& s, NetworkLink<DownMsg> down, NetworkLink<UpMsg> up, StackFaults f)
+      : stack(s), downlink(std::move(down)), uplink(std::move(up)), faults(std::move(f)) {}
+  stack::UavStack& stack;              // team_.uav(i)
   NetworkLink<DownMsg> downlink;
   NetworkLink<UpMsg> uplink;
-  std::vector<int> neighbour_ids;      // 0-based
   links::ImuSample imu;                // the newest IMU sample the attitude layer received
   double imu_rx_s = -std::numeric_limits<double>::infinity();
   links::MocapSample last_mocap;       // the newest sample delivered (where a restart begins)
@@ -103,6 +99,7 @@ std::string logHeader(int n) {
     for (const char* b : {"x", "v", "p", "dp", "ut", "uc", "uo", "rpy"}) cols(b + id, 3);
     cols("rpyhat" + id, 2);
   }
+  for (int i = 1; i <= n; ++i) cols("up" + std::to_string(i), 3);  // the extension: u^p of (10')
   return h;
 }
 
@@ -161,7 +158,7 @@ class SummaryAccumulator {
     cf_n_ += 2;
   }
   /// The 100 Hz figures: distances, tracking, and Theorem 1's steady state.
-  void observe(double t, const Plant& plant, const std::vector<UavRun>& uavs, double E_J) {
+  void observe(double t, const Plant& plant, const stack::Team& team, double E_J) {
     const int N = sc_.numUavs();
     for (int i = 0; i < N; ++i) x_now_[i] = plant.truth(i).pos_ned_m;
     figures_.observe(x_now_);
@@ -169,13 +166,13 @@ class SummaryAccumulator {
         std::all_of(x_now_.begin(), x_now_.end(), [&](const Vec3& x) { return x.x() > sc_.report.pass_line_north_m; }))
       S.all_past_line_s = t;
     for (int i = 0; i < N; ++i)
-      S.max_tracking_error_m = std::max(S.max_tracking_error_m, (uavs[i].stack.vp.vp().state().p_ned_m - x_now_[i]).norm());
+      S.max_tracking_error_m = std::max(S.max_tracking_error_m, (team.vpPosition(i) - x_now_[i]).norm());
     if (!steady_on_ || t < sc_.report.steady_from_s) return;
     Vec3 sx = Vec3::Zero(), so = Vec3::Zero();
     for (int i = 0; i < N; ++i) {
       const Vec3 v = plant.truth(i).vel_ned_mps;
       sx += v;
-      so += uavs[i].stack.vp.vp().state().uo_ned_mps;
+      so += team.uav(i).vp.vp().state().uo_ned_mps;
       steady_.max_speed_mps = std::max(steady_.max_speed_mps, v.norm());
     }
     steady_.q_m += plant.device().q_m();
@@ -187,8 +184,10 @@ class SummaryAccumulator {
     ++steady_n_;
   }
   /// The outcomes at the end of the run.
-  RunSummary finish(const Plant& plant, const std::vector<UavRun>& uavs, const core::Pspm& pspm,
-                    const core::HapticFeedbackAggregator& feedback) {
+  RunSummary finish(const Plant& plant, const stack::Team& team, const std::vector<UavRun>& uavs,
+                    const stack::MasterSide& master) {
+    const core::Pspm& pspm = master.pspm();
+    const core::HapticFeedbackAggregator& feedback = master.feedback();
     const int N = sc_.numUavs();
     const ContactCounts& cc = plant.contacts();
     S.uav_uav_contacts = cc.uav_uav_events;
@@ -225,7 +224,7 @@ class SummaryAccumulator {
                         plant.device().health().rejected() + plant.hand().health().rejected();
     for (int i = 0; i < N; ++i) {
       const UavRun& u = uavs[i];
-      const stack::UavStack& k = u.stack;
+      const stack::UavStack& k = team.uav(i);
       addCounts(&S.downlink, u.downlink.counts());
       addCounts(&S.uplink, u.uplink.counts());
       rej += k.attitude.filter().health().rejected() + k.attitude.controller().health().rejected() +
@@ -275,7 +274,7 @@ class LogWriter {
  public:
   LogWriter(std::FILE* out, double rate_hz, int num_uavs) : out_(out), rate_hz_(rate_hz), n_(num_uavs) {
     if (!enabled()) return;
-    line_.reserve(64 + static_cast<std::size_t>(n_) * 29 * 14);
+    line_.reserve(64 + static_cast<std::size_t>(n_) * 32 * 14);
     const std::string h = logHeader(n_) + "\n";
     std::fwrite(h.data(), 1, h.size(), out_);
   }
@@ -284,8 +283,8 @@ class LogWriter {
   bool due(long long tick, long long base_hz) const {
     return enabled() && tick * rate_hz_ >= static_cast<double>(next_k_) * static_cast<double>(base_hz);
   }
-  void write(double t, const Plant& plant, const std::vector<UavRun>& uavs, const Vec3& tau_N, const Vec3& y_last,
-             const core::Pspm& pspm) {
+  void write(double t, const Plant& plant, const stack::Team& team, const stack::MasterSide& master) {
+    const core::Pspm& pspm = master.pspm();
     ++next_k_;
     line_.clear();
     {
@@ -295,14 +294,15 @@ class LogWriter {
     }
     put3(&line_, plant.device().q_m());
     put3(&line_, plant.device().qdot_mps());
-    put3(&line_, tau_N);
+    put3(&line_, master.force_N());
     put3(&line_, plant.handForce_N());
-    put3(&line_, y_last);
+    put3(&line_, master.lastY_m());
     put3(&line_, pspm.ybar_m());
     put(&line_, pspm.E_J());
     for (int i = 0; i < n_; ++i) {
       const core::RigidBodyState x = plant.truth(i);
-      const core::VpState& v = uavs[i].stack.vp.vp().state();
+      const stack::UavStack& k = team.uav(i);
+      const core::VpState& v = k.vp.vp().state();
       put3(&line_, x.pos_ned_m);
       put3(&line_, x.vel_ned_mps);
       put3(&line_, v.p_ned_m);
@@ -311,9 +311,10 @@ class LogWriter {
       put3(&line_, v.uc_ned_mps);
       put3(&line_, v.uo_ned_mps);
       put3(&line_, core::eulerFromRotation(x.R_body_to_ned));
-      put(&line_, uavs[i].stack.attitude.output().estimate.roll_rad);
-      put(&line_, uavs[i].stack.attitude.output().estimate.pitch_rad);
+      put(&line_, k.attitude.output().estimate.roll_rad);
+      put(&line_, k.attitude.output().estimate.pitch_rad);
     }
+    for (int i = 0; i < n_; ++i) put3(&line_, team.uav(i).vp.vp().state().up_ned_mps);  // the extension
     line_.push_back('\n');
     std::fwrite(line_.data(), 1, line_.size(), out_);
   }
@@ -335,23 +336,22 @@ class ScenarioRun {
         sched_(Schedule::of(sc)),
         N_(sc.numUavs()),
         plant_(sc.plant),
-        sets_(N_),
+        stack_params_{config::vpLayerParams(sc), config::positionLayerParams(sc), config::safeLayerParams(sc),
+                      config::attitudeLayerParams(sc)},
+        team_(stack_params_, sc.formation, sc.formation.nominal_positions_ned_m),
+        master_(sc.pspm, sc.feedback, sc.control_set, sc.sensing_set),
         plant_faults_(sc.faults, N_, sc.imu_limits.gyro_range_rps),
-        pspm_(sc.pspm),
-        feedback_(sc.feedback),
         acc_(sc, sc.pspm.E0_J),
         log_(opt.log, opt.log_rate_hz, N_) {
     if (!(opt.log_rate_hz >= 0.0 && opt.log_rate_hz <= sc.rates.physics_hz))
       throw ScenarioError("--log-rate must be in [0, " + std::to_string(sc.rates.physics_hz) + "] Hz");
-    sets_.setControlSet(sc.control_set);
-    sets_.setSensingSet(sc.sensing_set);
     buildUavs();
-    pspm_.reset(0.0, plant_.device().q_m());
-    acc_.S.min_energy_reservoir_J = pspm_.E_J();
+    master_.start(0.0, plant_.device().q_m());
+    acc_.S.min_energy_reservoir_J = master_.pspm().E_J();
     {  // the right side of (17): kappa(0) + P(0) + E(0); ybar(0) = q(0) after reset()
       const Vec3 q0 = plant_.device().q_m();
       const double P0 = 0.5 * q0.dot(sc.pspm.Kf_Npm.cwiseProduct(q0));
-      acc_.S.master_bound_J = -(plant_.device().kineticEnergy_J() + P0 + pspm_.E_J());
+      acc_.S.master_bound_J = -(plant_.device().kineticEnergy_J() + P0 + master_.pspm().E_J());
     }
   }
 
@@ -369,9 +369,9 @@ class ScenarioRun {
       if (tick % c.div_attitude == 0) timed(&acc_.S.wall_attitude_s, [&] { stepAttitude(t); });
       if (tick % c.div_physics == 0 && tick < c.ticks) timed(&acc_.S.wall_physics_s, [&] { stepPhysics(); });
       if (tick % c.div_figures == 0)
-        timed(&acc_.S.wall_figures_s, [&] { acc_.observe(t, plant_, uavs_, pspm_.E_J()); });
+        timed(&acc_.S.wall_figures_s, [&] { acc_.observe(t, plant_, team_, master_.pspm().E_J()); });
       if (log_.due(tick, c.base_hz)) {
-        timed(&acc_.S.wall_log_s, [&] { log_.write(t, plant_, uavs_, tau_N_, y_last_, pspm_); });
+        timed(&acc_.S.wall_log_s, [&] { log_.write(t, plant_, team_, master_); });
         ++acc_.S.log_rows;
       }
       if (opt_.progress && (tick & 1023) == 0 && Clock::now() >= next_progress) {
@@ -379,7 +379,7 @@ class ScenarioRun {
         next_progress = Clock::now() + period(opt_.progress_period_wall_s);
       }
     }
-    RunSummary S = acc_.finish(plant_, uavs_, pspm_, feedback_);
+    RunSummary S = acc_.finish(plant_, team_, uavs_, master_);
     S.wall_time_s = seconds(wall0, Clock::now());
     S.ticks_physics_shortcut = plant_.shortcutStepCount();
     S.sim_time_s = static_cast<double>(c.ticks) / static_cast<double>(c.base_hz);
@@ -399,27 +399,16 @@ class ScenarioRun {
   }
 
   void buildUavs() {
-    stack_params_ = stack::UavStackParams{config::vpLayerParams(sc_), config::positionLayerParams(sc_),
-                                          config::safeLayerParams(sc_), config::attitudeLayerParams(sc_)};
-    const stack::UavStackParams& params = stack_params_;
-    const auto nbr = sc_.formation.neighbourLists();
     uavs_.reserve(N_);
+    vp_times_.assign(static_cast<std::size_t>(N_), 0.0);
     const double hover_rotor_N = sc_.vehicle.hoverThrust_N() / 4.0;
+    const core::AgentSets& sets = master_.sets();
     for (int i = 0; i < N_; ++i) {
-      std::vector<core::NeighbourSpec> ns;
-      std::vector<Vec3> ns_start;
-      std::vector<int> ids;
-      for (const auto& n : nbr[i]) {
-        ns.push_back({n.j, n.desired_m});
-        ns_start.push_back(sc_.startPosition_ned_m(n.j + 1));
-        ids.push_back(n.j);
-      }
-      uavs_.emplace_back(stack::UavStack(params, i, sc_.startPosition_ned_m(i + 1), ns, ns_start),
+      uavs_.emplace_back(team_.uav(i),
                          NetworkLink<DownMsg>(sc_.network, core::deriveSeed(sc_.seed, core::kDownlinkStream, i)),
-                         NetworkLink<UpMsg>(sc_.network, core::deriveSeed(sc_.seed, core::kUplinkStream, i)), ids,
+                         NetworkLink<UpMsg>(sc_.network, core::deriveSeed(sc_.seed, core::kUplinkStream, i)),
                          StackFaults(sc_.faults, i + 1));
-      UavRun& u = uavs_.back();
-      u.stack.vp.setSets(sets_.inControl(i + 1), sets_.inSensing(i + 1));
+      team_.uav(i).vp.setSets(sets.inControl(i + 1), sets.inSensing(i + 1));
       plant_.setRotorCommands(i, Vec4::Constant(hover_rotor_N));
     }
     for (const FaultSpec& f : sc_.faults) {
@@ -436,37 +425,37 @@ class ScenarioRun {
         if (!lost) u.stack.vp.observeMasterCommand(u.now(t), m.q_m);
       });
       u.uplink.poll(t, [&](const UpMsg& m) {
-        if (!lost) feedback_.receive(t, core::HapticFeedbackSample{m.id, m.seq, m.xdot_ned_mps, m.uo_ned_mps});
+        if (!lost) master_.receive(t, core::HapticFeedbackSample{m.id, m.seq, m.xdot_ned_mps, m.uo_ned_mps});
       });
     }
-    Vec3 y;
-    if (feedback_.hasNewData() && feedback_.compute(t, sets_, &y)) {
-      pspm_.update(t, plant_.device().q_m(), y);  // y(k) at t_k, q(t_k)
-      y_last_ = y;
+    if (!do_master) {  // a VP tick between master ticks: a y(k) that came in is used at once
+      master_.applyFeedback(t, plant_.device().q_m());
+      return;
     }
-    if (!do_master) return;
-    pspm_.sample(t, plant_.device().q_m());
-    tau_N_ = pspm_.force_N(plant_.device().q_m(), plant_.device().qdot_mps());
-    acc_.S.master_energy_in_J += plant_.stepDevice(tau_N_);
+    const Vec3 tau_N = master_.step(t, plant_.device().q_m(), plant_.device().qdot_mps());
+    acc_.S.master_energy_in_J += plant_.stepDevice(tau_N);
     acc_.S.min_master_energy_in_J = std::min(acc_.S.min_master_energy_in_J, acc_.S.master_energy_in_J);
     if (acc_.S.master_energy_in_J < acc_.S.master_bound_J - 1e-9) ++acc_.S.master_bound_violations;  // (17)
-    acc_.S.min_energy_reservoir_J = std::min(acc_.S.min_energy_reservoir_J, pspm_.E_J());
+    acc_.S.min_energy_reservoir_J = std::min(acc_.S.min_energy_reservoir_J, master_.pspm().E_J());
     ++acc_.S.ticks_master;
   }
 
-  /// VP layer: eq. (14), (10)-(12); y_i up, q(k) down.
+  /// VP layer: eq. (14), (10)-(12) and (10') for the whole team; q(k) down, y_i up.
   void stepVp(double t) {
     const Vec3 q_now = plant_.device().q_m();
+    const core::AgentSets& sets = master_.sets();
     for (int i = 0; i < N_; ++i) {
       UavRun& u = uavs_[i];
-      const bool lost = u.faulty(FaultKind::kMasterLost, t);
-      if (sets_.inControl(i + 1) && !lost) u.downlink.send(t, DownMsg{t, q_now});
-      const stack::VpLayerOutput& o = u.stack.stepVp(u.now(t), sc_.obstacles);
-      if (o.send_y && !lost) u.uplink.send(t, UpMsg{o.y.id, o.y.seq, o.y.vel_ned_mps, o.y.obstacle_ned_mps});
+      if (sets.inControl(i + 1) && !u.faulty(FaultKind::kMasterLost, t)) u.downlink.send(t, DownMsg{t, q_now});
+      vp_times_[static_cast<std::size_t>(i)] = u.now(t);
     }
-    for (UavRun& u : uavs_)  // the neighbours' VPs of this step, for the next one
-      for (std::size_t k = 0; k < u.neighbour_ids.size(); ++k)
-        u.stack.vp.observeNeighbour(k, uavs_[u.neighbour_ids[k]].stack.vp.vp().state().p_ned_m);
+    team_.stepVps(vp_times_.data(), sc_.obstacles);
+    for (int i = 0; i < N_; ++i) {
+      UavRun& u = uavs_[i];
+      const stack::VpLayerOutput& o = team_.vpOutput(i);
+      if (o.send_y && !u.faulty(FaultKind::kMasterLost, t))
+        u.uplink.send(t, UpMsg{o.y.id, o.y.seq, o.y.vel_ned_mps, o.y.obstacle_ned_mps});
+    }
     ++acc_.S.ticks_vp;
   }
 
@@ -476,16 +465,14 @@ class ScenarioRun {
       UavRun& u = uavs_[i];
       const double tu = u.now(t);
       const bool dead = u.faulty(FaultKind::kPositionRestart, t);
+      if (dead && u.stack.positionUp()) u.stack.stopPosition();
       if (!dead && u.faults.restartDue(t))  // a fresh process: no memory
-        u.stack.position = stack::PositionLayer(stack_params_.position, u.last_mocap.pos_ned_m);
+        u.stack.restartPosition(stack_params_.position, u.last_mocap.pos_ned_m);
       MocapSample m;
       if (plant_.pollMocap(i, &m) && plant_faults_.mocap(i, t, &m)) {
         u.last_mocap = m;
-        const double stamp = u.stamp(m.stamp_s);
-        if (!dead) u.stack.position.observeMocap(stamp, m.pos_ned_m, m.rpy_rad);
-        u.stack.safe.observeMocap(tu, stamp, m.pos_ned_m, m.rpy_rad);
+        u.stack.observeMocap(tu, u.stamp(m.stamp_s), m.pos_ned_m, m.rpy_rad);
       }
-      if (dead) continue;
       const stack::PositionLayerOutput& o = u.stack.stepPosition(tu);
       if (!o.valid) continue;
       u.faults.deliverSetpoint(t, tu, o.setpoint, &u.stack);
@@ -538,8 +525,7 @@ class ScenarioRun {
     const bool with_uav = e.tag_b == BodyTag::kUav;
     const char* what = "obstacle";
     if (with_uav) {
-      const auto& nb = uavs_[static_cast<std::size_t>(e.id_a)].neighbour_ids;
-      const bool in_g = std::find(nb.begin(), nb.end(), e.id_b) != nb.end();
+      const bool in_g = team_.inG(e.id_a, e.id_b);
       what = in_g ? "uav_in_g" : "uav_not_in_g";
       ++(in_g ? S.contacts_uav_uav_in_g : S.contacts_uav_uav_not_in_g);
     } else if (e.id_b >= 0 && e.id_b < static_cast<int>(sc_.obstacles.size()) &&
@@ -564,13 +550,12 @@ class ScenarioRun {
   const Schedule sched_;
   const int N_;
   Plant plant_;
-  core::AgentSets sets_;
-  std::vector<UavRun> uavs_;
-  stack::UavStackParams stack_params_;
+  const stack::UavStackParams stack_params_;
+  stack::Team team_;            ///< the N stacks, their exchange and the proximity term
+  stack::MasterSide master_;    ///< the sets, eq. (15), PSPM and eq. (16)
+  std::vector<UavRun> uavs_;    ///< per UAV: its links and faults
+  std::vector<double> vp_times_;  ///< each UAV's clock at the VP tick
   PlantFaults plant_faults_;  ///< the hardware's faults; the flight software's: UavRun::faults
-  core::Pspm pspm_;
-  core::HapticFeedbackAggregator feedback_;
-  Vec3 tau_N_ = Vec3::Zero(), y_last_ = Vec3::Zero();
   SummaryAccumulator acc_;
   LogWriter log_;
 };

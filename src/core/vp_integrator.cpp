@@ -12,6 +12,7 @@ namespace core {
 void VpParams::validate() const {
   inter_vp.validate();
   obstacle.validate();
+  proximity.validate();
   requireAbove("vp.dt_s", dt_s, 0.0, 1.0);
   requireAbove("vp.max_dt_s", max_dt_s, 0.0, 10.0);
   requireAbove("vp.max_speed_mps", max_speed_mps, 0.0, 100.0);
@@ -32,7 +33,8 @@ void VpParams::validate() const {
 
 VirtualPoint::VirtualPoint(const VpParams& params, int id, const Vec3& p0_ned_m,
                            std::vector<NeighbourSpec> neighbours)
-    : params_(params), id_(id), neighbours_(std::move(neighbours)), obs_pot_(params.obstacle) {
+    : params_(params), id_(id), neighbours_(std::move(neighbours)), obs_pot_(params.obstacle),
+      prox_pot_(params.proximity) {
   params_.validate();
   requireAllInRange("vp.p0_ned_m", p0_ned_m, -1e6, 1e6);
   edge_pot_.reserve(neighbours_.size());
@@ -64,17 +66,16 @@ void VirtualPoint::reset(const Vec3& p0_ned_m) {
   have_prev_dp_ = false;
 }
 
-Vec3 VirtualPoint::field(const Vec3& p, const Vec3& ut, const Vec3* nbr,
-                         const unsigned char* valid, const Obstacle* obstacles,
-                         std::size_t n_obstacles, Vec3* uc_out, Vec3* uo_out,
-                         double* clearance_out, bool* braked_out) const {
+VirtualPoint::Field VirtualPoint::field(const Vec3& p, const Vec3& ut, const Surroundings& around,
+                                        const unsigned char* valid) const {
+  Field out;
   Vec3 uc = Vec3::Zero();
   Vec3 uo = Vec3::Zero();
   double clearance = std::numeric_limits<double>::infinity();
   // eq. (11): neighbours on G only.
   for (std::size_t k = 0; k < neighbours_.size(); ++k) {
     if (valid != nullptr && !valid[k]) continue;
-    const Vec3 x = p - nbr[k];
+    const Vec3 x = p - around.neighbours[k];
     const InterVpPotential& pot = edge_pot_[k];
     // Coincident VPs: antisymmetric tie-break from the ids so that u^c still sums to zero.
     const Vec3 tie = id_ < neighbours_[k].id ? Vec3(Vec3::UnitX()) : Vec3(-Vec3::UnitX());
@@ -82,13 +83,28 @@ Vec3 VirtualPoint::field(const Vec3& p, const Vec3& ut, const Vec3* nbr,
     const double r = x.norm();
     clearance = std::min(clearance, std::min(r - pot.collision_m(), pot.separation_m() - r));
   }
+  // (10'): every peer within range R, G neighbours or not.
+  Vec3 up = Vec3::Zero();
+  bool any_peer = false;
+  if (prox_pot_.enabled()) {
+    const double range = prox_pot_.range_m();
+    for (std::size_t k = 0; k < around.n_peers; ++k) {
+      const VpPeer& q = around.peers[k];
+      const Vec3 x = p - q.p_ned_m;
+      if (!(x.squaredNorm() < range * range) || !usablePeer(q)) continue;
+      const Vec3 tie = id_ < q.id ? Vec3(Vec3::UnitX()) : Vec3(-Vec3::UnitX());
+      up -= prox_pot_.gradient(x, tie);
+      clearance = std::min(clearance, x.norm() - prox_pot_.distance_m());
+      any_peer = true;
+    }
+  }
   // eq. (12): obstacles within the influence distance only (O_i).
   const double d_infl = obs_pot_.influence_m();
   const double reach = std::max(d_infl, braking_range_m_);
   Vec3 v = ut + uc;
   int n_near = 0;
-  for (std::size_t r = 0; r < n_obstacles; ++r) {
-    const ObstacleQuery q = obstacles[r].query(p);
+  for (std::size_t r = 0; r < around.n_obstacles; ++r) {
+    const ObstacleQuery q = around.obstacles[r].query(p);
     if (!(q.distance_m < reach)) continue;
     if (braking_range_m_ > 0.0) {  // keep the kMaxBraking nearest for the braking curve
       if (n_near < kMaxBraking) {
@@ -105,6 +121,7 @@ Vec3 VirtualPoint::field(const Vec3& p, const Vec3& ut, const Vec3* nbr,
     clearance = std::min(clearance, q.distance_m - obs_pot_.margin_m());
   }
   v += uo;  // eq. (10)
+  if (any_peer) v += up;  // (10'); skipped when idle, so the paper's sums stay as they were
   // The braking curve (header): at most v_max(delta) toward each obstacle within reach.
   bool braked = false;
   if (braking_range_m_ > 0.0) {
@@ -117,16 +134,16 @@ Vec3 VirtualPoint::field(const Vec3& p, const Vec3& ut, const Vec3* nbr,
       }
     }
   }
-  if (uc_out) *uc_out = uc;
-  if (uo_out) *uo_out = uo;
-  if (clearance_out) *clearance_out = clearance;
-  if (braked_out) *braked_out = braked;
-  return v;
+  out.velocity_ned_mps = v;
+  out.uc_ned_mps = uc;
+  out.uo_ned_mps = uo;
+  out.up_ned_mps = up;
+  out.clearance_m = clearance;
+  out.braked = braked;
+  return out;
 }
 
-const VpState& VirtualPoint::step(double dt, const Vec3& u_t, const Vec3* nbr,
-                                  std::size_t n_nbr, const Obstacle* obstacles,
-                                  std::size_t n_obstacles) {
+const VpState& VirtualPoint::step(double dt, const Vec3& u_t, const Surroundings& around_in) {
   bool rejected = false;
   if (!std::isfinite(dt)) {
     health_.count(Rejection::kNonFinite);
@@ -138,7 +155,9 @@ const VpState& VirtualPoint::step(double dt, const Vec3& u_t, const Vec3* nbr,
     state_.substeps = 0;
     return state_;
   }
-  if (obstacles == nullptr) n_obstacles = 0;
+  Surroundings around = around_in;
+  if (around.obstacles == nullptr) around.n_obstacles = 0;
+  if (around.peers == nullptr) around.n_peers = 0;
 
   // u^t: non-finite -> 0; too large -> scaled down (direction kept).
   Vec3 ut = u_t;
@@ -152,6 +171,8 @@ const VpState& VirtualPoint::step(double dt, const Vec3& u_t, const Vec3* nbr,
     rejected = true;
   }
   // Neighbours: a non-finite (or missing) position -> neighbour absent this step.
+  const Vec3* nbr = around.neighbours;
+  const std::size_t n_nbr = around.n_neighbours;
   for (std::size_t k = 0; k < neighbours_.size(); ++k) {
     if (k >= n_nbr || nbr == nullptr) {
       valid_[k] = 0;
@@ -173,15 +194,21 @@ const VpState& VirtualPoint::step(double dt, const Vec3& u_t, const Vec3* nbr,
     health_.count(Rejection::kMalformed);  // extra entries ignored
     rejected = true;
   }
+  // Peers: an unusable entry is skipped by field(); counted here, once per step.
+  for (std::size_t k = 0; k < around.n_peers; ++k) {
+    const VpPeer& q = around.peers[k];
+    if (usablePeer(q)) continue;
+    health_.count(q.id == id_ ? Rejection::kMalformed
+                              : (!q.p_ned_m.allFinite() ? Rejection::kNonFinite : Rejection::kOutOfRange));
+    rejected = true;
+  }
   if (!rejected) health_.count(Rejection::kNone);
-  const Vec3* nb = nbr;  // entries with valid_[k] == 0 are never read
 
   const Vec3 p0 = state_.p_ned_m;
-  Vec3 uc, uo;
-  double clearance = 0.0;
-  bool braked = false, braked_now = false;
-  Vec3 f = field(p0, ut, nb, valid_.data(), obstacles, n_obstacles, &uc, &uo, &clearance, &braked);
-  const Vec3 f0 = f;
+  Field f0 = field(p0, ut, around, valid_.data());
+  Vec3 f = f0.velocity_ned_mps;
+  double clearance = f0.clearance_m;
+  bool braked = f0.braked;
 
   // Adaptive sub-stepped explicit Euler with a path-length cap (see header).
   const double max_path = params_.max_speed_mps * dt;
@@ -208,8 +235,10 @@ const VpState& VirtualPoint::step(double dt, const Vec3& u_t, const Vec3* nbr,
     ++n;
     if (capped || t_rem <= 0.0) break;
     if (n >= params_.max_substeps) { ++substep_limits_; break; }
-    f = field(p, ut, nb, valid_.data(), obstacles, n_obstacles, nullptr, nullptr, &clearance, &braked_now);
-    braked = braked || braked_now;
+    const Field fk = field(p, ut, around, valid_.data());
+    f = fk.velocity_ned_mps;
+    clearance = fk.clearance_m;
+    braked = braked || fk.braked;
   }
   if (capped) ++speed_caps_;
   if (braked) ++brakings_;
@@ -217,7 +246,7 @@ const VpState& VirtualPoint::step(double dt, const Vec3& u_t, const Vec3* nbr,
 
   Vec3 dp;
   if (n == 1 && !capped && t_rem <= 0.0) {
-    dp = f0;  // a single Euler step: the realised velocity is eq. (10) at p(k) exactly
+    dp = f0.velocity_ned_mps;  // a single Euler step: the realised velocity is eq. (10) at p(k) exactly
   } else {
     dp = (p - p0) / dt;
   }
@@ -235,8 +264,9 @@ const VpState& VirtualPoint::step(double dt, const Vec3& u_t, const Vec3* nbr,
   state_.dp_ned_mps = dp;
   state_.ddp_ned_mps2 = ddp;
   state_.ut_ned_mps = ut;
-  state_.uc_ned_mps = uc;
-  state_.uo_ned_mps = uo;
+  state_.uc_ned_mps = f0.uc_ned_mps;
+  state_.uo_ned_mps = f0.uo_ned_mps;
+  state_.up_ned_mps = f0.up_ned_mps;
   state_.substeps = n;
   state_.speed_capped = capped;
   state_.braked = braked;

@@ -26,9 +26,12 @@ bool VpLayer::observeMasterCommand(double t_s, const core::Vec3& q_m) {
   return in_control_ && command_.receive(t_s, q_m);  // eq. (14): only members of N_t are teledriven
 }
 
-const VpLayerOutput& VpLayer::step(double t_s, const std::vector<core::Obstacle>& obstacles) {
+const VpLayerOutput& VpLayer::step(double t_s, const std::vector<core::Obstacle>& obstacles,
+                                   const core::VpPeer* peers, std::size_t n_peers) {
   command_.step(t_s, in_control_);  // through H; decays to 0 outside N_t or when stale
-  out_.state = &vp_.step(p_.vp.dt_s, command_.command_mps(), neighbour_pos_, obstacles);
+  out_.state = &vp_.step(p_.vp.dt_s, command_.command_mps(),
+                         core::VirtualPoint::Surroundings{neighbour_pos_.data(), neighbour_pos_.size(), peers, n_peers,
+                                                          obstacles.data(), obstacles.size()});
   out_.send_y = false;
   if (in_sensing_) {
     if (t_s - vel_rx_s_ <= p_.velocity_timeout_s) {

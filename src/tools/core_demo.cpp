@@ -1,11 +1,12 @@
 // core_demo: the whole architecture of the paper in one process, from the core library and the
-// per-UAV stack alone (no ROS, no LCM, no Bullet): N quadrotor rigid-body models (1)-(2) with
-// rotor lag, each flying the nodes' own stack (stack::UavStack: VP (10)-(12) and eq. (14) at
-// 150 Hz, position loop (7)-(8) with the mocap tracker at 120 Hz, the Safe Module at 500 Hz,
-// complementary filter (III-B) and attitude loop (9) with its fallback at 500 Hz); the PSPM
-// master (16) at 2.5 kHz on the device model (3) with y of eq. (15); and a simulated
-// operator, a spring-damper on the device towards a scripted target, who pushes the 2 m square
-// of experiment 1 through the 2.5 m gap of a wall and lets go.
+// stack alone (no ROS, no LCM, no Bullet): N quadrotor rigid-body models (1)-(2) with rotor lag,
+// flying the team the runner flies (stack::Team: each UAV the nodes' own stack, VP (10)-(12) with
+// the proximity term (10') and eq. (14) at 150 Hz, position loop (7)-(8) with the mocap tracker at
+// 120 Hz, the Safe Module at 500 Hz, complementary filter (III-B) and attitude loop (9) with its
+// fallback at 500 Hz); the master side (stack::MasterSide: eq. (15), PSPM and (16)) at 2.5 kHz on
+// the device model (3); and a simulated operator, a spring-damper on the device towards a
+// scripted target, who pushes the 2 m square of experiment 1 through the 2.5 m gap of a wall and
+// lets go.
 //
 // All loops run on one integer base tick of 1/15000 s (LCM of 2500, 1000, 500, 150, 120 Hz), so
 // every rate is exact. The network between master and UAVs is a fixed delay. The motion capture is the true pose; the IMU adds white noise.
@@ -24,7 +25,6 @@
 #include <string>
 #include <vector>
 
-#include "swarm_teleop/core/agent_sets.hpp"
 #include "swarm_teleop/core/attitude_control.hpp"
 #include "swarm_teleop/core/complementary_filter.hpp"
 #include "swarm_teleop/core/formation.hpp"
@@ -38,7 +38,8 @@
 #include "swarm_teleop/core/rotation.hpp"
 #include "swarm_teleop/core/velocity_command.hpp"
 #include "swarm_teleop/core/vp_integrator.hpp"
-#include "swarm_teleop/stack/uav_stack.hpp"
+#include "swarm_teleop/stack/master_side.hpp"
+#include "swarm_teleop/stack/team.hpp"
 
 using namespace swarm_teleop::core;
 
@@ -48,12 +49,11 @@ constexpr long kBaseHz = 15000;  // every loop rate divides it
 constexpr long kPhysicsDiv = kBaseHz / 1000, kMasterDiv = kBaseHz / 2500, kAttitudeDiv = kBaseHz / 500,
                kSafeDiv = kBaseHz / 500, kVpDiv = kBaseHz / 150, kPositionDiv = kBaseHz / 120;
 
-/// One UAV: its plant model (rigid body, rotor lag) and the flight stack the nodes run.
+/// One UAV's plant model (rigid body, rotor lag); its flight stack is the team's.
 struct Uav {
   RigidBodyModel body;
   RotorModel rotors;
   Mixer geometry;                   // the plant's rotor geometry (forces -> wrench)
-  swarm_teleop::stack::UavStack stack;
   Vec4 rotor_cmd_N;                 // latest attitude-layer output, held between attitude ticks
 };
 
@@ -144,34 +144,33 @@ struct World {
     stack.attitude.control = AttitudeControlParams{};
   }
   Vec3 start_ned_m(int i) const { return formation.nominal_positions_ned_m[i] + start_offset_ned_m; }
+  std::vector<Vec3> starts_ned_m() const {
+    std::vector<Vec3> s;
+    for (int i = 0; i < formation.num_agents; ++i) s.push_back(start_ned_m(i));
+    return s;
+  }
+  std::vector<int> allIds() const {
+    std::vector<int> ids;
+    for (int i = 1; i <= formation.num_agents; ++i) ids.push_back(i);
+    return ids;
+  }
 };
 
 /// The flight: N UAVs on their rigid-body models, the master and the operator, on one base tick.
 class Demo {
  public:
   Demo(const Options& o, const World& w)
-      : o_(o), w_(w), N_(w.formation.num_agents), nbr_(w.formation.neighbourLists()), sets_(N_),
-        device_(w.device), pspm_(w.pspm), feedback_(w.feedback) {
-    namespace sk = swarm_teleop::stack;
+      : o_(o), w_(w), N_(w.formation.num_agents), team_(w.stack, w.formation, w.starts_ned_m()),
+        device_(w.device), master_(w.pspm, w.feedback, w.allIds(), w.allIds()) {  // III-D: N_t = N_s = all, K_f = 0
     uavs_.reserve(N_);
     const QuadrotorParams& q = w.quad;
     for (int i = 0; i < N_; ++i) {
       RigidBodyState s0;
       s0.pos_ned_m = w.start_ned_m(i);
-      std::vector<NeighbourSpec> ns;
-      std::vector<Vec3> ns_start;
-      for (const auto& n : nbr_[i]) {
-        ns.push_back({n.j, n.desired_m});
-        ns_start.push_back(w.start_ned_m(n.j));
-      }
       uavs_.push_back(Uav{RigidBodyModel(q, s0), RotorModel(q, Vec4::Constant(q.hoverThrust_N() / 4.0)), Mixer(q),
-                          sk::UavStack(w.stack, i, s0.pos_ned_m, ns, ns_start), Vec4::Constant(q.hoverThrust_N() / 4.0)});
+                          Vec4::Constant(q.hoverThrust_N() / 4.0)});
     }
-    std::vector<int> all;
-    for (int i = 1; i <= N_; ++i) all.push_back(i);
-    sets_.setControlSet(all);  // Section III-D: N_t = N_s = all, K_f = 0
-    sets_.setSensingSet(all);
-    pspm_.reset(0.0, device_.q_m());
+    master_.start(0.0, device_.q_m());
   }
 
   void run() {
@@ -182,7 +181,7 @@ class Demo {
       deliver(t);
       if (tick % kMasterDiv == 0) stepMaster(t);
       if (tick % kVpDiv == 0) stepVp(t);
-      for (auto& u : uavs_) stepUav(u, tick, t);
+      for (int i = 0; i < N_; ++i) stepUav(i, tick, t);
       if (tick % (kBaseHz / 100) == 0 && t > 0.5) observe();
       if (!o_.quiet && tick == progress_next) {
         progress(t);
@@ -201,47 +200,43 @@ class Demo {
       const Delayed m = link_.front();
       link_.pop_front();
       if (m.id == 0) {
-        for (auto& u : uavs_) u.stack.vp.observeMasterCommand(t, m.a);  // q(k) to the control set
+        for (int i = 0; i < N_; ++i) team_.uav(i).vp.observeMasterCommand(t, m.a);  // q(k) to the control set
       } else {
-        feedback_.receive(t, HapticFeedbackSample{m.id, m.seq, m.a, m.b});
-        Vec3 y;
-        if (feedback_.hasNewData() && feedback_.compute(t, sets_, &y)) pspm_.update(t, device_.q_m(), y);
+        master_.receive(t, HapticFeedbackSample{m.id, m.seq, m.a, m.b});
+        master_.applyFeedback(t, device_.q_m());
       }
     }
   }
   /// Master loop, 2.5 kHz: eq. (16) on the device (3), the human a spring-damper.
   void stepMaster(double t) {
     const double human_k_Npm = 150.0, human_b_Nspm = 4.0, push_s = 17.0;
-    pspm_.sample(t, device_.q_m());
-    const Vec3 tau = pspm_.force_N(device_.q_m(), device_.qdot_mps());
+    const Vec3 tau = master_.step(t, device_.q_m(), device_.qdot_mps());
     const Vec3 human_f = human_k_Npm * (operatorTarget_m(t, push_s) - device_.q_m()) - human_b_Nspm * device_.qdot_mps();
     const Vec3 q_before = device_.q_m();
     device_.step(tau, human_f);
     fig_.energy_in_J += human_f.dot(device_.q_m() - q_before);  // f held over the step: exact work
-    fig_.min_E_J = std::min(fig_.min_E_J, pspm_.E_J());
+    fig_.min_E_J = std::min(fig_.min_E_J, master_.pspm().E_J());
   }
-  /// VP layer, 150 Hz: eq. (14), (10)-(12); p to the neighbours, y_i to the master.
+  /// VP layer, 150 Hz: eq. (14), (10)-(12) and (10') for the team; y_i to the master.
   void stepVp(double t) {
     link_.push_back({t + o_.delay_s, 0, device_.q_m(), Vec3::Zero(), 0});
+    team_.stepVps(t, w_.obstacles);
     for (int i = 0; i < N_; ++i) {
-      const swarm_teleop::stack::VpLayerOutput& o = uavs_[i].stack.stepVp(t, w_.obstacles);
+      const swarm_teleop::stack::VpLayerOutput& o = team_.vpOutput(i);
       if (o.send_y) link_.push_back({t + o_.delay_s, i + 1, o.y.vel_ned_mps, o.y.obstacle_ned_mps, o.y.seq});
     }
-    for (int i = 0; i < N_; ++i)  // neighbours' positions as received for the next step
-      for (std::size_t k = 0; k < nbr_[i].size(); ++k)
-        uavs_[i].stack.vp.observeNeighbour(k, uavs_[nbr_[i][k].j].stack.vp.vp().state().p_ned_m);
   }
   /// One UAV's position (120 Hz), Safe Module (500 Hz), attitude (500 Hz) and physics (1 kHz).
-  void stepUav(Uav& u, long tick, double t) {
+  void stepUav(int i, long tick, double t) {
     namespace sk = swarm_teleop::stack;
+    Uav& u = uavs_[i];
+    sk::UavStack& stack = team_.uav(i);
     if (tick % kPositionDiv == 0) {  // mocap (the true pose here) -> tracker -> eqs. (7)-(8)
-      const Vec3 eta = u.body.euler();
-      u.stack.position.observeMocap(t, u.body.state().pos_ned_m, eta);
-      u.stack.safe.observeMocap(t, t, u.body.state().pos_ned_m, eta);
-      const sk::PositionLayerOutput& o = u.stack.stepPosition(t);
-      if (o.valid) u.stack.deliverSetpoint(t, o.setpoint);
+      stack.observeMocap(t, t, u.body.state().pos_ned_m, u.body.euler());
+      const sk::PositionLayerOutput& o = stack.stepPosition(t);
+      if (o.valid) stack.deliverSetpoint(t, o.setpoint);
     }
-    if (tick % kSafeDiv == 0) u.stack.stepSafe(t);
+    if (tick % kSafeDiv == 0) stack.stepSafe(t);
     if (tick % kAttitudeDiv == 0) {  // IMU -> complementary filter -> eq. (9) -> mixer
       const Vec3 w = u.body.state().rate_body_rps;
       const Vec3 gyro = w + Vec3(gyro_noise_(rng_), gyro_noise_(rng_), gyro_noise_(rng_));
@@ -249,7 +244,7 @@ class Demo {
       // The paper's filter (III-B) assumes the accelerometer sees gravity only; on a
       // thrust-driven vehicle it sees the specific force, so by default the filter is aided
       // with the motion-capture acceleration (ComplementaryFilter::updateCompensated).
-      const sk::AttitudeLayerOutput& o = u.stack.stepAttitude(t, sk::ImuReading{0.0, gyro, acc, t});
+      const sk::AttitudeLayerOutput& o = stack.stepAttitude(t, sk::ImuReading{0.0, gyro, acc, t});
       const Vec3 eta = u.body.euler();
       fig_.cf_sq_sum += std::pow(o.estimate.roll_rad - eta.x(), 2) + std::pow(o.estimate.pitch_rad - eta.y(), 2);
       fig_.cf_samples += 2;
@@ -272,25 +267,23 @@ class Demo {
       for (int j = i + 1; j < N_; ++j)
         fig_.min_interdistance_m = std::min(fig_.min_interdistance_m, (xi - uavs_[j].body.state().pos_ned_m).norm());
       for (const auto& ob : w_.obstacles) fig_.min_clearance_m = std::min(fig_.min_clearance_m, ob.distance_m(xi));
-      fig_.max_tracking_m = std::max(fig_.max_tracking_m, (uavs_[i].stack.vp.vp().state().p_ned_m - xi).norm());
+      fig_.max_tracking_m = std::max(fig_.max_tracking_m, (team_.vpPosition(i) - xi).norm());
     }
   }
   void progress(double t) const {
     double mean_north = 0;
     for (const auto& u : uavs_) mean_north += u.body.state().pos_ned_m.x() / N_;
     std::fprintf(stderr, "[core_demo] t=%5.1f s  team north=%6.2f m  q=%.3f m  E=%.3f J\n", t, mean_north,
-                 device_.q_m().x(), pspm_.E_J());
+                 device_.q_m().x(), master_.pspm().E_J());
   }
 
   const Options& o_;
   const World& w_;
   const int N_;
-  const std::vector<std::vector<NeighbourRef>> nbr_;
-  std::vector<Uav> uavs_;
-  AgentSets sets_;
+  swarm_teleop::stack::Team team_;          // the N stacks, their exchange and the proximity term
+  std::vector<Uav> uavs_;                   // the plant, one per UAV
   HapticDeviceModel device_;
-  Pspm pspm_;
-  HapticFeedbackAggregator feedback_;
+  swarm_teleop::stack::MasterSide master_;  // eq. (15), PSPM, (16)
   std::mt19937 rng_{7};
   std::normal_distribution<double> gyro_noise_{0.0, 0.003}, acc_noise_{0.0, 0.05};
   std::deque<Delayed> link_;
@@ -317,11 +310,11 @@ bool Demo::report() const {
   std::printf("  min energy reservoir E(k)        %.4f J  (E_max %.2f J)\n", fig_.min_E_J, w_.pspm.E_max_J);
   std::printf("  master energy in  int f^T qdot   %.4f J  (eq. 17: >= -d^2)\n", fig_.energy_in_J);
   std::printf("  PSPM updates: %llu passed through, %llu modulated\n",
-              static_cast<unsigned long long>(pspm_.passThroughCount()),
-              static_cast<unsigned long long>(pspm_.modulatedCount()));
+              static_cast<unsigned long long>(master_.pspm().passThroughCount()),
+              static_cast<unsigned long long>(master_.pspm().modulatedCount()));
   std::printf("  complementary filter RMS error   %.3f deg\n", cf_rms_deg);
   int takeovers = 0;
-  for (const auto& u : uavs_) takeovers += u.stack.safe.status().taken_over;
+  for (int i = 0; i < N_; ++i) takeovers += team_.uav(i).safe.status().taken_over;
   std::printf("  Safe Module takeovers            %d\n", takeovers);
   const bool ok = takeovers == 0 && through == N_ && fig_.min_interdistance_m > ivp.collision_distance_m - 0.1 &&
                   fig_.max_edge_m < ivp.separation_distance_m && fig_.min_clearance_m > 0.0 &&

@@ -4,20 +4,13 @@
 // with p^o_r the closest point of obstacle r to the VP (Obstacle::closestPoint) and
 // delta = ||p_i - p^o_r|| its distance (signed: negative inside the obstacle).
 //
-// With the collision margin r_c (UAV radius) and the influence distance d > r_c,
-// x = delta - r_c, D = d - r_c:
+// With the collision margin r_c (UAV radius) and the influence distance d > r_c, phi^o is the
+// vanishing barrier of vanishing_barrier.hpp on delta, with margin r_c and influence d:
 //
-//     psi(delta) = k (1/x - 1/D)^2        for r_c < delta < d,
-//     psi(delta) = 0                      for delta >= d,
+//     psi(delta) = k (1/(delta - r_c) - 1/(d - r_c))^2     for r_c < delta < d,   0 beyond d,
 //
-// * psi(d) = psi'(d) = 0 and psi == 0 beyond: the obstacle's effect "smoothly converges to zero
-//   as delta -> d and stays zero for delta >= d" (eq. 12 text); psi is C^1 at d.
-// * psi'(delta) = -2k (1/x - 1/D) / x^2 < 0 (repulsive), |psi'| strictly decreasing in x, and
-//   psi -> +inf as delta -> r_c+ (barrier toward the collision margin).
-// * Saturation: |psi'| is capped at g_max. delta_sat in (r_c, d) solves |psi'| = g_max; for
-//   delta <= delta_sat (including delta <= r_c and inside the obstacle, delta < 0) psi
-//   continues linearly, psi = psi(delta_sat) + g_max (delta_sat - delta), so the value is
-//   consistent with the saturated gradient and the outward push never vanishes.
+// saturated at g_max below delta_sat (linear continuation, down to delta <= r_c and inside the
+// obstacle, delta < 0), so the outward push never vanishes.
 // Interaction with Proposition 1 / (13): a penetration past delta_sat needs a net inward push
 // > g_max at that VP; keeping g_max >= N_t u_bar (static worst case: the whole control set
 // pressing one VP against the obstacle through the inter-VP edges) preserves the "no VP-obstacle
@@ -26,6 +19,7 @@
 #pragma once
 
 #include "swarm_teleop/core/common.hpp"
+#include "swarm_teleop/core/vanishing_barrier.hpp"
 
 namespace swarm_teleop {
 namespace core {
@@ -54,9 +48,9 @@ class ObstaclePotential {
   explicit ObstaclePotential(const ObstacleParams& params);  ///< validates
 
   /// psi(delta) [m^2/s] for signed distance delta [m] (any finite value; < 0 inside).
-  double value(double delta_m) const;
+  double value(double delta_m) const { return barrier_.value(delta_m); }
   /// d psi / d delta [m/s], in [-g_max, 0]; exactly 0 for delta >= d.
-  double derivative(double delta_m) const;
+  double derivative(double delta_m) const { return barrier_.derivative(delta_m); }
   /// d phi^o(||p_i - p^o||) / d p_i [m/s], NED = psi'(delta) * n, with n the unit outward
   /// normal of the obstacle at the closest point (= (p_i - p^o)/delta outside). eq. (12):
   /// u^o_i is minus the sum of these.
@@ -64,18 +58,14 @@ class ObstaclePotential {
     return derivative(delta_m) * outward_normal_ned;
   }
 
-  double influence_m() const { return d_; }
-  double margin_m() const { return r_c_; }
-  double maxGradient_mps() const { return g_max_; }
+  double influence_m() const { return barrier_.influence_m(); }
+  double margin_m() const { return barrier_.margin_m(); }
+  double maxGradient_mps() const { return barrier_.maxGradient_mps(); }
   /// delta_sat [m] in (r_c, d): below it the gradient is saturated at g_max.
-  double saturationDistance_m() const { return delta_sat_; }
+  double saturationDistance_m() const { return barrier_.saturationDistance_m(); }
 
  private:
-  double analyticValue(double delta) const;
-  double analyticDerivative(double delta) const;
-
-  double d_ = 1.0, r_c_ = 0.35, k_ = 0.02, g_max_ = 10.0;
-  double delta_sat_ = 0.5, v_sat_ = 0.0;
+  VanishingBarrier barrier_;
 };
 
 }  // namespace core

@@ -4,10 +4,16 @@
 //     u^c_i = - sum_{j in N_i} d phi^c_ij(||p_i - p_j||^2) / d p_i                 (11)
 //     u^o_i = - sum_{r in O_i} d phi^o_ir(||p_i - p^o_r||) / d p_i                 (12)
 //
+// and, beyond the paper, the proximity term between every pair of VPs within range
+// (proximity_potential.hpp), added to the right-hand side of (10):
+//
+//     u^p_i = - sum_{j != i, ||p_i - p_j|| < R} d phi^p(||p_i - p_j||) / d p_i          (10')
+//
 // "Each UAV numerically integrates this kinematic evolution equation (10) over the sampling
 // time (e.g. 150 Hz)": one VirtualPoint per UAV, fed its own u^t_i, the latest positions of
-// its neighbours on G only, and the obstacle list (only obstacles closer than the influence
-// distance d contribute: O_i).
+// its neighbours on G (eq. (11)), those of the other VPs near it (its peers, for u^p: every VP
+// that may be within range R; the farther ones cost a distance each and add nothing), and the
+// obstacle list (only obstacles closer than the influence distance d contribute: O_i).
 //
 // Integration (why not plain explicit Euler): near the barriers phi^c / phi^o are stiff
 // (|d^2 psi| up to ~200 1/s with the defaults) and their gradients are large (up to g_max =
@@ -15,8 +21,8 @@
 // Each step therefore integrates eq. (10) with adaptive explicit-Euler sub-steps, neighbours
 // and obstacles frozen at their sampled values (as on the real system):
 //   * a sub-step moves the VP at most min(max_substep_m, substep_clearance_fraction * c),
-//     c = the smallest clearance to a barrier (edge: r - d_col and d_sep - r; obstacle:
-//     delta - r_c), floored at 1 mm; at most max_substeps sub-steps per step;
+//     c = the smallest clearance to a barrier (edge: r - d_col and d_sep - r; peer within range:
+//     r - d_p; obstacle: delta - r_c), floored at 1 mm; at most max_substeps sub-steps per step;
 //   * the path length of one step is capped at max_speed_mps * dt (a hard per-step
 //     displacement limit, which also bounds the "Jacobi" overshoot when two neighbours move
 //     toward each other's previous positions in the same step).
@@ -54,7 +60,8 @@
 //
 // Bad input: non-finite u^t -> treated as zero (counted non_finite); |u^t| > max_ut_mps ->
 // scaled to max_ut_mps (counted out_of_range); non-finite neighbour position -> that neighbour
-// treated as absent this step (counted non_finite); non-finite / non-positive / too large dt
+// treated as absent this step (counted non_finite); likewise a peer (a peer carrying the VP's
+// own id: counted malformed); non-finite / non-positive / too large dt
 // -> the step is skipped and the last state held (counted). The state is never NaN/Inf.
 #pragma once
 
@@ -62,6 +69,7 @@
 #include "swarm_teleop/core/inter_vp_potential.hpp"
 #include "swarm_teleop/core/obstacle_potential.hpp"
 #include "swarm_teleop/core/obstacles.hpp"
+#include "swarm_teleop/core/proximity_potential.hpp"
 
 #include <cstddef>
 #include <vector>
@@ -73,6 +81,7 @@ namespace core {
 struct VpParams {
   InterVpParams inter_vp;      ///< phi^c of eq. (11)
   ObstacleParams obstacle;     ///< phi^o of eq. (12)
+  ProximityParams proximity;   ///< phi^p between every pair within range (10')
   double dt_s = 1.0 / 150.0;   ///< nominal step [s], (0, 1]: the paper's 150 Hz
   /// Step sizes accepted by step() [s]: dt in (0, max_dt_s]; larger dt is rejected (hold).
   double max_dt_s = 0.1;
@@ -108,6 +117,13 @@ struct NeighbourSpec {
   double desired_m = 2.0;  ///< d_des [m] in (d_col, d_sep)
 };
 
+/// Another VP that may be within the proximity range: its agent index (for the coincident-VP
+/// tie-break) and its latest known position.
+struct VpPeer {
+  int id = 0;                       ///< the peer's agent index (!= own id)
+  Vec3 p_ned_m = Vec3::Zero();      ///< its VP position [m], NED
+};
+
 /// Output of one VP step. All NED, SI.
 struct VpState {
   Vec3 p_ned_m = Vec3::Zero();       ///< VP position p_i(k+1) [m]
@@ -118,6 +134,7 @@ struct VpState {
   Vec3 ut_ned_mps = Vec3::Zero();    ///< u^t_i used (after rejection/clamping) [m/s]
   Vec3 uc_ned_mps = Vec3::Zero();    ///< u^c_i of eq. (11) at p(k) [m/s]
   Vec3 uo_ned_mps = Vec3::Zero();    ///< u^o_i of eq. (12) at p(k) [m/s]
+  Vec3 up_ned_mps = Vec3::Zero();    ///< u^p_i of (10'), the proximity term, at p(k) [m/s]
   int substeps = 0;                  ///< sub-steps of the last step (0 = held or at rest)
   bool speed_capped = false;         ///< the per-step displacement cap acted
   bool braked = false;               ///< the obstacle braking curve limited the last step
@@ -131,28 +148,47 @@ class VirtualPoint {
   VirtualPoint(const VpParams& params, int id, const Vec3& p0_ned_m,
                std::vector<NeighbourSpec> neighbours);
 
-  /// One step of eq. (10). `neighbour_pos_ned_m[k]` is the latest position of neighbours()[k]
-  /// (n_neighbours must equal neighbours().size(); missing entries beyond n are treated as
-  /// absent and counted malformed). `obstacles` may be null when n_obstacles == 0.
-  /// Allocation-free. Returns the new state (also state()).
-  const VpState& step(double dt_s, const Vec3& u_t_ned_mps, const Vec3* neighbour_pos_ned_m,
-                      std::size_t n_neighbours, const Obstacle* obstacles,
-                      std::size_t n_obstacles);
+  /// What one step reads besides u^t: the VPs around it and the obstacles. Pointers may be
+  /// null when their count is 0.
+  struct Surroundings {
+    /// neighbours[k] is the latest position of neighbours()[k]; n_neighbours must equal
+    /// neighbours().size() (missing entries are treated as absent and counted malformed).
+    const Vec3* neighbours = nullptr;
+    std::size_t n_neighbours = 0;
+    /// The other VPs that may be within the proximity range (any order; G neighbours included
+    /// or not: u^p acts on every pair within range either way).
+    const VpPeer* peers = nullptr;
+    std::size_t n_peers = 0;
+    const Obstacle* obstacles = nullptr;
+    std::size_t n_obstacles = 0;
+  };
+
+  /// One step of eq. (10) with (10'). Allocation-free. Returns the new state (also state()).
+  const VpState& step(double dt_s, const Vec3& u_t_ned_mps, const Surroundings& around);
+  /// The same with no peers (neighbours on G and obstacles only).
   const VpState& step(double dt_s, const Vec3& u_t_ned_mps,
                       const std::vector<Vec3>& neighbour_pos_ned_m,
                       const std::vector<Obstacle>& obstacles) {
-    return step(dt_s, u_t_ned_mps, neighbour_pos_ned_m.data(), neighbour_pos_ned_m.size(),
-                obstacles.data(), obstacles.size());
+    return step(dt_s, u_t_ned_mps,
+                Surroundings{neighbour_pos_ned_m.data(), neighbour_pos_ned_m.size(), nullptr, 0,
+                             obstacles.data(), obstacles.size()});
   }
 
-    /// Right-hand side of eq. (10) at position p with the given (finite) u^t, neighbours
-  /// (entries with valid[k] == 0 skipped; valid may be null = all valid) and obstacles.
-  /// Writes u^c, u^o and the smallest barrier clearance [m] (+inf if none in range). With
-  /// obstacle braking on, the returned velocity is limited by the braking curve (header), and
-  /// *braked_out (if not null) says whether it acted.
-  Vec3 field(const Vec3& p_ned_m, const Vec3& u_t_ned_mps, const Vec3* neighbour_pos_ned_m,
-             const unsigned char* valid, const Obstacle* obstacles, std::size_t n_obstacles,
-             Vec3* uc_out, Vec3* uo_out, double* clearance_out, bool* braked_out = nullptr) const;
+  /// The terms of the right-hand side at one position, as field() computes them.
+  struct Field {
+    Vec3 velocity_ned_mps = Vec3::Zero();  ///< eq. (10) with (10'), braking applied
+    Vec3 uc_ned_mps = Vec3::Zero();        ///< u^c of (11)
+    Vec3 uo_ned_mps = Vec3::Zero();        ///< u^o of (12)
+    Vec3 up_ned_mps = Vec3::Zero();        ///< u^p of (10')
+    double clearance_m = 0.0;              ///< smallest barrier clearance [m] (+inf: none in range)
+    bool braked = false;                   ///< the braking curve acted
+  };
+  /// Right-hand side of eq. (10) with (10') at position p with the given (finite) u^t. Entries
+  /// of around.neighbours with valid[k] == 0 are skipped (valid may be null = all valid); peers
+  /// that are not usable (usablePeer) are skipped. With obstacle braking on, the velocity is
+  /// limited by the braking curve (header).
+  Field field(const Vec3& p_ned_m, const Vec3& u_t_ned_mps, const Surroundings& around,
+              const unsigned char* valid = nullptr) const;
   /// v_max(delta) of the braking curve [m/s] (+inf when braking is off).
   double brakingSpeed_mps(double delta_m) const;
 
@@ -166,6 +202,11 @@ class VirtualPoint {
   const std::vector<NeighbourSpec>& neighbours() const { return neighbours_; }
   const InterVpPotential& edgePotential(std::size_t k) const { return edge_pot_[k]; }
   const ObstaclePotential& obstaclePotential() const { return obs_pot_; }
+  const ProximityPotential& proximityPotential() const { return prox_pot_; }
+  /// Whether a peer's entry can be used (finite, not beyond 1e6 m, not the VP itself).
+  bool usablePeer(const VpPeer& peer) const {
+    return peer.id != id_ && peer.p_ned_m.allFinite() && peer.p_ned_m.cwiseAbs().maxCoeff() <= 1e6;
+  }
   std::uint64_t speedCapCount() const { return speed_caps_; }
   std::uint64_t substepLimitCount() const { return substep_limits_; }
   std::uint64_t brakingCount() const { return brakings_; }
@@ -179,6 +220,7 @@ class VirtualPoint {
   static constexpr int kMaxBraking = 16;  // the nearest obstacles within braking reach, per evaluation
   mutable ObstacleQuery near_[kMaxBraking];  // scratch of field() (a VirtualPoint is not shared)
   ObstaclePotential obs_pot_;
+  ProximityPotential prox_pot_;
   VpState state_;
   InputHealth health_;
   std::uint64_t speed_caps_ = 0, substep_limits_ = 0, brakings_ = 0;

@@ -13,9 +13,12 @@
 // its kClockJump verdict.
 //
 // Each layer's inputs come from its step function's arguments or from the layer before it,
-// delivered at once (the runner's in-process "topics"). The caller owns the schedule, the sensors
+// delivered at once (the runner's in-process "topics"). The motion capture goes to both layers
+// that read it (observeMocap): the position loop's tracker and the Safe Module's own, which must
+// still see the UAV when the position loop is dead. The caller owns the schedule, the sensors
 // and the faults: it calls the steps at their rates and may withhold or corrupt what flows
-// between them (the scenario runner's `faults`). Used by the scenario runner; the nodes run the
+// between them (the scenario runner's `faults`; a dead position process: stopPosition). N of
+// them make the team (team.hpp), which the scenario runner and core_demo fly; the nodes run the
 // same layers one per node or all four in uav_stack_node.
 #pragma once
 
@@ -59,16 +62,37 @@ struct UavStack {
   /// A sensor stamp taken on the same clock, on the stack's time.
   double clockStamp(double stamp_s) const { return clock.shift(stamp_s); }
 
-  /// The VP step; its state becomes the position layer's reference.
-  const VpLayerOutput& stepVp(double t_s, const std::vector<core::Obstacle>& obstacles) {
-    const VpLayerOutput& o = vp.step(t_s, obstacles);
+  /// A motion-capture pose sampled at stamp_s (the stack's clock, clockStamp) and received at
+  /// t_s: to the position layer's tracker (unless its process is down) and to the Safe Module's.
+  void observeMocap(double t_s, double stamp_s, const core::Vec3& pos_ned_m, const core::Vec3& rpy_rad) {
+    if (position_up_) position.observeMocap(stamp_s, pos_ned_m, rpy_rad);
+    safe.observeMocap(t_s, stamp_s, pos_ned_m, rpy_rad);
+  }
+
+  /// The position layer's process dies (a fault): it reads nothing and gives no setpoint until
+  /// restartPosition. The other layers run on, as in the nodes.
+  void stopPosition() { position_up_ = false; }
+  /// A fresh position layer starts (no memory), its reference at reference_ned_m.
+  void restartPosition(const PositionLayerParams& params, const core::Vec3& reference_ned_m) {
+    position = PositionLayer(params, reference_ned_m);
+    position_up_ = true;
+  }
+  bool positionUp() const { return position_up_; }
+
+  /// The VP step among the obstacles and the peers (the other VPs that may be within the
+  /// proximity range); its state becomes the position layer's reference.
+  const VpLayerOutput& stepVp(double t_s, const std::vector<core::Obstacle>& obstacles,
+                              const core::VpPeer* peers = nullptr, std::size_t n_peers = 0) {
+    const VpLayerOutput& o = vp.step(t_s, obstacles, peers, n_peers);
     const core::VpState& v = *o.state;
     position.observeReference(t_s, core::PositionReference{v.p_ned_m, v.dp_ned_mps, v.ddp_ned_mps2});
     return o;
   }
   /// The position step; its tracked velocity goes to the VP layer. The setpoint is returned for
-  /// the caller to deliver (deliverSetpoint) or to withhold.
+  /// the caller to deliver (deliverSetpoint) or to withhold. While the position process is down
+  /// there is no setpoint (valid false).
   const PositionLayerOutput& stepPosition(double t_s) {
+    if (!position_up_) return down_output_;
     const PositionLayerOutput& o = position.step(t_s);
     if (o.valid) vp.observeVelocity(t_s, o.state.vel_ned_mps);
     return o;
@@ -96,6 +120,10 @@ struct UavStack {
   SafeLayer safe;
   AttitudeLayer attitude;
   core::MonotonicClock clock;
+
+ private:
+  bool position_up_ = true;
+  PositionLayerOutput down_output_;  // valid = false
 };
 
 }  // namespace stack

@@ -1,8 +1,9 @@
 // One UAV's VP layer (Section II-C/D, 150 Hz), composed once and used alike by vp_node and the
 // scenario runner: the teleoperation command eq. (14) (core::VelocityCommand, fed by q(k) while
 // the UAV is in the control set N_t), the VP integration eq. (10) with the inter-VP potentials
-// (11) over its neighbours on G and the obstacle potentials (12), and the feedback sample
-// y_i = (x_dot_i, u^o_i) of eq. (15) while it is in the sensing set N_s.
+// (11) over its neighbours on G, the proximity term (10') over the VPs near it (its peers) and
+// the obstacle potentials (12), and the feedback sample y_i = (x_dot_i, u^o_i) of eq. (15) while
+// it is in the sensing set N_s.
 //
 // y_i is withheld while the UAV's own velocity (the position layer's tracker) is older than
 // velocity_timeout_s: a stale x_dot_i would feed the master a velocity the UAV no longer has.
@@ -53,8 +54,11 @@ class VpLayer {
   void observeNeighbour(std::size_t k, const core::Vec3& p_ned_m) { neighbour_pos_.at(k) = p_ned_m; }
   /// The UAV's own velocity x_dot_i [m/s, NED] (position layer), known at t_s.
   void observeVelocity(double t_s, const core::Vec3& vel_ned_mps) { vel_ = vel_ned_mps, vel_rx_s_ = t_s; }
-  /// One step ending at t_s, among `obstacles` (the obstacle map).
-  const VpLayerOutput& step(double t_s, const std::vector<core::Obstacle>& obstacles);
+  /// One step ending at t_s, among `obstacles` (the obstacle map) and the peers: the other VPs
+  /// that may be within the proximity range, at their latest known positions (the team unit
+  /// finds them with a spatial hash; a node keeps them in a PeerTable).
+  const VpLayerOutput& step(double t_s, const std::vector<core::Obstacle>& obstacles,
+                            const core::VpPeer* peers = nullptr, std::size_t n_peers = 0);
 
   bool inControl() const { return in_control_; }
   bool inSensing() const { return in_sensing_; }

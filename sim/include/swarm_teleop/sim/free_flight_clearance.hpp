@@ -22,7 +22,7 @@
 
 #include "swarm_teleop/core/common.hpp"
 #include "swarm_teleop/core/obstacles.hpp"
-#include "swarm_teleop/sim/spatial_hash.hpp"
+#include "swarm_teleop/core/spatial_hash.hpp"
 
 #include <cstdint>
 #include <vector>
@@ -64,7 +64,7 @@ class FreeFlightClearance {
   int skip_ = 0;
   std::vector<core::Vec3> anchor_m_;
   std::vector<double> budget_m_;
-  SpatialHash hash_;
+  core::SpatialHash hash_;
   std::uint64_t full_checks_ = 0;
 };
 

@@ -1,13 +1,15 @@
 // The whole human-swarm loop of the paper in one deterministic process: the engine behind the
 // scenario_runner executable (docs/scenarios.md, the contract). It composes exactly the core
 // objects that the ROS nodes run (the per-UAV stack, stack/uav_stack.hpp), around the simulated
-// plant (plant.hpp):
+// plant (plant.hpp), with the team side composed once (stack/team.hpp: the N stacks, the VPs'
+// exchange and the proximity term) and the master side likewise (stack/master_side.hpp):
 //
 //   master, master_hz (2.5 kHz): PSPM (16) -> device (3) <- hand model; y(k) from the uplink
 //     through the haptic feedback aggregator (15) or its variants;
 //   VP layer, vp_hz (150 Hz), per UAV: u_t of eq. (14) from the q(k) received over the downlink
 //     (control set N_t only), VP integration (10) with the potentials (11)-(12) of its
-//     neighbours on G (their VP positions of the previous VP step) and the obstacles; the UAV
+//     neighbours on G and the proximity term (10') with every VP within range (the positions of
+//     the previous VP step: stack::Team's exchange) and the obstacles; the UAV
 //     sends y_i = (x_dot_i, u^o_i) to the master (sensing set N_s only), the master sends its
 //     q(k) to every UAV at this rate;
 //   position loop, position_hz (120 Hz): motion capture pose -> velocity estimate -> eqs.
@@ -136,7 +138,8 @@ RunSummary runScenario(const Scenario& scenario, const RunOptions& options);
 /// summary.json text: the contract's fields, the extras above and "params".
 std::string summaryJson(const Scenario& scenario, const RunSummary& summary);
 
-/// The log.csv header for N UAVs (contract column names), without the newline.
+/// The log.csv header for N UAVs, without the newline: the contract's columns, then the
+/// extension up{i}_0..2 (u^p of the proximity term, (10')) for every UAV.
 std::string logHeader(int num_uavs);
 
 }  // namespace sim

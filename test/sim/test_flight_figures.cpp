@@ -1,8 +1,6 @@
-// SpatialHash finds every pair closer than its cell, and FlightFigures' minimum inter-UAV
-// distance, swept along North from kSweepFromUavs UAVs on, equals the all-pairs minimum bit for
-// bit.
+// FlightFigures' minimum inter-UAV distance, swept along North from kSweepFromUavs UAVs on,
+// equals the all-pairs minimum bit for bit.
 #include "swarm_teleop/sim/flight_figures.hpp"
-#include "swarm_teleop/sim/spatial_hash.hpp"
 
 #include <gtest/gtest.h>
 
@@ -10,8 +8,6 @@
 #include <cstdio>
 #include <limits>
 #include <random>
-#include <set>
-#include <utility>
 #include <vector>
 
 namespace {
@@ -19,46 +15,6 @@ namespace {
 using swarm_teleop::core::Formation;
 using swarm_teleop::core::Vec3;
 using swarm_teleop::sim::FlightFigures;
-using swarm_teleop::sim::SpatialHash;
-
-TEST(SpatialHash, EveryPairCloserThanTheCellIsVisited) {
-  std::mt19937 rng(4);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  long close_pairs = 0;
-  for (int trial = 0; trial < 50; ++trial) {
-    const double extent = 1.0 + 20.0 * std::abs(u(rng)), cell = 0.2 + 2.0 * std::abs(u(rng));
-    std::vector<Vec3> x;
-    for (int i = 0; i < 150; ++i) x.emplace_back(extent * u(rng), extent * u(rng), extent * u(rng));
-    SpatialHash h;
-    ASSERT_TRUE(h.build(x, cell));
-    std::set<std::pair<std::size_t, std::size_t>> visited;
-    for (std::size_t i = 0; i < x.size(); ++i) {
-      bool self = false;
-      h.forEachNear(i, [&](std::size_t j) {
-        self = self || j == i;
-        visited.insert({i, j});
-      });
-      EXPECT_TRUE(self);
-    }
-    for (std::size_t i = 0; i < x.size(); ++i) {
-      for (std::size_t j = 0; j < x.size(); ++j) {
-        if ((x[i] - x[j]).cwiseAbs().maxCoeff() < cell) {
-          ++close_pairs;
-          ASSERT_TRUE(visited.count({i, j})) << "trial " << trial << ": " << i << ", " << j;
-        }
-      }
-    }
-  }
-  EXPECT_GT(close_pairs, 1000);
-}
-
-TEST(SpatialHash, RefusesWhatItCannotHash) {
-  SpatialHash h;
-  EXPECT_FALSE(h.build({Vec3(0, 0, 0), Vec3(std::numeric_limits<double>::quiet_NaN(), 0, 0)}, 1.0));
-  EXPECT_FALSE(h.build({Vec3(0, 0, 0), Vec3(1e300, 0, 0)}, 1.0));
-  EXPECT_FALSE(h.build({Vec3(0, 0, 0)}, 0.0));
-  EXPECT_TRUE(h.build({}, 1.0));
-}
 
 // The all-pairs minimum of one sample, as FlightFigures computed it before the hash.
 double bruteForceMinSq(const std::vector<Vec3>& x) {
