@@ -1,8 +1,9 @@
 #!/usr/bin/python3
 """Monte Carlo safety campaign: seeded random flights of the scenario runner (docs/reliability.md).
 
-    campaign_montecarlo.py --runner PATH [--runs N] [--first-seed S] [--jobs J] [--out DIR]
-                           [--duration S] [--plot FILE] [--report FILE] [--set KEY=VALUE ...]
+    campaign_montecarlo.py --runner PATH [--runs N] [--first-seed S] [--regression] [--jobs J]
+                           [--out DIR] [--fresh] [--duration S] [--plot FILE] [--report FILE]
+                           [--set KEY=VALUE ...]
     campaign_montecarlo.py --runner PATH --replay SEED [--out DIR]
 
 Each run is drawn from its seed alone (Python's random.Random(seed)), so any run can be flown
@@ -21,20 +22,25 @@ again: --replay SEED writes that run's scenario (DIR/replay_SEED/scenario.yaml),
     F / (m kp) off its VP, 0.05 m at 0.5 N, against the 0.1 m between the obstacle margin r_c =
     0.35 m and the body's 0.25 m);
   * the potentials' caps g_max = max(10, 1.1 N u_bar) m/s (u_bar = lambda x the device cube's
-    half diagonal), the condition of Proposition 1 with saturated potentials (docs/equations.md);
+    half diagonal) for (11), (12) and the proximity term (10'), the condition of Proposition 1
+    with saturated potentials (docs/equations.md);
   * network: nominal (the default 20 ms link) in half the runs, else a random impairment
     (delay 0-300 ms, jitter, loss up to 30 % with bursts, reordering, duplication, an outage).
-Outputs: DIR/results.jsonl (one summary per run), DIR/report.md (distributions, counts and the
-worst seeds), DIR/montecarlo.png (histograms). A progress line with an ETA on stdout.
-The bar: in every run with nominal communication, no collision and no separation, except in the
-runs whose first contact is between two UAVs that are NOT neighbours in the formation graph G:
-eq. (11) keeps apart only the pairs that are edges of G, so on a sparse G (ring, grid) two
-far-apart members of the team pushed together, e.g. into a wall, can meet. That is a limit of the
-paper's potentials, counted and listed apart ("limit of (11)"), with what follows from it (a
-UAV whose motors the rotor-fault detector cut after the bump falls: floor contacts,
-separations). E(k) >= 0 in every run.
-Exit status: 0 when the bar holds, 1 otherwise (the offending seeds are listed), 2 on usage
-errors.
+Every run flies the compensated PSPM (pspm.zoh_compensation), for which (17) holds for the
+sampled controller (the paper's PSPM and its sampled-data leak: scripts/campaign_network.py).
+
+The bar, in EVERY run, nominal and impaired communication alike: no UAV-UAV contact, no contact
+with an obstacle (the floor included), no separation, E(k) >= 0 and (17) at every master step.
+--regression adds the seeds that failed an earlier version of the bar (REGRESSION_SEEDS).
+
+Outputs: DIR/results.jsonl, one self-contained line per run (its seed, what was drawn, the
+outcome and the campaign's settings), appended as each run finishes: a campaign stopped halfway
+loses nothing, and the same command again skips the seeds already there (--fresh starts over);
+DIR/report.md (the bar, distributions, the closest approach of the pairs that are not edges of
+G, the worst seeds) and DIR/montecarlo.png (histograms), built from results.jsonl. A progress
+line with an ETA on stdout.
+Exit status: 0 when every run holds the bar, 1 otherwise (the offending seeds are listed), 2 on
+usage errors.
 """
 import argparse
 import json
@@ -44,10 +50,15 @@ import random
 import shutil
 import subprocess
 import sys
+import threading
 import time
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import ThreadPoolExecutor, as_completed
 
 OPERATORS = ("steady", "hurried", "erratic", "into_wall", "let_go")
+# Seeds that failed an earlier bar: the 16 runs whose first contact was between two UAVs that are
+# not neighbours in G (eq. (11) alone), 589 (an obstacle contact) and 916 (a separation), both
+# with the operator's hand released under a 200-240 ms delay (docs/reliability.md).
+REGRESSION_SEEDS = (11, 12, 44, 48, 50, 76, 181, 250, 419, 504, 527, 588, 589, 784, 795, 916, 931, 984)
 HALF_EDGE = 0.06  # device.half_edge_m: targets stay inside the device's cube
 
 
@@ -188,7 +199,8 @@ def draw(seed, duration, obstacle_margin=None):
     # core/obstacle_potential.hpp): u_bar = lambda |q|max, the device's cube diagonal at most.
     u_bar = 20.0 * HALF_EDGE * math.sqrt(3.0)
     g_max = round(max(10.0, 1.1 * n * u_bar), 1)
-    sc["vp"] = {"max_inter_vp_action_mps": g_max, "max_obstacle_action_mps": g_max}
+    sc["vp"] = {"max_inter_vp_action_mps": g_max, "max_obstacle_action_mps": g_max, "max_proximity_action_mps": g_max}
+    sc["pspm"] = {"zoh_compensation": True}
     if obstacle_margin is not None:
         sc["vp"]["obstacle_margin_m"] = obstacle_margin
     if d_sep is not None:
@@ -216,19 +228,40 @@ def fly(runner, scenario, out, log_rate=0, overrides=()):
 
 
 def outcome(meta, s):
+    """One run's line of results.jsonl: what was drawn and what happened."""
     takeovers = {}
     for t in s["takeovers"]:
         takeovers[t["reason"]] = takeovers.get(t["reason"], 0) + 1
-    ev = s["contact_events"]
-    return dict(meta, limit_11=bool(ev) and ev[0]["kind"] == "uav_not_in_g", collisions=s["collisions"],
-                uav_uav_contacts=s["uav_uav_contacts"], uav_obstacle_contacts=s["uav_obstacle_contacts"], separations=s["separations"],
+    return dict(meta, collisions=s["collisions"], uav_uav_contacts=s["uav_uav_contacts"],
+                uav_obstacle_contacts=s["uav_obstacle_contacts"], separations=s["separations"],
                 contacts_by_kind=s["contacts_by_kind"], first_contacts=s["contact_events"][:4],
-                min_interdistance_m=s["min_interdistance_m"], min_obstacle_clearance_m=s["min_obstacle_clearance_m"],
-                max_tracking_error_m=s["max_tracking_error_m"], min_E_J=s["min_energy_reservoir_J"],
-                passivity_margin_J=s["master_passivity"]["margin_J"], passivity_violations=s["master_passivity"]["violations"],
+                min_interdistance_m=s["min_interdistance_m"], non_g_pairs=s["non_g_pairs"],
+                min_non_g_interdistance_m=s["min_non_g_interdistance_m"],
+                non_g_approaches_m=[a["m"] for a in s["non_g_approaches"]],
+                closest_non_g_pair=(s["non_g_approaches"] or [None])[0],
+                proximity_active_vp_steps=s["proximity"]["active_vp_steps"],
+                min_obstacle_clearance_m=s["min_obstacle_clearance_m"], max_tracking_error_m=s["max_tracking_error_m"],
+                min_E_J=s["min_energy_reservoir_J"], passivity_margin_J=s["master_passivity"]["margin_J"],
+                passivity_violations=s["master_passivity"]["violations"],
                 max_attitude_error_deg=s["max_attitude_error_deg"], max_mocap_innovation_m=s["max_mocap_innovation_m"],
                 takeovers=takeovers, uavs_past_line=s.get("uavs_past_line"), wall_s=s["wall_time_s"],
                 sim_s=s["sim_time_s"])
+
+
+def failures_of(r):
+    """What breaks the bar in one run (empty: it holds)."""
+    why = []
+    if r["uav_uav_contacts"]:
+        why.append("%d UAV-UAV contacts" % r["uav_uav_contacts"])
+    if r["uav_obstacle_contacts"]:
+        why.append("%d obstacle contacts" % r["uav_obstacle_contacts"])
+    if r["separations"]:
+        why.append("%d separations" % r["separations"])
+    if r["min_E_J"] < 0:
+        why.append("E(k) %.4f J < 0" % r["min_E_J"])
+    if r["passivity_violations"]:
+        why.append("(17) broken at %d master steps" % r["passivity_violations"])
+    return why
 
 
 def pct(v, q):
@@ -240,56 +273,90 @@ def pct(v, q):
     return v[lo] + (v[hi] - v[lo]) * (k - lo)
 
 
-def report(rows, args, wall):
+def finite(v):
+    return v is not None and isinstance(v, (int, float)) and math.isfinite(v)
+
+
+def distribution_row(label, v):
+    v = [x for x in v if finite(x)]
+    if not v:
+        return "| %s | - | - | - | - | - | - |" % label
+    return "| %s | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f |" % (
+        label, min(v), pct(v, 0.01), pct(v, 0.05), pct(v, 0.5), pct(v, 0.95), max(v))
+
+
+def report(rows, settings, wall, jobs):
     nom = [r for r in rows if r["comm"] == "nominal"]
     imp = [r for r in rows if r["comm"] != "nominal"]
+    seeds = sorted(r["seed"] for r in rows)
     lines = ["# Monte Carlo safety campaign", "",
              "%d runs (seeds %d-%d), %.0f s simulated each, %d nominal communication, %d impaired; obstacle margin r_c %s; "
-             "%.0f s wall on %d jobs." % (
-                 len(rows), args.first_seed, args.first_seed + args.runs - 1, args.duration, len(nom), len(imp),
-                 ("%.2f m" % args.obstacle_margin) if args.obstacle_margin else "the default (0.35 m)", wall, args.jobs),
-             ""]
-    if args.set:
-        lines += ["Overrides of every run: %s." % ", ".join("`%s`" % o for o in args.set), ""]
-    lines += ["| | nominal communication | impaired communication | all |", "|---|---:|---:|---:|"]
+             "this invocation %.0f s wall on %d jobs." % (
+                 len(rows), seeds[0], seeds[-1], settings["duration_s"], len(nom), len(imp),
+                 ("%.2f m" % settings["obstacle_margin_m"]) if settings["obstacle_margin_m"] else "the default (0.35 m)",
+                 wall, jobs), ""]
+    if settings["overrides"]:
+        lines += ["Overrides of every run: %s." % ", ".join("`%s`" % o for o in settings["overrides"]), ""]
+    lines += ["The bar, in every run: no UAV-UAV contact, no obstacle contact (the floor included), no separation, "
+              "E(k) >= 0 and (17) held by the compensated PSPM.", "",
+              "| | nominal communication | impaired communication | all |", "|---|---:|---:|---:|"]
 
-    def count(key, rs):
-        return sum(1 for r in rs if r[key])
+    def count(pred, rs):
+        return sum(1 for r in rs if pred(r))
 
-    for label, key in (("runs with a collision (any contact, the floor included)", "collisions"),
-                       ("  of which began with a non-G pair (limit of (11))", "limit_11"),
-                       ("  of which UAV-UAV", "uav_uav_contacts"), ("runs with a separation", "separations"),
-                       ("runs with E(k) < 0", None), ("runs below (17) (sampled-data leak)", "passivity_violations"),
-                       ("runs with a Safe Module takeover", "takeovers")):
-        if key is None:
-            vals = [sum(1 for r in rs if r["min_E_J"] < 0) for rs in (nom, imp, rows)]
-        else:
-            vals = [count(key, rs) for rs in (nom, imp, rows)]
-        lines.append("| %s | %d | %d | %d |" % (label, vals[0], vals[1], vals[2]))
+    for label, pred in (("runs with a UAV-UAV contact", lambda r: r["uav_uav_contacts"]),
+                        ("... between two UAVs that are not neighbours in G", lambda r: r["contacts_by_kind"]["uav_uav_not_in_g"]),
+                        ("runs with an obstacle contact (the floor included)", lambda r: r["uav_obstacle_contacts"]),
+                        ("runs with a separation", lambda r: r["separations"]),
+                        ("runs with E(k) < 0", lambda r: r["min_E_J"] < 0),
+                        ("runs below (17)", lambda r: r["passivity_violations"]),
+                        ("runs with a Safe Module takeover", lambda r: r["takeovers"]),
+                        ("runs in which the proximity term acted", lambda r: r["proximity_active_vp_steps"]),
+                        ("**runs failing the bar**", lambda r: failures_of(r))):
+        lines.append("| %s | %d | %d | %d |" % (label, count(pred, nom), count(pred, imp), count(pred, rows)))
     lines += ["", "| distribution (all runs) | min | 1 % | 5 % | median | 95 % | max |", "|---|---:|---:|---:|---:|---:|---:|"]
     for label, key in (("min inter-UAV distance [m]", "min_interdistance_m"),
+                       ("min distance of a pair not in G [m] (runs with such pairs)", "min_non_g_interdistance_m"),
                        ("min UAV-obstacle clearance [m]", "min_obstacle_clearance_m"),
                        ("max VP-UAV tracking error [m]", "max_tracking_error_m"), ("min E(k) [J]", "min_E_J"),
                        ("(17) margin [J]", "passivity_margin_J"),
                        ("max attitude estimate error [deg] (Safe Module, low-passed)", "max_attitude_error_deg"),
                        ("max mocap prediction error [m] (Safe Module)", "max_mocap_innovation_m")):
-        v = [r[key] for r in rows if r[key] is not None and math.isfinite(r[key])]
-        lines.append("| %s | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f |" % (
-            label, min(v), pct(v, 0.01), pct(v, 0.05), pct(v, 0.5), pct(v, 0.95), max(v)))
-    lines += ["", "| by operator | runs | collisions | separations | takeovers | min clearance [m] | min inter-UAV [m] |",
-              "|---|---:|---:|---:|---:|---:|---:|"]
+        lines.append(distribution_row(label, [r[key] for r in rows]))
+    approaches = [m for r in rows for m in r["non_g_approaches_m"]]
+    with_pairs = [r for r in rows if r["non_g_pairs"]]
+    far = sum(1 for r in with_pairs if not finite(r["min_non_g_interdistance_m"]))
+    lines += ["", "**The pairs that are not edges of G** (eq. (11) does not act on them; the proximity term (10') does). "
+              "%d runs have such pairs (%d pairs in all); in %d of them no such pair came within %.0f m. The closest "
+              "approach of every such pair that came within %.0f m (%d pairs):" % (
+                  len(with_pairs), sum(r["non_g_pairs"] for r in with_pairs), far, NON_G_TRACK_M, NON_G_TRACK_M,
+                  len(approaches)), "",
+              "| closest approach of a non-G pair [m] | min | 1 % | 5 % | median | 95 % | max |", "|---|---:|---:|---:|---:|---:|---:|",
+              distribution_row("every pair within %.0f m" % NON_G_TRACK_M, approaches)]
+    if with_pairs:
+        hist = [0] * 6
+        edges = (0.5, 1.0, 1.25, 1.5, 2.0, NON_G_TRACK_M)
+        for m in approaches:
+            hist[next((k for k, e in enumerate(edges) if m < e), len(edges) - 1)] += 1
+        lines += ["", "| below 0.5 m (contact) | 0.5-1 m | 1-1.25 m | 1.25-1.5 m | 1.5-2 m | 2-%.0f m |" % NON_G_TRACK_M,
+                  "|---:|---:|---:|---:|---:|---:|", "| %s |" % " | ".join(str(h) for h in hist)]
+    lines += ["", "| by operator | runs | failing the bar | contacts | separations | takeovers | min clearance [m] | min inter-UAV [m] | max tracking [m] |",
+              "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for op in OPERATORS:
         rs = [r for r in rows if r["operator"] == op]
         if rs:
-            lines.append("| %s | %d | %d | %d | %d | %.3f | %.3f |" % (
-                op, len(rs), count("collisions", rs), count("separations", rs), count("takeovers", rs),
-                min(r["min_obstacle_clearance_m"] for r in rs), min(r["min_interdistance_m"] for r in rs)))
-    lines += ["", "| by team size | runs | collisions | separations | min clearance [m] | max tracking [m] | wall per run [s] |",
-              "|---|---:|---:|---:|---:|---:|---:|"]
+            lines.append("| %s | %d | %d | %d | %d | %d | %.3f | %.3f | %.3f |" % (
+                op, len(rs), count(failures_of, rs), count(lambda r: r["collisions"], rs), count(lambda r: r["separations"], rs),
+                count(lambda r: r["takeovers"], rs), min(r["min_obstacle_clearance_m"] for r in rs),
+                min(r["min_interdistance_m"] for r in rs), max(r["max_tracking_error_m"] for r in rs)))
+    lines += ["", "| by team size | runs | failing the bar | min clearance [m] | min inter-UAV [m] | min non-G [m] | max tracking [m] | wall per run [s] |",
+              "|---|---:|---:|---:|---:|---:|---:|---:|"]
     for n in sorted({r["num_uavs"] for r in rows}):
         rs = [r for r in rows if r["num_uavs"] == n]
-        lines.append("| %d | %d | %d | %d | %.3f | %.3f | %.2f |" % (
-            n, len(rs), count("collisions", rs), count("separations", rs), min(r["min_obstacle_clearance_m"] for r in rs),
+        ng = [r["min_non_g_interdistance_m"] for r in rs if finite(r["min_non_g_interdistance_m"])]
+        lines.append("| %d | %d | %d | %.3f | %.3f | %s | %.3f | %.2f |" % (
+            n, len(rs), count(failures_of, rs), min(r["min_obstacle_clearance_m"] for r in rs),
+            min(r["min_interdistance_m"] for r in rs), ("%.3f" % min(ng)) if ng else "-",
             max(r["max_tracking_error_m"] for r in rs), sum(r["wall_s"] for r in rs) / len(rs)))
     reasons = {}
     for r in rows:
@@ -299,27 +366,24 @@ def report(rows, args, wall):
     lines += ["", "Worst seeds (replay: `scripts/campaign_montecarlo.py --runner RUNNER --replay SEED`):", "",
               "| by | seed | value | UAVs | formation | operator | communication |", "|---|---:|---:|---:|---|---|---|"]
     for label, key, rev in (("min clearance [m]", "min_obstacle_clearance_m", False), ("min inter-UAV [m]", "min_interdistance_m", False),
-                            ("max tracking [m]", "max_tracking_error_m", True)):
-        for r in sorted(rows, key=lambda r: r[key], reverse=rev)[:5]:
+                            ("min non-G pair [m]", "min_non_g_interdistance_m", False), ("max tracking [m]", "max_tracking_error_m", True)):
+        ranked = [r for r in rows if finite(r[key])]
+        for r in sorted(ranked, key=lambda r: (-r[key] if rev else r[key], r["seed"]))[:5]:
             lines.append("| %s | %d | %.3f | %d | %s | %s | %s |" % (label, r["seed"], r[key], r["num_uavs"], r["formation"],
                                                                  r["operator"], r["comm"]))
-    bad = [r for r in rows if r["collisions"] or r["separations"] or r["min_E_J"] < 0]
-    lim = [r for r in rows if r["limit_11"]]
-    lines += ["", "Runs whose first contact is between two UAVs that are not neighbours in G (the limit of (11)): "
-              "%d (%d with nominal communication): seeds %s." % (len(lim), sum(1 for r in lim if r["comm"] == "nominal"),
-                                                                 ", ".join(str(r["seed"]) for r in lim) or "none")]
+    bad = [r for r in rows if failures_of(r)]
     if bad:
-        lines += ["", "Runs with a collision, a separation or E < 0 (first contact: time, UAV, what it hit):", "",
-                  "| seed | comm | contacts: G pair / non-G pair / floor / obstacle | separations | min E [J] | UAVs | formation | operator | first contact | limit of (11) |",
-                  "|---:|---|---|---:|---:|---:|---|---|---|---|"]
-        for r in bad:
+        lines += ["", "Runs failing the bar (first contact: time, UAV, what it hit):", "",
+                  "| seed | comm | why | contacts: G pair / non-G pair / floor / obstacle | UAVs | formation | operator | first contact |",
+                  "|---:|---|---|---|---:|---|---|---|"]
+        for r in sorted(bad, key=lambda r: r["seed"]):
             c = r["contacts_by_kind"]
             fc = r["first_contacts"][0] if r["first_contacts"] else None
             first = "-" if fc is None else "%.2f s, uav%d - %s" % (
                 fc["t_s"], fc["uav"], ("uav%d" % fc["other_uav"]) if "other_uav" in fc else "obstacle %d" % fc["obstacle"])
-            lines.append("| %d | %s | %d / %d / %d / %d | %d | %.3f | %d | %s | %s | %s | %s |" % (
-                r["seed"], r["comm"], c["uav_uav_in_g"], c["uav_uav_not_in_g"], c["floor"], c["obstacle"], r["separations"],
-                r["min_E_J"], r["num_uavs"], r["formation"], r["operator"], first, "yes" if r["limit_11"] else "no"))
+            lines.append("| %d | %s | %s | %d / %d / %d / %d | %d | %s | %s | %s |" % (
+                r["seed"], r["comm"], "; ".join(failures_of(r)), c["uav_uav_in_g"], c["uav_uav_not_in_g"], c["floor"],
+                c["obstacle"], r["num_uavs"], r["formation"], r["operator"], first))
     return "\n".join(lines) + "\n"
 
 
@@ -327,27 +391,72 @@ def plot(rows, path):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(1, 3, figsize=(13, 3.6))
-    for a, key, label in ((ax[0], "min_interdistance_m", "min inter-UAV distance [m]"),
-                          (ax[1], "min_obstacle_clearance_m", "min UAV-obstacle clearance [m]"),
-                          (ax[2], "max_tracking_error_m", "max VP-UAV tracking error [m] (last bin: >= 1 m)")):
+    fig, ax = plt.subplots(1, 4, figsize=(16, 3.6))
+    panels = ((ax[0], "min_interdistance_m", "min inter-UAV distance [m]"),
+              (ax[1], "min_non_g_interdistance_m", "min distance of a pair not in G [m]"),
+              (ax[2], "min_obstacle_clearance_m", "min UAV-obstacle clearance [m]"),
+              (ax[3], "max_tracking_error_m", "max VP-UAV tracking error [m] (last bin: >= 1 m)"))
+    for a, key, label in panels:
         for comm, colour in (("nominal", "tab:blue"), ("impaired", "tab:orange")):
-            v = [r[key] for r in rows if r["comm"] == comm]
+            v = [r[key] for r in rows if r["comm"] == comm and finite(r[key])]
             if key == "max_tracking_error_m":  # a UAV down (motors cut) is metres off: one overflow bin
                 v = [min(x, 1.0) for x in v]
             a.hist(v, bins=40, alpha=0.6, color=colour, label="%s communication (%d)" % (comm, len(v)))
         a.set_xlabel(label)
         a.grid(alpha=0.3)
-    ax[0].axvline(0.5, color="k", ls=":", lw=1)
-    ax[0].text(0.5, ax[0].get_ylim()[1] * 0.9, " contact (2 x 0.25 m)", fontsize=8)
-    ax[1].axvline(0.25, color="k", ls=":", lw=1)
-    ax[1].text(0.25, ax[1].get_ylim()[1] * 0.9, " contact", fontsize=8)
+    for a in (ax[0], ax[1]):
+        a.axvline(0.5, color="k", ls=":", lw=1)
+        a.text(0.5, a.get_ylim()[1] * 0.9, " contact (2 x 0.25 m)", fontsize=8)
+    ax[2].axvline(0.25, color="k", ls=":", lw=1)
+    ax[2].text(0.25, ax[2].get_ylim()[1] * 0.9, " contact", fontsize=8)
     ax[0].set_ylabel("runs")
-    ax[2].legend(fontsize=8)
+    ax[3].legend(fontsize=8)
     fig.suptitle("Monte Carlo safety campaign: %d seeded runs, 4-16 UAVs" % len(rows), fontsize=11)
     fig.tight_layout(rect=(0, 0, 1, 0.93))
     fig.savefig(path, dpi=90)
     plt.close(fig)
+
+
+NON_G_TRACK_M = 3.0  # FlightFigures::kNonGTrack_m: the closest approaches are tracked within it
+
+
+class Results:
+    """results.jsonl: one line per run, appended as runs finish (flushed and synced), so that a
+    campaign stopped at any point loses nothing; load() gives the runs already there."""
+
+    def __init__(self, path, settings, fresh):
+        self.path, self.settings = path, settings
+        self.lock = threading.Lock()
+        if fresh and os.path.exists(path):
+            os.remove(path)
+
+    def load(self):
+        """The runs already in the file with these settings; a line of other settings is an error."""
+        done = {}
+        if not os.path.exists(self.path):
+            return done
+        with open(self.path) as f:
+            for n, line in enumerate(f, 1):
+                line = line.strip()
+                if not line:
+                    continue
+                try:
+                    r = json.loads(line)
+                except ValueError:  # a line cut short by a kill: that run is flown again
+                    print("campaign_montecarlo: %s:%d: an incomplete line, ignored (its run is flown again)" % (self.path, n))
+                    continue
+                if r.get("settings") != self.settings:
+                    raise SystemExit("campaign_montecarlo: %s holds runs of other settings (%s; now %s): use another --out, "
+                                     "or --fresh to start over" % (self.path, r.get("settings"), self.settings))
+                done[r["seed"]] = r
+        return done
+
+    def append(self, row):
+        with self.lock:
+            with open(self.path, "a") as f:
+                f.write(json.dumps(row, sort_keys=True) + "\n")
+                f.flush()
+                os.fsync(f.fileno())
 
 
 def main():
@@ -355,9 +464,11 @@ def main():
     ap.add_argument("--runner", required=True)
     ap.add_argument("--runs", type=int, default=1000)
     ap.add_argument("--first-seed", type=int, default=1)
+    ap.add_argument("--regression", action="store_true", help="also fly REGRESSION_SEEDS")
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--duration", type=float, default=25.0)
     ap.add_argument("--out", default="out/campaign_montecarlo")
+    ap.add_argument("--fresh", action="store_true", help="forget the runs already in DIR/results.jsonl")
     ap.add_argument("--plot", default=None)
     ap.add_argument("--report", default=None)
     ap.add_argument("--replay", type=int, default=None, help="fly this seed again, with a 100 Hz log")
@@ -366,13 +477,14 @@ def main():
                          "0.25 m body + 0.1 m for the VP-UAV tracking error")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="an override for every run, passed to scenario_runner --set (repeatable), e.g. "
-                         "vp.obstacle_braking_mps2=0")
+                         "vp.proximity=false")
     a = ap.parse_args()
     if not os.access(a.runner, os.X_OK):
         print("campaign_montecarlo: %s is not an executable scenario_runner (make build)" % a.runner, file=sys.stderr)
         return 2
-    if a.runs < 1 or a.jobs < 1 or not 1.0 <= a.duration <= 600.0:
-        print("campaign_montecarlo: --runs and --jobs must be >= 1, --duration in [1, 600] s", file=sys.stderr)
+    if a.runs < 0 or a.jobs < 1 or not 1.0 <= a.duration <= 600.0 or (a.runs == 0 and not a.regression):
+        print("campaign_montecarlo: --runs must be >= 1 (or 0 with --regression), --jobs >= 1, --duration in [1, 600] s",
+              file=sys.stderr)
         return 2
     if a.obstacle_margin != 0 and not 0.05 <= a.obstacle_margin < 1.0:
         print("campaign_montecarlo: --obstacle-margin must be 0 or in [0.05, 1) m", file=sys.stderr)
@@ -388,9 +500,19 @@ def main():
         print(json.dumps(outcome(meta, s), indent=1))
         return 0
     seeds = list(range(a.first_seed, a.first_seed + a.runs))
+    if a.regression:
+        seeds += [s for s in REGRESSION_SEEDS if s not in seeds]
+    settings = {"duration_s": a.duration, "obstacle_margin_m": a.obstacle_margin, "overrides": a.set}
+    results = Results(os.path.join(a.out, "results.jsonl"), settings, a.fresh)
+    done = results.load()
+    todo = [s for s in seeds if s not in done]
+    if done:
+        print("campaign_montecarlo: %d of the %d seeds already in %s, %d to fly" % (len(seeds) - len(todo), len(seeds),
+                                                                                 results.path, len(todo)), flush=True)
     t0 = time.time()
     state = {"done": 0}
     tmp = os.path.join(a.out, "runs")
+    errors = []
 
     def one(seed):
         sc, meta = draw(seed, a.duration, margin)
@@ -398,43 +520,46 @@ def main():
         try:
             s, _ = fly(a.runner, sc, out, overrides=a.set)
         except (RuntimeError, subprocess.TimeoutExpired, OSError, ValueError) as e:
-            print("campaign_montecarlo: ERROR seed %d: %s" % (seed, e), flush=True)
-            return dict(meta, error=str(e)[-300:])
+            return seed, None, str(e)[-300:]
         shutil.rmtree(out, ignore_errors=True)
-        state["done"] += 1
-        d = state["done"]
-        if d == len(seeds) or d % max(1, len(seeds) // 50) == 0:
-            el = time.time() - t0
-            print("campaign_montecarlo: %4d / %d runs, %5.0f s elapsed, ETA %5.0f s" % (
-                d, len(seeds), el, el / d * (len(seeds) - d)), flush=True)
-        return outcome(meta, s)
+        row = dict(outcome(meta, s), settings=settings)
+        results.append(row)
+        return seed, row, None
 
     with ThreadPoolExecutor(max_workers=a.jobs) as ex:
-        rows = list(ex.map(one, seeds))
-    errors = [r for r in rows if "error" in r]
-    rows = [r for r in rows if "error" not in r]
+        futures = [ex.submit(one, s) for s in todo]
+        for fut in as_completed(futures):
+            seed, row, err = fut.result()
+            if err:
+                print("campaign_montecarlo: ERROR seed %d: %s" % (seed, err), flush=True)
+                errors.append((seed, err))
+                continue
+            done[seed] = row
+            state["done"] += 1
+            d = state["done"]
+            if d == len(todo) or d % max(1, len(todo) // 50) == 0:
+                el = time.time() - t0
+                print("campaign_montecarlo: %5d / %d runs, %6.0f s elapsed, ETA %6.0f s, %d failing the bar so far" % (
+                    d, len(todo), el, el / d * (len(todo) - d),
+                    sum(1 for r in done.values() if failures_of(r))), flush=True)
     shutil.rmtree(tmp, ignore_errors=True)
     wall = time.time() - t0
-    with open(os.path.join(a.out, "results.jsonl"), "w") as f:
-        for r in rows:
-            f.write(json.dumps(r) + "\n")
+    rows = [done[s] for s in seeds if s in done]
     if not rows:
         print("campaign_montecarlo: no run completed", file=sys.stderr)
         return 1
-    md = report(rows, a, wall)
+    md = report(rows, settings, wall, a.jobs)
     for path in [os.path.join(a.out, "report.md")] + ([a.report] if a.report else []):
         with open(path, "w") as f:
             f.write(md)
     for path in [os.path.join(a.out, "montecarlo.png")] + ([a.plot] if a.plot else []):
         plot(rows, path)
     print(md)
-    fails = [r for r in rows if r["min_E_J"] < 0 or
-             (r["comm"] == "nominal" and not r["limit_11"] and (r["collisions"] or r["separations"]))]
+    fails = [r for r in rows if failures_of(r)]
     for r in fails:
-        print("campaign_montecarlo: FAILED seed %d (%s): collisions %d, separations %d, min E %.4f J" % (
-            r["seed"], r["comm"], r["collisions"], r["separations"], r["min_E_J"]))
-    for r in errors:
-        print("campaign_montecarlo: FAILED seed %d: the runner did not complete: %s" % (r["seed"], r["error"]))
+        print("campaign_montecarlo: FAILED seed %d (%s): %s" % (r["seed"], r["comm"], "; ".join(failures_of(r))))
+    for seed, err in errors:
+        print("campaign_montecarlo: FAILED seed %d: the runner did not complete: %s" % (seed, err))
     print("campaign_montecarlo: %d runs, %d fail the bar, %d errors, %.0f s; %s" % (
         len(rows), len(fails), len(errors), wall, os.path.join(a.out, "report.md")))
     return 1 if fails or errors else 0

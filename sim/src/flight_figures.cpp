@@ -12,7 +12,60 @@ FlightFigures::FlightFigures(const core::Formation& formation, const std::vector
       obstacles_(obstacles),
       d_sep_m_(separation_distance_m),
       pass_line_m_(pass_line_north_m),
-      separated_(formation.edges.size(), 0) {}
+      separated_(formation.edges.size(), 0) {
+  const std::uint64_t n = static_cast<std::uint64_t>(std::max(0, formation.num_agents));
+  for (const auto& e : formation_.edges) {
+    const std::uint64_t a = static_cast<std::uint64_t>(std::min(e.i, e.j)), b = static_cast<std::uint64_t>(std::max(e.i, e.j));
+    edge_keys_.push_back(a * n + b);
+  }
+  std::sort(edge_keys_.begin(), edge_keys_.end());
+  edge_keys_.erase(std::unique(edge_keys_.begin(), edge_keys_.end()), edge_keys_.end());
+  complete_g_ = edge_keys_.size() == n * (n - (n > 0 ? 1 : 0)) / 2;
+}
+
+bool FlightFigures::inG(std::size_t i, std::size_t j) const {
+  const std::uint64_t n = static_cast<std::uint64_t>(formation_.num_agents);
+  const std::uint64_t key = static_cast<std::uint64_t>(std::min(i, j)) * n + std::max(i, j);
+  return std::binary_search(edge_keys_.begin(), edge_keys_.end(), key);
+}
+
+void FlightFigures::trackNonGPairs(const std::vector<core::Vec3>& x) {
+  if (complete_g_ || x.size() < 2 || !hash_.build(x, kNonGTrack_m)) return;
+  const std::uint64_t n = static_cast<std::uint64_t>(x.size());
+  const double track2 = kNonGTrack_m * kNonGTrack_m;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    hash_.forEachNear(i, [&](std::size_t j) {
+      if (j <= i) return;
+      const double d2 = (x[i] - x[j]).squaredNorm();
+      if (!(d2 < track2) || inG(i, j)) return;
+      const std::uint64_t key = i * n + j;
+      const auto it = std::lower_bound(approach_keys_.begin(), approach_keys_.end(), key);
+      const std::size_t k = static_cast<std::size_t>(it - approach_keys_.begin());
+      const double d = std::sqrt(d2);
+      if (it == approach_keys_.end() || *it != key) {
+        approach_keys_.insert(it, key);
+        approaches_.insert(approaches_.begin() + static_cast<std::ptrdiff_t>(k),
+                           PairApproach{static_cast<int>(i), static_cast<int>(j), d, t_s_});
+      } else if (d < approaches_[k].m) {
+        approaches_[k].m = d;
+        approaches_[k].t_s = t_s_;
+      }
+    });
+  }
+}
+
+std::vector<FlightFigures::PairApproach> FlightFigures::nonGApproaches() const {
+  std::vector<PairApproach> v = approaches_;
+  std::stable_sort(v.begin(), v.end(), [](const PairApproach& a, const PairApproach& b) { return a.m < b.m; });
+  return v;
+}
+
+double FlightFigures::minNonGDistance_m() const {
+  if (complete_g_ || formation_.num_agents < 2) return std::numeric_limits<double>::quiet_NaN();
+  double m = std::numeric_limits<double>::infinity();
+  for (const PairApproach& a : approaches_) m = std::min(m, a.m);
+  return m;
+}
 
 void FlightFigures::observe(const std::vector<core::Vec3>& x) {
   ++samples_;
@@ -25,6 +78,7 @@ void FlightFigures::observe(const std::vector<core::Vec3>& x) {
     separated_[e] = sep;
   }
   lowerMinInterdistance(x);
+  trackNonGPairs(x);
   for (const auto& xi : x) {
     for (const auto& o : obstacles_) min_clearance_m_ = std::min(min_clearance_m_, o.distance_m(xi));
     min_altitude_m_ = std::min(min_altitude_m_, -xi.z());

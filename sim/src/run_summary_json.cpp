@@ -74,6 +74,20 @@ std::string summaryJson(const Scenario& sc, const RunSummary& S) {
     s += "  \"contact_events\": [" + ev + "],\n";
   }
   jnum(&s, "min_interdistance_m", S.min_interdistance_m);
+  jint(&s, "non_g_pairs", static_cast<long long>(S.non_g_pairs));
+  jnum(&s, "min_non_g_interdistance_m", S.min_non_g_interdistance_m);
+  {
+    std::string ap;
+    for (const FlightFigures::PairApproach& a : S.non_g_approaches) {
+      char buf[32];
+      const auto r = std::to_chars(buf, buf + sizeof buf, a.m, std::chars_format::general, 6);
+      ap += std::string(ap.empty() ? "" : ", ") + "{\"uavs\": [" + std::to_string(a.i + 1) + ", " + std::to_string(a.j + 1) +
+            "], \"m\": " + std::string(buf, r.ptr) + ", \"t_s\": " + std::to_string(a.t_s) + "}";
+    }
+    s += "  \"non_g_approaches\": [" + ap + "],\n";
+  }
+  s += "  \"proximity\": {\"active_vp_steps\": " + std::to_string(S.proximity_active_vp_steps) +
+       ", \"max_pairs\": " + std::to_string(S.proximity_max_pairs) + "},\n";
   jnum(&s, "max_edge_distance_m", S.max_edge_distance_m);
   jint(&s, "separations", static_cast<long long>(S.separations));
   jnum(&s, "min_obstacle_clearance_m", S.min_obstacle_clearance_m);

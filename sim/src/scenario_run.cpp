@@ -161,6 +161,7 @@ class SummaryAccumulator {
   void observe(double t, const Plant& plant, const stack::Team& team, double E_J) {
     const int N = sc_.numUavs();
     for (int i = 0; i < N; ++i) x_now_[i] = plant.truth(i).pos_ned_m;
+    figures_.setTime(t);
     figures_.observe(x_now_);
     if (S.all_past_line_s < 0.0 && std::isfinite(sc_.report.pass_line_north_m) &&
         std::all_of(x_now_.begin(), x_now_.end(), [&](const Vec3& x) { return x.x() > sc_.report.pass_line_north_m; }))
@@ -196,6 +197,16 @@ class SummaryAccumulator {
     for (int i = 0; i < N; ++i) x_now_[i] = plant.truth(i).pos_ned_m;
     figures_.finish(x_now_);
     S.min_interdistance_m = figures_.minInterdistance_m();
+    {
+      const std::uint64_t n = static_cast<std::uint64_t>(N);
+      std::uint64_t edges = 0;
+      for (int i = 0; i < N; ++i) edges += team.neighbours(i).size();
+      S.non_g_pairs = n * (n - 1) / 2 - edges / 2;
+      S.min_non_g_interdistance_m = figures_.minNonGDistance_m();
+      S.non_g_approaches = figures_.nonGApproaches();
+      if (S.non_g_approaches.size() > RunSummary::kMaxNonGApproachesListed)
+        S.non_g_approaches.resize(RunSummary::kMaxNonGApproachesListed);
+    }
     S.max_edge_distance_m = figures_.maxEdgeDistance_m();
     S.separations = figures_.separations();
     S.min_obstacle_clearance_m = figures_.minObstacleClearance_m();
@@ -339,7 +350,7 @@ class ScenarioRun {
         stack_params_{config::vpLayerParams(sc), config::positionLayerParams(sc), config::safeLayerParams(sc),
                       config::attitudeLayerParams(sc)},
         team_(stack_params_, sc.formation, sc.formation.nominal_positions_ned_m),
-        master_(sc.pspm, sc.feedback, sc.control_set, sc.sensing_set),
+        master_(sc.pspm, sc.feedback, sc.control_set, sc.sensing_set, sc.presence),
         plant_faults_(sc.faults, N_, sc.imu_limits.gyro_range_rps),
         acc_(sc, sc.pspm.E0_J),
         log_(opt.log, opt.log_rate_hz, N_) {
@@ -380,6 +391,7 @@ class ScenarioRun {
       }
     }
     RunSummary S = acc_.finish(plant_, team_, uavs_, master_);
+    S.proximity_active_vp_steps = team_.proximityActiveSteps();
     S.wall_time_s = seconds(wall0, Clock::now());
     S.ticks_physics_shortcut = plant_.shortcutStepCount();
     S.sim_time_s = static_cast<double>(c.ticks) / static_cast<double>(c.base_hz);
@@ -432,6 +444,7 @@ class ScenarioRun {
       master_.applyFeedback(t, plant_.device().q_m());
       return;
     }
+    master_.observePresence(t, !plant_.hand().released(t));  // the device's presence signal
     const Vec3 tau_N = master_.step(t, plant_.device().q_m(), plant_.device().qdot_mps());
     acc_.S.master_energy_in_J += plant_.stepDevice(tau_N);
     acc_.S.min_master_energy_in_J = std::min(acc_.S.min_master_energy_in_J, acc_.S.master_energy_in_J);
@@ -442,7 +455,7 @@ class ScenarioRun {
 
   /// VP layer: eq. (14), (10)-(12) and (10') for the whole team; q(k) down, y_i up.
   void stepVp(double t) {
-    const Vec3 q_now = plant_.device().q_m();
+    const Vec3 q_now = master_.command_m(t, plant_.device().q_m());  // zero while disengaged
     const core::AgentSets& sets = master_.sets();
     for (int i = 0; i < N_; ++i) {
       UavRun& u = uavs_[i];
@@ -450,6 +463,7 @@ class ScenarioRun {
       vp_times_[static_cast<std::size_t>(i)] = u.now(t);
     }
     team_.stepVps(vp_times_.data(), sc_.obstacles);
+    acc_.S.proximity_max_pairs = std::max<std::uint64_t>(acc_.S.proximity_max_pairs, team_.lastProximityPairs());
     for (int i = 0; i < N_; ++i) {
       UavRun& u = uavs_[i];
       const stack::VpLayerOutput& o = team_.vpOutput(i);

@@ -1,5 +1,6 @@
 // The system configuration loader (system_config.hpp; keys: docs/scenarios.md).
 #include "swarm_teleop/config/system_config.hpp"
+#include "swarm_teleop/stack/team.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -341,6 +342,22 @@ void readVp(Section& top, SystemConfig& sc) {
     v.max_speed_mps = s.num("max_speed_mps", v.max_speed_mps, 0.01, 100.0);
     v.accel_filter_tau_s = s.num("accel_filter_tau_s", v.accel_filter_tau_s, 0.0, 1.0);
     v.obstacle_braking_mps2 = s.num("obstacle_braking_mps2", v.obstacle_braking_mps2, 0.0, 100.0);
+    // The proximity term (10') between every pair within range: defaults and accepted ranges
+    // are core::ProximityParams' (checked again, with the cross-key rule, by its validate()).
+    core::ProximityParams& px = v.proximity;
+    using PP = core::ProximityParams;
+    px.enabled = s.flag("proximity", px.enabled);
+    px.range_m = s.num("proximity_range_m", px.range_m, 1e-3, PP::kMaxRange_m);
+    px.distance_m = s.num("proximity_distance_m", px.distance_m, 0.0, PP::kMaxRange_m);
+    px.gain_m4ps = s.num("proximity_gain", px.gain_m4ps, 1e-6, PP::kMaxGain_m4ps);
+    px.max_gradient_mps = s.num("max_proximity_action_mps", px.max_gradient_mps, 1e-3, PP::kMaxGradient_mps);
+    if (!(px.distance_m < px.range_m)) s.fail(s.key("proximity_distance_m"), "must be < vp.proximity_range_m");
+    // The leash of u^t (core::TrackingLeashParams).
+    core::TrackingLeashParams& l = sc.leash;
+    l.enabled = s.flag("leash", l.enabled);
+    l.free_m = s.num("leash_free_m", l.free_m, 1e-3, 10.0);
+    l.stop_m = s.num("leash_stop_m", l.stop_m, 1e-3, 10.0);
+    if (!(l.free_m < l.stop_m)) s.fail(s.key("leash_free_m"), "must be < vp.leash_stop_m");
     top.put("vp", s.done());
   }
 }
@@ -408,6 +425,10 @@ void readDevice(Section& top, SystemConfig& sc) {
     Section s = top.sub("device");
     sc.device.half_edge_m = s.num("half_edge_m", 0.06, 0.01, 1.0);
     sc.device.force_limit_N = s.num("force_limit_N", 10.0, 0.1, 1e3);
+    core::OperatorPresenceParams& pr = sc.presence;  // the deadman (core::OperatorPresenceParams)
+    pr.sensor = s.flag("presence_sensor", pr.sensor);
+    pr.release_s = s.num("release_s", pr.release_s, 0.0, 10.0);
+    pr.release_damping_Nspm = s.num("release_damping_Nspm", pr.release_damping_Nspm, 0.0, 1e3);
     top.put("device", s.done());
   }
 }
@@ -447,6 +468,7 @@ stack::VpLayerParams vpLayerParams(const SystemConfig& sys) {
   stack::VpLayerParams p;
   p.vp = sys.vp;
   p.teleop = sys.teleop;
+  p.leash = sys.leash;
   return p;
 }
 
@@ -497,6 +519,9 @@ void validateSystem(const SystemConfig& sc) {
     sc.filter.validate();
     sc.imu_limits.validate();
     sc.vp.validate();
+    sc.leash.validate();
+    sc.presence.validate();
+    stack::checkFormation(sc.vp, sc.formation);  // edges inside (11)'s barriers, (10') idle in the shape
     sc.teleop.validate();
     sc.pspm.validate();
     sc.feedback.validate();

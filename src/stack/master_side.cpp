@@ -4,8 +4,9 @@ namespace swarm_teleop {
 namespace stack {
 
 MasterSide::MasterSide(const core::PspmParams& pspm, const core::HapticFeedbackParams& feedback,
-                       const std::vector<int>& control_set, const std::vector<int>& sensing_set)
-    : sets_(feedback.num_agents), pspm_(pspm), feedback_(feedback) {
+                       const std::vector<int>& control_set, const std::vector<int>& sensing_set,
+                       const core::OperatorPresenceParams& presence)
+    : sets_(feedback.num_agents), pspm_(pspm), feedback_(feedback), presence_(presence) {
   setSets(control_set, sensing_set);
 }
 
@@ -32,6 +33,7 @@ const core::Vec3& MasterSide::step(double t_s, const core::Vec3& q_m, const core
   applyFeedback(t_s, q_m);
   pspm_.sample(t_s, q_m);
   tau_ = pspm_.force_N(q_m, qdot_mps);  // eq. (16)
+  if (!presence_.engaged(t_s)) tau_ -= presence_.params().release_damping_Nspm * qdot_mps;  // passive: dissipates only
   return tau_;
 }
 

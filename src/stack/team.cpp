@@ -11,20 +11,8 @@ namespace {
 
 using core::Vec3;
 
-/// The checks of the constructor that need nothing but its arguments.
-void checkTeam(const UavStackParams& params, const core::Formation& formation, const std::vector<Vec3>& start) {
-  formation.validate();
-  params.vp.vp.validate();
-  const core::InterVpParams& iv = params.vp.vp.inter_vp;
-  for (std::size_t k = 0; k < formation.edges.size(); ++k) {
-    const double d = formation.edges[k].desired_m;
-    if (!(d > iv.collision_distance_m && d < iv.separation_distance_m)) {
-      std::ostringstream os;
-      os << "formation.edges[" << k << "].desired_m = " << d << " is out of range (" << iv.collision_distance_m << ", "
-         << iv.separation_distance_m << ") = (inter_vp.collision_distance_m, inter_vp.separation_distance_m)";
-      throw core::ParamError(os.str());
-    }
-  }
+/// The checks of the constructor on the starts.
+void checkStarts(const core::Formation& formation, const std::vector<Vec3>& start) {
   if (static_cast<int>(start.size()) != formation.num_agents) {
     std::ostringstream os;
     os << "team.start_ned_m has " << start.size() << " entries, expected formation.num_agents = " << formation.num_agents;
@@ -36,8 +24,46 @@ void checkTeam(const UavStackParams& params, const core::Formation& formation, c
 
 }  // namespace
 
+void checkFormation(const core::VpParams& vp, const core::Formation& formation) {
+  formation.validate();
+  vp.validate();
+  const core::InterVpParams& iv = vp.inter_vp;
+  for (std::size_t k = 0; k < formation.edges.size(); ++k) {
+    const double d = formation.edges[k].desired_m;
+    if (!(d > iv.collision_distance_m && d < iv.separation_distance_m)) {
+      std::ostringstream os;
+      os << "formation.edges[" << k << "].desired_m = " << d << " is out of range (" << iv.collision_distance_m << ", "
+         << iv.separation_distance_m << ") = (inter_vp.collision_distance_m, inter_vp.separation_distance_m)";
+      throw core::ParamError(os.str());
+    }
+  }
+  // The proximity term must be idle in the undeformed shape: no two nominal positions within its
+  // range (without nominal positions, no edge shorter than the range).
+  if (!vp.proximity.enabled) return;
+  const double R = vp.proximity.range_m;
+  auto refuse = [&](int i, int j, double d) {
+    std::ostringstream os;
+    os << "vp.proximity_range_m = " << R << " reaches into the formation: agents " << i + 1 << " and " << j + 1
+       << " are " << d << " m apart in its undeformed shape (the range must stay below every pairwise distance)";
+    throw core::ParamError(os.str());
+  };
+  const std::vector<Vec3>& nominal = formation.nominal_positions_ned_m;
+  core::SpatialHash hash;
+  if (nominal.empty()) {
+    for (const core::Edge& e : formation.edges)
+      if (e.desired_m < R) refuse(e.i, e.j, e.desired_m);
+  } else if (hash.build(nominal, R)) {
+    for (std::size_t i = 0; i < nominal.size(); ++i) {
+      hash.forEachNear(i, [&](std::size_t j) {
+        const double d = (nominal[i] - nominal[j]).norm();
+        if (j > i && d < R) refuse(static_cast<int>(i), static_cast<int>(j), d);
+      });
+    }
+  }
+}
+
 Team::Team(const UavStackParams& params, const core::Formation& formation, const std::vector<Vec3>& start_ned_m)
-    : formation_((checkTeam(params, formation, start_ned_m), formation)) {
+    : formation_((checkFormation(params.vp.vp, formation), checkStarts(formation, start_ned_m), formation)) {
   const int n = formation_.num_agents;
   const auto lists = formation_.neighbourLists();
   uavs_.reserve(static_cast<std::size_t>(n));
@@ -58,28 +84,6 @@ Team::Team(const UavStackParams& params, const core::Formation& formation, const
   const core::VpParams& vp = params.vp.vp;
   reach_m_ = vp.proximity.range_m + vp.max_speed_mps * vp.dt_s;
   peers_.reserve(static_cast<std::size_t>(n));  // the most a VP can have: never reallocates
-  // The term must be idle in the undeformed shape: no two nominal positions within its range
-  // (without nominal positions, no edge shorter than the range).
-  if (!vp.proximity.enabled) return;
-  const double R = vp.proximity.range_m;
-  auto refuse = [&](int i, int j, double d) {
-    std::ostringstream os;
-    os << "vp.proximity_range_m = " << R << " reaches into the formation: agents " << i + 1 << " and " << j + 1
-       << " are " << d << " m apart in its undeformed shape (the range must stay below every pairwise distance)";
-    throw core::ParamError(os.str());
-  };
-  const std::vector<Vec3>& nominal = formation_.nominal_positions_ned_m;
-  if (nominal.empty()) {
-    for (const core::Edge& e : formation_.edges)
-      if (e.desired_m < R) refuse(e.i, e.j, e.desired_m);
-  } else if (hash_.build(nominal, R)) {
-    for (std::size_t i = 0; i < nominal.size(); ++i) {
-      hash_.forEachNear(i, [&](std::size_t j) {
-        const double d = (nominal[i] - nominal[j]).norm();
-        if (j > i && d < R) refuse(static_cast<int>(i), static_cast<int>(j), d);
-      });
-    }
-  }
 }
 
 bool Team::inG(int i, int j) const {

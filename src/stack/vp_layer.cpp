@@ -6,6 +6,7 @@ namespace stack {
 void VpLayerParams::validate() const {
   vp.validate();
   teleop.validate();
+  leash.validate();
   core::requireAbove("vp_layer.velocity_timeout_s", velocity_timeout_s, 0.0, 10.0);
 }
 
@@ -16,6 +17,7 @@ VpLayer::VpLayer(const VpLayerParams& params, int index, const core::Vec3& start
       index_(index),
       vp_(p_.vp, index, start_ned_m, neighbours),
       command_(p_.teleop),
+      leash_(p_.leash),
       neighbour_pos_(neighbour_start_ned_m) {
   if (neighbour_pos_.size() != neighbours.size())
     throw core::ParamError("vp_layer.neighbour_start_ned_m: " + std::to_string(neighbour_pos_.size()) +
@@ -29,12 +31,16 @@ bool VpLayer::observeMasterCommand(double t_s, const core::Vec3& q_m) {
 const VpLayerOutput& VpLayer::step(double t_s, const std::vector<core::Obstacle>& obstacles,
                                    const core::VpPeer* peers, std::size_t n_peers) {
   command_.step(t_s, in_control_);  // through H; decays to 0 outside N_t or when stale
-  out_.state = &vp_.step(p_.vp.dt_s, command_.command_mps(),
+  const bool uav_fresh = t_s - vel_rx_s_ <= p_.velocity_timeout_s;
+  const core::Vec3 ut = command_.command_mps();
+  const core::Vec3 ut_leashed = leash_.apply(ut, vp_.state().p_ned_m, pos_, uav_fresh);
+  if (ut_leashed != ut) ++leash_steps_;
+  out_.state = &vp_.step(p_.vp.dt_s, ut_leashed,
                          core::VirtualPoint::Surroundings{neighbour_pos_.data(), neighbour_pos_.size(), peers, n_peers,
                                                           obstacles.data(), obstacles.size()});
   out_.send_y = false;
   if (in_sensing_) {
-    if (t_s - vel_rx_s_ <= p_.velocity_timeout_s) {
+    if (uav_fresh) {
       out_.send_y = true;
       out_.y = core::HapticFeedbackSample{index_ + 1, ++y_seq_, vel_, out_.state->uo_ned_mps};
     } else {

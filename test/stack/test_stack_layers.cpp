@@ -205,7 +205,7 @@ TEST(VpLayer, WithholdsYJustAboveTheVelocityTimeoutAndIgnoresQOutsideNt) {
   const std::vector<st::core::Obstacle> none;
   for (double dt : {p.velocity_timeout_s - kEps, p.velocity_timeout_s + kEps}) {
     st::stack::VpLayer layer(p, 0, kStart, {}, {});
-    layer.observeVelocity(1.0, Vec3(0.5, 0.0, 0.0));
+    layer.observeUav(1.0, kStart, Vec3(0.5, 0.0, 0.0));
     const auto& o = layer.step(1.0 + dt, none);
     EXPECT_EQ(o.send_y, dt < p.velocity_timeout_s);
     if (o.send_y) {
@@ -216,7 +216,7 @@ TEST(VpLayer, WithholdsYJustAboveTheVelocityTimeoutAndIgnoresQOutsideNt) {
   // Outside N_s: no y_i; outside N_t: q(k) is not taken and the VP stays put.
   st::stack::VpLayer out(p, 0, kStart, {}, {});
   out.setSets(false, false);
-  out.observeVelocity(0.0, Vec3::Zero());
+  out.observeUav(0.0, kStart, Vec3::Zero());
   EXPECT_FALSE(out.observeMasterCommand(0.0, Vec3(0.05, 0.0, 0.0)));
   for (int k = 0; k < 150; ++k) {
     const auto& o = out.step(k / 150.0, none);
@@ -224,12 +224,52 @@ TEST(VpLayer, WithholdsYJustAboveTheVelocityTimeoutAndIgnoresQOutsideNt) {
   }
   EXPECT_LT((out.vp().state().p_ned_m - kStart).norm(), 1e-9);
   // In N_t the same q(k) moves it North (eq. (14): lambda q).
+  // Its UAV follows it (the position layer reports the VP's own position): the leash never acts.
   st::stack::VpLayer in(p, 0, kStart, {}, {});
   for (int k = 0; k < 150; ++k) {
     in.observeMasterCommand(k / 150.0, Vec3(0.05, 0.0, 0.0));
+    in.observeUav(k / 150.0, in.vp().state().p_ned_m, Vec3::Zero());
     in.step(k / 150.0, none);
   }
   EXPECT_GT(in.vp().state().p_ned_m.x() - kStart.x(), 0.3);
+  EXPECT_EQ(in.leashSteps(), 0u);
+}
+
+// The leash (core/tracking_leash.hpp) in the layer: with its UAV left behind, u^t stops moving the
+// VP away once the error reaches e_1, and resumes as the UAV catches up; without the UAV's state
+// u^t is withheld.
+TEST(VpLayer, TheLeashHoldsTheVpWithinReachOfItsUav) {
+  st::stack::VpLayerParams p;
+  const std::vector<st::core::Obstacle> none;
+  st::stack::VpLayer layer(p, 0, kStart, {}, {});
+  double max_err = 0.0;
+  for (int k = 0; k < 300; ++k) {  // 2 s of 0.06 m of q (1.2 m/s North), the UAV left at the start
+    const double t = k / 150.0;
+    layer.observeMasterCommand(t, Vec3(0.06, 0.0, 0.0));
+    layer.observeUav(t, kStart, Vec3::Zero());
+    layer.step(t, none);
+    max_err = std::max(max_err, (layer.vp().state().p_ned_m - kStart).norm());
+  }
+  EXPECT_LE(max_err, p.leash.stop_m + 1e-9);
+  EXPECT_GT(max_err, p.leash.free_m);
+  EXPECT_GT(layer.leashSteps(), 200u);
+  // The UAV catches up: the command moves the VP again.
+  const double before = layer.vp().state().p_ned_m.x();
+  for (int k = 300; k < 330; ++k) {
+    const double t = k / 150.0;
+    layer.observeMasterCommand(t, Vec3(0.06, 0.0, 0.0));
+    layer.observeUav(t, layer.vp().state().p_ned_m, Vec3(1.2, 0.0, 0.0));
+    layer.step(t, none);
+  }
+  EXPECT_GT(layer.vp().state().p_ned_m.x() - before, 0.2);
+  // The UAV's state goes stale: u^t is withheld.
+  const st::core::Vec3 held = layer.vp().state().p_ned_m;
+  for (int k = 330; k < 400; ++k) {
+    layer.observeMasterCommand(k / 150.0, Vec3(0.06, 0.0, 0.0));
+    layer.step(k / 150.0, none);
+  }
+  EXPECT_EQ(layer.vp().state().ut_ned_mps, Vec3::Zero());
+  EXPECT_LT((layer.vp().state().p_ned_m - held).norm(), 0.25) << "only while the state was fresh";
 }
 
 TEST(UavStack, TheLayersAreWiredAsTheNodesWireThem) {

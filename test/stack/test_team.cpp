@@ -5,7 +5,8 @@
 // does not cover), the neighbour search against brute force, bad parameters, no allocation.
 //
 // The UAVs' u^t are set through their own eq. (14) (VpLayer: q(k) -> lambda H[q]) with H's time
-// constant at its lower bound (0.1 ms), so that u^t follows lambda q(k) within one VP step.
+// constant at its lower bound (0.1 ms), so that u^t follows lambda q(k) within one VP step, and
+// without the leash: only the VP layer flies here, no UAV follows the VPs.
 #include "swarm_teleop/stack/team.hpp"
 
 #include <gtest/gtest.h>
@@ -64,11 +65,13 @@ std::string errorOf(const std::function<void()>& f) {
   return "";
 }
 
-/// The stack's defaults with H fast enough that u^t = lambda q(k) after one step.
+/// The stack's defaults with H fast enough that u^t = lambda q(k) after one step, and no leash
+/// (the VPs fly alone here: no UAV follows them).
 st::stack::UavStackParams fastParams(const VpParams& vp = VpParams{}) {
   st::stack::UavStackParams p;
   p.vp.vp = vp;
   p.vp.teleop.filter.time_constant_s = 1e-4;
+  p.vp.leash.enabled = false;
   return p;
 }
 

@@ -29,9 +29,11 @@
 #include "swarm_teleop/core/formation.hpp"
 #include "swarm_teleop/core/haptic_feedback.hpp"
 #include "swarm_teleop/core/obstacles.hpp"
+#include "swarm_teleop/core/operator_presence.hpp"
 #include "swarm_teleop/core/position_control.hpp"
 #include "swarm_teleop/core/pspm.hpp"
 #include "swarm_teleop/core/quadrotor_params.hpp"
+#include "swarm_teleop/core/tracking_leash.hpp"
 #include "swarm_teleop/core/velocity_command.hpp"
 #include "swarm_teleop/core/vp_integrator.hpp"
 #include "swarm_teleop/links/network_link.hpp"
@@ -100,6 +102,8 @@ struct SystemConfig {
 
   // ---- VP control layer -------------------------------------------------------------------
   core::VpParams vp;
+  /// u^t of eq. (14) yields to the tracking error (vp.leash_*; core/tracking_leash.hpp).
+  core::TrackingLeashParams leash;
   std::vector<core::Obstacle> obstacles;  ///< the obstacle map of the potentials (12)
 
   // ---- teleoperation layer ----------------------------------------------------------------
@@ -109,6 +113,9 @@ struct SystemConfig {
   std::vector<int> control_set;  ///< N_t, 1-based ids
   std::vector<int> sensing_set;  ///< N_s, 1-based ids
   DeviceLimits device;
+  /// The operator's presence at the device (device.presence_sensor, release_s,
+  /// release_damping_Nspm; core/operator_presence.hpp).
+  core::OperatorPresenceParams presence;
   /// Each direction master <-> UAV, as emulated by the runner and link_emulator_node
   /// (independent streams); the real network replaces it.
   links::NetworkLinkParams network;

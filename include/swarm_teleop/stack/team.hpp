@@ -27,14 +27,18 @@
 namespace swarm_teleop {
 namespace stack {
 
+/// The team's requirements on its formation, checked by Team and by the configuration loader:
+/// the formation itself (Formation::validate), the VP parameters, every edge's desired distance
+/// inside (d_col, d_sep) ("formation.edges[k].desired_m"), and a proximity range below every
+/// pairwise distance of the undeformed shape, its nominal positions or, without them, its edges
+/// ("vp.proximity_range_m": the term must be idle there). Throws core::ParamError.
+void checkFormation(const core::VpParams& vp, const core::Formation& formation);
+
 class Team {
  public:
-  /// One stack per agent of `formation`, UAV i starting (with its VP) at start_ned_m[i].
-  /// Throws core::ParamError: the formation (Formation::validate), an edge's desired distance
-  /// outside (d_col, d_sep) ("formation.edges[k].desired_m"), the number or finiteness of the
-  /// starts ("team.start_ned_m"), or a proximity range reaching into the formation's undeformed
-  /// shape, its nominal positions or, without them, its edges ("vp.proximity_range_m": the term
-  /// must be idle there). The starts may be anywhere.
+  /// One stack per agent of `formation`, UAV i starting (with its VP) at start_ned_m[i] (the
+  /// starts may be anywhere, deformed or not). Throws core::ParamError: checkFormation, or the
+  /// number or finiteness of the starts ("team.start_ned_m").
   Team(const UavStackParams& params, const core::Formation& formation, const std::vector<core::Vec3>& start_ned_m);
 
   int size() const { return static_cast<int>(uavs_.size()); }

@@ -88,13 +88,13 @@ struct UavStack {
     position.observeReference(t_s, core::PositionReference{v.p_ned_m, v.dp_ned_mps, v.ddp_ned_mps2});
     return o;
   }
-  /// The position step; its tracked velocity goes to the VP layer. The setpoint is returned for
+  /// The position step; its tracked position and velocity go to the VP layer. The setpoint is returned for
   /// the caller to deliver (deliverSetpoint) or to withhold. While the position process is down
   /// there is no setpoint (valid false).
   const PositionLayerOutput& stepPosition(double t_s) {
     if (!position_up_) return down_output_;
     const PositionLayerOutput& o = position.step(t_s);
-    if (o.valid) vp.observeVelocity(t_s, o.state.vel_ned_mps);
+    if (o.valid) vp.observeUav(t_s, o.state.pos_ned_m, o.state.vel_ned_mps);
     return o;
   }
   void deliverSetpoint(double t_s, const core::AttitudeSetpoint& sp) { safe.observeSetpoint(t_s, sp); }

@@ -5,8 +5,10 @@
 // the obstacle potentials (12), and the feedback sample y_i = (x_dot_i, u^o_i) of eq. (15) while
 // it is in the sensing set N_s.
 //
-// y_i is withheld while the UAV's own velocity (the position layer's tracker) is older than
+// y_i is withheld while the UAV's own state (the position layer's tracker) is older than
 // velocity_timeout_s: a stale x_dot_i would feed the master a velocity the UAV no longer has.
+// The same state holds the VP on its leash (core/tracking_leash.hpp): u^t does not move the VP
+// away from its UAV farther than the UAV follows, and without a fresh state it is withheld.
 //
 // Frames and units: NED world, SI; times in seconds on the loop's clock. Agent indices 0-based,
 // ids 1-based as on the wire.
@@ -17,6 +19,7 @@
 
 #include "swarm_teleop/core/haptic_feedback.hpp"
 #include "swarm_teleop/core/obstacles.hpp"
+#include "swarm_teleop/core/tracking_leash.hpp"
 #include "swarm_teleop/core/velocity_command.hpp"
 #include "swarm_teleop/core/vp_integrator.hpp"
 
@@ -26,7 +29,8 @@ namespace stack {
 struct VpLayerParams {
   core::VpParams vp;                    ///< eq. (10)-(12); vp.dt_s is the step
   core::VelocityCommandParams teleop;   ///< eq. (14)
-  /// The UAV's velocity older than this withholds y_i [s], (0, 10]. Default 0.2.
+  core::TrackingLeashParams leash;      ///< u^t yields to the tracking error
+  /// The UAV's state older than this withholds y_i and u^t [s], (0, 10]. Default 0.2.
   double velocity_timeout_s = 0.2;
   /// Throws core::ParamError naming the key.
   void validate() const;
@@ -52,8 +56,11 @@ class VpLayer {
   bool observeMasterCommand(double t_s, const core::Vec3& q_m);
   /// Neighbour k's VP position (k indexes neighbours()).
   void observeNeighbour(std::size_t k, const core::Vec3& p_ned_m) { neighbour_pos_.at(k) = p_ned_m; }
-  /// The UAV's own velocity x_dot_i [m/s, NED] (position layer), known at t_s.
-  void observeVelocity(double t_s, const core::Vec3& vel_ned_mps) { vel_ = vel_ned_mps, vel_rx_s_ = t_s; }
+  /// The UAV's own tracked position x_i [m] and velocity x_dot_i [m/s] (NED, the position
+  /// layer's tracker), known at t_s.
+  void observeUav(double t_s, const core::Vec3& pos_ned_m, const core::Vec3& vel_ned_mps) {
+    pos_ = pos_ned_m, vel_ = vel_ned_mps, vel_rx_s_ = t_s;
+  }
   /// One step ending at t_s, among `obstacles` (the obstacle map) and the peers: the other VPs
   /// that may be within the proximity range, at their latest known positions (the team unit
   /// finds them with a spatial hash; a node keeps them in a PeerTable).
@@ -65,6 +72,9 @@ class VpLayer {
   int id() const { return index_ + 1; }
   const core::VirtualPoint& vp() const { return vp_; }
   const core::VelocityCommand& command() const { return command_; }
+  const core::TrackingLeash& leash() const { return leash_; }
+  /// VP steps whose u^t the leash reduced (or withheld for want of the UAV's state).
+  std::uint64_t leashSteps() const { return leash_steps_; }
   const std::vector<core::NeighbourSpec>& neighbours() const { return vp_.neighbours(); }
   std::uint64_t ySent() const { return y_seq_; }
   std::uint64_t yWithheld() const { return y_withheld_; }
@@ -74,11 +84,12 @@ class VpLayer {
   int index_;
   core::VirtualPoint vp_;
   core::VelocityCommand command_;
+  core::TrackingLeash leash_;
   std::vector<core::Vec3> neighbour_pos_;
   bool in_control_ = true, in_sensing_ = true;
-  core::Vec3 vel_ = core::Vec3::Zero();
+  core::Vec3 pos_ = core::Vec3::Zero(), vel_ = core::Vec3::Zero();
   double vel_rx_s_ = -1e300;
-  std::uint64_t y_seq_ = 0, y_withheld_ = 0;
+  std::uint64_t y_seq_ = 0, y_withheld_ = 0, leash_steps_ = 0;
   VpLayerOutput out_;
 };
 

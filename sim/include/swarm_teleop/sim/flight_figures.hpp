@@ -10,6 +10,11 @@
 // than d apart in North, so a sweep over the UAVs sorted by North that looks only d ahead finds
 // every one of them (O(N log N + N k) per sample, k the UAVs within d in North, instead of
 // O(N^2); teams below kSweepFromUavs visit every pair).
+//
+// The pairs that are not edges of G, which eq. (11) does not keep apart (the proximity term (10')
+// does): each one's closest approach is tracked from the first sample it is within kNonGTrack_m
+// on (a spatial hash of the sample, cost linear in N); the farther ones are reported only as
+// farther than that.
 #pragma once
 
 #include <cstdint>
@@ -19,6 +24,7 @@
 
 #include "swarm_teleop/core/formation.hpp"
 #include "swarm_teleop/core/obstacles.hpp"
+#include "swarm_teleop/core/spatial_hash.hpp"
 
 namespace swarm_teleop {
 namespace sim {
@@ -43,10 +49,28 @@ class FlightFigures {
   double finalMaxEdgeError_m() const { return final_edge_error_m_; }
   std::uint64_t samples() const { return samples_; }
 
+  /// A pair that is not an edge of G, at its closest approach.
+  struct PairApproach {
+    int i = 0, j = 0;     ///< 0-based, i < j
+    double m = 0.0;       ///< the closest distance of the UAVs' centres [m]
+    double t_s = 0.0;     ///< when (the sample's time) [s]
+  };
+  /// Every non-G pair that came within kNonGTrack_m, at its closest approach, closest first.
+  std::vector<PairApproach> nonGApproaches() const;
+  /// The smallest distance of a non-G pair [m]: +inf when none came within kNonGTrack_m, NaN
+  /// when G is complete (every pair an edge).
+  double minNonGDistance_m() const;
+
+  /// Sample time for the approaches [s] (observe() does not know it).
+  void setTime(double t_s) { t_s_ = t_s; }
+
   static constexpr std::size_t kSweepFromUavs = 32;
+  static constexpr double kNonGTrack_m = 3.0;
 
  private:
   void lowerMinInterdistance(const std::vector<core::Vec3>& x_ned_m);
+  void trackNonGPairs(const std::vector<core::Vec3>& x_ned_m);
+  bool inG(std::size_t i, std::size_t j) const;
 
   core::Formation formation_;
   std::vector<core::Obstacle> obstacles_;
@@ -60,6 +84,12 @@ class FlightFigures {
   int past_line_ = -1;
   double final_edge_error_m_ = 0.0;
   std::vector<std::pair<double, std::uint32_t>> by_north_;  // (North [m], UAV index), sorted
+  std::vector<std::uint64_t> edge_keys_;                    // i * N + j (i < j) of G, sorted
+  bool complete_g_ = false;                                 // every pair is an edge
+  core::SpatialHash hash_;
+  std::vector<PairApproach> approaches_;                    // by key, see key_of_
+  std::vector<std::uint64_t> approach_keys_;                // sorted, parallel to approaches_
+  double t_s_ = 0.0;
 };
 
 }  // namespace sim

@@ -33,6 +33,7 @@
 #include <string>
 #include <vector>
 
+#include "swarm_teleop/sim/flight_figures.hpp"
 #include "swarm_teleop/sim/scenario.hpp"
 
 namespace swarm_teleop {
@@ -112,6 +113,17 @@ struct RunSummary {
   };
   std::vector<Contact> contact_events;
   static constexpr std::size_t kMaxContactEventsListed = 32;
+  /// The pairs that are not edges of G (which eq. (11) does not keep apart): how many there are,
+  /// the closest any came [m] (+inf: none within FlightFigures::kNonGTrack_m; NaN: none exist),
+  /// and the closest approaches of those that came within it, closest first (at most
+  /// kMaxNonGApproachesListed). 0-based pair indices.
+  std::uint64_t non_g_pairs = 0;
+  double min_non_g_interdistance_m = 0.0;
+  std::vector<FlightFigures::PairApproach> non_g_approaches;
+  static constexpr std::size_t kMaxNonGApproachesListed = 32;
+  /// The proximity term (10'): VP steps with a pair within its range (summed over UAVs), and the
+  /// most pairs within range at one step.
+  std::uint64_t proximity_active_vp_steps = 0, proximity_max_pairs = 0;
   double cf_rms_error_deg = 0.0;
   double cf_max_error_deg = 0.0;
   double final_max_edge_error_m = 0.0;    ///< |d_ij - desired| at the end, over G
