@@ -168,7 +168,7 @@ if(SWARM_TELEOP_WITH_LCM)
   catkin_install_python(PROGRAMS nodes/world_frames.py nodes/flight_monitor.py test/ros/flight_disturber.py
     DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
   install(FILES test/ros/flight_clean.test test/ros/flight_faults.test test/ros/flight_faults_sensors.test test/ros/flight_faults_clock.test test/ros/flight_faults_setpoint.test test/ros/flight_multihost.test test/ros/flight_impaired.test
-    test/ros/flight_stalls.test test/ros/soak.test DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/test/ros)
+    test/ros/flight_stalls.test test/ros/flight_ring_into_wall.test test/ros/soak.test DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/test/ros)
 endif()
 
 install(TARGETS swarm_teleop_core swarm_teleop_stack swarm_teleop_config swarm_teleop_sim swarm_teleop_viz_geometry swarm_teleop_adapters swarm_teleop_ros
@@ -258,7 +258,7 @@ if(CATKIN_ENABLE_TESTING)
     catkin_add_gtest(test_lockstep_clock test/ros/test_lockstep_clock.cpp)
     target_link_libraries(test_lockstep_clock swarm_teleop_node_support gtest_main)
     foreach(flight flight_clean flight_faults flight_faults_sensors flight_faults_clock flight_faults_setpoint flight_impaired
-        flight_stalls)
+        flight_stalls flight_ring_into_wall)
       catkin_run_tests_target(script test_ros_${flight} test_ros_${flight}.xml
         COMMAND "${PROJECT_SOURCE_DIR}/test/scripts/test_ros_flight.sh ${PROJECT_SOURCE_DIR} ${flight}.test ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_ros_${flight}.xml")
     endforeach()

@@ -8,8 +8,9 @@
   <arg name="realtime" default="true"/>
   <arg name="lcm_url" default=""/>
   <arg name="required" default="true"/>
-  <!-- link: the master <-> UAV traffic goes through link_emulator_node (sim_flight.launch link:=true):
-       q(k) comes from /uav<id>/link/q, y_i goes out on feedback_tx. -->
+  <!-- link: the traffic between computers goes through link_emulator_node (sim_flight.launch
+       link:=true): q(k) comes from /uav<id>/link/q, y_i goes out on feedback_tx, and the other
+       UAVs' VPs come from /uav<j>/link/vp. -->
   <arg name="link" default="false"/>
   <!-- lockstep: every loop on sim_node's lockstep clock (LCM), not on /clock (remapped away). -->
   <arg name="lockstep" default="false"/>
@@ -33,6 +34,8 @@
     <param name="vp_node/realtime" value="$(arg realtime)"/>
     <param name="vp_node/lcm_url" value="$(arg lcm_url)"/>
     <param name="vp_node/lockstep" value="$(arg lockstep)"/>
+    <!-- The team exchange: the other UAVs' VPs, on their vp topics, or through the link emulator. -->
+    <param name="vp_node/team_topic" value="$(eval 'link/vp' if arg('link') else 'vp')"/>
     <param name="position_node/scenario" value="$(arg scenario_file)"/>
     <param name="position_node/id" value="$(arg id)"/>
     <param name="position_node/realtime" value="$(arg realtime)"/>

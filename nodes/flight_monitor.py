@@ -401,10 +401,10 @@ class FlightCheck(unittest.TestCase):
         # ---- ground truth
         self.assertEqual(truth["uav_uav_contacts"], 0, "UAV-UAV contact")
         self.assertEqual(truth["collisions"], 0, "UAV-obstacle collision (touchdowns excluded)")
-        if not self.faults and self.expect_through:
-            if truth["uavs_past_line"] >= 0:  # -1: the scenario has no line to pass (free space)
+        if not self.faults:
+            if self.expect_through and truth["uavs_past_line"] >= 0:  # -1: no line to pass (free space)
                 self.assertEqual(truth["uavs_past_line"], truth["num_uavs"], "not all UAVs through the passage")
-            self.assertEqual(truth["separations"], 0)
+            self.assertEqual(truth["separations"], 0, "separation (an edge of G beyond d_sep)")
         # ---- passivity: E(k) >= 0 throughout (PSPM's guarantee, whatever the links do)
         self.assertGreater(self.master["samples"], 100, "too few /master/state samples")
         self.assertGreaterEqual(self.master["min_energy_J"], 0.0, "energy reservoir went negative")
@@ -490,6 +490,8 @@ def print_summary(report):
     print("  collisions / UAV-UAV / touchdowns %d / %d / %d" % (t["collisions"], t["uav_uav_contacts"], t["touchdowns"]))
     print("  separations                      %d" % t["separations"])
     print("  min inter-UAV distance           %.3f m" % t["min_interdistance_m"])
+    if t.get("min_non_g_interdistance_m") is not None:
+        print("  min distance of a pair not in G  %.3f m (the proximity term's)" % t["min_non_g_interdistance_m"])
     print("  min UAV-obstacle distance        %s m" % t["min_obstacle_clearance_m"])
     print("  worst VP-UAV tracking error      %.3f m (VP vs odometry)" % max(report["tracking_error_m"].values()))
     for k, v in sorted(report["loop_rates_hz"].items()):

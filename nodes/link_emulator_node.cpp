@@ -7,6 +7,8 @@
 //
 //   downlink i:  "/master/q"            -> link i -> "/uav<i>/link/q"    (vp_node remapped to it)
 //   uplink i:    "/uav<i>/feedback_tx"  -> link i -> "/uav<i>/feedback"  (vp_node publishes _tx)
+//   team i:      "/uav<i>/vp"           -> link i -> "/uav<i>/link/vp"   (the other UAVs' vp_node
+//                read it: ~team_topic; UAV i's own position_node still reads "/uav<i>/vp")
 //
 // launch/sim_flight.launch link:=true starts it and adds the two remaps in launch/uav.launch;
 // without it nothing changes (the real ROS transport is the only link). Messages are relayed
@@ -23,6 +25,7 @@
 
 #include "swarm_teleop/HapticFeedback.h"
 #include "swarm_teleop/MasterCommand.h"
+#include "swarm_teleop/VpState.h"
 #include "swarm_teleop/ros/loop_diagnostics.hpp"
 #include "swarm_teleop/ros/node_support.hpp"
 #include "swarm_teleop/ros/params.hpp"
@@ -66,6 +69,7 @@ int linkMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   // Relays live in unique_ptrs: the subscription callbacks hold their addresses.
   std::vector<std::unique_ptr<Relay<st::MasterCommand>>> down;
   std::vector<std::unique_ptr<Relay<st::HapticFeedback>>> up;
+  std::vector<std::unique_ptr<Relay<st::VpState>>> team;
   std::vector<ros::Subscriber> subs;
   for (int i = 1; i <= N; ++i) {
     const std::string ns = "/uav" + std::to_string(i);
@@ -80,6 +84,14 @@ int linkMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
         ns + "/feedback_tx", 16, [u](const st::HapticFeedback::ConstPtr& m) {
           u->link.send(ros::Time::now().toSec(), *m);
         }, ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay()));
+    // The team exchange: UAV i's VP to the rest of the team, through a link of its own.
+    team.push_back(std::make_unique<Relay<st::VpState>>(
+        sc.network, st::core::deriveSeed(sc.seed, st::core::kTeamStream, static_cast<std::uint64_t>(i - 1))));
+    team.back()->out = nh.advertise<st::VpState>(ns + "/link/vp", st::ros_util::kRecordedTopicQueue);
+    Relay<st::VpState>* v = team.back().get();
+    subs.push_back(nh.subscribe<st::VpState>(
+        ns + "/vp", 16, [v](const st::VpState::ConstPtr& m) { v->link.send(ros::Time::now().toSec(), *m); },
+        ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay()));
   }
   // q(k) once from the master, into every UAV's own downlink (independent losses and delays).
   subs.push_back(nh.subscribe<st::MasterCommand>(
@@ -107,11 +119,13 @@ int linkMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
     const double t_s = now.toSec();
     for (auto& d : down) d->deliver(t_s);
     for (auto& u : up) u->deliver(t_s);
+    for (auto& v : team) v->deliver(t_s);
   });
   std::fprintf(stderr, "link_emulator_node: stopped\n");
   for (int i = 0; i < N; ++i) {
     printCounts("master->uav", i + 1, down[static_cast<std::size_t>(i)]->link.counts());
     printCounts("uav->master", i + 1, up[static_cast<std::size_t>(i)]->link.counts());
+    printCounts("uav->team  ", i + 1, team[static_cast<std::size_t>(i)]->link.counts());
   }
   return 0;
 }

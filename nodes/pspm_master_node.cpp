@@ -14,8 +14,10 @@
 //   /master/set_feedback_mode (SetFeedbackMode: mode string of parseFeedbackMode, leader id)
 // Safety: without a fresh haptic state (0.05 s) the command is zero force (counted) and q(k) = 0
 // is sent (u^t_i then decays to zero through H on the VPs): a dead device link must not keep
-// teledriving the swarm with a frozen q, while N_t / N_s changes still reach the VPs. PSPM
-// starts (reset at the device's q) with the first accepted haptic state.
+// teledriving the swarm with a frozen q, while N_t / N_s changes still reach the VPs. The same
+// q(k) = 0 goes out while the operator's hand is off the device (the state's hand_on, the
+// deadman input; core/operator_presence.hpp), and the device is damped to rest. PSPM starts
+// (reset at the device's q) with the first accepted haptic state.
 // Energy in: int f^T q_dot dt, summed as f(k)^T (q(k) - q(k-1)) over consecutive accepted haptic
 // states (the device model holds f over a step, so this is the exact work of f per step); a
 // gap in the state's seq (lost datagrams) is bridged with the newer f and counted.
@@ -72,7 +74,7 @@ class MasterNode {
         priority_(st::ros_util::loopPriority(pnh, st::ros_util::RtLoop::kMaster)),
         N_(sc_.formation.num_agents),
         mh_(nh, "/master"),  // the master's topics and services, wherever the node runs (nh's queue)
-        master_(sc_.pspm, sc_.feedback, sc_.control_set, sc_.sensing_set) {
+        master_(sc_.pspm, sc_.feedback, sc_.control_set, sc_.sensing_set, sc_.presence) {
     st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({}));
     lcm_ = st::ros_util::openLcm(pnh, ll::Link::kHapticState, 0);  // read by the loop thread itself
     lcm_tx_ = st::ros_util::openLcmTx(pnh, ll::Port::kDeviceUp, 0);  // HAPTIC_FORCE (write only)
@@ -182,6 +184,7 @@ class MasterNode {
       q_ = haptic_in_.value().q_m;
       qdot_ = haptic_in_.value().qdot_mps;
       if (!master_.started()) master_.start(t, q_);
+      master_.observePresence(t, haptic_in_.value().hand_on);  // the deadman input
     }
     // The runner's order (stack::MasterSide): new y(k) -> PSPM update, then sample, then eq. (16).
     const Vec3 tau = master_.step(t, q_, qdot_);
@@ -207,7 +210,7 @@ class MasterNode {
   void publishOutputs(const ros::Time& now, bool fresh) {
     // q_ned = q_device. Without a fresh device state q(k) = 0 is sent: u^t decays to zero through
     // H on the VPs, and the sets (which travel with q(k)) still reach them.
-    st::MasterCommand mc = st::adapters::toMasterMsg(fresh ? q_ : Vec3::Zero(), ++q_seq_, now);
+    st::MasterCommand mc = st::adapters::toMasterMsg(fresh ? master_.command_m(t_loop_, q_) : Vec3::Zero(), ++q_seq_, now);
     mc.control.assign(master_.sets().control().begin(), master_.sets().control().end());
     mc.sensing.assign(master_.sets().sensing().begin(), master_.sets().sensing().end());
     pub_q_.publish(mc);

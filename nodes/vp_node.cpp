@@ -1,13 +1,17 @@
 // vp_node (per UAV, ns uav<i>, rates.vp_hz = 150 Hz): the VP control layer of Section II-C and
 // the UAV side of the teleoperation layer of Section II-D, i.e. what scenario_run.cpp's VP
 // block does for one UAV, distributed:
-//   eq. (14)     u^t_i = lambda H[q(k)]  from "/master/q" (only while i is in N_t)
-//   eqs. (10)-(12) p_dot_i = u^t_i + u^c_i(neighbours on G only) + u^o_i(obstacles)
+//   eq. (14)     u^t_i = lambda H[q(k)]  from "/master/q" (only while i is in N_t), on the leash
+//                of the UAV's tracked position (core/tracking_leash.hpp)
+//   eqs. (10)-(12), (10') p_dot_i = u^t_i + u^c_i(neighbours on G) + u^o_i(obstacles)
+//                + u^p_i(every VP within the proximity range)
 //   eq. (15)     y_i = (x_dot_i, u^o_i)  to the master ("feedback", only while i is in N_s)
-// in:  "/uav<j>/vp" (VpState) of the neighbours j in N_i of G (positions for eq. (11); until the
-//      first message a neighbour sits at its nominal start position, as in the runner),
+// in:  "/uav<j>/<~team_topic>" (VpState, default "vp") of every other UAV j: the team exchange,
+//      held in a stack::PeerTable (positions for eq. (11) over G and for (10'); until the first
+//      message a VP sits at its start, as in the runner; a silent one where it was last heard),
+//      ~team_topic "link/vp" with the link emulator (launch/uav.launch link:=true),
 //      "/master/q" (MasterCommand: q(k) mapped to the world + N_t and N_s),
-//      "odom" (nav_msgs/Odometry from position_node: x_dot_i of y_i).
+//      "odom" (nav_msgs/Odometry from position_node: x_i for the leash, x_dot_i of y_i).
 // out: "vp" (VpState, seq 1, 2, ...) for position_node and the neighbours, "feedback"
 //      (HapticFeedback, per-sender seq) = /uav<i>/feedback, tf world -> uav<i>/vp.
 // The VP starts at the UAV's initial position (sc.startPosition_ned_m(id), the system configuration). Until the first
@@ -31,6 +35,7 @@
 #include "swarm_teleop/adapters/ros_conversions.hpp"
 #include "swarm_teleop/core/agent_sets.hpp"
 #include "swarm_teleop/core/haptic_feedback.hpp"
+#include "swarm_teleop/stack/peer_table.hpp"
 #include "swarm_teleop/stack/vp_layer.hpp"
 #include "swarm_teleop/ros/loop_diagnostics.hpp"
 #include "swarm_teleop/ros/node_support.hpp"
@@ -47,7 +52,7 @@ using st::core::Vec3;
 namespace {
 
 constexpr double kOdomTimeout_s = 0.2;
-constexpr std::uint64_t kReorderWindow = 1000;  // like links::SeqFilter
+constexpr std::uint64_t kReorderWindow = 1000;  // like links::SeqFilter and stack::PeerTable
 
 // Per-stream sequence check: newer accepted; a duplicate or a bounded step back is a late /
 // repeated message (stale); a big step back is a restarted sender (accepted).
@@ -73,11 +78,13 @@ namespace {
 class VpNode {
  public:
   VpNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
-      : ctx_(nh, pnh, st::ros_util::RtLoop::kVp, {}),
+      : ctx_(nh, pnh, st::ros_util::RtLoop::kVp, {"team_topic"}),
         N_(ctx_.sc.formation.num_agents),
         nbr_(ctx_.sc.formation.neighbourLists()[ctx_.id - 1]),
         layer_(makeLayer()),
-        nbr_seq_(nbr_.size()) {
+        peers_(st::stack::PeerTableParams{}, ctx_.id - 1, ctx_.sc.formation.nominal_positions_ned_m),
+        slot_(static_cast<std::size_t>(N_), -1),
+        reach_m_(ctx_.sc.vp.proximity.range_m + ctx_.sc.vp.max_speed_mps * ctx_.sc.vp.dt_s) {
     const std::string own_ns = "/uav" + std::to_string(ctx_.id);
     if (nh.getNamespace() != own_ns)
       ROS_WARN("vp_node uav%d runs in namespace '%s', not '%s': the neighbours and the master "
@@ -87,11 +94,13 @@ class VpNode {
     st::core::AgentSets::validateIds("sets.sensing", ctx_.sc.sensing_set, N_, false);
     layer_.setSets(contains(ctx_.sc.control_set, ctx_.id), contains(ctx_.sc.sensing_set, ctx_.id));
     const auto hints = ros::TransportHints().tcpNoDelay();
-    for (std::size_t k = 0; k < nbr_.size(); ++k) {  // the neighbours' VPs (on G only)
-      const int jid = nbr_[k].j + 1;
-      sub_nbr_.push_back(nh.subscribe<st::VpState>("/uav" + std::to_string(jid) + "/vp", 4,
-                                                   [this, k, jid](const st::VpState::ConstPtr& m) { onNeighbour(k, jid, *m); },
-                                                   ros::VoidConstPtr(), hints));
+    for (std::size_t k = 0; k < nbr_.size(); ++k) slot_[static_cast<std::size_t>(nbr_[k].j)] = static_cast<int>(k);
+    const std::string team_topic = st::ros_util::optionalStringParam(pnh, "team_topic", "vp");
+    for (int jid = 1; jid <= N_; ++jid) {  // the team exchange: every other UAV's VP
+      if (jid == ctx_.id) continue;
+      sub_peers_.push_back(nh.subscribe<st::VpState>("/uav" + std::to_string(jid) + "/" + team_topic, 4,
+                                                     [this, jid](const st::VpState::ConstPtr& m) { onPeer(jid, *m); },
+                                                     ros::VoidConstPtr(), hints));
     }
     const boost::function<void(const ros::MessageEvent<st::MasterCommand const>&)> on_q =
         [this](const ros::MessageEvent<st::MasterCommand const>& ev) { onMasterCommand(ev); };
@@ -115,8 +124,10 @@ class VpNode {
     diag.addLatency("hop /master/q->vp receipt", hop_q_rx_);
     diag.addLatency("hop /master/q->vp loop", hop_q_loop_);
     diag.start();
-    ROS_INFO("vp_node uav%d: %d Hz, %zu neighbours on G, %zu obstacles, control %s, sensing %s", ctx_.id, ctx_.sc.rates.vp_hz,
-             nbr_.size(), ctx_.sc.obstacles.size(), layer_.inControl() ? "yes" : "no", layer_.inSensing() ? "yes" : "no");
+    ROS_INFO("vp_node uav%d: %d Hz, %zu neighbours on G, %d peers (proximity %s, range %.2f m), %zu obstacles, control %s, "
+             "sensing %s", ctx_.id, ctx_.sc.rates.vp_hz, nbr_.size(), N_ - 1, ctx_.sc.vp.proximity.enabled ? "on" : "off",
+             ctx_.sc.vp.proximity.range_m, ctx_.sc.obstacles.size(), layer_.inControl() ? "yes" : "no",
+             layer_.inSensing() ? "yes" : "no");
     t0_ = ros::Time::now();
     loop.run([this](const ros::Time&, const ros::Time& now) { step(now); });
     printSummary();
@@ -137,13 +148,18 @@ class VpNode {
     return st::stack::VpLayer(lp, ctx_.id - 1, ctx_.sc.startPosition_ned_m(ctx_.id), specs, neighbour_start);
   }
   // Reception time of every callback = the loop iteration that handles it (single thread).
-  void onNeighbour(std::size_t k, int jid, const st::VpState& m) {
+  /// Another UAV's VP (the team exchange): into the peer table, and to eq. (11) if on G.
+  void onPeer(int jid, const st::VpState& m) {
     Vec3 p;
     Rejection r = st::adapters::vpPositionFromMsg(m, &p);
-    if (r == Rejection::kNone && static_cast<int>(m.id) != jid) r = Rejection::kMalformed;
-    if (r == Rejection::kNone) r = nbr_seq_[k].check(m.seq);
-    nbr_health_.count(r);
-    if (r == Rejection::kNone) layer_.observeNeighbour(k, p);
+    if (r == Rejection::kNone && static_cast<int>(m.id) != jid) r = Rejection::kMalformed;  // wrong sender on the topic
+    if (r != Rejection::kNone) {
+      peer_msg_health_.count(r);
+      return;
+    }
+    if (peers_.observe(t_loop_, jid - 1, m.seq, p) != Rejection::kNone) return;  // counted by the table
+    const int k = slot_[static_cast<std::size_t>(jid - 1)];
+    if (k >= 0) layer_.observeNeighbour(static_cast<std::size_t>(k), p);
   }
   /// q(k) and the sets from the master. Hop latency master -> VP of the accepted q(k) while odom
   /// is fresh (in flight; bench_flight, docs/benchmarks.md): header stamp (the master loop's
@@ -183,13 +199,20 @@ class VpNode {
     const Rejection r = st::adapters::fromOdometry(m, &s);
     odom_health_.count(r);
     if (r != Rejection::kNone) return;
-    layer_.observeVelocity(t_loop_, s.vel_ned_mps);
+    layer_.observeUav(t_loop_, s.pos_ned_m, s.vel_ned_mps);
     odom_rx_s_ = t_loop_;
   }
   void step(const ros::Time& now) {
     t_loop_ = st::ros_util::since(now, t0_);
     st::ros_util::drainRos(ctx_.nh);
-    const st::stack::VpLayerOutput& o = layer_.step(t_loop_, ctx_.sc.obstacles);  // eq. (14) through H, eq. (10)
+    // The peers within reach, at their latest known positions (stale ones where last heard).
+    const std::vector<st::core::VpPeer>& near = peers_.near(t_loop_, layer_.vp().state().p_ned_m, reach_m_);
+    if (peers_.staleSteps() != stale_warned_) {
+      stale_warned_ = peers_.staleSteps();
+      ROS_WARN_THROTTLE(2.0, "vp_node uav%d: a VP within %.2f m has been silent for more than %.0f ms: held where last heard",
+                        ctx_.id, reach_m_, 1e3 * st::stack::PeerTableParams{}.stale_s);
+    }
+    const st::stack::VpLayerOutput& o = layer_.step(t_loop_, ctx_.sc.obstacles, near.data(), near.size());  // (14), (10)
     const st::core::VpState& s = *o.state;
     pub_vp_.publish(st::adapters::toMsg(s, ctx_.id, ++vp_seq_, now));
     if (o.send_y) pub_fb_.publish(st::adapters::toMsg(o.y, now));
@@ -210,25 +233,30 @@ class VpNode {
   void printSummary() const {
     auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
     std::fprintf(stderr, "[ INFO] vp_node uav%d: stopped after %llu steps; q(k) accepted %llu (rejected: msg %llu, command %llu), "
-                 "neighbour VPs rejected %llu, odom rejected %llu, VP inputs rejected %llu, speed caps %llu, "
+                 "team VPs rejected %llu (messages %llu), steps with a stale peer within reach %llu, peers never heard %d, "
+                 "odom rejected %llu, VP inputs rejected %llu, speed caps %llu, leash %llu steps, "
                  "y_i sent %llu, withheld %llu\n", ctx_.id, u(vp_seq_), u(q_received_), u(q_health_.rejected()),
-                 u(layer_.command().health().rejected()), u(nbr_health_.rejected()), u(odom_health_.rejected()),
-                 u(layer_.vp().health().rejected()), u(layer_.vp().speedCapCount()), u(layer_.ySent()), u(layer_.yWithheld()));
+                 u(layer_.command().health().rejected()), u(peers_.health().rejected()), u(peer_msg_health_.rejected()),
+                 u(peers_.staleSteps()), peers_.unheard(), u(odom_health_.rejected()), u(layer_.vp().health().rejected()),
+                 u(layer_.vp().speedCapCount()), u(layer_.leashSteps()), u(layer_.ySent()), u(layer_.yWithheld()));
   }
 
   const st::ros_util::UavNodeContext ctx_;  // first: the configuration, id, priority and parameter check
   const int N_;
   const std::vector<st::core::NeighbourRef> nbr_;
   st::stack::VpLayer layer_;
-  std::vector<SeqCheck> nbr_seq_;
+  st::stack::PeerTable peers_;   // the team exchange: every other VP
+  std::vector<int> slot_;        // agent index -> its slot in N_i (-1: not on G)
+  const double reach_m_;         // the proximity range + one step at the VP speed cap
+  std::uint64_t stale_warned_ = 0;
   SeqCheck q_seq_;
-  std::vector<ros::Subscriber> sub_nbr_;
+  std::vector<ros::Subscriber> sub_peers_;
   ros::Subscriber sub_q_, sub_odom_;
   ros::Publisher pub_vp_, pub_fb_;
   tf2_ros::TransformBroadcaster tf_;
   ros::Time t0_;
   double t_loop_ = 0.0, odom_rx_s_ = -1e9;
-  st::core::InputHealth nbr_health_, q_health_, odom_health_;
+  st::core::InputHealth peer_msg_health_, q_health_, odom_health_;
   st::ros_util::LatencyHistogram hop_q_rx_, hop_q_loop_;
   std::uint64_t q_received_ = 0, vp_seq_ = 0, tf_tick_ = 0;
   const std::string vp_frame_ = st::adapters::uavFrame(ctx_.id, "vp");

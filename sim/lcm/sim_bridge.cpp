@@ -506,6 +506,7 @@ void SimBridge::publishHapticState() {
   st.qdot_mps = dev.qdot_mps();
   st.human_force_N = plant_.handForce_N();
   st.applied_force_N = dev.appliedTau_N();
+  st.hand_on = !plant_.hand().released(dev.time_s());  // the presence input (a live target holds the handle)
   st.seq = ++haptic_seq_;
   const msg::haptic_state_t m = links::toLcm(st);
   if (device_down_lcm_->publish(haptic_state_channel_, &m) == 0) {

@@ -230,6 +230,8 @@ std::string truthJson(const std::string& name, const st::sim::Plant& plant, cons
          ",\n  \"uav_uav_contacts\": " + std::to_string(c.uav_uav_events) +
          ",\n  \"uav_obstacle_contacts\": " + std::to_string(c.uav_obstacle_events) +
          ",\n  \"min_interdistance_m\": " + num(figures.minInterdistance_m()) +
+         ",\n  \"min_non_g_interdistance_m\": " + num(figures.minNonGDistance_m()) +
+         ",\n  \"non_g_pairs_within_track\": " + std::to_string(figures.nonGApproaches().size()) +
          ",\n  \"max_edge_distance_m\": " + num(figures.maxEdgeDistance_m()) +
          ",\n  \"separations\": " + std::to_string(figures.separations()) +
          ",\n  \"min_obstacle_clearance_m\": " + num(figures.minObstacleClearance_m()) +
@@ -469,6 +471,7 @@ class SimNode {
     if (stepped) touchdowns_ += reportContacts(*plant_, scenario_.obstacles);
     if (bridge_->time_s() >= next_figures_s_) {  // 100 Hz of simulated time
       sampleTruth();
+      figures_->setTime(bridge_->time_s());
       figures_->observe(x_now_);
       next_figures_s_ += 0.01;
     }

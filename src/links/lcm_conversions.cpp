@@ -101,6 +101,7 @@ msg::haptic_state_t toLcm(const HapticDeviceState& s) {
   copyOut(s.qdot_mps, m.qdot_mps);
   copyOut(s.human_force_N, m.human_force_N);
   copyOut(s.applied_force_N, m.applied_force_N);
+  m.hand_on = s.hand_on ? 1 : 0;
   return m;
 }
 
@@ -200,7 +201,7 @@ Rejection fromLcm(const msg::haptic_state_t& m, const HapticStateLimits& l,
       !finite(m.applied_force_N)) {
     return Rejection::kNonFinite;
   }
-  if (m.seq < 1) return Rejection::kMalformed;
+  if (m.seq < 1 || (m.hand_on != 0 && m.hand_on != 1)) return Rejection::kMalformed;
   if (m.utime < 0 || !withinAbs(m.q_m, l.max_abs_q_m) || !withinAbs(m.qdot_mps, l.max_abs_qdot_mps) ||
       !withinAbs(m.human_force_N, l.max_abs_force_N) ||
       !withinAbs(m.applied_force_N, l.max_abs_force_N)) {
@@ -212,6 +213,7 @@ Rejection fromLcm(const msg::haptic_state_t& m, const HapticStateLimits& l,
   s.qdot_mps = copyIn(m.qdot_mps);
   s.human_force_N = copyIn(m.human_force_N);
   s.applied_force_N = copyIn(m.applied_force_N);
+  s.hand_on = m.hand_on == 1;
   s.seq = static_cast<std::uint64_t>(m.seq);
   *out = s;
   return Rejection::kNone;

@@ -104,6 +104,7 @@ TEST(LcmConversions, MocapHapticAndRotorRoundTrips) {
     h.qdot_mps = randVec(rng, 1.0);
     h.human_force_N = randVec(rng, 20.0);
     h.applied_force_N = randVec(rng, 10.0);
+    h.hand_on = (rng() & 1u) != 0;
     h.seq = 1 + rng() % 1000;
     ll::HapticDeviceState hs;
     ASSERT_EQ(ll::fromLcm(wireRoundTrip(ll::toLcm(h)), ll::HapticStateLimits{}, &hs), Rejection::kNone);
@@ -111,6 +112,7 @@ TEST(LcmConversions, MocapHapticAndRotorRoundTrips) {
     EXPECT_EQ(hs.qdot_mps, h.qdot_mps);
     EXPECT_EQ(hs.human_force_N, h.human_force_N);
     EXPECT_EQ(hs.applied_force_N, h.applied_force_N);
+    EXPECT_EQ(hs.hand_on, h.hand_on);
     EXPECT_EQ(hs.seq, h.seq);
 
     ll::RotorCommand c;
@@ -286,6 +288,12 @@ TEST(LcmValidation, RangesAtTheirEdges) {
   ll::HapticDeviceState d;
   hs.q_m[0] = 1.5;
   EXPECT_EQ(ll::fromLcm(hs, ll::HapticStateLimits{}, &d), Rejection::kOutOfRange);
+  hs.q_m[0] = 0.0;
+  hs.hand_on = 2;  // the presence bit is 0 or 1
+  EXPECT_EQ(ll::fromLcm(hs, ll::HapticStateLimits{}, &d), Rejection::kMalformed);
+  hs.hand_on = 1;
+  EXPECT_EQ(ll::fromLcm(hs, ll::HapticStateLimits{}, &d), Rejection::kNone);
+  EXPECT_TRUE(d.hand_on);
 
   msg::mocap_t mc{};
   mc.uav_id = 1;

@@ -21,7 +21,8 @@ inline std::uint64_t deriveSeed(std::uint64_t seed, std::uint64_t part, std::uin
 
 /// Stream parts of deriveSeed (one per random process of the simulation).
 enum SeedStream : std::uint64_t {
-  kImuStream = 1, kMocapStream = 2, kWindStream = 3, kDownlinkStream = 4, kUplinkStream = 5
+  kImuStream = 1, kMocapStream = 2, kWindStream = 3, kDownlinkStream = 4, kUplinkStream = 5,
+  kTeamStream = 6  ///< a UAV's VP to the rest of the team (link_emulator_node)
 };
 
 }  // namespace core

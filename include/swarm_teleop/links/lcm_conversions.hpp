@@ -56,6 +56,7 @@ struct HapticDeviceState {
   core::Vec3 qdot_mps = core::Vec3::Zero();          ///< tip velocity [m/s], device frame
   core::Vec3 human_force_N = core::Vec3::Zero();     ///< hand force f [N] (simulation truth)
   core::Vec3 applied_force_N = core::Vec3::Zero();   ///< tau applied over the step [N]
+  bool hand_on = true;                               ///< a hand holds the device (presence input)
   std::uint64_t seq = 0;                             ///< 1, 2, ...
 };
 
