@@ -7,7 +7,8 @@
 #                multi-host bed (CPU per process and host, hop latencies; root); prints figures,
 #                never fails on time
 #   make bench-flight  the ROS flight beside cyclictest: latency, CPU, memory (needs make build; root)
-#   make campaign  deps + build + the reliability campaigns (docs/reliability.md; minutes, both cores)
+#   make campaign  deps + build + the reliability campaigns (docs/reliability.md; about 40 min on both cores,
+#                resumable)
 #   make fuzz    deps + build + libFuzzer (clang-14, ASan, UBSan) on each harness, FUZZ_SECONDS each
 #   make soak    deps + build + 30-min lockstep and 30-min wall-clock ROS flights, memory per process (1 h+)
 #   make soak-asan  the lockstep soak on an AddressSanitizer build (build_asan/, install_asan/)
@@ -22,7 +23,7 @@ export ROS_MASTER_URI ?= http://localhost:11311
 .PHONY: deps build test demo bench bench-flight campaign fuzz soak soak-asan clean help
 
 help:
-	@sed -n '2,11p' Makefile
+	@sed -n '2,14p' Makefile
 
 deps:
 	@bash scripts/deps.sh
@@ -45,11 +46,14 @@ bench: build
 	@bash scripts/bench_runner.sh install/swarm_teleop/lib/swarm_teleop/scenario_runner
 	@bash scripts/bench_multihost.sh
 
+# The Monte Carlo campaign's runs (seeds 1..CAMPAIGN_RUNS); resumable: the same command again
+# flies only the seeds not yet in out/campaign_montecarlo/results.jsonl.
+CAMPAIGN_RUNS ?= 10000
 campaign: build
 	@rc=0; $(PY) scripts/campaign_network.py --runner install/swarm_teleop/lib/swarm_teleop/scenario_runner \
 	  --out out/campaign_network --plot out/campaign_network/reliability_network.png; rc=$$?; \
 	$(PY) scripts/campaign_montecarlo.py --runner install/swarm_teleop/lib/swarm_teleop/scenario_runner \
-	  --runs 1000 --out out/campaign_montecarlo || rc=1; exit $$rc
+	  --runs $(CAMPAIGN_RUNS) --out out/campaign_montecarlo || rc=1; exit $$rc
 
 fuzz: build
 	@bash scripts/deps.sh --fuzz

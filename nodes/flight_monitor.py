@@ -4,9 +4,13 @@ and, with --rostest, the rostest of test/ros/flight_*.test.
 
 Watches the flight from outside as a user would (topics only), optionally injects faults into
 chosen UAVs, waits for sim_node's ground truth (written when its --duration ends), and asserts:
-  * clean UAVs: no Safe Module takeover, VP-UAV tracking error (VP vs odom) bounded;
+  * every UAV not given a fault, in a clean flight and in a fault flight alike: no Safe Module
+    takeover, VP-UAV tracking error (VP vs odom) bounded;
   * every loop's achieved rate (from /diagnostics) >= min_rate_fraction of nominal;
-  * faulted UAVs: takeover for the right reason within 100 ms, then landed (motors off);
+  * faulted UAVs: takeover for the right reason, the Safe Module's own reaction within 100 ms
+    (its rules on windows: REACTION_BOUND_S), the reaction measured here from the fault's
+    effective onset within the rule's bound plus one sample period (INDEPENDENT_BOUND_S), then
+    landed (motors off);
   * ground truth: no UAV-UAV contact, no collision (floor touchdowns are counted apart), and
     for a clean flight all UAVs through the passage (when the scenario has a line) with no separation;
   * passivity (Theorem 1 via PSPM, eq. (16)): the master's energy reservoir E(k) >= 0 in every
@@ -27,9 +31,8 @@ header stamp within 10 ms, from 1 s after the first odometry). The probe is the 
 C++ in a node that reads those streams anyway, where Python here took about 10 % of a core.
 Figures are printed and written to ~report (JSON).
 ~below_threshold_uavs (list of ids): UAVs given faults just below their thresholds; their
-no-takeover is asserted even in a fault flight (an untouched UAV's takeover there is only
-reported), and their tracking is reported, not held to the bar (a mocap offset or a gyro bias
-below its threshold moves the UAV off its VP). Faults (~faults, a list of "uav:kind"): kill_position (rosnode kill of its position_node),
+no-takeover is asserted, and their tracking is reported, not held to the bar (a mocap offset or
+a gyro bias below its threshold moves the UAV off its VP). Faults (~faults, a list of "uav:kind"): kill_position (rosnode kill of its position_node),
 restart_position (the same, restarted by roslaunch: launch respawn_position:=true; the takeover
 must stay latched), nan_setpoint (a NaN attitude setpoint published on its setpoint topic),
 ~kill_master (the master node killed: the clean UAVs' u^t must decay to zero without a takeover),
@@ -112,6 +115,29 @@ SIM_FAULT_BOUND_S = {"freeze_mocap": 0.2, "mocap_freeze": 0.2, "mocap_dropout": 
 # rules that judge a window: from the window's (or the first stall's) start, the runner's bounds
 # (test_runner_thresholds).
 REACTION_BOUND_S = {"setpoint_rate": 0.6, "setpoint_stall": 1.1}
+# The reaction measured here, independently of the Safe Module's own report: from the fault's
+# effective onset to the takeover's time, held to the rule's bound (its threshold, judged at the
+# Safe Module's next 250 Hz step) plus one sample period of the stream the rule watches. The onset: the last setpoint the killed position node published (a
+# kill takes effect when its stream stops), the NaN setpoint's stamp, or the simulated time at
+# which sim_node or the relay injects it. The bounds: the rule's threshold for the timing rules
+# (docs/reliability.md, "Faults and thresholds"); for the rules whose detection time depends on
+# the physics or on a window of samples (a rotor's residual building up, a gyro bias drifting the
+# filter, the rate and jitter windows), the runner's slowest reaction at its three onsets plus 10 %
+# for the other phases an onset can have, rounded up to 10 ms (test_runner_thresholds: rotor loss
+# 56 ms, degradation 176 ms, gyro bias 1360 ms, rate 336 ms, stalls 284 ms). The period: the stream's (setpoints and mocap 120 Hz, the
+# attitude loop's heartbeat 100 Hz, which carries the IMU's age and a lost rotor; a setpoint the
+# Safe Module judges as it comes, 0).
+SETPOINT_PERIOD_S, HEARTBEAT_PERIOD_S, SAFE_PERIOD_S = 1.0 / 120, 1.0 / 100, 1.0 / 250
+INDEPENDENT_BOUND_S = {
+    "kill_position": (0.050, SETPOINT_PERIOD_S), "restart_position": (0.050, SETPOINT_PERIOD_S),
+    "nan_setpoint": (0.0, 0.0),
+    "freeze_mocap": (0.080, SETPOINT_PERIOD_S), "mocap_freeze": (0.080, SETPOINT_PERIOD_S),
+    "mocap_dropout": (0.060, SETPOINT_PERIOD_S), "mocap_jump": (0.0, SETPOINT_PERIOD_S),
+    "imu_loss": (0.080, HEARTBEAT_PERIOD_S), "imu_saturation": (0.080, HEARTBEAT_PERIOD_S),
+    "rotor_loss": (0.070, HEARTBEAT_PERIOD_S), "rotor_degrade": (0.200, HEARTBEAT_PERIOD_S),
+    "imu_bias": (1.50, HEARTBEAT_PERIOD_S), "clock_jump": (0.0, 0.0),
+    "setpoint_rate": (0.37, SETPOINT_PERIOD_S), "setpoint_stall": (0.32, SETPOINT_PERIOD_S),
+    "setpoint_tilt": (0.0, SETPOINT_PERIOD_S)}
 # A UAV whose clock stepped back reports its takeover on its own clock (behind simulated time):
 # for it the onset is compared with the monitor's own time of receipt of the takeover.
 ON_RECEIPT = ("clock_jump",)
@@ -187,6 +213,7 @@ class FlightCheck(unittest.TestCase):
         # <hop label>" -> {p50_us, p99_us, max_us, samples}, the last (cumulative) report.
         self.hops = {}
         self.injected = {}
+        self.independent = {}  # faulted UAV -> its reaction measured here from the onset [s]
         self.probe = {"windows": 0, "odom_received": 0, "vp_received": 0, "rejected": 0}
         if self.tracking_topic:
             rospy.Subscriber(self.tracking_topic, TrackingWindow, self.on_window, queue_size=100)
@@ -209,6 +236,11 @@ class FlightCheck(unittest.TestCase):
         rospy.Subscriber("/master/state", rospy.AnyMsg, self.on_master)
         self.nan_pub = {i: rospy.Publisher("/uav%d/setpoint" % i, AttitudeSetpoint, queue_size=1)
                         for i, k in self.faults.items() if k == "nan_setpoint"}
+        # A killed position node's setpoints: the last one's stamp is the kill's effective onset.
+        self.last_setpoint = {}
+        for i, k in self.faults.items():
+            if k in ("kill_position", "restart_position"):
+                rospy.Subscriber("/uav%d/setpoint" % i, AttitudeSetpoint, self.on_setpoint, i, tcp_nodelay=True)
 
     # ---- callbacks
     def on_vp(self, m, i):
@@ -277,6 +309,17 @@ class FlightCheck(unittest.TestCase):
             self.master["min_energy_J"] = min(self.master["min_energy_J"], energy)
             self.master["energy_in_J"] = energy_in
             self.master["passthrough"], self.master["modulated"] = passthrough, modulated
+
+    def on_setpoint(self, m, i):
+        with self.lock:
+            if i not in self.takeovers:  # the stream up to the takeover (a restarted node's come after)
+                self.last_setpoint[i] = m.header.stamp.to_sec()
+
+    def onset(self, i, kind):
+        """The fault's effective onset (see INDEPENDENT_BOUND_S)."""
+        if kind in ("kill_position", "restart_position"):
+            return self.last_setpoint.get(i, self.injected[i])
+        return self.injected[i]
 
     def on_vp_command(self, m, i):
         t_kill = self.injected.get("master")
@@ -382,7 +425,10 @@ class FlightCheck(unittest.TestCase):
                       "loop_rates_hz": {k: {"min": a, "mean": b, "nominal": c} for k, (a, b, c) in rate_summary.items()},
                       "takeovers": {str(i): {"reason": r, "reaction_s": rt, "takeover_time": tt,
                                              "after_injection_s": ((t_recv if self.faults.get(i) in ON_RECEIPT else tt) -
-                                                                   self.injected[i]) if i in self.injected else None}
+                                                                   self.injected[i]) if i in self.injected else None,
+                                             "after_onset_s": ((t_recv if self.faults.get(i) in ON_RECEIPT else tt) -
+                                                               self.onset(i, self.faults[i]))
+                                             if i in self.injected and i in self.faults else None}
                                     for i, (r, tt, rt, t_recv) in self.takeovers.items()},
                       "foreign_lcm_messages": dict(self.foreign),
                       "final_modes": {str(i): s.mode for i, s in self.status.items()},
@@ -425,14 +471,8 @@ class FlightCheck(unittest.TestCase):
                 print("flight_monitor: uav%d (faults below the thresholds): not taken over, tracking %.3f m" %
                       (i, self.tracking[i]))
                 continue
-            if self.faults and i in self.takeovers:
-                # Known weakness (docs/ros.md): in the fault flight the untouched UAV's topics
-                # can stall past the Safe Module's timeouts right after the injections (its
-                # loops keep their rates; TCPROS delivery does not). Reported, not asserted; the
-                # clean flight asserts that no Safe Module ever takes over.
-                print("flight_monitor: WARNING: uav%d (not faulted) taken over: %s" % (i, self.takeovers[i][0]))
-                continue
-            self.assertNotIn(i, self.takeovers, "uav%d: takeover in a clean flight" % i)
+            self.assertNotIn(i, self.takeovers, "uav%d (not given a fault): taken over (%s)" %
+                             (i, self.takeovers[i][0] if i in self.takeovers else ""))
             self.assertLess(self.tracking[i], self.max_tracking, "uav%d: tracking error %.3f m" % (i, self.tracking[i]))
         self.assertGreater(self.tracking_samples, 100, "too few VP/odometry pairs")
         # ---- faulted UAVs: right reason, within 100 ms, landed
@@ -446,6 +486,15 @@ class FlightCheck(unittest.TestCase):
             # rosnode kill / publication, which take their own time to act: within 1 s).
             self.assertLessEqual(rt, REACTION_BOUND_S.get(kind, 0.1), "uav%d: %s: the Safe Module took %.0f ms" %
                                  (i, kind, 1e3 * rt))
+            # The reaction measured here from the effective onset: the rule's bound plus one period.
+            t_taken = self.takeovers[i][3] if kind in ON_RECEIPT else tt
+            bound, period = INDEPENDENT_BOUND_S[kind]
+            independent = t_taken - self.onset(i, kind)
+            self.independent[i] = independent
+            self.assertLessEqual(independent, bound + SAFE_PERIOD_S + period,
+                                 "uav%d: %s: taken over %.1f ms after the onset, more than the rule's %.0f ms (+ %.0f ms "
+                                 "to its next step) + one period (%.1f ms)" % (i, kind, 1e3 * independent, 1e3 * bound,
+                                                                              1e3 * SAFE_PERIOD_S, 1e3 * period))
             if kind in SIM_FAULT_BOUND_S:
                 t_seen = self.takeovers[i][3] if kind in ON_RECEIPT else tt
                 self.assertGreaterEqual(t_seen - self.injected[i], 0.0, "uav%d: takeover before the onset" % i)

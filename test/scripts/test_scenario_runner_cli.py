@@ -66,7 +66,8 @@ class Checker:
 
 
 def contract_columns(n):
-    """The log.csv columns of docs/scenarios.md, in order, for n UAVs."""
+    """The log.csv columns of docs/scenarios.md, in order, for n UAVs: the contract's, then its
+    compatible extension (u^p of the proximity term, up<i>_0..2, after every contract column)."""
     cols = ["t"]
     for name in ("q", "dq", "tau", "f", "y", "ybar"):
         cols += ["%s_%d" % (name, k) for k in range(3)]
@@ -75,6 +76,8 @@ def contract_columns(n):
         for name in ("x", "v", "p", "dp", "ut", "uc", "uo", "rpy"):
             cols += ["%s%d_%d" % (name, i, k) for k in range(3)]
         cols += ["rpyhat%d_%d" % (i, k) for k in range(2)]
+    for i in range(1, n + 1):
+        cols += ["up%d_%d" % (i, k) for k in range(3)]
     return cols
 
 
