@@ -31,8 +31,8 @@
 //   2 x body radius (contact) + 2 x the tracking error ||p_i - x_i|| + the relative motion over the
 //   exchange's age (the peers' positions are those of the previous VP step in the team unit, the
 //   last received over the network in the nodes, and the mocap latency is in the tracking error).
-// With the defaults d_p = 0.8 m, R = 1.25 m, k = 0.02 m^4/s, g_p = 10 m/s: r_sat = 0.93 m, so two
-// UAVs of 0.25 m radius keep 0.43 m of room for their tracking errors and the exchange's age.
+// With the defaults d_p = 0.8 m, R = 1.25 m, k = 0.02 m^4/s, g_p = 10 m/s: r_sat = 0.94 m, so two
+// UAVs of 0.25 m radius keep 0.44 m of room for their tracking errors and the exchange's age.
 //
 // Frames and units: NED world, SI; psi in m^2/s, gradients in m/s (VP velocities).
 #pragma once
@@ -55,8 +55,8 @@ struct ProximityParams {
   /// d_p [m], [0, range_m): the barrier distance (psi -> inf as r -> d_p before saturation).
   /// Default 0.8 m: two UAVs of 0.25 m radius touch at 0.5 m.
   double distance_m = 0.8;
-  /// k [m^4/s], (0, 1e3]: strength. Default 0.02 (as phi^o): 1.2 m/s at 1.05 m, 4.7 m/s at
-  /// 0.97 m, g_p reached at r_sat = 0.93 m.
+  /// k [m^4/s], (0, 1e3]: strength. Default 0.02 (as phi^o): 1.1 m/s at 1.05 m, 2.8 m/s at
+  /// 1.0 m, 5.1 m/s at 0.97 m, g_p reached at r_sat = 0.94 m.
   double gain_m4ps = 0.02;
   /// g_p [m/s], (0, 1e3]: saturation of |d phi^p / d p_i|; keep >= N_t * u_bar.
   double max_gradient_mps = 10.0;
