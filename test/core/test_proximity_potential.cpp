@@ -8,6 +8,8 @@
 
 #include <gtest/gtest.h>
 
+#include "core/test_support.hpp"
+
 #include <cmath>
 #include <cstdio>
 #include <functional>
@@ -15,17 +17,11 @@
 #include <random>
 
 using namespace swarm_teleop::core;
+using swarm_teleop::core::testing::randomUnit;
 
 namespace {
 
 double uni(std::mt19937& rng, double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); }
-
-Vec3 randomUnit(std::mt19937& rng) {
-  std::normal_distribution<double> n(0.0, 1.0);
-  Vec3 v;
-  do { v = Vec3(n(rng), n(rng), n(rng)); } while (v.norm() < 1e-3);
-  return v.normalized();
-}
 
 ProximityParams randomParams(std::mt19937& rng) {
   ProximityParams p;

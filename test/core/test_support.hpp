@@ -29,6 +29,14 @@ inline Vec3 randomVec3(std::mt19937& rng, double a) {
   return Vec3(u(rng), u(rng), u(rng));
 }
 
+/// Uniform random unit vector (a normal sample, normalised).
+inline Vec3 randomUnit(std::mt19937& rng) {
+  std::normal_distribution<double> n(0.0, 1.0);
+  Vec3 v;
+  do { v = Vec3(n(rng), n(rng), n(rng)); } while (v.norm() < 1e-3);
+  return v.normalized();
+}
+
 }  // namespace testing
 }  // namespace core
 }  // namespace swarm_teleop

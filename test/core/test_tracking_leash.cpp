@@ -5,29 +5,24 @@
 
 #include <gtest/gtest.h>
 
+#include "core/test_support.hpp"
+
 #include <cmath>
 #include <functional>
 #include <random>
 
 using namespace swarm_teleop::core;
 
-namespace {
-
-Vec3 randomVec(std::mt19937& rng, double r) {
-  std::uniform_real_distribution<double> u(-r, r);
-  return Vec3(u(rng), u(rng), u(rng));
-}
-
-}  // namespace
+using swarm_teleop::core::testing::randomVec3;
 
 TEST(TrackingLeash, UntouchedWithinTheFreeRadius) {
   const TrackingLeash leash;
   std::mt19937 rng(1);
   for (int k = 0; k < 10000; ++k) {
-    const Vec3 x = randomVec(rng, 5.0);
-    Vec3 e = randomVec(rng, 1.0);
+    const Vec3 x = randomVec3(rng, 5.0);
+    Vec3 e = randomVec3(rng, 1.0);
     e *= leash.params().free_m * std::uniform_real_distribution<double>(0.0, 1.0)(rng) / std::max(1e-9, e.norm());
-    const Vec3 ut = randomVec(rng, 2.0);
+    const Vec3 ut = randomVec3(rng, 2.0);
     ASSERT_EQ(leash.apply(ut, x + e, x, true), ut) << "case " << k;
   }
 }
@@ -37,11 +32,11 @@ TEST(TrackingLeash, TheAwayComponentYieldsAndTheRestIsKept) {
   const TrackingLeashParams& p = leash.params();
   std::mt19937 rng(2);
   for (int k = 0; k < 20000; ++k) {
-    const Vec3 x = randomVec(rng, 5.0);
-    const Vec3 dir = randomVec(rng, 1.0).normalized();
+    const Vec3 x = randomVec3(rng, 5.0);
+    const Vec3 dir = randomVec3(rng, 1.0).normalized();
     const double err = std::uniform_real_distribution<double>(0.0, 2.0 * p.stop_m)(rng);
     const Vec3 vp = x + err * dir;
-    const Vec3 ut = randomVec(rng, 2.0);
+    const Vec3 ut = randomVec3(rng, 2.0);
     const Vec3 out = leash.apply(ut, vp, x, true);
     ASSERT_LE(out.norm(), ut.norm() + 1e-12);
     const double away_in = ut.dot(dir), away_out = out.dot(dir);

@@ -11,6 +11,8 @@
 
 #include <gtest/gtest.h>
 
+#include "core/test_support.hpp"
+
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -35,6 +37,7 @@ void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace st = swarm_teleop;
 using namespace swarm_teleop::core;
+using swarm_teleop::core::testing::randomUnit;
 using st::stack::Team;
 
 namespace {
@@ -42,13 +45,6 @@ namespace {
 constexpr double kDt = 1.0 / 150.0;
 
 double uni(std::mt19937& rng, double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); }
-
-Vec3 randomUnit(std::mt19937& rng) {
-  std::normal_distribution<double> n(0.0, 1.0);
-  Vec3 v;
-  do { v = Vec3(n(rng), n(rng), n(rng)); } while (v.norm() < 1e-3);
-  return v.normalized();
-}
 
 Vec3 randomBall(std::mt19937& rng, double r) { return randomUnit(rng) * r * std::cbrt(uni(rng, 0, 1)); }
 
