@@ -334,12 +334,12 @@ def report(rows, settings, wall, jobs):
               "| closest approach of a non-G pair [m] | min | 1 % | 5 % | median | 95 % | max |", "|---|---:|---:|---:|---:|---:|---:|",
               distribution_row("every pair within %.0f m" % NON_G_TRACK_M, approaches)]
     if with_pairs:
-        hist = [0] * 6
-        edges = (0.5, 1.0, 1.25, 1.5, 2.0, NON_G_TRACK_M)
+        edges = (0.5, 0.75, 1.0, 1.25, 1.5, NON_G_TRACK_M)  # contact, ..., the range R of (10'), ...
+        hist = [0] * len(edges)
         for m in approaches:
             hist[next((k for k, e in enumerate(edges) if m < e), len(edges) - 1)] += 1
-        lines += ["", "| below 0.5 m (contact) | 0.5-1 m | 1-1.25 m | 1.25-1.5 m | 1.5-2 m | 2-%.0f m |" % NON_G_TRACK_M,
-                  "|---:|---:|---:|---:|---:|---:|", "| %s |" % " | ".join(str(h) for h in hist)]
+        lines += ["", "| below 0.5 m (contact) | 0.5-0.75 m | 0.75-1 m | 1-1.25 m (within R) | 1.25-1.5 m | 1.5-%.0f m |" %
+                  NON_G_TRACK_M, "|---:|---:|---:|---:|---:|---:|", "| %s |" % " | ".join(str(h) for h in hist)]
     lines += ["", "| by operator | runs | failing the bar | contacts | separations | takeovers | min clearance [m] | min inter-UAV [m] | max tracking [m] |",
               "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for op in OPERATORS:
@@ -417,7 +417,7 @@ def plot(rows, path):
     plt.close(fig)
 
 
-NON_G_TRACK_M = 3.0  # FlightFigures::kNonGTrack_m: the closest approaches are tracked within it
+NON_G_TRACK_M = 2.0  # FlightFigures::kNonGTrack_m: the closest approaches are tracked within it
 
 
 class Results:

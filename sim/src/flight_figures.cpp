@@ -21,23 +21,43 @@ FlightFigures::FlightFigures(const core::Formation& formation, const std::vector
   std::sort(edge_keys_.begin(), edge_keys_.end());
   edge_keys_.erase(std::unique(edge_keys_.begin(), edge_keys_.end()), edge_keys_.end());
   complete_g_ = edge_keys_.size() == n * (n - (n > 0 ? 1 : 0)) / 2;
+  nbr_.resize(static_cast<std::size_t>(n));
+  for (const auto& e : formation_.edges) {
+    nbr_[static_cast<std::size_t>(e.i)].push_back(e.j);
+    nbr_[static_cast<std::size_t>(e.j)].push_back(e.i);
+  }
 }
 
 bool FlightFigures::inG(std::size_t i, std::size_t j) const {
-  const std::uint64_t n = static_cast<std::uint64_t>(formation_.num_agents);
-  const std::uint64_t key = static_cast<std::uint64_t>(std::min(i, j)) * n + std::max(i, j);
-  return std::binary_search(edge_keys_.begin(), edge_keys_.end(), key);
+  const std::vector<int>& ni = nbr_[i];
+  return std::find(ni.begin(), ni.end(), static_cast<int>(j)) != ni.end();
 }
 
 void FlightFigures::trackNonGPairs(const std::vector<core::Vec3>& x) {
-  if (complete_g_ || x.size() < 2 || !hash_.build(x, kNonGTrack_m)) return;
+  if (complete_g_ || x.size() < 2) return;
+  // Skipped while provably spread out: no UAV has moved half its clearance (to its nearest non-G
+  // UAV beyond the tracking radius, at the last check) since then, so no non-G pair can be within
+  // the radius and nothing would be recorded.
+  if (track_anchored_ && track_anchor_.size() == x.size()) {
+    bool spread = true;
+    for (std::size_t i = 0; i < x.size() && spread; ++i)
+      spread = (x[i] - track_anchor_[i]).squaredNorm() <= track_budget_m_[i] * track_budget_m_[i];
+    if (spread) return;
+  }
+  const double cell = 2.0 * kNonGTrack_m;  // a clearance up to one radius is known
+  track_anchored_ = hash_.build(x, cell);
+  if (!track_anchored_) return;
+  track_anchor_ = x;
+  track_budget_m_.assign(x.size(), 0.0);
   const std::uint64_t n = static_cast<std::uint64_t>(x.size());
   const double track2 = kNonGTrack_m * kNonGTrack_m;
   for (std::size_t i = 0; i < x.size(); ++i) {
+    double nearest2 = cell * cell;
     hash_.forEachNear(i, [&](std::size_t j) {
-      if (j <= i) return;
+      if (j == i || inG(i, j)) return;
       const double d2 = (x[i] - x[j]).squaredNorm();
-      if (!(d2 < track2) || inG(i, j)) return;
+      nearest2 = std::min(nearest2, d2);
+      if (j < i || !(d2 < track2)) return;
       const std::uint64_t key = i * n + j;
       const auto it = std::lower_bound(approach_keys_.begin(), approach_keys_.end(), key);
       const std::size_t k = static_cast<std::size_t>(it - approach_keys_.begin());
@@ -51,6 +71,7 @@ void FlightFigures::trackNonGPairs(const std::vector<core::Vec3>& x) {
         approaches_[k].t_s = t_s_;
       }
     });
+    track_budget_m_[i] = 0.5 * std::max(0.0, std::sqrt(nearest2) - kNonGTrack_m);
   }
 }
 

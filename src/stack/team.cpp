@@ -83,7 +83,10 @@ Team::Team(const UavStackParams& params, const core::Formation& formation, const
   t_same_.assign(static_cast<std::size_t>(n), 0.0);
   const core::VpParams& vp = params.vp.vp;
   reach_m_ = vp.proximity.range_m + vp.max_speed_mps * vp.dt_s;
+  cell_m_ = 2.0 * reach_m_;
   peers_.reserve(static_cast<std::size_t>(n));  // the most a VP can have: never reallocates
+  anchor_.assign(static_cast<std::size_t>(n), Vec3::Zero());
+  budget_m_.assign(static_cast<std::size_t>(n), 0.0);
 }
 
 bool Team::inG(int i, int j) const {
@@ -91,16 +94,18 @@ bool Team::inG(int i, int j) const {
   return std::find(n.begin(), n.end(), j) != n.end();
 }
 
-void Team::gatherPeers(std::size_t i, double reach_m) {
+void Team::gatherPeers(std::size_t i) {
   peers_.clear();
-  const double reach2 = reach_m * reach_m;
+  const double reach2 = reach_m_ * reach_m_;
   const double range = uavs_[i].vp.vp().proximityPotential().range_m();
   const double range2 = range * range;
   const Vec3& pi = pos_[i];
+  double nearest2 = cell_m_ * cell_m_;  // a pair farther than a cell may go unseen: no more is known
   bool active = false;
   hash_.forEachNear(i, [&](std::size_t j) {
     if (j == i) return;
     const double d2 = (pos_[j] - pi).squaredNorm();
+    nearest2 = std::min(nearest2, d2);
     if (!(d2 < reach2)) return;
     peers_.push_back(core::VpPeer{static_cast<int>(j), pos_[j]});
     if (d2 < range2) {
@@ -109,6 +114,16 @@ void Team::gatherPeers(std::size_t i, double reach_m) {
     }
   });
   if (active) ++active_steps_;
+  // Both VPs of a pair may move toward each other: each keeps half of the clearance beyond reach.
+  anchor_[i] = pi;
+  budget_m_[i] = 0.5 * std::max(0.0, std::sqrt(nearest2) - reach_m_);
+}
+
+bool Team::spreadOut() const {
+  if (!anchored_) return false;
+  for (std::size_t i = 0; i < pos_.size(); ++i)
+    if (!((pos_[i] - anchor_[i]).squaredNorm() <= budget_m_[i] * budget_m_[i])) return false;
+  return true;
 }
 
 void Team::stepVps(const double* t_s, const std::vector<core::Obstacle>& obstacles) {
@@ -120,10 +135,14 @@ void Team::stepVps(const double* t_s, const std::vector<core::Obstacle>& obstacl
     for (std::size_t k = 0; k < nb.size(); ++k) uavs_[i].vp.observeNeighbour(k, pos_[static_cast<std::size_t>(nb[k])]);
   }
   last_pairs_ = 0;
-  const bool proximity = n > 1 && uavs_[0].vp.vp().proximityPotential().enabled() && hash_.build(pos_, reach_m_);
+  const bool proximity = n > 1 && uavs_[0].vp.vp().proximityPotential().enabled();
+  const bool spread = proximity && spreadOut();
+  const bool search = proximity && !spread && hash_.build(pos_, cell_m_);
+  if (search) ++searches_;
+  if (!spread) anchored_ = search;  // the anchors of this search, or none
   for (std::size_t i = 0; i < n; ++i) {
-    if (proximity) {
-      gatherPeers(i, reach_m_);
+    if (search) {
+      gatherPeers(i);
       out_[i] = uavs_[i].stepVp(t_s[i], obstacles, peers_.data(), peers_.size());
     } else {
       out_[i] = uavs_[i].stepVp(t_s[i], obstacles);

@@ -451,7 +451,7 @@ TEST(Team, ProximitySearchFindsEveryPairWithinRange) {
 }
 
 // The cost of one team VP step grows linearly with N: printed for N = 64 .. 4096 (a benchmark
-// figure, not a timed assertion), with the pairs visited per VP, which must stay bounded.
+// figure, not a timed assertion); in free flight the neighbour search is skipped on most steps.
 TEST(Team, StepCostPerVpIsFlatInN) {
   for (int n : {64, 256, 1024, 4096}) {
     const Formation f = Formation::grid(n, 2.0);
@@ -462,9 +462,11 @@ TEST(Team, StepCostPerVpIsFlatInN) {
     const auto t0 = std::chrono::steady_clock::now();
     for (int k = 1; k <= steps; ++k) d.step(k * kDt, {});
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::printf("[ bench    ] team VP step, grid of %4d: %.2f us per VP (u^t and H included)\n", n, 1e6 * s / (steps * n));
+    std::printf("[ bench    ] team VP step, grid of %4d: %.2f us per VP (u^t and H included), %llu searches in %d steps\n",
+                n, 1e6 * s / (steps * n), static_cast<unsigned long long>(d.team.proximitySearches()), steps + 1);
+    // In free flight (2 m apart, moving together) the search is skipped on most steps.
+    EXPECT_LT(d.team.proximitySearches(), static_cast<std::uint64_t>(steps) / 4);
   }
-  SUCCEED();
 }
 
 TEST(Team, BadParametersNameTheKey) {

@@ -12,6 +12,13 @@
 // The peers handed to VP i are the VPs within R + v_max dt of it in the snapshot (v_max the
 // VP speed cap): every VP that can come within range R during the step.
 //
+// The search is skipped while the team is provably spread out (free flight, the common case): a
+// search also gives every VP its clearance, the distance to its nearest other VP beyond that
+// reach, and until some VP has moved more than half its clearance from where it was then, no two
+// VPs can be within reach, so no VP has a peer. What the VPs receive is the same either way (a
+// peer between R and the reach adds nothing), so the outputs are bit for bit those of a search
+// at every step.
+//
 // Indices are 0-based agent indices (the UAV with id i + 1). Frames and units: NED world, SI;
 // times in seconds on each UAV's clock.
 #pragma once
@@ -70,9 +77,12 @@ class Team {
   std::uint64_t lastProximityPairs() const { return last_pairs_; }
   /// Steps of any VP with at least one peer within range, over the run.
   std::uint64_t proximityActiveSteps() const { return active_steps_; }
+  /// Team steps that searched for peers (the others were provably spread out).
+  std::uint64_t proximitySearches() const { return searches_; }
 
  private:
-  void gatherPeers(std::size_t i, double reach_m);
+  void gatherPeers(std::size_t i);
+  bool spreadOut() const;
 
   core::Formation formation_;
   std::vector<UavStack> uavs_;
@@ -83,7 +93,11 @@ class Team {
   core::SpatialHash hash_;
   std::vector<double> t_same_;         // stepVps(t) with one time for all
   double reach_m_ = 0.0;               // R + v_max dt: the peers' search radius
-  std::uint64_t last_pairs_ = 0, active_steps_ = 0;
+  double cell_m_ = 0.0;                // the hash's cell: 2 x reach (a clearance up to one reach)
+  std::vector<core::Vec3> anchor_;     // the positions at the last search
+  std::vector<double> budget_m_;       // how far each VP may move from it before the next search
+  bool anchored_ = false;
+  std::uint64_t last_pairs_ = 0, active_steps_ = 0, searches_ = 0;
 };
 
 }  // namespace stack

@@ -13,8 +13,9 @@
 //
 // The pairs that are not edges of G, which eq. (11) does not keep apart (the proximity term (10')
 // does): each one's closest approach is tracked from the first sample it is within kNonGTrack_m
-// on (a spatial hash of the sample, cost linear in N); the farther ones are reported only as
-// farther than that.
+// on (a spatial hash of the sample, cost linear in N, skipped while every UAV stays within half
+// its clearance to its nearest non-G UAV of the last check); the farther ones are reported only
+// as farther than that.
 #pragma once
 
 #include <cstdint>
@@ -65,7 +66,7 @@ class FlightFigures {
   void setTime(double t_s) { t_s_ = t_s; }
 
   static constexpr std::size_t kSweepFromUavs = 32;
-  static constexpr double kNonGTrack_m = 3.0;
+  static constexpr double kNonGTrack_m = 2.0;
 
  private:
   void lowerMinInterdistance(const std::vector<core::Vec3>& x_ned_m);
@@ -85,10 +86,14 @@ class FlightFigures {
   double final_edge_error_m_ = 0.0;
   std::vector<std::pair<double, std::uint32_t>> by_north_;  // (North [m], UAV index), sorted
   std::vector<std::uint64_t> edge_keys_;                    // i * N + j (i < j) of G, sorted
+  std::vector<std::vector<int>> nbr_;                       // N_i on G (a few each)
   bool complete_g_ = false;                                 // every pair is an edge
   core::SpatialHash hash_;
   std::vector<PairApproach> approaches_;                    // by key, see key_of_
   std::vector<std::uint64_t> approach_keys_;                // sorted, parallel to approaches_
+  std::vector<core::Vec3> track_anchor_;                    // the positions at the last full check
+  std::vector<double> track_budget_m_;                      // how far each may move before the next
+  bool track_anchored_ = false;
   double t_s_ = 0.0;
 };
 
