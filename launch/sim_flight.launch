@@ -2,7 +2,8 @@
      uav.launch per UAV in its own namespace (uavs.launch includes itself N times: no copy-paste).
      roslaunch swarm_teleop sim_flight.launch scenario:=square_passage [num_uavs:=4] [rtf:=1.0]
        [headless:=true] [record:=false] [rviz:=false] [viz:=true] [duration:=0 (run until stopped)]
-       [lockstep:=true] [sim_time:=false] [link:=false link_delay_ms:=20 link_jitter_ms:=0 link_loss:=0]
+       [lockstep:=true] [sim_time:=false] [link:=false link_delay_ms:=20 link_jitter_ms:=0 link_loss:=0
+        team_link_delay_ms:=20 team_link_loss:=0]
        [uav_stack:=false]
        [operator:=none|joy|script|keyboard (keyboard: in an xterm)]
      lockstep:=true  (the default) lockstep simulated time: sim_node is the only clock, and it steps
@@ -16,7 +17,9 @@
                      computer: the same topics, parameters and services, a lighter flight
                      (docs/realtime.md); false: one process per layer (a fault test kills one).
      link:=true      master <-> UAV traffic through link_emulator_node (delay, jitter, loss of
-                     Section II-D, the runner's model), to show PSPM under imperfect links.
+                     Section II-D, the runner's model), to show PSPM under imperfect links, and
+                     the team exchange between the vehicles through links of their own
+                     (team_link_*, the scenario's team_network section).
      Frames: ENU "world" on every topic and in tf; the paper's NED as the static frame "world_ned". -->
 <launch>
   <arg name="lockstep" default="true"/>
@@ -84,6 +87,9 @@
   <arg name="link_delay_ms" default="20"/>
   <arg name="link_jitter_ms" default="0"/>
   <arg name="link_loss" default="0"/>
+  <!-- The link between the vehicles (the team exchange: each UAV's VP to the others), its own. -->
+  <arg name="team_link_delay_ms" default="20"/>
+  <arg name="team_link_loss" default="0"/>
   <node if="$(arg link)" pkg="swarm_teleop" type="link_emulator_node" name="link" output="screen"
         required="$(arg required)">
     <param name="scenario" value="$(arg scenario_file)"/>
@@ -91,7 +97,7 @@
     <param name="lockstep" value="$(arg lockstep)"/>
     <param name="lcm_url" value="$(arg lcm_url)"/>
     <remap if="$(arg lockstep)" from="/clock" to="/lockstep/unused_clock"/>
-    <rosparam param="set" subst_value="true">["network.delay_ms=$(arg link_delay_ms)", "network.jitter_ms=$(arg link_jitter_ms)", "network.loss=$(arg link_loss)"]</rosparam>
+    <rosparam param="set" subst_value="true">["network.delay_ms=$(arg link_delay_ms)", "network.jitter_ms=$(arg link_jitter_ms)", "network.loss=$(arg link_loss)", "team_network.delay_ms=$(arg team_link_delay_ms)", "team_network.loss=$(arg team_link_loss)"]</rosparam>
   </node>
 
   <!-- The hardware stand-in: Bullet world, sensors, the Omega.3 and the operator's hand.

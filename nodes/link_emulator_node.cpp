@@ -8,7 +8,8 @@
 //   downlink i:  "/master/q"            -> link i -> "/uav<i>/link/q"    (vp_node remapped to it)
 //   uplink i:    "/uav<i>/feedback_tx"  -> link i -> "/uav<i>/feedback"  (vp_node publishes _tx)
 //   team i:      "/uav<i>/vp"           -> link i -> "/uav<i>/link/vp"   (the other UAVs' vp_node
-//                read it: ~team_topic; UAV i's own position_node still reads "/uav<i>/vp")
+//                read it: ~team_topic; UAV i's own position_node still reads "/uav<i>/vp"),
+//                with the scenario's `team_network` section: the vehicles' own network
 //
 // launch/sim_flight.launch link:=true starts it and adds the two remaps in launch/uav.launch;
 // without it nothing changes (the real ROS transport is the only link). Messages are relayed
@@ -86,7 +87,7 @@ int linkMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
         }, ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay()));
     // The team exchange: UAV i's VP to the rest of the team, through a link of its own.
     team.push_back(std::make_unique<Relay<st::VpState>>(
-        sc.network, st::core::deriveSeed(sc.seed, st::core::kTeamStream, static_cast<std::uint64_t>(i - 1))));
+        sc.team_network, st::core::deriveSeed(sc.seed, st::core::kTeamStream, static_cast<std::uint64_t>(i - 1))));
     team.back()->out = nh.advertise<st::VpState>(ns + "/link/vp", st::ros_util::kRecordedTopicQueue);
     Relay<st::VpState>* v = team.back().get();
     subs.push_back(nh.subscribe<st::VpState>(
@@ -112,8 +113,9 @@ int linkMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   diag.start();
   const auto& p = sc.network;
   ROS_INFO("link_emulator_node: %d UAVs, each direction delay %.1f ms + jitter %.1f ms, loss %.3f, reorder %.3f, "
-           "duplicate %.3f (seed %llu)", N, 1e3 * p.delay_s, 1e3 * p.jitter_s, p.loss, p.reorder, p.duplicate,
-           static_cast<unsigned long long>(sc.seed));
+           "duplicate %.3f (seed %llu); between the vehicles delay %.1f ms + jitter %.1f ms, loss %.3f", N, 1e3 * p.delay_s,
+           1e3 * p.jitter_s, p.loss, p.reorder, p.duplicate, static_cast<unsigned long long>(sc.seed),
+           1e3 * sc.team_network.delay_s, 1e3 * sc.team_network.jitter_s, sc.team_network.loss);
   loop.run([&](const ros::Time&, const ros::Time& now) {
     st::ros_util::drainRos(nh);
     const double t_s = now.toSec();

@@ -431,10 +431,17 @@ class Results:
             os.remove(path)
 
     def load(self):
-        """The runs already in the file with these settings; a line of other settings is an error."""
+        """The runs already in the file with these settings; a line of other settings is an error.
+        A last line cut short by a kill (no newline) is cut off the file: its run is flown again."""
         done = {}
         if not os.path.exists(self.path):
             return done
+        with open(self.path, "rb+") as f:
+            data = f.read()
+            end = data.rfind(b"\n") + 1
+            if end < len(data):
+                print("campaign_montecarlo: %s: its last line was cut short, dropped (its run is flown again)" % self.path)
+                f.truncate(end)
         with open(self.path) as f:
             for n, line in enumerate(f, 1):
                 line = line.strip()
@@ -442,9 +449,8 @@ class Results:
                     continue
                 try:
                     r = json.loads(line)
-                except ValueError:  # a line cut short by a kill: that run is flown again
-                    print("campaign_montecarlo: %s:%d: an incomplete line, ignored (its run is flown again)" % (self.path, n))
-                    continue
+                except ValueError:
+                    raise SystemExit("campaign_montecarlo: %s:%d: not a JSON line; fix or remove the file" % (self.path, n))
                 if r.get("settings") != self.settings:
                     raise SystemExit("campaign_montecarlo: %s holds runs of other settings (%s; now %s): use another --out, "
                                      "or --fresh to start over" % (self.path, r.get("settings"), self.settings))

@@ -26,10 +26,10 @@ import sys
 import numpy as np
 from PIL import Image
 
-# nodes/viz_node.cpp kPalette (uav i = entry i-1), kept in step by hand: a changed palette makes
+# adapters::uavPaletteColour (src/adapters/viz_geometry.cpp; uav i = entry i-1), kept in step by hand: a changed palette makes
 # this check fail, which is the point.
 PALETTE = [(0.12, 0.47, 0.71), (1.00, 0.50, 0.05), (0.58, 0.40, 0.74), (0.09, 0.75, 0.81),
-           (0.89, 0.47, 0.76), (0.55, 0.34, 0.29), (0.74, 0.74, 0.13), (0.50, 0.50, 0.50)]
+           (0.89, 0.47, 0.76), (0.55, 0.34, 0.29), (0.74, 0.74, 0.13), (0.22, 0.22, 0.58)]
 WALL = (0.62, 0.58, 0.52)
 # Other marker colours: references only so that their pixels are not given to a UAV.
 DISTRACTORS = {"edge_green": (0.0, 1.0, 0.0), "edge_yellow": (1.0, 1.0, 0.0), "edge_red": (1.0, 0.0, 0.0),

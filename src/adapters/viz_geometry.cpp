@@ -93,7 +93,7 @@ VizColour uavPaletteColour(int i) {
   static const VizColour kPalette[] = {{0.12, 0.47, 0.71}, {1.00, 0.50, 0.05},
                                        {0.58, 0.40, 0.74}, {0.09, 0.75, 0.81},
                                        {0.89, 0.47, 0.76}, {0.55, 0.34, 0.29},
-                                       {0.74, 0.74, 0.13}, {0.50, 0.50, 0.50}};
+                                       {0.74, 0.74, 0.13}, {0.22, 0.22, 0.58}};  // no grey: the floor is grey
   constexpr int n = static_cast<int>(sizeof(kPalette) / sizeof(kPalette[0]));
   return kPalette[((i % n) + n) % n];
 }

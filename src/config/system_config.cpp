@@ -401,22 +401,29 @@ void readTeleoperation(Section& top, SystemConfig& sc) {
   }
 }
 
-/// network.*: the emulated master <-> UAV link.
+/// One emulated link's section (network.* and team_network.*: links::NetworkLinkParams).
+links::NetworkLinkParams readLink(Section& top, const std::string& name) {
+  links::NetworkLinkParams n;
+  Section s = top.sub(name);
+  n.delay_s = s.num("delay_ms", 20.0, 0.0, 10000.0) * 1e-3;
+  n.jitter_s = s.num("jitter_ms", 0.0, 0.0, 10000.0) * 1e-3;
+  n.loss = s.num("loss", 0.0, 0.0, 0.99);
+  n.reorder = s.num("reorder", 0.0, 0.0, 1.0);
+  n.duplicate = s.num("duplicate", 0.0, 0.0, 1.0);
+  n.reorder_extra_s = s.num("reorder_extra_ms", n.reorder_extra_s * 1e3, 1e-3, 10000.0) * 1e-3;
+  n.dup_lag_s = s.num("dup_lag_ms", n.dup_lag_s * 1e3, 1e-3, 10000.0) * 1e-3;
+  n.burst_len = s.num("burst_len", 1.0, 1.0, 1e4);
+  n.outage_at_s = s.num("outage_at_s", 0.0, 0.0, 1e6);
+  n.outage_s = s.num("outage_s", 0.0, 0.0, 1e6);
+  top.put(name, s.done());
+  return n;
+}
+
+/// network.*: the emulated master <-> UAV link; team_network.*: the emulated link between the
+/// vehicles (the team exchange of the ROS flight's link emulator).
 void readNetwork(Section& top, SystemConfig& sc) {
-  {
-    Section s = top.sub("network");
-    sc.network.delay_s = s.num("delay_ms", 20.0, 0.0, 10000.0) * 1e-3;
-    sc.network.jitter_s = s.num("jitter_ms", 0.0, 0.0, 10000.0) * 1e-3;
-    sc.network.loss = s.num("loss", 0.0, 0.0, 0.99);
-    sc.network.reorder = s.num("reorder", 0.0, 0.0, 1.0);
-    sc.network.duplicate = s.num("duplicate", 0.0, 0.0, 1.0);
-    sc.network.reorder_extra_s = s.num("reorder_extra_ms", sc.network.reorder_extra_s * 1e3, 1e-3, 10000.0) * 1e-3;
-    sc.network.dup_lag_s = s.num("dup_lag_ms", sc.network.dup_lag_s * 1e3, 1e-3, 10000.0) * 1e-3;
-    sc.network.burst_len = s.num("burst_len", 1.0, 1.0, 1e4);
-    sc.network.outage_at_s = s.num("outage_at_s", 0.0, 0.0, 1e6);
-    sc.network.outage_s = s.num("outage_s", 0.0, 0.0, 1e6);
-    top.put("network", s.done());
-  }
+  sc.network = readLink(top, "network");
+  sc.team_network = readLink(top, "team_network");
 }
 
 /// device.*: the Omega.3 as its data sheet gives it (eq. (3)).
@@ -526,6 +533,7 @@ void validateSystem(const SystemConfig& sc) {
     sc.pspm.validate();
     sc.feedback.validate();
     sc.network.validate();
+    sc.team_network.validate();
     sc.safe.validate();
     sc.attitude_fallback.validate();
     sc.rotor_fault.validate();

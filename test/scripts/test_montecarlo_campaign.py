@@ -83,7 +83,7 @@ def main():
         if "1 to fly" not in cut.stdout:
             return "after a cut-short line: %s" % cut.stdout.splitlines()[:2]
         with open(path) as f:
-            redone = [json.loads(l) for l in f if l.strip().startswith("{") and l.strip().endswith("}")]
+            redone = [json.loads(line) for line in f if line.strip()]
         again_row = [r for r in redone if r["seed"] == last["seed"]]
         if len(again_row) != 1:
             return "seed %d is %d times in results.jsonl after the resume" % (last["seed"], len(again_row))

@@ -119,6 +119,10 @@ struct SystemConfig {
   /// Each direction master <-> UAV, as emulated by the runner and link_emulator_node
   /// (independent streams); the real network replaces it.
   links::NetworkLinkParams network;
+  /// The link between the vehicles, each UAV's VP to the others (the team exchange), as
+  /// link_emulator_node emulates it; the real network replaces it. The runner's team exchange is
+  /// ideal (stack::Team).
+  links::NetworkLinkParams team_network;
 
   /// The resolved configuration as YAML text (block style, keys in schema order).
   std::string resolved_yaml;
