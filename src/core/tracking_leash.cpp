@@ -27,9 +27,8 @@ double TrackingLeash::sigma(double e) const {
   return s * s * (3.0 - 2.0 * s);                               // smoothstep: C^1 at both ends
 }
 
-Vec3 TrackingLeash::apply(const Vec3& ut, const Vec3& p, const Vec3& x, bool uav_known) const {
+Vec3 TrackingLeash::apply(const Vec3& ut, const Vec3& p, const Vec3& x) const {
   if (!p_.enabled) return ut;
-  if (!uav_known) return Vec3::Zero();  // which way is away is not known: not teledriven at all
   const Vec3 e = p - x;
   const double n = e.norm();
   if (!(n > p_.free_m)) return ut;  // the common case: untouched, bit for bit (also a NaN error)

@@ -18,7 +18,8 @@ VpLayer::VpLayer(const VpLayerParams& params, int index, const core::Vec3& start
       vp_(p_.vp, index, start_ned_m, neighbours),
       command_(p_.teleop),
       leash_(p_.leash),
-      neighbour_pos_(neighbour_start_ned_m) {
+      neighbour_pos_(neighbour_start_ned_m),
+      pos_(start_ned_m) {  // the UAV starts where its VP starts
   if (neighbour_pos_.size() != neighbours.size())
     throw core::ParamError("vp_layer.neighbour_start_ned_m: " + std::to_string(neighbour_pos_.size()) +
                            " positions for " + std::to_string(neighbours.size()) + " neighbours");
@@ -33,7 +34,7 @@ const VpLayerOutput& VpLayer::step(double t_s, const std::vector<core::Obstacle>
   command_.step(t_s, in_control_);  // through H; decays to 0 outside N_t or when stale
   const bool uav_fresh = t_s - vel_rx_s_ <= p_.velocity_timeout_s;
   const core::Vec3 ut = command_.command_mps();
-  const core::Vec3 ut_leashed = leash_.apply(ut, vp_.state().p_ned_m, pos_, uav_fresh);
+  const core::Vec3 ut_leashed = leash_.apply(ut, vp_.state().p_ned_m, pos_);  // the UAV's latest known position
   if (ut_leashed != ut) ++leash_steps_;
   out_.state = &vp_.step(p_.vp.dt_s, ut_leashed,
                          core::VirtualPoint::Surroundings{neighbour_pos_.data(), neighbour_pos_.size(), peers, n_peers,

@@ -23,7 +23,7 @@ TEST(TrackingLeash, UntouchedWithinTheFreeRadius) {
     Vec3 e = randomVec3(rng, 1.0);
     e *= leash.params().free_m * std::uniform_real_distribution<double>(0.0, 1.0)(rng) / std::max(1e-9, e.norm());
     const Vec3 ut = randomVec3(rng, 2.0);
-    ASSERT_EQ(leash.apply(ut, x + e, x, true), ut) << "case " << k;
+    ASSERT_EQ(leash.apply(ut, x + e, x), ut) << "case " << k;
   }
 }
 
@@ -37,7 +37,7 @@ TEST(TrackingLeash, TheAwayComponentYieldsAndTheRestIsKept) {
     const double err = std::uniform_real_distribution<double>(0.0, 2.0 * p.stop_m)(rng);
     const Vec3 vp = x + err * dir;
     const Vec3 ut = randomVec3(rng, 2.0);
-    const Vec3 out = leash.apply(ut, vp, x, true);
+    const Vec3 out = leash.apply(ut, vp, x);
     ASSERT_LE(out.norm(), ut.norm() + 1e-12);
     const double away_in = ut.dot(dir), away_out = out.dot(dir);
     const Vec3 across_in = ut - away_in * dir, across_out = out - away_out * dir;
@@ -64,13 +64,13 @@ TEST(TrackingLeash, TheAwayComponentYieldsAndTheRestIsKept) {
   EXPECT_LT(std::abs(leash.sigma(p.stop_m - h)) / h, 1e-3);
 }
 
-TEST(TrackingLeash, WithoutTheUavStateNothingIsCommanded) {
-  const TrackingLeash leash;
-  EXPECT_EQ(leash.apply(Vec3(1, 2, 3), Vec3::Zero(), Vec3::Zero(), false), Vec3::Zero());
+TEST(TrackingLeash, OffIsEquation14AsItIs) {
   TrackingLeashParams off;
   off.enabled = false;  // eq. (14) as the paper has it
   const TrackingLeash paper(off);
-  EXPECT_EQ(paper.apply(Vec3(1, 2, 3), Vec3(5, 0, 0), Vec3::Zero(), false), Vec3(1, 2, 3));
+  EXPECT_EQ(paper.apply(Vec3(1, 2, 3), Vec3(5, 0, 0), Vec3::Zero()), Vec3(1, 2, 3));
+  const TrackingLeash leash;
+  EXPECT_EQ(leash.apply(Vec3(1, 0, 0), Vec3(5, 0, 0), Vec3::Zero()), Vec3::Zero()) << "5 m behind: nothing away";
   EXPECT_EQ(leash.sigma(std::nan("")), 0.0);
 }
 

@@ -236,8 +236,8 @@ TEST(VpLayer, WithholdsYJustAboveTheVelocityTimeoutAndIgnoresQOutsideNt) {
 }
 
 // The leash (core/tracking_leash.hpp) in the layer: with its UAV left behind, u^t stops moving the
-// VP away once the error reaches e_1, and resumes as the UAV catches up; without the UAV's state
-// u^t is withheld.
+// VP away once the error reaches e_1, and resumes as the UAV catches up; when the UAV's states stop,
+// the VP is held within e_1 of where it was last seen; before the first, of where it starts.
 TEST(VpLayer, TheLeashHoldsTheVpWithinReachOfItsUav) {
   st::stack::VpLayerParams p;
   const std::vector<st::core::Obstacle> none;
@@ -262,14 +262,22 @@ TEST(VpLayer, TheLeashHoldsTheVpWithinReachOfItsUav) {
     layer.step(t, none);
   }
   EXPECT_GT(layer.vp().state().p_ned_m.x() - before, 0.2);
-  // The UAV's state goes stale: u^t is withheld.
-  const st::core::Vec3 held = layer.vp().state().p_ned_m;
-  for (int k = 330; k < 400; ++k) {
+  // The UAV's states stop: the VP is held within e_1 of where it was last seen.
+  const st::core::Vec3 last_seen = layer.vp().state().p_ned_m;
+  layer.observeUav(330 / 150.0, last_seen, Vec3::Zero());
+  for (int k = 330; k < 500; ++k) {
     layer.observeMasterCommand(k / 150.0, Vec3(0.06, 0.0, 0.0));
     layer.step(k / 150.0, none);
   }
-  EXPECT_EQ(layer.vp().state().ut_ned_mps, Vec3::Zero());
-  EXPECT_LT((layer.vp().state().p_ned_m - held).norm(), 0.25) << "only while the state was fresh";
+  EXPECT_LE((layer.vp().state().p_ned_m - last_seen).norm(), p.leash.stop_m + 1e-9);
+  EXPECT_LT(layer.vp().state().ut_ned_mps.norm(), 0.05) << "at the end of its leash the command has faded";
+  // Before the first state the UAV is where it starts.
+  st::stack::VpLayer fresh(p, 0, kStart, {}, {});
+  for (int k = 0; k < 300; ++k) {
+    fresh.observeMasterCommand(k / 150.0, Vec3(0.06, 0.0, 0.0));
+    fresh.step(k / 150.0, none);
+  }
+  EXPECT_LE((fresh.vp().state().p_ned_m - kStart).norm(), p.leash.stop_m + 1e-9);
 }
 
 TEST(UavStack, TheLayersAreWiredAsTheNodesWireThem) {

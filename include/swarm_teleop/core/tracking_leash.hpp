@@ -22,8 +22,9 @@
 // untouched. So |u^t'| <= |u^t| <= u_bar: Proposition 1 holds (it holds for any bounded u^t, the
 // same or not on every VP), and so does master passivity (the master side is not involved).
 // Theorem 1's steady states (19)-(22) are unchanged: in a steady state |e| is far below e_0 and
-// sigma = 1. Without a fresh estimate of the UAV's position u^t is withheld: a VP whose UAV is not
-// seen is not teledriven (which way is away from it is not known).
+// sigma = 1. The caller gives the UAV's latest known position: where it starts (where its VP
+// starts) before the first estimate, and the last estimate when they stop, so that a VP whose UAV
+// is no longer seen is held within e_1 of where the UAV was last seen.
 //
 // Frames and units: NED world, SI.
 #pragma once
@@ -52,8 +53,8 @@ class TrackingLeash {
 
   /// sigma(|e|) in [0, 1] for a tracking error |e| [m] (NaN or negative: treated as unknown, 0).
   double sigma(double error_m) const;
-  /// u^t' for the VP at p_ned_m and its UAV at x_ned_m (uav_known false: no fresh estimate).
-  Vec3 apply(const Vec3& ut_ned_mps, const Vec3& p_ned_m, const Vec3& x_ned_m, bool uav_known) const;
+  /// u^t' for the VP at p_ned_m and its UAV at x_ned_m (its latest known position).
+  Vec3 apply(const Vec3& ut_ned_mps, const Vec3& p_ned_m, const Vec3& x_ned_m) const;
 
   const TrackingLeashParams& params() const { return p_; }
 

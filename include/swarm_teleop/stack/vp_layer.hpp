@@ -8,7 +8,9 @@
 // y_i is withheld while the UAV's own state (the position layer's tracker) is older than
 // velocity_timeout_s: a stale x_dot_i would feed the master a velocity the UAV no longer has.
 // The same state holds the VP on its leash (core/tracking_leash.hpp): u^t does not move the VP
-// away from its UAV farther than the UAV follows, and without a fresh state it is withheld.
+// away from its UAV farther than the UAV follows. Before the first state the UAV is where it
+// starts (with its VP); when the states stop, the last one is kept, so that the VP is held within
+// the leash of where its UAV was last seen.
 //
 // Frames and units: NED world, SI; times in seconds on the loop's clock. Agent indices 0-based,
 // ids 1-based as on the wire.
@@ -30,7 +32,7 @@ struct VpLayerParams {
   core::VpParams vp;                    ///< eq. (10)-(12); vp.dt_s is the step
   core::VelocityCommandParams teleop;   ///< eq. (14)
   core::TrackingLeashParams leash;      ///< u^t yields to the tracking error
-  /// The UAV's state older than this withholds y_i and u^t [s], (0, 10]. Default 0.2.
+  /// The UAV's state older than this withholds y_i [s], (0, 10]. Default 0.2.
   double velocity_timeout_s = 0.2;
   /// Throws core::ParamError naming the key.
   void validate() const;
@@ -73,7 +75,7 @@ class VpLayer {
   const core::VirtualPoint& vp() const { return vp_; }
   const core::VelocityCommand& command() const { return command_; }
   const core::TrackingLeash& leash() const { return leash_; }
-  /// VP steps whose u^t the leash reduced (or withheld for want of the UAV's state).
+  /// VP steps whose u^t the leash reduced.
   std::uint64_t leashSteps() const { return leash_steps_; }
   const std::vector<core::NeighbourSpec>& neighbours() const { return vp_.neighbours(); }
   std::uint64_t ySent() const { return y_seq_; }
