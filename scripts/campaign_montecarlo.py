@@ -316,7 +316,8 @@ def report(rows, settings, wall, jobs):
         lines.append("| %s | %d | %d | %d |" % (label, count(pred, nom), count(pred, imp), count(pred, rows)))
     lines += ["", "| distribution (all runs) | min | 1 % | 5 % | median | 95 % | max |", "|---|---:|---:|---:|---:|---:|---:|"]
     for label, key in (("min inter-UAV distance [m]", "min_interdistance_m"),
-                       ("min distance of a pair not in G [m] (runs with such pairs)", "min_non_g_interdistance_m"),
+                       ("min distance of a pair not in G [m] (runs in which one came within %.0f m)" % NON_G_TRACK_M,
+                        "min_non_g_interdistance_m"),
                        ("min UAV-obstacle clearance [m]", "min_obstacle_clearance_m"),
                        ("max VP-UAV tracking error [m]", "max_tracking_error_m"), ("min E(k) [J]", "min_E_J"),
                        ("(17) margin [J]", "passivity_margin_J"),
