@@ -467,6 +467,21 @@ TEST(Team, StepCostPerVpIsFlatInN) {
     // In free flight (2 m apart, moving together) the search is skipped on most steps.
     EXPECT_LT(d.team.proximitySearches(), static_cast<std::uint64_t>(steps) / 4);
   }
+  // Packed (1.28 m apart, just beyond the range R plus one step's motion, so no VP has a budget of
+  // motion left): the search runs on every step, the worst case of the proximity term's cost.
+  for (int n : {64, 1024}) {
+    const Formation f = Formation::grid(n, 1.28);
+    Driven d(fastParams(), f, placed(f, Mat3::Identity(), Vec3(0, 0, -2)));
+    for (auto& u : d.ut) u = Vec3(0.5, 0, 0);
+    d.step(0.0, {});
+    const int steps = 40;
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int k = 1; k <= steps; ++k) d.step(k * kDt, {});
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::printf("[ bench    ] team VP step, packed grid of %4d: %.2f us per VP, %llu searches in %d steps\n", n,
+                1e6 * s / (steps * n), static_cast<unsigned long long>(d.team.proximitySearches()), steps + 1);
+    EXPECT_EQ(d.team.proximitySearches(), static_cast<std::uint64_t>(steps) + 1);
+  }
 }
 
 TEST(Team, BadParametersNameTheKey) {
