@@ -43,6 +43,7 @@ mocap_dropout, mocap_jump, imu_saturation, imu_loss, imu_bias, rotor_loss, rotor
 clock_jump (in lockstep, the UAV's clock steps back), and the faults of the setpoint stream
 that setpoint_fault_relay_node applies at their onset (launch setpoint_fault_uavs): setpoint_rate,
 setpoint_stall, setpoint_tilt. Each must give its takeover within SIM_FAULT_BOUND_S of the onset.
+The reasons and bounds per fault: fault_expectations.py, beside this script.
 """
 import bisect
 import json
@@ -60,6 +61,11 @@ import rospy
 import rostest
 from diagnostic_msgs.msg import DiagnosticArray
 from swarm_teleop.msg import AttitudeSetpoint, SafeStatus, TrackingWindow, VpState
+# The table of faults (fault_expectations.py) stands beside this script: in the install space,
+# and in the devel space, whose relay runs this file from the source tree.
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from fault_expectations import (EXPECTED_REASON, INDEPENDENT_BOUND_S, ON_RECEIPT,  # noqa: E402
+                                REACTION_BOUND_S, SAFE_PERIOD_S, SIM_FAULT_BOUND_S)
 
 _U32 = struct.Struct("<I")
 _STAMP = struct.Struct("<3I")     # std_msgs/Header: seq, stamp.secs, stamp.nsecs (then frame_id)
@@ -96,51 +102,6 @@ def master_energy(buff):
     return _MASTER_TAIL.unpack_from(buff, k + _MASTER_SKIP)
 
 
-EXPECTED_REASON = {"kill_position": "setpoint_stale", "restart_position": "setpoint_stale",
-                   "nan_setpoint": "setpoint_non_finite",
-                   "freeze_mocap": "mocap_frozen", "mocap_freeze": "mocap_frozen", "mocap_dropout": "mocap_stale",
-                   "mocap_jump": "mocap_jump", "imu_saturation": "imu_stale", "imu_bias": "attitude_mismatch",
-                   "rotor_loss": "rotor_fault", "rotor_degrade": "rotor_fault", "imu_loss": "imu_stale",
-                   "clock_jump": "clock_jump", "setpoint_rate": "setpoint_rate_low",
-                   "setpoint_stall": "setpoint_jitter", "setpoint_tilt": "setpoint_out_of_range"}
-# Injected at a simulated time, by sim_node or (the setpoint stream's) setpoint_fault_relay_node:
-# the takeover must follow the onset within this [s]. A gyro bias shows slowly: the filter's
-# estimate drifts with its own 1 s time constant. The rate and jitter rules judge a window of
-# setpoints (0.5 s; the p99 of the gaps), so they need several stalls or a window's worth.
-SIM_FAULT_BOUND_S = {"freeze_mocap": 0.2, "mocap_freeze": 0.2, "mocap_dropout": 0.2, "mocap_jump": 0.2,
-                     "imu_saturation": 0.2, "imu_bias": 3.0, "rotor_loss": 0.2, "rotor_degrade": 1.0,
-                     "imu_loss": 0.2, "clock_jump": 0.2, "setpoint_rate": 1.0, "setpoint_stall": 1.5,
-                     "setpoint_tilt": 0.2}
-# The Safe Module's own reaction (its detection latency) is bounded by 100 ms, except for the
-# rules that judge a window: from the window's (or the first stall's) start, the runner's bounds
-# (test_runner_thresholds).
-REACTION_BOUND_S = {"setpoint_rate": 0.6, "setpoint_stall": 1.1}
-# The reaction measured here, independently of the Safe Module's own report: from the fault's
-# effective onset to the takeover's time, held to the rule's bound (its threshold, judged at the
-# Safe Module's next 250 Hz step) plus one sample period of the stream the rule watches. The onset: the last setpoint the killed position node published (a
-# kill takes effect when its stream stops), the NaN setpoint's stamp, or the simulated time at
-# which sim_node or the relay injects it. The bounds: the rule's threshold for the timing rules
-# (docs/reliability.md, "Faults and thresholds"); for the rules whose detection time depends on
-# the physics or on a window of samples (a rotor's residual building up, a gyro bias drifting the
-# filter, the rate and jitter windows), the runner's slowest reaction at its three onsets plus 10 %
-# for the other phases an onset can have, rounded up to 10 ms (test_runner_thresholds: rotor loss
-# 56 ms, degradation 176 ms, gyro bias 1360 ms, rate 336 ms, stalls 284 ms). The period: the stream's (setpoints and mocap 120 Hz, the
-# attitude loop's heartbeat 100 Hz, which carries the IMU's age and a lost rotor; a setpoint the
-# Safe Module judges as it comes, 0).
-SETPOINT_PERIOD_S, HEARTBEAT_PERIOD_S, SAFE_PERIOD_S = 1.0 / 120, 1.0 / 100, 1.0 / 250
-INDEPENDENT_BOUND_S = {
-    "kill_position": (0.050, SETPOINT_PERIOD_S), "restart_position": (0.050, SETPOINT_PERIOD_S),
-    "nan_setpoint": (0.0, 0.0),
-    "freeze_mocap": (0.080, SETPOINT_PERIOD_S), "mocap_freeze": (0.080, SETPOINT_PERIOD_S),
-    "mocap_dropout": (0.060, SETPOINT_PERIOD_S), "mocap_jump": (0.0, SETPOINT_PERIOD_S),
-    "imu_loss": (0.080, HEARTBEAT_PERIOD_S), "imu_saturation": (0.080, HEARTBEAT_PERIOD_S),
-    "rotor_loss": (0.070, HEARTBEAT_PERIOD_S), "rotor_degrade": (0.200, HEARTBEAT_PERIOD_S),
-    "imu_bias": (1.50, HEARTBEAT_PERIOD_S), "clock_jump": (0.0, 0.0),
-    "setpoint_rate": (0.37, SETPOINT_PERIOD_S), "setpoint_stall": (0.32, SETPOINT_PERIOD_S),
-    "setpoint_tilt": (0.0, SETPOINT_PERIOD_S)}
-# A UAV whose clock stepped back reports its takeover on its own clock (behind simulated time):
-# for it the onset is compared with the monitor's own time of receipt of the takeover.
-ON_RECEIPT = ("clock_jump",)
 
 
 def send_foreign_lcm(uav, count):

@@ -122,7 +122,9 @@ void Team::gatherPeers(std::size_t i) {
 bool Team::spreadOut() const {
   if (!anchored_) return false;
   for (std::size_t i = 0; i < pos_.size(); ++i)
-    if (!((pos_[i] - anchor_[i]).squaredNorm() <= budget_m_[i] * budget_m_[i])) return false;
+    // Strictly within the budget: a VP left no budget (a pair within reach) always searches,
+    // even when it has not moved.
+    if (!((pos_[i] - anchor_[i]).squaredNorm() < budget_m_[i] * budget_m_[i])) return false;
   return true;
 }
 

@@ -453,35 +453,26 @@ TEST(Team, ProximitySearchFindsEveryPairWithinRange) {
 // The cost of one team VP step grows linearly with N: printed for N = 64 .. 4096 (a benchmark
 // figure, not a timed assertion); in free flight the neighbour search is skipped on most steps.
 TEST(Team, StepCostPerVpIsFlatInN) {
-  for (int n : {64, 256, 1024, 4096}) {
-    const Formation f = Formation::grid(n, 2.0);
+  constexpr int kSteps = 40;
+  // Flies a grid of n VPs, `spacing_m` apart, together at 0.5 m/s for kSteps steps after the
+  // first; prints the cost per VP step and returns the searches made in kSteps + 1 steps.
+  const auto fly = [](int n, double spacing_m, const char* label) {
+    const Formation f = Formation::grid(n, spacing_m);
     Driven d(fastParams(), f, placed(f, Mat3::Identity(), Vec3(0, 0, -2)));
     for (auto& u : d.ut) u = Vec3(0.5, 0, 0);
     d.step(0.0, {});
-    const int steps = 40;
     const auto t0 = std::chrono::steady_clock::now();
-    for (int k = 1; k <= steps; ++k) d.step(k * kDt, {});
+    for (int k = 1; k <= kSteps; ++k) d.step(k * kDt, {});
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::printf("[ bench    ] team VP step, grid of %4d: %.2f us per VP (u^t and H included), %llu searches in %d steps\n",
-                n, 1e6 * s / (steps * n), static_cast<unsigned long long>(d.team.proximitySearches()), steps + 1);
-    // In free flight (2 m apart, moving together) the search is skipped on most steps.
-    EXPECT_LT(d.team.proximitySearches(), static_cast<std::uint64_t>(steps) / 4);
-  }
+    std::printf("[ bench    ] team VP step, %s of %4d: %.2f us per VP (u^t and H included), %llu searches in %d steps\n",
+                label, n, 1e6 * s / (kSteps * n), static_cast<unsigned long long>(d.team.proximitySearches()), kSteps + 1);
+    return d.team.proximitySearches();
+  };
+  // In free flight (2 m apart, moving together) the search is skipped on most steps.
+  for (int n : {64, 256, 1024, 4096}) EXPECT_LT(fly(n, 2.0, "grid"), static_cast<std::uint64_t>(kSteps) / 4);
   // Packed (1.28 m apart, just beyond the range R plus one step's motion, so no VP has a budget of
   // motion left): the search runs on every step, the worst case of the proximity term's cost.
-  for (int n : {64, 1024}) {
-    const Formation f = Formation::grid(n, 1.28);
-    Driven d(fastParams(), f, placed(f, Mat3::Identity(), Vec3(0, 0, -2)));
-    for (auto& u : d.ut) u = Vec3(0.5, 0, 0);
-    d.step(0.0, {});
-    const int steps = 40;
-    const auto t0 = std::chrono::steady_clock::now();
-    for (int k = 1; k <= steps; ++k) d.step(k * kDt, {});
-    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::printf("[ bench    ] team VP step, packed grid of %4d: %.2f us per VP, %llu searches in %d steps\n", n,
-                1e6 * s / (steps * n), static_cast<unsigned long long>(d.team.proximitySearches()), steps + 1);
-    EXPECT_EQ(d.team.proximitySearches(), static_cast<std::uint64_t>(steps) + 1);
-  }
+  for (int n : {64, 1024}) EXPECT_EQ(fly(n, 1.28, "packed grid"), static_cast<std::uint64_t>(kSteps) + 1);
 }
 
 TEST(Team, BadParametersNameTheKey) {
