@@ -84,7 +84,7 @@ class VpNode {
         layer_(makeLayer()),
         peers_(st::stack::PeerTableParams{}, ctx_.id - 1, ctx_.sc.formation.nominal_positions_ned_m),
         slot_(static_cast<std::size_t>(N_), -1),
-        reach_m_(ctx_.sc.vp.proximity.range_m + ctx_.sc.vp.max_speed_mps * ctx_.sc.vp.dt_s) {
+        reach_m_(ctx_.sc.vp.peerReach_m()) {
     const std::string own_ns = "/uav" + std::to_string(ctx_.id);
     if (nh.getNamespace() != own_ns)
       ROS_WARN("vp_node uav%d runs in namespace '%s', not '%s': the neighbours and the master "

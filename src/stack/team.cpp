@@ -82,7 +82,7 @@ Team::Team(const UavStackParams& params, const core::Formation& formation, const
   out_.resize(static_cast<std::size_t>(n));
   t_same_.assign(static_cast<std::size_t>(n), 0.0);
   const core::VpParams& vp = params.vp.vp;
-  reach_m_ = vp.proximity.range_m + vp.max_speed_mps * vp.dt_s;
+  reach_m_ = vp.peerReach_m();
   cell_m_ = 2.0 * reach_m_;
   peers_.reserve(static_cast<std::size_t>(n));  // the most a VP can have: never reallocates
   anchor_.assign(static_cast<std::size_t>(n), Vec3::Zero());

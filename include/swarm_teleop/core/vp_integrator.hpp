@@ -109,6 +109,9 @@ struct VpParams {
 
   /// Throws ParamError naming "vp.<key>" (or "inter_vp.<key>", "obstacle_potential.<key>").
   void validate() const;
+  /// How far a VP looks for proximity peers [m]: the range R of (10') plus one step at the speed
+  /// cap (a peer farther than this cannot come within R during the step).
+  double peerReach_m() const { return proximity.range_m + max_speed_mps * dt_s; }
 };
 
 /// A neighbour j in N_i: its agent id (for the coincident-VP tie-break) and d_des of (i, j).
