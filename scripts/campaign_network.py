@@ -146,7 +146,7 @@ def check(c, s, bound17):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--runner", required=True)
-    ap.add_argument("--quick", action="store_true", help="16 cases of square_passage (make test)")
+    ap.add_argument("--quick", action="store_true", help="18 cases of square_passage (make test)")
     ap.add_argument("--scenarios", default=None, help="comma-separated names in config/scenarios")
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--out", default="out/campaign_network")

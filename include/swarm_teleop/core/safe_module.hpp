@@ -3,7 +3,8 @@
 // (eq. (9), 500 Hz, microcontroller), forwards the attitude setpoints while everything is healthy
 // and "takes full control of the UAV in the case of detection of some malfunctioning (e.g.,
 // erroneous frequencies, excessive jitter, etc.)". This is the ROS-free logic; the node feeds it
-// time-stamped receptions and calls update() at the attitude rate.
+// time-stamped receptions and calls update() at safe_module.rate_hz (stack::SafeLayerParams,
+// default 250 Hz; the attitude loop reads the latest output).
 //
 // Inputs (all times t_s [s] on ONE clock, the time of reception, not necessarily from 0; a
 // backward jump of that clock is kClockJump below):
@@ -12,7 +13,8 @@
 //   observeImuHeartbeat(t, age)  the attitude side reporting that its IMU/filter loop is alive,
 //                            its newest IMU sample age [s] old (0: just now);
 //   trigger(t, reason)       an operator / service request to take over (kManual);
-//   update(t) -> SafeOutput  at the attitude rate (500 Hz): what the attitude controller gets.
+//   update(t) -> SafeOutput  at safe_module.rate_hz (default 250 Hz): what the attitude
+//                            controller gets.
 //
 // Verdicts (each counted on its rising edge in verdictCount(); every bad setpoint is one count):
 //   kSetpointNonFinite   a setpoint with a NaN/Inf field;
