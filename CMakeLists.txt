@@ -247,8 +247,6 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/ros/periodic_loop_sim.test DEPENDENCIES test_periodic_loop)
   add_rostest_gtest(test_params test/ros/params.test test/ros/test_params.cpp)
   target_link_libraries(test_params swarm_teleop_ros)
-  catkin_add_gtest(test_realtime_buffer test/ros/test_realtime_buffer.cpp)
-  target_link_libraries(test_realtime_buffer swarm_teleop_ros gtest_main)
   catkin_add_gtest(test_latency_histogram test/ros/test_latency_histogram.cpp)
   target_link_libraries(test_latency_histogram swarm_teleop_ros gtest_main)
 

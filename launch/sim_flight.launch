@@ -151,7 +151,7 @@
     <arg name="required" value="$(arg required)"/>
     <arg name="link" value="$(arg link)"/>
     <arg name="lockstep" value="$(arg lockstep)"/>
-    <arg name="stack" value="$(arg uav_stack)"/>
+    <arg name="uav_stack" value="$(arg uav_stack)"/>
     <arg name="respawn_position" value="$(arg respawn_position)"/>
     <arg name="machine_prefix" value="$(arg uav_machine_prefix)"/>
     <arg name="setpoint_fault_uavs" value="$(arg setpoint_fault_uavs)"/>

@@ -1,6 +1,6 @@
 <!-- One UAV's layers in namespace uav<id> (Section III-C, Fig. 5):
      vp_node (150 Hz) -> position_node (120 Hz) -> safe_module -> attitude_node (500 Hz),
-     one process each, or with stack:=true all four in one process (uav_stack_node "stack"), with
+     one process each, or with uav_stack:=true all four in one process (uav_stack_node "stack"), with
      each layer's parameters, topics and services where they are as a node of its own. -->
 <launch>
   <arg name="id"/>
@@ -14,7 +14,7 @@
   <arg name="link" default="false"/>
   <!-- lockstep: every loop on sim_node's lockstep clock (LCM), not on /clock (remapped away). -->
   <arg name="lockstep" default="false"/>
-  <arg name="stack" default="false"/>
+  <arg name="uav_stack" default="false"/>
   <!-- respawn_position: roslaunch restarts a dead position_node after 1 s (the restart fault of
        the fault flight; with required:=false only: roslaunch refuses both). -->
   <arg name="respawn_position" default="false"/>
@@ -54,7 +54,7 @@
     <!-- The link emulator's side: q(k) from /uav<id>/link/q, y_i out on feedback_tx. -->
     <remap if="$(arg link)" from="/master/q" to="/uav$(arg id)/link/q"/>
     <remap if="$(arg link)" from="feedback" to="feedback_tx"/>
-    <group unless="$(arg stack)">
+    <group unless="$(arg uav_stack)">
       <node pkg="swarm_teleop" type="vp_node" name="vp_node" output="screen" required="$(arg required)" machine="$(arg machine)"/>
       <node pkg="swarm_teleop" type="position_node" name="position_node" output="screen" required="$(arg required)"
             respawn="$(arg respawn_position)" respawn_delay="1" machine="$(arg machine)">
@@ -72,7 +72,7 @@
       <node pkg="swarm_teleop" type="attitude_node" name="attitude_node" output="screen" required="$(arg required)"
             machine="$(arg machine)"/>
     </group>
-    <node if="$(arg stack)" pkg="swarm_teleop" type="uav_stack_node" name="stack" output="screen" required="$(arg required)"
+    <node if="$(arg uav_stack)" pkg="swarm_teleop" type="uav_stack_node" name="stack" output="screen" required="$(arg required)"
           machine="$(arg machine)"/>
   </group>
 </launch>

@@ -7,7 +7,7 @@
   <arg name="required" default="true"/>
   <arg name="link" default="false"/>
   <arg name="lockstep" default="false"/>
-  <arg name="stack" default="false"/>
+  <arg name="uav_stack" default="false"/>
   <arg name="respawn_position" default="false"/>
   <!-- machine_prefix: UAV i's nodes run on the roslaunch machine machine_prefix + i ("" = here). -->
   <arg name="machine_prefix" default=""/>
@@ -21,7 +21,7 @@
     <arg name="required" value="$(arg required)"/>
     <arg name="link" value="$(arg link)"/>
     <arg name="lockstep" value="$(arg lockstep)"/>
-    <arg name="stack" value="$(arg stack)"/>
+    <arg name="uav_stack" value="$(arg uav_stack)"/>
     <arg name="respawn_position" value="$(arg respawn_position)"/>
     <arg name="setpoint_faults" value="$(eval str(arg('id')) in arg('setpoint_fault_uavs').split())"/>
     <arg name="machine" value="$(eval (arg('machine_prefix') + str(arg('id'))) if arg('machine_prefix') else '')"/>
@@ -34,7 +34,7 @@
     <arg name="required" value="$(arg required)"/>
     <arg name="link" value="$(arg link)"/>
     <arg name="lockstep" value="$(arg lockstep)"/>
-    <arg name="stack" value="$(arg stack)"/>
+    <arg name="uav_stack" value="$(arg uav_stack)"/>
     <arg name="respawn_position" value="$(arg respawn_position)"/>
     <arg name="machine_prefix" value="$(arg machine_prefix)"/>
     <arg name="setpoint_fault_uavs" value="$(arg setpoint_fault_uavs)"/>

@@ -3,7 +3,7 @@
 //   vp_node (150 Hz) -> position_node (120 Hz) -> safe_module (250 Hz) -> attitude_node (500 Hz).
 // Every topic, parameter, service and diagnostic is where it is with one process per layer
 // (uav<i>/vp_node/..., uav<i>/position_node/..., uav<i>/safe_module/..., uav<i>/attitude_node/...),
-// so launch/uav.launch switches between the two with one argument (stack:=true). What changes is
+// so launch/uav.launch switches between the two with one argument (uav_stack:=true). What changes is
 // the cost: the layers' messages to each other stay in the process (no socket, no transport
 // thread) and one roscpp runtime serves the four loops. docs/realtime.md has the figures.
 // A layer that fails stops the whole stack (one unit, like the on-board computer); a fault

@@ -1,4 +1,4 @@
-// Shared by the motion-capture estimator tests (test_mocap_velocity, test_mocap_tracker).
+// Shared by the motion-capture tests (test_mocap_tracker, the Safe Module's detection and landing).
 #pragma once
 
 #include "swarm_teleop/core/common.hpp"

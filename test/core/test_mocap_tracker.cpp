@@ -1,7 +1,7 @@
 // MocapTracker (core/mocap_tracker.hpp): fading-memory alpha-beta-gamma tracker giving x, x_dot
 // and x_ddot of a UAV from the motion-capture positions for the position loop (7)-(8)
-// (Section III-A: the tracker gives poses only). Compared with MocapVelocityEstimator
-// (core/mocap_velocity.hpp, finite difference + low-pass), which lags a ramp.
+// (Section III-A: the tracker gives poses only). Compared with what it replaced, a finite
+// difference followed by a first-order low-pass (FiniteDifferenceLowPass below), which lags a ramp.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -14,7 +14,6 @@
 #include "core/mocap_test_support.hpp"
 #include "core/test_support.hpp"
 #include "swarm_teleop/core/mocap_tracker.hpp"
-#include "swarm_teleop/core/mocap_velocity.hpp"
 
 using namespace swarm_teleop::core;
 using swarm_teleop::core::testing::expectParamError;
@@ -28,6 +27,36 @@ namespace {
 
 constexpr double kRate = kMocapRate_hz;
 constexpr double kDt = kMocapDt_s;
+
+/// The velocity estimate the tracker replaced: v_raw = (p_k - p_{k-1}) / dt, then the exact
+/// first-order low-pass v_k = v_{k-1} + alpha (v_raw - v_{k-1}), alpha = 1 - exp(-dt / tau_s),
+/// starting from the first difference. For a constant acceleration it converges to the truth
+/// delayed by delay_s() = dt/2 (the difference is the midpoint's velocity) + dt (1 - alpha) / alpha
+/// (the low-pass's lag of a ramp): 30.2 ms at 120 Hz, tau 0.03 s. White position noise sigma gives
+/// sigma (alpha / dt) sqrt(2 / (2 - alpha)) per axis (0.0155 m/s at 0.5 mm).
+struct FiniteDifferenceLowPass {
+  double tau_s = 0.03;
+  int samples = 0;
+  double last_stamp_s = 0.0;
+  Vec3 last_pos_ned_m = Vec3::Zero();
+  Vec3 velocity_ned_mps = Vec3::Zero();
+
+  double alpha(double dt_s) const { return -std::expm1(-dt_s / tau_s); }
+  void update(double stamp_s, const Vec3& pos_ned_m) {
+    if (samples > 0) {
+      const double dt = stamp_s - last_stamp_s;
+      const Vec3 v_raw = (pos_ned_m - last_pos_ned_m) / dt;
+      velocity_ned_mps = (samples == 1) ? v_raw : Vec3(velocity_ned_mps + alpha(dt) * (v_raw - velocity_ned_mps));
+    }
+    ++samples;
+    last_stamp_s = stamp_s;
+    last_pos_ned_m = pos_ned_m;
+  }
+  double delay_s(double dt_s) const { return dt_s / 2.0 + dt_s * (1.0 - alpha(dt_s)) / alpha(dt_s); }
+  double noise_mps(double dt_s, double sigma_m) const {
+    return sigma_m * (alpha(dt_s) / dt_s) * std::sqrt(2.0 / (2.0 - alpha(dt_s)));
+  }
+};
 
 Quadratic randomQuadratic(std::mt19937& rng, bool with_accel) {
   Quadratic q;
@@ -140,25 +169,25 @@ TEST(MocapTracker, NoSteadyStateLagOnConstantAccelerationUnlikeFiniteDifference)
   for (int trial = 0; trial < 100; ++trial) {
     const Quadratic q = randomQuadratic(rng, true);
     MocapTracker trk;  // default theta 0.8
-    MocapVelocityEstimator fd;  // default tau 0.03 s
+    FiniteDifferenceLowPass fd;  // tau 0.03 s
     double ev = 0, ea = 0, ex = 0, ef = 0;
     for (int k = 0; k < 360; ++k) {  // 3 s
       const double s = k * kDt;
       ASSERT_TRUE(trk.update(s, q.pos(s)));
-      ASSERT_TRUE(fd.update(s, q.pos(s)));
+      fd.update(s, q.pos(s));
       if (s >= 1.0) {  // after convergence (theta^120 k^2 ~ 1e-8)
         const double an = q.a.norm();
         ex = std::max(ex, (trk.position_ned_m() - q.pos(s)).norm() / an);
         ev = std::max(ev, (trk.velocity_ned_mps() - q.vel(s)).norm() / an);
         ea = std::max(ea, (trk.acceleration_ned_mps2() - q.a).norm() / an);
-        ef = std::max(ef, (fd.velocity_ned_mps() - q.vel(s)).norm() / an);
+        ef = std::max(ef, (fd.velocity_ned_mps - q.vel(s)).norm() / an);
       }
     }
     worst_trk_x = std::max(worst_trk_x, ex);
     worst_trk_v = std::max(worst_trk_v, ev);
     worst_trk_a = std::max(worst_trk_a, ea);
     worst_fd_v = std::max(worst_fd_v, ef);
-    delay_fd = fd.delay_s();
+    delay_fd = fd.delay_s(kDt);
   }
   // The tracker: exact to rounding and the residual transient. The finite difference: the
   // velocity is the truth delayed by delay_s(), an error of |a| * delay_s() that does not decay.
@@ -207,7 +236,7 @@ TEST(MocapTracker, LatencyPredictionGivesTheTruthAtStampPlusLatency) {
 
 TEST(MocapTracker, VelocityNoiseRmsMatchesDerivedValue) {
   // 0.5 mm white position noise at 120 Hz on a constant-velocity trajectory.
-  const double fd_documented = 0.0155;  // mocap_velocity.hpp's figure at the same noise
+  const double fd_noise = FiniteDifferenceLowPass{}.noise_mps(kDt, kMocapNoise_m);  // the same noise
   for (double theta : {0.5, 0.8}) {
     const double derived = derivedVelocityNoise(theta, kDt, kMocapNoise_m);
     MocapTrackerParams p;
@@ -232,7 +261,7 @@ TEST(MocapTracker, VelocityNoiseRmsMatchesDerivedValue) {
     const double rms = std::sqrt(sum_sq / n);
     std::printf("theta %.1f, sigma 0.5 mm, 120 Hz: velocity noise RMS per axis measured %.5f m/s, "
                 "derived (Lyapunov) %.5f m/s; finite diff + low-pass (tau .03) %.4f m/s\n",
-                theta, rms, derived, fd_documented);
+                theta, rms, derived, fd_noise);
     // ~350k correlated samples: the estimate of the RMS is within a few percent.
     EXPECT_NEAR(rms, derived, 0.08 * derived);
   }

@@ -8,8 +8,8 @@
 //   alpha = 1 - theta^3,  beta = 1.5 (1 - theta)^2 (1 + theta),  gamma = (1 - theta)^3 / 2
 //
 // theta in (0, 1) is the memory (critically damped fading memory: larger = smoother, slower).
-// Unlike a finite difference followed by a low-pass (mocap_velocity.hpp), which lags a ramp in
-// velocity by ~dt/2 + tau, this tracker has no steady-state lag for constant acceleration, so
+// Unlike a finite difference followed by a low-pass (test_mocap_tracker's baseline), which lags
+// a ramp in velocity by ~dt/2 + tau, this tracker has no steady-state lag for constant acceleration, so
 // the position loop's damping acts on the present velocity. The outputs may be predicted
 // forward over the tracker's known latency (outputs at stamp + latency_s).
 //

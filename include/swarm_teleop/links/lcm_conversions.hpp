@@ -241,8 +241,7 @@ class SeqFilter {
 core::Rejection receiveMocap(const void* data, std::uint32_t size, int uav_id, const MocapLimits& limits,
                              SeqFilter* seq, MocapSample* out);
 
-/// The receiving end of one stream (the RealtimeBuffer pattern of include/swarm_teleop/ros, single
-/// threaded): keeps only the newest accepted value and the time it was received, counts every
+/// The receiving end of one stream (single threaded, polled by the loop that owns it): keeps only the newest accepted value and the time it was received, counts every
 /// verdict in health(). The loop reads it without waiting.
 template <typename T>
 class Inbox {

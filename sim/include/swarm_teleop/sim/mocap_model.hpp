@@ -7,7 +7,7 @@
 //   and it is delivered latency_s later (in order). Optionally a sample is dropped with
 //   probability dropout (marker occlusion).
 // The tracker gives pose only, as a real one does; velocity is estimated downstream
-// (core/mocap_velocity.hpp).
+// (core/mocap_tracker.hpp).
 //
 // Timing details: the schedule and the delivery test use a 1 ns rounding tolerance (so that a
 // physics clock n * dt and the schedule k / rate_hz agree on shared instants); stamp_s is the
