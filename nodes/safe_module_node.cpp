@@ -101,8 +101,9 @@ class SafeModuleNode {
     safe_.observeMocap(nowS(), smp.stamp_s, smp.pos_ned_m, smp.rpy_rad);
   }
   void onHeartbeat(const st::Heartbeat& m) {
-    // The IMU sample's age travels with the heartbeat (1e9: none yet; out-of-range ages are not news).
-    if (std::isfinite(m.imu_age_s) && m.imu_age_s >= 0.0 && m.imu_age_s < 60.0) safe_.observeImuHeartbeat(nowS(), m.imu_age_s);
+    // The IMU sample's age travels with the heartbeat (1e9: none yet); the core judges it, as in
+    // the in-process stack.
+    safe_.observeImuHeartbeat(nowS(), m.imu_age_s);
     if (m.rotor_fault) safe_.observeRotorFault(nowS());
     if (m.imu_fresh) {  // the estimate, back to the core's NED/FRD (non-finite: counted by the core)
       const Vec3 rpy_ned = st::adapters::rpyEnuToNed(Vec3(m.roll_rad, m.pitch_rad, 0.0));

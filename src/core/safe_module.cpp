@@ -276,10 +276,12 @@ void SafeModule::observeAttitudeEstimate(double t_in_s, double roll_rad, double 
 
 void SafeModule::observeImuHeartbeat(double t_in_s, double imu_age_s) {
   const double t_s = clockIn(t_in_s);
-  if (!std::isfinite(t_s) || !std::isfinite(imu_age_s)) {
+  const bool none_yet = imu_age_s >= kImuAgeNoneYet_s;  // +inf included
+  if (!std::isfinite(t_s) || (!std::isfinite(imu_age_s) && !none_yet)) {
     time_health_.count(Rejection::kNonFinite);
     return;
   }
+  if (none_yet) return;  // the loop is alive but has no IMU sample to judge yet
   if (imu_age_s < 0.0 || (have_imu_ && t_s < t_imu_)) {
     time_health_.count(Rejection::kMalformed);
     return;

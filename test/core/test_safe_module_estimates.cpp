@@ -162,3 +162,21 @@ TEST(SafeModuleEstimates, NonFiniteEstimateIsCountedAndIgnored) {
   sm.observeAttitudeEstimate(0.0, 0.0, INFINITY);
   EXPECT_EQ(sm.timeHealth().rejected(), before + 2);
 }
+
+TEST(SafeModuleEstimates, ImuAgeOfNoSampleYetIsNoNewsAndBadAgesAreCounted) {
+  SafeModule sm(SafeModuleParams{});
+  const auto before = sm.timeHealth().rejected();
+  // "No IMU sample yet": +inf in the stack, 1e9 from attitude_node. Neither is an error.
+  sm.observeImuHeartbeat(0.1, INFINITY);
+  sm.observeImuHeartbeat(0.1, 1e9);
+  sm.observeImuHeartbeat(0.1, SafeModule::kImuAgeNoneYet_s);
+  EXPECT_EQ(sm.timeHealth().rejected(), before);
+  sm.observeImuHeartbeat(0.1, 0.002);  // a real one
+  EXPECT_EQ(sm.timeHealth().rejected(), before);
+  sm.observeImuHeartbeat(0.2, std::nan(""));
+  sm.observeImuHeartbeat(0.2, -INFINITY);
+  sm.observeImuHeartbeat(0.2, -0.001);
+  EXPECT_EQ(sm.timeHealth().rejected(), before + 3);
+  EXPECT_EQ(sm.timeHealth().non_finite, 2u);
+  EXPECT_EQ(sm.timeHealth().malformed, 1u);
+}

@@ -265,8 +265,13 @@ class SafeModule {
   /// stamp_s: the sample's time on the mocap clock (NaN: use t_s), for the jump rule.
   void observeMocap(double t_s, const UavState& state, double stamp_s = std::numeric_limits<double>::quiet_NaN());
   /// imu_age_s >= 0: the age of the attitude loop's newest IMU sample at t_s (the IMU rule
-  /// judges that sample's age). A negative age is kMalformed, a non-finite one kNonFinite.
+  /// judges that sample's age). An age of kImuAgeNoneYet_s or more (+inf in the stack, 1e9 on
+  /// the wire) says the loop has no sample yet: no news, not counted. A negative age is
+  /// kMalformed, NaN or -inf kNonFinite. The in-process stack and safe_module_node pass every
+  /// heartbeat here, so both follow these rules.
   void observeImuHeartbeat(double t_s, double imu_age_s = 0.0);
+  /// The smallest IMU age [s] that means "no IMU sample yet".
+  static constexpr double kImuAgeNoneYet_s = 60.0;
   /// The attitude loop's complementary-filter estimate at t_s [rad] (ZYX, NED/FRD), for
   /// kAttitudeMismatch. Non-finite values are counted and ignored.
   void observeAttitudeEstimate(double t_s, double roll_rad, double pitch_rad);

@@ -109,7 +109,7 @@ struct UavStack {
   const AttitudeLayerOutput& stepAttitude(double t_s, const ImuReading& imu) {
     const core::MocapTracker& tr = position.tracker();
     const AttitudeLayerOutput& o = attitude.step(t_s, imu, position.output().state.yaw_rad, tr.acceleration_ned_mps2());
-    if (std::isfinite(imu.age_s)) safe.observeImuHeartbeat(t_s, imu.age_s);
+    safe.observeImuHeartbeat(t_s, imu.age_s);  // +inf before the first sample: no news
     if (o.imu_fresh) safe.observeAttitudeEstimate(t_s, o.estimate.roll_rad, o.estimate.pitch_rad);
     if (o.rotor_fault) safe.observeRotorFault(t_s);
     return o;
