@@ -23,15 +23,16 @@ SIM_FAULT_BOUND_S = {"freeze_mocap": 0.2, "mocap_freeze": 0.2, "mocap_dropout": 
 REACTION_BOUND_S = {"setpoint_rate": 0.6, "setpoint_stall": 1.1}
 # The reaction measured here, independently of the Safe Module's own report: from the fault's
 # effective onset to the takeover's time, held to the rule's bound (its threshold, judged at the
-# Safe Module's next 250 Hz step) plus one sample period of the stream the rule watches. The onset: the last setpoint the killed position node published (a
-# kill takes effect when its stream stops), the NaN setpoint's stamp, or the simulated time at
+# Safe Module's next 250 Hz step) plus one sample period of the stream the rule watches. The
+# onset: the last setpoint the killed position node published (a kill takes effect when its
+# stream stops), the NaN setpoint's stamp, or the simulated time at
 # which sim_node or the relay injects it. The bounds: the rule's threshold for the timing rules
 # (docs/reliability.md, "Faults and thresholds"); for the rules whose detection time depends on
 # the physics or on a window of samples (a rotor's residual building up, a gyro bias drifting the
 # filter, the rate and jitter windows), the runner's slowest reaction at its three onsets plus 10 %
 # for the other phases an onset can have, rounded up to 10 ms (test_runner_thresholds: rotor loss
-# 56 ms, degradation 176 ms, gyro bias 1360 ms, rate 336 ms, stalls 284 ms). The period: the stream's (setpoints and mocap 120 Hz, the
-# attitude loop's heartbeat 100 Hz, which carries the IMU's age and a lost rotor; a setpoint the
+# 56 ms, degradation 176 ms, gyro bias 1360 ms, rate 336 ms, stalls 284 ms). The period: the
+# stream's (setpoints and mocap 120 Hz, the attitude loop's heartbeat 100 Hz, which carries the IMU's age and a lost rotor; a setpoint the
 # Safe Module judges as it comes, 0).
 SETPOINT_PERIOD_S, HEARTBEAT_PERIOD_S, SAFE_PERIOD_S = 1.0 / 120, 1.0 / 100, 1.0 / 250
 INDEPENDENT_BOUND_S = {
@@ -47,3 +48,8 @@ INDEPENDENT_BOUND_S = {
 # A UAV whose clock stepped back reports its takeover on its own clock (behind simulated time):
 # for it the onset is compared with the monitor's own time of receipt of the takeover.
 ON_RECEIPT = ("clock_jump",)
+# Every bound is compared with a difference of two times of ~10 s held as doubles, so a reaction
+# of exactly the bound (a NaN that arrives just after a Safe Module step waits exactly one step,
+# 4 ms) reads as 4.000000000001 ms. This allowance of a microsecond absorbs that rounding; it is
+# far below the 4 ms of one Safe Module step.
+TIME_ROUNDING_S = 1e-6

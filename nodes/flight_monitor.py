@@ -65,7 +65,7 @@ from swarm_teleop.msg import AttitudeSetpoint, SafeStatus, TrackingWindow, VpSta
 # and in the devel space, whose relay runs this file from the source tree.
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from fault_expectations import (EXPECTED_REASON, INDEPENDENT_BOUND_S, ON_RECEIPT,  # noqa: E402
-                                REACTION_BOUND_S, SAFE_PERIOD_S, SIM_FAULT_BOUND_S)
+                                REACTION_BOUND_S, SAFE_PERIOD_S, SIM_FAULT_BOUND_S, TIME_ROUNDING_S)
 
 _U32 = struct.Struct("<I")
 _STAMP = struct.Struct("<3I")     # std_msgs/Header: seq, stamp.secs, stamp.nsecs (then frame_id)
@@ -445,24 +445,26 @@ class FlightCheck(unittest.TestCase):
             # (the last setpoint of a killed node, the frozen pose's first repeat) or the bad one
             # (NaN) to the takeover. The takeover must also follow the injection (the monitor's
             # rosnode kill / publication, which take their own time to act: within 1 s).
-            self.assertLessEqual(rt, REACTION_BOUND_S.get(kind, 0.1), "uav%d: %s: the Safe Module took %.0f ms" %
-                                 (i, kind, 1e3 * rt))
+            self.assertLessEqual(rt, REACTION_BOUND_S.get(kind, 0.1) + TIME_ROUNDING_S,
+                                 "uav%d: %s: the Safe Module took %.0f ms" % (i, kind, 1e3 * rt))
             # The reaction measured here from the effective onset: the rule's bound plus one period.
             t_taken = self.takeovers[i][3] if kind in ON_RECEIPT else tt
             bound, period = INDEPENDENT_BOUND_S[kind]
             independent = t_taken - self.onset(i, kind)
             self.independent[i] = independent
-            self.assertLessEqual(independent, bound + SAFE_PERIOD_S + period,
+            self.assertLessEqual(independent, bound + SAFE_PERIOD_S + period + TIME_ROUNDING_S,
                                  "uav%d: %s: taken over %.1f ms after the onset, more than the rule's %.0f ms (+ %.0f ms "
                                  "to its next step) + one period (%.1f ms)" % (i, kind, 1e3 * independent, 1e3 * bound,
                                                                               1e3 * SAFE_PERIOD_S, 1e3 * period))
             if kind in SIM_FAULT_BOUND_S:
                 t_seen = self.takeovers[i][3] if kind in ON_RECEIPT else tt
-                self.assertGreaterEqual(t_seen - self.injected[i], 0.0, "uav%d: takeover before the onset" % i)
+                self.assertGreaterEqual(t_seen - self.injected[i], -TIME_ROUNDING_S,
+                                        "uav%d: takeover before the onset" % i)
                 self.assertLessEqual(t_seen - self.injected[i], SIM_FAULT_BOUND_S[kind], "uav%d: %s: takeover %.3f s "
                                      "after the onset" % (i, kind, t_seen - self.injected[i]))
             else:
-                self.assertGreaterEqual(tt - self.injected[i], 0.0, "uav%d: takeover before the injection" % i)
+                self.assertGreaterEqual(tt - self.injected[i], -TIME_ROUNDING_S,
+                                        "uav%d: takeover before the injection" % i)
                 self.assertLessEqual(tt - self.injected[i], 1.0, "uav%d: takeover %.3f s after the injection" %
                                      (i, tt - self.injected[i]))
             self.assertEqual(self.status[i].mode, "landed", "uav%d did not land (mode %s)" % (i, self.status[i].mode))
