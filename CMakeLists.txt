@@ -72,35 +72,50 @@ target_include_directories(swarm_teleop_stack PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_link_libraries(swarm_teleop_stack PUBLIC swarm_teleop_core)
 
+# ---------------------------------------------------------------- wire types (LCM-free)
+# What travels on the hardware links and how a link misbehaves, without a transport
+# (include/swarm_teleop/wire: sensor samples and their limits, the network link model, the
+# setpoint-stream faults). Header-only over the core: the configuration, the simulator and the
+# scenario runner use them without LCM; the LCM transport (swarm_teleop_links) builds on them.
+add_library(swarm_teleop_wire INTERFACE)
+target_include_directories(swarm_teleop_wire INTERFACE
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+target_link_libraries(swarm_teleop_wire INTERFACE swarm_teleop_core)
+
 # ---------------------------------------------------------------- configuration (YAML)
 # Strict YAML loading of formations, scenarios and gains into core parameter structs.
 file(GLOB SWARM_TELEOP_CONFIG_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/config/*.cpp)
 add_library(swarm_teleop_config ${SWARM_TELEOP_CONFIG_SOURCES})
 target_include_directories(swarm_teleop_config PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
-target_link_libraries(swarm_teleop_config PUBLIC swarm_teleop_core swarm_teleop_stack ${YAML_CPP_LIBRARIES})
+target_link_libraries(swarm_teleop_config PUBLIC swarm_teleop_core swarm_teleop_stack swarm_teleop_wire ${YAML_CPP_LIBRARIES})
 
 # ---------------------------------------------------------------- simulator (Bullet)
 file(GLOB SWARM_TELEOP_SIM_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/sim/src/*.cpp)
 add_library(swarm_teleop_sim ${SWARM_TELEOP_SIM_SOURCES})
 target_include_directories(swarm_teleop_sim PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/sim/include> $<INSTALL_INTERFACE:include>)
-target_link_libraries(swarm_teleop_sim PUBLIC swarm_teleop_core swarm_teleop_config PRIVATE PkgConfig::BULLET)
+target_link_libraries(swarm_teleop_sim PUBLIC swarm_teleop_core swarm_teleop_wire swarm_teleop_config PRIVATE PkgConfig::BULLET)
 
 # ---------------------------------------------------------------- adapters (ROS <-> core)
 # The one place where ROS messages (ENU/FLU) meet the core's structs (NED/FRD).
 # viz_geometry is ROS-free (marker shapes, colours): its own library, shared by viz_node's
 # adapters and the OSMesa snapshots.
+# frames.hpp is the one place of the ENU/FLU <-> NED/FRD conversion: header-only, ROS-free.
+add_library(swarm_teleop_frames INTERFACE)
+target_include_directories(swarm_teleop_frames INTERFACE
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+target_link_libraries(swarm_teleop_frames INTERFACE swarm_teleop_core)
 add_library(swarm_teleop_viz_geometry src/adapters/viz_geometry.cpp)
 target_include_directories(swarm_teleop_viz_geometry PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
-target_link_libraries(swarm_teleop_viz_geometry PUBLIC swarm_teleop_core)
+target_link_libraries(swarm_teleop_viz_geometry PUBLIC swarm_teleop_core swarm_teleop_frames)
 file(GLOB SWARM_TELEOP_ADAPTER_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/adapters/*.cpp)
 list(REMOVE_ITEM SWARM_TELEOP_ADAPTER_SOURCES ${PROJECT_SOURCE_DIR}/src/adapters/viz_geometry.cpp)
 add_library(swarm_teleop_adapters ${SWARM_TELEOP_ADAPTER_SOURCES})
 target_include_directories(swarm_teleop_adapters PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> ${catkin_INCLUDE_DIRS} ${CATKIN_DEVEL_PREFIX}/include)
-target_link_libraries(swarm_teleop_adapters PUBLIC swarm_teleop_core swarm_teleop_viz_geometry ${catkin_LIBRARIES})
+target_link_libraries(swarm_teleop_adapters PUBLIC swarm_teleop_core swarm_teleop_frames swarm_teleop_viz_geometry ${catkin_LIBRARIES})
 add_dependencies(swarm_teleop_adapters ${PROJECT_NAME}_generate_messages_cpp)
 
 # ---------------------------------------------------------------- ROS real-time infrastructure
@@ -167,8 +182,9 @@ if(SWARM_TELEOP_WITH_LCM)
   install(TARGETS swarm_teleop_node_support LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
   catkin_install_python(PROGRAMS nodes/world_frames.py nodes/flight_monitor.py test/ros/flight_disturber.py
     DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-  # flight_monitor.py's table of faults, imported from beside it.
-  install(FILES nodes/fault_expectations.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+  # flight_monitor.py's modules (observer, injector, judge, table of faults), imported from beside it.
+  install(FILES nodes/flight_observer.py nodes/flight_injector.py nodes/flight_judge.py nodes/fault_expectations.py
+    DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
   install(FILES test/ros/flight_clean.test test/ros/flight_faults.test test/ros/flight_faults_sensors.test test/ros/flight_faults_clock.test test/ros/flight_faults_setpoint.test test/ros/flight_multihost.test test/ros/flight_impaired.test
     test/ros/flight_stalls.test test/ros/flight_ring_into_wall.test test/ros/soak.test DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/test/ros)
 endif()
@@ -235,7 +251,8 @@ if(CATKIN_ENABLE_TESTING)
     COMMAND "/usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/scripts/test_paper_figures.py $<TARGET_FILE:scenario_runner> ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_paper_figures.xml"
     DEPENDENCIES scenario_runner)
 
-  # flight_monitor.py's raw readers of /uav<i>/vp and /uav<i>/odom against genpy's serialization.
+  # flight_monitor.py's modules without a ROS master: the observer fed genpy messages, the judge
+  # fed reports that must pass and that must fail, the truth and the recorder awaited.
   catkin_run_tests_target(script test_flight_monitor_parse test_flight_monitor_parse.xml
     COMMAND "/usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/scripts/test_flight_monitor_parse.py ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_flight_monitor_parse.xml ${CATKIN_DEVEL_PREFIX}/${CATKIN_GLOBAL_PYTHON_DESTINATION}"
     DEPENDENCIES ${PROJECT_NAME}_generate_messages_py)
@@ -267,11 +284,16 @@ if(CATKIN_ENABLE_TESTING)
       COMMAND "${PROJECT_SOURCE_DIR}/test/scripts/test_ros_multihost.sh ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_ros_flight_multihost.xml")
   endif()
 
-  # The layering (docs/architecture.md): the core ROS-, LCM- and Bullet-free, the links without
-  # the simulator, ROS or render, the nodes without the simulator, the simulator without ROS or
-  # render, render without the simulator.
+  # The layering (docs/architecture.md "Layers of code"): every folder of C++ has a layer, each
+  # layer includes only what its row allows, and each target links every layer it includes;
+  # test_check_layering breaks each rule on a copy of the tree and sees the check fail.
   catkin_run_tests_target(script test_layering test_layering.xml
-    COMMAND "${PROJECT_SOURCE_DIR}/test/scripts/check_layering.sh ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_layering.xml")
+    COMMAND "/usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/scripts/check_layering.py ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_layering.xml")
+  # Defaults in one place: the loaders take every default from the structs they fill.
+  catkin_run_tests_target(script test_loader_defaults_source test_loader_defaults_source.xml
+    COMMAND "/usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/scripts/check_loader_defaults.py ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_loader_defaults_source.xml")
+  catkin_run_tests_target(script test_check_layering test_check_layering.xml
+    COMMAND "/usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/scripts/test_check_layering.py ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_check_layering.xml")
   if(SWARM_TELEOP_WITH_LCM)
     # The built flight nodes link neither the simulator nor Bullet (ldd of each binary).
     catkin_run_tests_target(script test_node_link_deps test_node_link_deps.xml
@@ -311,7 +333,7 @@ file(GLOB SWARM_TELEOP_RENDER_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/sr
 add_library(swarm_teleop_render ${SWARM_TELEOP_RENDER_SOURCES})
 target_include_directories(swarm_teleop_render PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
-target_link_libraries(swarm_teleop_render PUBLIC swarm_teleop_core swarm_teleop_viz_geometry PRIVATE PkgConfig::OSMESA PNG::PNG)
+target_link_libraries(swarm_teleop_render PUBLIC swarm_teleop_core swarm_teleop_frames swarm_teleop_viz_geometry PRIVATE PkgConfig::OSMESA PNG::PNG)
 add_library(swarm_teleop_render_bag src/render/ros/bag_track.cpp)
 target_include_directories(swarm_teleop_render_bag PRIVATE ${rosbag_storage_INCLUDE_DIRS})
 target_link_libraries(swarm_teleop_render_bag PUBLIC swarm_teleop_render PRIVATE swarm_teleop_adapters

@@ -12,6 +12,7 @@
 #   make fuzz    deps + build + libFuzzer (clang-14, ASan, UBSan) on each harness, FUZZ_SECONDS each
 #   make soak    deps + build + 30-min lockstep and 30-min wall-clock ROS flights, memory per process (1 h+)
 #   make soak-asan  the lockstep soak on an AddressSanitizer build (build_asan/, install_asan/)
+#   make test-realtime  the wall-clock precision tier (rates to 1 %, wake-ups to 2 ms); an idle machine
 SHELL := /bin/bash
 PY    := /usr/bin/python3
 JOBS  ?= 2
@@ -20,10 +21,10 @@ COLCON_BUILD_ARGS := --executor sequential \
 export ROS_HOSTNAME ?= localhost
 export ROS_MASTER_URI ?= http://localhost:11311
 
-.PHONY: deps build test demo bench bench-flight campaign fuzz soak soak-asan clean help
+.PHONY: deps build test test-realtime demo bench bench-flight campaign fuzz soak soak-asan clean help
 
 help:
-	@sed -n '2,14p' Makefile
+	@sed -n '2,15p' Makefile
 
 deps:
 	@bash scripts/deps.sh
@@ -36,6 +37,16 @@ test: build
 	@rc=0; \
 	MAKEFLAGS=-j$(JOBS) colcon test --return-code-on-test-failure --event-handlers console_direct+ || rc=$$?; \
 	colcon test-result --verbose || true; \
+	$(PY) scripts/test_summary.py build/swarm_teleop/test_results || rc=1; \
+	exit $$rc
+
+# The wall-clock precision tier (docs/testing.md): the PeriodicLoop wall tests held to the
+# precision of an idle machine. Not part of make test, whose margins hold on a busy one.
+test-realtime: build
+	@rm -rf build/swarm_teleop/test_results
+	@rc=0; \
+	SWARM_TELEOP_REALTIME_TESTS=1 colcon test --return-code-on-test-failure --event-handlers console_direct+ \
+	  --ctest-args -R '_periodic_loop' || rc=$$?; \
 	$(PY) scripts/test_summary.py build/swarm_teleop/test_results || rc=1; \
 	exit $$rc
 

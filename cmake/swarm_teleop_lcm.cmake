@@ -7,9 +7,10 @@
 #                            command per type (editing a .lcm regenerates only its header)
 #   swarm_teleop_lcm_types   INTERFACE library: the generated headers
 #                            (#include "swarm_teleop_lcm/imu_t.hpp") + PkgConfig::LCM
-#   swarm_teleop_links       the hardware links: library of src/links/*.cpp (channels, ports,
-#                            preflight, validated conversions; headers include/swarm_teleop/links),
-#                            depending on the core and LCM only. The flight nodes and the
+#   swarm_teleop_links       the LCM transport of the hardware links: library of src/links/*.cpp
+#                            (channels, ports, preflight, validated conversions; headers
+#                            include/swarm_teleop/links), over the core, the wire types
+#                            (swarm_teleop_wire) and LCM only. The flight nodes and the
 #                            simulator both link it; it links neither.
 #   swarm_teleop_sim_lcm     library of sim/lcm/*.cpp: the simulator's side of the links
 #                            (SimBridge, RealTimePacer, LockstepCoordinator; sim/include/.../sim/lcm)
@@ -83,7 +84,7 @@ file(GLOB SWARM_TELEOP_LINKS_SOURCES CONFIGURE_DEPENDS ${SWARM_TELEOP_LCM_ROOT}/
 add_library(swarm_teleop_links ${SWARM_TELEOP_LINKS_SOURCES})
 target_include_directories(swarm_teleop_links PUBLIC
   $<BUILD_INTERFACE:${SWARM_TELEOP_LCM_ROOT}/include> $<INSTALL_INTERFACE:include>)
-target_link_libraries(swarm_teleop_links PUBLIC swarm_teleop_core swarm_teleop_lcm_types)
+target_link_libraries(swarm_teleop_links PUBLIC swarm_teleop_core swarm_teleop_wire swarm_teleop_lcm_types)
 
 # ------------------------------------------------------------ bridge library and sim_node
 file(GLOB SWARM_TELEOP_SIM_LCM_SOURCES CONFIGURE_DEPENDS ${SWARM_TELEOP_LCM_ROOT}/sim/lcm/*.cpp)

@@ -212,6 +212,9 @@
     <param name="report" value="$(arg report)"/>
     <param name="fault_after_s" value="0"/>
     <param name="tracking_topic" value="$(arg monitor_tracking)"/>
+    <!-- The recorder the monitor stops, and whose bag it waits for, before the flight ends. -->
+    <param name="recorder" value="$(eval '/record' if arg('record') else '')"/>
+    <param name="bag" value="$(eval arg('bag') if arg('record') else '')"/>
     <!-- Wall seconds for the whole flight. In lockstep the host sets the pace: allow down to
          rtf 0.1 (a stall of simulated time fails sooner, after ~stall_timeout_s = 60 s). -->
     <param name="timeout_s" value="$(eval float(arg('duration')) / min(float(arg('rtf')), 0.1 if arg('lockstep') else float(arg('rtf'))) + 120)"/>

@@ -40,6 +40,7 @@
 
 namespace st = swarm_teleop;
 namespace ll = swarm_teleop::links;
+namespace wire = swarm_teleop::wire;
 using st::core::Vec3;
 using st::core::Vec4;
 
@@ -102,10 +103,10 @@ class AttitudeNode {
   // ---- inputs: callbacks only store the newest value (single thread: drained in the loop).
   void onImu(const lcm::ReceiveBuffer* rb) {
     swarm_teleop_lcm::imu_t m;
-    st::links::ImuSample s;
+    st::wire::ImuSample s;
     if (!ll::decodeLcm(rb->data, rb->data_size, &m)) return imu_in_.countMalformed();
     const auto r = ll::fromLcm(m, ctx_.id, ctx_.sc.imu_limits, &s);
-    if (r == st::core::Rejection::kNone && !ll::usableByAttitudeLoop(s)) {  // a gyro at full scale: no sample
+    if (r == st::core::Rejection::kNone && !wire::usableByAttitudeLoop(s)) {  // a gyro at full scale: no sample
       ++imu_saturated_;
       return;
     }
@@ -148,7 +149,7 @@ class AttitudeNode {
     cmd.rotor_force_N = o.rotor_force_N;
     const auto out = ll::toLcm(cmd, ctx_.id);
     lcm_tx_->publish(ll::channelName(ll::Link::kRotorCommand, ctx_.id), &out);
-    if (++iter_ % hb_div_ == 0) {  // the heartbeat at 100 Hz
+    if (++iter_ % layer_.params().heartbeat_divider == 0) {  // the heartbeat (config::kHeartbeatHz)
       st::Heartbeat hb;
       hb.header.stamp = now;
       hb.id = static_cast<std::uint32_t>(ctx_.id);
@@ -200,13 +201,12 @@ class AttitudeNode {
   ros::Subscriber sub_sp_, sub_odom_, sub_acc_;
   ros::Publisher pub_hb_;
   ros::Time t0_;
-  ll::Inbox<st::links::ImuSample> imu_in_;
+  ll::Inbox<st::wire::ImuSample> imu_in_;
   std::uint64_t imu_saturated_ = 0;  ///< samples with a gyro axis at full scale (unusable)
   st::core::InputHealth sp_health_, odom_health_;
   double yaw_rad_ = 0.0;
   Vec3 accel_ned_ = Vec3::Zero();
   std::uint64_t seq_ = 0, iter_ = 0;
-  const int hb_div_ = std::max(1, ctx_.sc.rates.attitude_hz / 100);
   bool rotor_fault_logged_ = false;
   st::core::AttitudeFallbackMode last_mode_ = st::core::AttitudeFallbackMode::kNormal;
 };

@@ -14,12 +14,23 @@ chosen UAVs, waits for sim_node's ground truth (written when its --duration ends
   * ground truth: no UAV-UAV contact, no collision (floor touchdowns are counted apart), and
     for a clean flight all UAVs through the passage (when the scenario has a line) with no separation;
   * passivity (Theorem 1 via PSPM, eq. (16)): the master's energy reservoir E(k) >= 0 in every
-    /master/state sample (min E, the PSPM pass/modulate counts and int f^T q_dot are reported).
+    /master/state sample (min E, the PSPM pass/modulate counts and int f^T q_dot are reported);
+  * with ~recorder and ~bag: the recording closed (below).
+This file is the entry point and the sequence; beside it: flight_observer.py (the subscriptions,
+the figures, the report), flight_injector.py (the faults injected here and when, the recorder
+stopped), flight_judge.py (every assertion, on the report), fault_expectations.py (the table of
+faults). Every stream is decoded with its generated message class.
 Times: ROS time (simulated in lockstep and with sim_time:=true) for stamps, the start of the
 flight and the injections; the timeouts are wall: ~timeout_s for the whole flight, and
 ~stall_timeout_s (60 s; ~start_timeout_s = 240 s before simulated time has started) for
 simulated time standing still (sim_node missing or stopped), which fails
 the flight with that message instead of waiting out the whole timeout.
+The end of the flight: sim_node's ground truth (~truth_file, written atomically) is read as soon
+as it exists (a file that does not parse is read again for 10 s, then the flight fails). With
+~recorder (the rosbag record node, "" = none) and ~bag (its bag as the recorder writes it), the
+recorder is then stopped (rosnode kill: rosbag closes its bag, X.bag.active renamed to X.bag) and
+the bag awaited for ~recorder_close_timeout_s (120 s wall); the report's "recording" says
+{bag, closed, close_wait_s}, and a bag not closed in time fails the flight.
 The host's share is reported apart from the control's: sim_node's achieved rtf, in lockstep the
 participants and the longest wait for one, in wall-clock mode sim_node's worst lateness and
 schedule re-bases (a host stall) and the rotor watchdog trips.
@@ -45,284 +56,65 @@ that setpoint_fault_relay_node applies at their onset (launch setpoint_fault_uav
 setpoint_stall, setpoint_tilt. Each must give its takeover within SIM_FAULT_BOUND_S of the onset.
 The reasons and bounds per fault: fault_expectations.py, beside this script.
 """
-import bisect
 import json
-import math
 import os
-import socket
-import struct
 import sys
-import threading
 import time
+import types
 import unittest
 
 import rosnode
 import rospy
 import rostest
-from diagnostic_msgs.msg import DiagnosticArray
-from swarm_teleop.msg import AttitudeSetpoint, SafeStatus, TrackingWindow, VpState
-# The table of faults (fault_expectations.py) stands beside this script: in the install space,
-# and in the devel space, whose relay runs this file from the source tree.
+
+# The modules of the monitor (flight_observer.py, flight_injector.py, flight_judge.py,
+# fault_expectations.py) stand beside this script: in the install space, and in the devel
+# space, whose relay runs this file from the source tree.
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from fault_expectations import (EXPECTED_REASON, INDEPENDENT_BOUND_S, ON_RECEIPT,  # noqa: E402
-                                REACTION_BOUND_S, SAFE_PERIOD_S, SIM_FAULT_BOUND_S, TIME_ROUNDING_S)
-
-_U32 = struct.Struct("<I")
-_STAMP = struct.Struct("<3I")     # std_msgs/Header: seq, stamp.secs, stamp.nsecs (then frame_id)
-_POINT = struct.Struct("<3d")     # geometry_msgs/Point
-_VP_SKIP = 4 + 8                  # VpState after its header: id (uint32), seq (uint64), then position
-_MASTER_SKIP = 6 * 24             # MasterState after its header: q, q_dot, tau, f_human, y, ybar (Vector3)
-_MASTER_TAIL = struct.Struct("<2d2Q")  # energy_J, energy_in_J, passthrough, modulated
+from flight_injector import FaultInjector, injection_time, stop_recorder  # noqa: E402
+from flight_judge import judge_flight  # noqa: E402
+from flight_observer import FlightObserver, read_truth  # noqa: E402
 
 
-def _after_header(buff):
-    """(stamp [s], offset of the first byte after the std_msgs/Header) of a serialized message."""
-    _, secs, nsecs = _STAMP.unpack_from(buff, 0)
-    (n,) = _U32.unpack_from(buff, 12)
-    return secs + 1e-9 * nsecs, 16 + n
-
-
-def vp_stamp_position(buff):
-    """(header stamp [s], (x, y, z) of position) of a serialized swarm_teleop/VpState."""
-    stamp, k = _after_header(buff)
-    return stamp, _POINT.unpack_from(buff, k + _VP_SKIP)
-
-
-def odom_stamp_position(buff):
-    """(header stamp [s], (x, y, z) of pose.pose.position) of a serialized nav_msgs/Odometry
-    (after the header: child_frame_id, then the pose's position)."""
-    stamp, k = _after_header(buff)
-    (n,) = _U32.unpack_from(buff, k)
-    return stamp, _POINT.unpack_from(buff, k + 4 + n)
-
-
-def master_energy(buff):
-    """(energy_J, energy_in_J, passthrough, modulated) of a serialized swarm_teleop/MasterState."""
-    _, k = _after_header(buff)
-    return _MASTER_TAIL.unpack_from(buff, k + _MASTER_SKIP)
-
-
-
-
-def send_foreign_lcm(uav, count):
-    """count LCM datagrams (LCM's short-message format: magic "LC02", sequence number, channel,
-    NUL, payload) on channel FOREIGN_TEST to UAV uav's mocap port (lcm_link.hpp: base + 3 uav),
-    ttl 0, 5 ms apart. The payload is never decoded: no node subscribes to that channel."""
-    url = os.environ.get("LCM_DEFAULT_URL") or "udpm://239.255.76.67:7667?ttl=0"
-    host_port = url[len("udpm://"):].split("?")[0]
-    group, _, port = host_port.partition(":")
-    port = int(port or 7667) + 3 * uav
-    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    sock.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_TTL, 0)
-    sock.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_LOOP, 1)
-    for k in range(count):
-        sock.sendto(struct.pack(">II", 0x4c433032, k) + b"FOREIGN_TEST\0" + b"\x00" * 8, (group or "239.255.76.67", port))
-        time.sleep(0.005)
-    sock.close()
-    print("flight_monitor: sent %d foreign LCM datagrams to %s:%d (uav%d's mocap port)" % (count, group, port, uav))
+def read_params(get_param):
+    """The monitor's private parameters (get_param: rospy.get_param), with their defaults."""
+    p = types.SimpleNamespace(
+        num_uavs=get_param("~num_uavs", 4), truth_file=get_param("~truth_file"), report=get_param("~report", ""),
+        fault_after_s=get_param("~fault_after_s", 10.0),
+        # UAVs with faults below their thresholds (not in ~faults): in a fault flight their
+        # no-takeover is asserted, not only reported as for the untouched ones.
+        below_threshold=set(int(i) for i in get_param("~below_threshold_uavs", [])),
+        timeout_s=get_param("~timeout_s", 120.0), stall_timeout_s=get_param("~stall_timeout_s", 60.0),
+        # Before the flight's clock starts (simulated time 0: the nodes start up, sim_node waits
+        # for every lockstep participant, at most 120 s), a longer wait is no stall.
+        start_timeout_s=get_param("~start_timeout_s", 240.0),
+        max_tracking_error_m=get_param("~max_tracking_error_m", 0.15),
+        min_rate_fraction=get_param("~min_rate_fraction", 0.95), expect_through=get_param("~expect_through", True),
+        tracking_topic=get_param("~tracking_topic", ""),
+        # ~kill_master: the master lost (rosnode kill /master at the injection time): no takeover
+        # of a clean UAV, and its teleoperation command u^t (14) decays to zero once stale.
+        kill_master=get_param("~kill_master", False),
+        # ~foreign_lcm_uav (0 = off): at the injection time, ~foreign_lcm_count LCM datagrams on a
+        # channel of no link are sent to that UAV's mocap port. Every process reading that port
+        # must count them all as foreign (and fly on as before), and no other process any.
+        foreign_lcm_uav=get_param("~foreign_lcm_uav", 0), foreign_lcm_count=get_param("~foreign_lcm_count", 20),
+        recorder=get_param("~recorder", ""), bag=get_param("~bag", ""),
+        recorder_close_timeout_s=get_param("~recorder_close_timeout_s", 120.0))
+    p.faults = {}
+    for f in get_param("~faults", []):
+        uav, kind = f.split(":")
+        p.faults[int(uav)] = kind
+    return p
 
 
 class FlightCheck(unittest.TestCase):
     def setUp(self):
-        self.setUpObserver()
-
-    def setUpObserver(self):
-        self.n = rospy.get_param("~num_uavs", 4)
-        self.truth_file = rospy.get_param("~truth_file")
-        self.report_file = rospy.get_param("~report", "")
-        self.fault_after = rospy.get_param("~fault_after_s", 10.0)
-        # UAVs with faults below their thresholds (not in ~faults): in a fault flight their
-        # no-takeover is asserted, not only reported as for the untouched ones.
-        self.below_threshold = set(int(i) for i in rospy.get_param("~below_threshold_uavs", []))
-        self.timeout = rospy.get_param("~timeout_s", 120.0)
-        self.stall_timeout = rospy.get_param("~stall_timeout_s", 60.0)
-        # Before the flight's clock starts (simulated time 0: the nodes start up, sim_node waits
-        # for every lockstep participant, at most 120 s), a longer wait is no stall.
-        self.start_timeout = rospy.get_param("~start_timeout_s", 240.0)
-        self.max_tracking = rospy.get_param("~max_tracking_error_m", 0.15)
-        self.min_rate_fraction = rospy.get_param("~min_rate_fraction", 0.95)
-        self.expect_through = rospy.get_param("~expect_through", True)
-        self.tracking_topic = rospy.get_param("~tracking_topic", "")
-        # ~kill_master: the master lost (rosnode kill /master at the injection time): no takeover
-        # of a clean UAV, and its teleoperation command u^t (14) decays to zero once stale.
-        self.kill_master = rospy.get_param("~kill_master", False)
-        self.ut_after_kill = {}  # clean UAV -> largest |u^t| from 1.5 s after the kill on
-        # ~foreign_lcm_uav (0 = off): at the injection time, ~foreign_lcm_count LCM datagrams on a
-        # channel of no link are sent to that UAV's mocap port. Every process reading that port
-        # must count them all as foreign (and fly on as before), and no other process any.
-        self.foreign_uav = rospy.get_param("~foreign_lcm_uav", 0)
-        self.foreign_count = rospy.get_param("~foreign_lcm_count", 20)
-        self.foreign = {}  # loop key -> "foreign LCM messages" of its process
-        self.faults = {}
-        for f in rospy.get_param("~faults", []):
-            uav, kind = f.split(":")
-            self.faults[int(uav)] = kind
-        self.lock = threading.Lock()
-        self.vp = {}
-        self.tracking = {i: 0.0 for i in range(1, self.n + 1)}
-        self.tracking_samples = 0
-        self.odom = {}
-        self.first_odom = None
-        self.first_odom_stamp = None
-        self.last_odom = None
-        self.status = {}
-        self.takeovers = {}
-        self.rates = {}
-        self.nominal = {}
-        self.overruns = {}
-        # Message hops across processes (and hosts), from the loops' diagnostics: "<loop key>:
-        # <hop label>" -> {p50_us, p99_us, max_us, samples}, the last (cumulative) report.
-        self.hops = {}
-        self.injected = {}
-        self.independent = {}  # faulted UAV -> its reaction measured here from the onset [s]
-        self.probe = {"windows": 0, "odom_received": 0, "vp_received": 0, "rejected": 0}
-        if self.tracking_topic:
-            rospy.Subscriber(self.tracking_topic, TrackingWindow, self.on_window, queue_size=100)
-        for i in range(1, self.n + 1):
-            if not self.tracking_topic:
-                # The two 120-150 Hz streams per UAV read raw (rospy.AnyMsg): only the stamp and
-                # the position are unpacked, not the whole message (Odometry has two 36-double
-                # covariances): the monitor's CPU is taken from the flight it watches.
-                rospy.Subscriber("/uav%d/vp" % i, rospy.AnyMsg, self.on_vp, i, tcp_nodelay=True)
-                rospy.Subscriber("/uav%d/odom" % i, rospy.AnyMsg, self.on_odom, i, tcp_nodelay=True)
-            rospy.Subscriber("/uav%d/safe_status" % i, SafeStatus, self.on_status, i)
-        if self.kill_master:
-            for i in range(1, self.n + 1):
-                if i not in self.faults:
-                    rospy.Subscriber("/uav%d/vp" % i, VpState, self.on_vp_command, i)
-        rospy.Subscriber("/diagnostics", DiagnosticArray, self.on_diag)
-        self.master = {"samples": 0, "min_energy_J": float("inf"), "energy_in_J": 0.0, "passthrough": 0,
-                       "modulated": 0}
-        # 150 Hz, read raw as well: only the energy fields are unpacked.
-        rospy.Subscriber("/master/state", rospy.AnyMsg, self.on_master)
-        self.nan_pub = {i: rospy.Publisher("/uav%d/setpoint" % i, AttitudeSetpoint, queue_size=1)
-                        for i, k in self.faults.items() if k == "nan_setpoint"}
-        # A killed position node's setpoints: the last one's stamp is the kill's effective onset.
-        self.last_setpoint = {}
-        for i, k in self.faults.items():
-            if k in ("kill_position", "restart_position"):
-                rospy.Subscriber("/uav%d/setpoint" % i, AttitudeSetpoint, self.on_setpoint, i, tcp_nodelay=True)
-
-    # ---- callbacks
-    def on_vp(self, m, i):
-        stamp, p = vp_stamp_position(m._buff)
-        with self.lock:  # by header stamp: what the VP was when it was published
-            self.vp.setdefault(i, []).append((stamp, p[0], p[1], p[2]))
-
-    def on_odom(self, m, i):
-        now = rospy.get_time()
-        stamp, p = odom_stamp_position(m._buff)
-        with self.lock:
-            if self.first_odom is None:
-                self.first_odom = now
-                self.first_odom_stamp = stamp
-            self.last_odom = now
-            if i in self.faults and i in self.injected and stamp >= self.injected[i]:
-                return  # a faulted UAV is no longer tracking its VP by design
-            self.odom.setdefault(i, []).append((stamp, p[0], p[1], p[2]))
-
-    def on_window(self, m):
-        """One window of the tracking probe (the pairs are made there, by the same rule as
-        compute_tracking())."""
-        now = rospy.get_time()
-        with self.lock:
-            self.probe.update(windows=self.probe["windows"] + 1, odom_received=m.odom_received,
-                              vp_received=m.vp_received, rejected=m.rejected)
-            if self.first_odom is None and not m.first_odom.is_zero():
-                self.first_odom = now
-                self.first_odom_stamp = m.first_odom.to_sec()
-            if self.first_odom is not None:
-                self.last_odom = now
-            for k in range(min(self.n, len(m.pairs))):
-                i = k + 1
-                if m.pairs[k] == 0:
-                    continue
-                if i in self.faults and i in self.injected and m.last_odom[k].to_sec() >= self.injected[i]:
-                    continue  # a faulted UAV is no longer tracking its VP by design
-                self.tracking[i] = max(self.tracking[i], m.max_error_m[k])
-                self.tracking_samples += m.pairs[k]
-
-    def compute_tracking(self):
-        """VP-UAV tracking error per UAV: each odometry paired with the VP of the nearest header
-        stamp (within 10 ms; both stamped at publication in ROS time, so this observer's own
-        delivery delays do not count), from 1 s after the first odometry on: the same pairing as
-        scripts/swarm_figures/flight_data.py on the bag, done once the flight is over."""
-        for i in range(1, self.n + 1):
-            vps = sorted(self.vp.get(i, []))
-            stamps = [v[0] for v in vps]
-            for o in self.odom.get(i, []):
-                if o[0] - self.first_odom_stamp <= 1.0 or not stamps:
-                    continue
-                k = bisect.bisect_left(stamps, o[0])
-                cands = [j for j in (k - 1, k) if 0 <= j < len(stamps)]
-                j = min(cands, key=lambda j: abs(stamps[j] - o[0]))
-                if abs(stamps[j] - o[0]) >= 0.01:
-                    continue
-                v = vps[j]
-                e = math.sqrt((v[1] - o[1]) ** 2 + (v[2] - o[2]) ** 2 + (v[3] - o[3]) ** 2)
-                self.tracking[i] = max(self.tracking[i], e)
-                self.tracking_samples += 1
-
-    def on_master(self, m):
-        energy, energy_in, passthrough, modulated = master_energy(m._buff)
-        with self.lock:
-            self.master["samples"] += 1
-            self.master["min_energy_J"] = min(self.master["min_energy_J"], energy)
-            self.master["energy_in_J"] = energy_in
-            self.master["passthrough"], self.master["modulated"] = passthrough, modulated
-
-    def on_setpoint(self, m, i):
-        with self.lock:
-            if i not in self.takeovers:  # the stream up to the takeover (a restarted node's come after)
-                self.last_setpoint[i] = m.header.stamp.to_sec()
-
-    def onset(self, i, kind):
-        """The fault's effective onset (see INDEPENDENT_BOUND_S)."""
-        if kind in ("kill_position", "restart_position"):
-            return self.last_setpoint.get(i, self.injected[i])
-        return self.injected[i]
-
-    def on_vp_command(self, m, i):
-        t_kill = self.injected.get("master")
-        if t_kill is None or m.header.stamp.to_sec() < t_kill + 1.5:
-            return
-        u = math.sqrt(m.u_t.x ** 2 + m.u_t.y ** 2 + m.u_t.z ** 2)
-        with self.lock:
-            self.ut_after_kill[i] = max(self.ut_after_kill.get(i, 0.0), u)
-
-    def on_status(self, m, i):
-        if os.path.exists(self.truth_file):
-            return  # the simulator has stopped: the takeovers that follow are expected
-        with self.lock:
-            self.status[i] = m
-            if m.reason != "none" and i not in self.takeovers:
-                self.takeovers[i] = (m.reason, m.takeover_time, m.reaction_time_s, rospy.get_time())
-
-    def on_diag(self, m):
-        with self.lock:
-            flying = self.first_odom is not None and rospy.get_time() - self.first_odom > 3.0 and \
-                not os.path.exists(self.truth_file)
-            for s in m.status:
-                if "loop " not in s.name:
-                    continue
-                vals = {kv.key: kv.value for kv in s.values}
-                if "achieved rate [Hz]" not in vals:
-                    continue
-                key = "%s %s" % (s.hardware_id, s.name.split("loop ")[-1])
-                self.nominal[key] = float(vals["nominal rate [Hz]"])
-                # Cumulative counters of the loop: the last report is the whole flight's.
-                self.overruns[key] = (int(float(vals.get("overruns", 0))), int(float(vals.get("missed deadlines", 0))),
-                                      float(vals.get("wake latency max [us]", 0.0)))
-                self.foreign[key] = int(float(vals.get("foreign LCM messages", 0)))
-                for k in vals:
-                    if k.startswith("hop ") and k.endswith(" p50 [us]"):
-                        label = k[:-len(" p50 [us]")]
-                        self.hops["%s: %s" % (key, label)] = {
-                            q: float(vals.get("%s %s" % (label, suffix), "nan"))
-                            for q, suffix in (("p50_us", "p50 [us]"), ("p99_us", "p99 [us]"), ("max_us", "max [us]"),
-                                              ("samples", "samples"))}
-                if flying:
-                    self.rates.setdefault(key, []).append(float(vals["achieved rate [Hz]"]))
+        self.p = read_params(rospy.get_param)
+        self.report_file = self.p.report
+        self.observer = FlightObserver(self.p, rospy.get_time)
+        self.observer.subscribe()
+        self.injector = FaultInjector(self.p, self.observer)
+        self.injector.advertise()
 
     # ---- waiting in simulated time, with wall-clock limits
     def wait_until(self, done, t_end, what):
@@ -332,166 +124,40 @@ class FlightCheck(unittest.TestCase):
         while not done() and not rospy.is_shutdown():
             now = time.time()
             sim = rospy.get_time()
-            limit = self.start_timeout if sim == 0.0 else self.stall_timeout
+            limit = self.p.start_timeout_s if sim == 0.0 else self.p.stall_timeout_s
             if sim != last_sim:
                 last_sim, last_move = sim, now
             elif now - last_move > limit:
                 self.fail("simulated time stood still at %.3f s for %.0f s (wall) while waiting for %s: "
                           "sim_node is not running, is stopped, or waits for a participant" %
                           (sim, now - last_move, what))
-            self.assertLess(now, t_end, "wall-clock timeout (%.0f s) while waiting for %s" % (self.timeout, what))
+            self.assertLess(now, t_end, "wall-clock timeout (%.0f s) while waiting for %s" % (self.p.timeout_s, what))
             time.sleep(0.01)
 
     # ---- the test
     def test_flight(self):
-        t_end = time.time() + self.timeout
-        self.wait_until(lambda: self.first_odom is not None, t_end, "the first odometry")
-        self.assertIsNotNone(self.first_odom, "no odometry from any UAV: the flight did not start")
-        # On simulated time (lockstep, sim_time) the injections are at fault_after_s of simulated
-        # time, where sim_node's own (--freeze-mocap) is; on wall time fault_after_s after the
-        # first odometry.
-        t_inject = self.fault_after if rospy.get_param("/use_sim_time", False) else self.first_odom + self.fault_after
+        t_end = time.time() + self.p.timeout_s
+        self.wait_until(lambda: self.observer.first_odom is not None, t_end, "the first odometry")
+        self.assertIsNotNone(self.observer.first_odom, "no odometry from any UAV: the flight did not start")
+        t_inject = injection_time(self.p.fault_after_s, self.observer.first_odom, rospy.get_param("/use_sim_time", False))
         self.wait_until(lambda: rospy.get_time() >= t_inject, t_end, "the injection time")
-        if self.kill_master:
-            self.injected["master"] = rospy.get_time()
-            rosnode.kill_nodes(["/master"])
-        if self.foreign_uav:
-            send_foreign_lcm(self.foreign_uav, self.foreign_count)
-        for i, kind in sorted(self.faults.items()):
-            if kind in ("kill_position", "restart_position"):
-                self.injected[i] = rospy.get_time()
-                rosnode.kill_nodes(["/uav%d/position_node" % i])
-            elif kind == "nan_setpoint":
-                m = AttitudeSetpoint()
-                m.header.stamp = rospy.Time.now()
-                m.thrust_N = float("nan")
-                m.motors_enabled = True
-                self.injected[i] = rospy.get_time()
-                self.nan_pub[i].publish(m)
-            elif kind in SIM_FAULT_BOUND_S:
-                self.injected[i] = t_inject  # sim_node injects it at this simulated time
-        self.wait_until(lambda: os.path.exists(self.truth_file), t_end, "sim_node's ground truth")
-        self.assertTrue(os.path.exists(self.truth_file), "sim_node wrote no ground truth within the timeout")
-        time.sleep(0.5)
-        with open(self.truth_file) as f:
-            truth = json.load(f)
-
-        with self.lock:
-            if not self.tracking_topic:
-                self.compute_tracking()
-            rate_summary = {k: (min(v), sum(v) / len(v), self.nominal[k]) for k, v in self.rates.items() if v}
-            report = {"truth": truth, "tracking_error_m": self.tracking, "tracking_samples": self.tracking_samples,
-                      "tracking_source": self.tracking_topic or "raw /uav<i>/vp and /uav<i>/odom",
-                      "tracking_probe": dict(self.probe) if self.tracking_topic else None,
-                      "loop_rates_hz": {k: {"min": a, "mean": b, "nominal": c} for k, (a, b, c) in rate_summary.items()},
-                      "takeovers": {str(i): {"reason": r, "reaction_s": rt, "takeover_time": tt,
-                                             "after_injection_s": ((t_recv if self.faults.get(i) in ON_RECEIPT else tt) -
-                                                                   self.injected[i]) if i in self.injected else None,
-                                             "after_onset_s": ((t_recv if self.faults.get(i) in ON_RECEIPT else tt) -
-                                                               self.onset(i, self.faults[i]))
-                                             if i in self.injected and i in self.faults else None}
-                                    for i, (r, tt, rt, t_recv) in self.takeovers.items()},
-                      "foreign_lcm_messages": dict(self.foreign),
-                      "final_modes": {str(i): s.mode for i, s in self.status.items()},
-                      "master": dict(self.master),
-                      "loop_overruns": {k: {"overruns": o, "missed_deadlines": m, "wake_latency_max_us": w}
-                                        for k, (o, m, w) in self.overruns.items()},
-                      "faults": {str(i): k for i, k in self.faults.items()},
-                      "hop_latency_us": dict(self.hops),
-                      "master_lost_max_ut_mps": {str(i): u for i, u in self.ut_after_kill.items()}}
+        self.injector.inject(t_inject)
+        truth_file = self.p.truth_file
+        self.wait_until(lambda: os.path.exists(truth_file), t_end, "sim_node's ground truth")
+        self.assertTrue(os.path.exists(truth_file), "sim_node wrote no ground truth within the timeout")
+        report = self.observer.report(read_truth(truth_file))
+        if self.p.recorder and self.p.bag:
+            report["recording"] = stop_recorder(self.p.recorder, self.p.bag, self.p.recorder_close_timeout_s,
+                                                rosnode.kill_nodes, rospy.is_shutdown)
+        elif self.p.recorder or self.p.bag:
+            print("flight_monitor: ~recorder and ~bag go together (recorder %r, bag %r): no recording awaited"
+                  % (self.p.recorder, self.p.bag))
         if "--rostest" in sys.argv:
             print(json.dumps(report, indent=1, sort_keys=True))
         if self.report_file:
             with open(self.report_file, "w") as f:
                 json.dump(report, f, indent=1, sort_keys=True)
-
-        # ---- ground truth
-        self.assertEqual(truth["uav_uav_contacts"], 0, "UAV-UAV contact")
-        self.assertEqual(truth["collisions"], 0, "UAV-obstacle collision (touchdowns excluded)")
-        if not self.faults:
-            if self.expect_through and truth["uavs_past_line"] >= 0:  # -1: no line to pass (free space)
-                self.assertEqual(truth["uavs_past_line"], truth["num_uavs"], "not all UAVs through the passage")
-            self.assertEqual(truth["separations"], 0, "separation (an edge of G beyond d_sep)")
-        # ---- passivity: E(k) >= 0 throughout (PSPM's guarantee, whatever the links do)
-        self.assertGreater(self.master["samples"], 100, "too few /master/state samples")
-        self.assertGreaterEqual(self.master["min_energy_J"], 0.0, "energy reservoir went negative")
-        # ---- loop rates
-        self.assertGreater(len(rate_summary), 0, "no loop diagnostics received")
-        for k, (lo, mean, nom) in sorted(rate_summary.items()):
-            self.assertGreaterEqual(mean, self.min_rate_fraction * nom,
-                                    "loop %s: mean achieved %.1f Hz < %.0f %% of %.0f Hz" %
-                                    (k, mean, 100 * self.min_rate_fraction, nom))
-        # ---- clean UAVs: no takeover while flying, tracking bounded
-        for i in range(1, self.n + 1):
-            if i in self.faults:
-                continue
-            if i in self.below_threshold:
-                # Its faults are real, only too small for a takeover: a mocap offset or a gyro bias
-                # below the thresholds moves the UAV off its VP, so the tracking bar is not its.
-                self.assertNotIn(i, self.takeovers, "uav%d: taken over by faults below their thresholds" % i)
-                print("flight_monitor: uav%d (faults below the thresholds): not taken over, tracking %.3f m" %
-                      (i, self.tracking[i]))
-                continue
-            self.assertNotIn(i, self.takeovers, "uav%d (not given a fault): taken over (%s)" %
-                             (i, self.takeovers[i][0] if i in self.takeovers else ""))
-            self.assertLess(self.tracking[i], self.max_tracking, "uav%d: tracking error %.3f m" % (i, self.tracking[i]))
-        self.assertGreater(self.tracking_samples, 100, "too few VP/odometry pairs")
-        # ---- faulted UAVs: right reason, within 100 ms, landed
-        for i, kind in self.faults.items():
-            self.assertIn(i, self.takeovers, "uav%d: no takeover after %s" % (i, kind))
-            r, tt, rt, _ = self.takeovers[i]
-            self.assertEqual(r, EXPECTED_REASON[kind], "uav%d: takeover reason" % i)
-            # The reaction is the Safe Module's own detection latency: from the last good input
-            # (the last setpoint of a killed node, the frozen pose's first repeat) or the bad one
-            # (NaN) to the takeover. The takeover must also follow the injection (the monitor's
-            # rosnode kill / publication, which take their own time to act: within 1 s).
-            self.assertLessEqual(rt, REACTION_BOUND_S.get(kind, 0.1) + TIME_ROUNDING_S,
-                                 "uav%d: %s: the Safe Module took %.0f ms" % (i, kind, 1e3 * rt))
-            # The reaction measured here from the effective onset: the rule's bound plus one period.
-            t_taken = self.takeovers[i][3] if kind in ON_RECEIPT else tt
-            bound, period = INDEPENDENT_BOUND_S[kind]
-            independent = t_taken - self.onset(i, kind)
-            self.independent[i] = independent
-            self.assertLessEqual(independent, bound + SAFE_PERIOD_S + period + TIME_ROUNDING_S,
-                                 "uav%d: %s: taken over %.1f ms after the onset, more than the rule's %.0f ms (+ %.0f ms "
-                                 "to its next step) + one period (%.1f ms)" % (i, kind, 1e3 * independent, 1e3 * bound,
-                                                                              1e3 * SAFE_PERIOD_S, 1e3 * period))
-            if kind in SIM_FAULT_BOUND_S:
-                t_seen = self.takeovers[i][3] if kind in ON_RECEIPT else tt
-                self.assertGreaterEqual(t_seen - self.injected[i], -TIME_ROUNDING_S,
-                                        "uav%d: takeover before the onset" % i)
-                self.assertLessEqual(t_seen - self.injected[i], SIM_FAULT_BOUND_S[kind], "uav%d: %s: takeover %.3f s "
-                                     "after the onset" % (i, kind, t_seen - self.injected[i]))
-            else:
-                self.assertGreaterEqual(tt - self.injected[i], -TIME_ROUNDING_S,
-                                        "uav%d: takeover before the injection" % i)
-                self.assertLessEqual(tt - self.injected[i], 1.0, "uav%d: takeover %.3f s after the injection" %
-                                     (i, tt - self.injected[i]))
-            self.assertEqual(self.status[i].mode, "landed", "uav%d did not land (mode %s)" % (i, self.status[i].mode))
-            if kind == "restart_position":  # roslaunch restarted it; the takeover stays latched
-                self.assertTrue(rosnode.rosnode_ping("/uav%d/position_node" % i, max_count=1),
-                                "uav%d: the position node was not restarted" % i)
-        # ---- foreign LCM traffic: counted by every reader of the port it was sent to, by no other
-        if self.foreign_uav:
-            readers = ["uav%d %s" % (self.foreign_uav, layer) for layer in ("position", "safe_module", "vp")]
-            for key, n in sorted(self.foreign.items()):
-                if key in readers:
-                    self.assertGreaterEqual(n, 0.9 * self.foreign_count, "%s: %d of %d foreign LCM messages counted"
-                                            % (key, n, self.foreign_count))
-                    self.assertLessEqual(n, self.foreign_count, "%s: %d foreign LCM messages counted, %d sent"
-                                         % (key, n, self.foreign_count))
-                else:
-                    self.assertEqual(n, 0, "%s: foreign LCM messages counted on a port they were not sent to" % key)
-            for key in readers:
-                self.assertIn(key, self.foreign, "no diagnostics of %s" % key)
-        # ---- the master lost: the clean UAVs' command decays to zero (stale after 0.5 s)
-        if self.kill_master:
-            clean = [i for i in range(1, self.n + 1) if i not in self.faults]
-            for i in clean:
-                self.assertIn(i, self.ut_after_kill, "uav%d: no VP state after the master was lost" % i)
-                self.assertLess(self.ut_after_kill[i], 0.01, "uav%d: |u^t| %.3f m/s 1.5 s after the master was "
-                                "lost" % (i, self.ut_after_kill[i]))
-                self.assertNotIn(i, self.takeovers, "uav%d: takeover after the master was lost" % i)
+        judge_flight(report, self.p, self, lambda node: rosnode.rosnode_ping(node, max_count=1))
 
 
 def print_summary(report):

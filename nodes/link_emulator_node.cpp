@@ -1,7 +1,7 @@
 // link_emulator_node (optional, 1 kHz): the master <-> UAV "Internet" of Section II-D for the
 // ROS flight, so the ROS flight can show PSPM (eq. (16), Theorem 1) under imperfect
-// communication. The same model as the scenario runner: one links::NetworkLink per UAV and
-// direction (delay, jitter, loss, reordering, duplication; include/swarm_teleop/links/network_link.hpp),
+// communication. The same model as the scenario runner: one wire::NetworkLink per UAV and
+// direction (delay, jitter, loss, reordering, duplication; include/swarm_teleop/wire/network_link.hpp),
 // parameters from the scenario's `network` section (network.delay_ms, ...; --set / ~set
 // overrides), seeds derived from the scenario seed exactly as the runner derives them.
 //
@@ -33,10 +33,11 @@
 #include "swarm_teleop/ros/periodic_loop.hpp"
 
 #include <lcm/lcm-cpp.hpp>
-#include "swarm_teleop/links/network_link.hpp"
+#include "swarm_teleop/wire/network_link.hpp"
 #include "swarm_teleop/core/seed_streams.hpp"
 
 namespace st = swarm_teleop;
+namespace wire = swarm_teleop::wire;
 
 namespace {
 
@@ -45,15 +46,15 @@ constexpr double kLoopHz = 1000.0;
 // One direction of one UAV's link: what goes in on `in` comes out on `out` after the link.
 template <class Msg>
 struct Relay {
-  Relay(const st::links::NetworkLinkParams& p, std::uint64_t seed) : link(p, seed) {}
-  st::links::NetworkLink<Msg> link;
+  Relay(const st::wire::NetworkLinkParams& p, std::uint64_t seed) : link(p, seed) {}
+  st::wire::NetworkLink<Msg> link;
   ros::Publisher out;
   void deliver(double t_s) {
     link.poll(t_s, [this](const Msg& m) { out.publish(m); });
   }
 };
 
-void printCounts(const char* dir, int id, const st::links::NetworkLinkCounts& c) {
+void printCounts(const char* dir, int id, const st::wire::NetworkLinkCounts& c) {
   std::fprintf(stderr, "  uav%d %s: sent %llu lost %llu reordered %llu duplicated %llu delivered %llu\n", id, dir,
                static_cast<unsigned long long>(c.sent), static_cast<unsigned long long>(c.lost),
                static_cast<unsigned long long>(c.reordered), static_cast<unsigned long long>(c.duplicated),

@@ -33,6 +33,7 @@
 
 namespace st = swarm_teleop;
 namespace ll = swarm_teleop::links;
+namespace wire = swarm_teleop::wire;
 using st::core::Vec3;
 
 namespace {
@@ -91,7 +92,7 @@ class PositionNode {
  private:
   /// Every accepted pose goes into the tracker at once (sampling stamps), and out as "mocap".
   void onMocap(const lcm::ReceiveBuffer* rb) {
-    st::links::MocapSample s;
+    st::wire::MocapSample s;
     auto r = ll::receiveMocap(rb->data, rb->data_size, ctx_.id, mocap_limits_, &mocap_seq_, &s);
     if (r == st::core::Rejection::kNone && !layer_.observeMocap(s.stamp_s, s.pos_ned_m, s.rpy_rad))
       r = layer_.tracker().health().last;
@@ -147,7 +148,7 @@ class PositionNode {
   ros::Publisher pub_mocap_, pub_sp_, pub_odom_, pub_acc_;
   tf2_ros::TransformBroadcaster tf_;
   ros::Time t0_;
-  const ll::MocapLimits mocap_limits_{};
+  const wire::MocapLimits mocap_limits_{};
   ll::SeqFilter mocap_seq_;
   st::core::InputHealth mocap_health_, vp_health_;
   const int tf_div_ = st::ros_util::tfDivider(ctx_.sc.rates.position_hz);

@@ -35,6 +35,7 @@
 
 namespace st = swarm_teleop;
 namespace ll = swarm_teleop::links;
+namespace wire = swarm_teleop::wire;
 using st::core::Vec3;
 
 namespace {
@@ -95,7 +96,7 @@ class SafeModuleNode {
     else safe_.observeInvalidSetpoint(nowS());  // the core takes over on it
   }
   void onMocap(const lcm::ReceiveBuffer* rb) {
-    st::links::MocapSample smp;
+    st::wire::MocapSample smp;
     // A bad or repeated sample is simply not news: the core sees the feed as stale.
     if (ll::receiveMocap(rb->data, rb->data_size, ctx_.id, mocap_limits_, &mocap_seq_, &smp) != st::core::Rejection::kNone) return;
     safe_.observeMocap(nowS(), smp.stamp_s, smp.pos_ned_m, smp.rpy_rad);
@@ -155,7 +156,7 @@ class SafeModuleNode {
   ros::Publisher pub_sp_, pub_status_;
   ros::ServiceServer srv_;
   ros::Time t0_;
-  const ll::MocapLimits mocap_limits_{};
+  const wire::MocapLimits mocap_limits_{};
   ll::SeqFilter mocap_seq_;
   std::uint64_t iter_ = 0;
 };

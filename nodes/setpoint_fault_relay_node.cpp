@@ -1,6 +1,6 @@
 // setpoint_fault_relay_node (test tool, like link_emulator_node): the faults of one UAV's
 // setpoint stream in the ROS flight. It sits between that UAV's position node and its Safe
-// Module and applies links::SetpointFaults, the code the scenario runner applies its scenario
+// Module and applies wire::SetpointFaults, the code the scenario runner applies its scenario
 // faults of the same kinds with (sim::StackFaults), so that a fault means the same in both:
 //
 //   "/uav<i>/setpoint_raw" (position_node, remapped) -> faults -> "/uav<i>/setpoint" (safe_module)
@@ -31,12 +31,13 @@
 
 #include "swarm_teleop/AttitudeSetpoint.h"
 #include "swarm_teleop/adapters/ros_conversions.hpp"
-#include "swarm_teleop/links/setpoint_faults.hpp"
+#include "swarm_teleop/wire/setpoint_faults.hpp"
 #include "swarm_teleop/ros/node_support.hpp"
 #include "swarm_teleop/ros/params.hpp"
 
 namespace st = swarm_teleop;
-using st::links::SetpointFault;
+namespace wire = swarm_teleop::wire;
+using st::wire::SetpointFault;
 
 namespace {
 
@@ -67,7 +68,7 @@ std::vector<SetpointFault> loadFaults(const ros::NodeHandle& pnh) {
         if (kv.second.getType() != XmlRpc::XmlRpcValue::TypeString)
           throw st::ros_util::ParamLoadError(key + ".kind: expected a string");
         const std::string kind = static_cast<std::string>(kv.second);
-        if (!st::links::parseSetpointFaultKind(kind, &f.kind))
+        if (!st::wire::parseSetpointFaultKind(kind, &f.kind))
           throw st::ros_util::ParamLoadError(key + ".kind: unknown kind '" + kind +
                                              "' (position_silent, nan_setpoint, setpoint_rate, setpoint_stall, setpoint_tilt)");
         have_kind = true;
@@ -95,9 +96,9 @@ int relayMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   std::vector<SetpointFault> list = loadFaults(pnh);
   st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({"faults"}));
   for (const SetpointFault& f : list)
-    ROS_INFO("setpoint_fault_relay uav%d: %s from %.3f s for %.3f s, magnitude %g", id, st::links::toString(f.kind), f.at_s,
+    ROS_INFO("setpoint_fault_relay uav%d: %s from %.3f s for %.3f s, magnitude %g", id, st::wire::toString(f.kind), f.at_s,
              f.duration_s, f.magnitude);
-  st::links::SetpointFaults faults(std::move(list));
+  st::wire::SetpointFaults faults(std::move(list));
 
   struct Counts {
     unsigned long long received = 0, passed = 0, withheld = 0, invalid = 0, unconverted = 0;
@@ -116,7 +117,7 @@ int relayMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
           return;
         }
         const ros::Time now = ros::Time::now();
-        using Fate = st::links::SetpointFaults::Fate;
+        using Fate = st::wire::SetpointFaults::Fate;
         switch (faults.route(now.toSec(), sp, &arriving)) {
           case Fate::kWithheld: ++n.withheld; return;
           case Fate::kInvalid: {

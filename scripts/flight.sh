@@ -62,7 +62,16 @@ roslaunch --wait swarm_teleop sim_flight.launch scenario:="$scenario" duration:=
   monitor:=true required:=false report:="$out/flight_report.json" "${extra[@]}" > "$out/roslaunch.log" 2>&1 || rc=$?
 bag_ram_move "$bag_dir" "$out"
 echo "flight.sh: roslaunch exited $rc; logs in $out"
+recorded=0
+if [ "$record" = true ]; then
+  # Closed and readable, recovered when the recorder was killed before it closed the bag.
+  if bag_finish "$out/flight.bag"; then
+    echo "flight.sh: recorded $out/flight.bag"
+  else
+    echo "flight.sh: the flight's recording is not usable (see above)" >&2; recorded=1
+  fi
+fi
 [ -f "$out/flight_truth.json" ] || { echo "flight.sh: no ground truth written (sim_node failed?)" >&2; tail -30 "$out/roslaunch.log" >&2; exit 1; }
 # The monitor's verdict and summary (printed into the roslaunch log).
 sed -n '/^flight_monitor: /,$p' "$out/roslaunch.log" | grep -E '^(flight_monitor|  )' | sed 's/\x1b\[[0-9;]*m//g' | tee "$out/summary.txt"
-grep -q '^flight_monitor: OK' "$out/summary.txt"
+grep -q '^flight_monitor: OK' "$out/summary.txt" && [ "$recorded" = 0 ]

@@ -290,7 +290,7 @@ void SimBridge::beginEvents() {
   if (begun_physics_) {
     if (physics_index_ % static_cast<std::uint64_t>(imu_div_) == 0) {
       for (int i = 0; i < num_uavs_; ++i) {
-        links::ImuSample smp = plant_.sampleImu(i);  // always sampled: the noise streams stay the same
+        wire::ImuSample smp = plant_.sampleImu(i);  // always sampled: the noise streams stay the same
         if (!faults_.imu(i, time_s(), &smp)) continue;
         if (clock_jumps_) smp.stamp_s -= 1e-9 * static_cast<double>(clockLag_ns(i));  // on the UAV's clock
         const msg::imu_t m = links::toLcm(smp, i + 1);

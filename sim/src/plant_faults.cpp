@@ -37,7 +37,7 @@ const FaultSpec* PlantFaults::active(int i, FaultKind k, double t_s) const {
   return nullptr;
 }
 
-bool PlantFaults::mocap(int i, double t_s, links::MocapSample* s) {
+bool PlantFaults::mocap(int i, double t_s, wire::MocapSample* s) {
   if (faults_.empty()) return true;
   const auto k = static_cast<std::size_t>(i);
   if (active(i, FaultKind::kMocapDropout, t_s)) return false;
@@ -52,7 +52,7 @@ bool PlantFaults::mocap(int i, double t_s, links::MocapSample* s) {
   return true;
 }
 
-bool PlantFaults::imu(int i, double t_s, links::ImuSample* s) const {
+bool PlantFaults::imu(int i, double t_s, wire::ImuSample* s) const {
   if (faults_.empty()) return true;
   if (active(i, FaultKind::kImuLoss, t_s)) return false;
   if (const FaultSpec* f = active(i, FaultKind::kImuBias, t_s)) s->gyro_body_rps.x() += f->magnitude;

@@ -42,8 +42,8 @@ std::vector<OperatorKeyframe> buildScript(YAML::Node list, const std::string& fi
       OperatorKeyframe k;
       k.t_s = s.req("t_s", 0.0, 1e5);
       k.target_m = s.vec3("target_m", Vec3::Zero(), -0.2, 0.2);
-      k.hold = s.flag("hold", false);
-      k.released = s.flag("released", false);
+      k.hold = s.flag("hold", k.hold);
+      k.released = s.flag("released", k.released);
       script.push_back(k);
       YAML::Node r = s.done();
       r.SetStyle(YAML::EmitterStyle::Flow);
@@ -162,8 +162,9 @@ Scenario loadScenario(const std::string& file, const std::vector<std::string>& o
     Section pl = top.sub("plant");
     {
       Section s = pl.sub("vehicle");
-      sc.plant.quadrotor.drag_coeff_Nspm = s.num("drag_coeff_Nspm", 0.05, 0.0, 100.0);
-      sc.plant.quadrotor.collision_radius_m = s.num("collision_radius_m", 0.25, 0.05, 5.0);
+      sc.plant.quadrotor.drag_coeff_Nspm = s.num("drag_coeff_Nspm", sc.plant.quadrotor.drag_coeff_Nspm, 0.0, 100.0);
+      sc.plant.quadrotor.collision_radius_m =
+          s.num("collision_radius_m", sc.plant.quadrotor.collision_radius_m, 0.05, 5.0);
       pl.put("vehicle", s.done());
     }
     {
@@ -178,16 +179,16 @@ Scenario loadScenario(const std::string& file, const std::vector<std::string>& o
     {
       Section mc = pl.sub("mocap");
       mp.position_noise_std_m = mc.num("position_noise_std_m", mp.position_noise_std_m, 0.0, 0.1);
-      mp.attitude_noise_std_rad = mc.num("attitude_noise_std_deg", 0.1, 0.0, 5.0) * kDeg;
-      mp.dropout = mc.num("dropout", 0.0, 0.0, 0.9);
+      mc.numInUnit("attitude_noise_std_deg", &mp.attitude_noise_std_rad, kDeg, 0.0, 5.0);
+      mp.dropout = mc.num("dropout", mp.dropout, 0.0, 0.9);
       pl.put("mocap", mc.done());
     }
     {
       Section s = pl.sub("wind");
       WindParams& w = sc.plant.wind;
-      w.mean_force_ned_N = s.vec3("mean_force_ned_N", Vec3::Zero(), -50.0, 50.0);
-      w.turbulence_std_N = s.num("turbulence_std_N", 0.0, 0.0, 20.0);
-      w.turbulence_tau_s = s.num("turbulence_tau_s", 1.0, 1e-3, 100.0);
+      w.mean_force_ned_N = s.vec3("mean_force_ned_N", w.mean_force_ned_N, -50.0, 50.0);
+      w.turbulence_std_N = s.num("turbulence_std_N", w.turbulence_std_N, 0.0, 20.0);
+      w.turbulence_tau_s = s.num("turbulence_tau_s", w.turbulence_tau_s, 1e-3, 100.0);
       YAML::Node gl = s.raw("gusts");
       YAML::Node gout(YAML::NodeType::Sequence);
       if (gl && !gl.IsNull()) {
@@ -207,7 +208,7 @@ Scenario loadScenario(const std::string& file, const std::vector<std::string>& o
     }
     {
       Section s = pl.sub("device");
-      sc.plant.device.viscous_damping_Nspm = s.num("viscous_damping_Nspm", 0.0, 0.0, 100.0);
+      sc.plant.device.viscous_damping_Nspm = s.num("viscous_damping_Nspm", sc.plant.device.viscous_damping_Nspm, 0.0, 100.0);
       pl.put("device", s.done());
     }
     {
@@ -222,9 +223,9 @@ Scenario loadScenario(const std::string& file, const std::vector<std::string>& o
   {  // ---- the simulated operator
     Section s = top.sub("operator");
     HumanHandParams& h = sc.plant.hand;
-    h.stiffness_Npm = s.num("stiffness_Npm", 150.0, 0.0, 5000.0);
-    h.damping_Nspm = s.num("damping_Nspm", 4.0, 0.0, 200.0);
-    h.max_force_N = s.num("max_force_N", 20.0, 0.1, 100.0);
+    h.stiffness_Npm = s.num("stiffness_Npm", h.stiffness_Npm, 0.0, 5000.0);
+    h.damping_Nspm = s.num("damping_Nspm", h.damping_Nspm, 0.0, 200.0);
+    h.max_force_N = s.num("max_force_N", h.max_force_N, 0.1, 100.0);
     YAML::Node sres;
     h.script = buildScript(s.raw("script"), file, &sres);
     s.put("script", sres);

@@ -50,9 +50,9 @@ struct UavRun {
   stack::UavStack& stack;              // team_.uav(i)
   NetworkLink<DownMsg> downlink;
   NetworkLink<UpMsg> uplink;
-  links::ImuSample imu;                // the newest IMU sample the attitude layer received
+  wire::ImuSample imu;                // the newest IMU sample the attitude layer received
   double imu_rx_s = -std::numeric_limits<double>::infinity();
-  links::MocapSample last_mocap;       // the newest sample delivered (where a restart begins)
+  wire::MocapSample last_mocap;       // the newest sample delivered (where a restart begins)
   StackFaults faults;                  // this UAV's faults of the flight software's side
   double first_fault_s = std::numeric_limits<double>::infinity();  // of any kind
   bool taken_over = false;
@@ -513,7 +513,7 @@ class ScenarioRun {
     for (int i = 0; i < N_; ++i) {
       UavRun& u = uavs_[i];
       ImuSample imu = plant_.sampleImu(i);  // always sampled: the noise streams stay the same
-      if (plant_faults_.imu(i, t, &imu) && links::usableByAttitudeLoop(imu)) {
+      if (plant_faults_.imu(i, t, &imu) && wire::usableByAttitudeLoop(imu)) {
         u.imu = imu;
         u.imu_rx_s = t;
       }

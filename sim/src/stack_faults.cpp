@@ -10,9 +10,9 @@ namespace sim {
 
 namespace {
 
-// The scenario's kinds of the setpoint stream, as links::SetpointFault kinds.
-bool setpointKind(FaultKind k, links::SetpointFault::Kind* out) {
-  using L = links::SetpointFault::Kind;
+// The scenario's kinds of the setpoint stream, as wire::SetpointFault kinds.
+bool setpointKind(FaultKind k, wire::SetpointFault::Kind* out) {
+  using L = wire::SetpointFault::Kind;
   switch (k) {
     case FaultKind::kPositionSilent: *out = L::kSilent; return true;
     case FaultKind::kNanSetpoint: *out = L::kNan; return true;
@@ -23,24 +23,24 @@ bool setpointKind(FaultKind k, links::SetpointFault::Kind* out) {
   }
 }
 
-links::SetpointFaults setpointFaultsOf(const std::vector<FaultSpec>& faults, int uav_id) {
-  std::vector<links::SetpointFault> out;
+wire::SetpointFaults setpointFaultsOf(const std::vector<FaultSpec>& faults, int uav_id) {
+  std::vector<wire::SetpointFault> out;
   for (const FaultSpec& f : faults) {
-    links::SetpointFault s;
+    wire::SetpointFault s;
     if (f.uav != uav_id || !setpointKind(f.kind, &s.kind)) continue;
     s.at_s = f.at_s;
     s.duration_s = f.duration_s;
     s.magnitude = f.magnitude;
     out.push_back(s);
   }
-  return links::SetpointFaults(std::move(out));
+  return wire::SetpointFaults(std::move(out));
 }
 
 }  // namespace
 
 StackFaults::StackFaults(const std::vector<FaultSpec>& faults, int uav_id)
     : uav_id_(uav_id), setpoint_(setpointFaultsOf(faults, uav_id)) {
-  links::SetpointFault::Kind unused;
+  wire::SetpointFault::Kind unused;
   for (const FaultSpec& f : faults)  // the setpoint stream's kinds live in setpoint_ alone
     if (f.uav == uav_id && !isPlantFault(f.kind) && !setpointKind(f.kind, &unused)) faults_.push_back(f);
 }
@@ -72,7 +72,7 @@ bool StackFaults::restartDue(double t_s) {
 
 void StackFaults::deliverSetpoint(double t_s, double t_stack_s, const core::AttitudeSetpoint& sp,
                                   stack::UavStack* stack) {
-  using Fate = links::SetpointFaults::Fate;
+  using Fate = wire::SetpointFaults::Fate;
   switch (setpoint_.route(t_s, sp, &arriving_)) {
     case Fate::kWithheld: return;
     case Fate::kInvalid: return stack->safe.observeInvalidSetpoint(t_stack_s);

@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "swarm_teleop/sim/atomic_file.hpp"
 #include "swarm_teleop/sim/scenario.hpp"
 #include "swarm_teleop/sim/scenario_run.hpp"
 
@@ -150,10 +151,10 @@ int main(int argc, char** argv) {
     return 1;
   }
   const std::string summary_path = out_dir + "/summary.json";
-  std::FILE* f = std::fopen(summary_path.c_str(), "wb");
-  const std::string json = swarm_teleop::sim::summaryJson(sc, s);
-  if (!f || std::fwrite(json.data(), 1, json.size(), f) != json.size() || std::fclose(f) != 0) {
-    std::fprintf(stderr, "scenario_runner: cannot write %s\n", summary_path.c_str());
+  // Atomically: a campaign that reads it never sees half a summary.
+  const std::string err = swarm_teleop::sim::writeFileAtomically(summary_path, swarm_teleop::sim::summaryJson(sc, s));
+  if (!err.empty()) {
+    std::fprintf(stderr, "scenario_runner: %s\n", err.c_str());
     return 1;
   }
 

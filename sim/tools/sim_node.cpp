@@ -52,6 +52,7 @@
 #include "swarm_teleop/links/lcm_link.hpp"
 #include "swarm_teleop/sim/lcm/real_time_pacer.hpp"
 #include "swarm_teleop/sim/lcm/sim_bridge.hpp"
+#include "swarm_teleop/sim/atomic_file.hpp"
 #include "swarm_teleop/sim/flight_figures.hpp"
 #include "swarm_teleop/sim/plant.hpp"
 #include "swarm_teleop/sim/scenario.hpp"
@@ -493,9 +494,10 @@ class SimNode {
     sampleTruth();
     figures_->finish(x_now_);
     const std::string j = truthJson(scenario_.name, *plant_, *bridge_, *pacer_, *figures_, touchdowns_, wall_s, opt_, waits_);
-    std::FILE* f = std::fopen(opt_.truth_out.c_str(), "wb");
-    if (!f || std::fwrite(j.data(), 1, j.size(), f) != j.size() || std::fclose(f) != 0) {
-      std::fprintf(stderr, "sim_node: error: cannot write %s\n", opt_.truth_out.c_str());
+    // Atomically: the flight monitor reads it as soon as it exists.
+    const std::string err = st::sim::writeFileAtomically(opt_.truth_out, j);
+    if (!err.empty()) {
+      std::fprintf(stderr, "sim_node: error: %s\n", err.c_str());
       return rc == 0 ? 1 : rc;
     }
     return rc;

@@ -165,19 +165,19 @@ void readHeader(Section& top, SystemConfig& sc) {
   sc.name = top.str("name", "");
   if (sc.name.empty()) top.fail("name", "missing required key");
   sc.description = top.str("description", "");
-  sc.duration_s = top.num("duration_s", 30.0, 1e-3, 1e5);
-  sc.seed = static_cast<std::uint64_t>(top.integer("seed", 1, 0, 2000000000));
+  sc.duration_s = top.num("duration_s", sc.duration_s, 1e-3, 1e5);
+  sc.seed = static_cast<std::uint64_t>(top.integer("seed", static_cast<int>(sc.seed), 0, 2000000000));
 }
 
 /// rates.* (integers: the runner schedules them on one base tick).
 void readRates(Section& top, SystemConfig& sc) {
   {  // ---- rates
     Section s = top.sub("rates");
-    sc.rates.physics_hz = s.integer("physics_hz", 1000, 1000, 10000);
-    sc.rates.master_hz = s.integer("master_hz", 2500, 100, 10000);
-    sc.rates.attitude_hz = s.integer("attitude_hz", 500, 100, 2000);
-    sc.rates.vp_hz = s.integer("vp_hz", 150, 10, 1000);
-    sc.rates.position_hz = s.integer("position_hz", 120, 10, 1000);
+    sc.rates.physics_hz = s.integer("physics_hz", sc.rates.physics_hz, 1000, 10000);
+    sc.rates.master_hz = s.integer("master_hz", sc.rates.master_hz, 100, 10000);
+    sc.rates.attitude_hz = s.integer("attitude_hz", sc.rates.attitude_hz, 100, 2000);
+    sc.rates.vp_hz = s.integer("vp_hz", sc.rates.vp_hz, 10, 1000);
+    sc.rates.position_hz = s.integer("position_hz", sc.rates.position_hz, 10, 1000);
     top.put("rates", s.done());
   }
 }
@@ -241,7 +241,7 @@ void readUavControl(Section& top, SystemConfig& sc) {
   {
     Section s = top.sub("filter");
     sc.filter.gain_k_per_s = s.num("gain_k_per_s", sc.filter.gain_k_per_s, 0.0, 100.0);
-    sc.filter_aided = s.flag("aided", true);
+    sc.filter_aided = s.flag("aided", sc.filter_aided);
     sc.mocap_tracker_theta = s.num("mocap_tracker_theta", core::MocapTrackerParams{}.theta, 0.05, 0.99);
     top.put("filter", s.done());
   }
@@ -253,15 +253,15 @@ void readSensors(Section& top, SystemConfig& sc) {
   {  // ---- sensors, as the software assumes them (their noise is the plant's)
     Section s = top.sub("sensors");
     Section im = s.sub("imu");
-    links::ImuLimits& il = sc.imu_limits;
-    il.accel_resolution_mps2 = im.num("accel_resolution_g", 0.0039, 1e-6, 0.1) * core::kGravity_mps2;
-    il.accel_range_mps2 = im.num("accel_range_g", 2.0, 0.5, 100.0) * core::kGravity_mps2;
-    il.gyro_resolution_rps = im.num("gyro_resolution_dps", 0.586, 1e-4, 10.0) * kDeg;
-    il.gyro_range_rps = im.num("gyro_range_dps", 300.0, 10.0, 5000.0) * kDeg;
+    wire::ImuLimits& il = sc.imu_limits;
+    im.numInUnit("accel_resolution_g", &il.accel_resolution_mps2, core::kGravity_mps2, 1e-6, 0.1);
+    im.numInUnit("accel_range_g", &il.accel_range_mps2, core::kGravity_mps2, 0.5, 100.0);
+    im.numInUnit("gyro_resolution_dps", &il.gyro_resolution_rps, kDeg, 1e-4, 10.0);
+    im.numInUnit("gyro_range_dps", &il.gyro_range_rps, kDeg, 10.0, 5000.0);
     s.put("imu", im.done());
     Section mc = s.sub("mocap");
     sc.mocap.rate_hz = mc.num("rate_hz", sc.rates.position_hz, 1.0, 1000.0);
-    sc.mocap.latency_s = mc.num("latency_ms", 5.0, 0.0, 1000.0) * 1e-3;
+    mc.numInUnit("latency_ms", &sc.mocap.latency_s, 1e-3, 0.0, 1000.0);
     s.put("mocap", mc.done());
     top.put("sensors", s.done());
   }
@@ -380,7 +380,7 @@ void readTeleoperation(Section& top, SystemConfig& sc) {
     sc.pspm.E0_J = s.num("E0", sc.pspm.E0_J, 0.0, 1e4);
     sc.pspm.E_max_J = s.num("E_max", sc.pspm.E_max_J, 0.0, 1e4);
     if (sc.pspm.E0_J > sc.pspm.E_max_J) s.fail(s.key("E0"), "must not exceed pspm.E_max");
-    sc.pspm.zoh_compensation = s.flag("zoh_compensation", false);
+    sc.pspm.zoh_compensation = s.flag("zoh_compensation", sc.pspm.zoh_compensation);
     top.put("pspm", s.done());
   }
   {
@@ -401,20 +401,19 @@ void readTeleoperation(Section& top, SystemConfig& sc) {
   }
 }
 
-/// One emulated link's section (network.* and team_network.*: links::NetworkLinkParams).
-links::NetworkLinkParams readLink(Section& top, const std::string& name) {
-  links::NetworkLinkParams n;
+/// One emulated link's section (network.* and team_network.*: wire::NetworkLinkParams).
+wire::NetworkLinkParams readLink(Section& top, const std::string& name, wire::NetworkLinkParams n) {
   Section s = top.sub(name);
-  n.delay_s = s.num("delay_ms", 20.0, 0.0, 10000.0) * 1e-3;
-  n.jitter_s = s.num("jitter_ms", 0.0, 0.0, 10000.0) * 1e-3;
-  n.loss = s.num("loss", 0.0, 0.0, 0.99);
-  n.reorder = s.num("reorder", 0.0, 0.0, 1.0);
-  n.duplicate = s.num("duplicate", 0.0, 0.0, 1.0);
-  n.reorder_extra_s = s.num("reorder_extra_ms", n.reorder_extra_s * 1e3, 1e-3, 10000.0) * 1e-3;
-  n.dup_lag_s = s.num("dup_lag_ms", n.dup_lag_s * 1e3, 1e-3, 10000.0) * 1e-3;
-  n.burst_len = s.num("burst_len", 1.0, 1.0, 1e4);
-  n.outage_at_s = s.num("outage_at_s", 0.0, 0.0, 1e6);
-  n.outage_s = s.num("outage_s", 0.0, 0.0, 1e6);
+  s.numInUnit("delay_ms", &n.delay_s, 1e-3, 0.0, 10000.0);
+  s.numInUnit("jitter_ms", &n.jitter_s, 1e-3, 0.0, 10000.0);
+  n.loss = s.num("loss", n.loss, 0.0, 0.99);
+  n.reorder = s.num("reorder", n.reorder, 0.0, 1.0);
+  n.duplicate = s.num("duplicate", n.duplicate, 0.0, 1.0);
+  s.numInUnit("reorder_extra_ms", &n.reorder_extra_s, 1e-3, 1e-3, 10000.0);
+  s.numInUnit("dup_lag_ms", &n.dup_lag_s, 1e-3, 1e-3, 10000.0);
+  n.burst_len = s.num("burst_len", n.burst_len, 1.0, 1e4);
+  n.outage_at_s = s.num("outage_at_s", n.outage_at_s, 0.0, 1e6);
+  n.outage_s = s.num("outage_s", n.outage_s, 0.0, 1e6);
   top.put(name, s.done());
   return n;
 }
@@ -422,16 +421,16 @@ links::NetworkLinkParams readLink(Section& top, const std::string& name) {
 /// network.*: the emulated master <-> UAV link; team_network.*: the emulated link between the
 /// vehicles (the team exchange of the ROS flight's link emulator).
 void readNetwork(Section& top, SystemConfig& sc) {
-  sc.network = readLink(top, "network");
-  sc.team_network = readLink(top, "team_network");
+  sc.network = readLink(top, "network", sc.network);
+  sc.team_network = readLink(top, "team_network", sc.team_network);
 }
 
 /// device.*: the Omega.3 as its data sheet gives it (eq. (3)).
 void readDevice(Section& top, SystemConfig& sc) {
   {  // ---- haptic device, eq. (3) (Omega.3), as its data sheet gives it
     Section s = top.sub("device");
-    sc.device.half_edge_m = s.num("half_edge_m", 0.06, 0.01, 1.0);
-    sc.device.force_limit_N = s.num("force_limit_N", 10.0, 0.1, 1e3);
+    sc.device.half_edge_m = s.num("half_edge_m", sc.device.half_edge_m, 0.01, 1.0);
+    sc.device.force_limit_N = s.num("force_limit_N", sc.device.force_limit_N, 0.1, 1e3);
     core::OperatorPresenceParams& pr = sc.presence;  // the deadman (core::OperatorPresenceParams)
     pr.sensor = s.flag("presence_sensor", pr.sensor);
     pr.release_s = s.num("release_s", pr.release_s, 0.0, 10.0);
@@ -458,6 +457,7 @@ stack::AttitudeLayerParams attitudeLayerParams(const SystemConfig& sys) {
   p.control = sys.attitude;
   p.fallback = sys.attitude_fallback;
   p.rotor_fault = sys.rotor_fault;
+  p.heartbeat_divider = std::max(1, sys.rates.attitude_hz / kHeartbeatHz);
   return p;
 }
 

@@ -61,7 +61,7 @@ std::int64_t toUtime(double t_s) {
 
 // ---------------------------------------------------------------- outbound
 
-msg::imu_t toLcm(const ImuSample& s, int uav_id) {
+msg::imu_t toLcm(const wire::ImuSample& s, int uav_id) {
   msg::imu_t m{};
   m.utime = toUtime(s.stamp_s);
   m.uav_id = uav_id;
@@ -74,7 +74,7 @@ msg::imu_t toLcm(const ImuSample& s, int uav_id) {
   return m;
 }
 
-msg::mocap_t toLcm(const MocapSample& s, int uav_id) {
+msg::mocap_t toLcm(const wire::MocapSample& s, int uav_id) {
   msg::mocap_t m{};
   m.utime = toUtime(s.stamp_s);
   m.uav_id = uav_id;
@@ -140,7 +140,7 @@ std::int64_t tickTime_ns(std::int64_t tick, std::int64_t base_hz) {
 
 // ---------------------------------------------------------------- inbound
 
-Rejection fromLcm(const msg::imu_t& m, int expected_uav_id, const ImuLimits& l, ImuSample* out) {
+Rejection fromLcm(const msg::imu_t& m, int expected_uav_id, const wire::ImuLimits& l, wire::ImuSample* out) {
   if (!finite(m.accel_body_mps2) || !finite(m.gyro_body_rps)) return Rejection::kNonFinite;
   if (m.uav_id != expected_uav_id || m.seq < 1 || (m.flags & ~kKnownImuFlags) != 0) {
     return Rejection::kMalformed;
@@ -149,7 +149,7 @@ Rejection fromLcm(const msg::imu_t& m, int expected_uav_id, const ImuLimits& l, 
       !withinAbs(m.gyro_body_rps, l.gyro_range_rps + l.gyro_resolution_rps)) {
     return Rejection::kOutOfRange;
   }
-  ImuSample s;
+  wire::ImuSample s;
   s.stamp_s = fromUtime(m.utime);
   s.accel_body_mps2 = copyIn(m.accel_body_mps2);
   s.gyro_body_rps = copyIn(m.gyro_body_rps);
@@ -161,15 +161,15 @@ Rejection fromLcm(const msg::imu_t& m, int expected_uav_id, const ImuLimits& l, 
   return Rejection::kNone;
 }
 
-Rejection fromLcm(const msg::mocap_t& m, int expected_uav_id, const MocapLimits& l,
-                  MocapSample* out) {
+Rejection fromLcm(const msg::mocap_t& m, int expected_uav_id, const wire::MocapLimits& l,
+                  wire::MocapSample* out) {
   if (!finite(m.pos_ned_m) || !finite(m.rpy_rad)) return Rejection::kNonFinite;
   if (m.uav_id != expected_uav_id || m.seq < 1) return Rejection::kMalformed;
   if (m.utime < 0 || !withinAbs(m.pos_ned_m, l.max_abs_pos_m) ||
       !withinAbs(m.rpy_rad, l.max_abs_angle_rad)) {
     return Rejection::kOutOfRange;
   }
-  MocapSample s;
+  wire::MocapSample s;
   s.stamp_s = fromUtime(m.utime);
   s.deliver_s = s.stamp_s;
   s.pos_ned_m = copyIn(m.pos_ned_m);
@@ -285,11 +285,11 @@ Rejection fromLcm(const msg::hand_target_t& m, const HandTargetLimits& l, HandTa
 
 // ---------------------------------------------------------------- streams
 
-Rejection receiveMocap(const void* data, std::uint32_t size, int uav_id, const MocapLimits& limits,
-                       SeqFilter* seq, MocapSample* out) {
+Rejection receiveMocap(const void* data, std::uint32_t size, int uav_id, const wire::MocapLimits& limits,
+                       SeqFilter* seq, wire::MocapSample* out) {
   swarm_teleop_lcm::mocap_t m;
   if (!decodeLcm(data, size, &m)) return Rejection::kMalformed;
-  MocapSample s;
+  wire::MocapSample s;
   Rejection r = fromLcm(m, uav_id, limits, &s);
   if (r == Rejection::kNone) r = seq->check(s.seq);
   if (r == Rejection::kNone) *out = s;

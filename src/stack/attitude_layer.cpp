@@ -10,6 +10,8 @@ void AttitudeLayerParams::validate() const {
   control.validate();
   fallback.validate();
   rotor_fault.validate();
+  if (heartbeat_divider < 1)
+    throw core::ParamError("attitude.heartbeat_divider: " + std::to_string(heartbeat_divider) + " must be >= 1");
 }
 
 AttitudeLayer::AttitudeLayer(const AttitudeLayerParams& params)

@@ -2,13 +2,13 @@
 // stack alone (no ROS, no LCM, no Bullet): N quadrotor rigid-body models (1)-(2) with rotor lag,
 // flying the team the runner flies (stack::Team: each UAV the nodes' own stack, VP (10)-(12) with
 // the proximity term (10') and eq. (14) at 150 Hz, position loop (7)-(8) with the mocap tracker at
-// 120 Hz, the Safe Module at 500 Hz, complementary filter (III-B) and attitude loop (9) with its
+// 120 Hz, the Safe Module at 250 Hz, complementary filter (III-B) and attitude loop (9) with its
 // fallback at 500 Hz); the master side (stack::MasterSide: eq. (15), PSPM and (16)) at 2.5 kHz on
 // the device model (3); and a simulated operator, a spring-damper on the device towards a
 // scripted target, who pushes the 2 m square of experiment 1 through the 2.5 m gap of a wall and
 // lets go.
 //
-// All loops run on one integer base tick of 1/15000 s (LCM of 2500, 1000, 500, 150, 120 Hz), so
+// All loops run on one integer base tick of 1/15000 s (LCM of 2500, 1000, 500, 250, 150, 120 Hz), so
 // every rate is exact. The network between master and UAVs is a fixed delay. The motion capture is the true pose; the IMU adds white noise.
 // Prints its figures and exits 0 when the flight met the paper's outcomes.
 //
@@ -47,7 +47,7 @@ namespace {
 
 constexpr long kBaseHz = 15000;  // every loop rate divides it
 constexpr long kPhysicsDiv = kBaseHz / 1000, kMasterDiv = kBaseHz / 2500, kAttitudeDiv = kBaseHz / 500,
-               kSafeDiv = kBaseHz / 500, kVpDiv = kBaseHz / 150, kPositionDiv = kBaseHz / 120;
+               kSafeDiv = kBaseHz / 250, kVpDiv = kBaseHz / 150, kPositionDiv = kBaseHz / 120;
 
 /// One UAV's plant model (rigid body, rotor lag); its flight stack is the team's.
 struct Uav {
@@ -137,8 +137,8 @@ struct World {
     stack.position.tracker.theta = 0.5;
     stack.safe.module.setpoint_nominal_rate_hz = 120.0;
     stack.safe.module.hover_controller = pos;
-    stack.safe.rate_hz = 500.0;     // with the attitude loop: the setpoint waits at most 2 ms
-    stack.safe.output_divider = 4;  // 500 Hz / 120 Hz
+    // The Safe Module at the stack's default rate (250 Hz, an output every 2nd step), as the
+    // system configuration runs it; kSafeDiv schedules it at that rate.
     stack.attitude.filter = cf;
     stack.attitude.filter_aided = !o.paper_filter;
     stack.attitude.control = AttitudeControlParams{};
@@ -236,7 +236,7 @@ class Demo {
       const sk::PositionLayerOutput& o = stack.stepPosition(t);
       if (o.valid) stack.deliverSetpoint(t, o.setpoint);
     }
-    if (tick % kSafeDiv == 0) stack.stepSafe(t);
+    if (tick % kSafeDiv == 0) stack.stepSafe(t);  // kBaseHz / kSafeDiv == stack.safe.rate_hz (checked at start)
     if (tick % kAttitudeDiv == 0) {  // IMU -> complementary filter -> eq. (9) -> mixer
       const Vec3 w = u.body.state().rate_body_rps;
       const Vec3 gyro = w + Vec3(gyro_noise_(rng_), gyro_noise_(rng_), gyro_noise_(rng_));
@@ -329,6 +329,11 @@ int main(int argc, char** argv) {
   Options o;
   if (!parseOptions(argc, argv, &o)) return 2;
   const World world(o);
+  if (static_cast<double>(kBaseHz / kSafeDiv) != world.stack.safe.rate_hz) {
+    std::fprintf(stderr, "core_demo: the Safe Module's rate %.1f Hz is not the schedule's %ld Hz\n",
+                 world.stack.safe.rate_hz, kBaseHz / kSafeDiv);
+    return 1;
+  }
   Demo demo(o, world);
   demo.run();
   return demo.report() ? 0 : 1;

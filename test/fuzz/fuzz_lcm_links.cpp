@@ -15,6 +15,7 @@
 #include "swarm_teleop_lcm/sim_clock_t.hpp"
 
 namespace l = swarm_teleop::links;
+namespace wire = swarm_teleop::wire;
 using swarm_teleop::core::Rejection;
 using swarm_teleop::fuzz::require;
 using swarm_teleop::fuzz::requireFinite;
@@ -37,8 +38,8 @@ extern "C" int fuzz_lcm_links(const std::uint8_t* data, std::size_t size) {
   switch (kind) {
     case 0:
       decodeThen<swarm_teleop_lcm::imu_t>(p, n, [](const auto& m) {
-        l::ImuSample s;
-        const l::ImuLimits lim;
+        wire::ImuSample s;
+        const wire::ImuLimits lim;
         if (l::fromLcm(m, 1, lim, &s) == Rejection::kNone) {
           requireFinite(s.accel_body_mps2);
           requireFinite(s.gyro_body_rps);
@@ -49,8 +50,8 @@ extern "C" int fuzz_lcm_links(const std::uint8_t* data, std::size_t size) {
       break;
     case 1:
       decodeThen<swarm_teleop_lcm::mocap_t>(p, n, [](const auto& m) {
-        l::MocapSample s;
-        if (l::fromLcm(m, 1, l::MocapLimits{}, &s) == Rejection::kNone) {
+        wire::MocapSample s;
+        if (l::fromLcm(m, 1, wire::MocapLimits{}, &s) == Rejection::kNone) {
           requireFinite(s.pos_ned_m);
           requireFinite(s.rpy_rad);
         }
@@ -110,9 +111,9 @@ extern "C" int fuzz_lcm_links(const std::uint8_t* data, std::size_t size) {
       break;
     default: {  // the mocap receiver with its sequence filter, twice (a duplicate must be stale)
       l::SeqFilter seq;
-      l::MocapSample s;
-      const Rejection a = l::receiveMocap(p, static_cast<std::uint32_t>(n), 1, l::MocapLimits{}, &seq, &s);
-      const Rejection b = l::receiveMocap(p, static_cast<std::uint32_t>(n), 1, l::MocapLimits{}, &seq, &s);
+      wire::MocapSample s;
+      const Rejection a = l::receiveMocap(p, static_cast<std::uint32_t>(n), 1, wire::MocapLimits{}, &seq, &s);
+      const Rejection b = l::receiveMocap(p, static_cast<std::uint32_t>(n), 1, wire::MocapLimits{}, &seq, &s);
       if (a == Rejection::kNone) {
         requireFinite(s.pos_ned_m);
         require(b == Rejection::kStale);

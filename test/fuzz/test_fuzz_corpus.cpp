@@ -26,6 +26,7 @@ extern "C" int fuzz_system_config(const std::uint8_t* data, std::size_t size);
 
 namespace fs = std::filesystem;
 namespace l = swarm_teleop::links;
+namespace wire = swarm_teleop::wire;
 
 namespace {
 
@@ -74,10 +75,10 @@ TEST(FuzzCorpus, SystemConfig) { EXPECT_GT(replay("system_config", fuzz_system_c
 // Valid messages of the links' own encoders are accepted by the decoders the harness drives, and
 // run through the harness (seed files with SWARM_FUZZ_WRITE_SEEDS).
 TEST(FuzzCorpus, ValidSeedsReachTheValidation) {
-  l::ImuSample imu;
+  wire::ImuSample imu;
   imu.stamp_s = 1.0, imu.seq = 3, imu.valid = true;
   imu.accel_body_mps2 = swarm_teleop::core::Vec3(0.1, -0.2, -9.8);
-  l::MocapSample mo;
+  wire::MocapSample mo;
   mo.stamp_s = 1.0, mo.seq = 4;
   mo.pos_ned_m = swarm_teleop::core::Vec3(1, 2, -1.5);
   l::RotorCommand rc;
@@ -91,10 +92,10 @@ TEST(FuzzCorpus, ValidSeedsReachTheValidation) {
   const auto d = withKind(3, l::toLcm(hs));
   const auto e = withKind(8, l::toLcm(mo, 1));  // the mocap receiver
   for (const auto* v : {&a, &b, &c, &d, &e}) fuzz_lcm_links(v->data(), v->size());
-  l::ImuSample si;
-  EXPECT_EQ(l::fromLcm(l::toLcm(imu, 1), 1, l::ImuLimits{}, &si), swarm_teleop::core::Rejection::kNone);
-  l::MocapSample sm;
-  EXPECT_EQ(l::fromLcm(l::toLcm(mo, 1), 1, l::MocapLimits{}, &sm), swarm_teleop::core::Rejection::kNone);
+  wire::ImuSample si;
+  EXPECT_EQ(l::fromLcm(l::toLcm(imu, 1), 1, wire::ImuLimits{}, &si), swarm_teleop::core::Rejection::kNone);
+  wire::MocapSample sm;
+  EXPECT_EQ(l::fromLcm(l::toLcm(mo, 1), 1, wire::MocapLimits{}, &sm), swarm_teleop::core::Rejection::kNone);
   maybeWrite("imu", a), maybeWrite("mocap", b), maybeWrite("rotor", c), maybeWrite("haptic_state", d),
       maybeWrite("mocap_receiver", e);
 }

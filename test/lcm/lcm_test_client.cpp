@@ -52,6 +52,7 @@
 
 namespace st = swarm_teleop;
 namespace ll = swarm_teleop::links;
+namespace wire = swarm_teleop::wire;
 namespace msg = swarm_teleop_lcm;
 using Clock = std::chrono::steady_clock;
 
@@ -276,7 +277,7 @@ class Client {
       ++imu_bad_;
       return;
     }
-    st::links::ImuSample s;
+    st::wire::ImuSample s;
     if (ll::fromLcm(m, o_.uav, imu_limits_, &s) != st::core::Rejection::kNone) {
       ++imu_bad_;
       return;
@@ -319,9 +320,9 @@ class Client {
 
   void onMocap(const lcm::ReceiveBuffer* rbuf, const std::string&) {
     msg::mocap_t m;
-    st::links::MocapSample s;
+    st::wire::MocapSample s;
     if (!ll::decodeLcm(rbuf->data, rbuf->data_size, &m) ||
-        ll::fromLcm(m, o_.uav, ll::MocapLimits{}, &s) != st::core::Rejection::kNone) {
+        ll::fromLcm(m, o_.uav, wire::MocapLimits{}, &s) != st::core::Rejection::kNone) {
       ++mocap_bad_;
       return;
     }
@@ -459,7 +460,7 @@ class Client {
   Ports p_;
   std::string imu_ch_, mocap_ch_, rotor_ch_, force_ch_;
   double hover_N_ = 0.0;
-  ll::ImuLimits imu_limits_;
+  wire::ImuLimits imu_limits_;
   bool started_ = false;
   std::int64_t utime0_ = 0, last_imu_utime_ = 0, rotor_seq_ = 0, force_seq_ = 0;
   Clock::time_point wall0_;

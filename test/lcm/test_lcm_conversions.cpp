@@ -27,6 +27,7 @@
 
 namespace st = swarm_teleop;
 namespace ll = swarm_teleop::links;
+namespace wire = swarm_teleop::wire;
 namespace msg = swarm_teleop_lcm;
 using st::core::Rejection;
 using st::core::Vec3;
@@ -57,10 +58,10 @@ Vec3 randVec(std::mt19937_64& rng, double a) {
 
 TEST(LcmConversions, ImuRoundTripThroughTheWireIsExact) {
   std::mt19937_64 rng(11);
-  const ll::ImuLimits lim;
+  const wire::ImuLimits lim;
   int n = 0;
   for (int k = 0; k < 2000; ++k) {
-    st::links::ImuSample s;
+    st::wire::ImuSample s;
     s.stamp_s = 1e-6 * static_cast<double>(rng() % 4000000000ULL);  // whole microseconds
     s.accel_body_mps2 = randVec(rng, lim.accel_range_mps2);
     s.gyro_body_rps = randVec(rng, lim.gyro_range_rps);
@@ -70,7 +71,7 @@ TEST(LcmConversions, ImuRoundTripThroughTheWireIsExact) {
     s.seq = 1 + rng() % 1000000;
     const int id = 1 + static_cast<int>(rng() % 64);
     const msg::imu_t m = wireRoundTrip(ll::toLcm(s, id));
-    st::links::ImuSample back;
+    st::wire::ImuSample back;
     ASSERT_EQ(ll::fromLcm(m, id, lim, &back), Rejection::kNone);
     EXPECT_NEAR(back.stamp_s, s.stamp_s, 1e-9);
     EXPECT_EQ(back.accel_body_mps2, s.accel_body_mps2);
@@ -87,13 +88,13 @@ TEST(LcmConversions, ImuRoundTripThroughTheWireIsExact) {
 TEST(LcmConversions, MocapHapticAndRotorRoundTrips) {
   std::mt19937_64 rng(12);
   for (int k = 0; k < 1000; ++k) {
-    st::links::MocapSample s;
+    st::wire::MocapSample s;
     s.stamp_s = 1e-6 * static_cast<double>(rng() % 100000000ULL);
     s.pos_ned_m = randVec(rng, 100.0);
     s.rpy_rad = randVec(rng, 3.0);
     s.seq = 1 + rng() % 1000;
-    st::links::MocapSample ms;
-    ASSERT_EQ(ll::fromLcm(wireRoundTrip(ll::toLcm(s, 3)), 3, ll::MocapLimits{}, &ms), Rejection::kNone);
+    st::wire::MocapSample ms;
+    ASSERT_EQ(ll::fromLcm(wireRoundTrip(ll::toLcm(s, 3)), 3, wire::MocapLimits{}, &ms), Rejection::kNone);
     EXPECT_EQ(ms.pos_ned_m, s.pos_ned_m);
     EXPECT_EQ(ms.rpy_rad, s.rpy_rad);
     EXPECT_NEAR(ms.stamp_s, s.stamp_s, 1e-9);
@@ -148,12 +149,12 @@ TEST(LcmValidation, NonFiniteAnywhereIsRejectedAndNothingIsWritten) {
   int cases = 0;
   for (double bad : {kNaN, kInf, -kInf}) {
     for (int f = 0; f < 6; ++f) {
-      msg::imu_t m = ll::toLcm(st::links::ImuSample{}, 1);
+      msg::imu_t m = ll::toLcm(st::wire::ImuSample{}, 1);
       m.seq = 1;
       (f < 3 ? m.accel_body_mps2[f] : m.gyro_body_rps[f - 3]) = bad;
-      st::links::ImuSample out;
+      st::wire::ImuSample out;
       out.seq = 777;
-      EXPECT_EQ(ll::fromLcm(m, 1, ll::ImuLimits{}, &out), Rejection::kNonFinite);
+      EXPECT_EQ(ll::fromLcm(m, 1, wire::ImuLimits{}, &out), Rejection::kNonFinite);
       EXPECT_EQ(out.seq, 777u);
       ++cases;
     }
@@ -162,9 +163,9 @@ TEST(LcmValidation, NonFiniteAnywhereIsRejectedAndNothingIsWritten) {
       m.uav_id = 1;
       m.seq = 1;
       (f < 3 ? m.pos_ned_m[f] : m.rpy_rad[f - 3]) = bad;
-      st::links::MocapSample out;
+      st::wire::MocapSample out;
       out.seq = 777;
-      EXPECT_EQ(ll::fromLcm(m, 1, ll::MocapLimits{}, &out), Rejection::kNonFinite);
+      EXPECT_EQ(ll::fromLcm(m, 1, wire::MocapLimits{}, &out), Rejection::kNonFinite);
       EXPECT_EQ(out.seq, 777u);
       ++cases;
     }
@@ -205,16 +206,16 @@ TEST(LcmValidation, NonFiniteAnywhereIsRejectedAndNothingIsWritten) {
 }
 
 TEST(LcmValidation, WrongUavIdSeqAndFlagsAreMalformed) {
-  msg::imu_t imu = ll::toLcm(st::links::ImuSample{}, 2);
+  msg::imu_t imu = ll::toLcm(st::wire::ImuSample{}, 2);
   imu.seq = 5;
-  st::links::ImuSample s;
-  EXPECT_EQ(ll::fromLcm(imu, 2, ll::ImuLimits{}, &s), Rejection::kNone);
-  EXPECT_EQ(ll::fromLcm(imu, 1, ll::ImuLimits{}, &s), Rejection::kMalformed);
+  st::wire::ImuSample s;
+  EXPECT_EQ(ll::fromLcm(imu, 2, wire::ImuLimits{}, &s), Rejection::kNone);
+  EXPECT_EQ(ll::fromLcm(imu, 1, wire::ImuLimits{}, &s), Rejection::kMalformed);
   imu.flags = 8;  // unknown bit
-  EXPECT_EQ(ll::fromLcm(imu, 2, ll::ImuLimits{}, &s), Rejection::kMalformed);
+  EXPECT_EQ(ll::fromLcm(imu, 2, wire::ImuLimits{}, &s), Rejection::kMalformed);
   imu.flags = 0;
   imu.seq = 0;
-  EXPECT_EQ(ll::fromLcm(imu, 2, ll::ImuLimits{}, &s), Rejection::kMalformed);
+  EXPECT_EQ(ll::fromLcm(imu, 2, wire::ImuLimits{}, &s), Rejection::kMalformed);
 
   msg::rotor_command_t rc{};
   rc.uav_id = 3;
@@ -228,8 +229,8 @@ TEST(LcmValidation, WrongUavIdSeqAndFlagsAreMalformed) {
   msg::mocap_t mc{};
   mc.uav_id = 7;
   mc.seq = 1;
-  st::links::MocapSample ms;
-  EXPECT_EQ(ll::fromLcm(mc, 6, ll::MocapLimits{}, &ms), Rejection::kMalformed);
+  st::wire::MocapSample ms;
+  EXPECT_EQ(ll::fromLcm(mc, 6, wire::MocapLimits{}, &ms), Rejection::kMalformed);
 
   // A payload of another type (fingerprint mismatch) or a truncated one does not decode.
   msg::haptic_force_t hf{};
@@ -243,10 +244,10 @@ TEST(LcmValidation, WrongUavIdSeqAndFlagsAreMalformed) {
 }
 
 TEST(LcmValidation, RangesAtTheirEdges) {
-  const ll::ImuLimits il;
-  msg::imu_t imu = ll::toLcm(st::links::ImuSample{}, 1);
+  const wire::ImuLimits il;
+  msg::imu_t imu = ll::toLcm(st::wire::ImuSample{}, 1);
   imu.seq = 1;
-  st::links::ImuSample s;
+  st::wire::ImuSample s;
   imu.accel_body_mps2[2] = -(il.accel_range_mps2 + il.accel_resolution_mps2);
   EXPECT_EQ(ll::fromLcm(imu, 1, il, &s), Rejection::kNone);
   imu.accel_body_mps2[2] = std::nextafter(imu.accel_body_mps2[2], -1e9);
@@ -298,12 +299,12 @@ TEST(LcmValidation, RangesAtTheirEdges) {
   msg::mocap_t mc{};
   mc.uav_id = 1;
   mc.seq = 1;
-  st::links::MocapSample ms;
+  st::wire::MocapSample ms;
   mc.rpy_rad[2] = 7.0;
-  EXPECT_EQ(ll::fromLcm(mc, 1, ll::MocapLimits{}, &ms), Rejection::kOutOfRange);
+  EXPECT_EQ(ll::fromLcm(mc, 1, wire::MocapLimits{}, &ms), Rejection::kOutOfRange);
   mc.rpy_rad[2] = 0.0;
   mc.pos_ned_m[0] = 2e4;
-  EXPECT_EQ(ll::fromLcm(mc, 1, ll::MocapLimits{}, &ms), Rejection::kOutOfRange);
+  EXPECT_EQ(ll::fromLcm(mc, 1, wire::MocapLimits{}, &ms), Rejection::kOutOfRange);
 }
 
 // ---------------------------------------------------------------- streams

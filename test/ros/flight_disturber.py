@@ -12,9 +12,12 @@ While the flight runs it
     sim_node, every node, the recorder, the monitor), less this node and its hogs. It is what a
     host stall does to the flight, a freeze of the whole machine as the VM was seen to do, made
     repeatable.
-At shutdown it writes ~report (JSON): every stop with its simulated time, the wall time the
-processes stood still and how many were stopped, and the hogs' CPU seconds, so that the test
-can check that the disturbance really happened (test_ros_flight.sh, case stalls_injected).
+It writes ~report (JSON): every stop with its simulated time, the wall time the processes
+stood still and how many were stopped, and the hogs' CPU seconds, so that the test can check
+that the disturbance really happened (test_ros_flight.sh, case stalls_injected). The report is
+written when the node starts, after every stop and at shutdown, each time whole (a temporary
+file renamed over it): on a busy machine the teardown may kill this node before its shutdown
+ends, and the report of every stop made is there all the same.
 
 It runs itself at SCHED_FIFO 70 when permitted (above the whole flight), so that its stops are
 as long as planned however busy the machine is; the hogs run SCHED_OTHER.
@@ -83,6 +86,29 @@ def signal_all(pids, sig):
     return done
 
 
+def hog_figures(procs):
+    """(CPU seconds of the hogs so far, how many are alive)."""
+    cpu = 0.0
+    for p in procs:
+        try:
+            with open("/proc/%d/stat" % p.pid) as f:
+                fields = f.read().rsplit(")", 1)[1].split()
+            cpu += (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+        except (OSError, IndexError, ValueError):
+            pass
+    return cpu, sum(1 for p in procs if p.poll() is None)
+
+
+def write_report(report_file, report, procs):
+    """The report with the hogs' figures of now, written whole (temporary file, then rename)."""
+    report["hog_cpu_s"], report["hogs_alive_at_end"] = hog_figures(procs)
+    if report_file:
+        tmp = "%s.tmp.%d" % (report_file, os.getpid())
+        with open(tmp, "w") as f:
+            json.dump(report, f, indent=1)
+        os.replace(tmp, report_file)
+
+
 def main():
     rospy.init_node("flight_disturber")
     fifo = FIFO
@@ -108,6 +134,7 @@ def main():
     me = os.getpid()
     root = os.getppid()
     report = {"seed": seed, "planned_s": instants, "stop_s": stop_s, "hogs": hogs, "fifo": fifo, "stops": []}
+    write_report(report_file, report, procs)
     try:
         for t in instants:
             while not rospy.is_shutdown() and rospy.get_time() < t:
@@ -126,26 +153,15 @@ def main():
                                     "processes": n})
             rospy.loginfo("flight_disturber: stopped %d processes at simulated %.3f s for %.0f ms", n, sim0,
                           1e3 * (time.monotonic() - w0))
+            write_report(report_file, report, procs)
         while not rospy.is_shutdown():
             time.sleep(0.1)
     finally:
-        cpu = 0.0
-        alive = sum(1 for p in procs if p.poll() is None)
+        write_report(report_file, report, procs)  # before the hogs are stopped: their figures
         for p in procs:
-            try:
-                with open("/proc/%d/stat" % p.pid) as f:
-                    fields = f.read().rsplit(")", 1)[1].split()
-                cpu += (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
-            except (OSError, IndexError, ValueError):
-                pass
             p.kill()
             p.wait()
-        report["hog_cpu_s"] = cpu
-        report["hogs_alive_at_end"] = alive
-        if report_file:
-            with open(report_file, "w") as f:
-                json.dump(report, f, indent=1)
-        print("flight_disturber: %d stops, hogs %.1f CPU s" % (len(report["stops"]), cpu))
+        print("flight_disturber: %d stops, hogs %.1f CPU s" % (len(report["stops"]), report["hog_cpu_s"]))
 
 
 if __name__ == "__main__":

@@ -15,6 +15,8 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -47,6 +49,27 @@ double percentile(std::vector<double> v, double p) {
   if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
   return v[std::min(v.size() - 1, static_cast<std::size_t>(p * static_cast<double>(v.size())))];
+}
+
+// The wall-clock bounds. The bookkeeping (the grid, every grid point run or counted missed, a
+// stall counted and the grid kept) is exact and asserted always. How precisely the host keeps
+// time is not the code's property but the machine's: `make test` holds it to margins that a
+// machine three times slower and busy still keeps; the real-time tier (`make test-realtime`,
+// SWARM_TELEOP_REALTIME_TESTS=1, docs/testing.md) to the precision this loop gives on an idle
+// machine at SCHED_FIFO.
+struct WallBounds {
+  double rate_hz_off;        // |achieved - 500 Hz|
+  double span_s_off;         // |ROS-time span - 3 s|
+  double monotonic_s_off;    // |monotonic span - ROS-time span|
+  std::int64_t max_stall_jump;  // deadlines skipped by a 50 ms stall (24-26 on an idle machine)
+  double first_wake_ms;      // the first wake after the stall, after its deadline
+  double p50_wake_us;        // median wake latency after the stall
+  const char* tier;
+};
+WallBounds wallBounds() {
+  const char* rt = std::getenv("SWARM_TELEOP_REALTIME_TESTS");
+  if (rt && std::string(rt) == "1") return {5.0, 0.1, 0.02, 26, 2.0, 1000.0, "real-time tier"};
+  return {25.0, 0.3, 0.1, 40, 10.0, 4000.0, "make test margins"};
 }
 
 #define SKIP_UNLESS_WALL()                                                  \
@@ -83,8 +106,9 @@ TEST(LoopDiagnosticsLevel, ThresholdsAt95And80Percent) {
 
 // 500 Hz for 3 s of wall time: achieved rate within 1 % and every deadline exactly on the
 // grid start + k*period (integer ns), k strictly increasing.
-TEST(PeriodicLoopWall, RateWithinOnePercentAndNoDrift) {
+TEST(PeriodicLoopWall, RateOnItsGridAndNoDrift) {
   SKIP_UNLESS_WALL();
+  const WallBounds b = wallBounds();
   PeriodicLoop loop(params("wall_500", 500.0));
   ASSERT_EQ(loop.periodNs(), 2000000);
   std::vector<Tick> ticks;
@@ -122,29 +146,30 @@ TEST(PeriodicLoopWall, RateWithinOnePercentAndNoDrift) {
               "%zu, last grid index %lld, missed %llu, "
               "overruns %llu\n  rate: LoopStats %.3f Hz, measured %.3f Hz (%.3f %% off)\n"
               "  wake latency p50 %.1f us p99 %.1f us max %.1f us, exec max %.1f us, off-grid %zu\n"
-              "  realtime: %s\n",
+              "  realtime: %s; bounds: %s\n",
               setup_s, steady_span_s, span_s, ticks.size(), static_cast<long long>(prev_k),
               static_cast<unsigned long long>(s.missed_deadlines),
               static_cast<unsigned long long>(s.overruns), s.achieved_rate_hz, rate_measured,
               100.0 * (rate_measured - 500.0) / 500.0, percentile(lat_us, 0.5),
               percentile(lat_us, 0.99), s.latency_max_s * 1e6, s.exec_max_s * 1e6, off_grid,
-              loop.realtimeStatus().message.c_str());
+              loop.realtimeStatus().message.c_str(), b.tier);
   EXPECT_EQ(off_grid, 0u);
-  EXPECT_NEAR(rate_measured, 500.0, 5.0);
-  EXPECT_NEAR(s.achieved_rate_hz, 500.0, 5.0);
+  EXPECT_NEAR(rate_measured, 500.0, b.rate_hz_off);
+  EXPECT_NEAR(s.achieved_rate_hz, 500.0, b.rate_hz_off);
   EXPECT_EQ(s.iterations, ticks.size());
   // Bookkeeping invariant: every grid point up to the last is either run or counted missed.
   EXPECT_EQ(static_cast<std::uint64_t>(prev_k + 1), s.iterations + s.missed_deadlines);
   // The loop ran its 3 s of ROS wall time, and the monotonic clock agrees: no drift, and no
   // time lost between iterations that the grid would not show.
-  EXPECT_NEAR(span_s, 3.0, 0.1);
-  EXPECT_NEAR(steady_span_s, span_s, 0.02);
+  EXPECT_NEAR(span_s, 3.0, b.span_s_off);
+  EXPECT_NEAR(steady_span_s, span_s, b.monotonic_s_off);
 }
 
 // A 50 ms stall inside one iteration at 500 Hz skips ~25 deadlines: they are counted, the grid
 // index jumps by exactly missed+1 and the loop wakes on the grid again afterwards.
 TEST(PeriodicLoopWall, StallCountsMissedDeadlinesAndRealigns) {
   SKIP_UNLESS_WALL();
+  const WallBounds b = wallBounds();
   PeriodicLoop loop(params("wall_stall", 500.0));
   std::vector<Tick> ticks;
   ticks.reserve(2000);
@@ -177,15 +202,15 @@ TEST(PeriodicLoopWall, StallCountsMissedDeadlinesAndRealigns) {
               static_cast<unsigned long long>(missed_after), static_cast<long long>(jump),
               static_cast<long long>(other_skips), static_cast<unsigned long long>(s.overruns),
               first_after_ms, percentile(lat_after_us, 0.5), percentile(lat_after_us, 0.99));
-  EXPECT_GE(jump, 24);
-  EXPECT_LE(jump, 26);
+  EXPECT_GE(jump, 24);  // a 50 ms sleep never returns early
+  EXPECT_LE(jump, b.max_stall_jump);
   EXPECT_EQ(static_cast<std::int64_t>(s.missed_deadlines), jump + other_skips);
   EXPECT_EQ(static_cast<std::uint64_t>(k.back() + 1), s.iterations + s.missed_deadlines);
   EXPECT_GE(s.overruns, 1u);
   // Re-aligned: the first iteration after the stall is the next future grid point, so it is
   // woken less than one period late, and the loop keeps its grid afterwards.
-  EXPECT_LT(first_after_ms, 2.0);
-  EXPECT_LT(percentile(lat_after_us, 0.5), 1000.0);
+  EXPECT_LT(first_after_ms, b.first_wake_ms);
+  EXPECT_LT(percentile(lat_after_us, 0.5), b.p50_wake_us);
 }
 
 // Diagnostics arrive on /diagnostics from the publisher's own thread, OK at full rate.

@@ -32,6 +32,8 @@ import time
 import unittest
 import xml.etree.ElementTree as ET
 import zlib
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from checks import check  # noqa: E402  (test/scripts/checks.py: raises also under python -O)
 
 TIMEOUT_S = 120
 FIGS = ("fig4_filter.png", "fig7_teleop.png", "fig8_tracking.png", "fig9_trajectories.png", "energy.png")
@@ -71,17 +73,17 @@ def read_png(path):
     """(width, height, colour type, grey array in [0, 1]) of a PNG, decoded with matplotlib."""
     with open(path, "rb") as f:
         data = f.read()
-    assert data[:8] == b"\x89PNG\r\n\x1a\n", "%s: not a PNG signature" % path
+    check(data[:8] == b"\x89PNG\r\n\x1a\n", "%s: not a PNG signature" % path)
     length, ctype = struct.unpack(">I4s", data[8:16])
-    assert ctype == b"IHDR" and length == 13, "%s: first chunk is not IHDR" % path
+    check(ctype == b"IHDR" and length == 13, "%s: first chunk is not IHDR" % path)
     w, h, depth, colour = struct.unpack(">IIBB", data[16:26])
     crc = struct.unpack(">I", data[29:33])[0]
-    assert crc == zlib.crc32(data[12:29]) & 0xffffffff, "%s: IHDR CRC mismatch" % path
+    check(crc == zlib.crc32(data[12:29]) & 0xffffffff, "%s: IHDR CRC mismatch" % path)
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.image as mpimg
     img = mpimg.imread(path)
-    assert img.shape[0] == h and img.shape[1] == w, "%s: decoded %s, IHDR says %dx%d" % (path, img.shape, w, h)
+    check(img.shape[0] == h and img.shape[1] == w, "%s: decoded %s, IHDR says %dx%d" % (path, img.shape, w, h))
     grey = img[..., :3].mean(axis=2) if img.ndim == 3 else img
     return w, h, colour, grey
 

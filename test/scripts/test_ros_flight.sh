@@ -58,15 +58,18 @@ add_case() {
   case_xml=${case_xml//&/\\&}
   sed -i "s#</testsuite>#$case_xml</testsuite>#" "$xml"
 }
-# A recorded flight: the bag must hold every topic a replay needs (rosbag closes it at teardown).
+# A recorded flight: the bag must be closed (the monitor waits for the recorder to close it
+# before the flight ends; ~recorder, ~bag) and hold every topic a replay needs.
 if [ -f "$out/flight.bag" ] || [ -f "$out/flight.bag.active" ]; then
   bag_rc=0
   t0=$(date +%s.%N)
   set +u
   COLCON_CURRENT_PREFIX=$src/install . "$src/install/setup.sh"
   set -u
-  # The flight tests record every stream (record_all): check them all.
-  /usr/bin/python3 "$src/scripts/check_bag.py" --all "$out/flight.bag" > "$out/check_bag.log" 2>&1 || bag_rc=1
+  # Closed and readable (a bag the recorder left open is recovered, and that is said in the
+  # log), then every stream checked (the flight tests record all of them: record_all).
+  { bag_finish "$out/flight.bag" &&
+    /usr/bin/python3 "$src/scripts/check_bag.py" --all "$out/flight.bag"; } > "$out/check_bag.log" 2>&1 || bag_rc=1
   cat "$out/check_bag.log"
   add_case bag_has_expected_topics $bag_rc "$out/check_bag.log" "$(awk "BEGIN { printf \"%.3f\", $(date +%s.%N) - $t0 }")"
 fi

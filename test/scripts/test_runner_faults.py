@@ -24,6 +24,8 @@ import sys
 import tempfile
 import time
 import xml.etree.ElementTree as ET
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from checks import check  # noqa: E402  (test/scripts/checks.py: raises also under python -O)
 
 EXPECTED_REASON = {
     "position_silent": "setpoint_stale",
@@ -75,12 +77,12 @@ def main():
     def clean():
         out = os.path.join(tmp, "clean")
         p = run(runner, scenario, out)
-        assert p.returncode == 0, p.stderr[-2000:]
+        check(p.returncode == 0, p.stderr[-2000:])
         s = summary(out)
-        assert s["takeovers"] == [], "takeovers in a clean flight: %s" % s["takeovers"]
-        assert set(s["final_modes"].values()) == {"pass_through"}, s["final_modes"]
-        assert s["uavs_past_line"] == 4, "past the wall: %s" % s["uavs_past_line"]
-        assert s["collisions"] == 0, "collisions: %s" % s["collisions"]
+        check(s["takeovers"] == [], "takeovers in a clean flight: %s" % s["takeovers"])
+        check(set(s["final_modes"].values()) == {"pass_through"}, s["final_modes"])
+        check(s["uavs_past_line"] == 4, "past the wall: %s" % s["uavs_past_line"])
+        check(s["collisions"] == 0, "collisions: %s" % s["collisions"])
 
     check("clean_flight_has_no_takeover", clean)
 
@@ -91,24 +93,23 @@ def main():
             for rep in (1, 2):
                 out = os.path.join(tmp, "%s_%d" % (kind, rep))
                 p = run(runner, scenario, out, [spec])
-                assert p.returncode == 0, p.stderr[-2000:]
+                check(p.returncode == 0, p.stderr[-2000:])
                 runs.append((summary(out), digest(os.path.join(out, "log.csv"))))
             s = runs[0][0]
             tk = s["takeovers"]
             print("    %s: takeovers %s, final modes %s" % (kind, tk, s["final_modes"]))
-            assert len(tk) == 1, "expected one takeover, got %s" % tk
+            check(len(tk) == 1, "expected one takeover, got %s" % tk)
             t = tk[0]
-            assert t["uav"] == FAULTY, "takeover of UAV %s, fault on UAV %d" % (t["uav"], FAULTY)
-            assert t["reason"] == EXPECTED_REASON[kind], "reason %s, expected %s" % (t["reason"], EXPECTED_REASON[kind])
-            assert t["reaction_s"] is not None and 0.0 <= t["reaction_s"] <= 0.1 + 1e-9, \
-                "reaction %s s (the bar: 0.1 s)" % t["reaction_s"]
-            assert abs(t["at_s"] - (ONSET_S + t["reaction_s"])) < 1e-6, t
+            check(t["uav"] == FAULTY, "takeover of UAV %s, fault on UAV %d" % (t["uav"], FAULTY))
+            check(t["reason"] == EXPECTED_REASON[kind], "reason %s, expected %s" % (t["reason"], EXPECTED_REASON[kind]))
+            check(t["reaction_s"] is not None and 0.0 <= t["reaction_s"] <= 0.1 + 1e-9, "reaction %s s (the bar: 0.1 s)" % t["reaction_s"])
+            check(abs(t["at_s"] - (ONSET_S + t["reaction_s"])) < 1e-6, t)
             modes = s["final_modes"]
-            assert modes[str(FAULTY)] == "landed", "UAV %d ends in %s, not landed" % (FAULTY, modes[str(FAULTY)])
+            check(modes[str(FAULTY)] == "landed", "UAV %d ends in %s, not landed" % (FAULTY, modes[str(FAULTY)]))
             others = {k: v for k, v in modes.items() if k != str(FAULTY)}
-            assert set(others.values()) == {"pass_through"}, "other UAVs: %s" % others
-            assert runs[0][1] == runs[1][1], "log.csv differs between two identical runs"
-            assert runs[0][0]["takeovers"] == runs[1][0]["takeovers"], "takeovers differ between runs"
+            check(set(others.values()) == {"pass_through"}, "other UAVs: %s" % others)
+            check(runs[0][1] == runs[1][1], "log.csv differs between two identical runs")
+            check(runs[0][0]["takeovers"] == runs[1][0]["takeovers"], "takeovers differ between runs")
         return fn
 
     for kind in EXPECTED_REASON:
@@ -125,8 +126,8 @@ def main():
             ("faults={kind: imu_loss}", "faults"),
         ]:
             p = run(runner, scenario, os.path.join(tmp, "bad"), [spec], log_rate=0)
-            assert p.returncode == 2, "%s: exit %d, expected 2" % (spec, p.returncode)
-            assert key in p.stderr, "%s: stderr does not name %s: %s" % (spec, key, p.stderr.strip()[-300:])
+            check(p.returncode == 2, "%s: exit %d, expected 2" % (spec, p.returncode))
+            check(key in p.stderr, "%s: stderr does not name %s: %s" % (spec, key, p.stderr.strip()[-300:]))
 
     check("bad_fault_entries_name_the_key", bad_entries)
 

@@ -26,6 +26,8 @@ import sys
 import tempfile
 import time
 import xml.etree.ElementTree as ET
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from checks import check  # noqa: E402  (test/scripts/checks.py: raises also under python -O)
 
 TIMEOUT_S = 60
 
@@ -120,13 +122,13 @@ def main():
 
     def run_ok(scenario, *args):
         rc, _, err, d = run(scenario, *args)
-        assert rc == 0, "exit %d for %s %s; stderr: %s" % (rc, os.path.basename(scenario), " ".join(args), err.strip())
+        check(rc == 0, "exit %d for %s %s; stderr: %s" % (rc, os.path.basename(scenario), " ".join(args), err.strip()))
         return d
 
     def read_log(d):
         with open(os.path.join(d, "log.csv")) as f:
             lines = f.read().splitlines()
-        assert lines, "log.csv is empty"
+        check(lines, "log.csv is empty")
         return lines[0].split(","), [ln.split(",") for ln in lines[1:]]
 
     def summary(d):
@@ -144,24 +146,24 @@ def main():
         d = run_ok(square, "--duration", "0.5")
         header, rows = read_log(d)
         expected = contract_columns(4)
-        assert header == expected, "header differs from the contract: %s" % first_difference(header, expected)
+        check(header == expected, "header differs from the contract: %s" % first_difference(header, expected))
         bad = [(i + 2, len(r)) for i, r in enumerate(rows) if len(r) != len(expected)]
-        assert not bad, "rows with a wrong field count (line, fields): %s of %d" % (bad[:5], len(expected))
+        check(not bad, "rows with a wrong field count (line, fields): %s of %d" % (bad[:5], len(expected)))
         for i, r in enumerate(rows):
             for j, v in enumerate(r):
                 try:
                     x = float(v)
                 except ValueError:
                     raise AssertionError("line %d column %s: %r is not a number" % (i + 2, header[j], v))
-                assert math.isfinite(x), "line %d column %s: %r is not finite" % (i + 2, header[j], v)
+                check(math.isfinite(x), "line %d column %s: %r is not finite" % (i + 2, header[j], v))
     c.run("a_log_header_is_contract_columns_n4_rows_finite", header_n4)
 
     def header_n9():  # the per-UAV blocks follow uavs.count on a scalable scenario
         d = run_ok(swarm, "--set", "uavs.count=9", "--duration", "0.2")
         header, rows = read_log(d)
         expected = contract_columns(9)
-        assert header == expected, "header differs for N=9: %s" % first_difference(header, expected)
-        assert all(len(r) == len(expected) for r in rows), "a row has a wrong field count"
+        check(header == expected, "header differs for N=9: %s" % first_difference(header, expected))
+        check(all(len(r) == len(expected) for r in rows), "a row has a wrong field count")
     c.run("a_log_header_follows_uavs_count_n9", header_n9)
 
     def rows_default_rate():
@@ -169,11 +171,11 @@ def main():
         d = run_ok(square, "--duration", str(dur))
         _, rows = read_log(d)
         want = int(round(dur * 100)) + 1
-        assert len(rows) == want, "%d rows at the default rate, expected %d" % (len(rows), want)
+        check(len(rows) == want, "%d rows at the default rate, expected %d" % (len(rows), want))
         t = [float(r[0]) for r in rows]
-        assert abs(t[0]) < 1e-9 and abs(t[-1] - dur) < 1e-6, "t from %g to %g, expected 0 to %g" % (t[0], t[-1], dur)
+        check(abs(t[0]) < 1e-9 and abs(t[-1] - dur) < 1e-6, "t from %g to %g, expected 0 to %g" % (t[0], t[-1], dur))
         steps = [b - a for a, b in zip(t, t[1:])]
-        assert all(abs(s - 0.01) < 1e-6 for s in steps), "t steps not 0.01 s: %s" % sorted(set(steps))[:5]
+        check(all(abs(s - 0.01) < 1e-6 for s in steps), "t steps not 0.01 s: %s" % sorted(set(steps))[:5])
     c.run("a_log_rows_at_100hz_default", rows_default_rate)
 
     def rows_rate_10():
@@ -181,7 +183,7 @@ def main():
         d = run_ok(square, "--duration", str(dur), "--log-rate", "10")
         _, rows = read_log(d)
         want = int(round(dur * 10)) + 1
-        assert len(rows) == want, "%d rows at --log-rate 10, expected %d" % (len(rows), want)
+        check(len(rows) == want, "%d rows at --log-rate 10, expected %d" % (len(rows), want))
     c.run("a_log_rows_at_log_rate_10", rows_rate_10)
 
     # ---- (b) determinism
@@ -189,7 +191,7 @@ def main():
 
     def deterministic():
         h1, h2 = sha(run_ok(square, *args_b)), sha(run_ok(square, *args_b))
-        assert h1 == h2, "two identical runs gave different log.csv (sha256 %s vs %s)" % (h1, h2)
+        check(h1 == h2, "two identical runs gave different log.csv (sha256 %s vs %s)" % (h1, h2))
     c.run("b_same_seed_gives_byte_identical_log", deterministic)
 
     def other_seed():
@@ -197,21 +199,21 @@ def main():
         other = list(args_b)
         other[other.index("--seed") + 1] = "8"
         h2 = sha(run_ok(square, *other))
-        assert h1 != h2, "--seed 7 and --seed 8 gave the same log.csv"
+        check(h1 != h2, "--seed 7 and --seed 8 gave the same log.csv")
     c.run("b_other_seed_gives_different_log", other_seed)
 
     # ---- (c) summary.json
     def summary_fields():
         s = summary(run_ok(square, "--duration", "1"))
         missing = [k for k in CONTRACT_SUMMARY if k not in s]
-        assert not missing, "summary.json lacks %s" % missing
+        check(not missing, "summary.json lacks %s" % missing)
         wrong = ["%s=%r" % (k, s[k]) for k, types in CONTRACT_SUMMARY.items()
                  if isinstance(s[k], bool) or not isinstance(s[k], types)
                  or (isinstance(s[k], float) and not math.isfinite(s[k]))]
-        assert not wrong, "wrong types / non-finite: %s" % wrong
-        assert s["sim_time_s"] == 1, "sim_time_s %r for --duration 1" % s["sim_time_s"]
-        assert s["wall_time_s"] > 0, "wall_time_s %r" % s["wall_time_s"]
-        assert s["collisions"] >= 0 and s["separations"] >= 0, "negative counts"
+        check(not wrong, "wrong types / non-finite: %s" % wrong)
+        check(s["sim_time_s"] == 1, "sim_time_s %r for --duration 1" % s["sim_time_s"])
+        check(s["wall_time_s"] > 0, "wall_time_s %r" % s["wall_time_s"])
+        check(s["collisions"] >= 0 and s["separations"] >= 0, "negative counts")
     c.run("c_summary_has_contract_fields_and_types", summary_fields)
 
     def throughput_relation():
@@ -221,9 +223,8 @@ def main():
             want = n * s["sim_time_s"] / s["wall_time_s"]
             got = s["uav_seconds_per_wall_second"]
             # wall_time_s is printed to ~1e-9 s, so the relation holds to ~1e-6 relative.
-            assert abs(got - want) <= 1e-5 * want + 1e-6, \
-                "%s: uav_seconds_per_wall_second %r != N*sim/wall = %d*%r/%r = %r" % (
-                    os.path.basename(scenario), got, n, s["sim_time_s"], s["wall_time_s"], want)
+            check(abs(got - want) <= 1e-5 * want + 1e-6, "%s: uav_seconds_per_wall_second %r != N*sim/wall = %d*%r/%r = %r" % (
+                    os.path.basename(scenario), got, n, s["sim_time_s"], s["wall_time_s"], want))
     c.run("c_uav_seconds_per_wall_second_is_n_sim_over_wall", throughput_relation)
 
     def params_reflect_overrides():
@@ -231,14 +232,14 @@ def main():
                            "--set", "network.delay_ms=42", "--set", "pspm.K_f=[1,2,3]",
                            "--set", "teleop.lambda=7.5", "--set", "sets.control=[2,3]"))
         p = s["params"]
-        assert p["network"]["delay_ms"] == 42, "params.network.delay_ms = %r" % p["network"]["delay_ms"]
-        assert p["pspm"]["K_f"] == [1, 2, 3], "params.pspm.K_f = %r" % p["pspm"]["K_f"]
-        assert p["teleop"]["lambda"] == 7.5, "params.teleop.lambda = %r" % p["teleop"]["lambda"]
-        assert p["sets"]["control"] == [2, 3], "params.sets.control = %r" % p["sets"]["control"]
-        assert p["duration_s"] == 0.2, "params.duration_s = %r" % p["duration_s"]
+        check(p["network"]["delay_ms"] == 42, "params.network.delay_ms = %r" % p["network"]["delay_ms"])
+        check(p["pspm"]["K_f"] == [1, 2, 3], "params.pspm.K_f = %r" % p["pspm"]["K_f"])
+        check(p["teleop"]["lambda"] == 7.5, "params.teleop.lambda = %r" % p["teleop"]["lambda"])
+        check(p["sets"]["control"] == [2, 3], "params.sets.control = %r" % p["sets"]["control"])
+        check(p["duration_s"] == 0.2, "params.duration_s = %r" % p["duration_s"])
         s2 = summary(run_ok(square, "--duration", "0.2", "--log-rate", "0", "--set", "pspm.K_f=2"))
         kf = s2["params"]["pspm"]["K_f"]
-        assert kf == 2 or kf == [2, 2, 2], "scalar pspm.K_f=2 resolved to %r" % kf
+        check(kf == 2 or kf == [2, 2, 2], "scalar pspm.K_f=2 resolved to %r" % kf)
     c.run("c_params_reflect_set_overrides", params_reflect_overrides)
 
     # ---- (d) every contract key accepted
@@ -259,11 +260,11 @@ def main():
             key, val = kv.split("=", 1)
             node = s["params"]
             for part in key.split("."):
-                assert isinstance(node, dict) and part in node, "params has no %s" % key
+                check(isinstance(node, dict) and part in node, "params has no %s" % key)
                 node = node[part]
             want = json.loads(val) if val[0] in "[0123456789-" else val
             # A scalar gain may resolve to the same value on the three axes.
-            assert node == want or node == [want] * 3, "params.%s = %r after --set %s" % (key, node, kv)
+            check(node == want or node == [want] * 3, "params.%s = %r after --set %s" % (key, node, kv))
         key, val = kv.split("=", 1)
         tag = "%s_%s" % (key, val.replace("[", "").replace("]", "").replace(",", "_"))
         c.run("d_set_accepted_%s" % tag, accept)
@@ -271,8 +272,8 @@ def main():
     # ---- (e) errors: exit 2, stderr names the offender
     def expect_error(scenario, args, needle, out=True):
         rc, _, err, _ = run(scenario, *args, out=out)
-        assert rc == 2, "exit code %d (expected 2) for %s; stderr: %s" % (rc, " ".join(args), err.strip())
-        assert needle in err, "stderr does not name %r: %s" % (needle, err.strip())
+        check(rc == 2, "exit code %d (expected 2) for %s; stderr: %s" % (rc, " ".join(args), err.strip()))
+        check(needle in err, "stderr does not name %r: %s" % (needle, err.strip()))
 
     errors = [
         ("unknown_key", square, ["--set", "pspm.Kx=1"], "pspm.Kx", True),
@@ -291,9 +292,9 @@ def main():
     # ---- (f) --log-rate 0
     def log_rate_zero():
         d = run_ok(square, "--duration", "0.5", "--log-rate", "0")
-        assert not os.path.exists(os.path.join(d, "log.csv")), "log.csv written at --log-rate 0"
+        check(not os.path.exists(os.path.join(d, "log.csv")), "log.csv written at --log-rate 0")
         s = summary(d)
-        assert s["sim_time_s"] == 0.5, "summary sim_time_s %r" % s["sim_time_s"]
+        check(s["sim_time_s"] == 0.5, "summary sim_time_s %r" % s["sim_time_s"])
     c.run("f_log_rate_0_writes_summary_only", log_rate_zero)
 
     shutil.rmtree(tmp, ignore_errors=True)

@@ -13,11 +13,11 @@
 #include <vector>
 
 #include "core/test_support.hpp"
-#include "swarm_teleop/links/network_link.hpp"
+#include "swarm_teleop/wire/network_link.hpp"
 
 using swarm_teleop::core::testing::expectParamError;
-using swarm_teleop::links::NetworkLink;
-using swarm_teleop::links::NetworkLinkParams;
+using swarm_teleop::wire::NetworkLink;
+using swarm_teleop::wire::NetworkLinkParams;
 
 namespace {
 

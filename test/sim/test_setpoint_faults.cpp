@@ -1,4 +1,4 @@
-// links::SetpointFaults, the faults of a UAV's setpoint stream that both the scenario runner
+// wire::SetpointFaults, the faults of a UAV's setpoint stream that both the scenario runner
 // (sim::StackFaults) and the ROS flight's setpoint_fault_relay_node apply: what arrives, when,
 // and with what, per kind; and the validation of a fault's fields.
 #include <gtest/gtest.h>
@@ -7,11 +7,11 @@
 #include <string>
 #include <vector>
 
-#include "swarm_teleop/links/setpoint_faults.hpp"
+#include "swarm_teleop/wire/setpoint_faults.hpp"
 
 using swarm_teleop::core::AttitudeSetpoint;
-using swarm_teleop::links::SetpointFault;
-using swarm_teleop::links::SetpointFaults;
+using swarm_teleop::wire::SetpointFault;
+using swarm_teleop::wire::SetpointFaults;
 using Fate = SetpointFaults::Fate;
 using Kind = SetpointFault::Kind;
 
@@ -143,8 +143,8 @@ TEST(SetpointFaults, BadFieldsNameTheKey) {
   EXPECT_NE(message(fault(Kind::kSilent, 1.0, 0.0, 0.0)).find("faults[1].duration_s"), std::string::npos);
   EXPECT_EQ(message(fault(Kind::kStall, 1.0, 1.0, 0.03)), "accepted");
   Kind k;
-  EXPECT_TRUE(swarm_teleop::links::parseSetpointFaultKind("setpoint_stall", &k));
+  EXPECT_TRUE(swarm_teleop::wire::parseSetpointFaultKind("setpoint_stall", &k));
   EXPECT_EQ(k, Kind::kStall);
-  EXPECT_STREQ(swarm_teleop::links::toString(Kind::kTilt), "setpoint_tilt");
-  EXPECT_FALSE(swarm_teleop::links::parseSetpointFaultKind("setpoint_wobble", &k));
+  EXPECT_STREQ(swarm_teleop::wire::toString(Kind::kTilt), "setpoint_tilt");
+  EXPECT_FALSE(swarm_teleop::wire::parseSetpointFaultKind("setpoint_wobble", &k));
 }

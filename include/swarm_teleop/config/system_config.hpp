@@ -36,8 +36,8 @@
 #include "swarm_teleop/core/tracking_leash.hpp"
 #include "swarm_teleop/core/velocity_command.hpp"
 #include "swarm_teleop/core/vp_integrator.hpp"
-#include "swarm_teleop/links/network_link.hpp"
-#include "swarm_teleop/links/samples.hpp"
+#include "swarm_teleop/wire/network_link.hpp"
+#include "swarm_teleop/wire/samples.hpp"
 #include "swarm_teleop/stack/attitude_layer.hpp"
 #include "swarm_teleop/stack/position_layer.hpp"
 #include "swarm_teleop/stack/safe_layer.hpp"
@@ -90,7 +90,7 @@ struct SystemConfig {
   bool filter_aided = true;
   /// Memory theta of the mocap alpha-beta-gamma tracker (core/mocap_tracker.hpp), [0.05, 0.99].
   double mocap_tracker_theta = core::MocapTrackerParams{}.theta;
-  links::ImuLimits imu_limits;  ///< the IMU's ranges and resolutions (data sheet)
+  wire::ImuLimits imu_limits;  ///< the IMU's ranges and resolutions (data sheet)
   MocapAssumptions mocap;
   /// The Safe Module's thresholds and rate (safe_module.*); its hover controller and nominal
   /// setpoint rate are the position loop's (set by the loader).
@@ -118,11 +118,19 @@ struct SystemConfig {
   core::OperatorPresenceParams presence;
   /// Each direction master <-> UAV, as emulated by the runner and link_emulator_node
   /// (independent streams); the real network replaces it.
-  links::NetworkLinkParams network;
+  wire::NetworkLinkParams network = emulatedLinkDefaults();
   /// The link between the vehicles, each UAV's VP to the others (the team exchange), as
   /// link_emulator_node emulates it; the real network replaces it. The runner's team exchange is
   /// ideal (stack::Team).
-  links::NetworkLinkParams team_network;
+  wire::NetworkLinkParams team_network = emulatedLinkDefaults();
+
+  /// The emulated links' defaults (network.* and team_network.*): a 20 ms one-way delay and no
+  /// other impairment; the rest is wire::NetworkLinkParams' own defaults.
+  static wire::NetworkLinkParams emulatedLinkDefaults() {
+    wire::NetworkLinkParams n;
+    n.delay_s = 20.0 * 1e-3;
+    return n;
+  }
 
   /// The resolved configuration as YAML text (block style, keys in schema order).
   std::string resolved_yaml;
@@ -133,6 +141,9 @@ struct SystemConfig {
 };
 
 /// The per-UAV stack's layer parameters, as every node and the runner build them.
+/// The attitude loop's heartbeat to the Safe Module [Hz]: the IMU's age, the attitude estimate
+/// and a lost rotor, in the nodes (the Heartbeat message) and the runner alike.
+constexpr int kHeartbeatHz = 100;
 stack::AttitudeLayerParams attitudeLayerParams(const SystemConfig& sys);
 stack::PositionLayerParams positionLayerParams(const SystemConfig& sys);
 stack::SafeLayerParams safeLayerParams(const SystemConfig& sys);

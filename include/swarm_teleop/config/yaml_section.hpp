@@ -123,6 +123,16 @@ class Section {
     out_[k] = fmt(v);
     return v;
   }
+  /// A number the file gives in its own unit (the key's suffix: _deg, _ms, _g, ...), stored in
+  /// SI as *si = value * to_si. The default is the field's own value, i.e. the struct's default,
+  /// kept exactly when the key is absent (and echoed in the file's unit, range-checked).
+  void numInUnit(const std::string& k, double* si, double to_si, double lo, double hi) {
+    if (has(k)) {
+      *si = num(k, 0.0, lo, hi) * to_si;
+    } else {
+      num(k, *si / to_si, lo, hi);
+    }
+  }
   /// A required number.
   double req(const std::string& k, double lo, double hi) {
     if (!has(k)) fail(key(k), "missing required key");

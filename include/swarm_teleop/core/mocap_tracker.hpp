@@ -9,8 +9,8 @@
 //
 // theta in (0, 1) is the memory (critically damped fading memory: larger = smoother, slower).
 // Unlike a finite difference followed by a low-pass (test_mocap_tracker's baseline), which lags
-// a ramp in velocity by ~dt/2 + tau, this tracker has no steady-state lag for constant acceleration, so
-// the position loop's damping acts on the present velocity. The outputs may be predicted
+// a ramp in velocity by ~dt/2 + tau, this tracker has no steady-state lag for constant
+// acceleration, so the position loop's damping acts on the present velocity. The outputs may be predicted
 // forward over the tracker's known latency (outputs at stamp + latency_s).
 //
 // Frames and units: NED, SI. Bad samples (non-finite, stamp not increasing) are rejected and

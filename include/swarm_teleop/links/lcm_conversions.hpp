@@ -26,7 +26,7 @@
 
 #include "swarm_teleop/core/common.hpp"
 #include "swarm_teleop/core/quadrotor_params.hpp"
-#include "swarm_teleop/links/samples.hpp"
+#include "swarm_teleop/wire/samples.hpp"
 
 #include "swarm_teleop_lcm/hand_target_t.hpp"
 #include "swarm_teleop_lcm/haptic_force_t.hpp"
@@ -94,7 +94,7 @@ struct HandTarget {
 
 // ---------------------------------------------------------------- acceptance limits
 
-// ImuLimits and MocapLimits: samples.hpp (the system configuration sets them).
+// wire::ImuLimits and wire::MocapLimits: wire/samples.hpp (the system configuration sets them).
 
 /// Rotor command acceptance: each force in [min_N - tolerance_N, max_N + tolerance_N]; an
 /// accepted force is then clamped to [min_N, max_N] (the tolerance absorbs rounding in the
@@ -137,9 +137,9 @@ inline double fromUtime(std::int64_t utime) { return static_cast<double>(utime) 
 
 /// IMU sample of UAV `uav_id` (1-based). Flags: saturation bits from the sample,
 /// FLAG_REPEATED when !sample.valid (the model rejected its input and repeats its last sample).
-swarm_teleop_lcm::imu_t toLcm(const ImuSample& sample, int uav_id);
+swarm_teleop_lcm::imu_t toLcm(const wire::ImuSample& sample, int uav_id);
 /// Mocap sample of UAV `uav_id`; utime = sample.stamp_s (the sampling time, not the delivery).
-swarm_teleop_lcm::mocap_t toLcm(const MocapSample& sample, int uav_id);
+swarm_teleop_lcm::mocap_t toLcm(const wire::MocapSample& sample, int uav_id);
 swarm_teleop_lcm::rotor_command_t toLcm(const RotorCommand& cmd, int uav_id);
 swarm_teleop_lcm::haptic_state_t toLcm(const HapticDeviceState& state);
 swarm_teleop_lcm::haptic_force_t toLcm(const HapticForceCommand& cmd);
@@ -158,10 +158,10 @@ std::int64_t tickTime_ns(std::int64_t tick, std::int64_t base_hz);
 // the reason and leaves *out untouched.
 
 core::Rejection fromLcm(const swarm_teleop_lcm::imu_t& msg, int expected_uav_id,
-                        const ImuLimits& limits, ImuSample* out);
+                        const wire::ImuLimits& limits, wire::ImuSample* out);
 /// out->deliver_s is set to out->stamp_s (the delivery time is the receiver's knowledge).
 core::Rejection fromLcm(const swarm_teleop_lcm::mocap_t& msg, int expected_uav_id,
-                        const MocapLimits& limits, MocapSample* out);
+                        const wire::MocapLimits& limits, wire::MocapSample* out);
 /// The accepted forces are clamped to [limits.min_N, limits.max_N].
 core::Rejection fromLcm(const swarm_teleop_lcm::rotor_command_t& msg, int expected_uav_id,
                         const RotorLimits& limits, RotorCommand* out);
@@ -238,8 +238,8 @@ class SeqFilter {
 /// One received mocap message of UAV `uav_id`: decoded, validated (fromLcm) and sequence-checked
 /// by `seq` (a duplicate or reordered sample is kStale). *out is written only when accepted.
 /// Shared by every receiver of the tracker's link (position_node, safe_module).
-core::Rejection receiveMocap(const void* data, std::uint32_t size, int uav_id, const MocapLimits& limits,
-                             SeqFilter* seq, MocapSample* out);
+core::Rejection receiveMocap(const void* data, std::uint32_t size, int uav_id, const wire::MocapLimits& limits,
+                             SeqFilter* seq, wire::MocapSample* out);
 
 /// The receiving end of one stream (single threaded, polled by the loop that owns it): keeps only the newest accepted value and the time it was received, counts every
 /// verdict in health(). The loop reads it without waiting.

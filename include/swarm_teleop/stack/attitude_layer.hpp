@@ -33,6 +33,10 @@ struct AttitudeLayerParams {
   core::AttitudeControlParams control;  ///< eq. (9) gains and the vehicle (control.quad)
   core::AttitudeFallbackParams fallback;
   core::RotorFaultParams rotor_fault;
+  /// The heartbeat to the Safe Module (the IMU's age, the attitude estimate, a lost rotor) goes
+  /// out every heartbeat_divider-th step, >= 1. The flight's: attitude_hz / kHeartbeatHz, in
+  /// the nodes and the runner alike (config::attitudeLayerParams); 1 = every step.
+  int heartbeat_divider = 1;
   /// Throws core::ParamError naming the key.
   void validate() const;
 };

@@ -22,6 +22,7 @@
 // same layers one per node or all four in uav_stack_node.
 #pragma once
 
+#include <cstdint>
 #include <cmath>
 #include <vector>
 
@@ -104,14 +105,17 @@ struct UavStack {
     if (o.publish) attitude.observeSetpoint(t_s, o.out.setpoint, o.out.motors_enabled);
     return o;
   }
-  /// The attitude step on the newest IMU; the IMU's age and a lost rotor go to the Safe Module
-  /// (the heartbeat).
+  /// The attitude step on the newest IMU; every heartbeat_divider-th step, the heartbeat: the
+  /// IMU's age, the attitude estimate and a lost rotor go to the Safe Module, as attitude_node's
+  /// heartbeat message carries them.
   const AttitudeLayerOutput& stepAttitude(double t_s, const ImuReading& imu) {
     const core::MocapTracker& tr = position.tracker();
     const AttitudeLayerOutput& o = attitude.step(t_s, imu, position.output().state.yaw_rad, tr.acceleration_ned_mps2());
-    safe.observeImuHeartbeat(t_s, imu.age_s);  // +inf before the first sample: no news
-    if (o.imu_fresh) safe.observeAttitudeEstimate(t_s, o.estimate.roll_rad, o.estimate.pitch_rad);
-    if (o.rotor_fault) safe.observeRotorFault(t_s);
+    if (++attitude_steps_ % attitude.params().heartbeat_divider == 0) {
+      safe.observeImuHeartbeat(t_s, imu.age_s);  // +inf before the first sample: no news
+      if (o.imu_fresh) safe.observeAttitudeEstimate(t_s, o.estimate.roll_rad, o.estimate.pitch_rad);
+      if (o.rotor_fault) safe.observeRotorFault(t_s);
+    }
     return o;
   }
 
@@ -123,6 +127,7 @@ struct UavStack {
 
  private:
   bool position_up_ = true;
+  std::uint64_t attitude_steps_ = 0;
   PositionLayerOutput down_output_;  // valid = false
 };
 

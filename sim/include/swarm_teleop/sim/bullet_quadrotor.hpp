@@ -43,8 +43,9 @@ struct BulletQuadrotorParams {
   double collision_radius_m = 0.25;
   /// Collision cylinder height along z_body [m], (0, 2].
   double collision_height_m = 0.10;
-  /// Linear drag coefficient c_d of delta = -c_d v [N s/m], [0, 100]; 0 = no drag.
-  double drag_coeff_Nspm = 0.0;
+  /// Linear drag coefficient c_d of delta = -c_d v [N s/m], [0, 100]; 0 = no drag (eq. (1)
+  /// without the disturbance). Default 0.05, the scenarios' (plant.vehicle.drag_coeff_Nspm).
+  double drag_coeff_Nspm = 0.05;
   /// Surface friction [0, 10] and restitution [0, 1] (Bullet multiplies the pair's values).
   /// Restitution defaults to 0 on purpose: with Bullet 3.24's speculative contacts a nonzero
   /// pair restitution is erratic (measured head-on at 0.4 m/s: pair value 0.04 -> effective

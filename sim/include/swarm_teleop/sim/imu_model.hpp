@@ -30,7 +30,7 @@
 
 #include "swarm_teleop/core/common.hpp"
 #include "swarm_teleop/sim/ziggurat_normal.hpp"
-#include "swarm_teleop/links/samples.hpp"
+#include "swarm_teleop/wire/samples.hpp"
 
 namespace swarm_teleop {
 namespace sim {
@@ -60,8 +60,8 @@ struct ImuParams {
   /// Throws core::ParamError naming the key ("imu.<field>").
   void validate() const;
   /// The acceptance limits of this sensor's output (its ranges and resolutions).
-  links::ImuLimits limits() const {
-    links::ImuLimits l;
+  wire::ImuLimits limits() const {
+    wire::ImuLimits l;
     l.accel_range_mps2 = accel_range_mps2;
     l.accel_resolution_mps2 = accel_resolution_mps2;
     l.gyro_range_rps = gyro_range_rps;
@@ -71,7 +71,7 @@ struct ImuParams {
 };
 
 /// The model's output is the links' IMU payload (what the MK-Quadro board sends).
-using ImuSample = links::ImuSample;
+using ImuSample = wire::ImuSample;
 
 class ImuModel {
  public:

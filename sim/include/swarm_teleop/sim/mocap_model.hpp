@@ -30,7 +30,7 @@
 #include "swarm_teleop/core/common.hpp"
 #include "swarm_teleop/sim/ziggurat_normal.hpp"
 #include "swarm_teleop/core/rigid_body_model.hpp"
-#include "swarm_teleop/links/samples.hpp"
+#include "swarm_teleop/wire/samples.hpp"
 
 namespace swarm_teleop {
 namespace sim {
@@ -42,8 +42,9 @@ struct MocapParams {
   double latency_s = 0.005;
   /// Position noise standard deviation per axis [m], [0, 0.1]. Default 0.0005.
   double position_noise_std_m = 0.0005;
-  /// Attitude noise standard deviation per angle [rad], [0, 0.1]. Default 0.002.
-  double attitude_noise_std_rad = 0.002;
+  /// Attitude noise standard deviation per angle [rad], [0, 0.1]. Default 0.1 deg (the
+  /// scenarios' plant.mocap.attitude_noise_std_deg).
+  double attitude_noise_std_rad = 0.1 * (core::kPi / 180.0);
   /// Probability that a sample is lost (occlusion), [0, 1). Default 0.
   double dropout = 0.0;
 
@@ -52,7 +53,7 @@ struct MocapParams {
 };
 
 /// The model's output is the links' mocap payload (what the motion-capture system sends).
-using MocapSample = links::MocapSample;
+using MocapSample = wire::MocapSample;
 
 class MocapModel {
  public:

@@ -20,7 +20,7 @@
 #include <vector>
 
 #include "swarm_teleop/core/common.hpp"
-#include "swarm_teleop/links/samples.hpp"
+#include "swarm_teleop/wire/samples.hpp"
 #include "swarm_teleop/sim/scenario.hpp"
 
 namespace swarm_teleop {
@@ -35,8 +35,8 @@ class PlantFaults {
   PlantFaults(const std::vector<FaultSpec>& faults, int num_uavs, double gyro_range_rps);
 
   /// UAV index i (0-based) at time t_s: false = the sample is lost; else it may be changed.
-  bool mocap(int i, double t_s, links::MocapSample* s);
-  bool imu(int i, double t_s, links::ImuSample* s) const;
+  bool mocap(int i, double t_s, wire::MocapSample* s);
+  bool imu(int i, double t_s, wire::ImuSample* s) const;
   /// The rotor forces commanded to UAV i, as the rotors give them.
   void rotors(int i, double t_s, core::Vec4* f_N) const;
 
@@ -45,7 +45,7 @@ class PlantFaults {
  private:
   const FaultSpec* active(int i, FaultKind k, double t_s) const;
   std::vector<std::vector<FaultSpec>> faults_;  // per UAV, plant kinds only; empty when none at all
-  std::vector<links::MocapSample> last_;         // the last pose before a freeze
+  std::vector<wire::MocapSample> last_;         // the last pose before a freeze
   std::vector<bool> have_last_;
   double gyro_range_rps_;
 };

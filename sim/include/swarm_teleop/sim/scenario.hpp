@@ -24,7 +24,7 @@
 #include <vector>
 
 #include "swarm_teleop/config/system_config.hpp"
-#include "swarm_teleop/links/network_link.hpp"
+#include "swarm_teleop/wire/network_link.hpp"
 #include "swarm_teleop/sim/plant.hpp"
 
 namespace swarm_teleop {
@@ -32,9 +32,9 @@ namespace sim {
 
 using config::LoopRates;
 using config::ScenarioError;
-using links::NetworkLink;
-using links::NetworkLinkCounts;
-using links::NetworkLinkParams;
+using wire::NetworkLink;
+using wire::NetworkLinkCounts;
+using wire::NetworkLinkParams;
 
 /// What the summary reports beyond the contract's fields.
 struct ReportSpec {

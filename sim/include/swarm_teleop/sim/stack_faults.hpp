@@ -2,7 +2,7 @@
 // which the scenario runner applies between the layers of one UAV's stack (stack/uav_stack.hpp);
 // the hardware's are PlantFaults (plant_faults.hpp). In the ROS flight a test injects these:
 // a killed node, a NaN setpoint and the master killed by flight_monitor, and the faults of the
-// setpoint stream by setpoint_fault_relay_node, through links::SetpointFaults, the code this
+// setpoint stream by setpoint_fault_relay_node, through wire::SetpointFaults, the code this
 // class applies them with; never sim_node.
 //   position_silent   the position loop's setpoints stop reaching the Safe Module;
 //   nan_setpoint      they arrive as NaN;
@@ -18,7 +18,7 @@
 
 #include <vector>
 
-#include "swarm_teleop/links/setpoint_faults.hpp"
+#include "swarm_teleop/wire/setpoint_faults.hpp"
 #include "swarm_teleop/sim/scenario.hpp"
 #include "swarm_teleop/stack/uav_stack.hpp"
 
@@ -31,7 +31,7 @@ double clockLag_s(const std::vector<FaultSpec>& faults, int uav_id, double t_s);
 
 class StackFaults {
  public:
-  static constexpr double kStallEvery_s = links::SetpointFaults::kStallEvery_s;
+  static constexpr double kStallEvery_s = wire::SetpointFaults::kStallEvery_s;
 
   /// The faults of UAV uav_id (1-based) in `faults`, of the flight software's kinds.
   StackFaults(const std::vector<FaultSpec>& faults, int uav_id);
@@ -44,14 +44,14 @@ class StackFaults {
   /// True once, at the first call after the first position_restart's dead time.
   bool restartDue(double t_s);
   /// The position loop's setpoint at t_s on its way to the Safe Module of `stack` (t_stack_s:
-  /// the stack's clock): through links::SetpointFaults (withheld, NaN, held back or delivered).
+  /// the stack's clock): through wire::SetpointFaults (withheld, NaN, held back or delivered).
   void deliverSetpoint(double t_s, double t_stack_s, const core::AttitudeSetpoint& sp, stack::UavStack* stack);
 
  private:
   const FaultSpec* find(FaultKind kind, double t_s) const;
   int uav_id_;
   std::vector<FaultSpec> faults_;
-  links::SetpointFaults setpoint_;             // position_silent ... setpoint_tilt
+  wire::SetpointFaults setpoint_;             // position_silent ... setpoint_tilt
   std::vector<core::AttitudeSetpoint> arriving_;  // deliverSetpoint's buffer
   bool restarted_ = false;                    // position_restart
 };

@@ -25,7 +25,7 @@
 #include "swarm_teleop/core/attitude_control.hpp"
 
 namespace swarm_teleop {
-namespace links {
+namespace wire {
 
 struct SetpointFault {
   enum class Kind { kSilent, kNan, kRate, kStall, kTilt };
@@ -136,5 +136,5 @@ inline SetpointFaults::Fate SetpointFaults::route(double t_s, core::AttitudeSetp
   return Fate::kDelivered;
 }
 
-}  // namespace links
+}  // namespace wire
 }  // namespace swarm_teleop

@@ -37,7 +37,7 @@
 #include "swarm_teleop/core/common.hpp"
 
 namespace swarm_teleop {
-namespace links {
+namespace wire {
 
 struct NetworkLinkParams {
   double delay_s = 0.0;          ///< constant one-way delay [s], [0, 10]
@@ -165,5 +165,5 @@ class NetworkLink {
   core::InputHealth health_;
 };
 
-}  // namespace links
+}  // namespace wire
 }  // namespace swarm_teleop

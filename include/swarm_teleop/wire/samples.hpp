@@ -13,7 +13,7 @@
 #include "swarm_teleop/core/common.hpp"
 
 namespace swarm_teleop {
-namespace links {
+namespace wire {
 
 /// One IMU sample of the flight controller board (LIS344alh accelerometer, ADXRS610 gyros).
 struct ImuSample {
@@ -66,5 +66,5 @@ struct MocapLimits {
   double max_abs_angle_rad = 2.0 * core::kPi;  ///< noise is added without re-wrapping
 };
 
-}  // namespace links
+}  // namespace wire
 }  // namespace swarm_teleop
