@@ -58,7 +58,7 @@ Errors compareRandomFlight(unsigned seed, double dt_s, double duration_s, bool w
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   BulletQuadrotorParams p;
-  if (with_air) p.drag_coeff_Nspm = 0.3;
+  p.drag_coeff_Nspm = with_air ? 0.3 : 0.0;  // without air: eq. (1) alone
   const QuadrotorParams& v = p.vehicle;
   const double f_hover = v.hoverThrust_N() / 4.0;
 
@@ -160,7 +160,9 @@ TEST(BulletQuadrotor, DisagreementIsFirstOrderInTheStep) {
 
 TEST(BulletQuadrotor, FreeFallIsSemiImplicitEulerOfGravity) {
   BulletWorld world;
-  BulletQuadrotor quad(world, BulletQuadrotorParams{}, RigidBodyState{}, Vec4::Zero());
+  BulletQuadrotorParams no_air;
+  no_air.drag_coeff_Nspm = 0.0;  // gravity alone (the default plant has air drag)
+  BulletQuadrotor quad(world, no_air, RigidBodyState{}, Vec4::Zero());
   quad.setRotorCommands(Vec4::Zero());
   const double dt = 1e-3;
   double worst_f = 0.0;
