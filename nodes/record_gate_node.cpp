@@ -78,7 +78,13 @@ std::vector<std::string> missingTopics(const std::vector<std::pair<std::string, 
   return missing;
 }
 
-int gateMain(ros::NodeHandle&, ros::NodeHandle& pnh) {
+/// Who must subscribe to what before the flight may go on (from the private parameters).
+struct Wanted {
+  std::vector<std::pair<std::string, std::vector<std::string>>> topics;  ///< node -> its topics
+  std::string who;  ///< "NODE and NODE", for the log
+};
+
+Wanted readWanted(ros::NodeHandle& pnh) {
   // Node names; empty (or absent) = no such observer.
   auto nodeName = [&pnh](const std::string& key) {
     std::string v;
@@ -104,12 +110,12 @@ int gateMain(ros::NodeHandle&, ros::NodeHandle& pnh) {
   std::vector<std::string> suffixes;
   if (pnh.hasParam("uav_topics") && !pnh.getParam("uav_topics", suffixes))
     throw st::ros_util::ParamLoadError(pnh.resolveName("uav_topics") + ": expected a list of topic suffixes");
-  std::vector<std::pair<std::string, std::vector<std::string>>> wanted;
+  Wanted w;
   if (!recorder.empty()) {
     for (int i = 1; i <= num_uavs; ++i) {
       for (const std::string& sfx : suffixes) topics.push_back("/uav" + std::to_string(i) + "/" + sfx);
     }
-    wanted.emplace_back(recorder, topics);
+    w.topics.emplace_back(recorder, topics);
   }
   std::vector<std::string> streams;  // what the tracking is paired from
   for (int i = 1; i <= num_uavs; ++i) {
@@ -122,11 +128,57 @@ int gateMain(ros::NodeHandle&, ros::NodeHandle& pnh) {
     } else {
       mt.push_back(monitor_tracking);
     }
-    wanted.emplace_back(monitor, mt);
+    w.topics.emplace_back(monitor, mt);
   }
-  if (!probe.empty()) wanted.emplace_back(probe, streams);
-  std::string who;
-  for (const auto& w : wanted) who += (who.empty() ? "" : " and ") + w.first;
+  if (!probe.empty()) w.topics.emplace_back(probe, streams);
+  for (const auto& t : w.topics) w.who += (w.who.empty() ? "" : " and ") + t.first;
+  return w;
+}
+
+/// Holds simulated time at t = 0 until every wanted node subscribes to its topics (settled for
+/// settle_s), or timeout_s (wall) passes; keeps the lockstep participation alive meanwhile.
+/// Returns false when the node was shut down.
+template <typename Clock>
+bool holdUntilSubscribed(const Wanted& w, Clock& clock, double settle_s, double timeout_s) {
+  const double t0 = ros::WallTime::now().toSec();
+  double ok_since = -1.0, last_log = t0, last_alive = t0;
+  std::vector<std::string> missing;
+  std::string error;
+  while (ros::ok()) {
+    const double now = ros::WallTime::now().toSec();
+    missing = missingTopics(w.topics, &error);
+    if (missing.empty() && error.empty()) {
+      if (ok_since < 0) ok_since = now;
+      if (now - ok_since >= settle_s) break;
+    } else {
+      ok_since = -1.0;
+    }
+    if (now - t0 > timeout_s) {
+      ROS_ERROR("record_gate: after %.0f s %s still miss %zu topic(s) (first: %s)%s; the flight goes on "
+                "anyway", timeout_s, w.who.c_str(), missing.size(), missing.empty() ? "-" : missing.front().c_str(),
+                error.empty() ? "" : (" (" + error + ")").c_str());
+      break;
+    }
+    if (now - last_log > 5.0) {
+      ROS_INFO("record_gate: holding the flight at t = %.3f s for %s: %zu topic(s) to go, e.g. %s",
+               1e-9 * static_cast<double>(clock.now_ns()), w.who.c_str(), missing.size(),
+               missing.empty() ? "-" : missing.front().c_str());
+      last_log = now;
+    }
+    if (now - last_alive > 0.5) {
+      clock.keepAlive();
+      last_alive = now;
+    }
+    ros::WallDuration(0.1).sleep();
+  }
+  if (!ros::ok()) return false;
+  ROS_INFO("record_gate: %s on every topic after %.1f s: the flight goes on", w.who.c_str(),
+           ros::WallTime::now().toSec() - t0);
+  return true;
+}
+
+int gateMain(ros::NodeHandle&, ros::NodeHandle& pnh) {
+  const Wanted wanted = readWanted(pnh);
   const double settle_s = st::ros_util::optionalParam(pnh, "settle_s", 0.5, 0.0, 10.0);
   const double timeout_s = st::ros_util::optionalParam(pnh, "timeout_s", 60.0, 1.0, 3600.0);
   st::ros_util::rejectUnknownParams(
@@ -144,41 +196,7 @@ int gateMain(ros::NodeHandle&, ros::NodeHandle& pnh) {
   if (!clock->waitUntil(0, [] { return !ros::ok(); })) return 0;
   clock->reportDone(1);
   if (!clock->waitUntil(1, [] { return !ros::ok(); })) return 0;
-
-  const double t0 = ros::WallTime::now().toSec();
-  double ok_since = -1.0, last_log = t0, last_alive = t0;
-  std::vector<std::string> missing;
-  std::string error;
-  while (ros::ok()) {
-    const double now = ros::WallTime::now().toSec();
-    missing = missingTopics(wanted, &error);
-    if (missing.empty() && error.empty()) {
-      if (ok_since < 0) ok_since = now;
-      if (now - ok_since >= settle_s) break;
-    } else {
-      ok_since = -1.0;
-    }
-    if (now - t0 > timeout_s) {
-      ROS_ERROR("record_gate: after %.0f s %s still miss %zu topic(s) (first: %s)%s; the flight goes on "
-                "anyway", timeout_s, who.c_str(), missing.size(), missing.empty() ? "-" : missing.front().c_str(),
-                error.empty() ? "" : (" (" + error + ")").c_str());
-      break;
-    }
-    if (now - last_log > 5.0) {
-      ROS_INFO("record_gate: holding the flight at t = %.3f s for %s: %zu topic(s) to go, e.g. %s",
-               1e-9 * static_cast<double>(clock->now_ns()), who.c_str(), missing.size(),
-               missing.empty() ? "-" : missing.front().c_str());
-      last_log = now;
-    }
-    if (now - last_alive > 0.5) {
-      clock->keepAlive();
-      last_alive = now;
-    }
-    ros::WallDuration(0.1).sleep();
-  }
-  if (!ros::ok()) return 0;
-  ROS_INFO("record_gate: %s on every topic after %.1f s: the flight goes on", who.c_str(),
-           ros::WallTime::now().toSec() - t0);
+  if (!holdUntilSubscribed(wanted, *clock, settle_s, timeout_s)) return 0;
   clock->reportDone(std::numeric_limits<std::int64_t>::max());
   while (ros::ok()) ros::WallDuration(0.1).sleep();
   return 0;

@@ -372,6 +372,13 @@ def report(rows, settings, wall, jobs):
         for r in sorted(ranked, key=lambda r: (-r[key] if rev else r[key], r["seed"]))[:5]:
             lines.append("| %s | %d | %.3f | %d | %s | %s | %s |" % (label, r["seed"], r[key], r["num_uavs"], r["formation"],
                                                                  r["operator"], r["comm"]))
+    lines += failing_runs_table(rows)
+    return "\n".join(lines) + "\n"
+
+
+def failing_runs_table(rows):
+    """The report's table of the runs failing the bar, with each one's first contact."""
+    lines = []
     bad = [r for r in rows if failures_of(r)]
     if bad:
         lines += ["", "Runs failing the bar (first contact: time, UAV, what it hit):", "",
@@ -385,7 +392,7 @@ def report(rows, settings, wall, jobs):
             lines.append("| %d | %s | %s | %d / %d / %d / %d | %d | %s | %s | %s |" % (
                 r["seed"], r["comm"], "; ".join(failures_of(r)), c["uav_uav_in_g"], c["uav_uav_not_in_g"], c["floor"],
                 c["obstacle"], r["num_uavs"], r["formation"], r["operator"], first))
-    return "\n".join(lines) + "\n"
+    return lines
 
 
 def plot(rows, path):
@@ -466,7 +473,7 @@ class Results:
                 os.fsync(f.fileno())
 
 
-def main():
+def parse_args():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--runner", required=True)
     ap.add_argument("--runs", type=int, default=1000)
@@ -485,7 +492,11 @@ def main():
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="an override for every run, passed to scenario_runner --set (repeatable), e.g. "
                          "vp.proximity=false")
-    a = ap.parse_args()
+    return ap.parse_args()
+
+
+def main():
+    a = parse_args()
     if not os.access(a.runner, os.X_OK):
         print("campaign_montecarlo: %s is not an executable scenario_runner (make build)" % a.runner, file=sys.stderr)
         return 2

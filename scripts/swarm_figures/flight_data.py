@@ -127,26 +127,13 @@ def read_runner(d):
     return r
 
 
-def read_bag(path, scenario_file):
-    if not os.path.isfile(path):
-        raise InputError("bag not found: %s" % path)
+def bag_messages(path, truth):
+    """(n, master, mq, vp, od) from the bag: the number of UAVs, the /master/state rows, the last
+    /master/q, and per UAV the /uav<i>/vp and /uav<i>/odom rows (ENU, as recorded)."""
     try:
         import rosbag
     except ImportError:
         raise InputError("--bag needs the rosbag Python module (source the ROS setup)")
-    d = os.path.dirname(os.path.abspath(path))
-    truth_file, report_file = os.path.join(d, "flight_truth.json"), os.path.join(d, "flight_report.json")
-    report = json.load(open(report_file)) if os.path.isfile(report_file) else None
-    truth = json.load(open(truth_file)) if os.path.isfile(truth_file) else (report or {}).get("truth")
-    if scenario_file:
-        params, src = load_yaml(scenario_file), scenario_file
-    else:
-        name = (truth or {}).get("scenario")
-        if not name:
-            raise InputError("bag %s: no --scenario-file and no flight_truth.json / flight_report.json beside it "
-                             "naming the scenario" % path)
-        src = os.path.join(REPO, "config", "scenarios", name + ".yaml")
-        params = load_yaml(src)
     try:
         bag = rosbag.Bag(path)
     except Exception as e:  # rosbag raises its own exception types
@@ -193,7 +180,29 @@ def read_bag(path, scenario_file):
                     od[i].append((m.header.stamp.to_sec(), pp.x, pp.y, pp.z, tw.x, tw.y, tw.z))
         if big:
             progress("reading bag: 100 %% (%d messages)" % count)
+    return n, master, mq, vp, od
 
+
+
+def read_bag(path, scenario_file):
+    """A recorded ROS flight (sim_flight.launch record:=true) as a Run: the odometry, VPs and
+    master state interpolated to the runner's 100 Hz, the monitor's figures beside it."""
+    if not os.path.isfile(path):
+        raise InputError("bag not found: %s" % path)
+    d = os.path.dirname(os.path.abspath(path))
+    truth_file, report_file = os.path.join(d, "flight_truth.json"), os.path.join(d, "flight_report.json")
+    report = json.load(open(report_file)) if os.path.isfile(report_file) else None
+    truth = json.load(open(truth_file)) if os.path.isfile(truth_file) else (report or {}).get("truth")
+    if scenario_file:
+        params, src = load_yaml(scenario_file), scenario_file
+    else:
+        name = (truth or {}).get("scenario")
+        if not name:
+            raise InputError("bag %s: no --scenario-file and no flight_truth.json / flight_report.json beside it "
+                             "naming the scenario" % path)
+        src = os.path.join(REPO, "config", "scenarios", name + ".yaml")
+        params = load_yaml(src)
+    n, master, mq, vp, od = bag_messages(path, truth)
     r = Run()
     r.source, r.path = "bag", os.path.abspath(path)
     r.scenario = Scenario(params, n, src)
@@ -240,6 +249,15 @@ def read_bag(path, scenario_file):
     r.E, r.Ein = ms[:, 4], ms[:, 5]
     r.pspm_counts = (int(ms[-1, 6]), int(ms[-1, 7]))
     r.pos_label, r.vel_label = "odometry $x_i$ (mocap tracker estimate)", "odometry, tracker estimate"
+    r.reference = bag_reference(report, report_file, truth, truth_file)
+    r.notes.append("bag: positions/velocities are /uav<i>/odom (tracker estimates, not the simulator's truth), "
+                   "interpolated to 100 Hz; t = 0 at the first odometry; ENU converted to NED")
+    r.notes.append("fig4_filter.png not produced: the bag has no attitude truth (only the simulator knows it)")
+    return r
+
+
+def bag_reference(report, report_file, truth, truth_file):
+    """The monitor's and the simulator's own figures, which the plotted ones must equal."""
     ref = {}
     if report:
         ref["file"] = report_file
@@ -254,9 +272,5 @@ def read_bag(path, scenario_file):
         for k in ("min_interdistance_m", "max_edge_distance_m", "final_max_edge_error_m", "sim_time_s"):
             if k in truth:
                 ref[k] = truth[k]
-    r.reference = ref
-    r.notes.append("bag: positions/velocities are /uav<i>/odom (tracker estimates, not the simulator's truth), "
-                   "interpolated to 100 Hz; t = 0 at the first odometry; ENU converted to NED")
-    r.notes.append("fig4_filter.png not produced: the bag has no attitude truth (only the simulator knows it)")
-    return r
+    return ref
 

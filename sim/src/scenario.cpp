@@ -136,15 +136,11 @@ std::string resolvedParamsJson(const Scenario& scenario) {
   return out;
 }
 
-Scenario loadScenario(const std::string& file, const std::vector<std::string>& overrides,
-                      const std::vector<std::string>& plant_files) {
-  YAML::Node root = config::loadConfigTree(file, plant_files, overrides);
+namespace {
 
-  Scenario sc;
-  Section top(root, "", &file);
-  config::readSystemSections(top, &sc);
-
-  // ---- the plant: the simulated hardware as the system specifies it, and its physics
+/// The plant's parts that the system specifies (the vehicle, the sensors' limits and rates, the
+/// device): the simulated hardware is as the system configuration says.
+void plantFromSystem(Scenario& sc) {
   sc.plant.quadrotor.vehicle = sc.vehicle;
   ImuParams& ip = sc.plant.imu;
   ip.rate_hz = sc.rates.attitude_hz;
@@ -158,6 +154,12 @@ Scenario loadScenario(const std::string& file, const std::vector<std::string>& o
   sc.plant.device.half_edge_m = sc.device.half_edge_m;
   sc.plant.device.force_limit_N = sc.device.force_limit_N;
   sc.plant.device.dt_s = 1.0 / sc.rates.master_hz;
+}
+
+/// plant.*: the simulated hardware's own (drag, sensor noise, wind, device friction, physics).
+void readPlant(Section& top, const std::string& file, Scenario& sc) {
+  ImuParams& ip = sc.plant.imu;
+  MocapParams& mp = sc.plant.mocap;
   {
     Section pl = top.sub("plant");
     {
@@ -220,6 +222,11 @@ Scenario loadScenario(const std::string& file, const std::vector<std::string>& o
     }
     top.put("plant", pl.done());
   }
+}
+
+/// operator.*, report.* and faults: the simulated hand and its script, what the report measures,
+/// the faults the runner injects.
+void readOperatorReportFaults(Section& top, const std::string& file, Scenario& sc) {
   {  // ---- the simulated operator
     Section s = top.sub("operator");
     HumanHandParams& h = sc.plant.hand;
@@ -242,9 +249,11 @@ Scenario loadScenario(const std::string& file, const std::vector<std::string>& o
     sc.faults = buildFaults(top.raw("faults"), file, sc.numUavs(), sc.duration_s, &fres);
     top.put("faults", fres);
   }
-  YAML::Node resolved = top.done();
+}
 
-  // ---- the plant's world and start
+/// The plant's world and start: the system's obstacles, the physics step, the seed, each UAV at
+/// its formation position.
+void plantWorldAndStart(Scenario& sc) {
   sc.plant.obstacles = sc.obstacles;
   sc.plant.physics_dt_s = 1.0 / sc.rates.physics_hz;
   sc.plant.seed = sc.seed;
@@ -254,6 +263,23 @@ Scenario loadScenario(const std::string& file, const std::vector<std::string>& o
     s0.pos_ned_m = p;
     sc.plant.initial_states.push_back(s0);
   }
+
+}
+
+}  // namespace
+
+Scenario loadScenario(const std::string& file, const std::vector<std::string>& overrides,
+                      const std::vector<std::string>& plant_files) {
+  YAML::Node root = config::loadConfigTree(file, plant_files, overrides);
+
+  Scenario sc;
+  Section top(root, "", &file);
+  config::readSystemSections(top, &sc);
+  plantFromSystem(sc);
+  readPlant(top, file, sc);
+  readOperatorReportFaults(top, file, sc);
+  YAML::Node resolved = top.done();
+  plantWorldAndStart(sc);
 
   // Backstop: the core's own validation (names the core's keys).
   config::validateSystem(sc);

@@ -58,13 +58,16 @@ bool parseDouble(const char* s, double* v) {
   return end != s && *end == '\0' && std::isfinite(*v);
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+/// The command line. Returns -1 to go on, else the exit status (0 after --help, 2 on a usage error).
+struct Args {
   std::string scenario_file, out_dir;
   std::vector<std::string> sets, plant_files;
   double log_rate = 100.0;
   bool quiet = false;
+};
+
+int parseArgs(int argc, char** argv, Args* out) {
+  Args& r = *out;
   for (int a = 1; a < argc; ++a) {
     const std::string arg = argv[a];
     auto value = [&](const char* name) -> const char* {
@@ -75,19 +78,19 @@ int main(int argc, char** argv) {
       }
       return argv[++a];
     };
-    if (arg == "--scenario") scenario_file = value("--scenario");
-    else if (arg == "--out") out_dir = value("--out");
-    else if (arg == "--set") sets.push_back(value("--set"));
-    else if (arg == "--plant") plant_files.push_back(value("--plant"));
-    else if (arg == "--duration") sets.push_back(std::string("duration_s=") + value("--duration"));
-    else if (arg == "--seed") sets.push_back(std::string("seed=") + value("--seed"));
+    if (arg == "--scenario") r.scenario_file = value("--scenario");
+    else if (arg == "--out") r.out_dir = value("--out");
+    else if (arg == "--set") r.sets.push_back(value("--set"));
+    else if (arg == "--plant") r.plant_files.push_back(value("--plant"));
+    else if (arg == "--duration") r.sets.push_back(std::string("duration_s=") + value("--duration"));
+    else if (arg == "--seed") r.sets.push_back(std::string("seed=") + value("--seed"));
     else if (arg == "--log-rate") {
       const char* v = value("--log-rate");
-      if (!parseDouble(v, &log_rate) || log_rate < 0) {
+      if (!parseDouble(v, &r.log_rate) || r.log_rate < 0) {
         std::fprintf(stderr, "scenario_runner: --log-rate: '%s' is not a rate >= 0 [Hz]\n", v);
         return 2;
       }
-    } else if (arg == "--quiet") quiet = true;
+    } else if (arg == "--quiet") r.quiet = true;
     else if (arg == "--help" || arg == "-h") {
       usage(stdout);
       return 0;
@@ -97,15 +100,41 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  if (scenario_file.empty() || out_dir.empty()) {
+  if (r.scenario_file.empty() || r.out_dir.empty()) {
     std::fprintf(stderr, "scenario_runner: --scenario and --out are required\n");
     usage(stderr);
     return 2;
   }
+  return -1;
+}
+
+void printSummary(const swarm_teleop::sim::Scenario& sc, const swarm_teleop::sim::RunSummary& s) {
+  std::printf("scenario_runner: %s, %d UAVs, %.2f s simulated in %.2f s wall (%.0f UAV-s per wall-s)\n",
+              sc.name.c_str(), s.num_uavs, s.sim_time_s, s.wall_time_s, s.uav_seconds_per_wall_second);
+  std::printf("  collisions %llu (UAV-UAV %llu, UAV-obstacle %llu), separations %llu\n",
+              static_cast<unsigned long long>(s.collisions), static_cast<unsigned long long>(s.uav_uav_contacts),
+              static_cast<unsigned long long>(s.uav_obstacle_contacts), static_cast<unsigned long long>(s.separations));
+  std::printf("  min inter-UAV %.3f m, max edge %.3f m, min obstacle clearance %.3f m\n", s.min_interdistance_m,
+              s.max_edge_distance_m, s.min_obstacle_clearance_m);
+  std::printf("  max VP-UAV tracking error %.3f m, filter RMS error %.3f deg\n", s.max_tracking_error_m,
+              s.cf_rms_error_deg);
+  std::printf("  min E %.4f J, int f^T qdot %.4f J, PSPM %llu passed / %llu modulated\n", s.min_energy_reservoir_J,
+              s.master_energy_in_J, static_cast<unsigned long long>(s.pspm_passthrough),
+              static_cast<unsigned long long>(s.pspm_modulated));
+  if (s.uavs_past_line >= 0) std::printf("  UAVs past the line: %d / %d\n", s.uavs_past_line, s.num_uavs);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Args args;
+  if (const int rc = parseArgs(argc, argv, &args); rc >= 0) return rc;
+  const std::string& out_dir = args.out_dir;
+  const double log_rate = args.log_rate;
 
   swarm_teleop::sim::Scenario sc;
   try {
-    sc = swarm_teleop::sim::loadScenario(scenario_file, sets, plant_files);
+    sc = swarm_teleop::sim::loadScenario(args.scenario_file, args.sets, args.plant_files);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "scenario_runner: %s\n", e.what());
     return 2;
@@ -118,7 +147,7 @@ int main(int argc, char** argv) {
 
   swarm_teleop::sim::RunOptions opt;
   opt.log_rate_hz = log_rate;
-  opt.progress = quiet ? nullptr : stderr;
+  opt.progress = args.quiet ? nullptr : stderr;
   std::FILE* log = nullptr;
   const std::string log_path = out_dir + "/log.csv";
   if (log_rate > 0) {
@@ -158,19 +187,7 @@ int main(int argc, char** argv) {
     return 1;
   }
 
-  std::printf("scenario_runner: %s, %d UAVs, %.2f s simulated in %.2f s wall (%.0f UAV-s per wall-s)\n",
-              sc.name.c_str(), s.num_uavs, s.sim_time_s, s.wall_time_s, s.uav_seconds_per_wall_second);
-  std::printf("  collisions %llu (UAV-UAV %llu, UAV-obstacle %llu), separations %llu\n",
-              static_cast<unsigned long long>(s.collisions), static_cast<unsigned long long>(s.uav_uav_contacts),
-              static_cast<unsigned long long>(s.uav_obstacle_contacts), static_cast<unsigned long long>(s.separations));
-  std::printf("  min inter-UAV %.3f m, max edge %.3f m, min obstacle clearance %.3f m\n", s.min_interdistance_m,
-              s.max_edge_distance_m, s.min_obstacle_clearance_m);
-  std::printf("  max VP-UAV tracking error %.3f m, filter RMS error %.3f deg\n", s.max_tracking_error_m,
-              s.cf_rms_error_deg);
-  std::printf("  min E %.4f J, int f^T qdot %.4f J, PSPM %llu passed / %llu modulated\n", s.min_energy_reservoir_J,
-              s.master_energy_in_J, static_cast<unsigned long long>(s.pspm_passthrough),
-              static_cast<unsigned long long>(s.pspm_modulated));
-  if (s.uavs_past_line >= 0) std::printf("  UAVs past the line: %d / %d\n", s.uavs_past_line, s.num_uavs);
+  printSummary(sc, s);
   std::printf("  wrote %s%s\n", summary_path.c_str(), log ? (" and " + log_path).c_str() : "");
   return 0;
 }

@@ -143,22 +143,8 @@ VirtualPoint::Field VirtualPoint::field(const Vec3& p, const Vec3& ut, const Sur
   return out;
 }
 
-const VpState& VirtualPoint::step(double dt, const Vec3& u_t, const Surroundings& around_in) {
+bool VirtualPoint::screenInputs(const Vec3& u_t, const Surroundings& around, Vec3* ut_out) {
   bool rejected = false;
-  if (!std::isfinite(dt)) {
-    health_.count(Rejection::kNonFinite);
-    state_.substeps = 0;
-    return state_;  // safe hold: last good state
-  }
-  if (dt <= 0.0 || dt > params_.max_dt_s) {
-    health_.count(Rejection::kOutOfRange);
-    state_.substeps = 0;
-    return state_;
-  }
-  Surroundings around = around_in;
-  if (around.obstacles == nullptr) around.n_obstacles = 0;
-  if (around.peers == nullptr) around.n_peers = 0;
-
   // u^t: non-finite -> 0; too large -> scaled down (direction kept).
   Vec3 ut = u_t;
   if (!ut.allFinite()) {
@@ -170,6 +156,7 @@ const VpState& VirtualPoint::step(double dt, const Vec3& u_t, const Surroundings
     ut = clampNorm(ut, params_.max_ut_mps);
     rejected = true;
   }
+  *ut_out = ut;
   // Neighbours: a non-finite (or missing) position -> neighbour absent this step.
   const Vec3* nbr = around.neighbours;
   const std::size_t n_nbr = around.n_neighbours;
@@ -202,17 +189,17 @@ const VpState& VirtualPoint::step(double dt, const Vec3& u_t, const Surroundings
                               : (!q.p_ned_m.allFinite() ? Rejection::kNonFinite : Rejection::kOutOfRange));
     rejected = true;
   }
-  if (!rejected) health_.count(Rejection::kNone);
+  return rejected;
+}
 
-  const Vec3 p0 = state_.p_ned_m;
-  Field f0 = field(p0, ut, around, valid_.data());
+VirtualPoint::Integration VirtualPoint::integrate(double dt, const Vec3& ut, const Surroundings& around,
+                                                   const Field& f0) {
   Vec3 f = f0.velocity_ned_mps;
   double clearance = f0.clearance_m;
   bool braked = f0.braked;
-
   // Adaptive sub-stepped explicit Euler with a path-length cap (see header).
   const double max_path = params_.max_speed_mps * dt;
-  Vec3 p = p0;
+  Vec3 p = state_.p_ned_m;
   double t_rem = dt, path = 0.0;
   int n = 0;
   bool capped = false;
@@ -240,16 +227,10 @@ const VpState& VirtualPoint::step(double dt, const Vec3& u_t, const Surroundings
     clearance = fk.clearance_m;
     braked = braked || fk.braked;
   }
-  if (capped) ++speed_caps_;
-  if (braked) ++brakings_;
-  if (!p.allFinite()) p = p0;  // defensive; cannot happen with finite saturated fields
+  return Integration{p, t_rem, n, capped, braked};
+}
 
-  Vec3 dp;
-  if (n == 1 && !capped && t_rem <= 0.0) {
-    dp = f0.velocity_ned_mps;  // a single Euler step: the realised velocity is eq. (10) at p(k) exactly
-  } else {
-    dp = (p - p0) / dt;
-  }
+Vec3 VirtualPoint::smoothedAcceleration(const Vec3& dp, double dt) const {
   // Smooth p_ddot: clamped finite difference through a first-order low-pass, clamped again.
   Vec3 ddp = state_.ddp_ned_mps2;
   if (have_prev_dp_) {
@@ -258,18 +239,52 @@ const VpState& VirtualPoint::step(double dt, const Vec3& u_t, const Surroundings
     const double alpha = dt / (tau + dt);
     ddp = clampNorm(ddp + alpha * (raw - ddp), params_.max_accel_mps2);
   }
+  return ddp;
+}
+
+const VpState& VirtualPoint::step(double dt, const Vec3& u_t, const Surroundings& around_in) {
+  if (!std::isfinite(dt)) {
+    health_.count(Rejection::kNonFinite);
+    state_.substeps = 0;
+    return state_;  // safe hold: last good state
+  }
+  if (dt <= 0.0 || dt > params_.max_dt_s) {
+    health_.count(Rejection::kOutOfRange);
+    state_.substeps = 0;
+    return state_;
+  }
+  Surroundings around = around_in;
+  if (around.obstacles == nullptr) around.n_obstacles = 0;
+  if (around.peers == nullptr) around.n_peers = 0;
+  Vec3 ut;
+  if (!screenInputs(u_t, around, &ut)) health_.count(Rejection::kNone);
+
+  const Vec3 p0 = state_.p_ned_m;
+  const Field f0 = field(p0, ut, around, valid_.data());
+  Integration in = integrate(dt, ut, around, f0);
+  if (in.capped) ++speed_caps_;
+  if (in.braked) ++brakings_;
+  if (!in.p_ned_m.allFinite()) in.p_ned_m = p0;  // defensive; cannot happen with finite saturated fields
+
+  Vec3 dp;
+  if (in.substeps == 1 && !in.capped && in.t_rem_s <= 0.0) {
+    dp = f0.velocity_ned_mps;  // a single Euler step: the realised velocity is eq. (10) at p(k) exactly
+  } else {
+    dp = (in.p_ned_m - p0) / dt;
+  }
+  const Vec3 ddp = smoothedAcceleration(dp, dt);
   have_prev_dp_ = true;
 
-  state_.p_ned_m = p;
+  state_.p_ned_m = in.p_ned_m;
   state_.dp_ned_mps = dp;
   state_.ddp_ned_mps2 = ddp;
   state_.ut_ned_mps = ut;
   state_.uc_ned_mps = f0.uc_ned_mps;
   state_.uo_ned_mps = f0.uo_ned_mps;
   state_.up_ned_mps = f0.up_ned_mps;
-  state_.substeps = n;
-  state_.speed_capped = capped;
-  state_.braked = braked;
+  state_.substeps = in.substeps;
+  state_.speed_capped = in.capped;
+  state_.braked = in.braked;
   return state_;
 }
 

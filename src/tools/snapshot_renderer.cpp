@@ -131,105 +131,104 @@ std::string frameName(double t) {
   return buf;
 }
 
-int run(int argc, char** argv) {
+/// The command line (kUsage).
+struct Options {
   std::string runner, bag, scenario_file, out;
   std::vector<double> times;
   double every = 0.0, fov = 45.0, trail_s = 10.0;
   int width = 1280, height = 720, supersample = 2;
   bool have_camera = false;
   std::vector<double> camera;
+  bool help = false;
+};
+
+Options parseOptions(int argc, char** argv) {
+  Options o;
   for (int k = 1; k < argc; ++k) {
     const std::string a = argv[k];
     if (a == "-h" || a == "--help") {
-      std::fputs(kUsage, stdout);
-      return 0;
+      o.help = true;
+      return o;
     }
     auto value = [&]() -> std::string {
       if (k + 1 >= argc) throw UsageError(a + " needs a value");
       return argv[++k];
     };
-    if (a == "--runner") runner = value();
-    else if (a == "--bag") bag = value();
-    else if (a == "--scenario") scenario_file = value();
-    else if (a == "--out") out = value();
+    if (a == "--runner") o.runner = value();
+    else if (a == "--bag") o.bag = value();
+    else if (a == "--scenario") o.scenario_file = value();
+    else if (a == "--out") o.out = value();
     else if (a == "--times") {
-      for (double t : parseList(a, value())) times.push_back(t);
+      for (double t : parseList(a, value())) o.times.push_back(t);
     } else if (a == "--every") {
-      every = parseNumber(a, value());
-      if (!(every > 0.0)) throw UsageError("--every: must be > 0 seconds");
-    } else if (a == "--width") width = parseInt(a, value(), 16, 8192);
-    else if (a == "--height") height = parseInt(a, value(), 16, 8192);
-    else if (a == "--supersample") supersample = parseInt(a, value(), 1, 4);
+      o.every = parseNumber(a, value());
+      if (!(o.every > 0.0)) throw UsageError("--every: must be > 0 seconds");
+    } else if (a == "--width") o.width = parseInt(a, value(), 16, 8192);
+    else if (a == "--height") o.height = parseInt(a, value(), 16, 8192);
+    else if (a == "--supersample") o.supersample = parseInt(a, value(), 1, 4);
     else if (a == "--fov") {
-      fov = parseNumber(a, value());
-      if (fov < 1.0 || fov > 170.0) throw UsageError("--fov: must be in [1, 170] degrees");
+      o.fov = parseNumber(a, value());
+      if (o.fov < 1.0 || o.fov > 170.0) throw UsageError("--fov: must be in [1, 170] degrees");
     } else if (a == "--trail") {
-      trail_s = parseNumber(a, value());
-      if (trail_s < 0.0 || trail_s > 1e5) throw UsageError("--trail: must be in [0, 1e5] seconds");
+      o.trail_s = parseNumber(a, value());
+      if (o.trail_s < 0.0 || o.trail_s > 1e5) throw UsageError("--trail: must be in [0, 1e5] seconds");
     } else if (a == "--camera") {
-      camera = parseList(a, value());
-      if (camera.size() != 6) throw UsageError("--camera: expected 6 numbers ex,ey,ez,cx,cy,cz (NED, m)");
-      have_camera = true;
+      o.camera = parseList(a, value());
+      if (o.camera.size() != 6) throw UsageError("--camera: expected 6 numbers ex,ey,ez,cx,cy,cz (NED, m)");
+      o.have_camera = true;
     } else {
       throw UsageError("unknown option '" + a + "'");
     }
   }
-  if (runner.empty() == bag.empty()) throw UsageError("give exactly one of --runner DIR and --bag FILE");
-  if (out.empty()) throw UsageError("--out DIR is required");
-  if (!bag.empty() && scenario_file.empty())
+  if (o.runner.empty() == o.bag.empty()) throw UsageError("give exactly one of --runner DIR and --bag FILE");
+  if (o.out.empty()) throw UsageError("--out DIR is required");
+  if (!o.bag.empty() && o.scenario_file.empty())
     throw UsageError("--bag needs --scenario YAML (the obstacles and the graph are not in the bag)");
-  if (!scenario_file.empty() && !fs::is_regular_file(scenario_file))
-    throw UsageError("--scenario: no such file: " + scenario_file);
-  const fs::path log = fs::path(runner) / "log.csv", summary = fs::path(runner) / "summary.json";
-  if (!runner.empty()) {
-    if (!fs::is_directory(runner)) throw UsageError("--runner: no such directory: " + runner);
-    if (!fs::is_regular_file(log)) throw UsageError("--runner: no log.csv in " + runner);
-    if (scenario_file.empty() && !fs::is_regular_file(summary))
-      throw UsageError("--runner: no summary.json in " + runner + " (give --scenario)");
+  if (!o.scenario_file.empty() && !fs::is_regular_file(o.scenario_file))
+    throw UsageError("--scenario: no such file: " + o.scenario_file);
+  if (!o.runner.empty()) {
+    if (!fs::is_directory(o.runner)) throw UsageError("--runner: no such directory: " + o.runner);
+    if (!fs::is_regular_file(fs::path(o.runner) / "log.csv")) throw UsageError("--runner: no log.csv in " + o.runner);
+    if (o.scenario_file.empty() && !fs::is_regular_file(fs::path(o.runner) / "summary.json"))
+      throw UsageError("--runner: no summary.json in " + o.runner + " (give --scenario)");
   }
-  if (!bag.empty() && !fs::is_regular_file(bag)) throw UsageError("--bag: no such file: " + bag);
+  if (!o.bag.empty() && !fs::is_regular_file(o.bag)) throw UsageError("--bag: no such file: " + o.bag);
+  return o;
+}
 
-  // ---- scenario, track, scene
-  st::sim::Scenario sc;
+/// The flight to draw: the runner's log.csv or the bag's odometry, VPs and master state.
+st::render::FlightTrack loadTrack(const Options& o, int num_uavs) {
   try {
-    sc = scenario_file.empty() ? scenarioFromSummary(summary) : st::sim::loadScenario(scenario_file);
-  } catch (const st::sim::ScenarioError& e) {
-    throw UsageError(e.what());
-  }
-  const int N = sc.formation.num_agents;
-  st::render::FlightTrack track;
-  try {
-    if (!runner.empty()) {
+    if (!o.runner.empty()) {
+      const fs::path log = fs::path(o.runner) / "log.csv";
       std::size_t rejected = 0;
-      track = st::render::loadRunnerLog(log.string(), &rejected);
+      st::render::FlightTrack track = st::render::loadRunnerLog(log.string(), &rejected);
       std::fprintf(stderr, "snapshot_renderer: %s: %zu rows, %.2f..%.2f s, %d UAVs (%zu rows with rejected values)\n",
                    log.c_str(), track.samples.size(), track.startTime(), track.endTime(), track.num_uavs, rejected);
-    } else {
-      st::render::BagReadStats bs;
-      track = st::render::loadBagTrack(bag, N, 50.0, &bs);
-      std::fprintf(stderr, "snapshot_renderer: %s: %zu odom, %zu vp, %zu master state messages (%zu rejected), "
-                   "%.2f s\n", bag.c_str(), bs.odom, bs.vp, bs.master, bs.rejected, track.endTime());
+      return track;
     }
+    st::render::BagReadStats bs;
+    st::render::FlightTrack track = st::render::loadBagTrack(o.bag, num_uavs, 50.0, &bs);
+    std::fprintf(stderr, "snapshot_renderer: %s: %zu odom, %zu vp, %zu master state messages (%zu rejected), "
+                 "%.2f s\n", o.bag.c_str(), bs.odom, bs.vp, bs.master, bs.rejected, track.endTime());
+    return track;
   } catch (const std::runtime_error& e) {
     throw UsageError(e.what());
   }
-  if (track.num_uavs != N)
-    throw UsageError("the flight has " + std::to_string(track.num_uavs) + " UAVs, the scenario " + sc.name + " " +
-                     std::to_string(N));
-  const st::render::SceneSpec scene =
-      st::render::makeScene(sc.formation, sc.obstacles, sc.vp.inter_vp.collision_distance_m,
-                            sc.vp.inter_vp.separation_distance_m, sc.pspm.E_max_J);
+}
 
-  // ---- times
-  const double t0 = track.startTime(), t1 = track.endTime();
+/// The frames' times [s]: --times (inside the flight), every --every, or five spread over the
+/// flight; sorted, one per frame file name.
+std::vector<double> frameTimes(const Options& o, double t0, double t1) {
+  std::vector<double> times = o.times;
   for (double t : times)
     if (t < t0 - 1e-9 || t > t1 + 1e-9) {
       char buf[160];
       std::snprintf(buf, sizeof(buf), "--times: %g s is outside the flight [%.2f, %.2f] s", t, t0, t1);
       throw UsageError(buf);
     }
-  if (every > 0.0)
-    for (double t = t0; t <= t1 + 1e-9; t += every) times.push_back(t);
+  if (o.every > 0.0)
+    for (double t = t0; t <= t1 + 1e-9; t += o.every) times.push_back(t);
   if (times.empty())
     for (int k = 0; k < 5; ++k) times.push_back(t0 + (t1 - t0) * k / 4.0);
   std::sort(times.begin(), times.end());
@@ -237,12 +236,16 @@ int run(int argc, char** argv) {
   std::set<std::string> names;
   for (double t : times)
     if (names.insert(frameName(t)).second) unique_times.push_back(t);
+  return unique_times;
+}
 
-  // ---- camera, renderer
-  st::render::Camera cam = st::render::defaultCamera(track, scene, width, height, fov);
-  if (have_camera) {
-    cam.eye_ned_m = Vec3(camera[0], camera[1], camera[2]);
-    cam.target_ned_m = Vec3(camera[3], camera[4], camera[5]);
+/// The default camera on the flight, or --camera's eye and target (NED, m).
+st::render::Camera makeCamera(const Options& o, const st::render::FlightTrack& track,
+                              const st::render::SceneSpec& scene) {
+  st::render::Camera cam = st::render::defaultCamera(track, scene, o.width, o.height, o.fov);
+  if (o.have_camera) {
+    cam.eye_ned_m = Vec3(o.camera[0], o.camera[1], o.camera[2]);
+    cam.target_ned_m = Vec3(o.camera[3], o.camera[4], o.camera[5]);
     const double d = (cam.eye_ned_m - cam.target_ned_m).norm();
     cam.near_m = std::clamp(0.02 * d, 0.05, 10.0);
     cam.far_m = d + 500.0;
@@ -255,16 +258,43 @@ int run(int argc, char** argv) {
   std::fprintf(stderr, "snapshot_renderer: camera eye NED (%.2f, %.2f, %.2f) m -> target (%.2f, %.2f, %.2f) m, fov %.1f deg, %dx%d\n",
                cam.eye_ned_m.x(), cam.eye_ned_m.y(), cam.eye_ned_m.z(), cam.target_ned_m.x(), cam.target_ned_m.y(),
                cam.target_ned_m.z(), cam.fov_y_deg, cam.width, cam.height);
+  return cam;
+}
+
+int run(int argc, char** argv) {
+  const Options o = parseOptions(argc, argv);
+  if (o.help) {
+    std::fputs(kUsage, stdout);
+    return 0;
+  }
+  // ---- scenario, track, scene
+  st::sim::Scenario sc;
+  try {
+    sc = o.scenario_file.empty() ? scenarioFromSummary(fs::path(o.runner) / "summary.json")
+                                 : st::sim::loadScenario(o.scenario_file);
+  } catch (const st::sim::ScenarioError& e) {
+    throw UsageError(e.what());
+  }
+  const int N = sc.formation.num_agents;
+  const st::render::FlightTrack track = loadTrack(o, N);
+  if (track.num_uavs != N)
+    throw UsageError("the flight has " + std::to_string(track.num_uavs) + " UAVs, the scenario " + sc.name + " " +
+                     std::to_string(N));
+  const st::render::SceneSpec scene =
+      st::render::makeScene(sc.formation, sc.obstacles, sc.vp.inter_vp.collision_distance_m,
+                            sc.vp.inter_vp.separation_distance_m, sc.pspm.E_max_J);
+  const std::vector<double> unique_times = frameTimes(o, track.startTime(), track.endTime());
+  const st::render::Camera cam = makeCamera(o, track, scene);
   st::render::RenderStyle style;
-  style.supersample = supersample;
+  style.supersample = o.supersample;
   st::render::SnapshotRenderer renderer(style);
   st::render::TrailParams trail;
-  trail.length_s = trail_s;
+  trail.length_s = o.trail_s;
 
   std::error_code ec;
-  fs::create_directories(out, ec);
+  fs::create_directories(o.out, ec);
   if (ec) {
-    std::fprintf(stderr, "snapshot_renderer: cannot create %s: %s\n", out.c_str(), ec.message().c_str());
+    std::fprintf(stderr, "snapshot_renderer: cannot create %s: %s\n", o.out.c_str(), ec.message().c_str());
     return 1;
   }
   const std::size_t n = unique_times.size();
@@ -272,7 +302,7 @@ int run(int argc, char** argv) {
     const double t = unique_times[k];
     const st::render::FlightFrame f = st::render::frameAt(track, scene, t, trail);
     const st::render::Image img = renderer.render(f, cam);
-    const std::string path = (fs::path(out) / frameName(t)).string();
+    const std::string path = (fs::path(o.out) / frameName(t)).string();
     st::render::writePng(path, img);
     std::printf("%s\n", path.c_str());
     std::fflush(stdout);

@@ -215,6 +215,22 @@ class VirtualPoint {
   std::uint64_t brakingCount() const { return brakings_; }
 
  private:
+  /// The step's inputs screened and counted in health_: u^t non-finite -> 0, too large -> scaled
+  /// to max_ut_mps (into *ut); each neighbour marked usable or not in valid_. True when any
+  /// input was rejected.
+  bool screenInputs(const Vec3& u_t_ned_mps, const Surroundings& around, Vec3* ut_ned_mps);
+  /// The sub-stepped explicit Euler of eq. (10) over dt from the current position, starting on
+  /// the field f0 at it (header: the path-length cap, the clearance-limited sub-step).
+  struct Integration {
+    Vec3 p_ned_m;    ///< the position after dt [m, NED]
+    double t_rem_s;  ///< time not integrated (at rest, or capped) [s]
+    int substeps;
+    bool capped, braked;  ///< the path-length cap / the braking curve acted
+  };
+  Integration integrate(double dt, const Vec3& ut_ned_mps, const Surroundings& around, const Field& f0);
+  /// p_ddot: the clamped finite difference of p_dot through a first-order low-pass [m/s^2].
+  Vec3 smoothedAcceleration(const Vec3& dp_ned_mps, double dt) const;
+
   VpParams params_;
   int id_;
   std::vector<NeighbourSpec> neighbours_;

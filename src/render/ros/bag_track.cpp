@@ -30,23 +30,10 @@ double stampOf(const std_msgs::Header& h, const ros::Time& bag_time) {
   return h.stamp.isZero() ? bag_time.toSec() : h.stamp.toSec();
 }
 
-}  // namespace
-
-FlightTrack loadBagTrack(const std::string& bag_path, int num_uavs, double sample_hz, BagReadStats* stats) {
-  core::requireInRange("bag.num_uavs", num_uavs, 1, 4096);
-  core::requireInRange("bag.sample_hz", sample_hz, 1.0, 1000.0);
-  rosbag::Bag bag;
-  try {
-    bag.open(bag_path, rosbag::bagmode::Read);
-  } catch (const std::exception& e) {
-    throw std::runtime_error(bag_path + ": cannot open as a ROS bag: " + e.what());
-  }
-  std::vector<std::string> topics = {"/master/state"};
-  for (int i = 1; i <= num_uavs; ++i) {
-    topics.push_back("/uav" + std::to_string(i) + "/odom");
-    topics.push_back("/uav" + std::to_string(i) + "/vp");
-  }
-  BagReadStats st;
+/// Every usable message of the bag's /master/state, /uav<i>/odom and /uav<i>/vp as an event
+/// (NED), counted in *st (the unusable ones as rejected).
+std::vector<Event> readEvents(rosbag::Bag& bag, const std::vector<std::string>& topics, BagReadStats* stats) {
+  BagReadStats& st = *stats;
   std::vector<Event> ev;
   rosbag::View view(bag, rosbag::TopicQuery(topics));
   for (const rosbag::MessageInstance& m : view) {
@@ -104,9 +91,12 @@ FlightTrack loadBagTrack(const std::string& bag_path, int num_uavs, double sampl
     }
     ev.push_back(e);
   }
-  bag.close();
-  if (st.odom == 0) throw std::runtime_error(bag_path + ": no /uav<i>/odom message (i = 1.." + std::to_string(num_uavs) + ")");
-  std::stable_sort(ev.begin(), ev.end(), [](const Event& a, const Event& b) { return a.t < b.t; });
+  return ev;
+}
+
+/// The events sampled at sample_hz from the first odometry to the last: each sample holds the
+/// newest of each stream up to its time.
+FlightTrack sampleTrack(const std::vector<Event>& ev, int num_uavs, double sample_hz) {
   double t0 = 0.0, t1 = 0.0;
   bool first = true;
   for (const Event& e : ev)
@@ -140,8 +130,33 @@ FlightTrack loadBagTrack(const std::string& bag_path, int num_uavs, double sampl
     cur.t_s = static_cast<double>(s) * dt;
     track.samples.push_back(cur);
   }
-  if (stats) *stats = st;
   return track;
+}
+
+}  // namespace
+
+
+FlightTrack loadBagTrack(const std::string& bag_path, int num_uavs, double sample_hz, BagReadStats* stats) {
+  core::requireInRange("bag.num_uavs", num_uavs, 1, 4096);
+  core::requireInRange("bag.sample_hz", sample_hz, 1.0, 1000.0);
+  rosbag::Bag bag;
+  try {
+    bag.open(bag_path, rosbag::bagmode::Read);
+  } catch (const std::exception& e) {
+    throw std::runtime_error(bag_path + ": cannot open as a ROS bag: " + e.what());
+  }
+  std::vector<std::string> topics = {"/master/state"};
+  for (int i = 1; i <= num_uavs; ++i) {
+    topics.push_back("/uav" + std::to_string(i) + "/odom");
+    topics.push_back("/uav" + std::to_string(i) + "/vp");
+  }
+  BagReadStats st;
+  std::vector<Event> ev = readEvents(bag, topics, &st);
+  bag.close();
+  if (st.odom == 0) throw std::runtime_error(bag_path + ": no /uav<i>/odom message (i = 1.." + std::to_string(num_uavs) + ")");
+  std::stable_sort(ev.begin(), ev.end(), [](const Event& a, const Event& b) { return a.t < b.t; });
+  if (stats) *stats = st;
+  return sampleTrack(ev, num_uavs, sample_hz);
 }
 
 }  // namespace render
