@@ -62,7 +62,7 @@ def main():
     tmp = tempfile.mkdtemp(prefix="runner_faults_")
     cases = []
 
-    def check(name, fn):
+    def case(name, fn):
         t0 = time.monotonic()
         try:
             fn()
@@ -84,7 +84,7 @@ def main():
         check(s["uavs_past_line"] == 4, "past the wall: %s" % s["uavs_past_line"])
         check(s["collisions"] == 0, "collisions: %s" % s["collisions"])
 
-    check("clean_flight_has_no_takeover", clean)
+    case("clean_flight_has_no_takeover", clean)
 
     def fault(kind):
         def fn():
@@ -113,7 +113,7 @@ def main():
         return fn
 
     for kind in EXPECTED_REASON:
-        check("fault_%s_caught_within_100ms_and_lands" % kind, fault(kind))
+        case("fault_%s_caught_within_100ms_and_lands" % kind, fault(kind))
 
     def bad_entries():
         for spec, key in [
@@ -129,7 +129,7 @@ def main():
             check(p.returncode == 2, "%s: exit %d, expected 2" % (spec, p.returncode))
             check(key in p.stderr, "%s: stderr does not name %s: %s" % (spec, key, p.stderr.strip()[-300:]))
 
-    check("bad_fault_entries_name_the_key", bad_entries)
+    case("bad_fault_entries_name_the_key", bad_entries)
 
     failures = sum(1 for c in cases if c[2])
     suite = ET.Element("testsuite", {"name": "runner_faults", "tests": str(len(cases)), "failures": str(failures),
