@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 
 namespace swarm_teleop {
 namespace core {
@@ -40,38 +39,29 @@ const char* toString(SafeReason r) {
 }
 
 namespace {
-constexpr double kLimitSlack = 1e-6;  // rounding slack on the setpoint limits
-
 std::size_t idx(SafeReason r) { return static_cast<std::size_t>(r); }
 
-// Exceedances needed for the p99 of n samples to exceed the threshold: the r-th smallest with
-// r = ceil(0.99 n) exceeds it iff at least n - r + 1 samples do.
-std::size_t exceedancesForP99(std::size_t n) {
-  const auto r = static_cast<std::size_t>(std::ceil(0.99 * static_cast<double>(n) - 1e-9));
-  return n - r + 1;
+// The setpoint monitor's view of the parameters: its own fields and the hover controller's
+// setpoint limits.
+SetpointStreamParams setpointStreamParams(const SafeModuleParams& p) {
+  SetpointStreamParams s;
+  s.setpoint_timeout_s = p.setpoint_timeout_s;
+  s.setpoint_nominal_rate_hz = p.setpoint_nominal_rate_hz;
+  s.min_rate_fraction = p.min_rate_fraction;
+  s.rate_window_s = p.rate_window_s;
+  s.max_jitter_s = p.max_jitter_s;
+  s.jitter_window_samples = p.jitter_window_samples;
+  s.startup_grace_s = p.startup_grace_s;
+  s.min_thrust_N = p.hover_controller.min_thrust_N;
+  s.max_thrust_N = p.hover_controller.max_thrust_N;
+  s.max_tilt_rad = p.hover_controller.max_tilt_rad;
+  return s;
 }
 }  // namespace
 
 void SafeModuleParams::validate() const {
   hover_controller.validate();
-  requireAbove("safe_module.setpoint_timeout_s", setpoint_timeout_s, 0.0, 10.0);
-  requireAbove("safe_module.setpoint_nominal_rate_hz", setpoint_nominal_rate_hz, 0.0, 1e4);
-  requireAbove("safe_module.min_rate_fraction", min_rate_fraction, 0.0, 1.0);
-  requireAbove("safe_module.rate_window_s", rate_window_s, 0.0, 10.0);
-  {
-    // The window must hold a few setpoints and fit in the arrival ring (with 2x headroom so a
-    // faster-than-nominal stream still fills the count).
-    const double n = rate_window_s * setpoint_nominal_rate_hz;
-    if (n < 4.0 || n > static_cast<double>(SafeModule::kMaxRing) / 2.0) {
-      std::ostringstream os;
-      os << "safe_module.rate_window_s * safe_module.setpoint_nominal_rate_hz = " << n
-         << " is out of range [4, " << SafeModule::kMaxRing / 2 << "]";
-      throw ParamError(os.str());
-    }
-  }
-  requireAbove("safe_module.max_jitter_s", max_jitter_s, 0.0, 10.0);
-  requireInRange("safe_module.jitter_window_samples", jitter_window_samples, 16.0,
-                 static_cast<double>(SafeModule::kMaxRing));
+  setpointStreamParams(*this).validate();  // the setpoint_* / rate / jitter keys, in this order
   requireAbove("safe_module.mocap_timeout_s", mocap_timeout_s, 0.0, 10.0);
   requireAbove("safe_module.mocap_frozen_s", mocap_frozen_s, 0.0, 10.0);
   requireAbove("safe_module.imu_timeout_s", imu_timeout_s, 0.0, 10.0);
@@ -99,11 +89,10 @@ void SafeModuleParams::validate() const {
 SafeModule::SafeModule(const SafeModuleParams& params)
     : p_(params),
       ctrl_((params.validate(), params.hover_controller)),
+      setpoints_(setpointStreamParams(params)),
       checks_(EstimateCheckParams{params.mocap_max_jump_m, params.mocap_timeout_s, params.max_attitude_error_rad,
                                   params.attitude_error_tau_s, params.imu_timeout_s}),
       clock_(params.clock_jump_tolerance_s) {
-  period_s_ = 1.0 / p_.setpoint_nominal_rate_hz;
-  rate_threshold_ = p_.min_rate_fraction * p_.rate_window_s * p_.setpoint_nominal_rate_hz;
   clearRuntime();
 }
 
@@ -111,14 +100,7 @@ void SafeModule::clearRuntime() {
   ctrl_ = PositionController(p_.hover_controller);
   started_ = false;
   t0_ = t_last_update_ = 0.0;
-  have_sp_ = false;
-  last_sp_ = AttitudeSetpoint{};
-  t_first_sp_ = t_last_sp_ = t_last_rx_any_sp_ = 0.0;
-  have_rx_any_sp_ = false;
-  arrivals_.clear();
-  gaps_.clear();
-  gap_exceed_ = 0;
-  last_rate_count_ = 0;
+  setpoints_.reset();
   pending_ = false;
   pending_reason_ = SafeReason::kNone;
   pending_t_ = 0.0;
@@ -144,23 +126,6 @@ void SafeModule::clearRuntime() {
   out_.setpoint = levelCommand(p_.hover_controller.quad.hoverThrust_N());
 }
 
-bool SafeModule::setpointValid(const AttitudeSetpoint& sp, SafeReason* why) const {
-  if (!std::isfinite(sp.thrust_N) || !std::isfinite(sp.roll_rad) ||
-      !std::isfinite(sp.pitch_rad) || !std::isfinite(sp.yaw_rad)) {
-    *why = SafeReason::kSetpointNonFinite;
-    return false;
-  }
-  const PositionControlParams& h = p_.hover_controller;
-  const double tilt = std::acos(std::clamp(std::cos(sp.roll_rad) * std::cos(sp.pitch_rad), -1.0, 1.0));
-  if (sp.thrust_N < h.min_thrust_N - kLimitSlack || sp.thrust_N > h.max_thrust_N + kLimitSlack ||
-      tilt > h.max_tilt_rad + kLimitSlack) {
-    *why = SafeReason::kSetpointOutOfRange;
-    return false;
-  }
-  *why = SafeReason::kNone;
-  return true;
-}
-
 double SafeModule::clockIn(double t_s) {
   const std::uint64_t before = clock_.jumps();
   const double t = clock_.toInternal(t_s);
@@ -178,50 +143,23 @@ void SafeModule::observeClockJump(double t_internal_s) {
 
 void SafeModule::observeSetpoint(double t_in_s, const AttitudeSetpoint& sp) {
   const double t_s = clockIn(t_in_s);
-  if (!std::isfinite(t_s)) {
-    time_health_.count(Rejection::kNonFinite);
-    return;
-  }
-  if (have_rx_any_sp_ && t_s < t_last_rx_any_sp_) {
-    time_health_.count(Rejection::kMalformed);
-    return;
-  }
-  have_rx_any_sp_ = true;
-  t_last_rx_any_sp_ = t_s;
-
-  SafeReason why = SafeReason::kNone;
-  if (!setpointValid(sp, &why)) {
-    sp_health_.count(why == SafeReason::kSetpointNonFinite ? Rejection::kNonFinite
-                                                           : Rejection::kOutOfRange);
-    ++verdicts_[idx(why)];
+  switch (setpoints_.observe(t_s, sp)) {
+    case SetpointInput::kAccepted: break;
+    case SetpointInput::kTimeNonFinite: time_health_.count(Rejection::kNonFinite); break;
+    case SetpointInput::kTimeBackward: time_health_.count(Rejection::kMalformed); break;
     // Flag for the next update(): the bad value itself is never stored, so it cannot pass.
-    if (!status_.taken_over && !pending_) {
-      pending_ = true;
-      pending_reason_ = why;
-      pending_t_ = t_s;
-    }
-    return;
+    case SetpointInput::kNonFinite: request(SafeReason::kSetpointNonFinite, t_s); break;
+    case SetpointInput::kOutOfRange: request(SafeReason::kSetpointOutOfRange, t_s); break;
   }
-  sp_health_.count(Rejection::kNone);
+}
 
-  // Jitter ring: gap since the previous good setpoint, minus the nominal period.
-  if (have_sp_) {
-    const auto cap = static_cast<std::size_t>(p_.jitter_window_samples);
-    if (gaps_.size() == cap) {
-      if (gaps_.oldest(0).excess_s > p_.max_jitter_s) --gap_exceed_;
-      gaps_.popOldest();
-    }
-    const double excess = (t_s - t_last_sp_) - period_s_;
-    gaps_.push(Gap{excess, t_last_sp_});
-    if (excess > p_.max_jitter_s) ++gap_exceed_;
-  } else {
-    t_first_sp_ = t_s;
+void SafeModule::request(SafeReason r, double t) {
+  ++verdicts_[idx(r)];
+  if (!status_.taken_over && !pending_) {
+    pending_ = true;
+    pending_reason_ = r;
+    pending_t_ = t;
   }
-  arrivals_.push(t_s);
-
-  have_sp_ = true;
-  last_sp_ = sp;
-  t_last_sp_ = t_s;
 }
 
 void SafeModule::observeMocap(double t_in_s, const UavState& s, double stamp_s) {
@@ -296,12 +234,7 @@ void SafeModule::observeImuHeartbeat(double t_in_s, double imu_age_s) {
 bool SafeModule::trigger(double t_in_s, SafeReason reason) {
   const double t_s = clockIn(t_in_s);
   if (reason == SafeReason::kNone || !std::isfinite(t_s)) return false;
-  ++verdicts_[idx(reason)];
-  if (!status_.taken_over && !pending_) {
-    pending_ = true;
-    pending_reason_ = reason;
-    pending_t_ = t_s;
-  }
+  request(reason, t_s);
   return true;
 }
 
@@ -344,7 +277,8 @@ void SafeModule::takeOver(double t, SafeReason r, double t_fault) {
   status_.t_fault_estimate_s = t_fault;
   status_.detection_latency_s = t - t_fault;
   // Keep the heading the position loop last asked for (no yaw jump), else the measured one.
-  hold_yaw_ = have_sp_ ? last_sp_.yaw_rad : (have_mocap_ ? mocap_.yaw_rad : 0.0);
+  hold_yaw_ = setpoints_.haveSetpoint() ? setpoints_.lastSetpoint().yaw_rad
+                                        : (have_mocap_ ? mocap_.yaw_rad : 0.0);
   pending_ = false;
   if (r == SafeReason::kRotorFault) {  // nothing to hover with: motors off
     enterMode(SafeMode::kLanded, t);
@@ -389,23 +323,6 @@ AttitudeSetpoint SafeModule::sanitize(const AttitudeSetpoint& sp, double fallbac
   return sp;
 }
 
-double SafeModule::jitterFaultStart() const {
-  for (std::size_t k = 0; k < gaps_.size(); ++k)  // oldest first
-    if (gaps_.oldest(k).excess_s > p_.max_jitter_s) return gaps_.oldest(k).start_s;
-  return t_last_sp_;
-}
-
-double SafeModule::jitterP99_s() const {
-  const std::size_t n = gaps_.size();
-  if (n == 0) return 0.0;
-  std::array<double, kMaxRing> tmp{};
-  for (std::size_t k = 0; k < n; ++k) tmp[k] = gaps_.newest(k).excess_s;
-  const std::size_t r = static_cast<std::size_t>(std::ceil(0.99 * static_cast<double>(n) - 1e-9));  // 1-based rank
-  auto nth = tmp.begin() + static_cast<std::ptrdiff_t>(r - 1);
-  std::nth_element(tmp.begin(), nth, tmp.begin() + static_cast<std::ptrdiff_t>(n));
-  return *nth;
-}
-
 SafeOutput SafeModule::update(double t_s) {
   const double t = clockIn(t_s);
   if (!std::isfinite(t) || (started_ && t < t_last_update_)) {
@@ -434,29 +351,14 @@ SafeModule::Verdicts SafeModule::evaluate(double t) {
   v.mocap_jump = checks_.jumped();
   v.imu_stale = have_imu_ ? (t - t_imu_ > p_.imu_timeout_s) : after_grace;
   v.attitude_mismatch = checks_.mismatch();
-  v.sp_stale = have_sp_ ? (t - t_last_sp_ > p_.setpoint_timeout_s) : after_grace;
-  // The rate window ends at min(t, last reception + one period): it slides while the next
-  // setpoint is merely due, then stops, so a stream that stops altogether is reported as stale
-  // (by its own timeout) and not as "rate low" after a few missing periods; a hole of m missing
-  // setpoints shows up as m missing in the window only once the stream resumes.
-  v.rate_window_end_s = std::min(t, t_last_sp_ + period_s_);
-  v.rate_low = false;
-  if (have_sp_ && v.rate_window_end_s - t_first_sp_ >= std::max(p_.startup_grace_s, p_.rate_window_s)) {
-    int n = 0;
-    const double since = v.rate_window_end_s - p_.rate_window_s;
-    for (std::size_t k = 0; k < arrivals_.size() && arrivals_.newest(k) > since; ++k) ++n;
-    last_rate_count_ = n;
-    v.rate_low = static_cast<double>(n) < rate_threshold_;
-  }
-  v.jitter = have_sp_ && t - t_first_sp_ >= p_.startup_grace_s && !gaps_.empty() &&
-             gap_exceed_ >= exceedancesForP99(gaps_.size());
+  v.setpoint = setpoints_.verdicts(t, t0_);
   edge(SafeReason::kMocapStale, v.mocap_stale);
   edge(SafeReason::kMocapFrozen, v.mocap_frozen);
   edge(SafeReason::kImuStale, v.imu_stale);
   edge(SafeReason::kAttitudeMismatch, v.attitude_mismatch);
-  edge(SafeReason::kSetpointStale, v.sp_stale);
-  edge(SafeReason::kSetpointRateLow, v.rate_low);
-  edge(SafeReason::kSetpointJitter, v.jitter);
+  edge(SafeReason::kSetpointStale, v.setpoint.stale);
+  edge(SafeReason::kSetpointRateLow, v.setpoint.rate_low);
+  edge(SafeReason::kSetpointJitter, v.setpoint.jitter);
   return v;
 }
 
@@ -481,12 +383,12 @@ void SafeModule::latchTakeover(double t, const Verdicts& v) {
     takeOver(t, SafeReason::kImuStale, have_imu_ ? t_imu_ : t0_);
   } else if (v.attitude_mismatch) {
     takeOver(t, SafeReason::kAttitudeMismatch, checks_.mismatchSince_s());
-  } else if (v.sp_stale) {
-    takeOver(t, SafeReason::kSetpointStale, have_sp_ ? t_last_sp_ : t0_);
-  } else if (v.rate_low) {
-    takeOver(t, SafeReason::kSetpointRateLow, v.rate_window_end_s - p_.rate_window_s);
-  } else if (v.jitter) {
-    takeOver(t, SafeReason::kSetpointJitter, jitterFaultStart());
+  } else if (v.setpoint.stale) {
+    takeOver(t, SafeReason::kSetpointStale, v.setpoint.stale_since_s);
+  } else if (v.setpoint.rate_low) {
+    takeOver(t, SafeReason::kSetpointRateLow, v.setpoint.rate_low_since_s);
+  } else if (v.setpoint.jitter) {
+    takeOver(t, SafeReason::kSetpointJitter, v.setpoint.jitter_since_s);
   } else if (pending_) {
     takeOver(t, pending_reason_, pending_t_);
   }
@@ -498,7 +400,7 @@ void SafeModule::advanceModes(double t, bool mocap_ok) {
     enterMode(SafeMode::kLanded, t);  // a rotor lost during a takeover: nothing to land with
     return;
   }
-  if (status_.mode == SafeMode::kWaitingForSetpoints && !status_.taken_over && have_sp_) {
+  if (status_.mode == SafeMode::kWaitingForSetpoints && !status_.taken_over && setpoints_.haveSetpoint()) {
     enterMode(SafeMode::kPassThrough, t);
   }
   if ((status_.mode == SafeMode::kHover || status_.mode == SafeMode::kLanding) && !mocap_ok) {
@@ -536,7 +438,7 @@ SafeOutput SafeModule::output(double t, bool mocap_ok) {
       }
       break;
     case SafeMode::kPassThrough:
-      o.setpoint = last_sp_;  // validated on reception
+      o.setpoint = setpoints_.lastSetpoint();  // validated on reception
       break;
     case SafeMode::kHover:
       o.setpoint = sanitize(hoverCommand(status_.hover_point_ned_m, Vec3::Zero(), hold_yaw_), mg);

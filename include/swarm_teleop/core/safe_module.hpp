@@ -16,25 +16,16 @@
 //   update(t) -> SafeOutput  at safe_module.rate_hz (default 250 Hz): what the attitude
 //                            controller gets.
 //
-// Verdicts (each counted on its rising edge in verdictCount(); every bad setpoint is one count):
+// Verdicts (each counted on its rising edge in verdictCount(); every bad setpoint is one count).
+// The five setpoint rules judge the stream itself and are core::SetpointStreamMonitor's
+// (core/setpoint_stream_monitor.hpp gives them exactly, with the hover_controller's limits and
+// the first update() as the start of the grace period):
 //   kSetpointNonFinite   a setpoint with a NaN/Inf field;
-//   kSetpointOutOfRange  thrust outside [hover_controller.min_thrust_N, max_thrust_N] or tilt
-//                        acos(cos(roll) cos(pitch)) > hover_controller.max_tilt_rad (+1e-6 rounding
-//                        slack). The position controller clamps to exactly these limits, so a
-//                        healthy controller can never produce such a value;
-//   kSetpointStale       t - (last good setpoint reception) > setpoint_timeout_s; before the first
-//                        setpoint: no setpoint within startup_grace_s of the first update();
-//   kSetpointRateLow     fewer than min_rate_fraction * rate_window_s * setpoint_nominal_rate_hz
-//                        setpoints received in (t_end - rate_window_s, t_end], with
-//                        t_end = min(t, last good reception + 1/setpoint_nominal_rate_hz): the
-//                        window slides while the next setpoint is merely due and then stops, so
-//                        a stream that stops altogether is kSetpointStale (its own timeout), not
-//                        "rate low" after a few periods;
-//   kSetpointJitter      p99 over the last jitter_window_samples inter-arrival times of
-//                        (gap - 1/setpoint_nominal_rate_hz) > max_jitter_s. Evaluated exactly and
-//                        in O(1) by counting exceedances: with n gaps, r = ceil(0.99 n), the r-th
-//                        smallest exceeds the threshold iff at least n - r + 1 gaps do (n = 120:
-//                        2 gaps, so one isolated late message is tolerated, sustained jitter not);
+//   kSetpointOutOfRange  thrust or tilt outside the hover_controller's setpoint limits;
+//   kSetpointStale       the last good setpoint older than setpoint_timeout_s (none within
+//                        startup_grace_s of the first update());
+//   kSetpointRateLow     fewer than min_rate_fraction of the nominal count in the rate window;
+//   kSetpointJitter      p99 of (inter-arrival - nominal period) > max_jitter_s;
 //   kMocapStale          t - (last valid mocap reception) > mocap_timeout_s (never received:
 //                        startup_grace_s after the first update());
 //   kMocapFrozen         the last received sample has exactly (bitwise) the same position as the
@@ -61,8 +52,6 @@
 //                        by the jump, so every timer keeps running; status times are internal).
 //                        Smaller backward steps (threads racing) are ignored and counted;
 //   kManual              trigger().
-// Rate and jitter give no verdict before startup_grace_s (and rate_window_s) after the first
-// setpoint: the windows must be full of real data first.
 //
 // Modes (transitions only forward, takeover latched; there is no automatic return):
 //   kWaitingForSetpoints  from construction / reset() until the first valid setpoint. The sim
@@ -101,9 +90,9 @@
 // over and outputs the takeover command instead, so the attitude side never sees the bad value.
 // Staleness latency = timeout + at most one update period. Detection latency is exposed:
 // status().detection_latency_s = t_takeover - fault time estimate, where the estimate is: the last
-// good setpoint reception (stale), the bad setpoint's reception (non-finite/out of range),
-// t_end - rate_window_s (rate low: the onset inside the window is not observable; an upper bound of
-// the latency), the start of the oldest over-threshold gap in the window (jitter), the last mocap
+// good setpoint reception (stale), the bad setpoint's reception (non-finite/out of range), the
+// monitor's estimates for rate low and jitter (the rate window's start, an upper bound of the
+// latency; the start of the oldest over-threshold gap in the window), the last mocap
 // / heartbeat reception (stale), the reception of the first frozen-value sample (frozen), the
 // trigger time (manual).
 //
@@ -122,7 +111,7 @@
 // position node). It is refused (returns false) in kHover/kLanding/kBlindDescent: the fault may
 // persist and re-arming mid-emergency would hand the airborne vehicle back to a faulty source.
 //
-// Memory: fixed-size rings (kMaxRing entries), no allocation after construction.
+// Memory: the monitor's fixed-size rings (kMaxRing entries), no allocation after construction.
 #pragma once
 
 #include <array>
@@ -136,7 +125,7 @@
 #include "swarm_teleop/core/estimate_checks.hpp"
 #include "swarm_teleop/core/monotonic_clock.hpp"
 #include "swarm_teleop/core/position_control.hpp"
-#include "swarm_teleop/core/ring_buffer.hpp"
+#include "swarm_teleop/core/setpoint_stream_monitor.hpp"
 
 namespace swarm_teleop {
 namespace core {
@@ -171,23 +160,25 @@ constexpr std::size_t kNumSafeReasons = 14;
 const char* toString(SafeMode m);
 const char* toString(SafeReason r);
 
+/// The Safe Module's parameters (YAML section safe_module); the setpoint-stream fields take their
+/// defaults from SetpointStreamParams, the monitor's view of them.
 struct SafeModuleParams {
   /// Max age of the last good setpoint [s], (0, 10]. 0.05 = 6 periods of the 120 Hz position loop.
-  double setpoint_timeout_s = 0.05;
+  double setpoint_timeout_s = SetpointStreamParams{}.setpoint_timeout_s;
   /// Expected setpoint rate [Hz], (0, 10000].
-  double setpoint_nominal_rate_hz = 120.0;
+  double setpoint_nominal_rate_hz = SetpointStreamParams{}.setpoint_nominal_rate_hz;
   /// Minimum fraction of the nominal rate over rate_window_s, (0, 1].
-  double min_rate_fraction = 0.8;
+  double min_rate_fraction = SetpointStreamParams{}.min_rate_fraction;
   /// Rate window [s], (0, 10]; rate_window_s * setpoint_nominal_rate_hz must be in [4, kMaxRing/2].
   /// Default 0.2 s (refined from 0.5 s): 24 periods, so the rate verdict needs >= 5 missing
   /// setpoints in the window, which a single hole only reaches at 6 periods = the 50 ms timeout
   /// (consistent with it), and a 60 Hz stream is caught ~70-80 ms after it starts (a 0.5 s
   /// window would take ~0.2 s, beyond the 100 ms reaction budget).
-  double rate_window_s = 0.2;
+  double rate_window_s = SetpointStreamParams{}.rate_window_s;
   /// p99 threshold of (inter-arrival - nominal period) [s], (0, 10].
-  double max_jitter_s = 0.02;
+  double max_jitter_s = SetpointStreamParams{}.max_jitter_s;
   /// Number of inter-arrival gaps in the jitter window, [16, kMaxRing]. 120 = 1 s at 120 Hz.
-  int jitter_window_samples = 120;
+  int jitter_window_samples = SetpointStreamParams{}.jitter_window_samples;
   /// Max age of the last valid mocap sample [s], (0, 10].
   double mocap_timeout_s = 0.06;
   /// Identical positions for this long = frozen tracker [s], (0, 10]. Default 0.08 s (refined
@@ -212,7 +203,7 @@ struct SafeModuleParams {
   double clock_jump_tolerance_s = 0.02;
   /// No rate/jitter verdicts before this long after the first setpoint; no "never received"
   /// verdicts (setpoint, mocap, IMU) before this long after the first update() [s], [0, 60].
-  double startup_grace_s = 1.0;
+  double startup_grace_s = SetpointStreamParams{}.startup_grace_s;
   /// Hover time after a takeover before landing [s], [0, 600].
   double hover_s = 2.0;
   /// Descent speed of the landing reference [m/s], (0, 5].
@@ -256,7 +247,7 @@ struct SafeStatus {
 
 class SafeModule {
  public:
-  static constexpr std::size_t kMaxRing = 512;
+  static constexpr std::size_t kMaxRing = SetpointStreamMonitor::kMaxRing;
 
   /// Validates params (throws ParamError).
   explicit SafeModule(const SafeModuleParams& params);
@@ -292,10 +283,10 @@ class SafeModule {
   std::uint64_t verdictCount(SafeReason r) const { return verdicts_[static_cast<std::size_t>(r)]; }
   /// p99 of (gap - nominal period) over the jitter window [s] (0 with < 1 gap). Sorts a copy:
   /// diagnostics only, not for the hot path.
-  double jitterP99_s() const;
+  double jitterP99_s() const { return setpoints_.jitterP99_s(); }
   /// Setpoints received in the rate window ending at the last update().
-  int setpointsInRateWindow() const { return last_rate_count_; }
-  const InputHealth& setpointHealth() const { return sp_health_; }
+  int setpointsInRateWindow() const { return setpoints_.setpointsInRateWindow(); }
+  const InputHealth& setpointHealth() const { return setpoints_.health(); }
   const InputHealth& mocapHealth() const { return mocap_health_; }
   const InputHealth& timeHealth() const { return time_health_; }
   const SafeModuleParams& params() const { return p_; }
@@ -314,7 +305,9 @@ class SafeModule {
   double clockIn(double t_s);
   SafeReason blindReason() const;
   void clearRuntime();
-  bool setpointValid(const AttitudeSetpoint& sp, SafeReason* why) const;
+  /// A takeover requested by an input (a bad setpoint, trigger()) for the next update(): counted;
+  /// the first one before the takeover is kept.
+  void request(SafeReason r, double t);
   bool mocapHealthy(double t) const;
   void edge(SafeReason r, bool active);
   void takeOver(double t, SafeReason r, double t_fault);
@@ -322,11 +315,10 @@ class SafeModule {
   AttitudeSetpoint hoverCommand(const Vec3& p, const Vec3& dp, double yaw_rad);
   AttitudeSetpoint levelCommand(double thrust_N) const;
   AttitudeSetpoint sanitize(const AttitudeSetpoint& sp, double fallback_thrust_N) const;
-  double jitterFaultStart() const;
-  /// This update's verdicts (rate and jitter windows included).
+  /// This update's verdicts (the setpoint stream's included).
   struct Verdicts {
-    bool mocap_stale, mocap_frozen, mocap_jump, imu_stale, attitude_mismatch, sp_stale, rate_low, jitter;
-    double rate_window_end_s;
+    bool mocap_stale, mocap_frozen, mocap_jump, imu_stale, attitude_mismatch;
+    SetpointVerdicts setpoint;
   };
   Verdicts evaluate(double t);
   void latchTakeover(double t, const Verdicts& v);
@@ -335,25 +327,12 @@ class SafeModule {
 
   SafeModuleParams p_;
   PositionController ctrl_;
-  double period_s_;
-  double rate_threshold_;  // min_rate_fraction * rate_window_s * nominal rate [setpoints]
 
   // Timing.
   bool started_ = false;
   double t0_ = 0.0, t_last_update_ = 0.0;
-  // Setpoints.
-  bool have_sp_ = false;
-  AttitudeSetpoint last_sp_;
-  double t_first_sp_ = 0.0, t_last_sp_ = 0.0, t_last_rx_any_sp_ = 0.0;
-  bool have_rx_any_sp_ = false;
-  RingBuffer<double, kMaxRing> arrivals_;  // reception times of good setpoints
-  struct Gap {
-    double excess_s;  // gap - nominal period
-    double start_s;   // reception time that opened the gap
-  };
-  RingBuffer<Gap, kMaxRing> gaps_;  // the jitter window (at most jitter_window_samples)
-  std::size_t gap_exceed_ = 0;      // gaps in the window above max_jitter_s
-  int last_rate_count_ = 0;
+  // Setpoints: the stream's state and rules (its rings, last good setpoint, health counters).
+  SetpointStreamMonitor setpoints_;
   // Pending verdicts from observe*/trigger (bad setpoints, manual): first one wins.
   bool pending_ = false;
   SafeReason pending_reason_ = SafeReason::kNone;
@@ -384,7 +363,7 @@ class SafeModule {
   SafeOutput out_;
   std::array<bool, kNumSafeReasons> active_{};
   std::array<std::uint64_t, kNumSafeReasons> verdicts_{};
-  InputHealth sp_health_, mocap_health_, time_health_;
+  InputHealth mocap_health_, time_health_;
 };
 
 }  // namespace core
