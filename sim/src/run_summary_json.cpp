@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <vector>
 
 #include "swarm_teleop/sim/scenario_run.hpp"
 
@@ -49,6 +50,34 @@ std::string jcounts(const NetworkLinkCounts& c) {
          std::to_string(c.duplicated) + ", \"delivered\": " + std::to_string(c.delivered) +
          ", \"outage_lost\": " + std::to_string(c.outage_lost) + "}";
 }
+
+/// The Safe Module's takeovers (reaction from the UAV's first fault, simulated s), the final
+/// modes and the rules' largest margins over the UAVs.
+void jOutcomes(std::string* s, const std::vector<UavOutcome>& uavs) {
+  std::string tk, modes;
+  for (const UavOutcome& o : uavs) {
+    const std::string id = std::to_string(o.uav);
+    modes += std::string(modes.empty() ? "" : ", ") + "\"" + id + "\": \"" + o.final_mode + "\"";
+    if (!o.taken_over) continue;
+    tk += std::string(tk.empty() ? "" : ", ") + "{\"uav\": " + id + ", \"reason\": \"" + o.takeover_reason +
+          "\", \"at_s\": " + std::to_string(o.takeover_s) + ", \"reaction_s\": " +
+          (std::isfinite(o.reaction_s) ? std::to_string(o.reaction_s) : std::string("null")) +
+          ", \"blind_reason\": \"" + o.blind_reason + "\"}";
+  }
+  *s += "  \"takeovers\": [" + tk + "],\n";
+  *s += "  \"final_modes\": {" + modes + "},\n";
+  double max_r = 0.0;
+  for (const UavOutcome& o : uavs) max_r = std::max(max_r, o.max_rotor_residual_Nm);
+  jnum(s, "max_rotor_fault_residual_Nm", max_r);
+  double max_innov = 0.0, max_att = 0.0;  // the margins of the mocap jump and attitude rules
+  for (const UavOutcome& o : uavs) {
+    max_innov = std::max(max_innov, o.max_mocap_innovation_m);
+    max_att = std::max(max_att, o.max_attitude_error_rad);
+  }
+  jnum(s, "max_mocap_innovation_m", max_innov);
+  jnum(s, "max_attitude_error_deg", max_att * 180.0 / 3.14159265358979323846);
+}
+
 }  // namespace
 
 std::string summaryJson(const Scenario& sc, const RunSummary& S) {
@@ -119,30 +148,7 @@ std::string summaryJson(const Scenario& sc, const RunSummary& S) {
   jint(&s, "device_saturations", static_cast<long long>(S.device_saturations));
   s += "  \"network\": {\"downlink\": " + jcounts(S.downlink) + ", \"uplink\": " + jcounts(S.uplink) + "},\n";
   jint(&s, "rejected_inputs", static_cast<long long>(S.rejected_inputs));
-  {  // the Safe Module's takeovers (reaction from the UAV's first fault, simulated s) and final modes
-    std::string tk, modes;
-    for (const UavOutcome& o : S.uavs) {
-      const std::string id = std::to_string(o.uav);
-      modes += std::string(modes.empty() ? "" : ", ") + "\"" + id + "\": \"" + o.final_mode + "\"";
-      if (!o.taken_over) continue;
-      tk += std::string(tk.empty() ? "" : ", ") + "{\"uav\": " + id + ", \"reason\": \"" + o.takeover_reason +
-            "\", \"at_s\": " + std::to_string(o.takeover_s) + ", \"reaction_s\": " +
-            (std::isfinite(o.reaction_s) ? std::to_string(o.reaction_s) : std::string("null")) +
-            ", \"blind_reason\": \"" + o.blind_reason + "\"}";
-    }
-    s += "  \"takeovers\": [" + tk + "],\n";
-    s += "  \"final_modes\": {" + modes + "},\n";
-    double max_r = 0.0;
-    for (const UavOutcome& o : S.uavs) max_r = std::max(max_r, o.max_rotor_residual_Nm);
-    jnum(&s, "max_rotor_fault_residual_Nm", max_r);
-    double max_innov = 0.0, max_att = 0.0;  // the margins of the mocap jump and attitude rules
-    for (const UavOutcome& o : S.uavs) {
-      max_innov = std::max(max_innov, o.max_mocap_innovation_m);
-      max_att = std::max(max_att, o.max_attitude_error_rad);
-    }
-    jnum(&s, "max_mocap_innovation_m", max_innov);
-    jnum(&s, "max_attitude_error_deg", max_att * 180.0 / 3.14159265358979323846);
-  }
+  jOutcomes(&s, S.uavs);
   s += "  \"ticks\": {\"master\": " + std::to_string(S.ticks_master) + ", \"vp\": " + std::to_string(S.ticks_vp) +
        ", \"position\": " + std::to_string(S.ticks_position) + ", \"safe_module\": " + std::to_string(S.ticks_safe) +
        ", \"attitude\": " + std::to_string(S.ticks_attitude) +
