@@ -1,20 +1,17 @@
 #include "swarm_teleop/sim/scenario_run.hpp"
 
 #include <algorithm>
-#include <charconv>
 #include <chrono>
 #include <cmath>
-#include <cstdlib>
 #include <limits>
-#include <numeric>
 #include <utility>
 
-#include <array>
-
 #include "swarm_teleop/core/rotation.hpp"
-#include "swarm_teleop/sim/flight_figures.hpp"
 #include "swarm_teleop/sim/plant.hpp"
 #include "swarm_teleop/sim/plant_faults.hpp"
+#include "swarm_teleop/sim/run_log_writer.hpp"
+#include "swarm_teleop/sim/run_schedule.hpp"
+#include "swarm_teleop/sim/run_summary_accumulator.hpp"
 #include "swarm_teleop/sim/stack_faults.hpp"
 #include "swarm_teleop/stack/master_side.hpp"
 #include "swarm_teleop/stack/team.hpp"
@@ -27,8 +24,6 @@ namespace {
 using core::Vec3;
 using core::Vec4;
 using Clock = std::chrono::steady_clock;
-
-constexpr double kRadToDeg = 180.0 / core::kPi;
 
 struct DownMsg {  // q(k) of the master, as sent
   double t_k_s;
@@ -65,278 +60,9 @@ struct UavRun {
   double stamp(double stamp_s) const { return stack.clockStamp(stamp_s - faults.clockLag_s(stamp_s)); }
 };
 
-long long gcdll(long long a, long long b) { return b == 0 ? a : gcdll(b, a % b); }
-
-/// Appends v in the shortest %.9g-like form (std::to_chars: exact, locale-free, fast).
-inline void put(std::string* s, double v) {
-  char buf[32];
-  if (v == 0.0) v = 0.0;  // no "-0"
-  const auto r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, 9);
-  s->push_back(',');
-  s->append(buf, r.ptr);
-}
-inline void put3(std::string* s, const Vec3& v) {
-  put(s, v.x());
-  put(s, v.y());
-  put(s, v.z());
-}
-
 double seconds(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
 }
-
-}  // namespace
-
-std::string logHeader(int n) {
-  std::string h = "t";
-  auto cols = [&](const std::string& base, int k) {
-    for (int c = 0; c < k; ++c) h += "," + base + "_" + std::to_string(c);
-  };
-  for (const char* b : {"q", "dq", "tau", "f", "y", "ybar"}) cols(b, 3);
-  h += ",E";
-  for (int i = 1; i <= n; ++i) {
-    const std::string id = std::to_string(i);
-    for (const char* b : {"x", "v", "p", "dp", "ut", "uc", "uo", "rpy"}) cols(b + id, 3);
-    cols("rpyhat" + id, 2);
-  }
-  for (int i = 1; i <= n; ++i) cols("up" + std::to_string(i), 3);  // the extension: u^p of (10')
-  return h;
-}
-
-namespace {
-
-/// The schedule: one integer base tick, the least common multiple of every rate, and each
-/// loop's divider of it.
-struct Schedule {
-  long long base_hz = 1;
-  long long div_physics = 1, div_master = 1, div_attitude = 1, div_safe = 1, div_vp = 1, div_position = 1,
-            div_figures = 1;
-  long long ticks = 0;  ///< the run's last tick
-
-  static Schedule of(const Scenario& sc) {
-    const LoopRates& r = sc.rates;
-    const double safe_rate = sc.safe.rate_hz;
-    if (safe_rate != std::floor(safe_rate))
-      throw ScenarioError(sc.file + ": safe_module.rate_hz: the runner needs an integer rate, got " + std::to_string(safe_rate));
-    const int safe_hz = static_cast<int>(safe_rate);
-    Schedule s;
-    for (int hz : {r.physics_hz, r.master_hz, r.attitude_hz, r.vp_hz, r.position_hz, safe_hz}) {
-      s.base_hz = s.base_hz / gcdll(s.base_hz, hz) * hz;
-      if (s.base_hz > 2000000)
-        throw ScenarioError(sc.file + ": rates: the rates' least common multiple exceeds 2 MHz; choose rates with common factors");
-    }
-    s.div_physics = s.base_hz / r.physics_hz;
-    s.div_master = s.base_hz / r.master_hz;
-    s.div_attitude = s.base_hz / r.attitude_hz;
-    s.div_safe = s.base_hz / safe_hz;
-    s.div_vp = s.base_hz / r.vp_hz;
-    s.div_position = s.base_hz / r.position_hz;
-    s.div_figures = s.base_hz / 100;  // figures at 100 Hz whatever the log rate
-    s.ticks = std::llround(sc.duration_s * static_cast<double>(s.base_hz));
-    return s;
-  }
-};
-
-/// Accumulates the run's figures (summary.json) from the states it is shown.
-class SummaryAccumulator {
- public:
-  SummaryAccumulator(const Scenario& sc, double E0_J)
-      : sc_(sc),
-        figures_(sc.formation, sc.obstacles, sc.vp.inter_vp.separation_distance_m, sc.report.pass_line_north_m),
-        x_now_(static_cast<std::size_t>(sc.numUavs()), Vec3::Zero()),
-        steady_on_(std::isfinite(sc.report.steady_from_s)) {
-    S.num_uavs = sc.numUavs();
-    S.min_energy_reservoir_J = E0_J;
-    steady_.min_E_J = std::numeric_limits<double>::infinity();
-  }
-
-  /// The filter's estimate against the truth, once per attitude step and UAV.
-  void filterError(const core::RollPitchEstimate& est, const Eigen::Vector2d& true_rp) {
-    const double er = est.roll_rad - true_rp.x(), ep = est.pitch_rad - true_rp.y();
-    cf_sq_ += er * er + ep * ep;
-    cf_max_ = std::max({cf_max_, std::abs(er), std::abs(ep)});
-    cf_n_ += 2;
-  }
-  /// The 100 Hz figures: distances, tracking, and Theorem 1's steady state.
-  void observe(double t, const Plant& plant, const stack::Team& team, double E_J) {
-    const int N = sc_.numUavs();
-    for (int i = 0; i < N; ++i) x_now_[i] = plant.truth(i).pos_ned_m;
-    figures_.setTime(t);
-    figures_.observe(x_now_);
-    if (S.all_past_line_s < 0.0 && std::isfinite(sc_.report.pass_line_north_m) &&
-        std::all_of(x_now_.begin(), x_now_.end(), [&](const Vec3& x) { return x.x() > sc_.report.pass_line_north_m; }))
-      S.all_past_line_s = t;
-    for (int i = 0; i < N; ++i)
-      S.max_tracking_error_m = std::max(S.max_tracking_error_m, (team.vpPosition(i) - x_now_[i]).norm());
-    if (!steady_on_ || t < sc_.report.steady_from_s) return;
-    Vec3 sx = Vec3::Zero(), so = Vec3::Zero();
-    for (int i = 0; i < N; ++i) {
-      const Vec3 v = plant.truth(i).vel_ned_mps;
-      sx += v;
-      so += team.uav(i).vp.vp().state().uo_ned_mps;
-      steady_.max_speed_mps = std::max(steady_.max_speed_mps, v.norm());
-    }
-    steady_.q_m += plant.device().q_m();
-    steady_.f_N += plant.handForce_N();
-    steady_.sum_xdot_mps += sx;
-    steady_.sum_uo_mps += so;
-    steady_.max_qdot_mps = std::max(steady_.max_qdot_mps, plant.device().qdot_mps().norm());
-    steady_.min_E_J = std::min(steady_.min_E_J, E_J);
-    ++steady_n_;
-  }
-  /// The outcomes at the end of the run.
-  RunSummary finish(const Plant& plant, const stack::Team& team, const std::vector<UavRun>& uavs,
-                    const stack::MasterSide& master) {
-    const core::Pspm& pspm = master.pspm();
-    const core::HapticFeedbackAggregator& feedback = master.feedback();
-    const int N = sc_.numUavs();
-    const ContactCounts& cc = plant.contacts();
-    S.uav_uav_contacts = cc.uav_uav_events;
-    S.uav_obstacle_contacts = cc.uav_obstacle_events;
-    S.collisions = cc.uav_uav_events + cc.uav_obstacle_events;
-    for (int i = 0; i < N; ++i) x_now_[i] = plant.truth(i).pos_ned_m;
-    figures_.finish(x_now_);
-    S.min_interdistance_m = figures_.minInterdistance_m();
-    {
-      const std::uint64_t n = static_cast<std::uint64_t>(N);
-      std::uint64_t edges = 0;
-      for (int i = 0; i < N; ++i) edges += team.neighbours(i).size();
-      S.non_g_pairs = n * (n - 1) / 2 - edges / 2;
-      S.min_non_g_interdistance_m = figures_.minNonGDistance_m();
-      S.non_g_approaches = figures_.nonGApproaches();
-      if (S.non_g_approaches.size() > RunSummary::kMaxNonGApproachesListed)
-        S.non_g_approaches.resize(RunSummary::kMaxNonGApproachesListed);
-    }
-    S.max_edge_distance_m = figures_.maxEdgeDistance_m();
-    S.separations = figures_.separations();
-    S.min_obstacle_clearance_m = figures_.minObstacleClearance_m();
-    S.min_uav_altitude_m = figures_.minAltitude_m();
-    S.uavs_past_line = figures_.uavsPastLine();
-    S.final_max_edge_error_m = figures_.finalMaxEdgeError_m();
-    S.cf_rms_error_deg = cf_n_ ? std::sqrt(cf_sq_ / cf_n_) * kRadToDeg : 0.0;
-    S.cf_max_error_deg = cf_max_ * kRadToDeg;
-    if (steady_on_ && steady_n_ > 0) {
-      steady_.valid = true;
-      steady_.from_s = sc_.report.steady_from_s;
-      steady_.q_m /= steady_n_;
-      steady_.f_N /= steady_n_;
-      steady_.sum_xdot_mps /= steady_n_;
-      steady_.sum_uo_mps /= steady_n_;
-      S.steady = steady_;
-    }
-    S.pspm_passthrough = pspm.passThroughCount();
-    S.pspm_modulated = pspm.modulatedCount();
-    S.device_saturations = plant.device().saturationCount();
-    auto addCounts = [](NetworkLinkCounts* a, const NetworkLinkCounts& b) {
-      a->sent += b.sent; a->lost += b.lost; a->reordered += b.reordered;
-      a->duplicated += b.duplicated; a->delivered += b.delivered; a->outage_lost += b.outage_lost;
-    };
-    std::uint64_t rej = pspm.health().rejected() + feedback.health().rejected() +
-                        plant.device().health().rejected() + plant.hand().health().rejected();
-    for (int i = 0; i < N; ++i) {
-      const UavRun& u = uavs[i];
-      const stack::UavStack& k = team.uav(i);
-      addCounts(&S.downlink, u.downlink.counts());
-      addCounts(&S.uplink, u.uplink.counts());
-      rej += k.attitude.filter().health().rejected() + k.attitude.controller().health().rejected() +
-             k.position.controller().health().rejected() + k.vp.vp().health().rejected() +
-             k.vp.command().health().rejected() + k.position.tracker().health().rejected() +
-             plant.quadrotor(i).health().rejected() + plant.imu(i).health().rejected() +
-             plant.mocap(i).health().rejected();
-      S.uavs.push_back(outcomeOf(u, i + 1));
-    }
-    S.rejected_inputs = rej;
-    return S;
-  }
-
-  RunSummary S;  ///< the counters and wall times the steps add to directly
-
- private:
-  static UavOutcome outcomeOf(const UavRun& u, int id) {
-    UavOutcome oc;
-    oc.uav = id;
-    oc.final_mode = core::toString(u.stack.safe.status().mode);
-    oc.attitude_mode = core::toString(u.stack.attitude.output().mode);
-    oc.max_rotor_residual_Nm = u.stack.attitude.rotorFault().maxResidual_Nm();
-    oc.max_mocap_innovation_m = u.stack.safe.module().maxMocapInnovation_m();
-    oc.max_attitude_error_rad = u.stack.safe.module().maxAttitudeError_rad();
-    oc.blind_reason = core::toString(u.stack.safe.status().blind_reason);
-    oc.taken_over = u.taken_over;
-    oc.takeover_reason = core::toString(u.takeover_reason);
-    oc.takeover_s = u.takeover_s;
-    oc.fault_s = u.first_fault_s;
-    oc.reaction_s = u.taken_over && std::isfinite(oc.fault_s) ? u.takeover_s - oc.fault_s
-                                                              : std::numeric_limits<double>::quiet_NaN();
-    return oc;
-  }
-
-  const Scenario& sc_;
-  FlightFigures figures_;
-  std::vector<Vec3> x_now_;  // true positions at the figure tick
-  bool steady_on_;
-  long steady_n_ = 0;
-  SteadyState steady_;
-  double cf_sq_ = 0.0, cf_max_ = 0.0;
-  std::uint64_t cf_n_ = 0;
-};
-
-/// log.csv: the contract's columns, one row per log tick.
-class LogWriter {
- public:
-  LogWriter(std::FILE* out, double rate_hz, int num_uavs) : out_(out), rate_hz_(rate_hz), n_(num_uavs) {
-    if (!enabled()) return;
-    line_.reserve(64 + static_cast<std::size_t>(n_) * 32 * 14);
-    const std::string h = logHeader(n_) + "\n";
-    std::fwrite(h.data(), 1, h.size(), out_);
-  }
-  bool enabled() const { return out_ != nullptr && rate_hz_ > 0.0; }
-  /// Row k is written at tick ceil(k * base / rate).
-  bool due(long long tick, long long base_hz) const {
-    return enabled() && tick * rate_hz_ >= static_cast<double>(next_k_) * static_cast<double>(base_hz);
-  }
-  void write(double t, const Plant& plant, const stack::Team& team, const stack::MasterSide& master) {
-    const core::Pspm& pspm = master.pspm();
-    ++next_k_;
-    line_.clear();
-    {
-      char buf[32];
-      const auto rr = std::to_chars(buf, buf + sizeof buf, t, std::chars_format::fixed, 6);
-      line_.append(buf, rr.ptr);
-    }
-    put3(&line_, plant.device().q_m());
-    put3(&line_, plant.device().qdot_mps());
-    put3(&line_, master.force_N());
-    put3(&line_, plant.handForce_N());
-    put3(&line_, master.lastY_m());
-    put3(&line_, pspm.ybar_m());
-    put(&line_, pspm.E_J());
-    for (int i = 0; i < n_; ++i) {
-      const core::RigidBodyState x = plant.truth(i);
-      const stack::UavStack& k = team.uav(i);
-      const core::VpState& v = k.vp.vp().state();
-      put3(&line_, x.pos_ned_m);
-      put3(&line_, x.vel_ned_mps);
-      put3(&line_, v.p_ned_m);
-      put3(&line_, v.dp_ned_mps);
-      put3(&line_, v.ut_ned_mps);
-      put3(&line_, v.uc_ned_mps);
-      put3(&line_, v.uo_ned_mps);
-      put3(&line_, core::eulerFromRotation(x.R_body_to_ned));
-      put(&line_, k.attitude.output().estimate.roll_rad);
-      put(&line_, k.attitude.output().estimate.pitch_rad);
-    }
-    for (int i = 0; i < n_; ++i) put3(&line_, team.uav(i).vp.vp().state().up_ned_mps);  // the extension
-    line_.push_back('\n');
-    std::fwrite(line_.data(), 1, line_.size(), out_);
-  }
-
- private:
-  std::FILE* out_;
-  double rate_hz_;
-  int n_;
-  long long next_k_ = 0;
-  std::string line_;
-};
 
 /// One run: the plant, the master, N UAV stacks and their links, stepped on the schedule.
 class ScenarioRun {
@@ -344,7 +70,7 @@ class ScenarioRun {
   ScenarioRun(const Scenario& sc, const RunOptions& opt)
       : sc_(sc),
         opt_(opt),
-        sched_(Schedule::of(sc)),
+        sched_(RunSchedule::of(sc)),
         N_(sc.numUavs()),
         plant_(sc.plant),
         stack_params_{config::vpLayerParams(sc), config::positionLayerParams(sc), config::safeLayerParams(sc),
@@ -369,7 +95,7 @@ class ScenarioRun {
   RunSummary run() {
     const auto wall0 = Clock::now();
     auto next_progress = wall0 + period(opt_.progress_period_wall_s);
-    const Schedule& c = sched_;
+    const RunSchedule& c = sched_;
     for (long long tick = 0; tick <= c.ticks; ++tick) {
       const double t = static_cast<double>(tick) / static_cast<double>(c.base_hz);
       const bool do_master = tick % c.div_master == 0, do_vp = tick % c.div_vp == 0;
@@ -380,7 +106,7 @@ class ScenarioRun {
       if (tick % c.div_attitude == 0) timed(&acc_.S.wall_attitude_s, [&] { stepAttitude(t); });
       if (tick % c.div_physics == 0 && tick < c.ticks) timed(&acc_.S.wall_physics_s, [&] { stepPhysics(); });
       if (tick % c.div_figures == 0)
-        timed(&acc_.S.wall_figures_s, [&] { acc_.observe(t, plant_, team_, master_.pspm().E_J()); });
+        timed(&acc_.S.wall_figures_s, [&] { observeFigures(t); });
       if (log_.due(tick, c.base_hz)) {
         timed(&acc_.S.wall_log_s, [&] { log_.write(t, plant_, team_, master_); });
         ++acc_.S.log_rows;
@@ -390,7 +116,7 @@ class ScenarioRun {
         next_progress = Clock::now() + period(opt_.progress_period_wall_s);
       }
     }
-    RunSummary S = acc_.finish(plant_, team_, uavs_, master_);
+    RunSummary S = finish();
     S.proximity_active_vp_steps = team_.proximityActiveSteps();
     S.wall_time_s = seconds(wall0, Clock::now());
     S.ticks_physics_shortcut = plant_.shortcutStepCount();
@@ -413,6 +139,8 @@ class ScenarioRun {
   void buildUavs() {
     uavs_.reserve(N_);
     vp_times_.assign(static_cast<std::size_t>(N_), 0.0);
+    for (auto* v : {&sample_.x_ned_m, &sample_.vp_ned_m, &sample_.v_ned_mps, &sample_.uo_ned_mps})
+      v->assign(static_cast<std::size_t>(N_), Vec3::Zero());
     const double hover_rotor_N = sc_.vehicle.hoverThrust_N() / 4.0;
     const core::AgentSets& sets = master_.sets();
     for (int i = 0; i < N_; ++i) {
@@ -427,6 +155,81 @@ class ScenarioRun {
       double& first = uavs_[f.uav - 1].first_fault_s;
       first = std::min(first, f.at_s);
     }
+  }
+
+  /// The 100 Hz figures: what the accumulator reads of the plant, the team and the master.
+  void observeFigures(double t) {
+    FigureSample& s = sample_;
+    s.t_s = t;
+    for (int i = 0; i < N_; ++i) {
+      const core::RigidBodyState x = plant_.truth(i);
+      s.x_ned_m[i] = x.pos_ned_m;
+      s.v_ned_mps[i] = x.vel_ned_mps;
+      s.vp_ned_m[i] = team_.vpPosition(i);
+      s.uo_ned_mps[i] = team_.uav(i).vp.vp().state().uo_ned_mps;
+    }
+    s.q_m = plant_.device().q_m();
+    s.qdot_mps = plant_.device().qdot_mps();
+    s.f_N = plant_.handForce_N();
+    s.E_J = master_.pspm().E_J();
+    acc_.observe(s);
+  }
+
+  /// The outcomes at the end of the run: the accumulated figures and what every unit counted.
+  RunSummary finish() {
+    std::uint64_t edges = 0;  // each edge of G twice
+    for (int i = 0; i < N_; ++i) {
+      sample_.x_ned_m[i] = plant_.truth(i).pos_ned_m;
+      edges += team_.neighbours(i).size();
+    }
+    acc_.finish(sample_.x_ned_m, edges / 2);
+    RunSummary& S = acc_.S;
+    const ContactCounts& cc = plant_.contacts();
+    S.uav_uav_contacts = cc.uav_uav_events;
+    S.uav_obstacle_contacts = cc.uav_obstacle_events;
+    S.collisions = cc.uav_uav_events + cc.uav_obstacle_events;
+    const core::Pspm& pspm = master_.pspm();
+    S.pspm_passthrough = pspm.passThroughCount();
+    S.pspm_modulated = pspm.modulatedCount();
+    S.device_saturations = plant_.device().saturationCount();
+    auto addCounts = [](NetworkLinkCounts* a, const NetworkLinkCounts& b) {
+      a->sent += b.sent; a->lost += b.lost; a->reordered += b.reordered;
+      a->duplicated += b.duplicated; a->delivered += b.delivered; a->outage_lost += b.outage_lost;
+    };
+    std::uint64_t rej = pspm.health().rejected() + master_.feedback().health().rejected() +
+                        plant_.device().health().rejected() + plant_.hand().health().rejected();
+    for (int i = 0; i < N_; ++i) {
+      const UavRun& u = uavs_[i];
+      const stack::UavStack& k = team_.uav(i);
+      addCounts(&S.downlink, u.downlink.counts());
+      addCounts(&S.uplink, u.uplink.counts());
+      rej += k.attitude.filter().health().rejected() + k.attitude.controller().health().rejected() +
+             k.position.controller().health().rejected() + k.vp.vp().health().rejected() +
+             k.vp.command().health().rejected() + k.position.tracker().health().rejected() +
+             plant_.quadrotor(i).health().rejected() + plant_.imu(i).health().rejected() +
+             plant_.mocap(i).health().rejected();
+      S.uavs.push_back(outcomeOf(u, i + 1));
+    }
+    S.rejected_inputs = rej;
+    return S;
+  }
+
+  static UavOutcome outcomeOf(const UavRun& u, int id) {
+    UavOutcome oc;
+    oc.uav = id;
+    oc.final_mode = core::toString(u.stack.safe.status().mode);
+    oc.attitude_mode = core::toString(u.stack.attitude.output().mode);
+    oc.max_rotor_residual_Nm = u.stack.attitude.rotorFault().maxResidual_Nm();
+    oc.max_mocap_innovation_m = u.stack.safe.module().maxMocapInnovation_m();
+    oc.max_attitude_error_rad = u.stack.safe.module().maxAttitudeError_rad();
+    oc.blind_reason = core::toString(u.stack.safe.status().blind_reason);
+    oc.taken_over = u.taken_over;
+    oc.takeover_reason = core::toString(u.takeover_reason);
+    oc.takeover_s = u.takeover_s;
+    oc.fault_s = u.first_fault_s;
+    oc.reaction_s = u.taken_over && std::isfinite(oc.fault_s) ? u.takeover_s - oc.fault_s
+                                                              : std::numeric_limits<double>::quiet_NaN();
+    return oc;
   }
 
   /// Network deliveries and the master loop (eq. (16) on the device (3)); y(k) from eq. (15).
@@ -561,7 +364,7 @@ class ScenarioRun {
 
   const Scenario& sc_;
   const RunOptions& opt_;
-  const Schedule sched_;
+  const RunSchedule sched_;
   const int N_;
   Plant plant_;
   const stack::UavStackParams stack_params_;
@@ -570,8 +373,9 @@ class ScenarioRun {
   std::vector<UavRun> uavs_;    ///< per UAV: its links and faults
   std::vector<double> vp_times_;  ///< each UAV's clock at the VP tick
   PlantFaults plant_faults_;  ///< the hardware's faults; the flight software's: UavRun::faults
-  SummaryAccumulator acc_;
-  LogWriter log_;
+  RunSummaryAccumulator acc_;
+  RunLogWriter log_;
+  FigureSample sample_;  ///< the figure tick's values, reused
 };
 
 }  // namespace

@@ -34,6 +34,7 @@
 #include <vector>
 
 #include "swarm_teleop/sim/flight_figures.hpp"
+#include "swarm_teleop/sim/run_log_writer.hpp"  // logHeader: log.csv's columns
 #include "swarm_teleop/sim/scenario.hpp"
 
 namespace swarm_teleop {
@@ -149,10 +150,6 @@ RunSummary runScenario(const Scenario& scenario, const RunOptions& options);
 
 /// summary.json text: the contract's fields, the extras above and "params".
 std::string summaryJson(const Scenario& scenario, const RunSummary& summary);
-
-/// The log.csv header for N UAVs, without the newline: the contract's columns, then the
-/// extension up{i}_0..2 (u^p of the proximity term, (10')) for every UAV.
-std::string logHeader(int num_uavs);
 
 }  // namespace sim
 }  // namespace swarm_teleop
