@@ -34,18 +34,10 @@
 // time and seq 1, 2, ... So over the ticks t = 0, dt, ..., (n-1) dt there are ceil(n / clock_div)
 // messages with times 0, clock_div dt, 2 clock_div dt, ...
 //
-// The hand (HAND_TARGET on links.device(), hand_target_t): HandMode, decided each device tick:
-//   kScript  no HAND_TARGET accepted yet, or the newest one has active = 0: the scenario's
-//            scripted hand (unattended flights are unchanged);
-//   kLive    the newest accepted one has active = 1 and is at most hand_timeout_s (default 0.5 s
-//            of simulation time) old: its target (HumanHand::setTargetOverride);
-//   kHold    it went stale while active: the hand holds the device centre q = 0 -- with the
-//            paper's position-to-velocity mapping a centred device commands zero velocity, so a
-//            dead operator program stops the swarm instead of handing it back to a script that
-//            may be anywhere in its motion. Left by a fresh target (kLive) or active = 0.
-// Accepted targets are within the device workspace (|.| <= device.half_edge_m per axis),
-// finite, with active 0 / 1 and an increasing seq; others are rejected and counted
-// (hand_rejected, handInbox().health()), never applied.
+// The hand (HAND_TARGET on links.device(), hand_target_t): HandMode kScript / kLive / kHold,
+// decided each device tick by the hand arbiter (hand_arbiter.hpp), with hand_timeout_s (default
+// 0.5 s of simulation time); rejected targets are counted (hand_rejected,
+// handInbox().health()), never applied.
 //
 // Links (lcm_link.hpp, LcmLinks): UAV i's IMU and mocap are published on its two downlink ports
 // and its rotor commands received on its uplink port (the exact channel UAV{i}_ROTOR_CMD); the
@@ -66,29 +58,31 @@
 // Consistency with the plant is checked at construction (core::ParamError naming the key):
 // physics_hz == 1 / plant.physics_dt_s, imu.rate_hz an integer dividing physics_hz,
 // master_hz == 1 / device.dt_s.
+//
+// SimBridge composes its units: the schedule (multi_rate_scheduler.hpp), the rotor and haptic
+// watchdogs (command_watchdogs.hpp), the hand arbiter (hand_arbiter.hpp), the lockstep side
+// (lockstep_publisher.hpp, with the clock_jump faults of clock_jumps.hpp) and the LCM
+// subscriptions (bridge_subscriptions.hpp); it publishes the sensors and counts.
 #pragma once
 
 #include <cstdint>
-#include <deque>
 #include <memory>
 #include <string>
-#include <utility>
 #include <vector>
 
 #include "swarm_teleop/core/common.hpp"
 #include "swarm_teleop/links/lcm_link.hpp"
 #include "swarm_teleop/links/lcm_conversions.hpp"
-#include "swarm_teleop/links/foreign_channels.hpp"
 #include "swarm_teleop/links/lcm_reader.hpp"
+#include "swarm_teleop/sim/clock_jumps.hpp"
+#include "swarm_teleop/sim/lcm/bridge_subscriptions.hpp"
+#include "swarm_teleop/sim/lcm/command_watchdogs.hpp"
+#include "swarm_teleop/sim/lcm/hand_arbiter.hpp"
 #include "swarm_teleop/sim/lcm/lockstep_coordinator.hpp"
+#include "swarm_teleop/sim/lcm/lockstep_publisher.hpp"
+#include "swarm_teleop/sim/lcm/multi_rate_scheduler.hpp"
 #include "swarm_teleop/sim/plant.hpp"
 #include "swarm_teleop/sim/plant_faults.hpp"
-
-namespace lcm {
-class LCM;
-class Subscription;
-struct ReceiveBuffer;
-}  // namespace lcm
 
 namespace swarm_teleop {
 namespace sim {
@@ -154,10 +148,6 @@ struct SimBridgeStats {
   std::uint64_t lockstep_rejected = 0;    ///< LOCKSTEP_ACK messages rejected (bad encoding / values)
 };
 
-/// Who sets the simulated hand's target (see the header comment).
-enum class HandMode { kScript, kLive, kHold };
-const char* toString(HandMode mode);
-
 class SimBridge {
  public:
   /// Subscribes UAV{i}_ROTOR_CMD on links.uav(i) for i = 1..plant.numUavs(), HAPTIC_FORCE and
@@ -195,96 +185,85 @@ class SimBridge {
   LockstepCoordinator& lockstep();
   const LockstepCoordinator& lockstep() const;
   /// Whether the begun event clocks the device group / the UAV groups.
-  bool deviceClocked() const { return begun_device_; }
-  bool uavsClocked() const { return begun_physics_; }
+  bool deviceClocked() const { return sched_.deviceClocked(); }
+  bool uavsClocked() const { return sched_.physicsClocked(); }
   /// The begun event's time [ns] (-1 before the first).
-  std::int64_t eventTime_ns() const { return begun_ ? links::tickTime_ns(tick_, base_hz_) : -1; }
+  std::int64_t eventTime_ns() const { return sched_.eventTime_ns(); }
   /// The lockstep changes since the last call (joins, restarts, leaves), as "name: what" lines,
   /// for the caller's log.
   std::vector<std::string> takeLockstepLog();
   /// getFileno() of every distinct LCM instance, for poll() while waiting.
   std::vector<int> fileDescriptors() const;
   /// Simulation time reached [s] (the last event's time; 0 at start).
-  double time_s() const { return static_cast<double>(tick_) / static_cast<double>(base_hz_); }
+  double time_s() const { return sched_.time_s(); }
 
   /// Base tick rate [Hz] = lcm(physics_hz, master_hz).
-  std::int64_t baseHz() const { return base_hz_; }
-  int imuDivider() const { return imu_div_; }
+  std::int64_t baseHz() const { return sched_.baseHz(); }
+  int imuDivider() const { return sched_.imuDivider(); }
   /// Physics ticks per SIM_CLOCK message (0 = off).
-  int clockDivider() const { return clock_div_; }
+  int clockDivider() const { return sched_.clockDivider(); }
 
-  const SimBridgeStats& stats() const { return stats_; }
+  /// The counters of the bridge and of its units (the reference is valid until the next call).
+  const SimBridgeStats& stats() const;
   /// Messages received on a channel that is not one of its port's (links/foreign_channels.hpp),
   /// dropped, and the last such channel ("" before the first).
   std::uint64_t foreignMessages() const;
   std::string lastForeignChannel() const;
   const links::Inbox<links::RotorCommand>& rotorInbox(int i) const { return rotor_[static_cast<std::size_t>(i)]; }
   const links::Inbox<links::HapticForceCommand>& hapticInbox() const { return haptic_; }
-  const links::Inbox<links::HandTarget>& handInbox() const { return hand_; }
+  const links::Inbox<links::HandTarget>& handInbox() const { return hand_.inbox(); }
   /// The hand's mode in the last device tick.
-  HandMode handMode() const { return hand_mode_; }
+  HandMode handMode() const { return hand_.mode(); }
   /// True while UAV i's rotors are stopped by the watchdog (0-based i).
-  bool rotorTimedOut(int i) const { return rotor_timed_out_[static_cast<std::size_t>(i)] != 0; }
+  bool rotorTimedOut(int i) const { return rotor_watchdog_.timedOut(i); }
   /// Sum of the rotor inboxes' health over all UAVs.
   core::InputHealth rotorHealth() const;
   const SimBridgeParams& params() const { return p_; }
 
  private:
+  /// The constructor's parts: the fault specs against the flight, the ports, the subscriptions.
+  void checkFaults() const;
+  void openPorts();
+  void subscribeCommands();
+  void subscribeAcks();
   void physicsTick();
   void deviceTick();
-  void onRotorCommand(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
-  void onHapticForce(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
-  void onHandTarget(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
-  void updateHand(double now_s);
-  void onLockstepAck(const lcm::ReceiveBuffer* rbuf, int group);
-  void publishLockstepClock(bool device, bool uavs);
+  void publishImu();
+  void publishSimClock();
+  void publishMocap();
   void publishHapticState();
-  /// Subscribes `handler` to `channel` on `reader`, kept here for the bridge's life.
-  void subscribe(links::LcmReader* reader, const std::string& channel, links::LcmReader::Handler handler);
+  void onRotorCommand(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  void onHapticForce(const lcm::ReceiveBuffer* rbuf);
 
   Plant& plant_;
   links::LcmLinks& links_;
+  SimBridgeParams p_;
+  PlantFaults faults_;  // fault injection
+  MultiRateScheduler sched_;
+  int num_uavs_ = 0;
+  ClockJumps clock_jumps_;  // clock_jump faults (lockstep only)
   // links_.port(...), cached for the publishing hot path, and links_.reader(...) of the ports
   // read; UAV i's at [i - 1].
   std::vector<lcm::LCM*> imu_lcm_, mocap_lcm_;
   std::vector<links::LcmReader*> up_rx_;
   lcm::LCM* device_down_lcm_ = nullptr;
   links::LcmReader* device_up_rx_ = nullptr;
-  SimBridgeParams p_;
-  PlantFaults faults_;  // fault injection
-  bool clock_jumps_ = false;  // any clock_jump fault (lockstep only)
-  /// How far UAV `uav_index` (0-based) group's clock is behind simulated time now [ns].
-  std::int64_t clockLag_ns(int uav_index) const;
-  int num_uavs_ = 0;
-  std::int64_t base_hz_ = 0, physics_period_ = 0, device_period_ = 0;
-  int imu_div_ = 1;
-  int clock_div_ = 0;
-  std::uint64_t clock_seq_ = 0;
+  std::uint64_t clock_seq_ = 0, haptic_seq_ = 0;
   std::string clock_channel_;
-  std::int64_t tick_ = 0, next_physics_ = 0, next_device_ = 0;
-  std::uint64_t physics_index_ = 0, haptic_seq_ = 0;
-
   std::vector<std::string> imu_channel_, mocap_channel_;
   std::string haptic_state_channel_;
+
   std::vector<links::Inbox<links::RotorCommand>> rotor_;
-  std::vector<char> rotor_timed_out_;
+  CommandWatchdogs rotor_watchdog_;   // one stream per UAV
   links::Inbox<links::HapticForceCommand> haptic_;
-  bool haptic_timed_out_ = false;
+  CommandWatchdogs haptic_watchdog_;  // one stream
   links::RotorLimits rotor_limits_;
   links::HapticForceLimits force_limits_;
-  links::Inbox<links::HandTarget> hand_;
-  links::HandTargetLimits hand_limits_;
-  HandMode hand_mode_ = HandMode::kScript;
-  std::deque<links::LcmReader::Handler> handlers_;  // stable addresses for the readers
-  std::vector<std::pair<links::LcmReader*, std::string>> rx_subs_;
-  lcm::Subscription* lcm_rotor_sub_ = nullptr;  // the shared instance's one regex subscription
-  std::vector<std::unique_ptr<links::ForeignChannels>> foreign_;  // one per receiving port
-  SimBridgeStats stats_;
-  bool begun_ = false, begun_physics_ = false, begun_device_ = false;
-  std::string lockstep_clock_channel_;
-  std::uint64_t lockstep_seq_ = 0;
-  std::unique_ptr<LockstepCoordinator> lockstep_;
-  std::vector<std::string> lockstep_log_;
+  HandArbiter hand_;
+  std::unique_ptr<LockstepPublisher> lockstep_;  // with lockstep only
+  BridgeSubscriptions subs_;
+  SimBridgeStats stats_;               // the bridge's own counters
+  mutable SimBridgeStats stats_view_;  // stats_ and the units' counters (stats())
 };
 
 }  // namespace sim
