@@ -4,39 +4,18 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include <algorithm>
-#include <stdexcept>
 #include <utility>
+
+#include "swarm_teleop/links/preflight.hpp"
 
 namespace swarm_teleop {
 namespace links {
 
 namespace {
-constexpr const char* kPreflightPrefix = "SWARM_TELEOP_PREFLIGHT_";
 // LCM's udpm provider sends one message on this channel when an instance opens its receive
 // socket (its own self-test); every other reader of the port receives it too.
 constexpr const char* kLcmSelfTest = "LCM_SELF_TEST";
 }  // namespace
-
-std::vector<std::string> channelsOnPort(Port port, int uav_id) {
-  const std::string clock = channelName(Link::kLockstepClock), ack = channelName(Link::kLockstepAck);
-  switch (port) {
-    case Port::kDeviceDown: return {channelName(Link::kHapticState), channelName(Link::kSimClock), clock};
-    case Port::kDeviceUp: return {channelName(Link::kHapticForce), channelName(Link::kHandTarget), ack};
-    case Port::kUavImu: return {channelName(Link::kImu, uav_id), clock};
-    case Port::kUavMocap: return {channelName(Link::kMocap, uav_id), clock};
-    case Port::kUavUp: return {channelName(Link::kRotorCommand, uav_id), ack};
-  }
-  throw std::invalid_argument("links::channelsOnPort: unknown port");
-}
-
-bool isLinkChannel(const std::string& channel) {
-  for (const Link l : {Link::kImu, Link::kRotorCommand, Link::kMocap})
-    if (uavIdFromChannel(channel, l) > 0) return true;
-  for (const Link l : {Link::kHapticState, Link::kHapticForce, Link::kSimClock, Link::kHandTarget,
-                       Link::kLockstepClock, Link::kLockstepAck})
-    if (channel == channelName(l)) return true;
-  return false;
-}
 
 ForeignChannels::ForeignChannels(std::vector<std::string> expected, bool any_link_channel)
     : any_link_(any_link_channel), expected_(std::move(expected)) {}
@@ -45,7 +24,7 @@ bool ForeignChannels::check(const std::string& channel) {
   if (any_link_ ? isLinkChannel(channel)
                 : std::find(expected_.begin(), expected_.end(), channel) != expected_.end())
     return false;
-  if (channel.rfind(kPreflightPrefix, 0) == 0 || channel == kLcmSelfTest) return false;
+  if (channel.rfind(kPreflightChannelPrefix, 0) == 0 || channel == kLcmSelfTest) return false;
   count_.fetch_add(1, std::memory_order_relaxed);
   std::lock_guard<std::mutex> lk(last_mutex_);
   last_ = channel;

@@ -17,7 +17,7 @@
 #include <stdexcept>
 
 #include "swarm_teleop/links/foreign_channels.hpp"
-#include "swarm_teleop/links/lcm_link.hpp"
+#include "swarm_teleop/links/preflight.hpp"
 
 namespace swarm_teleop {
 namespace links {

@@ -27,7 +27,7 @@
 //   hand_returns      q_x falls below X / 4 within 1 s of the target's return to the centre.
 // writes a JUnit XML file (testsuite/testcase, errors="0") and exits 1 when a check fails
 // (2 on bad arguments, 3 when LCM is unusable).
-// Links as the nodes open them (lcm_link.hpp, portUrl): it reads UAV{uav}'s IMU and mocap
+// Links as the nodes open them (lcm_urls.hpp, portUrl): it reads UAV{uav}'s IMU and mocap
 // downlinks and the device downlink, and writes on UAV{uav}'s uplink and the device uplink; one
 // LCM instance per port (a single one on memq://).
 #include <lcm/lcm-cpp.hpp>

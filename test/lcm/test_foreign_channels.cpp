@@ -23,23 +23,6 @@ void drain(lcm::LCM& lcm) {
 }
 }  // namespace
 
-TEST(ForeignChannels, EachPortCarriesItsTableChannels) {
-  EXPECT_EQ(ll::channelsOnPort(ll::Port::kUavImu, 2), (std::vector<std::string>{"UAV2_IMU", "LOCKSTEP_CLOCK"}));
-  EXPECT_EQ(ll::channelsOnPort(ll::Port::kUavMocap, 3), (std::vector<std::string>{"UAV3_MOCAP", "LOCKSTEP_CLOCK"}));
-  EXPECT_EQ(ll::channelsOnPort(ll::Port::kUavUp, 1), (std::vector<std::string>{"UAV1_ROTOR_CMD", "LOCKSTEP_ACK"}));
-  EXPECT_EQ(ll::channelsOnPort(ll::Port::kDeviceDown),
-            (std::vector<std::string>{"HAPTIC_STATE", "SIM_CLOCK", "LOCKSTEP_CLOCK"}));
-  EXPECT_EQ(ll::channelsOnPort(ll::Port::kDeviceUp),
-            (std::vector<std::string>{"HAPTIC_FORCE", "HAND_TARGET", "LOCKSTEP_ACK"}));
-  EXPECT_THROW(ll::channelsOnPort(ll::Port::kUavImu, 0), std::invalid_argument);
-  EXPECT_TRUE(ll::isLinkChannel("UAV17_ROTOR_CMD"));
-  EXPECT_TRUE(ll::isLinkChannel("HAPTIC_FORCE"));
-  EXPECT_FALSE(ll::isLinkChannel("UAV0_IMU"));
-  EXPECT_FALSE(ll::isLinkChannel("UAV01_IMU"));
-  EXPECT_FALSE(ll::isLinkChannel("uav1_imu"));
-  EXPECT_FALSE(ll::isLinkChannel(""));
-}
-
 TEST(ForeignChannels, CountedNamedAndNeverDeliveredToThePortsHandlers) {
   lcm::LCM lcm("memq://");
   ASSERT_TRUE(lcm.good());

@@ -1,6 +1,7 @@
-// LCM hardware links at run time: the multicast preflight (memq:// and, as root, private network
-// namespaces with and without a multicast route), the pacer's never-early property, and the
-// SimBridge on memq:// with the real Plant (schedule counts, rejection of bad commands, watchdogs).
+// LCM hardware links at run time: the pacer's never-early property, the SimBridge on memq:// with
+// the real Plant (schedule counts, rejection of bad commands, watchdogs), and the SimBridge on
+// LcmLinks (memq://, and udpm in a private network namespace as root: one direction of one link
+// group per port). The preflight and LcmLinks alone: test_preflight, test_lcm_links_pool.
 #include <gtest/gtest.h>
 
 #include <lcm/lcm-cpp.hpp>
@@ -37,69 +38,6 @@ using st::core::Vec4;
 namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 }  // namespace
-
-// ---------------------------------------------------------------- preflight
-
-TEST(LcmPreflight, MemqPassesAndAnUnusableUrlFailsNamingIt) {
-  std::string err;
-  EXPECT_TRUE(ll::lcmMulticastPreflight("memq://", 0.1, &err)) << err;
-  const std::string bad = "udpm://300.1.2.3:7667?ttl=0";
-  EXPECT_FALSE(ll::lcmMulticastPreflight(bad, 0.2, &err));
-  EXPECT_NE(err.find(bad), std::string::npos) << err;
-  EXPECT_NE(err.find("netns_run.sh"), std::string::npos) << err;
-  std::printf("bad url message: %s\n", err.c_str());
-}
-
-namespace {
-
-// Runs the preflight in a child process inside a fresh network namespace (unshare), after
-// `setup` shell commands; returns 0 pass, 1 fail (message in *err), 77 when the namespace
-// cannot be created (not root).
-int preflightInPrivateNetns(const std::string& setup, std::string* err) {
-  int fds[2];
-  if (pipe(fds) != 0) return 77;
-  const pid_t pid = fork();
-  if (pid == 0) {
-    close(fds[0]);
-    if (unshare(CLONE_NEWNET) != 0) _exit(77);
-    if (!setup.empty() && std::system(setup.c_str()) != 0) _exit(78);
-    std::string e;
-    const bool ok = ll::lcmMulticastPreflight(ll::kDefaultLcmUrl, 0.5, &e);
-    if (write(fds[1], e.data(), e.size()) < 0) _exit(79);
-    _exit(ok ? 0 : 1);
-  }
-  close(fds[1]);
-  char buf[2048];
-  ssize_t n;
-  err->clear();
-  while ((n = read(fds[0], buf, sizeof buf)) > 0) err->append(buf, static_cast<std::size_t>(n));
-  close(fds[0]);
-  int status = 0;
-  waitpid(pid, &status, 0);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 99;
-}
-
-}  // namespace
-
-TEST(LcmPreflight, PrivateNamespaceWithoutMulticastRouteFailsWithAdvice) {
-  std::string err;
-  const int rc = preflightInPrivateNetns("ip link set lo up", &err);
-  if (rc == 77) GTEST_SKIP() << "cannot create a network namespace (not root?)";
-  ASSERT_EQ(rc, 1) << err;
-  EXPECT_NE(err.find("is not routable"), std::string::npos) << err;
-  EXPECT_NE(err.find("no route to 224.0.0.0/4 via lo"), std::string::npos) << err;
-  EXPECT_NE(err.find("scripts/netns_run.sh"), std::string::npos) << err;
-  EXPECT_NE(err.find("ip route add 224.0.0.0/4 dev lo"), std::string::npos) << err;
-  std::printf("no-route message: %s\n", err.c_str());
-}
-
-TEST(LcmPreflight, PrivateNamespaceWithMulticastRoutePasses) {
-  std::string err;
-  const int rc = preflightInPrivateNetns(
-      "ip link set lo up && ip link set lo multicast on && ip route add 224.0.0.0/4 dev lo", &err);
-  if (rc == 77) GTEST_SKIP() << "cannot create a network namespace (not root?)";
-  EXPECT_EQ(rc, 0) << err;
-}
 
 // ---------------------------------------------------------------- pacer
 
@@ -363,21 +301,9 @@ TEST(SimBridge, InconsistentScheduleIsRefusedNamingTheKey) {
 
 // ---------------------------------------------------------------- LcmLinks: one port per direction of each link group
 
-TEST(LcmLinks, MemqIsOneSharedInstanceAndTheBridgeRunsOnIt) {
+TEST(LcmLinks, TheBridgeRunsOnTheOneMemqInstance) {
   ll::LcmLinks links("memq://", 2);
-  EXPECT_TRUE(links.shared());
-  ASSERT_EQ(links.urls().size(), 1u);
   lcm::LCM& bus = links.port(ll::Port::kDeviceDown);
-  for (ll::Port p : {ll::Port::kUavImu, ll::Port::kUavMocap, ll::Port::kUavUp}) {
-    EXPECT_EQ(&links.port(p, 1), &bus);
-    EXPECT_EQ(&links.port(p, 2), &bus);
-  }
-  EXPECT_EQ(&links.port(ll::Port::kDeviceUp), &bus);
-  EXPECT_EQ(&links.forLink(ll::Link::kMocap, 2), &bus);
-  EXPECT_EQ(links.receiveUrls().size(), 1u);  // the one bus reads too
-  EXPECT_THROW(links.port(ll::Port::kUavImu, 3), std::out_of_range);
-  std::string err;
-  EXPECT_TRUE(links.preflight(0.1, &err)) << err;
   st::sim::Plant plant(twoUavPlant());
   st::sim::SimBridge bridge(plant, links, st::sim::SimBridgeParams{});
   Sink sink;
@@ -388,17 +314,6 @@ TEST(LcmLinks, MemqIsOneSharedInstanceAndTheBridgeRunsOnIt) {
   std::printf("memq LcmLinks: %d IMU, %d HAPTIC_STATE received in 0.1 s simulated\n", sink.imu, sink.haptic);
   EXPECT_EQ(sink.imu, 2 * 50);
   EXPECT_EQ(sink.haptic, 250);
-}
-
-TEST(LcmLinks, AnUnopenableUrlIsARuntimeErrorNamingIt) {
-  const std::string bad = "udpm://300.1.2.3:7667?ttl=0";
-  try {
-    ll::LcmLinks links(bad, 2);
-    FAIL() << "no error";
-  } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find(bad), std::string::npos) << e.what();
-    std::printf("open error: %s\n", e.what());
-  }
 }
 
 namespace {

@@ -1,29 +1,17 @@
-// LCM hardware links: conversions and their validation, stream bookkeeping (seq, freshness),
-// channel names and URL resolution. The preflight, the pacer and the SimBridge:
-// test_lcm_bridge.cpp.
+// LCM hardware links: the conversions between the links' structs and the LCM messages, their
+// validation, the decoding of untrusted payloads, and stream bookkeeping (seq, freshness). The
+// channels, the URLs, the preflight, the pool of instances: test_channels, test_lcm_urls,
+// test_preflight, test_lcm_links_pool; the pacer and the SimBridge: test_lcm_bridge.cpp.
 #include <gtest/gtest.h>
-
-#include <lcm/lcm-cpp.hpp>
-
-#include <sched.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <limits>
 #include <random>
-#include <set>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "swarm_teleop/links/lcm_conversions.hpp"
-#include "swarm_teleop/links/lcm_link.hpp"
-#include "swarm_teleop/sim/lcm/real_time_pacer.hpp"
-#include "swarm_teleop/sim/lcm/sim_bridge.hpp"
-#include "swarm_teleop/sim/plant.hpp"
 
 namespace st = swarm_teleop;
 namespace ll = swarm_teleop::links;
@@ -307,7 +295,7 @@ TEST(LcmValidation, RangesAtTheirEdges) {
   EXPECT_EQ(ll::fromLcm(mc, 1, wire::MocapLimits{}, &ms), Rejection::kOutOfRange);
 }
 
-// ---------------------------------------------------------------- streams
+// ---------------------------------------------------------------- decoding
 
 // A string length field of 0 or below made lcm-gen's decoder throw (std::string::assign with
 // length - 1): decodeLcm must call that malformed, leave the message as it was, and never throw.
@@ -386,118 +374,3 @@ TEST(LcmStreams, InboxKeepsNewestAcceptedAndAnswersFreshness) {
 }
 
 // ---------------------------------------------------------------- channels and URL
-
-TEST(LcmLink, ChannelNamesRoundTripAndRejectNearMisses) {
-  using ll::Link;
-  EXPECT_EQ(ll::channelName(Link::kImu, 1), "UAV1_IMU");
-  EXPECT_EQ(ll::channelName(Link::kRotorCommand, 12), "UAV12_ROTOR_CMD");
-  EXPECT_EQ(ll::channelName(Link::kMocap, 3), "UAV3_MOCAP");
-  EXPECT_EQ(ll::channelName(Link::kHapticState), "HAPTIC_STATE");
-  EXPECT_EQ(ll::channelName(Link::kHapticForce), "HAPTIC_FORCE");
-  EXPECT_THROW(ll::channelName(Link::kImu, 0), std::invalid_argument);
-  EXPECT_THROW(ll::channelName(Link::kMocap, 100000), std::invalid_argument);
-  for (Link l : {Link::kImu, Link::kRotorCommand, Link::kMocap}) {
-    for (int id = 1; id <= 5000; ++id) ASSERT_EQ(ll::uavIdFromChannel(ll::channelName(l, id), l), id);
-  }
-  EXPECT_EQ(ll::uavIdFromChannel("UAV1_IMU", Link::kMocap), 0);
-  for (const char* bad : {"UAV0_IMU", "UAV01_IMU", "UAV_IMU", "UAV1_IMUX", "XUAV1_IMU", "UAV1a_IMU",
-                          "UAV123456_IMU", "uav1_IMU"}) {
-    EXPECT_EQ(ll::uavIdFromChannel(bad, Link::kImu), 0) << bad;
-  }
-}
-
-TEST(LcmLink, UrlPrecedenceCliThenEnvironmentThenDefault) {
-  unsetenv("LCM_DEFAULT_URL");
-  EXPECT_EQ(ll::resolveLcmUrl(""), ll::kDefaultLcmUrl);
-  EXPECT_EQ(std::string(ll::kDefaultLcmUrl), "udpm://239.255.76.67:7667?ttl=0");
-  setenv("LCM_DEFAULT_URL", "memq://", 1);
-  EXPECT_EQ(ll::resolveLcmUrl(""), "memq://");
-  EXPECT_EQ(ll::resolveLcmUrl("udpm://239.255.76.68:7668?ttl=0"), "udpm://239.255.76.68:7668?ttl=0");
-  setenv("LCM_DEFAULT_URL", "", 1);
-  EXPECT_EQ(ll::resolveLcmUrl(""), ll::kDefaultLcmUrl);
-  unsetenv("LCM_DEFAULT_URL");
-}
-
-
-// ---------------------------------------------------------------- per-port URLs (one port per direction of each link group)
-
-TEST(LcmLink, PortUrlPortArithmeticKeepsHostAndQuery) {
-  using ll::Link;
-  using ll::Port;
-  const std::string base = ll::kDefaultLcmUrl;  // udpm://239.255.76.67:7667?ttl=0
-  EXPECT_EQ(ll::linkUrl(base, Link::kHapticState), base);
-  EXPECT_EQ(ll::linkUrl(base, Link::kSimClock), base);
-  EXPECT_EQ(ll::linkUrl(base, Link::kHapticForce, 3), "udpm://239.255.76.67:7668?ttl=0");  // device links ignore the id
-  EXPECT_EQ(ll::linkUrl(base, Link::kHandTarget), "udpm://239.255.76.67:7668?ttl=0");
-  EXPECT_EQ(ll::linkUrl(base, Link::kImu, 1), "udpm://239.255.76.67:7669?ttl=0");
-  EXPECT_EQ(ll::linkUrl(base, Link::kMocap, 1), "udpm://239.255.76.67:7670?ttl=0");
-  EXPECT_EQ(ll::linkUrl(base, Link::kRotorCommand, 1), "udpm://239.255.76.67:7671?ttl=0");
-  EXPECT_EQ(ll::linkUrl(base, Link::kRotorCommand, 2), "udpm://239.255.76.67:7674?ttl=0");
-  EXPECT_EQ(ll::linkUrl(base, Link::kMocap, 4), "udpm://239.255.76.67:7679?ttl=0");
-  EXPECT_EQ(ll::portUrl(base, Port::kUavUp, 2), ll::linkUrl(base, Link::kRotorCommand, 2));
-  EXPECT_EQ(ll::portUrl(base, ll::uplinkOf(0)), ll::linkUrl(base, Link::kHapticForce));
-  EXPECT_EQ(ll::portUrl(base, ll::uplinkOf(3), 3), ll::linkUrl(base, Link::kRotorCommand, 3));
-  // The lockstep links are on every port of their group: naming one by link is an error.
-  EXPECT_THROW(ll::linkUrl(base, Link::kLockstepClock, 1), std::invalid_argument);
-  EXPECT_THROW(ll::linkUrl(base, Link::kLockstepAck), std::invalid_argument);
-  // Every port of UAVs 1..N and of the device is distinct.
-  std::set<std::string> urls{ll::portUrl(base, Port::kDeviceDown), ll::portUrl(base, Port::kDeviceUp)};
-  for (int id = 1; id <= 4096; ++id) {
-    for (Port p : {Port::kUavImu, Port::kUavMocap, Port::kUavUp}) urls.insert(ll::portUrl(base, p, id));
-  }
-  EXPECT_EQ(urls.size(), 2u + 3u * 4096u);
-  // Every option and another group/port are kept verbatim.
-  const std::string opts = "udpm://239.255.1.2:9000?ttl=0&recv_buf_size=2097152";
-  EXPECT_EQ(ll::linkUrl(opts, Link::kImu, 7), "udpm://239.255.1.2:9020?ttl=0&recv_buf_size=2097152");
-  EXPECT_EQ(ll::linkUrl("udpm://239.255.1.2:9000", Link::kImu, 2), "udpm://239.255.1.2:9005");
-  // LCM's defaults when the URL omits the port or the group.
-  EXPECT_EQ(ll::linkUrl("udpm://239.255.76.67?ttl=0", Link::kMocap, 2), "udpm://239.255.76.67:7673?ttl=0");
-  EXPECT_EQ(ll::linkUrl("udpm://?ttl=0", Link::kImu, 1), "udpm://239.255.76.67:7669?ttl=0");
-  EXPECT_EQ(ll::linkUrl("udpm://239.255.1.2:65531?ttl=0", Link::kRotorCommand, 1), "udpm://239.255.1.2:65535?ttl=0");
-  std::printf("UAV2 ports: IMU %s, mocap %s, up %s; device: down %s, up %s; 4096 UAVs -> %zu distinct URLs\n",
-              ll::portUrl(base, Port::kUavImu, 2).c_str(), ll::portUrl(base, Port::kUavMocap, 2).c_str(),
-              ll::portUrl(base, Port::kUavUp, 2).c_str(), ll::portUrl(base, Port::kDeviceDown).c_str(),
-              ll::portUrl(base, Port::kDeviceUp).c_str(), urls.size());
-}
-
-TEST(LcmLink, LinkUrlLeavesOtherProvidersUnchanged) {
-  using ll::Link;
-  for (const char* u : {"memq://", "memq://?x=1", "file:///tmp/log.lcm?mode=w", "tcpq://127.0.0.1:7700"}) {
-    for (Link l : {Link::kImu, Link::kRotorCommand, Link::kMocap, Link::kHapticState, Link::kHapticForce}) {
-      EXPECT_EQ(ll::linkUrl(u, l, 3), u) << u;
-    }
-  }
-}
-
-TEST(LcmLink, LinkUrlBadPortOrOverflowIsAnErrorNamingTheUrl) {
-  using ll::Link;
-  for (const char* bad : {"udpm://239.255.76.67:notaport?ttl=0", "udpm://239.255.76.67:?ttl=0",
-                          "udpm://239.255.76.67:0?ttl=0", "udpm://239.255.76.67:70000?ttl=0",
-                          "udpm://239.255.76.67:-5?ttl=0", "udpm://239.255.76.67:7667/x?ttl=0"}) {
-    try {
-      (void)ll::linkUrl(bad, Link::kHapticState);
-      ADD_FAILURE() << "no error for " << bad;
-    } catch (const std::invalid_argument& e) {
-      EXPECT_NE(std::string(e.what()).find(bad), std::string::npos) << e.what();
-    }
-  }
-  const std::string top = "udpm://239.255.76.67:65535?ttl=0";
-  EXPECT_EQ(ll::linkUrl(top, Link::kHapticState), top);  // the device downlink stays on the base port
-  try {
-    (void)ll::linkUrl(top, Link::kImu, 1);
-    ADD_FAILURE() << "no overflow error";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find(top), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("65535"), std::string::npos) << e.what();
-    std::printf("overflow message: %s\n", e.what());
-  }
-  EXPECT_THROW(ll::linkUrl(ll::kDefaultLcmUrl, Link::kImu, 0), std::invalid_argument);
-  EXPECT_THROW(ll::linkUrl("memq://", Link::kImu, 0), std::invalid_argument);
-  // LcmLinks refuses a bad base URL before opening anything.
-  try {
-    ll::LcmLinks links("udpm://239.255.76.67:x?ttl=0", 2);
-    ADD_FAILURE() << "no error";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("udpm://239.255.76.67:x?ttl=0"), std::string::npos) << e.what();
-  }
-}

@@ -2,18 +2,16 @@
 // a private network namespace of the test's own (root; skipped otherwise), the direct udpm
 // socket against LCM's real publisher and subscriber: exact payloads, channels matched exactly,
 // foreign channels counted, malformed datagrams and fragments of large messages counted and never
-// dispatched, two readers and an lcm::LCM on one port all served, the preflight, and the error
-// of a namespace without a multicast route. Also: every type of the links fits one LCM datagram,
-// so that no message of ours is ever fragmented.
+// dispatched, two readers and an lcm::LCM on one port all served. Also: every type of the links
+// fits one LCM datagram, so that no message of ours is ever fragmented. The reader's preflight,
+// and a reader where multicast has no route: test_preflight.
 #include <gtest/gtest.h>
 
 #include <lcm/lcm-cpp.hpp>
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
-#include <sched.h>
 #include <sys/socket.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -25,9 +23,11 @@
 #include <thread>
 #include <vector>
 
+#include "swarm_teleop/links/channels.hpp"
 #include "swarm_teleop/links/foreign_channels.hpp"
-#include "swarm_teleop/links/lcm_link.hpp"
 #include "swarm_teleop/links/lcm_reader.hpp"
+#include "swarm_teleop/links/lcm_urls.hpp"
+#include "swarm_teleop/links/preflight.hpp"
 #include "swarm_teleop_lcm/hand_target_t.hpp"
 #include "swarm_teleop_lcm/haptic_force_t.hpp"
 #include "swarm_teleop_lcm/haptic_state_t.hpp"
@@ -36,6 +36,7 @@
 #include "swarm_teleop_lcm/mocap_t.hpp"
 #include "swarm_teleop_lcm/rotor_command_t.hpp"
 #include "swarm_teleop_lcm/sim_clock_t.hpp"
+#include "lcm/netns_test_support.hpp"
 
 namespace ll = swarm_teleop::links;
 namespace msg = swarm_teleop_lcm;
@@ -105,8 +106,6 @@ TEST(LcmReader, MemqGoesThroughLcmWithExactChannelsAndForeignCounted) {
   bus.publish("UAV1_IMU", "d", 1);
   EXPECT_EQ(r.drain(), 1);
   EXPECT_EQ(sink.count("UAV1_IMU"), 1u);  // no longer delivered
-  std::string err;
-  EXPECT_TRUE(ll::lcmReaderPreflight(r, 0.1, &err)) << err;
 }
 
 TEST(LcmReader, EveryLinkTypeFitsOneDatagram) {
@@ -153,42 +152,8 @@ TEST(LcmReader, DoublesSurviveEncodeAndDecodeInOneFunction) {
   }
 }
 
-namespace {
-
-// Runs `body` in a child process inside a fresh network namespace with multicast on lo (or the
-// `setup` given); returns the child's exit status, 77 when the namespace cannot be made (not root).
-template <class Body>
-int inPrivateNetns(const char* setup, Body body) {
-  std::fflush(stdout);
-  const pid_t pid = fork();
-  if (pid == 0) {
-    if (unshare(CLONE_NEWNET) != 0) _exit(77);
-    if (std::system(setup) != 0) _exit(77);
-    const int rc = body();
-    std::fflush(stdout);
-    std::fflush(stderr);
-    _exit(rc);
-  }
-  int status = 0;
-  waitpid(pid, &status, 0);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 99;
-}
-
-constexpr const char* kMulticastOnLo =
-    "ip link set lo up && ip link set lo multicast on && ip route add 224.0.0.0/4 dev lo";
-
-#define CHILD_EXPECT(cond)                                                              \
-  do {                                                                                  \
-    if (!(cond)) {                                                                      \
-      std::fprintf(stderr, "%s:%d: child check failed: %s\n", __FILE__, __LINE__, #cond); \
-      return 1;                                                                         \
-    }                                                                                   \
-  } while (0)
-
-}  // namespace
-
 TEST(LcmReader, DirectUdpmAgainstLcmsOwnPublisherAndSubscriber) {
-  const int rc = inPrivateNetns(kMulticastOnLo, [] {
+  const int rc = swarm_teleop::test::inPrivateNetns(swarm_teleop::test::kMulticastOnLo, [] {
     const std::string url = ll::portUrl(ll::kDefaultLcmUrl, ll::Port::kUavImu, 1);
     ll::LcmReader r1(url), r2(url);
     CHILD_EXPECT(r1.direct() && r2.direct());
@@ -263,31 +228,6 @@ TEST(LcmReader, DirectUdpmAgainstLcmsOwnPublisherAndSubscriber) {
     CHILD_EXPECT(ll::lcmReaderDroppedInProcess() == 6 + r1.fragments() + r2.fragments());  // both readers' drops
     CHILD_EXPECT(r1.drain() == 0);  // nothing left, never blocks
     return 0;
-  });
-  if (rc == 77) GTEST_SKIP() << "cannot create a network namespace (not root?)";
-  EXPECT_EQ(rc, 0);
-}
-
-TEST(LcmReader, WithoutAMulticastRouteItFailsNamingTheUrlAndTheFix) {
-  const int rc = inPrivateNetns("ip link set lo up", [] {
-    const std::string url = ll::kDefaultLcmUrl;
-    try {
-      ll::LcmReader r(url);
-      std::string err;
-      // Some kernels let the join succeed without a route: then the preflight must fail.
-      if (ll::lcmReaderPreflight(r, 0.3, &err)) return 1;
-      std::printf("preflight: %s\n", err.c_str());
-      CHILD_EXPECT(err.find(url) != std::string::npos);
-      CHILD_EXPECT(err.find("netns_run.sh") != std::string::npos);
-      return 0;
-    } catch (const std::runtime_error& e) {
-      const std::string what = e.what();
-      std::printf("open: %s\n", what.c_str());
-      CHILD_EXPECT(what.find(url) != std::string::npos);
-      CHILD_EXPECT(what.find("is not routable") != std::string::npos);
-      CHILD_EXPECT(what.find("netns_run.sh") != std::string::npos);
-      return 0;
-    }
   });
   if (rc == 77) GTEST_SKIP() << "cannot create a network namespace (not root?)";
   EXPECT_EQ(rc, 0);

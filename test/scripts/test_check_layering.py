@@ -76,8 +76,8 @@ class BrokenTree(unittest.TestCase):
         self.assert_fails("wire_includes", "layer wire may not include links")
 
     def test_links_including_the_simulator(self):
-        self.prepend("src/links/lcm_link.cpp", '#include "swarm_teleop/sim/plant.hpp"')
-        self.assert_fails("links_includes", "src/links/lcm_link.cpp:1")
+        self.prepend("src/links/channels.cpp", '#include "swarm_teleop/sim/plant.hpp"')
+        self.assert_fails("links_includes", "src/links/channels.cpp:1")
 
     def test_node_including_the_simulator(self):
         self.prepend("nodes/vp_node.cpp", '#include "swarm_teleop/sim/plant.hpp"')

@@ -1,7 +1,7 @@
 // Traffic on an LCM port that does not belong to it: counted and dropped (docs/reliability.md,
 // "Security posture").
 //
-// Each multicast port carries a fixed set of channels (lcm_link.hpp's table, channelsOnPort):
+// Each multicast port carries a fixed set of channels (channels.hpp's table, channelsOnPort):
 // UAV 2's IMU downlink carries UAV2_IMU and LOCKSTEP_CLOCK, and nothing else. A datagram on any
 // other channel there comes from a misconfigured or unexpected sender: another flight on the
 // same port range, a tool publishing on the wrong port, or an attacker on the network. LCM
@@ -23,7 +23,7 @@
 #include <string>
 #include <vector>
 
-#include "swarm_teleop/links/lcm_link.hpp"
+#include "swarm_teleop/links/channels.hpp"
 
 namespace lcm {
 class LCM;
@@ -32,19 +32,6 @@ class Subscription;
 
 namespace swarm_teleop {
 namespace links {
-
-/// The channels that port `port` of UAV uav_id (1-based; ignored for a device port) carries:
-///   kDeviceDown  HAPTIC_STATE, SIM_CLOCK, LOCKSTEP_CLOCK
-///   kDeviceUp    HAPTIC_FORCE, HAND_TARGET, LOCKSTEP_ACK
-///   kUavImu      UAV{i}_IMU, LOCKSTEP_CLOCK
-///   kUavMocap    UAV{i}_MOCAP, LOCKSTEP_CLOCK
-///   kUavUp       UAV{i}_ROTOR_CMD, LOCKSTEP_ACK
-/// Throws std::invalid_argument for a per-UAV port with uav_id outside [1, 99999].
-std::vector<std::string> channelsOnPort(Port port, int uav_id = 0);
-
-/// True when `channel` is a channel of any link (any UAV id): what one shared instance
-/// (memq://) carries.
-bool isLinkChannel(const std::string& channel);
 
 class ForeignChannels {
  public:

@@ -133,10 +133,5 @@ LcmReader::Udpm udpmModeFromEnvironment();
 /// Datagrams dropped by every reader of this process (malformed + fragments), for diagnostics.
 std::uint64_t lcmReaderDroppedInProcess();
 
-/// lcmMulticastPreflight for a reader: publishes a probe on the reader's URL (an lcm::LCM that
-/// only sends) and waits up to timeout_s for the reader to receive it. Always true for a
-/// non-udpm reader whose URL is memq://. On failure, *error explains (the URL, the route, the fix).
-bool lcmReaderPreflight(LcmReader& reader, double timeout_s, std::string* error);
-
 }  // namespace links
 }  // namespace swarm_teleop

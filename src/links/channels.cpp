@@ -1,0 +1,106 @@
+// The channels and ports of the hardware links (channels.hpp).
+#include "swarm_teleop/links/channels.hpp"
+
+#include <stdexcept>
+
+namespace swarm_teleop {
+namespace links {
+
+bool isPerUav(Link link) {
+  return link == Link::kImu || link == Link::kRotorCommand || link == Link::kMocap;
+}
+
+bool isPerUav(Port port) { return port == Port::kUavImu || port == Port::kUavMocap || port == Port::kUavUp; }
+
+Port portOf(Link link) {
+  switch (link) {
+    case Link::kImu: return Port::kUavImu;
+    case Link::kMocap: return Port::kUavMocap;
+    case Link::kRotorCommand: return Port::kUavUp;
+    case Link::kHapticState:
+    case Link::kSimClock: return Port::kDeviceDown;
+    case Link::kHapticForce:
+    case Link::kHandTarget: return Port::kDeviceUp;
+    case Link::kLockstepClock:
+    case Link::kLockstepAck: break;
+  }
+  throw std::invalid_argument("links::portOf: " + channelName(link) +
+                              " is on every downlink (LOCKSTEP_CLOCK) / uplink (LOCKSTEP_ACK) port of its "
+                              "group: name the port (portUrl)");
+}
+
+Port uplinkOf(int uav_id) { return uav_id >= 1 ? Port::kUavUp : Port::kDeviceUp; }
+
+namespace {
+
+const char* suffix(Link link) {
+  switch (link) {
+    case Link::kImu: return "_IMU";
+    case Link::kRotorCommand: return "_ROTOR_CMD";
+    case Link::kMocap: return "_MOCAP";
+    case Link::kHapticState: return "HAPTIC_STATE";
+    case Link::kHapticForce: return "HAPTIC_FORCE";
+    case Link::kSimClock: return "SIM_CLOCK";
+    case Link::kHandTarget: return "HAND_TARGET";
+    case Link::kLockstepClock: return "LOCKSTEP_CLOCK";
+    case Link::kLockstepAck: return "LOCKSTEP_ACK";
+  }
+  return "";
+}
+
+}  // namespace
+
+std::string channelName(Link link, int uav_id) {
+  if (!isPerUav(link)) return suffix(link);
+  if (uav_id < 1 || uav_id > kMaxUavId) {
+    throw std::invalid_argument("links::channelName: uav_id = " + std::to_string(uav_id) +
+                                " is out of range [1, " + std::to_string(kMaxUavId) + "]");
+  }
+  return "UAV" + std::to_string(uav_id) + suffix(link);
+}
+
+std::string channelRegex(Link link) {
+  if (!isPerUav(link)) return suffix(link);
+  return std::string("UAV[1-9][0-9]*") + suffix(link);
+}
+
+int uavIdFromChannel(const std::string& channel, Link link) {
+  if (!isPerUav(link)) return 0;
+  const std::string suf = suffix(link);
+  if (channel.size() <= 3 + suf.size() || channel.compare(0, 3, "UAV") != 0 ||
+      channel.compare(channel.size() - suf.size(), suf.size(), suf) != 0) {
+    return 0;
+  }
+  const std::string digits = channel.substr(3, channel.size() - 3 - suf.size());
+  if (digits.empty() || digits.size() > 5 || digits[0] == '0') return 0;
+  int id = 0;
+  for (char c : digits) {
+    if (c < '0' || c > '9') return 0;
+    id = id * 10 + (c - '0');
+  }
+  return id;
+}
+
+std::vector<std::string> channelsOnPort(Port port, int uav_id) {
+  const std::string clock = channelName(Link::kLockstepClock), ack = channelName(Link::kLockstepAck);
+  switch (port) {
+    case Port::kDeviceDown: return {channelName(Link::kHapticState), channelName(Link::kSimClock), clock};
+    case Port::kDeviceUp: return {channelName(Link::kHapticForce), channelName(Link::kHandTarget), ack};
+    case Port::kUavImu: return {channelName(Link::kImu, uav_id), clock};
+    case Port::kUavMocap: return {channelName(Link::kMocap, uav_id), clock};
+    case Port::kUavUp: return {channelName(Link::kRotorCommand, uav_id), ack};
+  }
+  throw std::invalid_argument("links::channelsOnPort: unknown port");
+}
+
+bool isLinkChannel(const std::string& channel) {
+  for (const Link l : {Link::kImu, Link::kRotorCommand, Link::kMocap})
+    if (uavIdFromChannel(channel, l) > 0) return true;
+  for (const Link l : {Link::kHapticState, Link::kHapticForce, Link::kSimClock, Link::kHandTarget,
+                       Link::kLockstepClock, Link::kLockstepAck})
+    if (channel == channelName(l)) return true;
+  return false;
+}
+
+}  // namespace links
+}  // namespace swarm_teleop
