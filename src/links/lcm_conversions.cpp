@@ -296,17 +296,5 @@ Rejection receiveMocap(const void* data, std::uint32_t size, int uav_id, const w
   return r;
 }
 
-Rejection SeqFilter::check(std::uint64_t seq) {
-  if (!has_ || seq > last_) {
-    has_ = true;
-    last_ = seq;
-    return Rejection::kNone;
-  }
-  if (last_ - seq <= kReorderWindow) return Rejection::kStale;  // duplicate or reordered
-  ++restarts_;  // far behind: the sender restarted its counter
-  last_ = seq;
-  return Rejection::kNone;
-}
-
 }  // namespace links
 }  // namespace swarm_teleop
