@@ -145,7 +145,8 @@ target_link_libraries(core_demo swarm_teleop_stack)
 # ---------------------------------------------------------------- ROS nodes (nodes/)
 # One thin roscpp main per layer over the core (Section III-C, Fig. 5); see nodes/README.md.
 if(SWARM_TELEOP_WITH_LCM)
-  add_library(swarm_teleop_node_support src/ros/node_support.cpp)
+  # The node context and process runners, a node's LCM ports, the lockstep clock's ROS adapter.
+  add_library(swarm_teleop_node_support src/ros/node_support.cpp src/ros/node_lcm.cpp src/ros/lockstep_clock.cpp)
   # The nodes read the system configuration and speak the hardware links: never the simulator
   # (test_layering checks the sources, test_node_link_deps the built binaries).
   target_link_libraries(swarm_teleop_node_support PUBLIC swarm_teleop_ros swarm_teleop_adapters

@@ -79,6 +79,10 @@ class BrokenTree(unittest.TestCase):
         self.prepend("src/links/channels.cpp", '#include "swarm_teleop/sim/plant.hpp"')
         self.assert_fails("links_includes", "src/links/channels.cpp:1")
 
+    def test_lockstep_participant_including_ros(self):
+        self.prepend("src/links/lockstep_participant.cpp", "#include <ros/time.h>")
+        self.assert_fails("links_includes", "src/links/lockstep_participant.cpp:1")
+
     def test_node_including_the_simulator(self):
         self.prepend("nodes/vp_node.cpp", '#include "swarm_teleop/sim/plant.hpp"')
         self.assert_fails("nodes_includes", "nodes/vp_node.cpp:1")

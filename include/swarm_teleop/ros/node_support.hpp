@@ -1,6 +1,9 @@
 // What every swarm_teleop node does the same way: read its scenario (the one YAML file that the
-// scenario runner, sim_node and all nodes share, loaded and validated once), its UAV id, open
-// LCM with the multicast preflight, and service its inputs without blocking.
+// scenario runner, sim_node and all nodes share, loaded and validated once), its UAV id and its
+// loop's priority, service its inputs without blocking, and run as a process of its own or as a
+// layer of a stack. The include of the nodes: it also brings the LCM of a node (node_lcm.hpp:
+// the ports it reads and writes, with the preflight and the count of foreign traffic) and the
+// lockstep clock (lockstep_clock.hpp).
 //
 // Private parameters common to the nodes:
 //   ~scenario   (string, required)  path of config/scenarios/<name>.yaml
@@ -16,23 +19,17 @@
 #include <ros/ros.h>
 
 #include <cstdint>
-#include <functional>
-#include <memory>
 #include <string>
 #include <vector>
 
-#include "swarm_teleop/ros/periodic_loop.hpp"
-#include "swarm_teleop/ros/priorities.hpp"
+#include "swarm_teleop/config/system_config.hpp"
 #include "swarm_teleop/links/lcm_conversions.hpp"
 #include "swarm_teleop/links/lcm_link.hpp"
 #include "swarm_teleop/links/lcm_reader.hpp"
-#include "swarm_teleop/config/system_config.hpp"
-
-namespace lcm {
-class LCM;
-class Subscription;
-struct ReceiveBuffer;
-}
+#include "swarm_teleop/ros/lockstep_clock.hpp"
+#include "swarm_teleop/ros/node_lcm.hpp"
+#include "swarm_teleop/ros/periodic_loop.hpp"
+#include "swarm_teleop/ros/priorities.hpp"
 
 namespace swarm_teleop {
 namespace ros_util {
@@ -59,109 +56,11 @@ struct UavNodeContext {
   /// "uav<id>".
   std::string uavName() const { return "uav" + std::to_string(id); }
 };
-/// Opens LCM to READ `link` of UAV `uav_id` (1-based; ignored for the device links) on
-/// links::linkUrl(base, link, uav_id), base = ~lcm_url (or the default): the port of that
-/// link's direction (lcm_link.hpp's table), so the node receives only what it reads (e.g. UAV
-/// i's IMU and the lockstep clock, never the rotor commands). A links::LcmReader: on udpm:// the
-/// loop thread reads the port's socket itself, with no receive thread of LCM's (lcm_reader.hpp).
-/// Runs the multicast preflight; throws std::runtime_error with the preflight's advice on
-/// failure, std::invalid_argument on a bad URL.
-std::unique_ptr<links::LcmReader> openLcm(const ros::NodeHandle& pnh, links::Link link, int uav_id);
-/// LCM traffic on channels foreign to their port (links/foreign_channels.hpp) that reached this
-/// process: every instance that openLcm opened counts it (a ForeignChannels on the port's channels
-/// of lcm_link.hpp's table; on memq://, any link channel), and drops it. Each loop's diagnostics
-/// show the count ("foreign LCM messages", loop_diagnostics.hpp's registerProcessCount), a ROS
-/// warning names the channel when it grows, and runNode / runStack print it at exit.
-struct ForeignLcmTraffic {
-  std::uint64_t count = 0;
-  std::string last_channel;  ///< of the last instance that saw any
-  std::string last_url;
-};
-ForeignLcmTraffic foreignLcmTraffic();
-/// Opens LCM to WRITE on `port` (of UAV `uav_id`, or the device's): publishing only, so no
-/// receive socket is ever opened (never subscribe to, handle or getFileno it). No preflight (it
-/// would subscribe); a publish error is the caller's to count. Throws as openLcm.
-std::unique_ptr<lcm::LCM> openLcmTx(const ros::NodeHandle& pnh, links::Port port, int uav_id);
-/// A raw LCM message handler (the node decodes with links/lcm_conversions.hpp).
-using LcmHandler = std::function<void(const lcm::ReceiveBuffer*)>;
-/// Lockstep simulated time, the participant's side (docs/realtime.md "Lockstep";
-/// sim/include/swarm_teleop/sim/lcm/lockstep_coordinator.hpp for sim_node's): a LoopClock fed by
-/// LOCKSTEP_CLOCK on the node's own link-group instance, which also sets ROS time
-/// (ros::Time::setNow), so every stamp, timeout and watchdog of the node is in simulated time and
-/// nothing of it reads the wall clock. The loop reports each next deadline as LOCKSTEP_ACK on the
-/// same instance, after its outputs: sim_node steps on only when every participant is done.
-/// - Before the first clock it sends HELLO every 0.2 s (wall), so sim_node can count it in.
-/// - A repeated clock (sim_node re-sends while it waits) is answered with the last ack again,
-///   which heals a lost datagram. Datagrams are ordered by their seq: an older seq (reordered,
-///   duplicated) is rejected and counted. A newer seq with an older time is simulated time
-///   stepping back (sim_node's clock_jump fault): ROS time follows it back, it is counted
-///   (jumpsBack()), and a wait in progress returns, so that PeriodicLoop re-anchors its grid.
-/// - No clock for warn_after_s of wall time: a warning every warn_after_s (sim_node missing,
-///   stopped, or waiting for a participant that never came).
-/// - At destruction (node shutdown, rosnode kill): BYE, so sim_node drops it at once.
-/// The node must not also receive /clock (roscpp would set ROS time from it, later and behind):
-/// with /use_sim_time true, /clock must be remapped away (the launch files do; else
-/// makeLockstepClock throws naming the fix).
-class LockstepClock : public LoopClock {
- public:
-  /// Subscribes LOCKSTEP_CLOCK on `rx` (not owned; outlives this; the loop thread's instance on
-  /// a downlink port of its group, which the clock's waits also dispatch) and sends HELLO / ACK /
-  /// BYE on `tx` (the group's uplink port; may be `rx` on memq://). `name` identifies the
-  /// participant in sim_node's logs.
-  LockstepClock(links::LcmReader& rx, lcm::LCM& tx, std::string name, double warn_after_s = 10.0);
-  /// As above, owning `tx`.
-  LockstepClock(links::LcmReader& rx, std::unique_ptr<lcm::LCM> tx, std::string name, double warn_after_s = 10.0);
-  ~LockstepClock() override;  ///< BYE
-  LockstepClock(const LockstepClock&) = delete;
-  LockstepClock& operator=(const LockstepClock&) = delete;
-
-  bool waitUntil(std::int64_t deadline_ns, const std::function<bool()>& stop) override;
-  void reportDone(std::int64_t next_due_ns) override;
-  std::int64_t now_ns() const override { return now_ns_; }
-  /// For a participant that is due and needs longer than sim_node's grace period (seconds of
-  /// wall time) on purpose: a HELLO, which keeps it from being dropped as overdue.
-  void keepAlive() { send(links::LockstepKind::kHello); }
-
-  const std::string& name() const { return name_; }
-  std::uint64_t clocks() const { return clocks_; }          ///< clock advances
-  std::uint64_t repeats() const { return repeats_; }        ///< repeated clocks (re-acked when done)
-  std::uint64_t rejected() const { return rejected_; }      ///< bad, reordered or duplicated clocks
-  std::uint64_t jumpsBack() const { return jumps_back_; }   ///< steps back of simulated time
-  std::uint64_t acks() const { return acks_; }
-  double longestWait_s() const { return longest_wait_s_; }  ///< wall, between two clocks while waiting
-
- private:
-  void onClock(const lcm::ReceiveBuffer* rb);
-  void send(links::LockstepKind kind);
-  std::unique_ptr<lcm::LCM> owned_tx_;
-  links::LcmReader& rx_;
-  lcm::LCM& tx_;
-  std::string name_, ack_channel_;
-  double warn_after_s_;
-  std::int64_t instance_ = 0;
-  std::int64_t now_ns_ = -1, next_due_ns_ = -1;
-  std::uint64_t seq_ = 0, clocks_ = 0, repeats_ = 0, rejected_ = 0, acks_ = 0, jumps_back_ = 0;
-  std::uint64_t last_clock_seq_ = 0;  // seq of the newest clock taken
-  bool sim_seen_ = false;
-  double longest_wait_s_ = 0.0;
-  std::function<void(const lcm::ReceiveBuffer*)> handler_;
-};
 
 /// The SCHED_FIFO priority of `loop` (priorities.hpp's table): kLockstepLoopPriority when
 /// ~lockstep is true, else its wall-clock priority.
 int loopPriority(const ros::NodeHandle& pnh, RtLoop loop);
 
-/// When ~lockstep is true: a LockstepClock reading the clock on `rx` (the node's downlink
-/// instance) and answering on its own instance on the uplink port of group `uav_id` (0: the
-/// device's), named "<node name>:<loop_name>"; else nullptr. Throws ParamLoadError when
-/// /use_sim_time is true and /clock is not remapped away.
-std::unique_ptr<LockstepClock> makeLockstepClock(const ros::NodeHandle& pnh, links::LcmReader& rx, int uav_id,
-                                                 const std::string& loop_name);
-
-/// Subscribes `handler` (which must outlive the subscription) to `channel`.
-void subscribeLcm(links::LcmReader& lcm, const std::string& channel, LcmHandler* handler);
-/// Handles every LCM message already received, never waits. Returns how many (-1 on error).
-int drainLcm(links::LcmReader& lcm);
 /// Calls every ROS callback already queued on `nh`'s callback queue (the global one unless set;
 /// runNode and runStack give each body its own), never waits.
 void drainRos(const ros::NodeHandle& nh);
