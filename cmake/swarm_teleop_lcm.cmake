@@ -8,14 +8,15 @@
 #   swarm_teleop_lcm_types   INTERFACE library: the generated headers
 #                            (#include "swarm_teleop_lcm/imu_t.hpp") + PkgConfig::LCM
 #   swarm_teleop_links       the LCM transport of the hardware links: library of src/links/*.cpp
-#                            (channels, ports, preflight, validated conversions; headers
-#                            include/swarm_teleop/links), over the core, the wire types
+#                            (channels and ports, URLs, preflight, the simulator's pool of
+#                            instances, validated conversions, inboxes, the lockstep participant;
+#                            headers include/swarm_teleop/links), over the core, the wire types
 #                            (swarm_teleop_wire) and LCM only. The flight nodes and the
 #                            simulator both link it; it links neither.
 #   swarm_teleop_sim_lcm     library of sim/lcm/*.cpp: the simulator's side of the links
 #                            (SimBridge, RealTimePacer, LockstepCoordinator; sim/include/.../sim/lcm)
 #   sim_node                 executable sim/tools/sim_node.cpp (the LCM-speaking simulator)
-# and, with CATKIN_ENABLE_TESTING: the gtest test_lcm_conversions, the test-only client
+# and, with CATKIN_ENABLE_TESTING: one gtest per test/lcm/test_*.cpp, the test-only client
 # lcm_test_client and the integration test test_sim_node_netns (runs in a private network
 # namespace; needs root).
 #
@@ -110,9 +111,10 @@ install(PROGRAMS ${SWARM_TELEOP_LCM_ROOT}/scripts/netns_run.sh DESTINATION ${CAT
 
 # ------------------------------------------------------------ tests
 if(CATKIN_ENABLE_TESTING)
-  # test/lcm/test_*.cpp: conversions, validation, channels, URL (test_lcm_conversions);
-  # preflight (memq:// and private namespaces), the pacer, SimBridge on memq:// with the real
-  # Plant (test_lcm_bridge).
+  # test/lcm/test_*.cpp: one per unit of the links (test_channels, test_lcm_urls, test_preflight,
+  # test_lcm_links_pool, test_lcm_conversions, test_inbox, test_lcm_reader, test_foreign_channels,
+  # test_lockstep_participant; the namespaces of the udpm cases need root), and the simulator's
+  # side: the pacer, SimBridge on memq:// with the real Plant (test_lcm_bridge, ...).
   file(GLOB _lcm_tests CONFIGURE_DEPENDS ${SWARM_TELEOP_LCM_ROOT}/test/lcm/test_*.cpp)
   foreach(_src ${_lcm_tests})
     get_filename_component(_name ${_src} NAME_WE)
