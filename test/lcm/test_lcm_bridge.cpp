@@ -27,6 +27,7 @@
 #include "swarm_teleop/sim/lcm/sim_bridge.hpp"
 #include "swarm_teleop/sim/stack_faults.hpp"
 #include "swarm_teleop/sim/plant.hpp"
+#include "lcm/netns_test_support.hpp"
 
 namespace st = swarm_teleop;
 namespace ll = swarm_teleop::links;
@@ -348,6 +349,85 @@ struct SplitResult {
   char err[1024] = {0};
 };
 
+// The flight of runSplitLinksInPrivateNetns, in the child: 0 when it ran (counts in r), 1 on an
+// LCM failure (r.err); throws when the bridge fails.
+int flySplitLinks(SplitResult& r) {
+  const std::string base = ll::kDefaultLcmUrl;
+  ll::LcmLinks links(base, 2);
+  r.num_urls = static_cast<int>(links.urls().size());
+  r.num_receive_urls = static_cast<int>(links.receiveUrls().size());
+  std::string e;
+  if (!links.preflight(0.5, &e)) {
+    std::snprintf(r.err, sizeof r.err, "%s", e.c_str());
+    return 1;
+  }
+  st::sim::Plant plant(twoUavPlant());
+  st::sim::SimBridge bridge(plant, links, st::sim::SimBridgeParams{});
+  lcm::LCM imu2(ll::portUrl(base, ll::Port::kUavImu, 2));
+  lcm::LCM mocap2(ll::portUrl(base, ll::Port::kUavMocap, 2));
+  lcm::LCM dev(ll::portUrl(base, ll::Port::kDeviceDown));
+  lcm::LCM up1(ll::portUrl(base, ll::Port::kUavUp, 1));  // write only
+  lcm::LCM up2(ll::portUrl(base, ll::Port::kUavUp, 2));  // write only
+  ChannelCounter ci, cm, cd;
+  imu2.subscribe(".*", &ChannelCounter::on, &ci);
+  ll::ForeignChannels imu2_foreign(ll::channelsOnPort(ll::Port::kUavImu, 2));
+  ll::subscribeForeignChannels(imu2, &imu2_foreign);
+  mocap2.subscribe(".*", &ChannelCounter::on, &cm);
+  dev.subscribe(".*", &ChannelCounter::on, &cd);
+  // Wait until the listeners' sockets are up (LCM opens them on the first subscription).
+  if (!ll::lcmMulticastPreflight(imu2, ll::portUrl(base, ll::Port::kUavImu, 2), 0.5, &e) ||
+      !ll::lcmMulticastPreflight(mocap2, ll::portUrl(base, ll::Port::kUavMocap, 2), 0.5, &e) ||
+      !ll::lcmMulticastPreflight(dev, ll::portUrl(base, ll::Port::kDeviceDown), 0.5, &e)) {
+    std::snprintf(r.err, sizeof r.err, "%s", e.c_str());
+    return 1;
+  }
+  const double hover = plant.params().quadrotor.vehicle.hoverThrust_N() / 4.0;
+  auto rotor = [&](lcm::LCM& l, std::int64_t seq) {
+    msg::rotor_command_t m{};
+    m.uav_id = 2;
+    m.seq = seq;
+    for (double& x : m.rotor_force_N) x = hover;
+    l.publish(ll::channelName(ll::Link::kRotorCommand, 2), &m);
+  };
+  for (int k = 1; k <= 5; ++k) rotor(up1, 100 + k);  // UAV 1's uplink: not UAV 2's wire
+  for (int k = 1; k <= 4; ++k) rotor(imu2, 200 + k);  // a downlink: the simulator does not read it
+  for (int k = 1; k <= 3; ++k) rotor(up2, k);         // UAV 2's uplink
+  st::sim::RealTimePacer pacer(st::sim::RealTimePacerParams{});
+  pacer.start(0.0);
+  while (bridge.nextEventTime_s() < 0.2 - 1e-9) {
+    while (!pacer.waitUntil(bridge.nextEventTime_s())) {
+    }
+    if (bridge.service() < 0) throw std::runtime_error("bridge service failed");
+    bridge.runNextEvents();
+    for (lcm::LCM* l : {&imu2, &mocap2, &dev}) {
+      while (l->handleTimeout(0) > 0) {
+      }
+    }
+  }
+  for (int k = 0; k < 20; ++k) {  // 200 ms for the last datagrams
+    bridge.service();
+    for (lcm::LCM* l : {&imu2, &mocap2, &dev}) l->handleTimeout(3);
+  }
+  r.imu2_imu = ci.get("UAV2_IMU");
+  r.imu2_total = ci.total();
+  r.mocap2_mocap = cm.get("UAV2_MOCAP");
+  r.mocap2_total = cm.total();
+  r.mocap_sent_per_uav = static_cast<int>(bridge.stats().mocap_out / 2);
+  r.dev_haptic = cd.get("HAPTIC_STATE");
+  r.dev_clock = cd.get("SIM_CLOCK");
+  r.dev_total = cd.total();
+  r.clock_sent = static_cast<int>(bridge.stats().clock_out);
+  r.imu_sent_per_uav = static_cast<int>(bridge.stats().imu_out / 2);
+  r.haptic_sent = static_cast<int>(bridge.stats().haptic_state_out);
+  r.rotor2_accepted = static_cast<int>(bridge.rotorInbox(1).health().accepted);
+  r.rotor1_accepted = static_cast<int>(bridge.rotorInbox(0).health().accepted);
+  r.bridge_messages_in = static_cast<int>(bridge.stats().messages_in);
+  r.bridge_foreign = static_cast<int>(bridge.foreignMessages());
+  std::snprintf(r.bridge_last_foreign, sizeof r.bridge_last_foreign, "%s", bridge.lastForeignChannel().c_str());
+  r.imu2_foreign = static_cast<int>(imu2_foreign.count());
+  return 0;
+}
+
 // In a fresh network namespace with a multicast route on lo: a SimBridge on LcmLinks over udpm
 // (2 UAVs), paced in real time for 0.2 s simulated, with listeners subscribed to EVERY channel on
 // UAV 2's IMU downlink (the attitude loop's), on its mocap downlink (the position loop's) and on
@@ -367,84 +447,9 @@ SplitResult runSplitLinksInPrivateNetns() {
       _exit(0);
     };
     if (unshare(CLONE_NEWNET) != 0) finish(77);
-    if (std::system("ip link set lo up && ip link set lo multicast on && ip route add 224.0.0.0/4 dev lo") != 0) {
-      finish(77);
-    }
+    if (std::system(swarm_teleop::test::kMulticastOnLo) != 0) finish(77);
     try {
-      const std::string base = ll::kDefaultLcmUrl;
-      ll::LcmLinks links(base, 2);
-      r.num_urls = static_cast<int>(links.urls().size());
-      r.num_receive_urls = static_cast<int>(links.receiveUrls().size());
-      std::string e;
-      if (!links.preflight(0.5, &e)) {
-        std::snprintf(r.err, sizeof r.err, "%s", e.c_str());
-        finish(1);
-      }
-      st::sim::Plant plant(twoUavPlant());
-      st::sim::SimBridge bridge(plant, links, st::sim::SimBridgeParams{});
-      lcm::LCM imu2(ll::portUrl(base, ll::Port::kUavImu, 2));
-      lcm::LCM mocap2(ll::portUrl(base, ll::Port::kUavMocap, 2));
-      lcm::LCM dev(ll::portUrl(base, ll::Port::kDeviceDown));
-      lcm::LCM up1(ll::portUrl(base, ll::Port::kUavUp, 1));  // write only
-      lcm::LCM up2(ll::portUrl(base, ll::Port::kUavUp, 2));  // write only
-      ChannelCounter ci, cm, cd;
-      imu2.subscribe(".*", &ChannelCounter::on, &ci);
-      ll::ForeignChannels imu2_foreign(ll::channelsOnPort(ll::Port::kUavImu, 2));
-      ll::subscribeForeignChannels(imu2, &imu2_foreign);
-      mocap2.subscribe(".*", &ChannelCounter::on, &cm);
-      dev.subscribe(".*", &ChannelCounter::on, &cd);
-      // Wait until the listeners' sockets are up (LCM opens them on the first subscription).
-      if (!ll::lcmMulticastPreflight(imu2, ll::portUrl(base, ll::Port::kUavImu, 2), 0.5, &e) ||
-          !ll::lcmMulticastPreflight(mocap2, ll::portUrl(base, ll::Port::kUavMocap, 2), 0.5, &e) ||
-          !ll::lcmMulticastPreflight(dev, ll::portUrl(base, ll::Port::kDeviceDown), 0.5, &e)) {
-        std::snprintf(r.err, sizeof r.err, "%s", e.c_str());
-        finish(1);
-      }
-      const double hover = plant.params().quadrotor.vehicle.hoverThrust_N() / 4.0;
-      auto rotor = [&](lcm::LCM& l, std::int64_t seq) {
-        msg::rotor_command_t m{};
-        m.uav_id = 2;
-        m.seq = seq;
-        for (double& x : m.rotor_force_N) x = hover;
-        l.publish(ll::channelName(ll::Link::kRotorCommand, 2), &m);
-      };
-      for (int k = 1; k <= 5; ++k) rotor(up1, 100 + k);  // UAV 1's uplink: not UAV 2's wire
-      for (int k = 1; k <= 4; ++k) rotor(imu2, 200 + k);  // a downlink: the simulator does not read it
-      for (int k = 1; k <= 3; ++k) rotor(up2, k);         // UAV 2's uplink
-      st::sim::RealTimePacer pacer(st::sim::RealTimePacerParams{});
-      pacer.start(0.0);
-      while (bridge.nextEventTime_s() < 0.2 - 1e-9) {
-        while (!pacer.waitUntil(bridge.nextEventTime_s())) {
-        }
-        if (bridge.service() < 0) throw std::runtime_error("bridge service failed");
-        bridge.runNextEvents();
-        for (lcm::LCM* l : {&imu2, &mocap2, &dev}) {
-          while (l->handleTimeout(0) > 0) {
-          }
-        }
-      }
-      for (int k = 0; k < 20; ++k) {  // 200 ms for the last datagrams
-        bridge.service();
-        for (lcm::LCM* l : {&imu2, &mocap2, &dev}) l->handleTimeout(3);
-      }
-      r.imu2_imu = ci.get("UAV2_IMU");
-      r.imu2_total = ci.total();
-      r.mocap2_mocap = cm.get("UAV2_MOCAP");
-      r.mocap2_total = cm.total();
-      r.mocap_sent_per_uav = static_cast<int>(bridge.stats().mocap_out / 2);
-      r.dev_haptic = cd.get("HAPTIC_STATE");
-      r.dev_clock = cd.get("SIM_CLOCK");
-      r.dev_total = cd.total();
-      r.clock_sent = static_cast<int>(bridge.stats().clock_out);
-      r.imu_sent_per_uav = static_cast<int>(bridge.stats().imu_out / 2);
-      r.haptic_sent = static_cast<int>(bridge.stats().haptic_state_out);
-      r.rotor2_accepted = static_cast<int>(bridge.rotorInbox(1).health().accepted);
-      r.rotor1_accepted = static_cast<int>(bridge.rotorInbox(0).health().accepted);
-      r.bridge_messages_in = static_cast<int>(bridge.stats().messages_in);
-      r.bridge_foreign = static_cast<int>(bridge.foreignMessages());
-      std::snprintf(r.bridge_last_foreign, sizeof r.bridge_last_foreign, "%s", bridge.lastForeignChannel().c_str());
-      r.imu2_foreign = static_cast<int>(imu2_foreign.count());
-      finish(0);
+      finish(flySplitLinks(r));
     } catch (const std::exception& ex) {
       std::snprintf(r.err, sizeof r.err, "%s", ex.what());
       finish(1);
