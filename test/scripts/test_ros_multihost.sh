@@ -25,7 +25,13 @@ pids=()
 teardown() {
   local p
   for p in "${pids[@]}"; do kill -INT "$p" 2>/dev/null || true; done
-  sleep 2
+  # Up to 10 s for them to end on SIGINT (roslaunch closes its nodes), then SIGKILL.
+  for _ in $(seq 100); do
+    local alive=0
+    for p in "${pids[@]}"; do kill -0 "$p" 2>/dev/null && alive=1; done
+    [ "$alive" = 0 ] && break
+    sleep 0.1
+  done
   for p in "${pids[@]}"; do kill -9 "$p" 2>/dev/null || true; done
   bed_down "$prefix" "$n"
 }

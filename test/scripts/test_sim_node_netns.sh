@@ -109,7 +109,8 @@ rosparam set /use_sim_time true
 sim=$!
 "$BIN/sim_clock_node" _lcm_url:="$url" __name:=sim_clock > "$TMPD/clock.log" 2>&1 &
 clk=$!
-sleep 1.5
+# Ready when sim_clock_node advertises /clock (not after a fixed sleep).
+for _ in $(seq 150); do rostopic list 2>/dev/null | grep -qx /clock && break; sleep 0.1; done
 timeout 10 rostopic echo -n 3 /clock > "$TMPD/clock_echo.log" 2>&1
 "$BIN/operator_node" _input:=script _script:='0:0,0,0;1:0.03,0,0;2.5:0,0,0;3.5:release;4.5:quit' _lcm_url:="$url" \
     __name:=operator > "$TMPD/op.log" 2>&1
