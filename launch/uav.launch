@@ -1,5 +1,5 @@
 <!-- One UAV's layers in namespace uav<id> (Section III-C, Fig. 5):
-     vp_node (150 Hz) -> position_node (120 Hz) -> safe_module -> attitude_node (500 Hz),
+     vp_node (150 Hz) -> position_node (120 Hz) -> safe_module_node -> attitude_node (500 Hz),
      one process each, or with uav_stack:=true all four in one process (uav_stack_node "stack"), with
      each layer's parameters, topics and services where they are as a node of its own. -->
 <launch>
@@ -41,11 +41,11 @@
     <param name="position_node/realtime" value="$(arg realtime)"/>
     <param name="position_node/lcm_url" value="$(arg lcm_url)"/>
     <param name="position_node/lockstep" value="$(arg lockstep)"/>
-    <param name="safe_module/scenario" value="$(arg scenario_file)"/>
-    <param name="safe_module/id" value="$(arg id)"/>
-    <param name="safe_module/realtime" value="$(arg realtime)"/>
-    <param name="safe_module/lcm_url" value="$(arg lcm_url)"/>
-    <param name="safe_module/lockstep" value="$(arg lockstep)"/>
+    <param name="safe_module_node/scenario" value="$(arg scenario_file)"/>
+    <param name="safe_module_node/id" value="$(arg id)"/>
+    <param name="safe_module_node/realtime" value="$(arg realtime)"/>
+    <param name="safe_module_node/lcm_url" value="$(arg lcm_url)"/>
+    <param name="safe_module_node/lockstep" value="$(arg lockstep)"/>
     <param name="attitude_node/scenario" value="$(arg scenario_file)"/>
     <param name="attitude_node/id" value="$(arg id)"/>
     <param name="attitude_node/realtime" value="$(arg realtime)"/>
@@ -67,7 +67,7 @@
         <param name="scenario" value="$(arg scenario_file)"/>
         <param name="id" value="$(arg id)"/>
       </node>
-      <node pkg="swarm_teleop" type="safe_module_node" name="safe_module" output="screen" required="$(arg required)"
+      <node pkg="swarm_teleop" type="safe_module_node" name="safe_module_node" output="screen" required="$(arg required)"
             machine="$(arg machine)"/>
       <node pkg="swarm_teleop" type="attitude_node" name="attitude_node" output="screen" required="$(arg required)"
             machine="$(arg machine)"/>
