@@ -88,6 +88,9 @@ class FaultInjector(object):
         self.nan_pub[i].publish(m)
 
 
+XMLRPC_TIMEOUT_S = 10.0  # the recorder's shutdown request, wall seconds
+
+
 def bag_closed(bag):
     """rosbag record writes BAG.active and renames it to BAG once it has closed it (index written)."""
     return os.path.exists(bag) and not os.path.exists(bag + ".active")
@@ -98,10 +101,17 @@ def stop_recorder(recorder, bag, timeout_s, kill_nodes, is_shutdown=lambda: Fals
     its bag is closed, at most timeout_s (wall). kill_nodes: rosnode.kill_nodes. Returns the
     report's "recording": {"bag", "closed", "close_wait_s"}."""
     t0 = time.time()
+    # rosnode's XML-RPC calls have no timeout of their own: a recorder that does not answer its
+    # shutdown request (seen on one core beside two CPU hogs) would hold the monitor until the
+    # test's time limit, and the report with it. Bounded here; the bag is waited for all the same.
+    previous = socket.getdefaulttimeout()
+    socket.setdefaulttimeout(XMLRPC_TIMEOUT_S)
     try:
         _, failed = kill_nodes([recorder])
-    except Exception as e:  # the master unreachable (rosnode.ROSNodeIOException): wait all the same
+    except Exception as e:  # the master or the recorder unreachable, or no answer in time
         failed = ["%s: %s" % (type(e).__name__, e)]
+    finally:
+        socket.setdefaulttimeout(previous)
     if failed:
         print("flight_monitor: could not stop the recorder %s (%s); waiting for %s all the same"
               % (recorder, ", ".join(failed), bag))

@@ -228,6 +228,8 @@ def keep_up_with_lockstep():
 
 
 if __name__ == "__main__":
+    # Line-buffered: what the monitor printed survives a test time limit that kills it.
+    sys.stdout.reconfigure(line_buffering=True)
     rospy.init_node("flight_monitor")
     keep_up_with_lockstep()
     if "--rostest" in sys.argv:
