@@ -100,7 +100,7 @@ cat "$out/cpu_per_process.txt"
 on gs rosnode list > "$out/nodes.txt" 2>/dev/null || true
 hosts_rc=0
 for ((i = 1; i <= n; ++i)); do
-  for node in vp_node position_node safe_module attitude_node; do
+  for node in vp_node position_node safe_module_node attitude_node; do
     uri=$(on gs rosnode info "/uav$i/$node" 2>/dev/null | sed -n 's/^contacting node \(http[^ ]*\).*/\1/p' | head -1 || true)
     case "$uri" in
       "http://$(bed_addr "uav$i"):"*) echo "test_ros_multihost: /uav$i/$node on uav$i's host: $uri" ;;
