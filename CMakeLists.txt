@@ -182,8 +182,8 @@ if(SWARM_TELEOP_WITH_LCM)
   install(TARGETS swarm_teleop_node_support LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
   catkin_install_python(PROGRAMS nodes/world_frames.py nodes/flight_monitor.py test/ros/flight_disturber.py
     DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-  # flight_monitor.py's modules (observer, injector, judge, table of faults), imported from beside it.
-  install(FILES nodes/flight_observer.py nodes/flight_injector.py nodes/flight_judge.py nodes/fault_expectations.py
+  # flight_monitor.py's modules (observer, injector, recording, judge, table of faults), imported from beside it.
+  install(FILES nodes/flight_observer.py nodes/flight_injector.py nodes/flight_recording.py nodes/flight_judge.py nodes/fault_expectations.py
     DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
   install(FILES test/ros/flight_clean.test test/ros/flight_faults.test test/ros/flight_faults_sensors.test test/ros/flight_faults_clock.test test/ros/flight_faults_setpoint.test test/ros/flight_multihost.test test/ros/flight_impaired.test
     test/ros/flight_stalls.test test/ros/flight_ring_into_wall.test test/ros/soak.test DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/test/ros)

@@ -1,6 +1,6 @@
 """flight_injector: what flight_monitor.py does to the flight it watches: the faults it injects
 itself and when (the hardware's faults are sim_node's and setpoint_fault_relay_node's; for those
-it only notes the onset), and at the end the recorder it stops so that the bag is closed.
+it only notes the onset). The recorder stopped at the end is flight_recording.py's.
 
   * kill_position / restart_position: rosnode kill of the UAV's position_node;
   * nan_setpoint: a NaN attitude setpoint published on the UAV's setpoint topic;
@@ -23,7 +23,7 @@ from flight_observer import KILL_KINDS
 
 def send_foreign_lcm(uav, count):
     """count LCM datagrams (LCM's short-message format: magic "LC02", sequence number, channel,
-    NUL, payload) on channel FOREIGN_TEST to UAV uav's mocap port (lcm_link.hpp: base + 3 uav),
+    NUL, payload) on channel FOREIGN_TEST to UAV uav's mocap port (links/lcm_urls.hpp: base + 3 uav),
     ttl 0, 5 ms apart. The payload is never decoded: no node subscribes to that channel."""
     url = os.environ.get("LCM_DEFAULT_URL") or "udpm://239.255.76.67:7667?ttl=0"
     host_port = url[len("udpm://"):].split("?")[0]
@@ -86,39 +86,3 @@ class FaultInjector(object):
         m.motors_enabled = True
         self.mark(i, rospy.get_time())
         self.nan_pub[i].publish(m)
-
-
-XMLRPC_TIMEOUT_S = 10.0  # the recorder's shutdown request, wall seconds
-
-
-def bag_closed(bag):
-    """rosbag record writes BAG.active and renames it to BAG once it has closed it (index written)."""
-    return os.path.exists(bag) and not os.path.exists(bag + ".active")
-
-
-def stop_recorder(recorder, bag, timeout_s, kill_nodes, is_shutdown=lambda: False, sleep=time.sleep):
-    """Stops the recorder node (rosbag record closes its bag on a clean shutdown) and waits until
-    its bag is closed, at most timeout_s (wall). kill_nodes: rosnode.kill_nodes. Returns the
-    report's "recording": {"bag", "closed", "close_wait_s"}."""
-    t0 = time.time()
-    # rosnode's XML-RPC calls have no timeout of their own: a recorder that does not answer its
-    # shutdown request (seen on one core beside two CPU hogs) would hold the monitor until the
-    # test's time limit, and the report with it. Bounded here; the bag is waited for all the same.
-    previous = socket.getdefaulttimeout()
-    socket.setdefaulttimeout(XMLRPC_TIMEOUT_S)
-    try:
-        _, failed = kill_nodes([recorder])
-    except Exception as e:  # the master or the recorder unreachable, or no answer in time
-        failed = ["%s: %s" % (type(e).__name__, e)]
-    finally:
-        socket.setdefaulttimeout(previous)
-    if failed:
-        print("flight_monitor: could not stop the recorder %s (%s); waiting for %s all the same"
-              % (recorder, ", ".join(failed), bag))
-    while not bag_closed(bag) and time.time() - t0 < timeout_s and not is_shutdown():
-        sleep(0.05)
-    closed = bag_closed(bag)
-    wait = time.time() - t0
-    print("flight_monitor: recorder %s %s %s (%.1f s wall after it was stopped)"
-          % (recorder, "closed" if closed else "did not close", bag, wait))
-    return {"bag": bag, "closed": closed, "close_wait_s": wait}

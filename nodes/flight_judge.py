@@ -136,9 +136,17 @@ def judge_master_lost(tc, report, num_uavs):
 
 
 def judge_recording(tc, recording, timeout_s):
-    """The recorder stopped at the end must have closed its bag (None: no recorder to stop)."""
-    if recording is not None:
-        tc.assertTrue(recording["closed"], "the recorder did not close %s within %.0f s" % (recording["bag"], timeout_s))
+    """The bag of the recorder stopped at the end must be readable: closed by the recorder, or
+    recovered from what it left (flight_recording.py). None: no recorder to stop."""
+    if recording is None:
+        return
+    tc.assertTrue(recording.get("readable", recording["closed"]),
+                  "the recorder did not close %s within %.0f s, and it could not be recovered: %s"
+                  % (recording["bag"], timeout_s, recording.get("note", "")))
+    if not recording["closed"]:
+        print("flight_monitor: WARNING: the recorder did not close %s (%s); the recording was %s"
+              % (recording["bag"], "ended by " + recording["signal"] if recording.get("signal") else "not ended",
+                 recording.get("note", "")))
 
 
 def judge_flight(report, p, tc=None, ping=None):

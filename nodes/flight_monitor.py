@@ -15,10 +15,10 @@ chosen UAVs, waits for sim_node's ground truth (written when its --duration ends
     for a clean flight all UAVs through the passage (when the scenario has a line) with no separation;
   * passivity (Theorem 1 via PSPM, eq. (16)): the master's energy reservoir E(k) >= 0 in every
     /master/state sample (min E, the PSPM pass/modulate counts and int f^T q_dot are reported);
-  * with ~recorder and ~bag: the recording closed (below).
+  * with ~recorder and ~bag: the recording readable (below).
 This file is the entry point and the sequence; beside it: flight_observer.py (the subscriptions,
-the figures, the report), flight_injector.py (the faults injected here and when, the recorder
-stopped), flight_judge.py (every assertion, on the report), fault_expectations.py (the table of
+the figures, the report), flight_injector.py (the faults injected here and when),
+flight_recording.py (the recorder stopped and its bag awaited), flight_judge.py (every assertion, on the report), fault_expectations.py (the table of
 faults). Every stream is decoded with its generated message class.
 Times: ROS time (simulated in lockstep and with sim_time:=true) for stamps, the start of the
 flight and the injections; the timeouts are wall: ~timeout_s for the whole flight, and
@@ -29,8 +29,11 @@ The end of the flight: sim_node's ground truth (~truth_file, written atomically)
 as it exists (a file that does not parse is read again for 10 s, then the flight fails). With
 ~recorder (the rosbag record node, "" = none) and ~bag (its bag as the recorder writes it), the
 recorder is then stopped (rosnode kill: rosbag closes its bag, X.bag.active renamed to X.bag) and
-the bag awaited for ~recorder_close_timeout_s (120 s wall); the report's "recording" says
-{bag, closed, close_wait_s}, and a bag not closed in time fails the flight.
+the bag awaited for ~recorder_close_timeout_s (120 s wall); a recorder still running then is ended
+by SIGINT, SIGTERM, SIGKILL (10 s each) and the X.bag.active it left is recovered by reindexing
+(flight_recording.py). The report's "recording" says {bag, pid, closed, close_wait_s, signal,
+recovered, readable, note}; a bag that is not readable fails the flight, a recovered one is
+said (WARNING) but passes.
 The host's share is reported apart from the control's: sim_node's achieved rtf, in lockstep the
 participants and the longest wait for one, in wall-clock mode sim_node's worst lateness and
 schedule re-bases (a host stall) and the rotor watchdog trips.
@@ -67,11 +70,12 @@ import rosnode
 import rospy
 import rostest
 
-# The modules of the monitor (flight_observer.py, flight_injector.py, flight_judge.py,
-# fault_expectations.py) stand beside this script: in the install space, and in the devel
+# The modules of the monitor (flight_observer.py, flight_injector.py, flight_recording.py,
+# flight_judge.py, fault_expectations.py) stand beside this script: in the install space, and in the devel
 # space, whose relay runs this file from the source tree.
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from flight_injector import FaultInjector, injection_time, stop_recorder  # noqa: E402
+from flight_injector import FaultInjector, injection_time  # noqa: E402
+from flight_recording import stop_recorder  # noqa: E402
 from flight_judge import judge_flight  # noqa: E402
 from flight_observer import FlightObserver, read_truth  # noqa: E402
 

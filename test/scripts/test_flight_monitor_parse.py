@@ -15,6 +15,8 @@ import io
 import json
 import os
 import shutil
+import signal
+import subprocess
 import sys
 import tempfile
 import threading
@@ -30,10 +32,11 @@ from swarm_teleop.msg import MasterState, SafeStatus, TrackingWindow, VpState  #
 
 sys.path.insert(0, os.path.join(os.path.abspath(sys.argv[1]), "nodes"))
 import fault_expectations as fe  # noqa: E402
-import flight_injector  # noqa: E402
+import flight_injector  # noqa: E402,F401  (imported as the monitor imports it)
 import flight_judge  # noqa: E402
 import flight_monitor  # noqa: E402  (nodes/flight_monitor.py)
 import flight_observer  # noqa: E402
+import flight_recording  # noqa: E402
 
 
 def received(m):
@@ -48,6 +51,11 @@ def params(**values):
     server = {"~truth_file": "/nonexistent/truth.json"}
     server.update(("~" + k, v) for k, v in values.items())
     return flight_monitor.read_params(lambda name, *default: server[name] if name in server else default[0])
+
+
+def NO_PID(node):
+    """pid_of for a recorder on no host of ours: no signals are sent."""
+    return None
 
 
 class Clock(object):
@@ -434,7 +442,7 @@ class EndOfFlight(unittest.TestCase):
             killed.extend(names)
             threading.Timer(0.2, os.rename, (bag + ".active", bag)).start()
             return names, []
-        rec = flight_injector.stop_recorder("/record", bag, 10.0, kill_nodes)
+        rec = flight_recording.stop_recorder("/record", bag, 10.0, kill_nodes, pid_of=NO_PID)
         self.assertEqual(killed, ["/record"])
         self.assertTrue(rec["closed"])
         self.assertEqual(rec["bag"], bag)
@@ -445,12 +453,83 @@ class EndOfFlight(unittest.TestCase):
         bag = os.path.join(self.dir, "flight.bag")
         open(bag + ".active", "w").close()
         open(bag, "w").close()  # both: still being written (a bag of an earlier flight)
-        rec = flight_injector.stop_recorder("/record", bag, 0.3, lambda names: ([], names))
+        rec = flight_recording.stop_recorder("/record", bag, 0.3, lambda names: ([], names), pid_of=NO_PID)
         self.assertFalse(rec["closed"])
         self.assertGreaterEqual(rec["close_wait_s"], 0.3)
+        self.assertFalse(rec["readable"])
+        self.assertIsNone(rec["recovered"])  # BAG is there too: nothing is recovered over it
         with self.assertRaises(AssertionError) as cm:
             flight_judge.judge_recording(flight_judge._PLAIN, rec, 0.3)
-        self.assertIn("the recorder did not close %s within 0 s" % bag, str(cm.exception))
+        self.assertIn("the recorder did not close %s within 0 s, and it could not be recovered" % bag, str(cm.exception))
+
+    def start_stubborn_recorder(self, bag):
+        """A real child process that writes BAG.active as rosbag record does (chunks, no index
+        yet), then ignores SIGINT and SIGTERM and never closes it."""
+        code = ("import signal, sys, time, genpy, rosbag\n"
+                "from std_msgs.msg import String\n"
+                "signal.signal(signal.SIGINT, signal.SIG_IGN); signal.signal(signal.SIGTERM, signal.SIG_IGN)\n"
+                "b = rosbag.Bag(sys.argv[1] + '.active', 'w', chunk_threshold=2048)\n"
+                "for k in range(300): b.write('/uav1/odom', String(data='x' * 50), genpy.Time(1, 10000000 * k))\n"
+                "b._file.flush(); print('ready', flush=True); time.sleep(120)\n")
+        child = subprocess.Popen([sys.executable, "-c", code, bag], stdout=subprocess.PIPE)
+        self.addCleanup(lambda: child.poll() is None and child.kill())
+        self.assertEqual(child.stdout.readline().strip(), b"ready")
+        return child
+
+    def test_recorder_that_ignores_every_request_is_killed_and_its_bag_recovered(self):
+        bag = os.path.join(self.dir, "flight.bag")
+        child = self.start_stubborn_recorder(bag)
+        reaped = []
+        grace = flight_recording.SIGNAL_GRACE_S
+        flight_recording.SIGNAL_GRACE_S = 0.5
+        self.addCleanup(setattr, flight_recording, "SIGNAL_GRACE_S", grace)
+
+        def kill(pid, sig):
+            os.kill(pid, sig)
+            if sig == signal.SIGKILL:
+                reaped.append(child.wait())  # the zombie reaped, as init does for rosbag
+        rec = flight_recording.stop_recorder("/record", bag, 0.3, lambda names: (names, []),
+                                             pid_of=lambda node: child.pid, kill=kill)
+        self.assertEqual(reaped, [-signal.SIGKILL])
+        self.assertEqual(rec["signal"], "SIGKILL")
+        self.assertFalse(rec["closed"])
+        self.assertTrue(rec["recovered"], rec["note"])
+        self.assertTrue(rec["readable"])
+        self.assertFalse(os.path.exists(bag + ".active"))
+        import rosbag
+        with rosbag.Bag(bag) as b:
+            n = b.get_message_count()
+        self.assertGreater(n, 0)
+        self.assertLessEqual(n, 300)
+        self.assertIn("recovered by reindexing: %d messages" % n, rec["note"])
+        flight_judge.judge_recording(flight_judge._PLAIN, rec, 0.3)  # readable: passes
+
+    def test_recorder_that_ends_on_sigint_is_not_killed(self):
+        bag = os.path.join(self.dir, "flight.bag")
+        open(bag + ".active", "w").close()
+        sent = []
+
+        def kill(pid, sig):
+            sent.append(sig)
+            os.rename(bag + ".active", bag)  # rosbag's SIGINT handler closes the bag
+        grace = flight_recording.SIGNAL_GRACE_S
+        flight_recording.SIGNAL_GRACE_S = 5.0
+        self.addCleanup(setattr, flight_recording, "SIGNAL_GRACE_S", grace)
+        rec = flight_recording.stop_recorder("/record", bag, 0.2, lambda names: (names, []),
+                                             pid_of=lambda node: os.getpid(), kill=kill)
+        self.assertEqual(sent, [signal.SIGINT])
+        self.assertEqual((rec["signal"], rec["closed"], rec["readable"], rec["recovered"]), ("SIGINT", True, True, None))
+
+    def test_bag_left_by_a_recorder_that_is_not_a_bag_fails(self):
+        bag = os.path.join(self.dir, "flight.bag")
+        with open(bag + ".active", "w") as f:
+            f.write("not a bag")
+        rec = flight_recording.stop_recorder("/record", bag, 0.2, lambda names: (names, []), pid_of=NO_PID)
+        self.assertEqual((rec["closed"], rec["recovered"], rec["readable"]), (False, False, False))
+        self.assertIn("reindex failed", rec["note"])
+        with self.assertRaises(AssertionError) as cm:
+            flight_judge.judge_recording(flight_judge._PLAIN, rec, 0.2)
+        self.assertIn("could not be recovered: reindex failed", str(cm.exception))
 
     def test_recorder_already_gone(self):
         """The recorder cannot be reached (it has exited, or the master is gone): a closed bag is closed."""
@@ -459,7 +538,7 @@ class EndOfFlight(unittest.TestCase):
 
         def kill_nodes(names):
             raise IOError("master unreachable")
-        rec = flight_injector.stop_recorder("/record", bag, 10.0, kill_nodes)
+        rec = flight_recording.stop_recorder("/record", bag, 10.0, kill_nodes, pid_of=NO_PID)
         self.assertTrue(rec["closed"])
         self.assertLess(rec["close_wait_s"], 5.0)
 
