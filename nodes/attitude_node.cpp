@@ -88,10 +88,10 @@ class AttitudeNode {
     st::ros_util::PeriodicLoop loop({"attitude", static_cast<double>(ctx_.sc.rates.attitude_hz), ctx_.realtime, ctx_.priority});
     const auto lockstep = st::ros_util::makeLockstepClock(ctx_.pnh, *lcm_, ctx_.id, "attitude");  // after the rotor command
     loop.setClock(lockstep.get());
-    st::ros_util::LoopDiagnosticsPublisher diag(ctx_.pnh, "uav" + std::to_string(ctx_.id));
+    st::ros_util::LoopDiagnosticsPublisher diag(ctx_.pnh, "uav" + st::core::to_string(ctx_.id));
     diag.add(loop);
     diag.start();
-    ROS_INFO("attitude_node uav%d: %d Hz, LCM %s, filter %s", ctx_.id, ctx_.sc.rates.attitude_hz,
+    ROS_INFO("attitude_node uav%d: %d Hz, LCM %s, filter %s", ctx_.id.value(), ctx_.sc.rates.attitude_hz,
              ll::channelName(ll::Link::kImu, ctx_.id).c_str(), ctx_.sc.filter_aided ? "aided" : "paper");
     t0_ = ros::Time::now();
     loop.run([this, &loop](const ros::Time&, const ros::Time& now) { step(now, loop.achievedRate_hz()); });
@@ -127,7 +127,7 @@ class AttitudeNode {
   }
 
   void step(const ros::Time& now, double achieved_rate_hz) {
-    if (st::ros_util::drainLcm(*lcm_) < 0) ROS_ERROR_THROTTLE(1.0, "uav%d: LCM receive error", ctx_.id);
+    if (st::ros_util::drainLcm(*lcm_) < 0) ROS_ERROR_THROTTLE(1.0, "uav%d: LCM receive error", ctx_.id.value());
     st::ros_util::drainRos(ctx_.nh);
     const double t = st::ros_util::since(now, t0_);
     // t is the iteration's scheduled time and a sample drained in it was received a little
@@ -152,7 +152,7 @@ class AttitudeNode {
     if (++iter_ % layer_.params().heartbeat_divider == 0) {  // the heartbeat (config::kHeartbeatHz)
       st::Heartbeat hb;
       hb.header.stamp = now;
-      hb.id = static_cast<std::uint32_t>(ctx_.id);
+      hb.id = static_cast<std::uint32_t>(ctx_.id.value());
       hb.imu_fresh = o.imu_fresh;
       hb.imu_age_s = std::isfinite(imu_age_s) ? imu_age_s : 1e9;  // 1e9: no sample yet
       hb.loop_rate_hz = achieved_rate_hz;
@@ -167,16 +167,16 @@ class AttitudeNode {
   void logChanges(const st::stack::AttitudeLayerOutput& o) {
     if (o.rotor_fault && !rotor_fault_logged_) {
       const Vec3& r = layer_.rotorFault().residual_Nm();
-      ROS_ERROR("uav%d attitude: lost rotor (residual %.2f N m): motors off", ctx_.id, std::max(std::abs(r.x()), std::abs(r.y())));
+      ROS_ERROR("uav%d attitude: lost rotor (residual %.2f N m): motors off", ctx_.id.value(), std::max(std::abs(r.x()), std::abs(r.y())));
       rotor_fault_logged_ = true;
     }
     if (o.mode == last_mode_) return;
     using FM = st::core::AttitudeFallbackMode;
     const bool fallback_mode = o.mode == FM::kBlindDescent || o.mode == FM::kOpenLoop || o.mode == FM::kStopped;
     if (fallback_mode && layer_.fallback().steps(FM::kNormal) > 0) {
-      ROS_WARN("uav%d attitude: %s (fallback)", ctx_.id, st::core::toString(o.mode));
+      ROS_WARN("uav%d attitude: %s (fallback)", ctx_.id.value(), st::core::toString(o.mode));
     } else {
-      ROS_INFO("uav%d attitude: %s", ctx_.id, st::core::toString(o.mode));
+      ROS_INFO("uav%d attitude: %s", ctx_.id.value(), st::core::toString(o.mode));
     }
     last_mode_ = o.mode;
   }
@@ -186,7 +186,7 @@ class AttitudeNode {
     const auto& fb = layer_.fallback();
     std::fprintf(stderr, "attitude_node uav%d: stopped; IMU rejected %llu, gyro saturated %llu, iterations open loop (no IMU) %llu, blind %llu, "
                  "stopped %llu, disarmed %llu, setpoints rejected %llu, gain changes %llu (refused %llu), "
-                 "rotor fault residual max %.3f N m%s\n", ctx_.id, u(imu_in_.health().rejected()), u(imu_saturated_), u(fb.steps(FM::kOpenLoop)),
+                 "rotor fault residual max %.3f N m%s\n", ctx_.id.value(), u(imu_in_.health().rejected()), u(imu_saturated_), u(fb.steps(FM::kOpenLoop)),
                  u(fb.steps(FM::kBlindDescent)), u(fb.steps(FM::kStopped)), u(fb.steps(FM::kDisarmed)),
                  u(sp_health_.rejected()), u(gains_.applied()), u(gains_.refused()), layer_.rotorFault().maxResidual_Nm(),
                  layer_.output().rotor_fault ? " (LOST ROTOR)" : "");

@@ -27,6 +27,7 @@
 #include "swarm_teleop/HapticFeedback.h"
 #include "swarm_teleop/MasterCommand.h"
 #include "swarm_teleop/VpState.h"
+#include "swarm_teleop/core/uav_id.hpp"
 #include "swarm_teleop/ros/loop_diagnostics.hpp"
 #include "swarm_teleop/ros/node_support.hpp"
 #include "swarm_teleop/ros/params.hpp"
@@ -54,8 +55,8 @@ struct Relay {
   }
 };
 
-void printCounts(const char* dir, int id, const st::wire::NetworkLinkCounts& c) {
-  std::fprintf(stderr, "  uav%d %s: sent %llu lost %llu reordered %llu duplicated %llu delivered %llu\n", id, dir,
+void printCounts(const char* dir, st::core::UavId id, const st::wire::NetworkLinkCounts& c) {
+  std::fprintf(stderr, "  uav%d %s: sent %llu lost %llu reordered %llu duplicated %llu delivered %llu\n", id.value(), dir,
                static_cast<unsigned long long>(c.sent), static_cast<unsigned long long>(c.lost),
                static_cast<unsigned long long>(c.reordered), static_cast<unsigned long long>(c.duplicated),
                static_cast<unsigned long long>(c.delivered));
@@ -73,12 +74,12 @@ int linkMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   std::vector<std::unique_ptr<Relay<st::HapticFeedback>>> up;
   std::vector<std::unique_ptr<Relay<st::VpState>>> team;
   std::vector<ros::Subscriber> subs;
-  for (int i = 1; i <= N; ++i) {
-    const std::string ns = "/uav" + std::to_string(i);
+  for (int i = 0; i < N; ++i) {  // the seeds' streams by index, as the runner's
+    const std::string ns = "/uav" + st::core::to_string(st::core::UavId::ofIndex(i));
     down.push_back(std::make_unique<Relay<st::MasterCommand>>(
-        sc.network, st::core::deriveSeed(sc.seed, st::core::kDownlinkStream, static_cast<std::uint64_t>(i - 1))));
+        sc.network, st::core::deriveSeed(sc.seed, st::core::kDownlinkStream, static_cast<std::uint64_t>(i))));
     up.push_back(std::make_unique<Relay<st::HapticFeedback>>(
-        sc.network, st::core::deriveSeed(sc.seed, st::core::kUplinkStream, static_cast<std::uint64_t>(i - 1))));
+        sc.network, st::core::deriveSeed(sc.seed, st::core::kUplinkStream, static_cast<std::uint64_t>(i))));
     down.back()->out = nh.advertise<st::MasterCommand>(ns + "/link/q", st::ros_util::kRecordedTopicQueue);
     up.back()->out = nh.advertise<st::HapticFeedback>(ns + "/feedback", st::ros_util::kRecordedTopicQueue);
     Relay<st::HapticFeedback>* u = up.back().get();
@@ -88,7 +89,7 @@ int linkMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
         }, ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay()));
     // The team exchange: UAV i's VP to the rest of the team, through a link of its own.
     team.push_back(std::make_unique<Relay<st::VpState>>(
-        sc.team_network, st::core::deriveSeed(sc.seed, st::core::kTeamStream, static_cast<std::uint64_t>(i - 1))));
+        sc.team_network, st::core::deriveSeed(sc.seed, st::core::kTeamStream, static_cast<std::uint64_t>(i))));
     team.back()->out = nh.advertise<st::VpState>(ns + "/link/vp", st::ros_util::kRecordedTopicQueue);
     Relay<st::VpState>* v = team.back().get();
     subs.push_back(nh.subscribe<st::VpState>(
@@ -106,8 +107,8 @@ int linkMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   // Lockstep only: the emulated network delays in simulated time, so it takes part. It has no
   // link group of its own; UAV 1's carries the 1 kHz physics clock, the rate of this loop.
   std::unique_ptr<st::links::LcmReader> lcm;
-  if (st::ros_util::optionalBoolParam(pnh, "lockstep", false)) lcm = st::ros_util::openLcm(pnh, st::links::Link::kMocap, 1);
-  const auto lockstep = lcm ? st::ros_util::makeLockstepClock(pnh, *lcm, 1, "link") : nullptr;
+  if (st::ros_util::optionalBoolParam(pnh, "lockstep", false)) lcm = st::ros_util::openLcm(pnh, st::links::Link::kMocap, st::core::UavId(1));
+  const auto lockstep = lcm ? st::ros_util::makeLockstepClock(pnh, *lcm, st::core::UavId(1), "link") : nullptr;
   loop.setClock(lockstep.get());
   st::ros_util::LoopDiagnosticsPublisher diag(pnh, "link");
   diag.add(loop);
@@ -126,9 +127,9 @@ int linkMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   });
   std::fprintf(stderr, "link_emulator_node: stopped\n");
   for (int i = 0; i < N; ++i) {
-    printCounts("master->uav", i + 1, down[static_cast<std::size_t>(i)]->link.counts());
-    printCounts("uav->master", i + 1, up[static_cast<std::size_t>(i)]->link.counts());
-    printCounts("uav->team  ", i + 1, team[static_cast<std::size_t>(i)]->link.counts());
+    printCounts("master->uav", st::core::UavId::ofIndex(i), down[static_cast<std::size_t>(i)]->link.counts());
+    printCounts("uav->master", st::core::UavId::ofIndex(i), up[static_cast<std::size_t>(i)]->link.counts());
+    printCounts("uav->team  ", st::core::UavId::ofIndex(i), team[static_cast<std::size_t>(i)]->link.counts());
   }
   return 0;
 }

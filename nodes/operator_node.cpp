@@ -274,7 +274,7 @@ struct OperatorParams {
 class OperatorNode {
  public:
   OperatorNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
-      : nh_(nh), p_(OperatorParams::load(pnh)), lcm_(st::ros_util::openLcmTx(pnh, ll::Port::kDeviceUp, 0)),  // write only
+      : nh_(nh), p_(OperatorParams::load(pnh)), lcm_(st::ros_util::openLcmTx(pnh, ll::Port::kDeviceUp, st::core::UavId())),  // write only
         channel_(ll::channelName(ll::Link::kHandTarget)),
         // seq from the wall clock in ms: a restarted operator continues above its predecessor's
         // seq (at <= 1 message per ms), so sim_node never takes it for a late duplicate.

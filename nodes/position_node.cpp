@@ -74,16 +74,16 @@ class PositionNode {
     st::ros_util::PeriodicLoop loop({"position", static_cast<double>(ctx_.sc.rates.position_hz), ctx_.realtime, ctx_.priority});
     const auto lockstep = st::ros_util::makeLockstepClock(ctx_.pnh, *lcm_, ctx_.id, "position");
     loop.setClock(lockstep.get());
-    st::ros_util::LoopDiagnosticsPublisher diag(ctx_.pnh, "uav" + std::to_string(ctx_.id));
+    st::ros_util::LoopDiagnosticsPublisher diag(ctx_.pnh, "uav" + st::core::to_string(ctx_.id));
     diag.add(loop);
     diag.start();
-    ROS_INFO("position_node uav%d: %d Hz, mocap on %s", ctx_.id, ctx_.sc.rates.position_hz,
+    ROS_INFO("position_node uav%d: %d Hz, mocap on %s", ctx_.id.value(), ctx_.sc.rates.position_hz,
              ll::channelName(ll::Link::kMocap, ctx_.id).c_str());
     t0_ = ros::Time::now();
     loop.run([this](const ros::Time&, const ros::Time& now) { step(now); });
     std::fprintf(stderr, "position_node uav%d: stopped; mocap rejected %llu, VP rejected %llu, VP-hold iterations %llu, "
                  "gain changes %llu (refused %llu)\n",
-                 ctx_.id, static_cast<unsigned long long>(mocap_health_.rejected()),
+                 ctx_.id.value(), static_cast<unsigned long long>(mocap_health_.rejected()),
                  static_cast<unsigned long long>(vp_health_.rejected()), static_cast<unsigned long long>(layer_.vpHoldSteps()),
                  static_cast<unsigned long long>(gains_.applied()), static_cast<unsigned long long>(gains_.refused()));
     return 0;
@@ -116,7 +116,7 @@ class PositionNode {
     if (v == st::core::Rejection::kNone) layer_.observeReference(st::ros_util::since(ros::Time::now(), t0_), r);
   }
   void step(const ros::Time& now) {
-    if (st::ros_util::drainLcm(*lcm_) < 0) ROS_ERROR_THROTTLE(1.0, "uav%d: LCM receive error", ctx_.id);
+    if (st::ros_util::drainLcm(*lcm_) < 0) ROS_ERROR_THROTTLE(1.0, "uav%d: LCM receive error", ctx_.id.value());
     st::ros_util::drainRos(ctx_.nh);
     const st::stack::PositionLayerOutput& o = layer_.step(st::ros_util::since(now, t0_));
     if (!o.valid) return;  // nothing to control with yet: publish nothing (the Safe Module waits)

@@ -39,6 +39,7 @@
 #include "swarm_teleop/SetFeedbackMode.h"
 #include "swarm_teleop/adapters/ros_conversions.hpp"
 #include "swarm_teleop/core/haptic_feedback.hpp"
+#include "swarm_teleop/core/uav_id.hpp"
 #include "swarm_teleop/stack/master_side.hpp"
 #include "swarm_teleop/ros/loop_diagnostics.hpp"
 #include "swarm_teleop/ros/node_support.hpp"
@@ -76,14 +77,14 @@ class MasterNode {
         mh_(nh, "/master"),  // the master's topics and services, wherever the node runs (nh's queue)
         master_(sc_.pspm, sc_.feedback, sc_.control_set, sc_.sensing_set, sc_.presence) {
     st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({}));
-    lcm_ = st::ros_util::openLcm(pnh, ll::Link::kHapticState, 0);  // read by the loop thread itself
-    lcm_tx_ = st::ros_util::openLcmTx(pnh, ll::Port::kDeviceUp, 0);  // HAPTIC_FORCE (write only)
+    lcm_ = st::ros_util::openLcm(pnh, ll::Link::kHapticState, st::core::UavId());  // read by the loop thread itself
+    lcm_tx_ = st::ros_util::openLcmTx(pnh, ll::Port::kDeviceUp, st::core::UavId());  // HAPTIC_FORCE (write only)
     on_haptic_state_ = [this](const lcm::ReceiveBuffer* rb) { onHapticState(rb); };
     st::ros_util::subscribeLcm(*lcm_, ll::channelName(ll::Link::kHapticState), &on_haptic_state_);
-    for (int i = 1; i <= N_; ++i) {
+    for (const st::core::UavId id : st::core::teamIds(N_)) {
       const boost::function<void(const ros::MessageEvent<st::HapticFeedback const>&)> cb =
-          [this, i](const ros::MessageEvent<st::HapticFeedback const>& ev) { onFeedback(i, ev); };
-      sub_fb_.push_back(mh_.subscribe<st::HapticFeedback>("/uav" + std::to_string(i) + "/feedback", 8, cb,
+          [this, id](const ros::MessageEvent<st::HapticFeedback const>& ev) { onFeedback(id, ev); };
+      sub_fb_.push_back(mh_.subscribe<st::HapticFeedback>("/uav" + st::core::to_string(id) + "/feedback", 8, cb,
                                                           ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay()));
     }
     srv_sets_ = mh_.advertiseService("set_agent_sets", &MasterNode::onSetAgentSets, this);
@@ -94,7 +95,7 @@ class MasterNode {
 
   int run() {
     st::ros_util::PeriodicLoop loop({"pspm_master", static_cast<double>(sc_.rates.master_hz), realtime_, priority_});
-    const auto lockstep = st::ros_util::makeLockstepClock(pnh_, *lcm_, 0, "pspm_master");  // after HAPTIC_FORCE
+    const auto lockstep = st::ros_util::makeLockstepClock(pnh_, *lcm_, st::core::UavId(), "pspm_master");  // after HAPTIC_FORCE
     loop.setClock(lockstep.get());
     st::ros_util::LoopDiagnosticsPublisher diag(pnh_, "master");
     diag.add(loop);
@@ -131,11 +132,11 @@ class MasterNode {
   /// y_i of UAV i (the aggregator filters N_s, duplicates, order and staleness). Hop latency
   /// VP -> master of the accepted y_i (bench_flight, docs/benchmarks.md): header stamp (the VP
   /// loop's wake) to roscpp's receipt (transport), and to this loop's handling.
-  void onFeedback(int i, const ros::MessageEvent<st::HapticFeedback const>& ev) {
+  void onFeedback(st::core::UavId id, const ros::MessageEvent<st::HapticFeedback const>& ev) {
     const st::HapticFeedback::ConstPtr m = ev.getConstMessage();
     st::core::HapticFeedbackSample y;
     Rejection r = st::adapters::fromMsg(*m, N_, &y);
-    if (r == Rejection::kNone && y.id != i) r = Rejection::kMalformed;  // wrong sender on the topic
+    if (r == Rejection::kNone && y.id != id) r = Rejection::kMalformed;  // wrong sender on the topic
     fb_health_.count(r);
     if (r != Rejection::kNone) return;
     hop_fb_rx_.record((ev.getReceiptTime() - m->header.stamp).toSec());
@@ -160,7 +161,7 @@ class MasterNode {
   bool onSetFeedbackMode(st::SetFeedbackMode::Request& rq, st::SetFeedbackMode::Response& rs) {
     try {
       const st::core::FeedbackMode mode = st::core::parseFeedbackMode(rq.mode);
-      master_.setFeedbackMode(mode, rq.leader);
+      master_.setFeedbackMode(mode, st::core::UavId(rq.leader));
       rs.ok = true;
       rs.message = std::string("feedback ") + st::core::toString(mode) +
                    (mode == st::core::FeedbackMode::kLeader ? ", leader " + std::to_string(rq.leader) : "");

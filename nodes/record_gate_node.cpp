@@ -189,8 +189,8 @@ int gateMain(ros::NodeHandle&, ros::NodeHandle& pnh) {
     return 0;
   }
   // UAV 1's link group, like the link emulator: this participant has none of its own.
-  auto lcm = st::ros_util::openLcm(pnh, st::links::Link::kMocap, 1);
-  const auto clock = st::ros_util::makeLockstepClock(pnh, *lcm, 1, "record_gate");
+  auto lcm = st::ros_util::openLcm(pnh, st::links::Link::kMocap, st::core::UavId(1));
+  const auto clock = st::ros_util::makeLockstepClock(pnh, *lcm, st::core::UavId(1), "record_gate");
 
   // Registered at t = 0, due again at the first event after it (the flight's first valid /clock).
   if (!clock->waitUntil(0, [] { return !ros::ok(); })) return 0;

@@ -67,7 +67,7 @@ class SafeModuleNode {
     st::ros_util::PeriodicLoop loop({"safe_module", safe_.params().rate_hz, ctx_.realtime, ctx_.priority});
     const auto lockstep = st::ros_util::makeLockstepClock(ctx_.pnh, *lcm_, ctx_.id, "safe_module");
     loop.setClock(lockstep.get());
-    st::ros_util::LoopDiagnosticsPublisher diag(ctx_.pnh, "uav" + std::to_string(ctx_.id));
+    st::ros_util::LoopDiagnosticsPublisher diag(ctx_.pnh, "uav" + st::core::to_string(ctx_.id));
     diag.add(loop);
     diag.start();
     loop.run([this](const ros::Time&, const ros::Time& now) { step(now); });
@@ -125,7 +125,7 @@ class SafeModuleNode {
     return true;
   }
   void step(const ros::Time& now) {
-    if (st::ros_util::drainLcm(*lcm_) < 0) ROS_ERROR_THROTTLE(1.0, "uav%d: LCM receive error", ctx_.id);
+    if (st::ros_util::drainLcm(*lcm_) < 0) ROS_ERROR_THROTTLE(1.0, "uav%d: LCM receive error", ctx_.id.value());
     st::ros_util::drainRos(ctx_.nh);
     const st::stack::SafeLayerOutput& o = safe_.step(st::ros_util::since(now, t0_));
     if (o.publish) pub_sp_.publish(st::adapters::toMsg(o.out.setpoint, o.out.motors_enabled, now));
@@ -134,11 +134,11 @@ class SafeModuleNode {
   void publishStatus(const st::stack::SafeLayerOutput& o, const ros::Time& now) {
     const st::core::SafeStatus& s = safe_.status();
     if (o.mode_changed)
-      ROS_WARN_COND(s.taken_over, "uav%d safe_module: %s (%s), reaction %.1f ms", ctx_.id, st::core::toString(o.out.mode),
+      ROS_WARN_COND(s.taken_over, "uav%d safe_module: %s (%s), reaction %.1f ms", ctx_.id.value(), st::core::toString(o.out.mode),
                     st::core::toString(s.takeover_reason), 1e3 * s.detection_latency_s);
     st::SafeStatus m;
     m.header.stamp = now;
-    m.id = static_cast<std::uint32_t>(ctx_.id);
+    m.id = static_cast<std::uint32_t>(ctx_.id.value());
     m.mode = st::core::toString(o.out.mode);
     m.reason = st::core::toString(s.takeover_reason);
     m.motors_enabled = o.out.motors_enabled;

@@ -92,7 +92,7 @@ std::vector<SetpointFault> loadFaults(const ros::NodeHandle& pnh) {
 
 int relayMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   const st::config::SystemConfig sc = st::ros_util::loadNodeSystem(pnh);
-  const int id = st::ros_util::loadUavId(pnh, sc.formation.num_agents);
+  const int id = st::ros_util::loadUavId(pnh, sc.formation.num_agents).value();  // for the messages
   std::vector<SetpointFault> list = loadFaults(pnh);
   st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({"faults"}));
   for (const SetpointFault& f : list)

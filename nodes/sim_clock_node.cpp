@@ -87,7 +87,7 @@ class WallThrottle {
 int clockMain(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   const double stale_warn_s = st::ros_util::optionalParam(pnh, "stale_warn_s", 1.0, 0.01, 60.0);
   st::ros_util::rejectUnknownParams(pnh, st::ros_util::commonParams({"stale_warn_s"}));
-  auto lcm = st::ros_util::openLcm(pnh, ll::Link::kSimClock, 0);
+  auto lcm = st::ros_util::openLcm(pnh, ll::Link::kSimClock, st::core::UavId());
   // Latched: a subscriber that connects while simulated time stands still (lockstep holding at a
   // step, e.g. record_gate waiting for the recorder) still gets the present time; rosbag record
   // subscribes to nothing before ROS time is valid.

@@ -55,6 +55,7 @@
 #include "swarm_teleop/adapters/ros_conversions.hpp"
 #include "swarm_teleop/adapters/tracking_probe.hpp"
 #include "swarm_teleop/adapters/viz_geometry.hpp"
+#include "swarm_teleop/core/uav_id.hpp"
 #include "swarm_teleop/ros/loop_diagnostics.hpp"
 #include "swarm_teleop/ros/node_support.hpp"
 #include "swarm_teleop/ros/params.hpp"
@@ -183,13 +184,13 @@ class VizNode {
     // The nominal start centroid anchors the master's arrows until the first odometry.
     for (const auto& q : sc_.formation.nominal_positions_ned_m) start_centroid_ += st::adapters::nedToEnu(q);
     if (N_ > 0) start_centroid_ /= static_cast<double>(N_);
-    for (int i = 1; i <= N_; ++i) {
-      const std::string ns = "/uav" + std::to_string(i);
+    for (const st::core::UavId id : st::core::teamIds(N_)) {
+      const std::string ns = "/uav" + st::core::to_string(id);
       subs_.push_back(nh.subscribe<nav_msgs::Odometry>(
-          ns + "/odom", kStreamQueue, [this, i](const nav_msgs::Odometry::ConstPtr& m) { onOdom(i, *m); },
+          ns + "/odom", kStreamQueue, [this, id](const nav_msgs::Odometry::ConstPtr& m) { onOdom(id, *m); },
           ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay()));
       subs_.push_back(nh.subscribe<st::VpState>(ns + "/vp", kStreamQueue,
-                                                [this, i](const st::VpState::ConstPtr& m) { onVp(i, *m); },
+                                                [this, id](const st::VpState::ConstPtr& m) { onVp(id, *m); },
                                                 ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay()));
     }
     subs_.push_back(nh.subscribe<st::MasterState>("/master/state", 1,
@@ -216,31 +217,31 @@ class VizNode {
   }
 
  private:
-  void onOdom(int i, const nav_msgs::Odometry& m) {
+  void onOdom(st::core::UavId id, const nav_msgs::Odometry& m) {
     const auto& p = m.pose.pose;
     const double qn = std::sqrt(p.orientation.x * p.orientation.x + p.orientation.y * p.orientation.y +
                                 p.orientation.z * p.orientation.z + p.orientation.w * p.orientation.w);
     const bool ok = finite(p.position) && std::isfinite(qn) && qn > 0.5;
     odom_health_.count(ok ? Rejection::kNone : Rejection::kNonFinite);
     if (!ok) return;
-    UavView& u = uav_[static_cast<std::size_t>(i - 1)];
+    UavView& u = uav_[id.index()];
     u.has_odom = true;
     u.odom_rx_s = t_loop_;
     u.pos_enu = vec(p.position);
     u.q_enu_flu = p.orientation;
     u.q_enu_flu.x /= qn, u.q_enu_flu.y /= qn, u.q_enu_flu.z /= qn, u.q_enu_flu.w /= qn;
-    probe_.addOdom(i, m.header.stamp.toSec(), u.pos_enu);
+    probe_.addOdom(id, m.header.stamp.toSec(), u.pos_enu);
     ++odom_rx_;
   }
-  void onVp(int i, const st::VpState& m) {
+  void onVp(st::core::UavId id, const st::VpState& m) {
     Rejection r = finite(m.position) ? Rejection::kNone : Rejection::kNonFinite;
-    if (r == Rejection::kNone && static_cast<int>(m.id) != i) r = Rejection::kMalformed;
+    if (r == Rejection::kNone && static_cast<int>(m.id) != id.value()) r = Rejection::kMalformed;
     vp_health_.count(r);
     if (r != Rejection::kNone) return;
-    UavView& u = uav_[static_cast<std::size_t>(i - 1)];
+    UavView& u = uav_[id.index()];
     u.has_vp = true;
     u.vp_enu = vec(m.position);
-    probe_.addVp(i, m.header.stamp.toSec(), u.vp_enu);
+    probe_.addVp(id, m.header.stamp.toSec(), u.vp_enu);
     ++vp_rx_;
   }
   void onMaster(const st::MasterState& m) {
@@ -302,8 +303,9 @@ class VizNode {
     int n_pos = 0;
     for (int i = 0; i < N_; ++i) {
       UavView& u = uav_[static_cast<std::size_t>(i)];
+      const int marker_id = st::core::UavId::ofIndex(i).value();  // the markers' ids are the UAVs'
       if (u.has_vp) {
-        Marker m = marker("vp", i + 1, Marker::SPHERE, now);
+        Marker m = marker("vp", marker_id, Marker::SPHERE, now);
         m.pose.position = point(u.vp_enu);
         m.scale.x = m.scale.y = m.scale.z = kVpDiameter_m;
         m.color = colour(uavColour(i, 0.35f));
@@ -317,26 +319,26 @@ class VizNode {
         u.trail.push_back(u.pos_enu);
         while (static_cast<int>(u.trail.size()) > p_.trail_length) u.trail.pop_front();
       }
-      Marker body = marker("uav_body", i + 1, Marker::CYLINDER, now);
+      Marker body = marker("uav_body", marker_id, Marker::CYLINDER, now);
       body.pose.position = point(u.pos_enu);
       body.pose.orientation = u.q_enu_flu;
       body.scale.x = body.scale.y = 2.0 * kBodyRadius_m;
       body.scale.z = kBodyHeight_m;
       body.color = colour(uavColour(i, fresh ? 1.f : 0.3f));
       ms->push_back(body);
-      Marker head = marker("uav_heading", i + 1, Marker::ARROW, now);
+      Marker head = marker("uav_heading", marker_id, Marker::ARROW, now);
       head.pose = body.pose;  // pose form: the arrow points along the body's forward axis (FLU x)
       head.scale.x = 0.45, head.scale.y = 0.05, head.scale.z = 0.05;
       head.color = colour({0.1f, 0.1f, 0.1f, fresh ? 1.f : 0.3f});
       ms->push_back(head);
-      Marker label = marker("uav_label", i + 1, Marker::TEXT_VIEW_FACING, now);
+      Marker label = marker("uav_label", marker_id, Marker::TEXT_VIEW_FACING, now);
       label.pose.position = point(u.pos_enu + Vec3(0, 0, 0.35));
       label.scale.z = 0.25;
-      label.text = "uav" + std::to_string(i + 1) + (fresh ? "" : " (stale)");
+      label.text = "uav" + std::to_string(marker_id) + (fresh ? "" : " (stale)");
       label.color = colour(uavColour(i));
       ms->push_back(label);
       if (u.trail.size() >= 2) {
-        Marker tr = marker("trails", i + 1, Marker::LINE_STRIP, now);
+        Marker tr = marker("trails", marker_id, Marker::LINE_STRIP, now);
         tr.scale.x = 0.03;
         tr.color = colour(uavColour(i, 0.8f));
         tr.points.reserve(u.trail.size());

@@ -35,6 +35,7 @@
 #include "swarm_teleop/adapters/ros_conversions.hpp"
 #include "swarm_teleop/core/agent_sets.hpp"
 #include "swarm_teleop/core/haptic_feedback.hpp"
+#include "swarm_teleop/core/uav_id.hpp"
 #include "swarm_teleop/stack/peer_table.hpp"
 #include "swarm_teleop/stack/vp_layer.hpp"
 #include "swarm_teleop/ros/loop_diagnostics.hpp"
@@ -67,7 +68,7 @@ struct SeqCheck {
   }
 };
 
-bool contains(const std::vector<int>& v, int id) { return std::find(v.begin(), v.end(), id) != v.end(); }
+bool contains(const std::vector<int>& v, st::core::UavId id) { return std::find(v.begin(), v.end(), id.value()) != v.end(); }
 
 }  // namespace
 
@@ -80,15 +81,15 @@ class VpNode {
   VpNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
       : ctx_(nh, pnh, st::ros_util::RtLoop::kVp, {"team_topic"}),
         N_(ctx_.sc.formation.num_agents),
-        nbr_(ctx_.sc.formation.neighbourLists()[ctx_.id - 1]),
+        nbr_(ctx_.sc.formation.neighbourLists()[ctx_.id.index()]),
         layer_(makeLayer()),
-        peers_(st::stack::PeerTableParams{}, ctx_.id - 1, ctx_.sc.formation.nominal_positions_ned_m),
+        peers_(st::stack::PeerTableParams{}, ctx_.id.indexInt(), ctx_.sc.formation.nominal_positions_ned_m),
         slot_(static_cast<std::size_t>(N_), -1),
         reach_m_(ctx_.sc.vp.peerReach_m()) {
-    const std::string own_ns = "/uav" + std::to_string(ctx_.id);
+    const std::string own_ns = "/uav" + st::core::to_string(ctx_.id);
     if (nh.getNamespace() != own_ns)
       ROS_WARN("vp_node uav%d runs in namespace '%s', not '%s': the neighbours and the master "
-               "address this VP as %s/vp and %s/feedback", ctx_.id, nh.getNamespace().c_str(), own_ns.c_str(),
+               "address this VP as %s/vp and %s/feedback", ctx_.id.value(), nh.getNamespace().c_str(), own_ns.c_str(),
                own_ns.c_str(), own_ns.c_str());
     st::core::AgentSets::validateIds("sets.control", ctx_.sc.control_set, N_, true);
     st::core::AgentSets::validateIds("sets.sensing", ctx_.sc.sensing_set, N_, false);
@@ -96,9 +97,10 @@ class VpNode {
     const auto hints = ros::TransportHints().tcpNoDelay();
     for (std::size_t k = 0; k < nbr_.size(); ++k) slot_[static_cast<std::size_t>(nbr_[k].j)] = static_cast<int>(k);
     const std::string team_topic = st::ros_util::optionalStringParam(pnh, "team_topic", "vp");
-    for (int jid = 1; jid <= N_; ++jid) {  // the team exchange: every other UAV's VP
+    for (int j = 0; j < N_; ++j) {  // the team exchange: every other UAV's VP
+      const st::core::UavId jid = st::core::UavId::ofIndex(j);
       if (jid == ctx_.id) continue;
-      sub_peers_.push_back(nh.subscribe<st::VpState>("/uav" + std::to_string(jid) + "/" + team_topic, 4,
+      sub_peers_.push_back(nh.subscribe<st::VpState>("/uav" + st::core::to_string(jid) + "/" + team_topic, 4,
                                                      [this, jid](const st::VpState::ConstPtr& m) { onPeer(jid, *m); },
                                                      ros::VoidConstPtr(), hints));
     }
@@ -119,13 +121,13 @@ class VpNode {
     if (st::ros_util::optionalBoolParam(ctx_.pnh, "lockstep", false)) lcm = st::ros_util::openLcm(ctx_.pnh, st::links::Link::kMocap, ctx_.id);
     const auto lockstep = lcm ? st::ros_util::makeLockstepClock(ctx_.pnh, *lcm, ctx_.id, "vp") : nullptr;
     loop.setClock(lockstep.get());
-    st::ros_util::LoopDiagnosticsPublisher diag(ctx_.pnh, "uav" + std::to_string(ctx_.id));
+    st::ros_util::LoopDiagnosticsPublisher diag(ctx_.pnh, "uav" + st::core::to_string(ctx_.id));
     diag.add(loop);
     diag.addLatency("hop /master/q->vp receipt", hop_q_rx_);
     diag.addLatency("hop /master/q->vp loop", hop_q_loop_);
     diag.start();
     ROS_INFO("vp_node uav%d: %d Hz, %zu neighbours on G, %d peers (proximity %s, range %.2f m), %zu obstacles, control %s, "
-             "sensing %s", ctx_.id, ctx_.sc.rates.vp_hz, nbr_.size(), N_ - 1, ctx_.sc.vp.proximity.enabled ? "on" : "off",
+             "sensing %s", ctx_.id.value(), ctx_.sc.rates.vp_hz, nbr_.size(), N_ - 1, ctx_.sc.vp.proximity.enabled ? "on" : "off",
              ctx_.sc.vp.proximity.range_m, ctx_.sc.obstacles.size(), layer_.inControl() ? "yes" : "no",
              layer_.inSensing() ? "yes" : "no");
     t0_ = ros::Time::now();
@@ -135,30 +137,30 @@ class VpNode {
   }
 
  private:
-  /// The stack's VP layer, built exactly as the runner builds it (0-based agent index).
+  /// The stack's VP layer, built exactly as the runner builds it.
   st::stack::VpLayer makeLayer() const {
     std::vector<st::core::NeighbourSpec> specs;
     std::vector<Vec3> neighbour_start;
     for (const auto& n : nbr_) {
       specs.push_back({n.j, n.desired_m});
-      neighbour_start.push_back(ctx_.sc.startPosition_ned_m(n.j + 1));
+      neighbour_start.push_back(ctx_.sc.startPosition_ned_m(st::core::UavId::ofIndex(n.j)));
     }
     st::stack::VpLayerParams lp = st::config::vpLayerParams(ctx_.sc);
     lp.velocity_timeout_s = kOdomTimeout_s;
-    return st::stack::VpLayer(lp, ctx_.id - 1, ctx_.sc.startPosition_ned_m(ctx_.id), specs, neighbour_start);
+    return st::stack::VpLayer(lp, ctx_.id.indexInt(), ctx_.sc.startPosition_ned_m(ctx_.id), specs, neighbour_start);
   }
   // Reception time of every callback = the loop iteration that handles it (single thread).
   /// Another UAV's VP (the team exchange): into the peer table, and to eq. (11) if on G.
-  void onPeer(int jid, const st::VpState& m) {
+  void onPeer(st::core::UavId jid, const st::VpState& m) {
     Vec3 p;
     Rejection r = st::adapters::vpPositionFromMsg(m, &p);
-    if (r == Rejection::kNone && static_cast<int>(m.id) != jid) r = Rejection::kMalformed;  // wrong sender on the topic
+    if (r == Rejection::kNone && static_cast<int>(m.id) != jid.value()) r = Rejection::kMalformed;  // wrong sender on the topic
     if (r != Rejection::kNone) {
       peer_msg_health_.count(r);
       return;
     }
-    if (peers_.observe(t_loop_, jid - 1, m.seq, p) != Rejection::kNone) return;  // counted by the table
-    const int k = slot_[static_cast<std::size_t>(jid - 1)];
+    if (peers_.observe(t_loop_, jid.indexInt(), m.seq, p) != Rejection::kNone) return;  // counted by the table
+    const int k = slot_[jid.index()];
     if (k >= 0) layer_.observeNeighbour(static_cast<std::size_t>(k), p);
   }
   /// q(k) and the sets from the master. Hop latency master -> VP of the accepted q(k) while odom
@@ -184,11 +186,11 @@ class VpNode {
       hop_q_loop_.record((ros::Time::now() - m->header.stamp).toSec());
     }
     const bool was_control = layer_.inControl(), was_sensing = layer_.inSensing();
-    const bool in_control = std::find(m->control.begin(), m->control.end(), ctx_.id) != m->control.end();
-    const bool in_sensing = std::find(m->sensing.begin(), m->sensing.end(), ctx_.id) != m->sensing.end();
+    const bool in_control = std::find(m->control.begin(), m->control.end(), ctx_.id.value()) != m->control.end();
+    const bool in_sensing = std::find(m->sensing.begin(), m->sensing.end(), ctx_.id.value()) != m->sensing.end();
     layer_.setSets(in_control, in_sensing);
     if (in_control != was_control || in_sensing != was_sensing)
-      ROS_INFO("vp_node uav%d: %s the control set, %s the sensing set", ctx_.id, in_control ? "in" : "not in",
+      ROS_INFO("vp_node uav%d: %s the control set, %s the sensing set", ctx_.id.value(), in_control ? "in" : "not in",
                in_sensing ? "in" : "not in");
     // eq. (14): only members of N_t are teledriven (the runner sends q(k) to N_t only).
     if (layer_.observeMasterCommand(t_loop_, q)) ++q_received_;
@@ -210,13 +212,13 @@ class VpNode {
     if (peers_.staleSteps() != stale_warned_) {
       stale_warned_ = peers_.staleSteps();
       ROS_WARN_THROTTLE(2.0, "vp_node uav%d: a VP within %.2f m has been silent for more than %.0f ms: held where last heard",
-                        ctx_.id, reach_m_, 1e3 * st::stack::PeerTableParams{}.stale_s);
+                        ctx_.id.value(), reach_m_, 1e3 * st::stack::PeerTableParams{}.stale_s);
     }
     const st::stack::VpLayerOutput& o = layer_.step(t_loop_, ctx_.sc.obstacles, near.data(), near.size());  // (14), (10)
     const st::core::VpState& s = *o.state;
     pub_vp_.publish(st::adapters::toMsg(s, ctx_.id, ++vp_seq_, now));
     if (o.send_y) pub_fb_.publish(st::adapters::toMsg(o.y, now));
-    else if (layer_.inSensing()) ROS_WARN_THROTTLE(2.0, "vp_node uav%d: odom stale, y_i withheld", ctx_.id);
+    else if (layer_.inSensing()) ROS_WARN_THROTTLE(2.0, "vp_node uav%d: odom stale, y_i withheld", ctx_.id.value());
     geometry_msgs::TransformStamped tr;
     tr.header.stamp = now;
     tr.header.frame_id = st::adapters::kWorldFrame;
@@ -235,7 +237,7 @@ class VpNode {
     std::fprintf(stderr, "[ INFO] vp_node uav%d: stopped after %llu steps; q(k) accepted %llu (rejected: msg %llu, command %llu), "
                  "team VPs rejected %llu (messages %llu), steps with a stale peer within reach %llu, peers never heard %d, "
                  "odom rejected %llu, VP inputs rejected %llu, speed caps %llu, leash %llu steps, "
-                 "y_i sent %llu, withheld %llu\n", ctx_.id, u(vp_seq_), u(q_received_), u(q_health_.rejected()),
+                 "y_i sent %llu, withheld %llu\n", ctx_.id.value(), u(vp_seq_), u(q_received_), u(q_health_.rejected()),
                  u(layer_.command().health().rejected()), u(peers_.health().rejected()), u(peer_msg_health_.rejected()),
                  u(peers_.staleSteps()), peers_.unheard(), u(odom_health_.rejected()), u(layer_.vp().health().rejected()),
                  u(layer_.vp().speedCapCount()), u(layer_.leashSteps()), u(layer_.ySent()), u(layer_.yWithheld()));

@@ -3,6 +3,7 @@
 
 #include <lcm/lcm-cpp.hpp>
 
+#include "swarm_teleop/core/uav_id.hpp"
 #include "swarm_teleop/links/lcm_link.hpp"
 #include "swarm_teleop/sim/lcm/bridge_traffic.hpp"
 #include "swarm_teleop/sim/lcm/real_time_pacer.hpp"
@@ -17,8 +18,8 @@ LockstepPublisher::LockstepPublisher(links::LcmLinks& links, int num_uavs, const
     : links_(links), schedule_(schedule), clocks_(clocks), num_uavs_(num_uavs), coordinator_(params) {
   device_down_ = &links_.port(links::Port::kDeviceDown);
   for (int i = 0; i < num_uavs_; ++i) {
-    imu_.push_back(&links_.port(links::Port::kUavImu, i + 1));
-    mocap_.push_back(&links_.port(links::Port::kUavMocap, i + 1));
+    imu_.push_back(&links_.port(links::Port::kUavImu, core::UavId::ofIndex(i)));
+    mocap_.push_back(&links_.port(links::Port::kUavMocap, core::UavId::ofIndex(i)));
   }
   channel_ = links::channelName(links::Link::kLockstepClock);
 }
@@ -56,7 +57,7 @@ void LockstepPublisher::publish(bool device, bool uavs) {
   if (device) send(device_down_);
   if (uavs) {
     for (int i = 0; i < num_uavs_; ++i) {
-      const std::int64_t lag_ns = clocks_.any() ? clocks_.lag_ns(i, t_ns) : 0;
+      const std::int64_t lag_ns = clocks_.any() ? clocks_.lag_ns(core::UavId::ofIndex(i), t_ns) : 0;
       send(imu_[static_cast<std::size_t>(i)], lag_ns);
       send(mocap_[static_cast<std::size_t>(i)], lag_ns);
     }
@@ -71,8 +72,9 @@ void LockstepPublisher::receiveAck(const lcm::ReceiveBuffer* rbuf, int group) {
     return;
   }
   ++counts_.reports;
-  if (clocks_.any() && group >= 1 && group <= num_uavs_) {  // the group's clock -> simulated time
-    const std::int64_t lag_ns = clocks_.lag_ns(group - 1, schedule_.eventTime_ns());
+  const core::UavId uav(group);  // a UAV's group is its id
+  if (clocks_.any() && uav.inTeam(num_uavs_)) {  // the group's clock -> simulated time
+    const std::int64_t lag_ns = clocks_.lag_ns(uav, schedule_.eventTime_ns());
     if (r.clock_ns >= 0) r.clock_ns += lag_ns;
     if (r.next_due_ns >= 0) r.next_due_ns += lag_ns;
   }

@@ -6,6 +6,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "swarm_teleop/core/uav_id.hpp"
 #include "swarm_teleop/links/foreign_channels.hpp"
 #include "swarm_teleop/links/lcm_link.hpp"
 #include "swarm_teleop/sim/lcm/bridge_traffic.hpp"
@@ -80,8 +81,8 @@ SimBridge::~SimBridge() = default;  // subs_ unsubscribes
 
 void SimBridge::checkFaults() const {
   for (std::size_t i = 0; i < p_.faults.size(); ++i)
-    if (p_.faults[i].uav < 1 || p_.faults[i].uav > num_uavs_)
-      throw core::ParamError("faults[" + std::to_string(i) + "].uav: " + std::to_string(p_.faults[i].uav) +
+    if (!p_.faults[i].uav.inTeam(num_uavs_))
+      throw core::ParamError("faults[" + std::to_string(i) + "].uav: " + core::to_string(p_.faults[i].uav) +
                              " is not a UAV of this flight (1.." + std::to_string(num_uavs_) + ")");
   if (clock_jumps_.any() && links_.shared())
     throw core::ParamError("faults: clock_jump needs one LCM port per UAV (a udpm:// URL): on " +
@@ -90,11 +91,12 @@ void SimBridge::checkFaults() const {
 
 void SimBridge::openPorts() {
   for (int i = 0; i < num_uavs_; ++i) {
-    imu_channel_.push_back(links::channelName(links::Link::kImu, i + 1));
-    mocap_channel_.push_back(links::channelName(links::Link::kMocap, i + 1));
-    imu_lcm_.push_back(&links_.port(links::Port::kUavImu, i + 1));  // throws when links_ serves fewer UAVs
-    mocap_lcm_.push_back(&links_.port(links::Port::kUavMocap, i + 1));
-    up_rx_.push_back(&links_.reader(links::Port::kUavUp, i + 1));
+    const core::UavId uav = core::UavId::ofIndex(i);
+    imu_channel_.push_back(links::channelName(links::Link::kImu, uav));
+    mocap_channel_.push_back(links::channelName(links::Link::kMocap, uav));
+    imu_lcm_.push_back(&links_.port(links::Port::kUavImu, uav));  // throws when links_ serves fewer UAVs
+    mocap_lcm_.push_back(&links_.port(links::Port::kUavMocap, uav));
+    up_rx_.push_back(&links_.reader(links::Port::kUavUp, uav));
   }
   device_down_lcm_ = &links_.port(links::Port::kDeviceDown);
   device_up_rx_ = &links_.reader(links::Port::kDeviceUp);
@@ -112,7 +114,7 @@ void SimBridge::subscribeCommands() {
   } else {
     // One uplink port per UAV: each carries only its UAV's commands, by their exact channel.
     for (int i = 0; i < num_uavs_; ++i) {
-      const std::string ch = links::channelName(links::Link::kRotorCommand, i + 1);
+      const std::string ch = links::channelName(links::Link::kRotorCommand, core::UavId::ofIndex(i));
       subs_.subscribe(up_rx_[static_cast<std::size_t>(i)], ch,
                       [this, ch](const lcm::ReceiveBuffer* rb) { onRotorCommand(rb, ch); });
     }
@@ -130,7 +132,7 @@ void SimBridge::subscribeCommands() {
     subs_.countForeign(device_up_rx_, std::make_unique<links::ForeignChannels>(links::channelsOnPort(links::Port::kDeviceUp)));
     for (int i = 0; i < num_uavs_; ++i)
       subs_.countForeign(up_rx_[static_cast<std::size_t>(i)],
-                         std::make_unique<links::ForeignChannels>(links::channelsOnPort(links::Port::kUavUp, i + 1)));
+                         std::make_unique<links::ForeignChannels>(links::channelsOnPort(links::Port::kUavUp, core::UavId::ofIndex(i))));
   }
 }
 
@@ -146,8 +148,8 @@ void SimBridge::subscribeAcks() {
   if (links_.shared()) {
     subscribeGroup(device_up_rx_, LockstepCoordinator::kSharedGroup);
   } else {
-    subscribeGroup(device_up_rx_, 0);
-    for (int i = 0; i < num_uavs_; ++i) subscribeGroup(up_rx_[static_cast<std::size_t>(i)], i + 1);
+    subscribeGroup(device_up_rx_, 0);  // the device's group; a UAV's is its id
+    for (int i = 0; i < num_uavs_; ++i) subscribeGroup(up_rx_[static_cast<std::size_t>(i)], core::UavId::ofIndex(i).value());
   }
 }
 
@@ -158,13 +160,13 @@ int SimBridge::service(int max_messages) {
 
 void SimBridge::onRotorCommand(const lcm::ReceiveBuffer* rbuf, const std::string& channel) {
   ++stats_.messages_in;
-  const int id = links::uavIdFromChannel(channel, links::Link::kRotorCommand);
-  if (id < 1 || id > num_uavs_) {
+  const core::UavId id = links::uavIdFromChannel(channel, links::Link::kRotorCommand);
+  if (!id.inTeam(num_uavs_)) {
     ++stats_.unknown_channel;
     return;
   }
   const Rejection r = takeCommand<msg::rotor_command_t>(
-      rbuf, time_s(), &rotor_[static_cast<std::size_t>(id - 1)],
+      rbuf, time_s(), &rotor_[id.index()],
       [&](const msg::rotor_command_t& m, links::RotorCommand* c) { return links::fromLcm(m, id, rotor_limits_, c); });
   countRejection(r, &stats_.rotor_rejected, &stats_.last_rotor_rejection);
 }
@@ -230,8 +232,9 @@ void SimBridge::publishImu() {
   for (int i = 0; i < num_uavs_; ++i) {
     wire::ImuSample smp = plant_.sampleImu(i);  // always sampled: the noise streams stay the same
     if (!faults_.imu(i, time_s(), &smp)) continue;
-    if (clock_jumps_.any()) smp.stamp_s = clock_jumps_.onUavClock_s(i, smp.stamp_s, eventTime_ns());
-    const msg::imu_t m = links::toLcm(smp, i + 1);
+    const core::UavId uav = core::UavId::ofIndex(i);
+    if (clock_jumps_.any()) smp.stamp_s = clock_jumps_.onUavClock_s(uav, smp.stamp_s, eventTime_ns());
+    const msg::imu_t m = links::toLcm(smp, uav);
     publishCounted(imu_lcm_[static_cast<std::size_t>(i)], imu_channel_[static_cast<std::size_t>(i)], m,
                    &stats_.imu_out, &stats_.publish_errors);
   }
@@ -273,8 +276,9 @@ void SimBridge::publishMocap() {
   for (int i = 0; i < num_uavs_; ++i) {
     if (!plant_.pollMocap(i, &s)) continue;
     if (!faults_.mocap(i, time_s(), &s)) continue;  // fault injection
-    if (clock_jumps_.any()) s.stamp_s = clock_jumps_.onUavClock_s(i, s.stamp_s, eventTime_ns());
-    const msg::mocap_t m = links::toLcm(s, i + 1);
+    const core::UavId uav = core::UavId::ofIndex(i);
+    if (clock_jumps_.any()) s.stamp_s = clock_jumps_.onUavClock_s(uav, s.stamp_s, eventTime_ns());
+    const msg::mocap_t m = links::toLcm(s, uav);
     publishCounted(mocap_lcm_[static_cast<std::size_t>(i)], mocap_channel_[static_cast<std::size_t>(i)], m,
                    &stats_.mocap_out, &stats_.publish_errors);
   }

@@ -13,8 +13,8 @@ ClockJumps::ClockJumps(std::vector<FaultSpec> faults) : faults_(std::move(faults
   for (const FaultSpec& f : faults_) any_ = any_ || f.kind == FaultKind::kClockJump;
 }
 
-std::int64_t ClockJumps::lag_ns(int uav_index, std::int64_t t_ns) const {
-  return std::llround(1e9 * clockLag_s(faults_, uav_index + 1, 1e-9 * static_cast<double>(t_ns)));
+std::int64_t ClockJumps::lag_ns(core::UavId uav, std::int64_t t_ns) const {
+  return std::llround(1e9 * clockLag_s(faults_, uav, 1e-9 * static_cast<double>(t_ns)));
 }
 
 }  // namespace sim

@@ -24,9 +24,9 @@ PlantFaults::PlantFaults(const std::vector<FaultSpec>& faults, int num_uavs, dou
       have_last_(static_cast<std::size_t>(num_uavs), false),
       gyro_range_rps_(gyro_range_rps) {
   for (const FaultSpec& f : faults) {
-    if (!isPlantFault(f.kind) || f.uav < 1 || f.uav > num_uavs) continue;
+    if (!isPlantFault(f.kind) || !f.uav.inTeam(num_uavs)) continue;
     if (faults_.empty()) faults_.resize(static_cast<std::size_t>(num_uavs));
-    faults_[static_cast<std::size_t>(f.uav - 1)].push_back(f);
+    faults_[f.uav.index()].push_back(f);
   }
 }
 

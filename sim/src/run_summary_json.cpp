@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "swarm_teleop/core/uav_id.hpp"
 #include "swarm_teleop/sim/scenario_run.hpp"
 
 namespace swarm_teleop {
@@ -56,7 +57,7 @@ std::string jcounts(const NetworkLinkCounts& c) {
 void jOutcomes(std::string* s, const std::vector<UavOutcome>& uavs) {
   std::string tk, modes;
   for (const UavOutcome& o : uavs) {
-    const std::string id = std::to_string(o.uav);
+    const std::string id = core::to_string(o.uav);
     modes += std::string(modes.empty() ? "" : ", ") + "\"" + id + "\": \"" + o.final_mode + "\"";
     if (!o.taken_over) continue;
     tk += std::string(tk.empty() ? "" : ", ") + "{\"uav\": " + id + ", \"reason\": \"" + o.takeover_reason +
@@ -97,7 +98,7 @@ std::string summaryJson(const Scenario& sc, const RunSummary& S) {
     std::string ev;
     for (const RunSummary::Contact& c : S.contact_events) {
       ev += std::string(ev.empty() ? "" : ", ") + "{\"t_s\": " + std::to_string(c.t_s) + ", \"uav\": " +
-            std::to_string(c.uav) + ", \"" + (c.with_uav ? "other_uav" : "obstacle") + "\": " + std::to_string(c.other) +
+            core::to_string(c.uav) + ", \"" + (c.with_uav ? "other_uav" : "obstacle") + "\": " + std::to_string(c.other) +
             ", \"kind\": \"" + c.what + "\"}";
     }
     s += "  \"contact_events\": [" + ev + "],\n";
@@ -110,7 +111,7 @@ std::string summaryJson(const Scenario& sc, const RunSummary& S) {
     for (const FlightFigures::PairApproach& a : S.non_g_approaches) {
       char buf[32];
       const auto r = std::to_chars(buf, buf + sizeof buf, a.m, std::chars_format::general, 6);
-      ap += std::string(ap.empty() ? "" : ", ") + "{\"uavs\": [" + std::to_string(a.i + 1) + ", " + std::to_string(a.j + 1) +
+      ap += std::string(ap.empty() ? "" : ", ") + "{\"uavs\": [" + core::to_string(core::UavId::ofIndex(a.i)) + ", " + core::to_string(core::UavId::ofIndex(a.j)) +
             "], \"m\": " + std::string(buf, r.ptr) + ", \"t_s\": " + std::to_string(a.t_s) + "}";
     }
     s += "  \"non_g_approaches\": [" + ap + "],\n";

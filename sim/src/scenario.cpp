@@ -86,7 +86,7 @@ std::vector<FaultSpec> buildFaults(YAML::Node list, const std::string& file, int
       for (int k = 0; k < kNumFaultKinds; ++k)
         if (kind == kinds[static_cast<std::size_t>(k)]) f.kind = static_cast<FaultKind>(k);
       if (!s.has("uav")) s.fail(s.key("uav"), "missing required key");
-      f.uav = s.integer("uav", 1, 1, num_uavs);
+      f.uav = core::UavId(s.integer("uav", 1, 1, num_uavs));
       f.at_s = s.req("at_s", 0.0, duration_s);
       if (s.has("duration_s")) f.duration_s = s.num("duration_s", 1.0, 1e-6, 1e6);
       else if (f.kind == FaultKind::kPositionRestart) f.duration_s = 2.0;  // a process restart takes seconds

@@ -30,7 +30,7 @@ struct DownMsg {  // q(k) of the master, as sent
   Vec3 q_m;
 };
 struct UpMsg {  // y_i(k) of one UAV
-  int id;
+  core::UavId id;
   std::uint64_t seq;
   Vec3 xdot_ned_mps;
   Vec3 uo_ned_mps;
@@ -147,12 +147,12 @@ class ScenarioRun {
       uavs_.emplace_back(team_.uav(i),
                          NetworkLink<DownMsg>(sc_.network, core::deriveSeed(sc_.seed, core::kDownlinkStream, i)),
                          NetworkLink<UpMsg>(sc_.network, core::deriveSeed(sc_.seed, core::kUplinkStream, i)),
-                         StackFaults(sc_.faults, i + 1));
-      team_.uav(i).vp.setSets(sets.inControl(i + 1), sets.inSensing(i + 1));
+                         StackFaults(sc_.faults, core::UavId::ofIndex(i)));
+      team_.uav(i).vp.setSets(sets.inControl(core::UavId::ofIndex(i)), sets.inSensing(core::UavId::ofIndex(i)));
       plant_.setRotorCommands(i, Vec4::Constant(hover_rotor_N));
     }
     for (const FaultSpec& f : sc_.faults) {
-      double& first = uavs_[f.uav - 1].first_fault_s;
+      double& first = uavs_[f.uav.index()].first_fault_s;
       first = std::min(first, f.at_s);
     }
   }
@@ -208,13 +208,13 @@ class ScenarioRun {
              k.vp.command().health().rejected() + k.position.tracker().health().rejected() +
              plant_.quadrotor(i).health().rejected() + plant_.imu(i).health().rejected() +
              plant_.mocap(i).health().rejected();
-      S.uavs.push_back(outcomeOf(u, i + 1));
+      S.uavs.push_back(outcomeOf(u, core::UavId::ofIndex(i)));
     }
     S.rejected_inputs = rej;
     return S;
   }
 
-  static UavOutcome outcomeOf(const UavRun& u, int id) {
+  static UavOutcome outcomeOf(const UavRun& u, core::UavId id) {
     UavOutcome oc;
     oc.uav = id;
     oc.final_mode = core::toString(u.stack.safe.status().mode);
@@ -262,7 +262,7 @@ class ScenarioRun {
     const core::AgentSets& sets = master_.sets();
     for (int i = 0; i < N_; ++i) {
       UavRun& u = uavs_[i];
-      if (sets.inControl(i + 1) && !u.faulty(FaultKind::kMasterLost, t)) u.downlink.send(t, DownMsg{t, q_now});
+      if (sets.inControl(core::UavId::ofIndex(i)) && !u.faulty(FaultKind::kMasterLost, t)) u.downlink.send(t, DownMsg{t, q_now});
       vp_times_[static_cast<std::size_t>(i)] = u.now(t);
     }
     team_.stepVps(vp_times_.data(), sc_.obstacles);
@@ -353,7 +353,8 @@ class ScenarioRun {
       ++S.contacts_obstacle;
     }
     if (S.contact_events.size() < RunSummary::kMaxContactEventsListed)
-      S.contact_events.push_back({e.time_s, e.id_a + 1, with_uav, with_uav ? e.id_b + 1 : e.id_b, what});
+      S.contact_events.push_back({e.time_s, core::UavId::ofIndex(e.id_a), with_uav,
+                                  with_uav ? core::UavId::ofIndex(e.id_b).value() : e.id_b, what});
   }
 
   void progress(double t, double wall_s) const {

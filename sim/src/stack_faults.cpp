@@ -23,11 +23,11 @@ bool setpointKind(FaultKind k, wire::SetpointFault::Kind* out) {
   }
 }
 
-wire::SetpointFaults setpointFaultsOf(const std::vector<FaultSpec>& faults, int uav_id) {
+wire::SetpointFaults setpointFaultsOf(const std::vector<FaultSpec>& faults, core::UavId uav) {
   std::vector<wire::SetpointFault> out;
   for (const FaultSpec& f : faults) {
     wire::SetpointFault s;
-    if (f.uav != uav_id || !setpointKind(f.kind, &s.kind)) continue;
+    if (f.uav != uav || !setpointKind(f.kind, &s.kind)) continue;
     s.at_s = f.at_s;
     s.duration_s = f.duration_s;
     s.magnitude = f.magnitude;
@@ -38,11 +38,11 @@ wire::SetpointFaults setpointFaultsOf(const std::vector<FaultSpec>& faults, int 
 
 }  // namespace
 
-StackFaults::StackFaults(const std::vector<FaultSpec>& faults, int uav_id)
-    : uav_id_(uav_id), setpoint_(setpointFaultsOf(faults, uav_id)) {
+StackFaults::StackFaults(const std::vector<FaultSpec>& faults, core::UavId uav)
+    : uav_(uav), setpoint_(setpointFaultsOf(faults, uav)) {
   wire::SetpointFault::Kind unused;
   for (const FaultSpec& f : faults)  // the setpoint stream's kinds live in setpoint_ alone
-    if (f.uav == uav_id && !isPlantFault(f.kind) && !setpointKind(f.kind, &unused)) faults_.push_back(f);
+    if (f.uav == uav && !isPlantFault(f.kind) && !setpointKind(f.kind, &unused)) faults_.push_back(f);
 }
 
 const FaultSpec* StackFaults::find(FaultKind kind, double t_s) const {
@@ -51,14 +51,14 @@ const FaultSpec* StackFaults::find(FaultKind kind, double t_s) const {
   return nullptr;
 }
 
-double clockLag_s(const std::vector<FaultSpec>& faults, int uav_id, double t_s) {
+double clockLag_s(const std::vector<FaultSpec>& faults, core::UavId uav, double t_s) {
   double lag = 0.0;
   for (const FaultSpec& f : faults)
-    if (f.kind == FaultKind::kClockJump && f.uav == uav_id && t_s >= f.at_s) lag += f.magnitude;
+    if (f.kind == FaultKind::kClockJump && f.uav == uav && t_s >= f.at_s) lag += f.magnitude;
   return lag;
 }
 
-double StackFaults::clockLag_s(double t_s) const { return sim::clockLag_s(faults_, uav_id_, t_s); }
+double StackFaults::clockLag_s(double t_s) const { return sim::clockLag_s(faults_, uav_, t_s); }
 
 bool StackFaults::restartDue(double t_s) {
   if (restarted_) return false;

@@ -49,6 +49,7 @@
 #include <cmath>
 
 #include "swarm_teleop/core/common.hpp"
+#include "swarm_teleop/core/uav_id.hpp"
 #include "swarm_teleop/links/lcm_link.hpp"
 #include "swarm_teleop/sim/lcm/real_time_pacer.hpp"
 #include "swarm_teleop/sim/lcm/sim_bridge.hpp"
@@ -167,7 +168,7 @@ struct EventLog {
       int shown = 0;
       for (int i = 0; i < num_uavs && shown < 8; ++i) {
         if (b.rotorTimedOut(i)) {
-          ids += (shown++ ? "," : "") + std::to_string(i + 1);
+          ids += (shown++ ? "," : "") + st::core::to_string(st::core::UavId::ofIndex(i));
         }
       }
       std::fprintf(stderr,
@@ -210,8 +211,8 @@ std::uint64_t reportContacts(const st::sim::Plant& plant, const std::vector<st::
         obstacle && obstacles[static_cast<std::size_t>(e.id_b)].kind() == st::core::ObstacleKind::kPlane;
     if (floor) ++touchdowns;
     std::fprintf(stderr, "sim_node: t=%.3f s %s: uav%d - %s %d\n", e.time_s, floor ? "touchdown" : "CONTACT",
-                 e.id_a + 1, e.tag_b == st::sim::BodyTag::kUav ? "uav" : "obstacle",
-                 e.tag_b == st::sim::BodyTag::kUav ? e.id_b + 1 : e.id_b);
+                 st::core::UavId::ofIndex(e.id_a).value(), e.tag_b == st::sim::BodyTag::kUav ? "uav" : "obstacle",
+                 e.tag_b == st::sim::BodyTag::kUav ? st::core::UavId::ofIndex(e.id_b).value() : e.id_b);
   }
   return touchdowns;
 }
@@ -259,12 +260,13 @@ void printLinks(ll::LcmLinks& links, int n) {
   }
   std::fprintf(stderr, "sim_node: LCM links: device out (HAPTIC_STATE, SIM_CLOCK) on %s, in (HAPTIC_FORCE, "
                "HAND_TARGET) on %s\n", links.portUrl(ll::Port::kDeviceDown).c_str(), links.portUrl(ll::Port::kDeviceUp).c_str());
-  for (int i = 1; i <= n; ++i) {
+  for (const st::core::UavId id : st::core::teamIds(n)) {
+    const int i = id.value();
     if (i > 16 && i < n) continue;
     if (i == n && n > 17) std::fprintf(stderr, "sim_node: LCM links: ...\n");
     std::fprintf(stderr, "sim_node: LCM links: UAV%d out IMU on %s, MOCAP on %s, in ROTOR_CMD on %s\n", i,
-                 links.portUrl(ll::Port::kUavImu, i).c_str(), links.portUrl(ll::Port::kUavMocap, i).c_str(),
-                 links.portUrl(ll::Port::kUavUp, i).c_str());
+                 links.portUrl(ll::Port::kUavImu, id).c_str(), links.portUrl(ll::Port::kUavMocap, id).c_str(),
+                 links.portUrl(ll::Port::kUavUp, id).c_str());
   }
 }
 
@@ -360,7 +362,7 @@ class SimNode {
       if (opt_.freeze_uav > 0) {
         st::sim::FaultSpec f;
         f.kind = st::sim::FaultKind::kMocapFreeze;
-        f.uav = opt_.freeze_uav;
+        f.uav = st::core::UavId(opt_.freeze_uav);
         f.at_s = opt_.freeze_from_s;
         bp.faults.push_back(f);
       }

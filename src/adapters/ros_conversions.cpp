@@ -18,7 +18,7 @@ bool finite(const geometry_msgs::Point& v) {
 }
 }  // namespace
 
-std::string uavFrame(int id, const char* child) { return "uav" + std::to_string(id) + "/" + child; }
+std::string uavFrame(core::UavId id, const char* child) { return "uav" + core::to_string(id) + "/" + child; }
 
 geometry_msgs::Vector3 toVector3Enu(const Vec3& v_ned) {
   const Vec3 e = nedToEnu(v_ned);
@@ -39,11 +39,11 @@ geometry_msgs::Point toPointEnu(const Vec3& p_ned) {
 Vec3 fromEnu(const geometry_msgs::Vector3& v) { return enuToNed(Vec3(v.x, v.y, v.z)); }
 Vec3 fromEnu(const geometry_msgs::Point& p) { return enuToNed(Vec3(p.x, p.y, p.z)); }
 
-VpState toMsg(const core::VpState& vp, int id, std::uint64_t seq, const ros::Time& stamp) {
+VpState toMsg(const core::VpState& vp, core::UavId id, std::uint64_t seq, const ros::Time& stamp) {
   VpState m;
   m.header.stamp = stamp;
   m.header.frame_id = kWorldFrame;
-  m.id = static_cast<std::uint32_t>(id);
+  m.id = static_cast<std::uint32_t>(id.value());
   m.seq = seq;
   m.position = toPointEnu(vp.p_ned_m);
   m.velocity = toVector3Enu(vp.dp_ned_mps);
@@ -72,7 +72,7 @@ HapticFeedback toMsg(const core::HapticFeedbackSample& y, const ros::Time& stamp
   HapticFeedback m;
   m.header.stamp = stamp;
   m.header.frame_id = kWorldFrame;
-  m.id = static_cast<std::uint32_t>(y.id);
+  m.id = static_cast<std::uint32_t>(y.id.value());
   m.seq = y.seq;
   m.velocity = toVector3Enu(y.vel_ned_mps);
   m.obstacle_action = toVector3Enu(y.obstacle_ned_mps);
@@ -85,7 +85,7 @@ Rejection fromMsg(const HapticFeedback& m, int num_agents, core::HapticFeedbackS
   // the fuzz harness test/fuzz/fuzz_ros_adapters.cpp).
   if (num_agents < 1 || m.id < 1 || m.id > static_cast<std::uint32_t>(num_agents) || m.seq == 0)
     return Rejection::kMalformed;
-  out->id = static_cast<int>(m.id);
+  out->id = core::UavId(static_cast<int>(m.id));
   out->seq = m.seq;
   out->vel_ned_mps = fromEnu(m.velocity);
   out->obstacle_ned_mps = fromEnu(m.obstacle_action);
@@ -134,7 +134,7 @@ Rejection fromMsg(const AttitudeSetpoint& m, core::AttitudeSetpoint* out, bool* 
 }
 
 nav_msgs::Odometry toOdometry(const Vec3& pos_ned_m, const Vec3& vel_ned_mps, const core::Mat3& R_ned_frd,
-                              int id, const ros::Time& stamp) {
+                              core::UavId id, const ros::Time& stamp) {
   nav_msgs::Odometry m;
   m.header.stamp = stamp;
   m.header.frame_id = kWorldFrame;

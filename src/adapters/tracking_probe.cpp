@@ -20,15 +20,15 @@ TrackingProbe::TrackingProbe(int num_uavs, const TrackingProbeParams& p) : p_(p)
   uav_.resize(static_cast<std::size_t>(num_uavs));
 }
 
-bool TrackingProbe::validId(int i) {
-  if (i >= 1 && i <= numUavs()) return true;
+bool TrackingProbe::validId(core::UavId id) {
+  if (id.inTeam(numUavs())) return true;
   ++bad_ids_;
   return false;
 }
 
-void TrackingProbe::addVp(int i, double stamp_s, const core::Vec3& p_m) {
-  if (!validId(i)) return;
-  Uav& u = uav_[static_cast<std::size_t>(i - 1)];
+void TrackingProbe::addVp(core::UavId id, double stamp_s, const core::Vec3& p_m) {
+  if (!validId(id)) return;
+  Uav& u = uav_[id.index()];
   auto& vp = u.vp;
   const Sample s{stamp_s, p_m};
   if (vp.empty() || vp.back().t_s <= stamp_s) {
@@ -42,13 +42,13 @@ void TrackingProbe::addVp(int i, double stamp_s, const core::Vec3& p_m) {
   while (!vp.empty() && vp.front().t_s < oldest_kept) vp.pop_front();
 }
 
-void TrackingProbe::addOdom(int i, double stamp_s, const core::Vec3& p_m) {
-  if (!validId(i)) return;
+void TrackingProbe::addOdom(core::UavId id, double stamp_s, const core::Vec3& p_m) {
+  if (!validId(id)) return;
   if (!have_first_) {
     have_first_ = true;
     first_odom_s_ = stamp_s;
   }
-  uav_[static_cast<std::size_t>(i - 1)].pending.push_back({stamp_s, p_m});
+  uav_[id.index()].pending.push_back({stamp_s, p_m});
 }
 
 void TrackingProbe::pairInto(Uav& u, const Sample& o) {

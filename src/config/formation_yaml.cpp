@@ -2,6 +2,8 @@
 
 #include <vector>
 
+#include "swarm_teleop/core/uav_id.hpp"
+
 namespace swarm_teleop {
 namespace config {
 
@@ -38,10 +40,11 @@ core::Formation parseFormation(const Node& n) {
         const Node e = edges.at(k);
         e.allowOnlyKeys({"i", "j", "desired_m"});
         core::Edge edge;
-        edge.i = e.getInt("i") - 1;
-        edge.j = e.getInt("j") - 1;
-        if (edge.i < 0 || edge.i >= agents) e.child("i").fail("id must be in [1, agents]");
-        if (edge.j < 0 || edge.j >= agents) e.child("j").fail("id must be in [1, agents]");
+        const core::UavId id_i(e.getInt("i")), id_j(e.getInt("j"));
+        if (!id_i.inTeam(agents)) e.child("i").fail("id must be in [1, agents]");
+        if (!id_j.inTeam(agents)) e.child("j").fail("id must be in [1, agents]");
+        edge.i = id_i.indexInt();
+        edge.j = id_j.indexInt();
         edge.desired_m = e.getDouble("desired_m");
         es.push_back(edge);
       }

@@ -395,7 +395,7 @@ void readTeleoperation(Section& top, SystemConfig& sc) {
     sc.feedback.lambda = sc.teleop.lambda;
     sc.feedback.mode = core::parseFeedbackMode(
         s.str("mode", "velocity_and_obstacle", {"velocity_and_obstacle", "velocity", "obstacle", "leader"}));
-    sc.feedback.leader_id = s.integer("leader", sc.feedback.leader_id, 1, N);
+    sc.feedback.leader_id = core::UavId(s.integer("leader", sc.feedback.leader_id.value(), 1, N));
     sc.feedback.obstacle_gain = s.num("obstacle_gain", sc.feedback.obstacle_gain, 0.0, 1e3);
     top.put("feedback", s.done());
   }

@@ -12,7 +12,7 @@ void assign(const std::vector<int>& ids, std::vector<int>* sorted,
   std::vector<int> s = ids;
   std::sort(s.begin(), s.end());
   std::fill(flags->begin(), flags->end(), std::uint8_t{0});
-  for (int id : s) (*flags)[static_cast<std::size_t>(id - 1)] = 1;
+  for (int id : s) (*flags)[UavId(id).index()] = 1;
   *sorted = std::move(s);
 }
 }  // namespace
@@ -39,13 +39,13 @@ void AgentSets::validateIds(const std::string& key, const std::vector<int>& ids,
   }
   std::vector<std::uint8_t> seen(static_cast<std::size_t>(std::max(num_agents, 0)), 0);
   for (int id : ids) {
-    if (id < 1 || id > num_agents) {
+    if (!UavId(id).inTeam(num_agents)) {
       std::ostringstream os;
       os << key << " contains id " << id << ", out of range [1, " << num_agents
          << "] (ids are 1-based)";
       throw ParamError(os.str());
     }
-    auto& s = seen[static_cast<std::size_t>(id - 1)];
+    auto& s = seen[UavId(id).index()];
     if (s) {
       std::ostringstream os;
       os << key << " contains id " << id << " twice (duplicates are not allowed)";
@@ -65,12 +65,8 @@ void AgentSets::setSensingSet(const std::vector<int>& ids) {
   assign(ids, &sensing_ids_, &in_sensing_);
 }
 
-bool AgentSets::inControl(int id) const {
-  return id >= 1 && id <= n_ && in_control_[static_cast<std::size_t>(id - 1)] != 0;
-}
-bool AgentSets::inSensing(int id) const {
-  return id >= 1 && id <= n_ && in_sensing_[static_cast<std::size_t>(id - 1)] != 0;
-}
+bool AgentSets::inControl(UavId id) const { return id.inTeam(n_) && in_control_[id.index()] != 0; }
+bool AgentSets::inSensing(UavId id) const { return id.inTeam(n_) && in_sensing_[id.index()] != 0; }
 
 }  // namespace core
 }  // namespace swarm_teleop

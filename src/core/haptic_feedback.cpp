@@ -44,7 +44,7 @@ void HapticFeedbackParams::validate() const {
   if (static_cast<int>(mode) > 3) {
     throw ParamError("feedback.mode is not a valid FeedbackMode");
   }
-  if (leader_id < 1 || leader_id > num_agents) {
+  if (!leader_id.inTeam(num_agents)) {
     std::ostringstream os;
     os << "feedback.leader_id = " << leader_id << " is out of range [1, " << num_agents << "]";
     throw ParamError(os.str());
@@ -64,30 +64,28 @@ const HapticFeedbackParams& validated(const HapticFeedbackParams& p) {
 HapticFeedbackAggregator::HapticFeedbackAggregator(const HapticFeedbackParams& params)
     : params_(validated(params)), sources_(static_cast<std::size_t>(params.num_agents)) {}
 
-void HapticFeedbackAggregator::setLeader(int id) {
+void HapticFeedbackAggregator::setLeader(UavId id) {
   HapticFeedbackParams p = params_;
   p.leader_id = id;
   p.validate();
   params_ = p;
 }
 
-void HapticFeedbackAggregator::resetSource(int id) {
-  if (id < 1 || id > params_.num_agents) return;
-  sources_[static_cast<std::size_t>(id - 1)] = Source{};
+void HapticFeedbackAggregator::resetSource(UavId id) {
+  if (id.inTeam(params_.num_agents)) sources_[id.index()] = Source{};
 }
 
-const HapticFeedbackSample& HapticFeedbackAggregator::latest(int id) const {
+const HapticFeedbackSample& HapticFeedbackAggregator::latest(UavId id) const {
   static const HapticFeedbackSample kNone{};
-  if (id < 1 || id > params_.num_agents) return kNone;
-  return sources_[static_cast<std::size_t>(id - 1)].sample;
+  return id.inTeam(params_.num_agents) ? sources_[id.index()].sample : kNone;
 }
 
-bool HapticFeedbackAggregator::heard(int id) const {
-  return id >= 1 && id <= params_.num_agents && sources_[static_cast<std::size_t>(id - 1)].heard;
+bool HapticFeedbackAggregator::heard(UavId id) const {
+  return id.inTeam(params_.num_agents) && sources_[id.index()].heard;
 }
 
 ReceiveResult HapticFeedbackAggregator::receive(double t_s, const HapticFeedbackSample& s) {
-  if (s.id < 1 || s.id > params_.num_agents || !std::isfinite(t_s)) {
+  if (!s.id.inTeam(params_.num_agents) || !std::isfinite(t_s)) {
     health_.count(Rejection::kMalformed);
     return ReceiveResult::kRejected;
   }
@@ -100,7 +98,7 @@ ReceiveResult HapticFeedbackAggregator::receive(double t_s, const HapticFeedback
     health_.count(Rejection::kOutOfRange);
     return ReceiveResult::kRejected;
   }
-  Source& src = sources_[static_cast<std::size_t>(s.id - 1)];
+  Source& src = sources_[s.id.index()];
   if (src.heard) {
     if (s.seq == src.sample.seq) {
       ++duplicates_;
@@ -142,7 +140,7 @@ bool HapticFeedbackAggregator::compute(double t_s, const AgentSets& sets, Vec3* 
   Vec3 sum_o = Vec3::Zero();
   int n = 0;
   for (int id : sets.sensing()) {
-    Source& s = sources_[static_cast<std::size_t>(id - 1)];
+    Source& s = sources_[UavId(id).index()];
     if (!fresh(s, t_s)) continue;
     sum_v += s.sample.vel_ned_mps;
     sum_o += s.sample.obstacle_ned_mps;
@@ -151,7 +149,7 @@ bool HapticFeedbackAggregator::compute(double t_s, const AgentSets& sets, Vec3* 
   const double inv_lambda = 1.0 / params_.lambda;
   Vec3 y = Vec3::Zero();
   if (params_.mode == FeedbackMode::kLeader) {
-    Source& l = sources_[static_cast<std::size_t>(params_.leader_id - 1)];
+    Source& l = sources_[params_.leader_id.index()];
     if (!fresh(l, t_s)) return false;
     // (1/lambda)(x_dot_l + mean u^o): 1/lambda on x_dot_l too, see the header.
     y = inv_lambda * l.sample.vel_ned_mps;

@@ -29,7 +29,7 @@ Port portOf(Link link) {
                               "group: name the port (portUrl)");
 }
 
-Port uplinkOf(int uav_id) { return uav_id >= 1 ? Port::kUavUp : Port::kDeviceUp; }
+Port uplinkOf(core::UavId group) { return group.isUav() ? Port::kUavUp : Port::kDeviceUp; }
 
 namespace {
 
@@ -50,13 +50,13 @@ const char* suffix(Link link) {
 
 }  // namespace
 
-std::string channelName(Link link, int uav_id) {
+std::string channelName(Link link, core::UavId uav) {
   if (!isPerUav(link)) return suffix(link);
-  if (uav_id < 1 || uav_id > kMaxUavId) {
-    throw std::invalid_argument("links::channelName: uav_id = " + std::to_string(uav_id) +
+  if (!uav.inTeam(kMaxUavId)) {
+    throw std::invalid_argument("links::channelName: uav_id = " + core::to_string(uav) +
                                 " is out of range [1, " + std::to_string(kMaxUavId) + "]");
   }
-  return "UAV" + std::to_string(uav_id) + suffix(link);
+  return "UAV" + core::to_string(uav) + suffix(link);
 }
 
 std::string channelRegex(Link link) {
@@ -64,24 +64,24 @@ std::string channelRegex(Link link) {
   return std::string("UAV[1-9][0-9]*") + suffix(link);
 }
 
-int uavIdFromChannel(const std::string& channel, Link link) {
-  if (!isPerUav(link)) return 0;
+core::UavId uavIdFromChannel(const std::string& channel, Link link) {
+  if (!isPerUav(link)) return core::UavId();
   const std::string suf = suffix(link);
   if (channel.size() <= 3 + suf.size() || channel.compare(0, 3, "UAV") != 0 ||
       channel.compare(channel.size() - suf.size(), suf.size(), suf) != 0) {
-    return 0;
+    return core::UavId();
   }
   const std::string digits = channel.substr(3, channel.size() - 3 - suf.size());
-  if (digits.empty() || digits.size() > 5 || digits[0] == '0') return 0;
+  if (digits.empty() || digits.size() > 5 || digits[0] == '0') return core::UavId();
   int id = 0;
   for (char c : digits) {
-    if (c < '0' || c > '9') return 0;
+    if (c < '0' || c > '9') return core::UavId();
     id = id * 10 + (c - '0');
   }
-  return id;
+  return core::UavId(id);
 }
 
-std::vector<std::string> channelsOnPort(Port port, int uav_id) {
+std::vector<std::string> channelsOnPort(Port port, core::UavId uav_id) {
   const std::string clock = channelName(Link::kLockstepClock), ack = channelName(Link::kLockstepAck);
   switch (port) {
     case Port::kDeviceDown: return {channelName(Link::kHapticState), channelName(Link::kSimClock), clock};
@@ -95,7 +95,7 @@ std::vector<std::string> channelsOnPort(Port port, int uav_id) {
 
 bool isLinkChannel(const std::string& channel) {
   for (const Link l : {Link::kImu, Link::kRotorCommand, Link::kMocap})
-    if (uavIdFromChannel(channel, l) > 0) return true;
+    if (uavIdFromChannel(channel, l).isUav()) return true;
   for (const Link l : {Link::kHapticState, Link::kHapticForce, Link::kSimClock, Link::kHandTarget,
                        Link::kLockstepClock, Link::kLockstepAck})
     if (channel == channelName(l)) return true;

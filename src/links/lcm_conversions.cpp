@@ -61,10 +61,10 @@ std::int64_t toUtime(double t_s) {
 
 // ---------------------------------------------------------------- outbound
 
-msg::imu_t toLcm(const wire::ImuSample& s, int uav_id) {
+msg::imu_t toLcm(const wire::ImuSample& s, core::UavId uav_id) {
   msg::imu_t m{};
   m.utime = toUtime(s.stamp_s);
-  m.uav_id = uav_id;
+  m.uav_id = uav_id.value();
   m.seq = static_cast<std::int64_t>(s.seq);
   copyOut(s.accel_body_mps2, m.accel_body_mps2);
   copyOut(s.gyro_body_rps, m.gyro_body_rps);
@@ -74,20 +74,20 @@ msg::imu_t toLcm(const wire::ImuSample& s, int uav_id) {
   return m;
 }
 
-msg::mocap_t toLcm(const wire::MocapSample& s, int uav_id) {
+msg::mocap_t toLcm(const wire::MocapSample& s, core::UavId uav_id) {
   msg::mocap_t m{};
   m.utime = toUtime(s.stamp_s);
-  m.uav_id = uav_id;
+  m.uav_id = uav_id.value();
   m.seq = static_cast<std::int64_t>(s.seq);
   copyOut(s.pos_ned_m, m.pos_ned_m);
   copyOut(s.rpy_rad, m.rpy_rad);
   return m;
 }
 
-msg::rotor_command_t toLcm(const RotorCommand& c, int uav_id) {
+msg::rotor_command_t toLcm(const RotorCommand& c, core::UavId uav_id) {
   msg::rotor_command_t m{};
   m.utime = toUtime(c.stamp_s);
-  m.uav_id = uav_id;
+  m.uav_id = uav_id.value();
   m.seq = static_cast<std::int64_t>(c.seq);
   copyOut(c.rotor_force_N, m.rotor_force_N);
   return m;
@@ -140,9 +140,9 @@ std::int64_t tickTime_ns(std::int64_t tick, std::int64_t base_hz) {
 
 // ---------------------------------------------------------------- inbound
 
-Rejection fromLcm(const msg::imu_t& m, int expected_uav_id, const wire::ImuLimits& l, wire::ImuSample* out) {
+Rejection fromLcm(const msg::imu_t& m, core::UavId expected_uav_id, const wire::ImuLimits& l, wire::ImuSample* out) {
   if (!finite(m.accel_body_mps2) || !finite(m.gyro_body_rps)) return Rejection::kNonFinite;
-  if (m.uav_id != expected_uav_id || m.seq < 1 || (m.flags & ~kKnownImuFlags) != 0) {
+  if (m.uav_id != expected_uav_id.value() || m.seq < 1 || (m.flags & ~kKnownImuFlags) != 0) {
     return Rejection::kMalformed;
   }
   if (m.utime < 0 || !withinAbs(m.accel_body_mps2, l.accel_range_mps2 + l.accel_resolution_mps2) ||
@@ -161,10 +161,10 @@ Rejection fromLcm(const msg::imu_t& m, int expected_uav_id, const wire::ImuLimit
   return Rejection::kNone;
 }
 
-Rejection fromLcm(const msg::mocap_t& m, int expected_uav_id, const wire::MocapLimits& l,
+Rejection fromLcm(const msg::mocap_t& m, core::UavId expected_uav_id, const wire::MocapLimits& l,
                   wire::MocapSample* out) {
   if (!finite(m.pos_ned_m) || !finite(m.rpy_rad)) return Rejection::kNonFinite;
-  if (m.uav_id != expected_uav_id || m.seq < 1) return Rejection::kMalformed;
+  if (m.uav_id != expected_uav_id.value() || m.seq < 1) return Rejection::kMalformed;
   if (m.utime < 0 || !withinAbs(m.pos_ned_m, l.max_abs_pos_m) ||
       !withinAbs(m.rpy_rad, l.max_abs_angle_rad)) {
     return Rejection::kOutOfRange;
@@ -179,10 +179,10 @@ Rejection fromLcm(const msg::mocap_t& m, int expected_uav_id, const wire::MocapL
   return Rejection::kNone;
 }
 
-Rejection fromLcm(const msg::rotor_command_t& m, int expected_uav_id, const RotorLimits& l,
+Rejection fromLcm(const msg::rotor_command_t& m, core::UavId expected_uav_id, const RotorLimits& l,
                   RotorCommand* out) {
   if (!finite(m.rotor_force_N)) return Rejection::kNonFinite;
-  if (m.uav_id != expected_uav_id || m.seq < 1) return Rejection::kMalformed;
+  if (m.uav_id != expected_uav_id.value() || m.seq < 1) return Rejection::kMalformed;
   if (m.utime < 0) return Rejection::kOutOfRange;
   for (double f : m.rotor_force_N) {
     if (f < l.min_N - l.tolerance_N || f > l.max_N + l.tolerance_N) return Rejection::kOutOfRange;
@@ -285,7 +285,7 @@ Rejection fromLcm(const msg::hand_target_t& m, const HandTargetLimits& l, HandTa
 
 // ---------------------------------------------------------------- streams
 
-Rejection receiveMocap(const void* data, std::uint32_t size, int uav_id, const wire::MocapLimits& limits,
+Rejection receiveMocap(const void* data, std::uint32_t size, core::UavId uav_id, const wire::MocapLimits& limits,
                        SeqFilter* seq, wire::MocapSample* out) {
   swarm_teleop_lcm::mocap_t m;
   if (!decodeLcm(data, size, &m)) return Rejection::kMalformed;

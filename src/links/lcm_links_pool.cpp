@@ -33,13 +33,14 @@ int LcmLinks::indexFor(const std::string& url) {
   return static_cast<int>(instances_.size()) - 1;
 }
 
-int LcmLinks::slot(Port port, int uav_id) const {
+int LcmLinks::slot(Port port, core::UavId uav_id) const {
+  const int per_uav = kDevicePorts + kPortsPerUav * uav_id.indexInt();
   switch (port) {
     case Port::kDeviceDown: return 0;
     case Port::kDeviceUp: return 1;
-    case Port::kUavImu: return kDevicePorts + kPortsPerUav * (uav_id - 1);
-    case Port::kUavMocap: return kDevicePorts + kPortsPerUav * (uav_id - 1) + 1;
-    case Port::kUavUp: return kDevicePorts + kPortsPerUav * (uav_id - 1) + 2;
+    case Port::kUavImu: return per_uav;
+    case Port::kUavMocap: return per_uav + 1;
+    case Port::kUavUp: return per_uav + 2;
   }
   return 0;
 }
@@ -53,10 +54,11 @@ LcmLinks::LcmLinks(const std::string& base_url, int num_uavs) : num_uavs_(num_ua
   std::vector<std::pair<std::string, bool>> urls;  // per slot: URL, read by the simulator
   urls.emplace_back(links::portUrl(base_url, Port::kDeviceDown), false);
   urls.emplace_back(links::portUrl(base_url, Port::kDeviceUp), true);
-  for (int i = 1; i <= num_uavs; ++i) {
-    urls.emplace_back(links::portUrl(base_url, Port::kUavImu, i), false);
-    urls.emplace_back(links::portUrl(base_url, Port::kUavMocap, i), false);
-    urls.emplace_back(links::portUrl(base_url, Port::kUavUp, i), true);
+  for (int i = 0; i < num_uavs; ++i) {
+    const core::UavId uav = core::UavId::ofIndex(i);
+    urls.emplace_back(links::portUrl(base_url, Port::kUavImu, uav), false);
+    urls.emplace_back(links::portUrl(base_url, Port::kUavMocap, uav), false);
+    urls.emplace_back(links::portUrl(base_url, Port::kUavUp, uav), true);
   }
   for (const auto& u : urls) {
     const int k = indexFor(u.first);
@@ -80,20 +82,20 @@ LcmLinks::LcmLinks(lcm::LCM& shared, const std::string& label) : num_uavs_(0), a
 
 LcmLinks::~LcmLinks() = default;
 
-std::size_t LcmLinks::instanceOf(Port port, int uav_id, const char* who) const {
-  if (any_uav_ && (!isPerUav(port) || uav_id >= 1)) return 0;
-  if (isPerUav(port) && (uav_id < 1 || uav_id > num_uavs_)) {
-    throw std::out_of_range(std::string("LcmLinks::") + who + ": uav id = " + std::to_string(uav_id) +
+std::size_t LcmLinks::instanceOf(Port port, core::UavId uav_id, const char* who) const {
+  if (any_uav_ && (!isPerUav(port) || uav_id.isUav())) return 0;
+  if (isPerUav(port) && !uav_id.inTeam(num_uavs_)) {
+    throw std::out_of_range(std::string("LcmLinks::") + who + ": uav id = " + core::to_string(uav_id) +
                             " is out of range [1, " + std::to_string(num_uavs_) + "]");
   }
   return static_cast<std::size_t>(port_instance_[static_cast<std::size_t>(slot(port, uav_id))]);
 }
 
-lcm::LCM& LcmLinks::port(Port port, int uav_id) { return *instances_[instanceOf(port, uav_id, "port")].lcm; }
+lcm::LCM& LcmLinks::port(Port port, core::UavId uav_id) { return *instances_[instanceOf(port, uav_id, "port")].lcm; }
 
-lcm::LCM& LcmLinks::forLink(Link link, int uav_id) { return port(portOf(link), uav_id); }
+lcm::LCM& LcmLinks::forLink(Link link, core::UavId uav_id) { return port(portOf(link), uav_id); }
 
-LcmReader& LcmLinks::reader(Port port, int uav_id) {
+LcmReader& LcmLinks::reader(Port port, core::UavId uav_id) {
   const lcm::LCM& l = this->port(port, uav_id);  // checks the id
   for (Instance& i : instances_) {
     if (i.lcm == &l && i.reader) return *i.reader;
@@ -101,7 +103,7 @@ LcmReader& LcmLinks::reader(Port port, int uav_id) {
   throw std::logic_error("LcmLinks::reader: " + portUrl(port, uav_id) + " is a port the simulator writes, not reads");
 }
 
-const std::string& LcmLinks::portUrl(Port port, int uav_id) const {
+const std::string& LcmLinks::portUrl(Port port, core::UavId uav_id) const {
   return instances_[instanceOf(port, uav_id, "portUrl")].url;
 }
 

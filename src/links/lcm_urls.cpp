@@ -18,14 +18,15 @@ bool isMemqUrl(const std::string& url) { return url.rfind("memq://", 0) == 0; }
 
 namespace {
 
-// The port's offset from the base port (channels.hpp's table).
-int portOffset(Port port, int uav_id) {
+// The port's offset from the base port (channels.hpp's table): 2 device ports, then 3 per UAV.
+int portOffset(Port port, core::UavId uav) {
+  const int per_uav = 2 + 3 * uav.indexInt();
   switch (port) {
     case Port::kDeviceDown: return 0;
     case Port::kDeviceUp: return 1;
-    case Port::kUavImu: return 3 * uav_id - 1;
-    case Port::kUavMocap: return 3 * uav_id;
-    case Port::kUavUp: return 3 * uav_id + 1;
+    case Port::kUavImu: return per_uav;
+    case Port::kUavMocap: return per_uav + 1;
+    case Port::kUavUp: return per_uav + 2;
   }
   return 0;
 }
@@ -43,13 +44,13 @@ const char* portName(Port port) {
 
 }  // namespace
 
-std::string linkUrl(const std::string& base_url, Link link, int uav_id) {
+std::string linkUrl(const std::string& base_url, Link link, core::UavId uav_id) {
   return portUrl(base_url, portOf(link), uav_id);
 }
 
-std::string portUrl(const std::string& base_url, Port port, int uav_id) {
-  if (isPerUav(port) && (uav_id < 1 || uav_id > kMaxUavId)) {
-    throw std::invalid_argument("portUrl(" + base_url + "): uav_id = " + std::to_string(uav_id) +
+std::string portUrl(const std::string& base_url, Port port, core::UavId uav_id) {
+  if (isPerUav(port) && !uav_id.inTeam(kMaxUavId)) {
+    throw std::invalid_argument("portUrl(" + base_url + "): uav_id = " + core::to_string(uav_id) +
                                 " is out of range [1, " + std::to_string(kMaxUavId) + "]");
   }
   const int offset = portOffset(port, uav_id);
@@ -82,7 +83,7 @@ std::string portUrl(const std::string& base_url, Port port, int uav_id) {
   if (out > 65535) {
     throw std::invalid_argument("links::portUrl: LCM URL " + base_url + ": port " +
                                 std::to_string(base_port) + " + " + std::to_string(offset) + " (" +
-                                (isPerUav(port) ? "UAV " + std::to_string(uav_id) + "'s " : std::string()) +
+                                (isPerUav(port) ? "UAV " + core::to_string(uav_id) + "'s " : std::string()) +
                                 portName(port) + ") exceeds 65535");
   }
   return "udpm://" + host + ":" + std::to_string(out) + query;

@@ -12,6 +12,7 @@
 
 #include "swarm_teleop/adapters/frames.hpp"
 #include "swarm_teleop/adapters/viz_geometry.hpp"
+#include "swarm_teleop/core/uav_id.hpp"
 
 namespace swarm_teleop {
 namespace render {
@@ -440,7 +441,7 @@ void drawOverlay(Image& img, const FlightFrame& frame, const RenderStyle& st) {
     const int nl = std::min<int>(16, static_cast<int>(frame.uavs.size()));
     int lx = img.width - pad;
     for (int i = nl - 1; i >= 0; --i) {
-      const std::string id = std::to_string(i + 1);
+      const std::string id = core::to_string(core::UavId::ofIndex(i));
       const int cw = 6 * s * static_cast<int>(id.size()) + 2 * s;
       lx -= cw;
       fillRect(img, lx - s, pad, cw, lh + pad, {1.f, 1.f, 1.f}, 0.75);

@@ -31,7 +31,7 @@ LockstepClock::LockstepClock(links::LcmReader& rx, lcm::LCM& tx, std::string nam
 LockstepClock::LockstepClock(links::LcmReader& rx, std::unique_ptr<lcm::LCM> tx, std::string name, double warn_after_s)
     : participant_(rx, std::move(tx), std::move(name), warn_after_s, rosHooks()) {}
 
-std::unique_ptr<LockstepClock> makeLockstepClock(const ros::NodeHandle& pnh, links::LcmReader& rx, int uav_id,
+std::unique_ptr<LockstepClock> makeLockstepClock(const ros::NodeHandle& pnh, links::LcmReader& rx, core::UavId uav_id,
                                                  const std::string& loop_name) {
   if (!optionalBoolParam(pnh, "lockstep", false)) return nullptr;
   bool use_sim_time = false;

@@ -39,7 +39,7 @@ ForeignRegistry& foreignRegistry() {
   return *r;
 }
 
-void countForeignTraffic(links::LcmReader& reader, const std::string& url, links::Link link, int uav_id) {
+void countForeignTraffic(links::LcmReader& reader, const std::string& url, links::Link link, core::UavId uav_id) {
   if (link == links::Link::kLockstepClock || link == links::Link::kLockstepAck) return;  // on every port of a group
   std::unique_ptr<links::ForeignChannels> f =
       links::isMemqUrl(url) ? std::make_unique<links::ForeignChannels>(std::vector<std::string>{}, true)
@@ -72,7 +72,7 @@ ForeignLcmTraffic foreignLcmTraffic() {
   return t;
 }
 
-std::unique_ptr<links::LcmReader> openLcm(const ros::NodeHandle& pnh, links::Link link, int uav_id) {
+std::unique_ptr<links::LcmReader> openLcm(const ros::NodeHandle& pnh, links::Link link, core::UavId uav_id) {
   // The port of the link's direction: the node never sees the other UAVs', the device's or its
   // own outgoing traffic.
   const std::string url = links::linkUrl(baseLcmUrl(pnh), link, uav_id);
@@ -88,7 +88,7 @@ std::unique_ptr<links::LcmReader> openLcm(const ros::NodeHandle& pnh, links::Lin
   return reader;
 }
 
-std::unique_ptr<lcm::LCM> openLcmTx(const ros::NodeHandle& pnh, links::Port port, int uav_id) {
+std::unique_ptr<lcm::LCM> openLcmTx(const ros::NodeHandle& pnh, links::Port port, core::UavId uav_id) {
   const std::string url = links::portUrl(baseLcmUrl(pnh), port, uav_id);
   auto lcm = std::make_unique<lcm::LCM>(url);
   if (!lcm->good()) throw std::runtime_error("cannot open LCM on " + url);

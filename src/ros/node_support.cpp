@@ -24,7 +24,9 @@ config::SystemConfig loadNodeSystem(const ros::NodeHandle& pnh) {
   return config::loadSystemConfig(file, sets);
 }
 
-int loadUavId(const ros::NodeHandle& pnh, int num_uavs) { return requireIntParam(pnh, "id", 1, num_uavs); }
+core::UavId loadUavId(const ros::NodeHandle& pnh, int num_uavs) {
+  return core::UavId(requireIntParam(pnh, "id", 1, num_uavs));
+}
 
 UavNodeContext::UavNodeContext(const ros::NodeHandle& nh_in, const ros::NodeHandle& pnh_in, RtLoop loop,
                                const std::vector<std::string>& extra_params)

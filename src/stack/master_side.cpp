@@ -45,7 +45,7 @@ void MasterSide::setSets(const std::vector<int>& control, const std::vector<int>
   sets_.setSensingSet(sensing);
 }
 
-void MasterSide::setFeedbackMode(core::FeedbackMode mode, int leader_id) {
+void MasterSide::setFeedbackMode(core::FeedbackMode mode, core::UavId leader_id) {
   if (mode == core::FeedbackMode::kLeader) feedback_.setLeader(leader_id);  // throws first
   feedback_.setMode(mode);
 }

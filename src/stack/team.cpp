@@ -1,3 +1,4 @@
+#include "swarm_teleop/core/uav_id.hpp"
 #include "swarm_teleop/stack/team.hpp"
 
 #include <algorithm>
@@ -43,7 +44,7 @@ void checkFormation(const core::VpParams& vp, const core::Formation& formation) 
   const double R = vp.proximity.range_m;
   auto refuse = [&](int i, int j, double d) {
     std::ostringstream os;
-    os << "vp.proximity_range_m = " << R << " reaches into the formation: agents " << i + 1 << " and " << j + 1
+    os << "vp.proximity_range_m = " << R << " reaches into the formation: agents " << core::UavId::ofIndex(i) << " and " << core::UavId::ofIndex(j)
        << " are " << d << " m apart in its undeformed shape (the range must stay below every pairwise distance)";
     throw core::ParamError(os.str());
   };

@@ -43,7 +43,7 @@ const VpLayerOutput& VpLayer::step(double t_s, const std::vector<core::Obstacle>
   if (in_sensing_) {
     if (uav_fresh) {
       out_.send_y = true;
-      out_.y = core::HapticFeedbackSample{index_ + 1, ++y_seq_, vel_, out_.state->uo_ned_mps};
+      out_.y = core::HapticFeedbackSample{id(), ++y_seq_, vel_, out_.state->uo_ned_mps};
     } else {
       ++y_withheld_;
     }

@@ -36,6 +36,7 @@
 #include "swarm_teleop/core/pspm.hpp"
 #include "swarm_teleop/core/rigid_body_model.hpp"
 #include "swarm_teleop/core/rotation.hpp"
+#include "swarm_teleop/core/uav_id.hpp"
 #include "swarm_teleop/core/velocity_command.hpp"
 #include "swarm_teleop/core/vp_integrator.hpp"
 #include "swarm_teleop/stack/master_side.hpp"
@@ -59,7 +60,7 @@ struct Uav {
 
 struct Delayed {  // a message in flight on the master <-> UAV link
   double deliver_s;
-  int id;  // 0 = master's q(k); i >= 1 = y_i of UAV i
+  swarm_teleop::core::UavId id;  // no UAV: the master's q(k); else y_i of that UAV
   Vec3 a, b;
   std::uint64_t seq;  // y_i's sequence number
 };
@@ -199,7 +200,7 @@ class Demo {
     while (!link_.empty() && link_.front().deliver_s <= t) {
       const Delayed m = link_.front();
       link_.pop_front();
-      if (m.id == 0) {
+      if (!m.id.isUav()) {
         for (int i = 0; i < N_; ++i) team_.uav(i).vp.observeMasterCommand(t, m.a);  // q(k) to the control set
       } else {
         master_.receive(t, HapticFeedbackSample{m.id, m.seq, m.a, m.b});
@@ -219,14 +220,14 @@ class Demo {
   }
   /// VP layer, 150 Hz: eq. (14), (10)-(12) and (10') for the team; y_i to the master.
   void stepVp(double t) {
-    link_.push_back({t + o_.delay_s, 0, device_.q_m(), Vec3::Zero(), 0});
+    link_.push_back({t + o_.delay_s, swarm_teleop::core::UavId(), device_.q_m(), Vec3::Zero(), 0});
     team_.stepVps(t, w_.obstacles);
     for (int i = 0; i < N_; ++i) {
       const swarm_teleop::stack::VpLayerOutput& o = team_.vpOutput(i);
-      if (o.send_y) link_.push_back({t + o_.delay_s, i + 1, o.y.vel_ned_mps, o.y.obstacle_ned_mps, o.y.seq});
+      if (o.send_y) link_.push_back({t + o_.delay_s, o.y.id, o.y.vel_ned_mps, o.y.obstacle_ned_mps, o.y.seq});
     }
   }
-  /// One UAV's position (120 Hz), Safe Module (500 Hz), attitude (500 Hz) and physics (1 kHz).
+  /// One UAV's position (120 Hz), Safe Module (250 Hz), attitude (500 Hz) and physics (1 kHz).
   void stepUav(int i, long tick, double t) {
     namespace sk = swarm_teleop::stack;
     Uav& u = uavs_[i];

@@ -13,6 +13,8 @@
 #include "swarm_teleop/adapters/ros_conversions.hpp"
 #include "swarm_teleop/core/rotation.hpp"
 
+using swarm_teleop::core::UavId;
+
 namespace {
 
 using namespace swarm_teleop;
@@ -71,7 +73,7 @@ TEST(RosConversions, RoundTripsAreExactToRounding) {
     vp.dp_ned_mps = randomVec3(rng, 3);
     vp.ddp_ned_mps2 = randomVec3(rng, 5);
     core::PositionReference ref;
-    ASSERT_EQ(adapters::fromMsg(adapters::toMsg(vp, 3, k + 1, ros::Time(1.5)), &ref), Rejection::kNone);
+    ASSERT_EQ(adapters::fromMsg(adapters::toMsg(vp, UavId(3), k + 1, ros::Time(1.5)), &ref), Rejection::kNone);
     EXPECT_EQ(ref.p_ned_m, vp.p_ned_m);
     EXPECT_EQ(ref.dp_ned_mps, vp.dp_ned_mps);
     EXPECT_EQ(ref.ddp_ned_mps2, vp.ddp_ned_mps2);
@@ -89,14 +91,14 @@ TEST(RosConversions, RoundTripsAreExactToRounding) {
     const Vec3 rpy = randomRpy(rng);
     const Vec3 x = randomVec3(rng, 20), v = randomVec3(rng, 3);
     core::UavState st;
-    ASSERT_EQ(adapters::fromOdometry(adapters::toOdometry(x, v, core::rotationFromEuler(rpy), 2, ros::Time(3.0)), &st),
+    ASSERT_EQ(adapters::fromOdometry(adapters::toOdometry(x, v, core::rotationFromEuler(rpy), UavId(2), ros::Time(3.0)), &st),
               Rejection::kNone);
     EXPECT_LT((st.pos_ned_m - x).norm(), 1e-12);
     EXPECT_LT((st.vel_ned_mps - v).norm(), 1e-12);
     EXPECT_LT((core::rotationFromEuler(Vec3(st.roll_rad, st.pitch_rad, st.yaw_rad)) -
                core::rotationFromEuler(rpy)).norm(), 1e-9);
 
-    core::HapticFeedbackSample y{2, static_cast<std::uint64_t>(k + 1), randomVec3(rng, 2), randomVec3(rng, 1)}, yb;
+    core::HapticFeedbackSample y{UavId(2), static_cast<std::uint64_t>(k + 1), randomVec3(rng, 2), randomVec3(rng, 1)}, yb;
     ASSERT_EQ(adapters::fromMsg(adapters::toMsg(y, ros::Time(4.0)), 4, &yb), Rejection::kNone);
     EXPECT_EQ(yb.vel_ned_mps, y.vel_ned_mps);
     EXPECT_EQ(yb.obstacle_ned_mps, y.obstacle_ned_mps);
@@ -108,7 +110,7 @@ TEST(RosConversions, BadMessagesAreRejectedAndChangeNothing) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   core::PositionReference ref;
   ref.p_ned_m = Vec3(1, 2, 3);
-  swarm_teleop::VpState vm = adapters::toMsg(core::VpState{}, 1, 1, ros::Time(1));
+  swarm_teleop::VpState vm = adapters::toMsg(core::VpState{}, UavId(1), 1, ros::Time(1));
   vm.acceleration.y = nan;
   EXPECT_EQ(adapters::fromMsg(vm, &ref), Rejection::kNonFinite);
   EXPECT_EQ(ref.p_ned_m, Vec3(1, 2, 3));
@@ -120,20 +122,20 @@ TEST(RosConversions, BadMessagesAreRejectedAndChangeNothing) {
   EXPECT_EQ(adapters::fromMsg(am, &sp, &motors), Rejection::kNonFinite);
   EXPECT_EQ(sp.thrust_N, 1.0);
 
-  core::HapticFeedbackSample y{1, 1, Vec3::Zero(), Vec3::Zero()}, out{};
+  core::HapticFeedbackSample y{UavId(1), 1, Vec3::Zero(), Vec3::Zero()}, out{};
   swarm_teleop::HapticFeedback hm = adapters::toMsg(y, ros::Time(1));
   hm.id = 9;
   EXPECT_EQ(adapters::fromMsg(hm, 4, &out), Rejection::kMalformed);
   for (std::uint32_t id : {0u, 0x80000001u, 0xFFFFFFFFu}) {  // 2^31 + 1 cast to int is negative: must not pass
     hm.id = id;
     EXPECT_EQ(adapters::fromMsg(hm, 4, &out), Rejection::kMalformed) << "id " << id;
-    EXPECT_EQ(out.id, 0);
+    EXPECT_EQ(out.id.value(), 0);
   }
   hm.id = 1;
   hm.seq = 0;
   EXPECT_EQ(adapters::fromMsg(hm, 4, &out), Rejection::kMalformed);
 
-  nav_msgs::Odometry om = adapters::toOdometry(Vec3::Zero(), Vec3::Zero(), Mat3::Identity(), 1, ros::Time(1));
+  nav_msgs::Odometry om = adapters::toOdometry(Vec3::Zero(), Vec3::Zero(), Mat3::Identity(), UavId(1), ros::Time(1));
   om.pose.pose.orientation.w = om.pose.pose.orientation.x = om.pose.pose.orientation.y = om.pose.pose.orientation.z = 0.0;
   core::UavState st;
   EXPECT_EQ(adapters::fromOdometry(om, &st), Rejection::kMalformed);

@@ -10,6 +10,8 @@
 
 #include "swarm_teleop/adapters/tracking_probe.hpp"
 
+using swarm_teleop::core::UavId;
+
 namespace {
 
 using swarm_teleop::adapters::TrackingProbe;
@@ -100,9 +102,9 @@ std::vector<std::vector<TrackingWindowUav>> replay(const Flight& f, TrackingProb
       next += period;
     }
     if (e.is_vp) {
-      probe->addVp(e.uav, e.s.t, e.s.p);
+      probe->addVp(UavId(e.uav), e.s.t, e.s.p);
     } else {
-      probe->addOdom(e.uav, e.s.t, e.s.p);
+      probe->addOdom(UavId(e.uav), e.s.t, e.s.p);
     }
   }
   for (const double end = next + 1.0; next < end; next += period) {  // the streams stop: all final
@@ -150,17 +152,17 @@ TEST(TrackingProbe, OnlineWindowsEqualTheOfflineRule) {
 
 TEST(TrackingProbe, GapSettleAndTieEdges) {
   TrackingProbe probe(1);
-  probe.addOdom(1, 0.0, Vec3::Zero());  // first odometry: t = 0
-  probe.addVp(1, 1.0, Vec3(1, 0, 0));
-  probe.addOdom(1, 1.0, Vec3::Zero());  // within the settling (<= 1 s): not paired
-  probe.addVp(1, 2.0, Vec3(2, 0, 0));
-  probe.addOdom(1, 2.0099, Vec3::Zero());  // 9.9 ms from the VP: paired (error 2)
-  probe.addVp(1, 3.0, Vec3(3, 0, 0));
-  probe.addOdom(1, 3.0101, Vec3::Zero());  // 10.1 ms: not paired
-  probe.addVp(1, 4.0, Vec3(4, 0, 0));
-  probe.addVp(1, 4.008, Vec3(40, 0, 0));
-  probe.addOdom(1, 4.004, Vec3::Zero());  // exactly between two VPs: the earlier (error 4)
-  probe.addVp(1, 9.0, Vec3::Zero());
+  probe.addOdom(UavId(1), 0.0, Vec3::Zero());  // first odometry: t = 0
+  probe.addVp(UavId(1), 1.0, Vec3(1, 0, 0));
+  probe.addOdom(UavId(1), 1.0, Vec3::Zero());  // within the settling (<= 1 s): not paired
+  probe.addVp(UavId(1), 2.0, Vec3(2, 0, 0));
+  probe.addOdom(UavId(1), 2.0099, Vec3::Zero());  // 9.9 ms from the VP: paired (error 2)
+  probe.addVp(UavId(1), 3.0, Vec3(3, 0, 0));
+  probe.addOdom(UavId(1), 3.0101, Vec3::Zero());  // 10.1 ms: not paired
+  probe.addVp(UavId(1), 4.0, Vec3(4, 0, 0));
+  probe.addVp(UavId(1), 4.008, Vec3(40, 0, 0));
+  probe.addOdom(UavId(1), 4.004, Vec3::Zero());  // exactly between two VPs: the earlier (error 4)
+  probe.addVp(UavId(1), 9.0, Vec3::Zero());
   probe.process(9.0);
   const auto w = probe.takeWindow();
   ASSERT_EQ(w.size(), 1u);
@@ -174,12 +176,12 @@ TEST(TrackingProbe, GapSettleAndTieEdges) {
 
 TEST(TrackingProbe, WaitsForANearerVpThenGivesUpWhenTheStreamStops) {
   TrackingProbe probe(1);
-  probe.addOdom(1, 0.0, Vec3::Zero());
-  probe.addVp(1, 4.995, Vec3(1, 0, 0));
-  probe.addOdom(1, 5.0, Vec3::Zero());
+  probe.addOdom(UavId(1), 0.0, Vec3::Zero());
+  probe.addVp(UavId(1), 4.995, Vec3(1, 0, 0));
+  probe.addOdom(UavId(1), 5.0, Vec3::Zero());
   probe.process(5.1);  // a VP nearer than 5 ms may still arrive: not final yet
   EXPECT_EQ(probe.takeWindow()[0].pairs, 0u);
-  probe.addVp(1, 5.001, Vec3(7, 0, 0));  // it does, out of nothing but its own order
+  probe.addVp(UavId(1), 5.001, Vec3(7, 0, 0));  // it does, out of nothing but its own order
   probe.process(5.2);
   EXPECT_EQ(probe.takeWindow()[0].pairs, 0u);  // still before 5.0 + 10 ms and before 0.5 s
   probe.process(5.51);                         // the VP stream stopped: final after 0.5 s
@@ -190,11 +192,11 @@ TEST(TrackingProbe, WaitsForANearerVpThenGivesUpWhenTheStreamStops) {
 
 TEST(TrackingProbe, OutOfOrderVpIsInsertedInOrder) {
   TrackingProbe probe(1);
-  probe.addOdom(1, 0.0, Vec3::Zero());
-  probe.addVp(1, 2.02, Vec3(5, 0, 0));
-  probe.addVp(1, 2.00, Vec3(1, 0, 0));  // late delivery of an older VP
-  probe.addOdom(1, 2.001, Vec3::Zero());
-  probe.addVp(1, 3.0, Vec3::Zero());
+  probe.addOdom(UavId(1), 0.0, Vec3::Zero());
+  probe.addVp(UavId(1), 2.02, Vec3(5, 0, 0));
+  probe.addVp(UavId(1), 2.00, Vec3(1, 0, 0));  // late delivery of an older VP
+  probe.addOdom(UavId(1), 2.001, Vec3::Zero());
+  probe.addVp(UavId(1), 3.0, Vec3::Zero());
   probe.process(3.0);
   const auto w = probe.takeWindow();
   EXPECT_EQ(w[0].pairs, 1u);
@@ -203,15 +205,15 @@ TEST(TrackingProbe, OutOfOrderVpIsInsertedInOrder) {
 
 TEST(TrackingProbe, MemoryStaysBoundedAndBadIdsAreCounted) {
   TrackingProbe probe(2);
-  for (int k = 0; k < 100000; ++k) probe.addVp(1, k / 150.0, Vec3::Zero());
-  probe.addVp(0, 1.0, Vec3::Zero());
-  probe.addOdom(3, 1.0, Vec3::Zero());
+  for (int k = 0; k < 100000; ++k) probe.addVp(UavId(1), k / 150.0, Vec3::Zero());
+  probe.addVp(UavId(0), 1.0, Vec3::Zero());
+  probe.addOdom(UavId(3), 1.0, Vec3::Zero());
   EXPECT_EQ(probe.badIds(), 2u);
   EXPECT_FALSE(probe.hasFirstOdom());  // the bad id's odometry is not the first odometry
   // Bounded: a pair far in the past finds no VP (dropped beyond keep_s), none near the end.
-  probe.addOdom(1, 0.0, Vec3::Zero());
-  probe.addOdom(1, 10.0, Vec3::Zero());                  // its VPs were dropped long ago
-  probe.addOdom(1, 100000 / 150.0 - 0.5, Vec3::Zero());  // within keep_s of the newest VP
+  probe.addOdom(UavId(1), 0.0, Vec3::Zero());
+  probe.addOdom(UavId(1), 10.0, Vec3::Zero());                  // its VPs were dropped long ago
+  probe.addOdom(UavId(1), 100000 / 150.0 - 0.5, Vec3::Zero());  // within keep_s of the newest VP
   probe.process(1e6);
   const auto w = probe.takeWindow();
   EXPECT_EQ(w[0].pairs, 1u);

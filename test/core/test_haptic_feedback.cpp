@@ -10,6 +10,8 @@
 
 #include "test_support.hpp"
 
+using swarm_teleop::core::UavId;
+
 using namespace swarm_teleop::core;
 
 namespace {
@@ -46,7 +48,7 @@ TEST(HapticFeedback, AggregateMatchesEq15AndVariantsForRandomSets) {
     p.lambda = 1.0 + (rng() % 400) / 10.0;
     p.obstacle_gain = (n % 4 == 0) ? 1.0 + (rng() % 50) : 1.0;
     p.mode = static_cast<FeedbackMode>(rng() % 4);
-    p.leader_id = 1 + static_cast<int>(rng() % static_cast<unsigned>(N));
+    p.leader_id = UavId(1 + static_cast<int>(rng() % static_cast<unsigned>(N)));
     p.stale_timeout_s = 0.0;
     HapticFeedbackAggregator agg(p);
     AgentSets sets(N);
@@ -56,7 +58,7 @@ TEST(HapticFeedback, AggregateMatchesEq15AndVariantsForRandomSets) {
       xd[id - 1] = rnd(rng, 3.0);
       uo[id - 1] = rnd(rng, 2.0);
       HapticFeedbackSample s;
-      s.id = id;
+      s.id = UavId(id);
       s.seq = 7;
       s.vel_ned_mps = xd[id - 1];
       s.obstacle_ned_mps = uo[id - 1];
@@ -75,7 +77,7 @@ TEST(HapticFeedback, AggregateMatchesEq15AndVariantsForRandomSets) {
     }
     expect /= (p.lambda * ns);  // eq. (15): 1/(lambda N_s) sum y_i
     if (p.mode == FeedbackMode::kLeader) {
-      expect = (xd[p.leader_id - 1] + p.obstacle_gain * sum_o / ns) / p.lambda;
+      expect = (xd[p.leader_id.index()] + p.obstacle_gain * sum_o / ns) / p.lambda;
     }
     const double err = (y - expect).norm() / (1.0 + expect.norm());
     worst = std::max(worst, err);
@@ -104,7 +106,7 @@ TEST(HapticFeedback, LostDuplicateAndOutOfOrderPacketsHandledAsDocumented) {
     for (int id = 1; id <= N; ++id) {
       for (int k = 1; k <= M; ++k) {
         HapticFeedbackSample s;
-        s.id = id;
+        s.id = UavId(id);
         s.seq = static_cast<std::uint64_t>(k);
         s.vel_ned_mps = rnd(rng, 2.0);
         s.obstacle_ned_mps = rnd(rng, 1.0);
@@ -119,11 +121,11 @@ TEST(HapticFeedback, LostDuplicateAndOutOfOrderPacketsHandledAsDocumented) {
     std::vector<HapticFeedbackSample> kept(static_cast<std::size_t>(N));
     std::uint64_t dup = 0, ooo = 0;
     for (const Pkt& pk : net) {
-      auto& l = latest[static_cast<std::size_t>(pk.s.id - 1)];
+      auto& l = latest[static_cast<std::size_t>(pk.s.id.index())];
       ReceiveResult expect = ReceiveResult::kAccepted;
       if (l != 0 && pk.s.seq == l) { expect = ReceiveResult::kDuplicate; ++dup; }
       else if (l != 0 && pk.s.seq < l) { expect = ReceiveResult::kOutOfOrder; ++ooo; }
-      else { l = pk.s.seq; kept[static_cast<std::size_t>(pk.s.id - 1)] = pk.s; }
+      else { l = pk.s.seq; kept[static_cast<std::size_t>(pk.s.id.index())] = pk.s; }
       ASSERT_EQ(agg.receive(pk.t, pk.s), expect);
     }
     EXPECT_EQ(agg.duplicates(), dup);
@@ -134,7 +136,7 @@ TEST(HapticFeedback, LostDuplicateAndOutOfOrderPacketsHandledAsDocumented) {
     for (int id = 1; id <= N; ++id) {
       if (latest[static_cast<std::size_t>(id - 1)] == 0) continue;
       ++heard;
-      ASSERT_EQ(agg.latest(id).seq, latest[static_cast<std::size_t>(id - 1)]);
+      ASSERT_EQ(agg.latest(UavId(id)).seq, latest[static_cast<std::size_t>(id - 1)]);
       expect += kept[static_cast<std::size_t>(id - 1)].vel_ned_mps +
                 kept[static_cast<std::size_t>(id - 1)].obstacle_ned_mps;
     }
@@ -145,10 +147,10 @@ TEST(HapticFeedback, LostDuplicateAndOutOfOrderPacketsHandledAsDocumented) {
     }
     // A restarted source is re-admitted after resetSource.
     HapticFeedbackSample s;
-    s.id = 1;
+    s.id = UavId(1);
     s.seq = 0;
     ASSERT_NE(agg.receive(2.0, s), ReceiveResult::kAccepted);
-    agg.resetSource(1);
+    agg.resetSource(UavId(1));
     ASSERT_EQ(agg.receive(2.0, s), ReceiveResult::kAccepted);
   }
 }
@@ -161,7 +163,7 @@ TEST(HapticFeedback, StaleSourcesAreExcludedAndCounted) {
   AgentSets sets(3);
   auto send = [&](int id, std::uint64_t seq, double t, const Vec3& v) {
     HapticFeedbackSample s;
-    s.id = id;
+    s.id = UavId(id);
     s.seq = seq;
     s.vel_ned_mps = v;
     return agg.receive(t, s);
@@ -184,7 +186,7 @@ TEST(HapticFeedback, StaleSourcesAreExcludedAndCounted) {
   EXPECT_EQ(agg.health().stale, 3u);
   // Leader mode with a stale leader gives no y(k).
   agg.setMode(FeedbackMode::kLeader);
-  agg.setLeader(2);
+  agg.setLeader(UavId(2));
   send(1, 3, 1.0, Vec3(1, 0, 0));
   ASSERT_FALSE(agg.compute(1.05, sets, &y));
   send(2, 2, 1.05, Vec3(0, 4, 0));
@@ -208,13 +210,13 @@ TEST(HapticFeedback, RuntimeSwitchingOfSetsAndMode) {
     for (int id = 1; id <= N; ++id) {
       xd[id - 1] = rnd(rng, 2.0);
       uo[id - 1] = rnd(rng, 1.0);
-      HapticFeedbackSample s{id, seq, xd[id - 1], uo[id - 1]};
+      HapticFeedbackSample s{UavId(id), seq, xd[id - 1], uo[id - 1]};
       ASSERT_EQ(agg.receive(0.01 * step, s), ReceiveResult::kAccepted);
     }
     if (step % 7 == 0) sets.setSensingSet(randomSubset(rng, N, 1));
     if (step % 5 == 0) sets.setControlSet(randomSubset(rng, N, 0));
     if (step % 11 == 0) agg.setMode(static_cast<FeedbackMode>(rng() % 4));
-    if (step % 13 == 0) agg.setLeader(1 + static_cast<int>(rng() % N));
+    if (step % 13 == 0) agg.setLeader(UavId(1 + static_cast<int>(rng() % N)));
     Vec3 y;
     ASSERT_TRUE(agg.compute(0.01 * step, sets, &y));
     Vec3 sv = Vec3::Zero(), so = Vec3::Zero();
@@ -229,7 +231,7 @@ TEST(HapticFeedback, RuntimeSwitchingOfSetsAndMode) {
       case FeedbackMode::kVelocity: e = c * sv; break;
       case FeedbackMode::kObstacle: e = c * so; break;
       case FeedbackMode::kLeader:
-        e = (xd[agg.params().leader_id - 1] + so / sets.numSensing()) / p.lambda;
+        e = (xd[agg.params().leader_id.index()] + so / sets.numSensing()) / p.lambda;
         break;
     }
     ASSERT_LT((y - e).norm(), 1e-13) << toString(agg.mode());
@@ -241,17 +243,17 @@ TEST(HapticFeedback, BadInputCountedAndBadParamsThrow) {
   p.num_agents = 4;
   HapticFeedbackAggregator agg(p);
   const double nan = std::nan("");
-  HapticFeedbackSample s{2, 1, Vec3(nan, 0, 0), Vec3::Zero()};
+  HapticFeedbackSample s{UavId(2), 1, Vec3(nan, 0, 0), Vec3::Zero()};
   EXPECT_EQ(agg.receive(0.0, s), ReceiveResult::kRejected);
-  s = HapticFeedbackSample{2, 1, Vec3::Zero(), Vec3(0, INFINITY, 0)};
+  s = HapticFeedbackSample{UavId(2), 1, Vec3::Zero(), Vec3(0, INFINITY, 0)};
   EXPECT_EQ(agg.receive(0.0, s), ReceiveResult::kRejected);
-  s = HapticFeedbackSample{5, 1, Vec3::Zero(), Vec3::Zero()};
+  s = HapticFeedbackSample{UavId(5), 1, Vec3::Zero(), Vec3::Zero()};
   EXPECT_EQ(agg.receive(0.0, s), ReceiveResult::kRejected);
-  s = HapticFeedbackSample{0, 1, Vec3::Zero(), Vec3::Zero()};
+  s = HapticFeedbackSample{UavId(0), 1, Vec3::Zero(), Vec3::Zero()};
   EXPECT_EQ(agg.receive(0.0, s), ReceiveResult::kRejected);
-  s = HapticFeedbackSample{1, 1, Vec3(1e5, 0, 0), Vec3::Zero()};
+  s = HapticFeedbackSample{UavId(1), 1, Vec3(1e5, 0, 0), Vec3::Zero()};
   EXPECT_EQ(agg.receive(0.0, s), ReceiveResult::kRejected);
-  s = HapticFeedbackSample{1, 1, Vec3::Zero(), Vec3::Zero()};
+  s = HapticFeedbackSample{UavId(1), 1, Vec3::Zero(), Vec3::Zero()};
   EXPECT_EQ(agg.receive(nan, s), ReceiveResult::kRejected);
   EXPECT_EQ(agg.health().non_finite, 2u);
   EXPECT_EQ(agg.health().malformed, 3u);
@@ -261,8 +263,8 @@ TEST(HapticFeedback, BadInputCountedAndBadParamsThrow) {
   AgentSets wrong(3);
   EXPECT_FALSE(agg.compute(0.0, wrong, &y));
   EXPECT_EQ(y, Vec3(7, 7, 7));
-  expectParamError([&] { agg.setLeader(9); }, "feedback.leader_id");
-  EXPECT_EQ(agg.params().leader_id, 1);
+  expectParamError([&] { agg.setLeader(UavId(9)); }, "feedback.leader_id");
+  EXPECT_EQ(agg.params().leader_id, UavId(1));
 
   const double bad[] = {0.0, -1.0, nan, INFINITY};
   for (double b : bad) {
@@ -286,6 +288,6 @@ TEST(HapticFeedback, BadInputCountedAndBadParamsThrow) {
   expectParamError([&] { HapticFeedbackAggregator a(q); }, "feedback.num_agents");
   q = HapticFeedbackParams{};
   q.num_agents = 3;
-  q.leader_id = 4;
+  q.leader_id = UavId(4);
   expectParamError([&] { HapticFeedbackAggregator a(q); }, "feedback.leader_id");
 }

@@ -16,6 +16,8 @@
 #include "swarm_teleop/core/velocity_command.hpp"
 #include "core/test_support.hpp"
 
+using swarm_teleop::core::UavId;
+
 using namespace swarm_teleop::core;
 using swarm_teleop::core::testing::randomVec3;
 
@@ -101,7 +103,7 @@ LoopResult runMasterLoop(const LoopConfig& cfg) {
         vel[i] += randomVec3(rng, 0.5);
         if (u(rng) < 0.05) vel[i] = randomVec3(rng, 90.0);  // huge jumps (y up to ~4.5 m)
         vel[i] = vel[i].cwiseMax(-99.0).cwiseMin(99.0);
-        HapticFeedbackSample s{i + 1, ++seq[i], vel[i], randomVec3(rng, 2.0)};
+        HapticFeedbackSample s{UavId::ofIndex(i), ++seq[i], vel[i], randomVec3(rng, 2.0)};
         if (u(rng) < 0.2) continue;  // lost
         const int copies = u(rng) < 0.1 ? 2 : 1;
         for (int c = 0; c < copies; ++c) net.push({t + 0.005 + 0.075 * u(rng), s});

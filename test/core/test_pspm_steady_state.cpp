@@ -15,6 +15,8 @@
 #include "swarm_teleop/core/velocity_command.hpp"
 #include "core/test_support.hpp"
 
+using swarm_teleop::core::UavId;
+
 using namespace swarm_teleop::core;
 using swarm_teleop::core::testing::randomVec3;
 
@@ -104,7 +106,7 @@ TEST(Pspm, Theorem1Point2SteadyStatesEq19To22) {
         for (int id = 1; id <= N; ++id) {
           auto& vc = vcs[static_cast<std::size_t>(id - 1)];
           vc.receive(t, dev.q_m());
-          vc.step(t, sets.inControl(id));
+          vc.step(t, sets.inControl(UavId(id)));
           sum_ut += vc.command_mps();
         }
         ++seq;
@@ -115,7 +117,7 @@ TEST(Pspm, Theorem1Point2SteadyStatesEq19To22) {
           const Vec3 uo = obstacle_case ? Vec3(-sum_ut / ns) : Vec3::Zero();
           sum_xd += xd;
           sum_uo += uo;
-          agg.receive(t, HapticFeedbackSample{id, seq, xd, uo});
+          agg.receive(t, HapticFeedbackSample{UavId(id), seq, xd, uo});
         }
       }
       Vec3 y;

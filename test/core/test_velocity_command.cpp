@@ -12,6 +12,8 @@
 
 #include "test_support.hpp"
 
+using swarm_teleop::core::UavId;
+
 using namespace swarm_teleop::core;
 
 namespace {
@@ -204,8 +206,8 @@ TEST(AgentSets, RandomSubsetsMembershipAndCardinalities) {
       ASSERT_EQ(s.numSensing(), ns);
       const std::set<int> ts(t.begin(), t.end()), ss(sn.begin(), sn.end());
       for (int id = -2; id <= N + 2; ++id) {
-        ASSERT_EQ(s.inControl(id), ts.count(id) == 1) << id;
-        ASSERT_EQ(s.inSensing(id), ss.count(id) == 1) << id;
+        ASSERT_EQ(s.inControl(UavId(id)), ts.count(id) == 1) << id;
+        ASSERT_EQ(s.inSensing(UavId(id)), ss.count(id) == 1) << id;
       }
       ASSERT_TRUE(std::is_sorted(s.control().begin(), s.control().end()));
       ASSERT_TRUE(std::is_sorted(s.sensing().begin(), s.sensing().end()));
@@ -228,7 +230,7 @@ TEST(AgentSets, InvalidSetsThrowNamingTheKeyAndKeepPreviousSets) {
   EXPECT_EQ(s.sensing(), (std::vector<int>{1, 3}));
   s.setControlSet({});  // empty N_t is allowed (documented)
   EXPECT_EQ(s.numControl(), 0);
-  EXPECT_FALSE(s.inControl(2));
+  EXPECT_FALSE(s.inControl(UavId(2)));
 }
 
 // N_t as runtime data driving N VelocityCommand objects: exactly the members move.
@@ -252,12 +254,12 @@ TEST(AgentSets, ControlSetDrivesVelocityCommandsOfNAgents) {
       for (int id = 1; id <= N; ++id) {
         auto& vc = vcs[static_cast<std::size_t>(id - 1)];
         vc.receive(t, q);
-        vc.step(t, sets.inControl(id));
+        vc.step(t, sets.inControl(UavId(id)));
       }
     }
     for (int id = 1; id <= N; ++id) {
       const Vec3 u = vcs[static_cast<std::size_t>(id - 1)].command_mps();
-      if (sets.inControl(id)) {
+      if (sets.inControl(UavId(id))) {
         ASSERT_LT((u - p.lambda * q).norm(), 1e-8);
       } else {
         ASSERT_LT(u.norm(), 1e-8);

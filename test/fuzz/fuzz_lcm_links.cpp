@@ -14,6 +14,8 @@
 #include "swarm_teleop_lcm/rotor_command_t.hpp"
 #include "swarm_teleop_lcm/sim_clock_t.hpp"
 
+using swarm_teleop::core::UavId;
+
 namespace l = swarm_teleop::links;
 namespace wire = swarm_teleop::wire;
 using swarm_teleop::core::Rejection;
@@ -40,7 +42,7 @@ extern "C" int fuzz_lcm_links(const std::uint8_t* data, std::size_t size) {
       decodeThen<swarm_teleop_lcm::imu_t>(p, n, [](const auto& m) {
         wire::ImuSample s;
         const wire::ImuLimits lim;
-        if (l::fromLcm(m, 1, lim, &s) == Rejection::kNone) {
+        if (l::fromLcm(m, UavId(1), lim, &s) == Rejection::kNone) {
           requireFinite(s.accel_body_mps2);
           requireFinite(s.gyro_body_rps);
           require(std::isfinite(s.stamp_s));
@@ -51,7 +53,7 @@ extern "C" int fuzz_lcm_links(const std::uint8_t* data, std::size_t size) {
     case 1:
       decodeThen<swarm_teleop_lcm::mocap_t>(p, n, [](const auto& m) {
         wire::MocapSample s;
-        if (l::fromLcm(m, 1, wire::MocapLimits{}, &s) == Rejection::kNone) {
+        if (l::fromLcm(m, UavId(1), wire::MocapLimits{}, &s) == Rejection::kNone) {
           requireFinite(s.pos_ned_m);
           requireFinite(s.rpy_rad);
         }
@@ -61,7 +63,7 @@ extern "C" int fuzz_lcm_links(const std::uint8_t* data, std::size_t size) {
       decodeThen<swarm_teleop_lcm::rotor_command_t>(p, n, [](const auto& m) {
         l::RotorCommand c;
         const l::RotorLimits lim;
-        if (l::fromLcm(m, 1, lim, &c) == Rejection::kNone) {
+        if (l::fromLcm(m, UavId(1), lim, &c) == Rejection::kNone) {
           requireFinite(c.rotor_force_N);
           for (int k = 0; k < 4; ++k) require(c.rotor_force_N(k) >= lim.min_N && c.rotor_force_N(k) <= lim.max_N);
         }
@@ -112,8 +114,8 @@ extern "C" int fuzz_lcm_links(const std::uint8_t* data, std::size_t size) {
     default: {  // the mocap receiver with its sequence filter, twice (a duplicate must be stale)
       l::SeqFilter seq;
       wire::MocapSample s;
-      const Rejection a = l::receiveMocap(p, static_cast<std::uint32_t>(n), 1, wire::MocapLimits{}, &seq, &s);
-      const Rejection b = l::receiveMocap(p, static_cast<std::uint32_t>(n), 1, wire::MocapLimits{}, &seq, &s);
+      const Rejection a = l::receiveMocap(p, static_cast<std::uint32_t>(n), UavId(1), wire::MocapLimits{}, &seq, &s);
+      const Rejection b = l::receiveMocap(p, static_cast<std::uint32_t>(n), UavId(1), wire::MocapLimits{}, &seq, &s);
       if (a == Rejection::kNone) {
         requireFinite(s.pos_ned_m);
         require(b == Rejection::kStale);

@@ -55,7 +55,7 @@ extern "C" int fuzz_ros_adapters(const std::uint8_t* data, std::size_t size) {
       core::HapticFeedbackSample y;
       if (ad::fromMsg(m, num_agents, &y) == Rejection::kNone) {
         requireFinite(y.vel_ned_mps), requireFinite(y.obstacle_ned_mps);
-        require(y.id >= 1 && y.id <= num_agents);
+        require(y.id.inTeam(num_agents));
       }
       break;
     }

@@ -20,6 +20,8 @@
 #include "swarm_teleop_lcm/mocap_t.hpp"
 #include "swarm_teleop_lcm/rotor_command_t.hpp"
 
+using swarm_teleop::core::UavId;
+
 extern "C" int fuzz_lcm_links(const std::uint8_t* data, std::size_t size);
 extern "C" int fuzz_ros_adapters(const std::uint8_t* data, std::size_t size);
 extern "C" int fuzz_system_config(const std::uint8_t* data, std::size_t size);
@@ -86,16 +88,16 @@ TEST(FuzzCorpus, ValidSeedsReachTheValidation) {
   rc.rotor_force_N = swarm_teleop::core::Vec4::Constant(3.0);
   l::HapticDeviceState hs;
   hs.stamp_s = 1.0, hs.seq = 6;
-  const auto a = withKind(0, l::toLcm(imu, 1));
-  const auto b = withKind(1, l::toLcm(mo, 1));
-  const auto c = withKind(2, l::toLcm(rc, 1));
+  const auto a = withKind(0, l::toLcm(imu, UavId(1)));
+  const auto b = withKind(1, l::toLcm(mo, UavId(1)));
+  const auto c = withKind(2, l::toLcm(rc, UavId(1)));
   const auto d = withKind(3, l::toLcm(hs));
-  const auto e = withKind(8, l::toLcm(mo, 1));  // the mocap receiver
+  const auto e = withKind(8, l::toLcm(mo, UavId(1)));  // the mocap receiver
   for (const auto* v : {&a, &b, &c, &d, &e}) fuzz_lcm_links(v->data(), v->size());
   wire::ImuSample si;
-  EXPECT_EQ(l::fromLcm(l::toLcm(imu, 1), 1, wire::ImuLimits{}, &si), swarm_teleop::core::Rejection::kNone);
+  EXPECT_EQ(l::fromLcm(l::toLcm(imu, UavId(1)), UavId(1), wire::ImuLimits{}, &si), swarm_teleop::core::Rejection::kNone);
   wire::MocapSample sm;
-  EXPECT_EQ(l::fromLcm(l::toLcm(mo, 1), 1, wire::MocapLimits{}, &sm), swarm_teleop::core::Rejection::kNone);
+  EXPECT_EQ(l::fromLcm(l::toLcm(mo, UavId(1)), UavId(1), wire::MocapLimits{}, &sm), swarm_teleop::core::Rejection::kNone);
   maybeWrite("imu", a), maybeWrite("mocap", b), maybeWrite("rotor", c), maybeWrite("haptic_state", d),
       maybeWrite("mocap_receiver", e);
 }

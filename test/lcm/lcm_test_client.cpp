@@ -50,6 +50,8 @@
 #include "swarm_teleop/links/lcm_conversions.hpp"
 #include "swarm_teleop/links/lcm_link.hpp"
 
+using swarm_teleop::core::UavId;
+
 namespace st = swarm_teleop;
 namespace ll = swarm_teleop::links;
 namespace wire = swarm_teleop::wire;
@@ -204,9 +206,9 @@ class Client {
     lcm::LCM *imu, *mocap, *dev_down, *uav_up, *dev_up;
   };
   Client(const Options& o, const Ports& p) : o_(o), p_(p) {
-    imu_ch_ = ll::channelName(ll::Link::kImu, o.uav);
-    mocap_ch_ = ll::channelName(ll::Link::kMocap, o.uav);
-    rotor_ch_ = ll::channelName(ll::Link::kRotorCommand, o.uav);
+    imu_ch_ = ll::channelName(ll::Link::kImu, UavId(o.uav));
+    mocap_ch_ = ll::channelName(ll::Link::kMocap, UavId(o.uav));
+    rotor_ch_ = ll::channelName(ll::Link::kRotorCommand, UavId(o.uav));
     force_ch_ = ll::channelName(ll::Link::kHapticForce);
     hover_N_ = o.mass_kg * st::core::kGravity_mps2 / 4.0;
     imu_limits_.accel_resolution_mps2 = o.accel_res;
@@ -278,7 +280,7 @@ class Client {
       return;
     }
     st::wire::ImuSample s;
-    if (ll::fromLcm(m, o_.uav, imu_limits_, &s) != st::core::Rejection::kNone) {
+    if (ll::fromLcm(m, UavId(o_.uav), imu_limits_, &s) != st::core::Rejection::kNone) {
       ++imu_bad_;
       return;
     }
@@ -322,7 +324,7 @@ class Client {
     msg::mocap_t m;
     st::wire::MocapSample s;
     if (!ll::decodeLcm(rbuf->data, rbuf->data_size, &m) ||
-        ll::fromLcm(m, o_.uav, wire::MocapLimits{}, &s) != st::core::Rejection::kNone) {
+        ll::fromLcm(m, UavId(o_.uav), wire::MocapLimits{}, &s) != st::core::Rejection::kNone) {
       ++mocap_bad_;
       return;
     }
@@ -489,7 +491,7 @@ int main(int argc, char** argv) {
   std::map<std::string, std::unique_ptr<lcm::LCM>> inst;
   std::vector<std::pair<lcm::LCM*, std::string>> readers;
   auto open = [&](ll::Port port, bool reads) -> lcm::LCM* {
-    const std::string u = ll::portUrl(base, port, o.uav);
+    const std::string u = ll::portUrl(base, port, UavId(o.uav));
     auto& slot = inst[u];
     if (!slot) slot = std::make_unique<lcm::LCM>(u);
     if (reads && std::none_of(readers.begin(), readers.end(), [&](const auto& r) { return r.second == u; }))
@@ -501,7 +503,7 @@ int main(int argc, char** argv) {
   try {
     ports = {open(ll::Port::kUavImu, true), open(ll::Port::kUavMocap, true), open(ll::Port::kDeviceDown, true),
              open(ll::Port::kUavUp, false), open(ll::Port::kDeviceUp, false)};
-    url = ll::portUrl(base, ll::Port::kUavImu, o.uav);
+    url = ll::portUrl(base, ll::Port::kUavImu, UavId(o.uav));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "lcm_test_client: %s\n", e.what());
     return 2;
@@ -515,8 +517,8 @@ int main(int argc, char** argv) {
     }
   }
   std::printf("lcm_test_client: UAV%d reads %s (IMU), %s (mocap), %s (device); writes %s, %s\n", o.uav,
-              url.c_str(), ll::portUrl(base, ll::Port::kUavMocap, o.uav).c_str(),
-              ll::portUrl(base, ll::Port::kDeviceDown).c_str(), ll::portUrl(base, ll::Port::kUavUp, o.uav).c_str(),
+              url.c_str(), ll::portUrl(base, ll::Port::kUavMocap, UavId(o.uav)).c_str(),
+              ll::portUrl(base, ll::Port::kDeviceDown).c_str(), ll::portUrl(base, ll::Port::kUavUp, UavId(o.uav)).c_str(),
               ll::portUrl(base, ll::Port::kDeviceUp).c_str());
   Client client(o, ports);
   const double sim_span = client.endTime_s() + 0.3;
@@ -533,7 +535,7 @@ int main(int argc, char** argv) {
     }
     const double wall = std::chrono::duration<double>(Clock::now() - t_start).count();
     if (!client.started() && wall > o.wait_s) {
-      const std::string m = "no message on " + ll::channelName(ll::Link::kImu, o.uav) + " within " +
+      const std::string m = "no message on " + ll::channelName(ll::Link::kImu, UavId(o.uav)) + " within " +
                             std::to_string(o.wait_s) + " s (is sim_node running on " + url + "?)";
       std::fprintf(stderr, "lcm_test_client: %s\n", m.c_str());
       writeXml(o.xml, {{"imu_received", false, m}}, wall);

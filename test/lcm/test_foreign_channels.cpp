@@ -10,6 +10,8 @@
 
 #include "swarm_teleop/links/foreign_channels.hpp"
 
+using swarm_teleop::core::UavId;
+
 namespace ll = swarm_teleop::links;
 
 namespace {
@@ -26,7 +28,7 @@ void drain(lcm::LCM& lcm) {
 TEST(ForeignChannels, CountedNamedAndNeverDeliveredToThePortsHandlers) {
   lcm::LCM lcm("memq://");
   ASSERT_TRUE(lcm.good());
-  ll::ForeignChannels foreign(ll::channelsOnPort(ll::Port::kUavImu, 2));
+  ll::ForeignChannels foreign(ll::channelsOnPort(ll::Port::kUavImu, UavId(2)));
   ASSERT_NE(ll::subscribeForeignChannels(lcm, &foreign), nullptr);
   int imu = 0;
   lcm.subscribeFunction(

@@ -29,6 +29,8 @@
 #include "swarm_teleop/sim/plant.hpp"
 #include "lcm/netns_test_support.hpp"
 
+using swarm_teleop::core::UavId;
+
 namespace st = swarm_teleop;
 namespace ll = swarm_teleop::links;
 namespace msg = swarm_teleop_lcm;
@@ -280,7 +282,7 @@ TEST(SimBridge, InconsistentScheduleIsRefusedNamingTheKey) {
   p = st::sim::SimBridgeParams{};
   st::sim::FaultSpec jump;
   jump.kind = st::sim::FaultKind::kClockJump;
-  jump.uav = 1;
+  jump.uav = UavId(1);
   jump.at_s = 1.0;
   jump.magnitude = 0.03;
   p.faults.push_back(jump);
@@ -295,9 +297,9 @@ TEST(SimBridge, InconsistentScheduleIsRefusedNamingTheKey) {
   EXPECT_NE(refusal(p).find("clock_jump needs lockstep"), std::string::npos) << refusal(p);
   p.lockstep = true;
   EXPECT_NE(refusal(p).find("clock_jump needs one LCM port per UAV"), std::string::npos) << refusal(p);
-  EXPECT_DOUBLE_EQ(st::sim::clockLag_s(p.faults, 1, 0.999), 0.0);
-  EXPECT_DOUBLE_EQ(st::sim::clockLag_s(p.faults, 1, 1.0), 0.03);
-  EXPECT_DOUBLE_EQ(st::sim::clockLag_s(p.faults, 2, 5.0), 0.0);
+  EXPECT_DOUBLE_EQ(st::sim::clockLag_s(p.faults, UavId(1), 0.999), 0.0);
+  EXPECT_DOUBLE_EQ(st::sim::clockLag_s(p.faults, UavId(1), 1.0), 0.03);
+  EXPECT_DOUBLE_EQ(st::sim::clockLag_s(p.faults, UavId(2), 5.0), 0.0);
 }
 
 // ---------------------------------------------------------------- LcmLinks: one port per direction of each link group
@@ -363,20 +365,20 @@ int flySplitLinks(SplitResult& r) {
   }
   st::sim::Plant plant(twoUavPlant());
   st::sim::SimBridge bridge(plant, links, st::sim::SimBridgeParams{});
-  lcm::LCM imu2(ll::portUrl(base, ll::Port::kUavImu, 2));
-  lcm::LCM mocap2(ll::portUrl(base, ll::Port::kUavMocap, 2));
+  lcm::LCM imu2(ll::portUrl(base, ll::Port::kUavImu, UavId(2)));
+  lcm::LCM mocap2(ll::portUrl(base, ll::Port::kUavMocap, UavId(2)));
   lcm::LCM dev(ll::portUrl(base, ll::Port::kDeviceDown));
-  lcm::LCM up1(ll::portUrl(base, ll::Port::kUavUp, 1));  // write only
-  lcm::LCM up2(ll::portUrl(base, ll::Port::kUavUp, 2));  // write only
+  lcm::LCM up1(ll::portUrl(base, ll::Port::kUavUp, UavId(1)));  // write only
+  lcm::LCM up2(ll::portUrl(base, ll::Port::kUavUp, UavId(2)));  // write only
   ChannelCounter ci, cm, cd;
   imu2.subscribe(".*", &ChannelCounter::on, &ci);
-  ll::ForeignChannels imu2_foreign(ll::channelsOnPort(ll::Port::kUavImu, 2));
+  ll::ForeignChannels imu2_foreign(ll::channelsOnPort(ll::Port::kUavImu, UavId(2)));
   ll::subscribeForeignChannels(imu2, &imu2_foreign);
   mocap2.subscribe(".*", &ChannelCounter::on, &cm);
   dev.subscribe(".*", &ChannelCounter::on, &cd);
   // Wait until the listeners' sockets are up (LCM opens them on the first subscription).
-  if (!ll::lcmMulticastPreflight(imu2, ll::portUrl(base, ll::Port::kUavImu, 2), 0.5, &e) ||
-      !ll::lcmMulticastPreflight(mocap2, ll::portUrl(base, ll::Port::kUavMocap, 2), 0.5, &e) ||
+  if (!ll::lcmMulticastPreflight(imu2, ll::portUrl(base, ll::Port::kUavImu, UavId(2)), 0.5, &e) ||
+      !ll::lcmMulticastPreflight(mocap2, ll::portUrl(base, ll::Port::kUavMocap, UavId(2)), 0.5, &e) ||
       !ll::lcmMulticastPreflight(dev, ll::portUrl(base, ll::Port::kDeviceDown), 0.5, &e)) {
     std::snprintf(r.err, sizeof r.err, "%s", e.c_str());
     return 1;
@@ -387,7 +389,7 @@ int flySplitLinks(SplitResult& r) {
     m.uav_id = 2;
     m.seq = seq;
     for (double& x : m.rotor_force_N) x = hover;
-    l.publish(ll::channelName(ll::Link::kRotorCommand, 2), &m);
+    l.publish(ll::channelName(ll::Link::kRotorCommand, UavId(2)), &m);
   };
   for (int k = 1; k <= 5; ++k) rotor(up1, 100 + k);  // UAV 1's uplink: not UAV 2's wire
   for (int k = 1; k <= 4; ++k) rotor(imu2, 200 + k);  // a downlink: the simulator does not read it

@@ -13,6 +13,8 @@
 
 #include "swarm_teleop/links/lcm_conversions.hpp"
 
+using swarm_teleop::core::UavId;
+
 namespace st = swarm_teleop;
 namespace ll = swarm_teleop::links;
 namespace wire = swarm_teleop::wire;
@@ -58,9 +60,9 @@ TEST(LcmConversions, ImuRoundTripThroughTheWireIsExact) {
     s.valid = (rng() & 1) != 0;
     s.seq = 1 + rng() % 1000000;
     const int id = 1 + static_cast<int>(rng() % 64);
-    const msg::imu_t m = wireRoundTrip(ll::toLcm(s, id));
+    const msg::imu_t m = wireRoundTrip(ll::toLcm(s, UavId(id)));
     st::wire::ImuSample back;
-    ASSERT_EQ(ll::fromLcm(m, id, lim, &back), Rejection::kNone);
+    ASSERT_EQ(ll::fromLcm(m, UavId(id), lim, &back), Rejection::kNone);
     EXPECT_NEAR(back.stamp_s, s.stamp_s, 1e-9);
     EXPECT_EQ(back.accel_body_mps2, s.accel_body_mps2);
     EXPECT_EQ(back.gyro_body_rps, s.gyro_body_rps);
@@ -82,7 +84,7 @@ TEST(LcmConversions, MocapHapticAndRotorRoundTrips) {
     s.rpy_rad = randVec(rng, 3.0);
     s.seq = 1 + rng() % 1000;
     st::wire::MocapSample ms;
-    ASSERT_EQ(ll::fromLcm(wireRoundTrip(ll::toLcm(s, 3)), 3, wire::MocapLimits{}, &ms), Rejection::kNone);
+    ASSERT_EQ(ll::fromLcm(wireRoundTrip(ll::toLcm(s, UavId(3))), UavId(3), wire::MocapLimits{}, &ms), Rejection::kNone);
     EXPECT_EQ(ms.pos_ned_m, s.pos_ned_m);
     EXPECT_EQ(ms.rpy_rad, s.rpy_rad);
     EXPECT_NEAR(ms.stamp_s, s.stamp_s, 1e-9);
@@ -110,7 +112,7 @@ TEST(LcmConversions, MocapHapticAndRotorRoundTrips) {
     c.rotor_force_N = Vec4(u(rng), u(rng), u(rng), u(rng));
     c.seq = h.seq;
     ll::RotorCommand cs;
-    ASSERT_EQ(ll::fromLcm(wireRoundTrip(ll::toLcm(c, 2)), 2, ll::RotorLimits{}, &cs), Rejection::kNone);
+    ASSERT_EQ(ll::fromLcm(wireRoundTrip(ll::toLcm(c, UavId(2))), UavId(2), ll::RotorLimits{}, &cs), Rejection::kNone);
     EXPECT_EQ(cs.rotor_force_N, c.rotor_force_N);
 
     ll::HapticForceCommand f;
@@ -137,12 +139,12 @@ TEST(LcmValidation, NonFiniteAnywhereIsRejectedAndNothingIsWritten) {
   int cases = 0;
   for (double bad : {kNaN, kInf, -kInf}) {
     for (int f = 0; f < 6; ++f) {
-      msg::imu_t m = ll::toLcm(st::wire::ImuSample{}, 1);
+      msg::imu_t m = ll::toLcm(st::wire::ImuSample{}, UavId(1));
       m.seq = 1;
       (f < 3 ? m.accel_body_mps2[f] : m.gyro_body_rps[f - 3]) = bad;
       st::wire::ImuSample out;
       out.seq = 777;
-      EXPECT_EQ(ll::fromLcm(m, 1, wire::ImuLimits{}, &out), Rejection::kNonFinite);
+      EXPECT_EQ(ll::fromLcm(m, UavId(1), wire::ImuLimits{}, &out), Rejection::kNonFinite);
       EXPECT_EQ(out.seq, 777u);
       ++cases;
     }
@@ -153,7 +155,7 @@ TEST(LcmValidation, NonFiniteAnywhereIsRejectedAndNothingIsWritten) {
       (f < 3 ? m.pos_ned_m[f] : m.rpy_rad[f - 3]) = bad;
       st::wire::MocapSample out;
       out.seq = 777;
-      EXPECT_EQ(ll::fromLcm(m, 1, wire::MocapLimits{}, &out), Rejection::kNonFinite);
+      EXPECT_EQ(ll::fromLcm(m, UavId(1), wire::MocapLimits{}, &out), Rejection::kNonFinite);
       EXPECT_EQ(out.seq, 777u);
       ++cases;
     }
@@ -164,7 +166,7 @@ TEST(LcmValidation, NonFiniteAnywhereIsRejectedAndNothingIsWritten) {
       m.rotor_force_N[f] = bad;
       ll::RotorCommand out;
       out.seq = 777;
-      EXPECT_EQ(ll::fromLcm(m, 1, ll::RotorLimits{}, &out), Rejection::kNonFinite);
+      EXPECT_EQ(ll::fromLcm(m, UavId(1), ll::RotorLimits{}, &out), Rejection::kNonFinite);
       EXPECT_EQ(out.seq, 777u);
       ++cases;
     }
@@ -194,31 +196,31 @@ TEST(LcmValidation, NonFiniteAnywhereIsRejectedAndNothingIsWritten) {
 }
 
 TEST(LcmValidation, WrongUavIdSeqAndFlagsAreMalformed) {
-  msg::imu_t imu = ll::toLcm(st::wire::ImuSample{}, 2);
+  msg::imu_t imu = ll::toLcm(st::wire::ImuSample{}, UavId(2));
   imu.seq = 5;
   st::wire::ImuSample s;
-  EXPECT_EQ(ll::fromLcm(imu, 2, wire::ImuLimits{}, &s), Rejection::kNone);
-  EXPECT_EQ(ll::fromLcm(imu, 1, wire::ImuLimits{}, &s), Rejection::kMalformed);
+  EXPECT_EQ(ll::fromLcm(imu, UavId(2), wire::ImuLimits{}, &s), Rejection::kNone);
+  EXPECT_EQ(ll::fromLcm(imu, UavId(1), wire::ImuLimits{}, &s), Rejection::kMalformed);
   imu.flags = 8;  // unknown bit
-  EXPECT_EQ(ll::fromLcm(imu, 2, wire::ImuLimits{}, &s), Rejection::kMalformed);
+  EXPECT_EQ(ll::fromLcm(imu, UavId(2), wire::ImuLimits{}, &s), Rejection::kMalformed);
   imu.flags = 0;
   imu.seq = 0;
-  EXPECT_EQ(ll::fromLcm(imu, 2, wire::ImuLimits{}, &s), Rejection::kMalformed);
+  EXPECT_EQ(ll::fromLcm(imu, UavId(2), wire::ImuLimits{}, &s), Rejection::kMalformed);
 
   msg::rotor_command_t rc{};
   rc.uav_id = 3;
   rc.seq = 1;
   ll::RotorCommand c;
-  EXPECT_EQ(ll::fromLcm(rc, 3, ll::RotorLimits{}, &c), Rejection::kNone);
-  EXPECT_EQ(ll::fromLcm(rc, 4, ll::RotorLimits{}, &c), Rejection::kMalformed);
+  EXPECT_EQ(ll::fromLcm(rc, UavId(3), ll::RotorLimits{}, &c), Rejection::kNone);
+  EXPECT_EQ(ll::fromLcm(rc, UavId(4), ll::RotorLimits{}, &c), Rejection::kMalformed);
   rc.uav_id = 0;
-  EXPECT_EQ(ll::fromLcm(rc, 0 + 1, ll::RotorLimits{}, &c), Rejection::kMalformed);
+  EXPECT_EQ(ll::fromLcm(rc, UavId(0 + 1), ll::RotorLimits{}, &c), Rejection::kMalformed);
 
   msg::mocap_t mc{};
   mc.uav_id = 7;
   mc.seq = 1;
   st::wire::MocapSample ms;
-  EXPECT_EQ(ll::fromLcm(mc, 6, wire::MocapLimits{}, &ms), Rejection::kMalformed);
+  EXPECT_EQ(ll::fromLcm(mc, UavId(6), wire::MocapLimits{}, &ms), Rejection::kMalformed);
 
   // A payload of another type (fingerprint mismatch) or a truncated one does not decode.
   msg::haptic_force_t hf{};
@@ -233,19 +235,19 @@ TEST(LcmValidation, WrongUavIdSeqAndFlagsAreMalformed) {
 
 TEST(LcmValidation, RangesAtTheirEdges) {
   const wire::ImuLimits il;
-  msg::imu_t imu = ll::toLcm(st::wire::ImuSample{}, 1);
+  msg::imu_t imu = ll::toLcm(st::wire::ImuSample{}, UavId(1));
   imu.seq = 1;
   st::wire::ImuSample s;
   imu.accel_body_mps2[2] = -(il.accel_range_mps2 + il.accel_resolution_mps2);
-  EXPECT_EQ(ll::fromLcm(imu, 1, il, &s), Rejection::kNone);
+  EXPECT_EQ(ll::fromLcm(imu, UavId(1), il, &s), Rejection::kNone);
   imu.accel_body_mps2[2] = std::nextafter(imu.accel_body_mps2[2], -1e9);
-  EXPECT_EQ(ll::fromLcm(imu, 1, il, &s), Rejection::kOutOfRange);
+  EXPECT_EQ(ll::fromLcm(imu, UavId(1), il, &s), Rejection::kOutOfRange);
   imu.accel_body_mps2[2] = 0.0;
   imu.gyro_body_rps[0] = il.gyro_range_rps + 1.01 * il.gyro_resolution_rps;
-  EXPECT_EQ(ll::fromLcm(imu, 1, il, &s), Rejection::kOutOfRange);
+  EXPECT_EQ(ll::fromLcm(imu, UavId(1), il, &s), Rejection::kOutOfRange);
   imu.gyro_body_rps[0] = 0.0;
   imu.utime = -1;
-  EXPECT_EQ(ll::fromLcm(imu, 1, il, &s), Rejection::kOutOfRange);
+  EXPECT_EQ(ll::fromLcm(imu, UavId(1), il, &s), Rejection::kOutOfRange);
 
   // Rotor forces: within the tolerance accepted and clamped; beyond it rejected.
   st::core::QuadrotorParams qp;
@@ -256,13 +258,13 @@ TEST(LcmValidation, RangesAtTheirEdges) {
   ll::RotorCommand c;
   rc.rotor_force_N[0] = qp.rotor_force_max_N + 0.5 * rl.tolerance_N;
   rc.rotor_force_N[1] = -0.5 * rl.tolerance_N;
-  ASSERT_EQ(ll::fromLcm(rc, 1, rl, &c), Rejection::kNone);
+  ASSERT_EQ(ll::fromLcm(rc, UavId(1), rl, &c), Rejection::kNone);
   EXPECT_EQ(c.rotor_force_N(0), qp.rotor_force_max_N);
   EXPECT_EQ(c.rotor_force_N(1), qp.rotor_force_min_N);
   rc.rotor_force_N[2] = qp.rotor_force_max_N + 2.0 * rl.tolerance_N;
-  EXPECT_EQ(ll::fromLcm(rc, 1, rl, &c), Rejection::kOutOfRange);
+  EXPECT_EQ(ll::fromLcm(rc, UavId(1), rl, &c), Rejection::kOutOfRange);
   rc.rotor_force_N[2] = -1.0;
-  EXPECT_EQ(ll::fromLcm(rc, 1, rl, &c), Rejection::kOutOfRange);
+  EXPECT_EQ(ll::fromLcm(rc, UavId(1), rl, &c), Rejection::kOutOfRange);
 
   msg::haptic_force_t hf{};
   hf.seq = 1;
@@ -289,10 +291,10 @@ TEST(LcmValidation, RangesAtTheirEdges) {
   mc.seq = 1;
   st::wire::MocapSample ms;
   mc.rpy_rad[2] = 7.0;
-  EXPECT_EQ(ll::fromLcm(mc, 1, wire::MocapLimits{}, &ms), Rejection::kOutOfRange);
+  EXPECT_EQ(ll::fromLcm(mc, UavId(1), wire::MocapLimits{}, &ms), Rejection::kOutOfRange);
   mc.rpy_rad[2] = 0.0;
   mc.pos_ned_m[0] = 2e4;
-  EXPECT_EQ(ll::fromLcm(mc, 1, wire::MocapLimits{}, &ms), Rejection::kOutOfRange);
+  EXPECT_EQ(ll::fromLcm(mc, UavId(1), wire::MocapLimits{}, &ms), Rejection::kOutOfRange);
 }
 
 // ---------------------------------------------------------------- decoding

@@ -19,6 +19,8 @@
 #include "swarm_teleop/links/lcm_urls.hpp"
 #include "lcm/netns_test_support.hpp"
 
+using swarm_teleop::core::UavId;
+
 namespace ll = swarm_teleop::links;
 namespace tst = swarm_teleop::test;
 
@@ -44,23 +46,23 @@ TEST(LcmLinks, MemqIsOneSharedInstanceThatAlsoReads) {
   ASSERT_EQ(links.urls().size(), 1u);
   lcm::LCM& bus = links.port(ll::Port::kDeviceDown);
   for (ll::Port p : {ll::Port::kUavImu, ll::Port::kUavMocap, ll::Port::kUavUp}) {
-    EXPECT_EQ(&links.port(p, 1), &bus);
-    EXPECT_EQ(&links.port(p, 2), &bus);
+    EXPECT_EQ(&links.port(p, UavId(1)), &bus);
+    EXPECT_EQ(&links.port(p, UavId(2)), &bus);
   }
   EXPECT_EQ(&links.port(ll::Port::kDeviceUp), &bus);
-  EXPECT_EQ(&links.forLink(ll::Link::kMocap, 2), &bus);
-  EXPECT_EQ(links.portUrl(ll::Port::kUavUp, 2), "memq://");
+  EXPECT_EQ(&links.forLink(ll::Link::kMocap, UavId(2)), &bus);
+  EXPECT_EQ(links.portUrl(ll::Port::kUavUp, UavId(2)), "memq://");
   EXPECT_EQ(links.receiveUrls().size(), 1u);  // the one bus reads too
   EXPECT_EQ(links.receiveFileDescriptors().size(), 1u);
-  EXPECT_THROW(links.port(ll::Port::kUavImu, 3), std::out_of_range);
-  EXPECT_THROW(links.portUrl(ll::Port::kUavImu, 0), std::out_of_range);
+  EXPECT_THROW(links.port(ll::Port::kUavImu, UavId(3)), std::out_of_range);
+  EXPECT_THROW(links.portUrl(ll::Port::kUavImu, UavId(0)), std::out_of_range);
   std::string err;
   EXPECT_TRUE(links.preflight(0.1, &err)) << err;
   // Every port's reader is the bus's: what is published on it is dispatched by one drain.
-  ll::LcmReader& reader = links.reader(ll::Port::kUavUp, 1);
+  ll::LcmReader& reader = links.reader(ll::Port::kUavUp, UavId(1));
   EXPECT_EQ(&links.reader(ll::Port::kDeviceDown), &reader);
   Counter rotor;
-  reader.subscribe(ll::channelName(ll::Link::kRotorCommand, 1), &rotor.handler);
+  reader.subscribe(ll::channelName(ll::Link::kRotorCommand, UavId(1)), &rotor.handler);
   publishRaw(bus, "UAV1_ROTOR_CMD");
   publishRaw(bus, "UAV1_ROTOR_CMD");
   EXPECT_EQ(links.handleAllNonBlocking(), 2);
@@ -74,10 +76,10 @@ TEST(LcmLinks, NonOwningServesEveryUavOnTheSharedInstance) {
   ll::LcmLinks links(bus, "memq://test");
   EXPECT_TRUE(links.shared());
   EXPECT_EQ(links.numUavs(), 0);
-  EXPECT_EQ(&links.port(ll::Port::kUavImu, 12345), &bus);
+  EXPECT_EQ(&links.port(ll::Port::kUavImu, UavId(12345)), &bus);
   EXPECT_EQ(&links.forLink(ll::Link::kHapticForce), &bus);
-  EXPECT_EQ(links.portUrl(ll::Port::kUavMocap, 7), "memq://test");
-  EXPECT_THROW(links.port(ll::Port::kUavUp, 0), std::out_of_range);
+  EXPECT_EQ(links.portUrl(ll::Port::kUavMocap, UavId(7)), "memq://test");
+  EXPECT_THROW(links.port(ll::Port::kUavUp, UavId(0)), std::out_of_range);
   EXPECT_EQ(links.urls(), std::vector<std::string>{"memq://test"});
 }
 
@@ -112,13 +114,13 @@ TEST(LcmLinks, UdpmOneInstancePerPortAndOnlyTheUplinksRead) {
     CHILD_EXPECT(links.urls().front() == ll::portUrl(base, ll::Port::kDeviceDown));
     CHILD_EXPECT(links.receiveUrls().size() == 3u);   // the device's and each UAV's uplink
     CHILD_EXPECT(links.receiveFileDescriptors().size() == 3u);
-    CHILD_EXPECT(links.portUrl(ll::Port::kUavUp, 2) == "udpm://239.255.76.67:7674?ttl=0");
-    CHILD_EXPECT(&links.port(ll::Port::kUavImu, 1) != &links.port(ll::Port::kUavImu, 2));
+    CHILD_EXPECT(links.portUrl(ll::Port::kUavUp, UavId(2)) == "udpm://239.255.76.67:7674?ttl=0");
+    CHILD_EXPECT(&links.port(ll::Port::kUavImu, UavId(1)) != &links.port(ll::Port::kUavImu, UavId(2)));
     bool refused = false;
     try {
-      (void)links.reader(ll::Port::kUavImu, 1);  // a downlink: the simulator only writes it
+      (void)links.reader(ll::Port::kUavImu, UavId(1));  // a downlink: the simulator only writes it
     } catch (const std::logic_error& e) {
-      refused = std::string(e.what()).find(ll::portUrl(base, ll::Port::kUavImu, 1)) != std::string::npos;
+      refused = std::string(e.what()).find(ll::portUrl(base, ll::Port::kUavImu, UavId(1))) != std::string::npos;
     }
     CHILD_EXPECT(refused);
     std::string err;
@@ -126,9 +128,9 @@ TEST(LcmLinks, UdpmOneInstancePerPortAndOnlyTheUplinksRead) {
     if (!ok) std::fprintf(stderr, "preflight: %s\n", err.c_str());
     CHILD_EXPECT(ok);
     Counter up2, up1;
-    links.reader(ll::Port::kUavUp, 2).subscribe("UAV2_ROTOR_CMD", &up2.handler);
-    links.reader(ll::Port::kUavUp, 1).subscribe("UAV1_ROTOR_CMD", &up1.handler);
-    lcm::LCM tx2(ll::portUrl(base, ll::Port::kUavUp, 2));  // UAV 2's attitude loop, say
+    links.reader(ll::Port::kUavUp, UavId(2)).subscribe("UAV2_ROTOR_CMD", &up2.handler);
+    links.reader(ll::Port::kUavUp, UavId(1)).subscribe("UAV1_ROTOR_CMD", &up1.handler);
+    lcm::LCM tx2(ll::portUrl(base, ll::Port::kUavUp, UavId(2)));  // UAV 2's attitude loop, say
     for (int k = 0; k < 3; ++k) publishRaw(tx2, "UAV2_ROTOR_CMD");
     const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(2);
     while (up2.n < 3 && std::chrono::steady_clock::now() < end) {

@@ -38,6 +38,8 @@
 #include "swarm_teleop_lcm/sim_clock_t.hpp"
 #include "lcm/netns_test_support.hpp"
 
+using swarm_teleop::core::UavId;
+
 namespace ll = swarm_teleop::links;
 namespace msg = swarm_teleop_lcm;
 
@@ -92,7 +94,7 @@ TEST(LcmReader, MemqGoesThroughLcmWithExactChannelsAndForeignCounted) {
   EXPECT_FALSE(r.direct());
   Sink sink;
   sink.on(r, "UAV1_IMU");
-  ll::ForeignChannels foreign(ll::channelsOnPort(ll::Port::kUavImu, 1));
+  ll::ForeignChannels foreign(ll::channelsOnPort(ll::Port::kUavImu, UavId(1)));
   r.setForeignCounter(&foreign);
   bus.publish("UAV1_IMU", "abc", 3);
   bus.publish("UAV1_IMUX", "x", 1);    // not the channel: no prefix match
@@ -154,7 +156,7 @@ TEST(LcmReader, DoublesSurviveEncodeAndDecodeInOneFunction) {
 
 TEST(LcmReader, DirectUdpmAgainstLcmsOwnPublisherAndSubscriber) {
   const int rc = swarm_teleop::test::inPrivateNetns(swarm_teleop::test::kMulticastOnLo, [] {
-    const std::string url = ll::portUrl(ll::kDefaultLcmUrl, ll::Port::kUavImu, 1);
+    const std::string url = ll::portUrl(ll::kDefaultLcmUrl, ll::Port::kUavImu, UavId(1));
     ll::LcmReader r1(url), r2(url);
     CHILD_EXPECT(r1.direct() && r2.direct());
     std::string err;
@@ -165,7 +167,7 @@ TEST(LcmReader, DirectUdpmAgainstLcmsOwnPublisherAndSubscriber) {
     Sink s1, s2;
     s1.on(r1, "UAV1_IMU");
     s2.on(r2, "UAV1_IMU");
-    ll::ForeignChannels foreign(ll::channelsOnPort(ll::Port::kUavImu, 1));
+    ll::ForeignChannels foreign(ll::channelsOnPort(ll::Port::kUavImu, UavId(1)));
     r1.setForeignCounter(&foreign);
     lcm::LCM lcm_sub(url);  // LCM's own reader on the same port, beside ours
     int lcm_got = 0;

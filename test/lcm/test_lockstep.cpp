@@ -18,6 +18,8 @@
 #include "swarm_teleop/sim/plant.hpp"
 #include "lcm/bridge_test_support.hpp"
 
+using swarm_teleop::core::UavId;
+
 namespace st = swarm_teleop;
 namespace ll = swarm_teleop::links;
 namespace msg = swarm_teleop_lcm;
@@ -220,7 +222,7 @@ struct FakeAttitude {
     cmd.stamp_s = static_cast<double>(clock) * 1e-9;
     cmd.seq = ++cmd_seq;
     cmd.rotor_force_N = Vec4::Constant(1.0 + 1e-6 * static_cast<double>(clock / 1000000));
-    const msg::rotor_command_t m = ll::toLcm(cmd, 1);
+    const msg::rotor_command_t m = ll::toLcm(cmd, UavId(1));
     lcm->publish("UAV1_ROTOR_CMD", &m);
     while (next_due <= clock) next_due += 2000000;
     send(ll::LockstepKind::kAck);

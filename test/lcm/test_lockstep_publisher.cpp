@@ -125,7 +125,7 @@ TEST(LockstepPublisher, BadAcksAreCountedAndIgnored) {
 TEST(LockstepPublisher, AUavGroupsAckUnderAClockJumpIsMappedToSimulatedTime) {
   sim::FaultSpec jump;
   jump.kind = sim::FaultKind::kClockJump;
-  jump.uav = 1;
+  jump.uav = swarm_teleop::core::UavId(1);
   jump.at_s = 0.0;
   jump.magnitude = 0.25;  // UAV 1's clock 250 ms behind from the start
   Rig rig({jump});

@@ -15,6 +15,8 @@
 #include "swarm_teleop/links/preflight.hpp"
 #include "lcm/netns_test_support.hpp"
 
+using swarm_teleop::core::UavId;
+
 namespace ll = swarm_teleop::links;
 namespace tst = swarm_teleop::test;
 
@@ -34,7 +36,7 @@ TEST(LcmPreflight, AReaderOnMemqPassesAndABadTimeoutIsRefused) {
   ll::LcmReader r(bus);
   std::string err;
   EXPECT_TRUE(ll::lcmReaderPreflight(r, 0.1, &err)) << err;
-  const std::string url = ll::portUrl(ll::kDefaultLcmUrl, ll::Port::kUavUp, 1);
+  const std::string url = ll::portUrl(ll::kDefaultLcmUrl, ll::Port::kUavUp, UavId(1));
   for (double t : {0.0, -1.0}) {
     EXPECT_FALSE(ll::lcmMulticastPreflight(url, t, &err));
     EXPECT_NE(err.find("timeout_s"), std::string::npos) << err;
@@ -77,7 +79,7 @@ TEST(LcmPreflight, PrivateNamespaceWithMulticastRoutePasses) {
     const bool lcm_ok = ll::lcmMulticastPreflight(ll::kDefaultLcmUrl, 0.5, &err);
     if (!lcm_ok) std::fprintf(stderr, "preflight: %s\n", err.c_str());
     CHILD_EXPECT(lcm_ok);
-    ll::LcmReader reader(ll::portUrl(ll::kDefaultLcmUrl, ll::Port::kUavImu, 1));
+    ll::LcmReader reader(ll::portUrl(ll::kDefaultLcmUrl, ll::Port::kUavImu, UavId(1)));
     CHILD_EXPECT(reader.direct());
     const bool reader_ok = ll::lcmReaderPreflight(reader, 0.5, &err);
     if (!reader_ok) std::fprintf(stderr, "reader preflight: %s\n", err.c_str());

@@ -16,6 +16,8 @@
 #include "swarm_teleop/config/system_config.hpp"
 #include "swarm_teleop/sim/scenario.hpp"
 
+using swarm_teleop::core::UavId;
+
 namespace st = swarm_teleop;
 
 namespace {
@@ -54,7 +56,7 @@ TEST(SystemConfig, SystemOnlyFileHasEverythingTheNodesRead) {
   EXPECT_EQ(sys.obstacles.size(), st::sim::loadScenario(kScenario).obstacles.size());
   // The start is the formation placed at uavs.start_ned_m: centroid (-6, 0, -1.5).
   st::core::Vec3 c = st::core::Vec3::Zero();
-  for (int id = 1; id <= 4; ++id) c += sys.startPosition_ned_m(id) / 4.0;
+  for (int id = 1; id <= 4; ++id) c += sys.startPosition_ned_m(UavId(id)) / 4.0;
   EXPECT_NEAR((c - st::core::Vec3(-6.0, 0.0, -1.5)).norm(), 0.0, 1e-12);
   EXPECT_DOUBLE_EQ(sys.vp.obstacle.gain_m4ps, 0.015);
   // It really has no simulator section: the full loader sees no operator script there.
@@ -139,7 +141,7 @@ TEST(SystemConfig, TheSimulatedHardwareIsAsTheSystemSpecifiesIt) {
   EXPECT_DOUBLE_EQ(sc.plant.imu.gyro_noise_std_rps, 0.01);
   ASSERT_EQ(sc.plant.initial_states.size(), 4u);
   for (int id = 1; id <= 4; ++id)
-    EXPECT_EQ(sc.plant.initial_states[id - 1].pos_ned_m, sc.startPosition_ned_m(id));
+    EXPECT_EQ(sc.plant.initial_states[id - 1].pos_ned_m, sc.startPosition_ned_m(UavId(id)));
 }
 
 TEST(SystemConfig, EveryShippedScenarioLoadsInBothLoaders) {

@@ -9,6 +9,8 @@
 #include <cmath>
 #include <random>
 
+using swarm_teleop::core::UavId;
+
 namespace st = swarm_teleop;
 using st::core::Vec3;
 
@@ -42,7 +44,7 @@ TEST(MasterSide, IsThePspmAndAggregatorInTheRunnersOrder) {
     q += 4e-4 * qd;
     qd = 0.98 * qd + Vec3(g(rng), g(rng), g(rng));
     if (k % 17 == 0) {
-      const st::core::HapticFeedbackSample y{1 + static_cast<int>(rng() % 3), ++seq, Vec3(g(rng), g(rng), g(rng)) * 20,
+      const st::core::HapticFeedbackSample y{UavId(1 + static_cast<int>(rng() % 3)), ++seq, Vec3(g(rng), g(rng), g(rng)) * 20,
                                              Vec3(g(rng), 0, 0) * 10};
       m.receive(t, y);
       agg.receive(t, y);
@@ -67,7 +69,7 @@ TEST(MasterSide, SetsAreValidatedFirstThenAppliedTogether) {
   m.setSets({}, {3});
   EXPECT_EQ(m.sets().numControl(), 0);
   EXPECT_EQ(m.sets().sensing(), (std::vector<int>{3}));
-  EXPECT_THROW(m.setFeedbackMode(st::core::FeedbackMode::kLeader, 9), st::core::ParamError);
+  EXPECT_THROW(m.setFeedbackMode(st::core::FeedbackMode::kLeader, UavId(9)), st::core::ParamError);
   EXPECT_EQ(m.feedback().mode(), st::core::FeedbackMode::kVelocityAndObstacle);
 }
 

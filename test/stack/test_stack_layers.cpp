@@ -209,7 +209,7 @@ TEST(VpLayer, WithholdsYJustAboveTheVelocityTimeoutAndIgnoresQOutsideNt) {
     const auto& o = layer.step(1.0 + dt, none);
     EXPECT_EQ(o.send_y, dt < p.velocity_timeout_s);
     if (o.send_y) {
-      EXPECT_EQ(o.y.id, 1);
+      EXPECT_EQ(o.y.id.value(), 1);
       EXPECT_EQ(o.y.vel_ned_mps, Vec3(0.5, 0.0, 0.0));
     }
   }

@@ -19,6 +19,7 @@
 #include "swarm_teleop/core/haptic_feedback.hpp"
 #include "swarm_teleop/core/position_control.hpp"
 #include "swarm_teleop/core/rigid_body_model.hpp"
+#include "swarm_teleop/core/uav_id.hpp"
 #include "swarm_teleop/core/vp_integrator.hpp"
 
 namespace swarm_teleop {
@@ -26,8 +27,8 @@ namespace adapters {
 
 /// The world frame id of every ROS topic and of tf.
 constexpr const char* kWorldFrame = "world";
-/// "uav<i>/base_link", "uav<i>/vp" (i 1-based).
-std::string uavFrame(int id, const char* child);
+/// "uav<id>/base_link", "uav<id>/vp".
+std::string uavFrame(core::UavId id, const char* child);
 
 // ---- primitives (NED core vector <-> ENU message field)
 geometry_msgs::Vector3 toVector3Enu(const core::Vec3& v_ned);
@@ -36,7 +37,7 @@ core::Vec3 fromEnu(const geometry_msgs::Vector3& v_enu);
 core::Vec3 fromEnu(const geometry_msgs::Point& p_enu);
 
 // ---- VP state (vp_node -> neighbours, position_node)
-VpState toMsg(const core::VpState& vp, int id, std::uint64_t seq, const ros::Time& stamp);
+VpState toMsg(const core::VpState& vp, core::UavId id, std::uint64_t seq, const ros::Time& stamp);
 /// The reference of eq. (7) from a VP message. Rejects non-finite fields.
 core::Rejection fromMsg(const VpState& msg, core::PositionReference* out);
 /// Only the VP position (neighbour exchange, eq. (11)).
@@ -58,7 +59,7 @@ core::Rejection fromMsg(const AttitudeSetpoint& msg, core::AttitudeSetpoint* out
 /// Odometry in "world" ENU with child frame uav<i>/base_link (FLU); twist in the world frame
 /// (documented deviation from REP-105's child-frame twist, so that velocities read directly).
 nav_msgs::Odometry toOdometry(const core::Vec3& pos_ned_m, const core::Vec3& vel_ned_mps,
-                              const core::Mat3& R_ned_frd, int id, const ros::Time& stamp);
+                              const core::Mat3& R_ned_frd, core::UavId id, const ros::Time& stamp);
 core::Rejection fromOdometry(const nav_msgs::Odometry& msg, core::UavState* out);
 
 }  // namespace adapters

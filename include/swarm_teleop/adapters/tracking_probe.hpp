@@ -36,6 +36,7 @@
 #include <vector>
 
 #include "swarm_teleop/core/common.hpp"
+#include "swarm_teleop/core/uav_id.hpp"
 
 namespace swarm_teleop {
 namespace adapters {
@@ -59,9 +60,9 @@ class TrackingProbe {
  public:
   TrackingProbe(int num_uavs, const TrackingProbeParams& p = {});
 
-  /// Samples of UAV i (1-based); out-of-range ids are ignored and counted.
-  void addVp(int i, double stamp_s, const core::Vec3& p_m);
-  void addOdom(int i, double stamp_s, const core::Vec3& p_m);
+  /// Samples of UAV id; ids outside the team are ignored and counted.
+  void addVp(core::UavId id, double stamp_s, const core::Vec3& p_m);
+  void addOdom(core::UavId id, double stamp_s, const core::Vec3& p_m);
   /// Pairs every odometry sample that is final at the caller's time now_s (same time base).
   void process(double now_s);
   /// The window since the previous call (after process()), one entry per UAV; resets it.
@@ -83,7 +84,7 @@ class TrackingProbe {
     std::deque<Sample> pending;   ///< odometry not yet final, in arrival order
     TrackingWindowUav window;
   };
-  bool validId(int i);
+  bool validId(core::UavId id);
   void pairInto(Uav& u, const Sample& o);
 
   TrackingProbeParams p_;

@@ -34,6 +34,7 @@
 #include "swarm_teleop/core/pspm.hpp"
 #include "swarm_teleop/core/quadrotor_params.hpp"
 #include "swarm_teleop/core/tracking_leash.hpp"
+#include "swarm_teleop/core/uav_id.hpp"
 #include "swarm_teleop/core/velocity_command.hpp"
 #include "swarm_teleop/core/vp_integrator.hpp"
 #include "swarm_teleop/wire/network_link.hpp"
@@ -136,8 +137,10 @@ struct SystemConfig {
   std::string resolved_yaml;
 
   int numUavs() const { return formation.num_agents; }
-  /// Where UAV `id` (1-based) and its VP start [m], NED.
-  const core::Vec3& startPosition_ned_m(int id) const { return formation.nominal_positions_ned_m.at(id - 1); }
+  /// Where UAV `id` and its VP start [m], NED (std::out_of_range outside the team).
+  const core::Vec3& startPosition_ned_m(core::UavId id) const {
+    return formation.nominal_positions_ned_m.at(id.isUav() ? id.index() : formation.nominal_positions_ned_m.size());
+  }
 };
 
 /// The per-UAV stack's layer parameters, as every node and the runner build them.

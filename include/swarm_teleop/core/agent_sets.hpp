@@ -1,7 +1,7 @@
 // The control set N_t and the sensing set N_s of Section II-D (eqs. (14), (15)) as runtime
 // data over N agents.
 //
-// Ids are 1-based in this public API, exactly like the paper (agents 1..N). The sets are any
+// Ids (core::UavId, 1..N like the paper's agents) in this public API. The sets are any
 // subsets of {1..N} and may be changed at any time (e.g. by the operator through
 // dynamic_reconfigure); a change is validated first and applied atomically (strong
 // guarantee: on ParamError the previous sets are kept).
@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "swarm_teleop/core/common.hpp"
+#include "swarm_teleop/core/uav_id.hpp"
 
 namespace swarm_teleop {
 namespace core {
@@ -35,9 +36,9 @@ class AgentSets {
   /// Throws ParamError naming "sets.sensing" on violation (sets unchanged).
   void setSensingSet(const std::vector<int>& ids);
 
-  /// Membership tests, id 1-based; an id outside [1, N] is simply not a member (false).
-  bool inControl(int id) const;
-  bool inSensing(int id) const;
+  /// Membership tests; an id outside [1, N] is simply not a member (false).
+  bool inControl(UavId id) const;
+  bool inSensing(UavId id) const;
 
   int numAgents() const { return n_; }
   /// N_t = |N_t| (may be 0).
@@ -56,7 +57,7 @@ class AgentSets {
   int n_;
   std::vector<int> control_ids_;
   std::vector<int> sensing_ids_;
-  std::vector<std::uint8_t> in_control_;  // index id-1
+  std::vector<std::uint8_t> in_control_;  // by UavId::index()
   std::vector<std::uint8_t> in_sensing_;
 };
 

@@ -3,8 +3,8 @@
 // N_i := {j | (j, i) in E(G)} of eq. (11); G assumed connected, time invariant and dense
 // enough (e.g. rigid) to define the undeformed shape).
 //
-// Agents are 0-based indices 0..num_agents-1 here (the scenario files use 1-based UAV ids;
-// the loader converts). Each undirected edge is listed once.
+// Agents are 0-based indices 0..num_agents-1 here (the scenario files use the UAV ids, and the
+// loader converts them with core::UavId). Each undirected edge is listed once.
 #pragma once
 
 #include "swarm_teleop/core/common.hpp"

@@ -45,6 +45,7 @@
 
 #include "swarm_teleop/core/agent_sets.hpp"
 #include "swarm_teleop/core/common.hpp"
+#include "swarm_teleop/core/uav_id.hpp"
 
 namespace swarm_teleop {
 namespace core {
@@ -63,7 +64,7 @@ const char* toString(FeedbackMode m);
 
 /// What UAV i sends to the master (both components of y_i, eq. (15)).
 struct HapticFeedbackSample {
-  int id = 0;                              ///< sender, 1-based UAV id in [1, N]
+  UavId id;                                ///< sender, in [1, N]
   std::uint64_t seq = 0;                   ///< per-source sequence number, strictly increasing
   Vec3 vel_ned_mps = Vec3::Zero();         ///< x_dot_i [m/s, NED], eq. (1)
   Vec3 obstacle_ned_mps = Vec3::Zero();    ///< u^o_i [m/s, NED], eq. (12)
@@ -83,8 +84,8 @@ struct HapticFeedbackParams {
   double lambda = 20.0;
   /// Feedback form, default eq. (15).
   FeedbackMode mode = FeedbackMode::kVelocityAndObstacle;
-  /// Leader id l for FeedbackMode::kLeader, 1-based in [1, N].
-  int leader_id = 1;
+  /// Leader l for FeedbackMode::kLeader, in [1, N].
+  UavId leader_id{1};
   /// g_o, gain on u^o_i [-], [0, 1e3]. Default 1 (eq. (15) exactly).
   double obstacle_gain = 1.0;
   /// Per-source staleness timeout [s], [0, 1e4]; 0 disables. Default 0.5 s.
@@ -118,19 +119,19 @@ class HapticFeedbackAggregator {
   /// Runtime switches (take effect at the next compute()).
   void setMode(FeedbackMode mode) { params_.mode = mode; }
   /// Throws ParamError naming "feedback.leader_id" if not in [1, N].
-  void setLeader(int id);
+  void setLeader(UavId id);
   FeedbackMode mode() const { return params_.mode; }
 
   /// Forgets source id's latest sample and sequence number (e.g. after that UAV restarted).
-  void resetSource(int id);
+  void resetSource(UavId id);
 
   /// Number of sources used in the last successful compute() (n_used).
   int lastNumUsed() const { return last_used_; }
   std::uint64_t duplicates() const { return duplicates_; }
   std::uint64_t outOfOrder() const { return out_of_order_; }
-  /// Latest accepted sample of source id (1-based); id must be in [1, N].
-  const HapticFeedbackSample& latest(int id) const;
-  bool heard(int id) const;
+  /// Latest accepted sample of source id (an empty sample for an id outside [1, N]).
+  const HapticFeedbackSample& latest(UavId id) const;
+  bool heard(UavId id) const;
 
   const HapticFeedbackParams& params() const { return params_; }
   const InputHealth& health() const { return health_; }
@@ -145,7 +146,7 @@ class HapticFeedbackAggregator {
   bool fresh(Source& s, double t_s);
 
   HapticFeedbackParams params_;
-  std::vector<Source> sources_;  // index id-1, sized once
+  std::vector<Source> sources_;  // by UavId::index(), sized once
   bool new_data_ = false;
   int last_used_ = 0;
   std::uint64_t duplicates_ = 0;

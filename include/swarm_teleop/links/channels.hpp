@@ -40,10 +40,12 @@
 #include <string>
 #include <vector>
 
+#include "swarm_teleop/core/uav_id.hpp"
+
 namespace swarm_teleop {
 namespace links {
 
-/// The largest UAV id of a per-UAV link or port (the ids are 1-based).
+/// The largest UAV id of a per-UAV link or port (ids: core::UavId).
 constexpr int kMaxUavId = 99999;
 
 /// The five hardware links, plus the simulator's own device-group links: its clock (device
@@ -66,31 +68,31 @@ bool isPerUav(Port port);
 /// uplink port of their group: for them (ambiguous) std::invalid_argument; use portUrl.
 Port portOf(Link link);
 
-/// The uplink port of a group: kUavUp for a UAV (uav_id >= 1), kDeviceUp for the device (0).
-Port uplinkOf(int uav_id);
+/// The uplink port of a group: kUavUp for a UAV (an id >= 1), kDeviceUp for the device (no UAV).
+Port uplinkOf(core::UavId group);
 
 /// The channel name of a link: "UAV{uav_id}_IMU", "UAV{uav_id}_ROTOR_CMD", "UAV{uav_id}_MOCAP",
 /// "HAPTIC_STATE", "HAPTIC_FORCE", "SIM_CLOCK", "HAND_TARGET", "LOCKSTEP_CLOCK", "LOCKSTEP_ACK".
-/// uav_id is 1-based; for a per-UAV link it must be in [1, kMaxUavId] (else
-/// std::invalid_argument); for a device link it is ignored.
-std::string channelName(Link link, int uav_id = 0);
+/// For a per-UAV link uav must be in [1, kMaxUavId] (else std::invalid_argument); for a device
+/// link it is ignored.
+std::string channelName(Link link, core::UavId uav = core::UavId());
 
 /// An LCM subscription regex matching the channel of `link` for every UAV
 /// ("UAV[1-9][0-9]*_IMU", ...), or the exact channel name for a device link.
 std::string channelRegex(Link link);
 
 /// The UAV id encoded in `channel` when it is a channel of the per-UAV `link` (the inverse of
-/// channelName: canonical decimal, no leading zeros), else 0.
-int uavIdFromChannel(const std::string& channel, Link link);
+/// channelName: canonical decimal, no leading zeros), else no UAV (id 0).
+core::UavId uavIdFromChannel(const std::string& channel, Link link);
 
-/// The channels that port `port` of UAV uav_id (1-based; ignored for a device port) carries:
+/// The channels that port `port` of UAV uav (ignored for a device port) carries:
 ///   kDeviceDown  HAPTIC_STATE, SIM_CLOCK, LOCKSTEP_CLOCK
 ///   kDeviceUp    HAPTIC_FORCE, HAND_TARGET, LOCKSTEP_ACK
 ///   kUavImu      UAV{i}_IMU, LOCKSTEP_CLOCK
 ///   kUavMocap    UAV{i}_MOCAP, LOCKSTEP_CLOCK
 ///   kUavUp       UAV{i}_ROTOR_CMD, LOCKSTEP_ACK
-/// Throws std::invalid_argument for a per-UAV port with uav_id outside [1, kMaxUavId].
-std::vector<std::string> channelsOnPort(Port port, int uav_id = 0);
+/// Throws std::invalid_argument for a per-UAV port with uav outside [1, kMaxUavId].
+std::vector<std::string> channelsOnPort(Port port, core::UavId uav = core::UavId());
 
 /// True when `channel` is a channel of any link (any UAV id): what one shared instance
 /// (memq://) carries.

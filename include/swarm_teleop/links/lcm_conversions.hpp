@@ -2,8 +2,7 @@
 // and the links' plain structs (samples.hpp and below), with validation of everything received.
 //
 // Outbound (toLcm): a sim struct becomes a message; times [s] become utime [us] (rounded to the
-// nearest microsecond), 0-based UAV indices are the caller's business: every message carries the
-// 1-based uav_id given by the caller.
+// nearest microsecond); every message carries the uav_id (core::UavId) given by the caller.
 //
 // Inbound (fromLcm): a message is checked in this order and the first failure is the verdict
 //   1. non-finite value anywhere                         -> Rejection::kNonFinite
@@ -26,6 +25,7 @@
 
 #include "swarm_teleop/core/common.hpp"
 #include "swarm_teleop/core/quadrotor_params.hpp"
+#include "swarm_teleop/core/uav_id.hpp"
 #include "swarm_teleop/links/inbox.hpp"
 #include "swarm_teleop/wire/samples.hpp"
 
@@ -136,12 +136,12 @@ inline double fromUtime(std::int64_t utime) { return static_cast<double>(utime) 
 
 // ---------------------------------------------------------------- outbound
 
-/// IMU sample of UAV `uav_id` (1-based). Flags: saturation bits from the sample,
+/// IMU sample of UAV `uav_id`. Flags: saturation bits from the sample,
 /// FLAG_REPEATED when !sample.valid (the model rejected its input and repeats its last sample).
-swarm_teleop_lcm::imu_t toLcm(const wire::ImuSample& sample, int uav_id);
+swarm_teleop_lcm::imu_t toLcm(const wire::ImuSample& sample, core::UavId uav_id);
 /// Mocap sample of UAV `uav_id`; utime = sample.stamp_s (the sampling time, not the delivery).
-swarm_teleop_lcm::mocap_t toLcm(const wire::MocapSample& sample, int uav_id);
-swarm_teleop_lcm::rotor_command_t toLcm(const RotorCommand& cmd, int uav_id);
+swarm_teleop_lcm::mocap_t toLcm(const wire::MocapSample& sample, core::UavId uav_id);
+swarm_teleop_lcm::rotor_command_t toLcm(const RotorCommand& cmd, core::UavId uav_id);
 swarm_teleop_lcm::haptic_state_t toLcm(const HapticDeviceState& state);
 swarm_teleop_lcm::haptic_force_t toLcm(const HapticForceCommand& cmd);
 swarm_teleop_lcm::sim_clock_t toLcm(const SimClockSample& clock);
@@ -158,13 +158,13 @@ std::int64_t tickTime_ns(std::int64_t tick, std::int64_t base_hz);
 // Each returns Rejection::kNone and writes *out when the message is accepted; otherwise returns
 // the reason and leaves *out untouched.
 
-core::Rejection fromLcm(const swarm_teleop_lcm::imu_t& msg, int expected_uav_id,
+core::Rejection fromLcm(const swarm_teleop_lcm::imu_t& msg, core::UavId expected_uav_id,
                         const wire::ImuLimits& limits, wire::ImuSample* out);
 /// out->deliver_s is set to out->stamp_s (the delivery time is the receiver's knowledge).
-core::Rejection fromLcm(const swarm_teleop_lcm::mocap_t& msg, int expected_uav_id,
+core::Rejection fromLcm(const swarm_teleop_lcm::mocap_t& msg, core::UavId expected_uav_id,
                         const wire::MocapLimits& limits, wire::MocapSample* out);
 /// The accepted forces are clamped to [limits.min_N, limits.max_N].
-core::Rejection fromLcm(const swarm_teleop_lcm::rotor_command_t& msg, int expected_uav_id,
+core::Rejection fromLcm(const swarm_teleop_lcm::rotor_command_t& msg, core::UavId expected_uav_id,
                         const RotorLimits& limits, RotorCommand* out);
 core::Rejection fromLcm(const swarm_teleop_lcm::haptic_state_t& msg,
                         const HapticStateLimits& limits, HapticDeviceState* out);
@@ -223,7 +223,7 @@ bool decodeLcm(const void* data, std::uint32_t size, Msg* msg) {
 /// One received mocap message of UAV `uav_id`: decoded, validated (fromLcm) and sequence-checked
 /// by `seq` (a duplicate or reordered sample is kStale). *out is written only when accepted.
 /// Shared by every receiver of the tracker's link (position_node, safe_module).
-core::Rejection receiveMocap(const void* data, std::uint32_t size, int uav_id, const wire::MocapLimits& limits,
+core::Rejection receiveMocap(const void* data, std::uint32_t size, core::UavId uav_id, const wire::MocapLimits& limits,
                              SeqFilter* seq, wire::MocapSample* out);
 
 }  // namespace links

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "swarm_teleop/core/uav_id.hpp"
 #include "swarm_teleop/links/channels.hpp"
 #include "swarm_teleop/links/lcm_reader.hpp"  // LcmReader, and lcm::LCM declared
 
@@ -32,17 +33,17 @@ class LcmLinks {
   LcmLinks(const LcmLinks&) = delete;
   LcmLinks& operator=(const LcmLinks&) = delete;
 
-  /// The instance of `port` (uav_id: 1-based for a per-UAV port, ignored for a device port);
+  /// The instance of `port` (uav_id: for a per-UAV port; ignored for a device port);
   /// std::out_of_range for a UAV outside [1, numUavs()] (owning mode).
-  lcm::LCM& port(Port port, int uav_id = 0);
+  lcm::LCM& port(Port port, core::UavId uav_id = core::UavId());
   /// port(portOf(link), uav_id).
-  lcm::LCM& forLink(Link link, int uav_id = 0);
+  lcm::LCM& forLink(Link link, core::UavId uav_id = core::UavId());
   /// The reader of a port the simulator reads (an uplink, or the one shared instance): the
   /// port's socket read directly on udpm:// (lcm_reader.hpp). std::logic_error for a port it
   /// only writes; std::out_of_range as port().
-  LcmReader& reader(Port port, int uav_id = 0);
+  LcmReader& reader(Port port, core::UavId uav_id = core::UavId());
   /// The URL of port(port, uav_id).
-  const std::string& portUrl(Port port, int uav_id = 0) const;
+  const std::string& portUrl(Port port, core::UavId uav_id = core::UavId()) const;
 
   /// UAVs served (0 for the non-owning constructor: any id).
   int numUavs() const { return num_uavs_; }
@@ -74,9 +75,9 @@ class LcmLinks {
   static constexpr int kPortsPerUav = 3;
   static constexpr int kDevicePorts = 2;
   int indexFor(const std::string& url);
-  int slot(Port port, int uav_id) const;  // index into port_instance_
+  int slot(Port port, core::UavId uav_id) const;  // index into port_instance_
   // The index into instances_ of port(port, uav_id); `who` names the caller in its error.
-  std::size_t instanceOf(Port port, int uav_id, const char* who) const;
+  std::size_t instanceOf(Port port, core::UavId uav_id, const char* who) const;
   std::vector<std::unique_ptr<lcm::LCM>> owned_;
   std::vector<Instance> instances_;  // distinct; [0] is the device's downlink
   std::vector<int> port_instance_;   // per port slot (device ports, then 3 per UAV): index into instances_

@@ -11,6 +11,7 @@
 
 #include <string>
 
+#include "swarm_teleop/core/uav_id.hpp"
 #include "swarm_teleop/links/channels.hpp"
 
 namespace swarm_teleop {
@@ -32,13 +33,13 @@ bool isMemqUrl(const std::string& url);
 /// port is PORT plus the port's offset, HOST and QUERY are kept verbatim
 /// ("udpm://239.255.76.67:7667?ttl=0", kUavImu, 2 -> "udpm://239.255.76.67:7672?ttl=0").
 /// Any other provider (memq://, file://, tcpq://, ...): `base_url` unchanged.
-/// uav_id: 1-based, [1, kMaxUavId] for a per-UAV port (ignored for a device port).
+/// uav_id: in [1, kMaxUavId] for a per-UAV port (ignored for a device port).
 /// Throws std::invalid_argument naming the URL for a PORT that is not a decimal in [1, 65535],
 /// a resulting port above 65535, or a bad uav_id.
-std::string portUrl(const std::string& base_url, Port port, int uav_id = 0);
+std::string portUrl(const std::string& base_url, Port port, core::UavId uav_id = core::UavId());
 
 /// portUrl(base_url, portOf(link), uav_id): the URL to read or write `link` on.
-std::string linkUrl(const std::string& base_url, Link link, int uav_id = 0);
+std::string linkUrl(const std::string& base_url, Link link, core::UavId uav_id = core::UavId());
 
 }  // namespace links
 }  // namespace swarm_teleop

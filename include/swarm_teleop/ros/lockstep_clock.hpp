@@ -17,6 +17,7 @@
 #include <memory>
 #include <string>
 
+#include "swarm_teleop/core/uav_id.hpp"
 #include "swarm_teleop/links/lcm_reader.hpp"
 #include "swarm_teleop/links/lockstep_participant.hpp"
 #include "swarm_teleop/ros/periodic_loop.hpp"
@@ -62,10 +63,10 @@ class LockstepClock : public LoopClock {
 };
 
 /// When ~lockstep is true: a LockstepClock reading the clock on `rx` (the node's downlink
-/// instance) and answering on its own instance on the uplink port of group `uav_id` (0: the
+/// instance) and answering on its own instance on the uplink port of group `uav_id` (no UAV: the
 /// device's), named "<node name>:<loop_name>"; else nullptr. Throws ParamLoadError when
 /// /use_sim_time is true and /clock is not remapped away.
-std::unique_ptr<LockstepClock> makeLockstepClock(const ros::NodeHandle& pnh, links::LcmReader& rx, int uav_id,
+std::unique_ptr<LockstepClock> makeLockstepClock(const ros::NodeHandle& pnh, links::LcmReader& rx, core::UavId uav_id,
                                                  const std::string& loop_name);
 
 }  // namespace ros_util

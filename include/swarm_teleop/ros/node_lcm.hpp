@@ -10,20 +10,21 @@
 #include <memory>
 #include <string>
 
+#include "swarm_teleop/core/uav_id.hpp"
 #include "swarm_teleop/links/channels.hpp"
 #include "swarm_teleop/links/lcm_reader.hpp"
 
 namespace swarm_teleop {
 namespace ros_util {
 
-/// Opens LCM to READ `link` of UAV `uav_id` (1-based; ignored for the device links) on
+/// Opens LCM to READ `link` of UAV `uav_id` (ignored for the device links) on
 /// links::linkUrl(base, link, uav_id), base = ~lcm_url (or the default): the port of that
 /// link's direction (links/channels.hpp's table), so the node receives only what it reads (e.g. UAV
 /// i's IMU and the lockstep clock, never the rotor commands). A links::LcmReader: on udpm:// the
 /// loop thread reads the port's socket itself, with no receive thread of LCM's (lcm_reader.hpp).
 /// Runs the multicast preflight; throws std::runtime_error with the preflight's advice on
 /// failure, std::invalid_argument on a bad URL.
-std::unique_ptr<links::LcmReader> openLcm(const ros::NodeHandle& pnh, links::Link link, int uav_id);
+std::unique_ptr<links::LcmReader> openLcm(const ros::NodeHandle& pnh, links::Link link, core::UavId uav_id);
 /// LCM traffic on channels foreign to their port (links/foreign_channels.hpp) that reached this
 /// process: every instance that openLcm opened counts it (a ForeignChannels on the port's channels
 /// of links/channels.hpp's table; on memq://, any link channel), and drops it. Each loop's diagnostics
@@ -38,7 +39,7 @@ ForeignLcmTraffic foreignLcmTraffic();
 /// Opens LCM to WRITE on `port` (of UAV `uav_id`, or the device's): publishing only, so no
 /// receive socket is ever opened (never subscribe to, handle or getFileno it). No preflight (it
 /// would subscribe); a publish error is the caller's to count. Throws as openLcm.
-std::unique_ptr<lcm::LCM> openLcmTx(const ros::NodeHandle& pnh, links::Port port, int uav_id);
+std::unique_ptr<lcm::LCM> openLcmTx(const ros::NodeHandle& pnh, links::Port port, core::UavId uav_id);
 /// A raw LCM message handler (the node decodes with links/lcm_conversions.hpp).
 using LcmHandler = std::function<void(const lcm::ReceiveBuffer*)>;
 /// Subscribes `handler` (which must outlive the subscription) to `channel`.

@@ -8,7 +8,7 @@
 // Private parameters common to the nodes:
 //   ~scenario   (string, required)  path of config/scenarios/<name>.yaml
 //   ~set        (list of strings)   overrides "key=value", as scenario_runner --set
-//   ~id         (int, per-UAV nodes) 1-based UAV id in [1, N]
+//   ~id         (int, per-UAV nodes) the UAV's id in [1, N] (core::UavId)
 //   ~lcm_url    (string)            LCM base URL (default: $LCM_DEFAULT_URL or udpm ttl=0);
 //                                   each node opens the ports it reads (openLcm) and writes (openLcmTx)
 //   ~realtime   (bool, default true) try SCHED_FIFO + mlockall for the loop thread
@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "swarm_teleop/config/system_config.hpp"
+#include "swarm_teleop/core/uav_id.hpp"
 #include "swarm_teleop/links/lcm_conversions.hpp"
 #include "swarm_teleop/links/lcm_link.hpp"
 #include "swarm_teleop/links/lcm_reader.hpp"
@@ -39,7 +40,7 @@ namespace ros_util {
 /// config::ScenarioError) naming the key.
 config::SystemConfig loadNodeSystem(const ros::NodeHandle& pnh);
 /// ~id in [1, N].
-int loadUavId(const ros::NodeHandle& pnh, int num_uavs);
+core::UavId loadUavId(const ros::NodeHandle& pnh, int num_uavs);
 
 /// What every per-UAV node reads the same way, in this order: its system configuration, its
 /// id, ~realtime (default true), its loop's SCHED_FIFO priority, and the check that no private
@@ -50,11 +51,11 @@ struct UavNodeContext {
                  const std::vector<std::string>& extra_params = {});
   ros::NodeHandle nh, pnh;
   config::SystemConfig sc;
-  int id;
+  core::UavId id;
   bool realtime;
   int priority;
   /// "uav<id>".
-  std::string uavName() const { return "uav" + std::to_string(id); }
+  std::string uavName() const { return "uav" + core::to_string(id); }
 };
 
 /// The SCHED_FIFO priority of `loop` (priorities.hpp's table): kLockstepLoopPriority when

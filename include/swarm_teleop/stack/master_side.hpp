@@ -13,7 +13,7 @@
 // node's own policy for a stale device state (it commands zero force).
 //
 // Frames and units: the device frame is mapped to NED (x North, y East, z Down), SI; times in
-// seconds on the master's clock; UAV ids 1-based.
+// seconds on the master's clock; UAVs by core::UavId.
 #pragma once
 
 #include <string>
@@ -23,6 +23,7 @@
 #include "swarm_teleop/core/haptic_feedback.hpp"
 #include "swarm_teleop/core/operator_presence.hpp"
 #include "swarm_teleop/core/pspm.hpp"
+#include "swarm_teleop/core/uav_id.hpp"
 
 namespace swarm_teleop {
 namespace stack {
@@ -61,7 +62,7 @@ class MasterSide {
   /// Both sets validated first, then applied together or not at all (throws core::ParamError).
   void setSets(const std::vector<int>& control, const std::vector<int>& sensing);
   /// The feedback form of eq. (15) (and, for kLeader, the leader's id; throws core::ParamError).
-  void setFeedbackMode(core::FeedbackMode mode, int leader_id = 1);
+  void setFeedbackMode(core::FeedbackMode mode, core::UavId leader_id = core::UavId(1));
 
   const core::AgentSets& sets() const { return sets_; }
   const core::Pspm& pspm() const { return pspm_; }

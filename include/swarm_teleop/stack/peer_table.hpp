@@ -15,7 +15,7 @@
 //     where its UAV stays. It goes on repelling (10') and attracting ((11) on G) from there, and
 //     each step with such a peer within reach is counted (staleSteps), for the diagnostics.
 //
-// Indices are 0-based agent indices (the UAV with id i + 1). Frames and units: NED world, SI;
+// Indices are 0-based agent indices (the UAV core::UavId::ofIndex(i)). Frames and units: NED world, SI;
 // times in seconds on the receiver's clock.
 #pragma once
 

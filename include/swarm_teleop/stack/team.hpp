@@ -19,7 +19,7 @@
 // peer between R and the reach adds nothing), so the outputs are bit for bit those of a search
 // at every step.
 //
-// Indices are 0-based agent indices (the UAV with id i + 1). Frames and units: NED world, SI;
+// Indices are 0-based agent indices (the UAV core::UavId::ofIndex(i)). Frames and units: NED world, SI;
 // times in seconds on each UAV's clock.
 #pragma once
 

@@ -12,8 +12,8 @@
 // starts (with its VP); when the states stop, the last one is kept, so that the VP is held within
 // the leash of where its UAV was last seen.
 //
-// Frames and units: NED world, SI; times in seconds on the loop's clock. Agent indices 0-based,
-// ids 1-based as on the wire.
+// Frames and units: NED world, SI; times in seconds on the loop's clock. Agent indices 0-based;
+// the ids of the wire are core::UavId (id() = UavId::ofIndex(index)).
 #pragma once
 
 #include <cstdint>
@@ -22,6 +22,7 @@
 #include "swarm_teleop/core/haptic_feedback.hpp"
 #include "swarm_teleop/core/obstacles.hpp"
 #include "swarm_teleop/core/tracking_leash.hpp"
+#include "swarm_teleop/core/uav_id.hpp"
 #include "swarm_teleop/core/velocity_command.hpp"
 #include "swarm_teleop/core/vp_integrator.hpp"
 
@@ -71,7 +72,7 @@ class VpLayer {
 
   bool inControl() const { return in_control_; }
   bool inSensing() const { return in_sensing_; }
-  int id() const { return index_ + 1; }
+  core::UavId id() const { return core::UavId::ofIndex(index_); }
   const core::VirtualPoint& vp() const { return vp_; }
   const core::VelocityCommand& command() const { return command_; }
   const core::TrackingLeash& leash() const { return leash_; }

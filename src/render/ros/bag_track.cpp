@@ -12,6 +12,7 @@
 #include "swarm_teleop/VpState.h"
 #include "swarm_teleop/adapters/ros_conversions.hpp"
 #include "swarm_teleop/core/rigid_body_model.hpp"
+#include "swarm_teleop/core/uav_id.hpp"
 
 namespace swarm_teleop {
 namespace render {
@@ -58,8 +59,8 @@ std::vector<Event> readEvents(rosbag::Bag& bag, const std::vector<std::string>& 
     } else {
       // "/uav<i>/odom" or "/uav<i>/vp"
       const std::size_t slash = topic.find('/', 1);
-      const int id = std::stoi(topic.substr(4, slash - 4));
-      e.uav = id - 1;
+      const core::UavId id(std::stoi(topic.substr(4, slash - 4)));
+      e.uav = id.indexInt();
       if (topic.compare(slash, std::string::npos, "/odom") == 0) {
         const auto o = m.instantiate<nav_msgs::Odometry>();
         if (!o) continue;
@@ -78,7 +79,7 @@ std::vector<Event> readEvents(rosbag::Bag& bag, const std::vector<std::string>& 
         const auto v = m.instantiate<swarm_teleop::VpState>();
         if (!v) continue;
         Vec3 p;
-        if (static_cast<int>(v->id) != id || adapters::vpPositionFromMsg(*v, &p) != core::Rejection::kNone) {
+        if (static_cast<int>(v->id) != id.value() || adapters::vpPositionFromMsg(*v, &p) != core::Rejection::kNone) {
           ++st.rejected;
           continue;
         }

@@ -77,7 +77,7 @@ struct BulletWorldParams {
 /// One new touching episode, reported in the step it started.
 struct ContactEvent {
   BodyTag tag_a = BodyTag::kUnknown;  ///< tag_a <= tag_b (a UAV comes first)
-  int id_a = -1;                       ///< UAV id or obstacle id (per-kind numbering)
+  int id_a = -1;                       ///< the UAV's or the obstacle's 0-based index (per kind)
   BodyTag tag_b = BodyTag::kUnknown;
   int id_b = -1;
   double time_s = 0.0;                 ///< world time at the end of the step [s]

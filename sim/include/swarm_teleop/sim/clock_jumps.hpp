@@ -3,12 +3,13 @@
 // magnitude [s] behind simulated time (summed over its jumps). sim_node sends that UAV's link
 // group a lockstep clock that far behind, stamps its sensor samples on that clock and maps its
 // acks back to simulated time. Times in integer nanoseconds of simulated time [ns], UAVs by
-// 0-based index.
+// core::UavId.
 #pragma once
 
 #include <cstdint>
 #include <vector>
 
+#include "swarm_teleop/core/uav_id.hpp"
 #include "swarm_teleop/sim/scenario.hpp"
 
 namespace swarm_teleop {
@@ -21,11 +22,11 @@ class ClockJumps {
 
   /// True when the flight has a clock_jump fault.
   bool any() const { return any_; }
-  /// How far UAV uav_index's clock is behind simulated time t_ns [ns], rounded to the ns.
-  std::int64_t lag_ns(int uav_index, std::int64_t t_ns) const;
-  /// A sensor stamp [s] of UAV uav_index taken at t_ns, on that UAV's clock [s].
-  double onUavClock_s(int uav_index, double stamp_s, std::int64_t t_ns) const {
-    return stamp_s - 1e-9 * static_cast<double>(lag_ns(uav_index, t_ns));
+  /// How far UAV uav's clock is behind simulated time t_ns [ns], rounded to the ns.
+  std::int64_t lag_ns(core::UavId uav, std::int64_t t_ns) const;
+  /// A sensor stamp [s] of UAV uav taken at t_ns, on that UAV's clock [s].
+  double onUavClock_s(core::UavId uav, double stamp_s, std::int64_t t_ns) const {
+    return stamp_s - 1e-9 * static_cast<double>(lag_ns(uav, t_ns));
   }
 
  private:

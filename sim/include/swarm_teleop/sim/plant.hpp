@@ -6,8 +6,8 @@
 //
 // The plant has no controllers. Its user decides the schedule: stepPhysics() at 1/physics_dt_s
 // (>= 1 kHz), sampleImu() at the IMU rate, pollMocap() whenever it wants the newest pose, and
-// stepDevice() at the device's servo rate (2.5 kHz). UAV indices are 0-based here; ids on the
-// wire and in logs are 1-based.
+// stepDevice() at the device's servo rate (2.5 kHz). UAVs are 0-based indices here (the ids
+// of the wire and the logs are core::UavId, whose index() this is).
 //
 // Frames: NED world, body x forward / y right / z down; device frame x North, y East, z Down.
 #pragma once

@@ -19,7 +19,7 @@
 namespace swarm_teleop {
 namespace sim {
 
-/// What one figure tick shows the accumulator; per UAV vectors in id order (UAV i at [i - 1]).
+/// What one figure tick shows the accumulator; per UAV vectors by index (UavId::index()).
 struct FigureSample {
   double t_s = 0.0;                          ///< simulated time [s]
   std::vector<core::Vec3> x_ned_m;           ///< true positions

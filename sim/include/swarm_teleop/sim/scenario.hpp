@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "swarm_teleop/config/system_config.hpp"
+#include "swarm_teleop/core/uav_id.hpp"
 #include "swarm_teleop/wire/network_link.hpp"
 #include "swarm_teleop/sim/plant.hpp"
 
@@ -72,7 +73,7 @@ const char* toString(FaultKind kind);
 
 struct FaultSpec {
   FaultKind kind = FaultKind::kPositionSilent;
-  int uav = 1;        ///< 1-based id in [1, N]
+  core::UavId uav{1};  ///< in [1, N]
   double at_s = 0.0;  ///< onset [s], [0, duration_s]
   double duration_s = std::numeric_limits<double>::infinity();  ///< (0, inf]; inf: to the end
   double magnitude = 0.0;  ///< kind-specific (see FaultKind); the kind's default when omitted

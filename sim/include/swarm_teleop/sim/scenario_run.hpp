@@ -33,6 +33,7 @@
 #include <string>
 #include <vector>
 
+#include "swarm_teleop/core/uav_id.hpp"
 #include "swarm_teleop/sim/flight_figures.hpp"
 #include "swarm_teleop/sim/run_log_writer.hpp"  // logHeader: log.csv's columns
 #include "swarm_teleop/sim/scenario.hpp"
@@ -65,7 +66,7 @@ struct SteadyState {
 
 /// One UAV's Safe Module outcome.
 struct UavOutcome {
-  int uav = 0;                     ///< 1-based id
+  core::UavId uav;
   std::string final_mode;          ///< the Safe Module's mode at the end (pass_through, landed, ...)
   std::string attitude_mode;       ///< the attitude layer's fallback mode at the end
   bool taken_over = false;
@@ -107,9 +108,9 @@ struct RunSummary {
   /// The first contact events (at most kMaxContactEventsListed), for a replay.
   struct Contact {
     double t_s;
-    int uav;       ///< 1-based
+    core::UavId uav;
     bool with_uav;
-    int other;     ///< 1-based UAV id, or 0-based obstacle index
+    int other;     ///< the other UAV's id (UavId::value), or the obstacle's 0-based index
     const char* what;  ///< "uav_in_g", "uav_not_in_g", "floor", "obstacle"
   };
   std::vector<Contact> contact_events;

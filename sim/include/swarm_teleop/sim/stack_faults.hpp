@@ -18,6 +18,7 @@
 
 #include <vector>
 
+#include "swarm_teleop/core/uav_id.hpp"
 #include "swarm_teleop/wire/setpoint_faults.hpp"
 #include "swarm_teleop/sim/scenario.hpp"
 #include "swarm_teleop/stack/uav_stack.hpp"
@@ -25,16 +26,16 @@
 namespace swarm_teleop {
 namespace sim {
 
-/// How far UAV uav_id's clock is behind simulated time at t_s [s]: the sum of the magnitudes of
+/// How far UAV uav's clock is behind simulated time at t_s [s]: the sum of the magnitudes of
 /// its clock_jump faults with at_s <= t_s. (StackFaults::clockLag_s; sim_node's lockstep clock.)
-double clockLag_s(const std::vector<FaultSpec>& faults, int uav_id, double t_s);
+double clockLag_s(const std::vector<FaultSpec>& faults, core::UavId uav, double t_s);
 
 class StackFaults {
  public:
   static constexpr double kStallEvery_s = wire::SetpointFaults::kStallEvery_s;
 
-  /// The faults of UAV uav_id (1-based) in `faults`, of the flight software's kinds.
-  StackFaults(const std::vector<FaultSpec>& faults, int uav_id);
+  /// The faults of UAV uav in `faults`, of the flight software's kinds.
+  StackFaults(const std::vector<FaultSpec>& faults, core::UavId uav);
 
   /// Whether a fault of `kind` (a restart, master_lost, clock_jump; not one of the setpoint
   /// stream's kinds, which deliverSetpoint applies) is active at t_s.
@@ -49,7 +50,7 @@ class StackFaults {
 
  private:
   const FaultSpec* find(FaultKind kind, double t_s) const;
-  int uav_id_;
+  core::UavId uav_;
   std::vector<FaultSpec> faults_;
   wire::SetpointFaults setpoint_;             // position_silent ... setpoint_tilt
   std::vector<core::AttitudeSetpoint> arriving_;  // deliverSetpoint's buffer

@@ -71,7 +71,7 @@ class LockstepPublisher {
   int num_uavs_;
   LockstepCoordinator coordinator_;
   lcm::LCM* device_down_ = nullptr;
-  std::vector<lcm::LCM*> imu_, mocap_;  // UAV i's downlinks at [i - 1]
+  std::vector<lcm::LCM*> imu_, mocap_;  // by UavId::index()
   std::string channel_;
   std::uint64_t seq_ = 0;
   std::vector<std::string> log_;

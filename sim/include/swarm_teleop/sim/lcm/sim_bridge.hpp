@@ -243,7 +243,7 @@ class SimBridge {
   int num_uavs_ = 0;
   ClockJumps clock_jumps_;  // clock_jump faults (lockstep only)
   // links_.port(...), cached for the publishing hot path, and links_.reader(...) of the ports
-  // read; UAV i's at [i - 1].
+  // read; by UavId::index().
   std::vector<lcm::LCM*> imu_lcm_, mocap_lcm_;
   std::vector<links::LcmReader*> up_rx_;
   lcm::LCM* device_down_lcm_ = nullptr;
