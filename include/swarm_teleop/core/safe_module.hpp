@@ -185,7 +185,9 @@ struct SafeModuleParams {
   /// from 0.1 s: ~10 samples at 120 Hz) so that frozen_s + one update period stays within the
   /// 100 ms reaction budget.
   double mocap_frozen_s = 0.08;
-  /// Max age of the attitude side's IMU heartbeat [s], (0, 10]. 0.02 = 10 periods at 500 Hz.
+  /// Max age of the attitude side's IMU heartbeat [s], (0, 10]. 0.02 = 10 periods of a 500 Hz
+  /// heartbeat; the flight stack (stack::SafeLayerParams::flightDefaults) sends it at 100 Hz
+  /// (config::kHeartbeatHz) and allows 0.08 s, 8 periods.
   double imu_timeout_s = 0.02;
   /// Largest distance of a mocap sample from its prediction [m], (0, 100]. Default 0.1: a
   /// healthy track's prediction error is millimetres (noise 0.5 mm; 7 m/s^2 over a 60 ms gap:
