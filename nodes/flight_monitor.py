@@ -29,9 +29,10 @@ The end of the flight: sim_node's ground truth (~truth_file, written atomically)
 as it exists (a file that does not parse is read again for 10 s, then the flight fails). With
 ~recorder (the rosbag record node, "" = none) and ~bag (its bag as the recorder writes it), the
 recorder is then stopped (rosnode kill: rosbag closes its bag, X.bag.active renamed to X.bag) and
-the bag awaited for ~recorder_close_timeout_s (120 s wall); a recorder still running then is ended
+the bag awaited for ~recorder_close_timeout_s (120 s wall), the recorder's threads moved to
+SCHED_OTHER first (a FIFO recorder spinning in its shutdown starves one core); one still running then is ended
 by SIGINT, SIGTERM, SIGKILL (10 s each) and the X.bag.active it left is recovered by reindexing
-(flight_recording.py). The report's "recording" says {bag, pid, closed, close_wait_s, signal,
+(flight_recording.py). The report's "recording" says {bag, pid, demoted_threads, closed, close_wait_s, signal,
 recovered, readable, note}; a bag that is not readable fails the flight, a recovered one is
 said (WARNING) but passes.
 The host's share is reported apart from the control's: sim_node's achieved rtf, in lockstep the

@@ -5,14 +5,19 @@ it left behind (BAG.active, without its index) is recovered with rosbag's reinde
 report says. A flight whose bag is not readable is never reported as recorded.
 
 The steps, all bounded in wall time:
-  1. the recorder's pid is asked over its XML-RPC API (getPid), while it still answers;
+  1. the recorder's pid is asked over its XML-RPC API (getPid), while it still answers, and when
+     it runs on this host its threads are moved from a real-time class (a lockstep flight records
+     at SCHED_FIFO 50) to SCHED_OTHER;
   2. the shutdown request (rosnode kill): rosbag closes its bag (writes the index and renames
      BAG.active to BAG); awaited for close_timeout_s;
   3. if the bag is still open and the recorder runs on this host: SIGINT, then SIGTERM, then
      SIGKILL, each given SIGNAL_GRACE_S to end the process (or close the bag);
   4. once the process is gone: BAG.active alone is reindexed in place and renamed to BAG.
-The recorder has been seen (on one core beside two CPU hogs, at SCHED_FIFO 50) to print
-"Shutdown request received" and then neither answer nor close its bag; step 3 ends it.
+Why step 1: on one core beside two CPU hogs, rosbag record at SCHED_FIFO 50 printed "Shutdown
+request received" and then spun at 90 % of the core for as long as it was let (14 min, until
+killed): a FIFO thread that spins never lets the threads it waits for run on that core, nor
+this monitor (SCHED_RR 50, the same priority), so neither the bag nor step 3 ever came. Its
+shutdown is not time-critical; at SCHED_OTHER it shares the core and finishes.
 """
 import errno
 import os
@@ -50,6 +55,24 @@ class _BoundedSockets(object):
 
     def __exit__(self, *exc):
         socket.setdefaulttimeout(self.previous)
+
+
+def demote_to_normal(pid):
+    """Every real-time (SCHED_FIFO, SCHED_RR) thread of process pid to SCHED_OTHER. Returns how
+    many threads were moved; 0 when none was real-time or the process is not ours to change."""
+    moved = 0
+    try:
+        tids = [int(t) for t in os.listdir("/proc/%d/task" % pid)]
+    except (IOError, OSError, ValueError):
+        return 0
+    for tid in tids:
+        try:
+            if os.sched_getscheduler(tid) in (os.SCHED_FIFO, os.SCHED_RR):
+                os.sched_setscheduler(tid, os.SCHED_OTHER, os.sched_param(0))
+                moved += 1
+        except OSError:  # the thread has ended, or no permission
+            pass
+    return moved
 
 
 def local_pid_of(node, caller="/flight_monitor"):
@@ -114,13 +137,15 @@ def _end_by_signals(pid, bag, is_shutdown, sleep, kill):
 
 
 def stop_recorder(recorder, bag, close_timeout_s, kill_nodes, is_shutdown=lambda: False, sleep=time.sleep,
-                  pid_of=local_pid_of, kill=os.kill, recover=recover_active_bag):
+                  pid_of=local_pid_of, kill=os.kill, recover=recover_active_bag, demote=demote_to_normal):
     """Stops the recorder node and waits for its bag (steps above). kill_nodes: rosnode.kill_nodes.
-    Returns the report's "recording": {bag, pid (None: not on this host, or not known), closed
+    Returns the report's "recording": {bag, pid (None: not on this host, or not known),
+    demoted_threads (moved out of a real-time class before the request), closed
     (by the recorder), close_wait_s, signal (the last one sent, or None), recovered (None: not
     needed), readable, note}."""
     t0 = time.time()
     pid = pid_of(recorder)
+    demoted = demote(pid) if pid is not None else 0
     with _BoundedSockets():
         try:
             _, failed = kill_nodes([recorder])
@@ -135,8 +160,8 @@ def stop_recorder(recorder, bag, close_timeout_s, kill_nodes, is_shutdown=lambda
         sent = _end_by_signals(pid, bag, is_shutdown, sleep, kill)
         closed = bag_closed(bag)
     wait = time.time() - t0
-    rec = {"bag": bag, "pid": pid, "closed": closed, "close_wait_s": wait, "signal": sent, "recovered": None,
-           "readable": closed, "note": ""}
+    rec = {"bag": bag, "pid": pid, "demoted_threads": demoted, "closed": closed, "close_wait_s": wait,
+           "signal": sent, "recovered": None, "readable": closed, "note": ""}
     if closed:
         rec["note"] = "closed by the recorder"
     elif os.path.exists(bag + ".active") and not os.path.exists(bag) and (pid is None or not process_alive(pid)):

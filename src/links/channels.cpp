@@ -29,6 +29,18 @@ Port portOf(Link link) {
                               "group: name the port (portUrl)");
 }
 
+int portOffset(Port port, core::UavId uav) {
+  const int per_uav = 2 + 3 * uav.indexInt();  // after the two device ports, three per UAV
+  switch (port) {
+    case Port::kDeviceDown: return 0;
+    case Port::kDeviceUp: return 1;
+    case Port::kUavImu: return per_uav;
+    case Port::kUavMocap: return per_uav + 1;
+    case Port::kUavUp: return per_uav + 2;
+  }
+  return 0;
+}
+
 Port uplinkOf(core::UavId group) { return group.isUav() ? Port::kUavUp : Port::kDeviceUp; }
 
 namespace {

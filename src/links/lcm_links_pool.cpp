@@ -33,18 +33,6 @@ int LcmLinks::indexFor(const std::string& url) {
   return static_cast<int>(instances_.size()) - 1;
 }
 
-int LcmLinks::slot(Port port, core::UavId uav_id) const {
-  const int per_uav = kDevicePorts + kPortsPerUav * uav_id.indexInt();
-  switch (port) {
-    case Port::kDeviceDown: return 0;
-    case Port::kDeviceUp: return 1;
-    case Port::kUavImu: return per_uav;
-    case Port::kUavMocap: return per_uav + 1;
-    case Port::kUavUp: return per_uav + 2;
-  }
-  return 0;
-}
-
 LcmLinks::LcmLinks(const std::string& base_url, int num_uavs) : num_uavs_(num_uavs) {
   if (num_uavs < 0 || num_uavs > kMaxUavId) {
     throw std::invalid_argument("LcmLinks(" + base_url + "): num_uavs = " + std::to_string(num_uavs) +
@@ -88,7 +76,7 @@ std::size_t LcmLinks::instanceOf(Port port, core::UavId uav_id, const char* who)
     throw std::out_of_range(std::string("LcmLinks::") + who + ": uav id = " + core::to_string(uav_id) +
                             " is out of range [1, " + std::to_string(num_uavs_) + "]");
   }
-  return static_cast<std::size_t>(port_instance_[static_cast<std::size_t>(slot(port, uav_id))]);
+  return static_cast<std::size_t>(port_instance_[static_cast<std::size_t>(portOffset(port, uav_id))]);
 }
 
 lcm::LCM& LcmLinks::port(Port port, core::UavId uav_id) { return *instances_[instanceOf(port, uav_id, "port")].lcm; }

@@ -18,19 +18,6 @@ bool isMemqUrl(const std::string& url) { return url.rfind("memq://", 0) == 0; }
 
 namespace {
 
-// The port's offset from the base port (channels.hpp's table): 2 device ports, then 3 per UAV.
-int portOffset(Port port, core::UavId uav) {
-  const int per_uav = 2 + 3 * uav.indexInt();
-  switch (port) {
-    case Port::kDeviceDown: return 0;
-    case Port::kDeviceUp: return 1;
-    case Port::kUavImu: return per_uav;
-    case Port::kUavMocap: return per_uav + 1;
-    case Port::kUavUp: return per_uav + 2;
-  }
-  return 0;
-}
-
 const char* portName(Port port) {
   switch (port) {
     case Port::kDeviceDown: return "device downlink";

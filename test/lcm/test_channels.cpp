@@ -74,3 +74,17 @@ TEST(Channels, EachLinkIsOnItsPortAndTheLockstepLinksOnEveryPortOfTheirGroup) {
   EXPECT_EQ(ll::channelName(Link::kLockstepClock, UavId(3)), "LOCKSTEP_CLOCK");
   EXPECT_EQ(ll::channelName(Link::kLockstepAck), "LOCKSTEP_ACK");
 }
+
+TEST(Channels, PortOffsetsAreTheTablesAndTileThePortRange) {
+  using ll::Port;
+  EXPECT_EQ(ll::portOffset(Port::kDeviceDown), 0);
+  EXPECT_EQ(ll::portOffset(Port::kDeviceUp), 1);
+  std::vector<int> seen{0, 1};
+  for (int id = 1; id <= 1000; ++id) {
+    ASSERT_EQ(ll::portOffset(Port::kUavImu, UavId(id)), 3 * id - 1);
+    ASSERT_EQ(ll::portOffset(Port::kUavMocap, UavId(id)), 3 * id);
+    ASSERT_EQ(ll::portOffset(Port::kUavUp, UavId(id)), 3 * id + 1);
+    for (Port p : {Port::kUavImu, Port::kUavMocap, Port::kUavUp}) seen.push_back(ll::portOffset(p, UavId(id)));
+  }
+  for (std::size_t k = 0; k < seen.size(); ++k) ASSERT_EQ(seen[k], static_cast<int>(k));  // no gap, no overlap
+}

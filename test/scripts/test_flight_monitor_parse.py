@@ -504,6 +504,41 @@ class EndOfFlight(unittest.TestCase):
         self.assertIn("recovered by reindexing: %d messages" % n, rec["note"])
         flight_judge.judge_recording(flight_judge._PLAIN, rec, 0.3)  # readable: passes
 
+    def test_real_time_recorder_is_moved_to_sched_other_before_it_is_stopped(self):
+        """A recorder at SCHED_FIFO (as in a lockstep flight) is moved to SCHED_OTHER, every thread,
+        before the shutdown request; one that is not real-time is left as it is."""
+        child = subprocess.Popen([sys.executable, "-c", "import threading, time\n"
+                                  "threading.Thread(target=time.sleep, args=(60,), daemon=True).start(); time.sleep(60)"])
+        self.addCleanup(lambda: child.poll() is None and child.kill())
+        time.sleep(0.3)  # both threads started
+        tids = [int(t) for t in os.listdir("/proc/%d/task" % child.pid)]
+        self.assertEqual(len(tids), 2)
+        self.assertEqual(flight_recording.demote_to_normal(child.pid), 0)  # not real-time: untouched
+        try:
+            for t in tids:
+                os.sched_setscheduler(t, os.SCHED_FIFO, os.sched_param(1))
+            real_time = True
+        except PermissionError:  # not permitted here: only the untouched case can be checked
+            real_time = False
+        calls = []
+
+        def demote(pid):
+            calls.append(("demote", pid, [os.sched_getscheduler(t) for t in tids]))
+            return flight_recording.demote_to_normal(pid)
+
+        def kill_nodes(names):
+            calls.append(("kill", [os.sched_getscheduler(t) for t in tids]))
+            return names, []
+        bag = os.path.join(self.dir, "flight.bag")
+        open(bag, "w").close()
+        rec = flight_recording.stop_recorder("/record", bag, 1.0, kill_nodes, pid_of=lambda node: child.pid,
+                                             demote=demote)
+        self.assertEqual(rec["demoted_threads"], 2 if real_time else 0)
+        self.assertEqual([c[0] for c in calls], ["demote", "kill"])  # moved before the request
+        self.assertEqual(calls[1][1], [os.SCHED_OTHER, os.SCHED_OTHER])
+        if real_time:
+            self.assertEqual(calls[0][2], [os.SCHED_FIFO, os.SCHED_FIFO])
+
     def test_recorder_that_ends_on_sigint_is_not_killed(self):
         bag = os.path.join(self.dir, "flight.bag")
         open(bag + ".active", "w").close()

@@ -68,6 +68,11 @@ bool isPerUav(Port port);
 /// uplink port of their group: for them (ambiguous) std::invalid_argument; use portUrl.
 Port portOf(Link link);
 
+/// The offset of `port` of UAV `uav` (ignored for a device port) from the base port, as in the
+/// table above: the two device ports, then three per UAV (0, 1, then 3 id - 1, 3 id, 3 id + 1).
+/// Also the port's slot among the simulator's instances (LcmLinks).
+int portOffset(Port port, core::UavId uav = core::UavId());
+
 /// The uplink port of a group: kUavUp for a UAV (an id >= 1), kDeviceUp for the device (no UAV).
 Port uplinkOf(core::UavId group);
 

@@ -72,15 +72,12 @@ class LcmLinks {
     bool receives = false;
     std::unique_ptr<LcmReader> reader;  // a receiving instance's reader (nullptr: publishes only)
   };
-  static constexpr int kPortsPerUav = 3;
-  static constexpr int kDevicePorts = 2;
   int indexFor(const std::string& url);
-  int slot(Port port, core::UavId uav_id) const;  // index into port_instance_
   // The index into instances_ of port(port, uav_id); `who` names the caller in its error.
   std::size_t instanceOf(Port port, core::UavId uav_id, const char* who) const;
   std::vector<std::unique_ptr<lcm::LCM>> owned_;
   std::vector<Instance> instances_;  // distinct; [0] is the device's downlink
-  std::vector<int> port_instance_;   // per port slot (device ports, then 3 per UAV): index into instances_
+  std::vector<int> port_instance_;   // by portOffset(port, uav): index into instances_
   int num_uavs_ = 0;
   bool any_uav_ = false;             // non-owning constructor: every id on the one instance
 };
