@@ -252,10 +252,13 @@ if(CATKIN_ENABLE_TESTING)
     DEPENDENCIES scenario_runner)
 
   # flight_monitor.py's modules without a ROS master: the observer fed genpy messages, the judge
-  # fed reports that must pass and that must fail, the truth and the recorder awaited.
+  # fed reports that must pass and that must fail, the truth awaited.
   catkin_run_tests_target(script test_flight_monitor_parse test_flight_monitor_parse.xml
     COMMAND "/usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/scripts/test_flight_monitor_parse.py ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_flight_monitor_parse.xml ${CATKIN_DEVEL_PREFIX}/${CATKIN_GLOBAL_PYTHON_DESTINATION}"
     DEPENDENCIES ${PROJECT_NAME}_generate_messages_py)
+  # flight_recording.py: the recorder stopped, demoted, signalled; the bag it leaves reindexed.
+  catkin_run_tests_target(script test_flight_recording test_flight_recording.xml
+    COMMAND "/usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/scripts/test_flight_recording.py ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_flight_recording.xml")
 
   # The ROS real-time infrastructure, with a real ROS master (rostest).
   find_package(rostest REQUIRED)

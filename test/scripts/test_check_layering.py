@@ -17,6 +17,8 @@ import tempfile
 import unittest
 import xml.etree.ElementTree as ET
 
+import unittest_junit  # test/scripts
+
 PKG = os.path.abspath(sys.argv[1]) if len(sys.argv) > 1 else os.getcwd()
 CHECK = os.path.join(PKG, "test", "scripts", "check_layering.py")
 TREE = ("CMakeLists.txt", "cmake", "include", "src", "sim", "nodes")
@@ -117,19 +119,5 @@ class BrokenTree(unittest.TestCase):
 
 
 if __name__ == "__main__":
-    out = sys.argv[2] if len(sys.argv) > 2 else "test_check_layering.xml"
-    suite = unittest.defaultTestLoader.loadTestsFromTestCase(BrokenTree)
-    tests = list(suite)  # the suite forgets its tests as it runs them
-    result = unittest.TextTestRunner(verbosity=2).run(suite)
-    os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
-    cases = []
-    for t in tests:
-        name = t.id().split(".")[-1]
-        fail = [tb for tc, tb in result.failures + result.errors if tc is t]
-        cases.append('<testcase classname="check_layering" name="%s">%s</testcase>' % (
-            name, '<failure message="failed">%s</failure>' % fail[0].replace("&", "&amp;").replace("<", "&lt;")
-            if fail else ""))
-    with open(out, "w") as f:
-        f.write('<?xml version="1.0"?>\n<testsuite name="check_layering" tests="%d" failures="%d" errors="0">%s'
-                '</testsuite>\n' % (len(cases), len(result.failures) + len(result.errors), "".join(cases)))
-    sys.exit(0 if result.wasSuccessful() else 1)
+    sys.exit(unittest_junit.run("check_layering", [BrokenTree], sys.argv[2] if len(sys.argv) > 2
+                                else "test_check_layering.xml"))

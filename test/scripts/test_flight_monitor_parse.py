@@ -2,8 +2,8 @@
 """Test of flight_monitor.py's modules without a ROS master: the observer (nodes/flight_observer.py)
 fed real messages (genpy classes, serialized and deserialized as TCPROS carries them), the judge
 (nodes/flight_judge.py) fed synthetic reports that must pass and ones that must fail, the end of
-the flight (the truth file read when it parses, the recorder's bag awaited), and the parameters'
-names and defaults (flight_monitor.read_params).
+the flight (the truth file read when it parses), and the parameters' names and defaults
+(flight_monitor.read_params). The recorder's end is test_flight_recording.py.
 
     test_flight_monitor_parse.py PACKAGE_SOURCE_DIR JUNIT_XML_OUT [MSG_PYTHONPATH]
 
@@ -15,8 +15,6 @@ import io
 import json
 import os
 import shutil
-import signal
-import subprocess
 import sys
 import tempfile
 import threading
@@ -36,7 +34,7 @@ import flight_injector  # noqa: E402,F401  (imported as the monitor imports it)
 import flight_judge  # noqa: E402
 import flight_monitor  # noqa: E402  (nodes/flight_monitor.py)
 import flight_observer  # noqa: E402
-import flight_recording  # noqa: E402
+import unittest_junit  # noqa: E402  (test/scripts)
 
 
 def received(m):
@@ -51,11 +49,6 @@ def params(**values):
     server = {"~truth_file": "/nonexistent/truth.json"}
     server.update(("~" + k, v) for k, v in values.items())
     return flight_monitor.read_params(lambda name, *default: server[name] if name in server else default[0])
-
-
-def NO_PID(node):
-    """pid_of for a recorder on no host of ours: no signals are sent."""
-    return None
 
 
 class Clock(object):
@@ -433,150 +426,6 @@ class EndOfFlight(unittest.TestCase):
         self.assertIn(path, str(cm.exception))
         self.assertLess(time.time() - t0, 5.0)
 
-    def test_recorder_closes_its_bag(self):
-        bag = os.path.join(self.dir, "flight.bag")
-        open(bag + ".active", "w").close()
-        killed = []
-
-        def kill_nodes(names):
-            killed.extend(names)
-            threading.Timer(0.2, os.rename, (bag + ".active", bag)).start()
-            return names, []
-        rec = flight_recording.stop_recorder("/record", bag, 10.0, kill_nodes, pid_of=NO_PID)
-        self.assertEqual(killed, ["/record"])
-        self.assertTrue(rec["closed"])
-        self.assertEqual(rec["bag"], bag)
-        self.assertGreaterEqual(rec["close_wait_s"], 0.15)
-        self.assertLess(rec["close_wait_s"], 5.0)
-
-    def test_recorder_that_does_not_close(self):
-        bag = os.path.join(self.dir, "flight.bag")
-        open(bag + ".active", "w").close()
-        open(bag, "w").close()  # both: still being written (a bag of an earlier flight)
-        rec = flight_recording.stop_recorder("/record", bag, 0.3, lambda names: ([], names), pid_of=NO_PID)
-        self.assertFalse(rec["closed"])
-        self.assertGreaterEqual(rec["close_wait_s"], 0.3)
-        self.assertFalse(rec["readable"])
-        self.assertIsNone(rec["recovered"])  # BAG is there too: nothing is recovered over it
-        with self.assertRaises(AssertionError) as cm:
-            flight_judge.judge_recording(flight_judge._PLAIN, rec, 0.3)
-        self.assertIn("the recorder did not close %s within 0 s, and it could not be recovered" % bag, str(cm.exception))
-
-    def start_stubborn_recorder(self, bag):
-        """A real child process that writes BAG.active as rosbag record does (chunks, no index
-        yet), then ignores SIGINT and SIGTERM and never closes it."""
-        code = ("import signal, sys, time, genpy, rosbag\n"
-                "from std_msgs.msg import String\n"
-                "signal.signal(signal.SIGINT, signal.SIG_IGN); signal.signal(signal.SIGTERM, signal.SIG_IGN)\n"
-                "b = rosbag.Bag(sys.argv[1] + '.active', 'w', chunk_threshold=2048)\n"
-                "for k in range(300): b.write('/uav1/odom', String(data='x' * 50), genpy.Time(1, 10000000 * k))\n"
-                "b._file.flush(); print('ready', flush=True); time.sleep(120)\n")
-        child = subprocess.Popen([sys.executable, "-c", code, bag], stdout=subprocess.PIPE)
-        self.addCleanup(lambda: child.poll() is None and child.kill())
-        self.assertEqual(child.stdout.readline().strip(), b"ready")
-        return child
-
-    def test_recorder_that_ignores_every_request_is_killed_and_its_bag_recovered(self):
-        bag = os.path.join(self.dir, "flight.bag")
-        child = self.start_stubborn_recorder(bag)
-        reaped = []
-        grace = flight_recording.SIGNAL_GRACE_S
-        flight_recording.SIGNAL_GRACE_S = 0.5
-        self.addCleanup(setattr, flight_recording, "SIGNAL_GRACE_S", grace)
-
-        def kill(pid, sig):
-            os.kill(pid, sig)
-            if sig == signal.SIGKILL:
-                reaped.append(child.wait())  # the zombie reaped, as init does for rosbag
-        rec = flight_recording.stop_recorder("/record", bag, 0.3, lambda names: (names, []),
-                                             pid_of=lambda node: child.pid, kill=kill)
-        self.assertEqual(reaped, [-signal.SIGKILL])
-        self.assertEqual(rec["signal"], "SIGKILL")
-        self.assertFalse(rec["closed"])
-        self.assertTrue(rec["recovered"], rec["note"])
-        self.assertTrue(rec["readable"])
-        self.assertFalse(os.path.exists(bag + ".active"))
-        import rosbag
-        with rosbag.Bag(bag) as b:
-            n = b.get_message_count()
-        self.assertGreater(n, 0)
-        self.assertLessEqual(n, 300)
-        self.assertIn("recovered by reindexing: %d messages" % n, rec["note"])
-        flight_judge.judge_recording(flight_judge._PLAIN, rec, 0.3)  # readable: passes
-
-    def test_real_time_recorder_is_moved_to_sched_other_before_it_is_stopped(self):
-        """A recorder at SCHED_FIFO (as in a lockstep flight) is moved to SCHED_OTHER, every thread,
-        before the shutdown request; one that is not real-time is left as it is."""
-        child = subprocess.Popen([sys.executable, "-c", "import threading, time\n"
-                                  "threading.Thread(target=time.sleep, args=(60,), daemon=True).start(); time.sleep(60)"])
-        self.addCleanup(lambda: child.poll() is None and child.kill())
-        time.sleep(0.3)  # both threads started
-        tids = [int(t) for t in os.listdir("/proc/%d/task" % child.pid)]
-        self.assertEqual(len(tids), 2)
-        self.assertEqual(flight_recording.demote_to_normal(child.pid), 0)  # not real-time: untouched
-        try:
-            for t in tids:
-                os.sched_setscheduler(t, os.SCHED_FIFO, os.sched_param(1))
-            real_time = True
-        except PermissionError:  # not permitted here: only the untouched case can be checked
-            real_time = False
-        calls = []
-
-        def demote(pid):
-            calls.append(("demote", pid, [os.sched_getscheduler(t) for t in tids]))
-            return flight_recording.demote_to_normal(pid)
-
-        def kill_nodes(names):
-            calls.append(("kill", [os.sched_getscheduler(t) for t in tids]))
-            return names, []
-        bag = os.path.join(self.dir, "flight.bag")
-        open(bag, "w").close()
-        rec = flight_recording.stop_recorder("/record", bag, 1.0, kill_nodes, pid_of=lambda node: child.pid,
-                                             demote=demote)
-        self.assertEqual(rec["demoted_threads"], 2 if real_time else 0)
-        self.assertEqual([c[0] for c in calls], ["demote", "kill"])  # moved before the request
-        self.assertEqual(calls[1][1], [os.SCHED_OTHER, os.SCHED_OTHER])
-        if real_time:
-            self.assertEqual(calls[0][2], [os.SCHED_FIFO, os.SCHED_FIFO])
-
-    def test_recorder_that_ends_on_sigint_is_not_killed(self):
-        bag = os.path.join(self.dir, "flight.bag")
-        open(bag + ".active", "w").close()
-        sent = []
-
-        def kill(pid, sig):
-            sent.append(sig)
-            os.rename(bag + ".active", bag)  # rosbag's SIGINT handler closes the bag
-        grace = flight_recording.SIGNAL_GRACE_S
-        flight_recording.SIGNAL_GRACE_S = 5.0
-        self.addCleanup(setattr, flight_recording, "SIGNAL_GRACE_S", grace)
-        rec = flight_recording.stop_recorder("/record", bag, 0.2, lambda names: (names, []),
-                                             pid_of=lambda node: os.getpid(), kill=kill)
-        self.assertEqual(sent, [signal.SIGINT])
-        self.assertEqual((rec["signal"], rec["closed"], rec["readable"], rec["recovered"]), ("SIGINT", True, True, None))
-
-    def test_bag_left_by_a_recorder_that_is_not_a_bag_fails(self):
-        bag = os.path.join(self.dir, "flight.bag")
-        with open(bag + ".active", "w") as f:
-            f.write("not a bag")
-        rec = flight_recording.stop_recorder("/record", bag, 0.2, lambda names: (names, []), pid_of=NO_PID)
-        self.assertEqual((rec["closed"], rec["recovered"], rec["readable"]), (False, False, False))
-        self.assertIn("reindex failed", rec["note"])
-        with self.assertRaises(AssertionError) as cm:
-            flight_judge.judge_recording(flight_judge._PLAIN, rec, 0.2)
-        self.assertIn("could not be recovered: reindex failed", str(cm.exception))
-
-    def test_recorder_already_gone(self):
-        """The recorder cannot be reached (it has exited, or the master is gone): a closed bag is closed."""
-        bag = os.path.join(self.dir, "flight.bag")
-        open(bag, "w").close()
-
-        def kill_nodes(names):
-            raise IOError("master unreachable")
-        rec = flight_recording.stop_recorder("/record", bag, 10.0, kill_nodes, pid_of=NO_PID)
-        self.assertTrue(rec["closed"])
-        self.assertLess(rec["close_wait_s"], 5.0)
-
     def test_params_defaults(self):
         p = params()
         self.assertEqual((p.num_uavs, p.report, p.fault_after_s, p.below_threshold, p.timeout_s, p.stall_timeout_s,
@@ -590,27 +439,5 @@ class EndOfFlight(unittest.TestCase):
             flight_monitor.read_params(lambda name, *default: {}[name] if not default else default[0])
 
 
-def main():
-    junit = sys.argv[2]
-    suite = unittest.TestSuite([t for c in (Observer, Judge, EndOfFlight)
-                                for t in unittest.defaultTestLoader.loadTestsFromTestCase(c)])
-    cases = [(t.id().split(".")[-2], t.id().split(".")[-1]) for t in suite]  # before the run, which empties the suite
-    result = unittest.TextTestRunner(verbosity=2).run(suite)
-    bad = {tuple(t.id().split(".")[-2:]): tb for t, tb in result.failures + result.errors}
-    os.makedirs(os.path.dirname(os.path.abspath(junit)), exist_ok=True)
-    with open(junit, "w") as f:
-        f.write('<?xml version="1.0" encoding="UTF-8"?>\n<testsuite name="test_flight_monitor_parse" tests="%d" '
-                'failures="%d" errors="0">\n' % (len(cases), len(bad)))
-        for c in cases:
-            if c in bad:
-                msg = bad[c].strip().splitlines()[-1].replace("&", "&amp;").replace("<", "&lt;").replace('"', "&quot;")
-                f.write('  <testcase classname="flight_monitor.%s" name="%s"><failure message="%s"/></testcase>\n'
-                        % (c[0], c[1], msg))
-            else:
-                f.write('  <testcase classname="flight_monitor.%s" name="%s"/>\n' % c)
-        f.write("</testsuite>\n")
-    return 0 if result.wasSuccessful() else 1
-
-
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(unittest_junit.run("flight_monitor", [Observer, Judge, EndOfFlight], sys.argv[2]))
