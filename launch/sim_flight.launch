@@ -50,13 +50,15 @@
   <!-- SCHED_FIFO + mlockall when permitted (root). Wall-clock flight: each loop at its own
        priority above roscpp's transport threads (50). Lockstep: the loops and sim_node at 45,
        below the transport threads, so that a message between layers is delivered before the
-       loops run on, and the recorder at 50 with them (it must never fall behind); CPU load of
+       loops run on, and the recorder at 50 with them (round-robin; it must never fall behind); CPU load of
        other programs then cannot delay the flight's messages (docs/realtime.md). -->
   <arg name="realtime" default="true"/>
-  <!-- A launch prefix running the recorder at SCHED_FIFO 50 in a real-time lockstep flight,
-       when permitted (else as it is). -->
-  <arg name="fifo50_prefix" value="bash -c 'chrt -f 50 true 2&gt;/dev/null &amp;&amp; exec chrt -f 50 &quot;$0&quot; &quot;$@&quot;; exec &quot;$0&quot; &quot;$@&quot;'"/>
-  <arg name="observer_prefix" value="$(eval arg('fifo50_prefix') if arg('lockstep') and arg('realtime') else '')"/>
+  <!-- A launch prefix running the recorder at SCHED_RR 50 in a real-time lockstep flight, when
+       permitted (else as it is). Round-robin, not FIFO, as flight_monitor: on one core a thread
+       of rosbag record at SCHED_FIFO 50 busy-waited for its own other threads, which never ran
+       (minutes, at the start of a flight and after the shutdown request; docs/realtime.md). -->
+  <arg name="rr50_prefix" value="bash -c 'chrt -r 50 true 2&gt;/dev/null &amp;&amp; exec chrt -r 50 &quot;$0&quot; &quot;$@&quot;; exec &quot;$0&quot; &quot;$@&quot;'"/>
+  <arg name="observer_prefix" value="$(eval arg('rr50_prefix') if arg('lockstep') and arg('realtime') else '')"/>
   <env if="$(eval not arg('realtime'))" name="SWARM_TELEOP_NO_RT" value="1"/>
   <arg name="lcm_url" default=""/>
   <!-- required: a dying node ends the flight (false in the fault-injection tests). -->

@@ -7,7 +7,7 @@ report says. A flight whose bag is not readable is never reported as recorded.
 The steps, all bounded in wall time:
   1. the recorder's pid is asked over its XML-RPC API (getPid), while it still answers, and when
      it runs on this host its threads are moved from a real-time class (a lockstep flight records
-     at SCHED_FIFO 50) to SCHED_OTHER;
+     at SCHED_RR 50) to SCHED_OTHER;
   2. the shutdown request (rosnode kill): rosbag closes its bag (writes the index and renames
      BAG.active to BAG); awaited for close_timeout_s;
   3. if the bag is still open and the recorder runs on this host: SIGINT, then SIGTERM, then
@@ -16,8 +16,9 @@ The steps, all bounded in wall time:
 Why step 1: on one core beside two CPU hogs, rosbag record at SCHED_FIFO 50 printed "Shutdown
 request received" and then spun at 90 % of the core for as long as it was let (14 min, until
 killed): a FIFO thread that spins never lets the threads it waits for run on that core, nor
-this monitor (SCHED_RR 50, the same priority), so neither the bag nor step 3 ever came. Its
-shutdown is not time-critical; at SCHED_OTHER it shares the core and finishes.
+this monitor (SCHED_RR 50, the same priority), so neither the bag nor step 3 ever came. The
+recorder now runs round-robin, which bounds such a spin to a time slice; its shutdown is not
+time-critical, and at SCHED_OTHER it cannot take the core from the monitor at all.
 """
 import errno
 import os
@@ -73,6 +74,26 @@ def demote_to_normal(pid):
         except OSError:  # the thread has ended, or no permission
             pass
     return moved
+
+
+_POLICY_NAMES = {os.SCHED_OTHER: "SCHED_OTHER", os.SCHED_FIFO: "SCHED_FIFO", os.SCHED_RR: "SCHED_RR",
+                 os.SCHED_BATCH: "SCHED_BATCH", os.SCHED_IDLE: "SCHED_IDLE"}
+
+
+def thread_policies(pid):
+    """{scheduling class name: number of threads} of process pid ({} when it cannot be read)."""
+    counts = {}
+    try:
+        tids = [int(t) for t in os.listdir("/proc/%d/task" % pid)]
+    except (IOError, OSError, ValueError):
+        return counts
+    for tid in tids:
+        try:
+            name = _POLICY_NAMES.get(os.sched_getscheduler(tid), "other")
+        except OSError:  # the thread has ended
+            continue
+        counts[name] = counts.get(name, 0) + 1
+    return counts
 
 
 def local_pid_of(node, caller="/flight_monitor"):
@@ -140,11 +161,13 @@ def stop_recorder(recorder, bag, close_timeout_s, kill_nodes, is_shutdown=lambda
                   pid_of=local_pid_of, kill=os.kill, recover=recover_active_bag, demote=demote_to_normal):
     """Stops the recorder node and waits for its bag (steps above). kill_nodes: rosnode.kill_nodes.
     Returns the report's "recording": {bag, pid (None: not on this host, or not known),
+    policies (its threads' scheduling classes as it recorded, {name: count}; {} without pid),
     demoted_threads (moved out of a real-time class before the request), closed
     (by the recorder), close_wait_s, signal (the last one sent, or None), recovered (None: not
     needed), readable, note}."""
     t0 = time.time()
     pid = pid_of(recorder)
+    policies = thread_policies(pid) if pid is not None else {}
     demoted = demote(pid) if pid is not None else 0
     with _BoundedSockets():
         try:
@@ -160,7 +183,7 @@ def stop_recorder(recorder, bag, close_timeout_s, kill_nodes, is_shutdown=lambda
         sent = _end_by_signals(pid, bag, is_shutdown, sleep, kill)
         closed = bag_closed(bag)
     wait = time.time() - t0
-    rec = {"bag": bag, "pid": pid, "demoted_threads": demoted, "closed": closed, "close_wait_s": wait,
+    rec = {"bag": bag, "pid": pid, "policies": policies, "demoted_threads": demoted, "closed": closed, "close_wait_s": wait,
            "signal": sent, "recovered": None, "readable": closed, "note": ""}
     if closed:
         rec["note"] = "closed by the recorder"

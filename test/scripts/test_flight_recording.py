@@ -46,6 +46,7 @@ class Recording(unittest.TestCase):
             return names, []
         rec = flight_recording.stop_recorder("/record", bag, 10.0, kill_nodes, pid_of=NO_PID)
         self.assertEqual(killed, ["/record"])
+        self.assertEqual((rec["pid"], rec["policies"], rec["demoted_threads"]), (None, {}, 0))
         self.assertTrue(rec["closed"])
         self.assertEqual(rec["bag"], bag)
         self.assertGreaterEqual(rec["close_wait_s"], 0.15)
@@ -136,6 +137,7 @@ class Recording(unittest.TestCase):
         rec = flight_recording.stop_recorder("/record", bag, 1.0, kill_nodes, pid_of=lambda node: child.pid,
                                              demote=demote)
         self.assertEqual(rec["demoted_threads"], 2 if real_time else 0)
+        self.assertEqual(rec["policies"], {"SCHED_FIFO" if real_time else "SCHED_OTHER": 2})  # as it recorded
         self.assertEqual([c[0] for c in calls], ["demote", "kill"])  # moved before the request
         self.assertEqual(calls[1][1], [os.SCHED_OTHER, os.SCHED_OTHER])
         if real_time:

@@ -73,6 +73,25 @@ if [ -f "$out/flight.bag" ] || [ -f "$out/flight.bag.active" ]; then
   cat "$out/check_bag.log"
   add_case bag_has_expected_topics $bag_rc "$out/check_bag.log" "$(awk "BEGIN { printf \"%.3f\", $(date +%s.%N) - $t0 }")"
 fi
+# The recorder of a lockstep flight runs round-robin, SCHED_RR 50, when this host permits
+# real-time classes (at SCHED_FIFO it livelocked on one core; docs/realtime.md), else as it is:
+# every thread of the real rosbag record, as the monitor read them before stopping it.
+if [ -f "$out/report.json" ] && { [ -f "$out/flight.bag" ] || [ -f "$out/flight.bag.active" ]; }; then
+  pol_rc=0 log=$out/recorder_round_robin.log
+  t0=$(date +%s.%N)
+  expect=SCHED_OTHER
+  chrt -r 50 true 2>/dev/null && expect=SCHED_RR
+  /usr/bin/python3 - "$out/report.json" "$expect" > "$log" 2>&1 <<'PY' || pol_rc=1
+import json, sys
+rec = json.load(open(sys.argv[1]))["recording"]
+print("recorder_round_robin: pid %s, threads by class %s, expected all %s" % (rec["pid"], rec["policies"], sys.argv[2]))
+ok = rec["pid"] is not None and list(rec["policies"]) == [sys.argv[2]] and rec["policies"][sys.argv[2]] >= 2
+print("recorder_round_robin: %s" % ("OK" if ok else "FAILED"))
+sys.exit(0 if ok else 1)
+PY
+  cat "$log"
+  add_case recorder_round_robin $pol_rc "$log" "$(awk "BEGIN { printf \"%.3f\", $(date +%s.%N) - $t0 }")"
+fi
 # The stall-and-load flight: the disturbance must really have happened (the flight's own
 # assertions are the monitor's, above): every planned SIGSTOP of the whole flight done, each
 # for at least the planned time and over the flight's processes, and the CPU hogs running.
