@@ -34,6 +34,18 @@ find_package(yaml-cpp REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet-float64)
 
+# The Python package swarm_teleop (python/swarm_teleop: the simulator's wrapper and the Gymnasium
+# environments; docs/python.md), merged with the generated messages: before generate_messages.
+catkin_python_setup()
+# The project's virtual environment (.venv, made by make deps: Gymnasium over Debian's Python and
+# its packages) first on PATH once install/setup.sh is sourced, when it exists.
+set(SWARM_TELEOP_VENV ${PROJECT_SOURCE_DIR}/.venv)
+catkin_add_env_hooks(50.swarm_teleop_venv SHELLS sh DIRECTORY ${PROJECT_SOURCE_DIR}/cmake/env-hooks)
+# The native module swarm_teleop._sim (sim/python) is built with pybind11 (Debian's pybind11-dev)
+# for the interpreter the build runs with (/usr/bin/python3, PYTHON_EXECUTABLE).
+find_package(Python3 REQUIRED COMPONENTS Interpreter Development)
+find_package(pybind11 CONFIG REQUIRED)
+
 # ROS messages and services between the project's own layers (ENU on every topic; msg/*.lcm are
 # the hardware links, generated separately by cmake/swarm_teleop_lcm.cmake).
 add_message_files(DIRECTORY msg FILES
@@ -128,6 +140,14 @@ target_link_libraries(swarm_teleop_ros PUBLIC swarm_teleop_core ${catkin_LIBRARI
 # The deterministic scenario runner: no ROS master, no LCM.
 add_executable(scenario_runner sim/tools/scenario_runner.cpp)
 target_link_libraries(scenario_runner swarm_teleop_sim)
+# swarm_teleop._sim, into the devel space's package (beside the generated messages) and the
+# install space's; it finds libswarm_teleop_sim.so through its RPATH.
+pybind11_add_module(swarm_teleop_python_sim MODULE sim/python/sim_module.cpp)
+target_link_libraries(swarm_teleop_python_sim PRIVATE swarm_teleop_sim)
+set_target_properties(swarm_teleop_python_sim PROPERTIES OUTPUT_NAME _sim
+  LIBRARY_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_PYTHON_DESTINATION}
+  INSTALL_RPATH "$ORIGIN/../../..;${CMAKE_INSTALL_PREFIX}/lib" BUILD_RPATH "${CATKIN_DEVEL_PREFIX}/lib")
+install(TARGETS swarm_teleop_python_sim LIBRARY DESTINATION ${CATKIN_PACKAGE_PYTHON_DESTINATION})
 # The machine's reference for the runner's physics (make bench): raw Bullet, N free bodies.
 add_executable(bench_bullet sim/tools/bench_bullet.cpp)
 target_link_libraries(bench_bullet PRIVATE PkgConfig::BULLET)

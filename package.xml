@@ -36,6 +36,9 @@
   <depend>yaml-cpp</depend>
   <depend>glib</depend>
   <build_depend>message_generation</build_depend>
+  <build_depend>pybind11-dev</build_depend>
+  <build_depend>python3-dev</build_depend>
+  <exec_depend>python3-numpy</exec_depend>
   <exec_depend>message_runtime</exec_depend>
   <exec_depend>rviz</exec_depend>
   <exec_depend>rosbag</exec_depend>
@@ -46,4 +49,5 @@
   <test_depend>rostest</test_depend>
   <test_depend>xvfb</test_depend>
   <test_depend>rt-tests</test_depend>
+  <test_depend>python3-pytest</test_depend>
 </package>

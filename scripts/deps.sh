@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs, idempotently and only what is missing, every Debian 12 package swarm_teleop needs.
 # ROS 1 comes from Debian's own packages (into /usr; there is no /opt/ros). Keep this list in
-# step with package.xml (rosdep keys) -- see docs/dependencies.md. `deps.sh --fuzz`: only the
+# step with package.xml (rosdep keys; README.md says what make deps installs). `deps.sh --fuzz`: only the
 # extra packages of make fuzz (clang-14, libFuzzer).
 set -euo pipefail
 PKGS=(
@@ -24,6 +24,8 @@ PKGS=(
   # tests, headless display, real-time measurement, plots
   libgtest-dev libgmock-dev googletest xvfb x11-utils imagemagick rt-tests python3-matplotlib python3-numpy python3-pil
   python3-yaml iproute2 procps python3-nav-msgs
+  # the Python module (pybind11) and its tests; python3-venv for the project's .venv (Gymnasium)
+  pybind11-dev python3-dev python3-pytest python3-venv
 )
 # make fuzz only (scripts/fuzz.sh): clang with libFuzzer and the sanitizers.
 if [ "${1:-}" = "--fuzz" ]; then
@@ -37,6 +39,7 @@ for p in "${PKGS[@]}"; do
 done
 if [ ${#missing[@]} -eq 0 ]; then
   echo "deps: all ${#PKGS[@]} packages present"
+  [ "${1:-}" = "--fuzz" ] || bash "$(dirname "$0")/python_venv.sh"
   exit 0
 fi
 if [ "$(id -u)" -ne 0 ]; then
@@ -48,4 +51,5 @@ echo "deps: installing ${#missing[@]} missing packages: ${missing[*]}"
 export DEBIAN_FRONTEND=noninteractive
 $SUDO apt-get update -qq
 $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+[ "${1:-}" = "--fuzz" ] || bash "$(dirname "$0")/python_venv.sh"
 echo "deps: done"

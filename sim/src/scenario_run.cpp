@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 #include <utility>
 
 #include "swarm_teleop/core/rotation.hpp"
@@ -65,9 +66,9 @@ double seconds(Clock::time_point a, Clock::time_point b) {
 }
 
 /// One run: the plant, the master, N UAV stacks and their links, stepped on the schedule.
-class ScenarioRun {
+class Runner {
  public:
-  ScenarioRun(const Scenario& sc, const RunOptions& opt)
+  Runner(const Scenario& sc, const RunOptions& opt)
       : sc_(sc),
         opt_(opt),
         sched_(RunSchedule::of(sc)),
@@ -92,40 +93,64 @@ class ScenarioRun {
     }
   }
 
-  RunSummary run() {
-    const auto wall0 = Clock::now();
-    auto next_progress = wall0 + period(opt_.progress_period_wall_s);
+  bool done() const { return tick_ > sched_.ticks; }
+  long long ticks() const { return tick_; }
+  const RunSchedule& schedule() const { return sched_; }
+  Plant& plant() { return plant_; }
+
+  /// n physics steps of base ticks (the last tick, which has no physics step, included when
+  /// reached). Returns the physics steps taken.
+  long long step(long long n) {
+    const auto w0 = Clock::now();
+    step_w0_ = w0;
+    if (tick_ == 0) next_progress_ = w0 + period(opt_.progress_period_wall_s);
+    const long long div = sched_.div_physics;
+    long long end = std::min(tick_ + n * div, sched_.ticks + 1);
+    if (end == sched_.ticks) end = sched_.ticks + 1;  // the duration reached: its tick too
+    const long long physics0 = acc_.S.ticks_physics;
+    while (tick_ < end) tickOnce(tick_++);
+    step_wall_s_ += seconds(w0, Clock::now());
+    return static_cast<long long>(acc_.S.ticks_physics - physics0);
+  }
+
+  RunSummary finishRun() {
     const RunSchedule& c = sched_;
-    for (long long tick = 0; tick <= c.ticks; ++tick) {
-      const double t = static_cast<double>(tick) / static_cast<double>(c.base_hz);
-      const bool do_master = tick % c.div_master == 0, do_vp = tick % c.div_vp == 0;
-      if (do_master || do_vp) timed(&acc_.S.wall_master_s, [&] { stepLinksAndMaster(t, do_master); });
-      if (do_vp) timed(&acc_.S.wall_vp_s, [&] { stepVp(t); });
-      if (tick % c.div_position == 0) timed(&acc_.S.wall_position_s, [&] { stepPosition(t); });
-      if (tick % c.div_safe == 0) timed(&acc_.S.wall_safe_s, [&] { stepSafe(t); });
-      if (tick % c.div_attitude == 0) timed(&acc_.S.wall_attitude_s, [&] { stepAttitude(t); });
-      if (tick % c.div_physics == 0 && tick < c.ticks) timed(&acc_.S.wall_physics_s, [&] { stepPhysics(); });
-      if (tick % c.div_figures == 0)
-        timed(&acc_.S.wall_figures_s, [&] { observeFigures(t); });
-      if (log_.due(tick, c.base_hz)) {
-        timed(&acc_.S.wall_log_s, [&] { log_.write(t, plant_, team_, master_); });
-        ++acc_.S.log_rows;
-      }
-      if (opt_.progress && (tick & 1023) == 0 && Clock::now() >= next_progress) {
-        progress(t, seconds(wall0, Clock::now()));
-        next_progress = Clock::now() + period(opt_.progress_period_wall_s);
-      }
-    }
     RunSummary S = finish();
     S.proximity_active_vp_steps = team_.proximityActiveSteps();
-    S.wall_time_s = seconds(wall0, Clock::now());
+    S.wall_time_s = step_wall_s_;
     S.ticks_physics_shortcut = plant_.shortcutStepCount();
-    S.sim_time_s = static_cast<double>(c.ticks) / static_cast<double>(c.base_hz);
+    S.sim_time_s = static_cast<double>(std::min(tick_, c.ticks)) / static_cast<double>(c.base_hz);
     S.uav_seconds_per_wall_second = S.wall_time_s > 0 ? N_ * S.sim_time_s / S.wall_time_s : 0.0;
     return S;
   }
 
+  RunState state() const;
+  double t_s() const { return static_cast<double>(acc_.S.ticks_physics) / sc_.rates.physics_hz; }
+
  private:
+  /// One base tick: the loops due at it, in the header's order.
+  void tickOnce(long long tick) {
+    const RunSchedule& c = sched_;
+    const double t = static_cast<double>(tick) / static_cast<double>(c.base_hz);
+    const bool do_master = tick % c.div_master == 0, do_vp = tick % c.div_vp == 0;
+    if (do_master || do_vp) timed(&acc_.S.wall_master_s, [&] { stepLinksAndMaster(t, do_master); });
+    if (do_vp) timed(&acc_.S.wall_vp_s, [&] { stepVp(t); });
+    if (tick % c.div_position == 0) timed(&acc_.S.wall_position_s, [&] { stepPosition(t); });
+    if (tick % c.div_safe == 0) timed(&acc_.S.wall_safe_s, [&] { stepSafe(t); });
+    if (tick % c.div_attitude == 0) timed(&acc_.S.wall_attitude_s, [&] { stepAttitude(t); });
+    if (tick % c.div_physics == 0 && tick < c.ticks) timed(&acc_.S.wall_physics_s, [&] { stepPhysics(); });
+    if (tick % c.div_figures == 0)
+      timed(&acc_.S.wall_figures_s, [&] { observeFigures(t); });
+    if (log_.due(tick, c.base_hz)) {
+      timed(&acc_.S.wall_log_s, [&] { log_.write(t, plant_, team_, master_); });
+      ++acc_.S.log_rows;
+    }
+    if (opt_.progress && (tick & 1023) == 0 && Clock::now() >= next_progress_) {
+      progress(t, step_wall_s_ + seconds(step_w0_, Clock::now()));
+      next_progress_ = Clock::now() + period(opt_.progress_period_wall_s);
+    }
+  }
+
   static Clock::duration period(double s) {
     return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
   }
@@ -377,11 +402,99 @@ class ScenarioRun {
   RunSummaryAccumulator acc_;
   RunLogWriter log_;
   FigureSample sample_;  ///< the figure tick's values, reused
+  long long tick_ = 0;   ///< the next base tick to run
+  double step_wall_s_ = 0.0;  ///< wall time inside step() [s]
+  Clock::time_point step_w0_, next_progress_;
 };
+
+RunState Runner::state() const {
+  RunState r;
+  const auto n = static_cast<std::size_t>(N_);
+  r.physics_steps = acc_.S.ticks_physics;
+  r.t_s = t_s();
+  r.done = done();
+  for (auto* v : {&r.pos_ned_m, &r.vel_ned_mps, &r.rpy_rad, &r.est_pos_ned_m, &r.est_vel_ned_mps, &r.est_rpy_rad,
+                  &r.vp_pos_ned_m, &r.vp_vel_ned_mps})
+    v->resize(n);
+  r.obstacle_distance_m.assign(n, std::numeric_limits<double>::infinity());
+  r.safe_mode.resize(n);
+  r.taken_over.resize(n);
+  for (int i = 0; i < N_; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    const core::RigidBodyState x = plant_.truth(i);
+    r.pos_ned_m[k] = x.pos_ned_m;
+    r.vel_ned_mps[k] = x.vel_ned_mps;
+    r.rpy_rad[k] = core::eulerFromRotation(x.R_body_to_ned);
+    const stack::UavStack& u = team_.uav(i);
+    const core::UavState& est = u.position.output().state;
+    r.est_pos_ned_m[k] = est.pos_ned_m;
+    r.est_vel_ned_mps[k] = est.vel_ned_mps;
+    const core::RollPitchEstimate& rp = u.attitude.output().estimate;
+    r.est_rpy_rad[k] = Vec3(rp.roll_rad, rp.pitch_rad, est.yaw_rad);
+    r.vp_pos_ned_m[k] = team_.vpPosition(i);
+    r.vp_vel_ned_mps[k] = u.vp.vp().state().dp_ned_mps;
+    for (const core::Obstacle& o : sc_.obstacles)
+      if (o.kind() != core::ObstacleKind::kPlane)
+        r.obstacle_distance_m[k] = std::min(r.obstacle_distance_m[k], o.distance_m(x.pos_ned_m));
+    r.safe_mode[k] = core::toString(u.safe.status().mode);
+    r.taken_over[k] = uavs_[k].taken_over;
+    r.takeovers += uavs_[k].taken_over;
+  }
+  for (const auto& e : sc_.formation.edges)
+    r.max_edge_error_m = std::max(r.max_edge_error_m,
+                                  std::abs((r.pos_ned_m[e.i] - r.pos_ned_m[e.j]).norm() - e.desired_m));
+  r.q_m = plant_.device().q_m();
+  r.qdot_mps = plant_.device().qdot_mps();
+  r.tau_N = master_.force_N();
+  r.hand_force_N = plant_.handForce_N();
+  r.hand_target_m = plant_.hand().target_m(r.t_s);
+  r.E_J = master_.pspm().E_J();
+  r.uav_uav_contacts = plant_.contacts().uav_uav_events;
+  r.uav_obstacle_contacts = plant_.contacts().uav_obstacle_events;
+  r.separations = acc_.separationsSoFar();
+  return r;
+}
 
 }  // namespace
 
-RunSummary runScenario(const Scenario& sc, const RunOptions& opt) { return ScenarioRun(sc, opt).run(); }
+struct ScenarioRun::Impl {
+  Impl(const Scenario& scenario, const RunOptions& options) : sc(scenario), opt(options), run(sc, opt) {}
+  const Scenario sc;
+  const RunOptions opt;
+  Runner run;
+  bool finished = false;
+};
+
+ScenarioRun::ScenarioRun(const Scenario& scenario, const RunOptions& options)
+    : impl_(std::make_unique<Impl>(scenario, options)) {}
+ScenarioRun::~ScenarioRun() = default;
+
+long long ScenarioRun::step(long long n_physics_steps) {
+  if (impl_->finished) throw std::logic_error("ScenarioRun::step: the run is finished");
+  if (n_physics_steps < 1) throw std::invalid_argument("ScenarioRun::step: n_physics_steps must be >= 1");
+  return impl_->run.step(n_physics_steps);
+}
+void ScenarioRun::runToEnd() {
+  while (!done()) step(std::numeric_limits<int>::max());
+}
+bool ScenarioRun::done() const { return impl_->run.done(); }
+double ScenarioRun::t_s() const { return impl_->run.t_s(); }
+double ScenarioRun::duration_s() const { return impl_->sc.duration_s; }
+double ScenarioRun::physicsPeriod_s() const { return 1.0 / impl_->sc.rates.physics_hz; }
+bool ScenarioRun::setHandTarget(const Vec3& target_m) { return impl_->run.plant().hand().setTargetOverride(target_m); }
+void ScenarioRun::clearHandTarget() { impl_->run.plant().hand().clearTargetOverride(); }
+RunState ScenarioRun::state() const { return impl_->run.state(); }
+RunSummary ScenarioRun::finish() {
+  if (impl_->finished) throw std::logic_error("ScenarioRun::finish: called twice");
+  impl_->finished = true;
+  return impl_->run.finishRun();
+}
+
+RunSummary runScenario(const Scenario& sc, const RunOptions& opt) {
+  ScenarioRun run(sc, opt);
+  run.runToEnd();
+  return run.finish();
+}
 
 }  // namespace sim
 }  // namespace swarm_teleop

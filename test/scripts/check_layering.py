@@ -39,6 +39,7 @@ LAYERS = {
             r"(Eigen/|yaml-cpp/|btBulletDynamicsCommon\.h)", "swarm_teleop_sim"),
     "sim_lcm": (["sim/include/swarm_teleop/sim/lcm", "sim/lcm"],
                 ["core", "stack", "wire", "config", "sim", "links", "lcm_types"], r"lcm/", "swarm_teleop_sim_lcm"),
+    "sim_python": (["sim/python"], ["core", "stack", "wire", "config", "sim"], r"(Eigen/|pybind11/)", None),
     "sim_tools": (["sim/tools"], ["core", "stack", "wire", "config", "sim", "links", "sim_lcm", "lcm_types"],
                   r"(lcm/|btBulletDynamicsCommon\.h)", None),
     "frames": (["include/swarm_teleop/adapters/frames.hpp"], ["core"], r"Eigen/", "swarm_teleop_frames"),
@@ -163,7 +164,7 @@ def parse_cmake(pkg):
         if len(args) > 2 and args[0] == "REMOVE_ITEM" and args[1] in globs:
             globs[args[1]] -= set(args[2:])
     sources, links = {}, {}
-    for cmd in ("add_library", "add_executable"):
+    for cmd in ("add_library", "add_executable", "pybind11_add_module"):
         for args in cmake_calls(text, cmd):
             files = set()
             for a in args[1:]:

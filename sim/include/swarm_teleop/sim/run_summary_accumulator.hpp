@@ -47,6 +47,9 @@ class RunSummaryAccumulator {
   /// g_edges the edges of G (each pair once).
   void finish(const std::vector<core::Vec3>& x_end_ned_m, std::uint64_t g_edges);
 
+  /// Separation episodes up to the last observe() (FlightFigures::separations()).
+  std::uint64_t separationsSoFar() const { return figures_.separations(); }
+
   RunSummary S;  ///< the counters and wall times the runner adds to directly
 
  private:

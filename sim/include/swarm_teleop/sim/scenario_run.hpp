@@ -26,16 +26,23 @@
 //
 // The master <-> UAV network: one NetworkLink per UAV and direction (delay, jitter, loss,
 // reordering, duplication), streams seeded from the scenario seed.
+//
+// Two ways to fly it: runScenario() to the end (the runner), or a ScenarioRun stepped by its
+// caller (the Python module, docs/python.md), which may move the hand's target between steps.
+// Stepped with the scripted hand, a ScenarioRun takes exactly runScenario()'s ticks, so its
+// log.csv is byte-identical to the runner's.
 #pragma once
 
 #include <cstdint>
 #include <cstdio>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "swarm_teleop/core/uav_id.hpp"
 #include "swarm_teleop/sim/flight_figures.hpp"
 #include "swarm_teleop/sim/run_log_writer.hpp"  // logHeader: log.csv's columns
+#include "swarm_teleop/sim/run_state.hpp"
 #include "swarm_teleop/sim/scenario.hpp"
 
 namespace swarm_teleop {
@@ -144,6 +151,46 @@ struct RunSummary {
   double wall_master_s = 0.0, wall_vp_s = 0.0, wall_position_s = 0.0, wall_safe_s = 0.0, wall_attitude_s = 0.0,
          wall_physics_s = 0.0, wall_log_s = 0.0, wall_figures_s = 0.0;
   std::vector<UavOutcome> uavs;  ///< per UAV, in id order
+};
+
+/// One run, stepped by its caller. The base tick loop of the header comment, executed a whole
+/// number of physics steps at a time; between steps the plant is at t_s() and every loop has
+/// run at each of its ticks before t_s(). Not thread-safe; distinct runs share nothing.
+class ScenarioRun {
+ public:
+  /// Copies scenario and options (options.log and .progress are borrowed; they must outlive
+  /// the run). Throws ScenarioError on an impossible schedule or log rate.
+  ScenarioRun(const Scenario& scenario, const RunOptions& options);
+  ~ScenarioRun();
+  ScenarioRun(const ScenarioRun&) = delete;
+  ScenarioRun& operator=(const ScenarioRun&) = delete;
+
+  /// Advances by n >= 1 physics steps (fewer at the end: the run stops at the duration, after
+  /// the last tick's loops and log row). Returns the physics steps taken. Throws
+  /// std::logic_error after finish().
+  long long step(long long n_physics_steps);
+  /// Steps to the end.
+  void runToEnd();
+  bool done() const;
+  double t_s() const;               ///< the plant's simulated time [s]
+  double duration_s() const;
+  double physicsPeriod_s() const;   ///< 1 / physics_hz [s]
+
+  /// The hand's target from the next step on [m], device frame, each component in
+  /// [-0.2, 0.2] (HumanHand::setTargetOverride). Returns false (and keeps the previous target)
+  /// for a non-finite or out-of-range target.
+  bool setHandTarget(const core::Vec3& target_m);
+  /// Back to the scenario's operator script.
+  void clearHandTarget();
+
+  RunState state() const;
+  /// The summary of the run so far (the whole run once done()); once: the run cannot be
+  /// stepped after it. wall_time_s is the wall time spent inside step().
+  RunSummary finish();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
 };
 
 /// Runs the scenario to scenario.duration_s. Throws ScenarioError on an impossible schedule.
