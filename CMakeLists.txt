@@ -280,6 +280,10 @@ if(CATKIN_ENABLE_TESTING)
   catkin_run_tests_target(script test_flight_recording test_flight_recording.xml
     COMMAND "/usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/scripts/test_flight_recording.py ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_flight_recording.xml")
 
+  # The Python module and the Gymnasium environments (test/python, pytest) on the install space.
+  catkin_run_tests_target(script test_python test_python.xml
+    COMMAND "bash ${PROJECT_SOURCE_DIR}/test/scripts/test_python.sh ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_python.xml")
+
   # The ROS real-time infrastructure, with a real ROS master (rostest).
   find_package(rostest REQUIRED)
   add_rostest_gtest(test_periodic_loop test/ros/periodic_loop.test test/ros/test_periodic_loop.cpp)

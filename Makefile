@@ -3,7 +3,8 @@
 #   make build   colcon build of the catkin package swarm_teleop
 #   make test    deps + build + every test; prints "N passed, N failed"
 #   make demo    deps + build + the main job (see README.md)
-#   make bench   deps + build + the scenario-runner benchmark, then the wall-clock flight over the
+#   make bench   deps + build + the scenario-runner benchmark, the Python module's and the Gymnasium
+#                environment's (scripts/bench_python.py), then the wall-clock flight over the
 #                multi-host bed (CPU per process and host, hop latencies; root); prints figures,
 #                never fails on time
 #   make bench-flight  the ROS flight beside cyclictest: latency, CPU, memory (needs make build; root)
@@ -23,8 +24,8 @@ export ROS_MASTER_URI ?= http://localhost:11311
 
 .PHONY: deps build test test-realtime demo bench bench-flight campaign fuzz soak soak-asan clean help
 
-help:
-	@sed -n '2,15p' Makefile
+help:  # the header above, up to its last comment line
+	@awk 'NR > 1 && !/^#/ { exit } NR > 1' Makefile
 
 deps:
 	@bash scripts/deps.sh
@@ -55,6 +56,7 @@ demo: build
 
 bench: build
 	@bash scripts/bench_runner.sh install/swarm_teleop/lib/swarm_teleop/scenario_runner
+	@. install/setup.sh && python3 scripts/bench_python.py --repeats 7
 	@bash scripts/bench_multihost.sh
 
 # The Monte Carlo campaign's runs (seeds 1..CAMPAIGN_RUNS); resumable: the same command again

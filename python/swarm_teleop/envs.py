@@ -27,8 +27,8 @@ minus 0.001 per N^2 of the hand's force (effort); plus 10 once the team is throu
 Terminated: through (every UAV past the scenario's pass line), or a contact, or a separation.
 Truncated: at the scenario's duration (30 s).
 
-reset(seed=s) is deterministic: s is the scenario's seed (every sensor-noise and network
-stream), and with randomize=True (gym.make(..., randomize=True)) it also draws the start
+reset(seed=s) is deterministic: s modulo (2e9 + 1) is the scenario's seed (every sensor-noise
+and network stream; without s, one is drawn from the environment's generator), and with randomize=True (gym.make(..., randomize=True)) it also draws the start
 (+-1 m North, +-1.5 m East) and, in the passage, the gap's position (+-1 m East), from s.
 info holds the state's figures (t_s, contacts, separations, takeovers, through).
 """
@@ -47,6 +47,8 @@ except ImportError as e:  # the environments need gymnasium; the simulator does 
 
 import yaml
 
+_sim = None  # swarm_teleop._sim, imported by the first environment
+
 CONTROL_PERIOD_S = 0.02
 OBSTACLE_DISTANCE_CAP_M = 10.0
 GOAL_BEYOND_LINE_M = 1.5
@@ -54,6 +56,7 @@ CONTACT_PENALTY = 10.0
 SEPARATION_PENALTY = 10.0
 EFFORT_WEIGHT = 0.001
 THROUGH_BONUS = 10.0
+MAX_SCENARIO_SEED = 2000000000  # a scenario's seed is in [0, 2e9]
 
 
 def scenario_dir():
@@ -81,6 +84,8 @@ class TeleopEnv(gym.Env):
     def __init__(self, scenario_file, randomize=False, overrides=None, gap=False):
         from swarm_teleop.sim import Sim  # the native module, loaded here and not at registration
         self._Sim = Sim
+        global _sim
+        from swarm_teleop import _sim
         path = scenario_file if os.path.isabs(scenario_file) else os.path.join(scenario_dir(), scenario_file)
         with open(path) as f:
             self._base = yaml.safe_load(f)
@@ -96,6 +101,7 @@ class TeleopEnv(gym.Env):
             raise ValueError("%s: the environment needs report.pass_line_north_m (where 'through' is)" % path)
         probe.physics_steps_of(CONTROL_PERIOD_S)  # the scenario's physics rate divides the control period
         self.action_space = spaces.Box(-h, h, shape=(3,), dtype=np.float32)
+        self._low, self._high = self.action_space.low.astype(np.float64), self.action_space.high.astype(np.float64)
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(17,), dtype=np.float32)
         self.sim = None
 
@@ -122,46 +128,44 @@ class TeleopEnv(gym.Env):
         return d
 
     def _observe(self, s):
-        c = s["uav_pos_ned_m"].mean(axis=0)
-        v = s["uav_vel_ned_mps"].mean(axis=0)
-        near = min(float(s["obstacle_distance_m"].min()), OBSTACLE_DISTANCE_CAP_M)
-        return np.concatenate([s["device_q_m"], s["device_qdot_mps"], s["device_tau_N"], c - self._goal, v,
-                               [near, s["max_edge_error_m"]]]).astype(np.float32), c
+        """The observation (see the module's doc) and the centroid's distance to the goal [m]."""
+        return _sim.operator_observation(s, self._goal, OBSTACLE_DISTANCE_CAP_M)
 
-    def _info(self, s, through):
-        return {"t_s": s["t_s"], "contacts": int(s["contacts_uav_uav"] + s["contacts_uav_obstacle"]),
-                "separations": int(s["separations"]), "takeovers": int(s["takeovers"]), "through": through}
+    @staticmethod
+    def _info(s, through):
+        return {"t_s": s.t_s, "contacts": s.contacts_uav_uav + s.contacts_uav_obstacle,
+                "separations": s.separations, "takeovers": s.takeovers, "through": through}
 
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
         if seed is None:
-            seed = int(self.np_random.integers(1, 2**31 - 1))
+            seed = int(self.np_random.integers(0, MAX_SCENARIO_SEED + 1))
+        seed = int(seed) % (MAX_SCENARIO_SEED + 1)  # the scenario's seed range
         if self.sim is not None:
             self.sim.close()
         self.sim = self._Sim(self._scenario(seed), overrides=self._overrides, base_dir=self._base_dir, log_rate_hz=0)
         s = self.sim.state()
-        obs, c = self._observe(s)
-        self._dist = float(np.linalg.norm(c - self._goal))
+        obs, self._dist = self._observe(s)
         self._contacts, self._separations, self._through = 0, 0, False
         return obs, self._info(s, False)
 
     def step(self, action):
         if self.sim is None:
             raise RuntimeError("step() before reset()")
-        a = np.clip(np.asarray(action, dtype=float).reshape(3), self.action_space.low, self.action_space.high)
+        a = np.minimum(np.maximum(np.asarray(action, dtype=np.float64).reshape(3), self._low), self._high)
         s = self.sim.step(CONTROL_PERIOD_S, hand_target_m=a)
-        obs, c = self._observe(s)
-        dist = float(np.linalg.norm(c - self._goal))
-        contacts = int(s["contacts_uav_uav"] + s["contacts_uav_obstacle"])
-        seps = int(s["separations"])
-        through = bool((s["uav_pos_ned_m"][:, 0] > self._line).all())
+        obs, dist = self._observe(s)
+        contacts = s.contacts_uav_uav + s.contacts_uav_obstacle
+        seps = s.separations
+        through = s.min_north_m > self._line
+        f = s.hand_force_N
         reward = (self._dist - dist) - CONTACT_PENALTY * (contacts - self._contacts) \
-            - SEPARATION_PENALTY * (seps - self._separations) - EFFORT_WEIGHT * float(s["hand_force_N"] @ s["hand_force_N"])
+            - SEPARATION_PENALTY * (seps - self._separations) - EFFORT_WEIGHT * float(f @ f)
         if through and not self._through:
             reward += THROUGH_BONUS
         self._dist, self._contacts, self._separations, self._through = dist, contacts, seps, through
         terminated = through or contacts > 0 or seps > 0
-        truncated = bool(s["done"]) and not terminated
+        truncated = s.done and not terminated
         return obs, float(reward), terminated, truncated, self._info(s, through)
 
     def close(self):

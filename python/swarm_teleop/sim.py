@@ -71,15 +71,7 @@ def load_scenario(scenario, overrides=None, plant=None, base_dir=None):
     return _sim.load_scenario(os.fspath(scenario), sets, plants)
 
 
-class State(dict):
-    """The run's state between steps: a dict of NumPy arrays and numbers whose keys are also
-    attributes (state.uav_pos_ned_m). Per-UAV arrays are (N, 3) or (N,), in id order (row 0 is
-    UAV 1)."""
-
-    __getattr__ = dict.__getitem__
-
-    def __dir__(self):
-        return list(self.keys())
+State = _sim.State  # the run's state between steps; docs/python.md lists its attributes
 
 
 class Sim:
@@ -90,6 +82,7 @@ class Sim:
         self.scenario = load_scenario(scenario, overrides, plant, base_dir)
         self._run = _sim.Run(self.scenario, None if log_path is None else os.fspath(log_path), float(log_rate_hz))
         self._summary = None
+        self._steps_of = {}
 
     # --- what the scenario is
     @property
@@ -116,26 +109,25 @@ class Sim:
     # --- stepping
     def physics_steps_of(self, dt_s):
         """dt_s as a whole number (>= 1) of physics steps; ValueError otherwise."""
-        n = float(dt_s) * self.scenario.physics_hz
-        k = int(round(n))
-        if not np.isfinite(n) or k < 1 or abs(n - k) > 1e-6 * max(1.0, n):
-            raise ValueError("dt_s = %r s is not a whole number (>= 1) of physics steps of %g s"
-                             % (dt_s, 1.0 / self.scenario.physics_hz))
+        k = self._steps_of.get(dt_s)
+        if k is None:
+            n = float(dt_s) * self.scenario.physics_hz
+            k = int(round(n)) if np.isfinite(n) else 0
+            if k < 1 or abs(n - k) > 1e-6 * max(1.0, n):
+                raise ValueError("dt_s = %r s is not a whole number (>= 1) of physics steps of %g s"
+                                 % (dt_s, 1.0 / self.scenario.physics_hz))
+            self._steps_of[dt_s] = k
         return k
 
     def step(self, dt_s, hand_target_m=None):
         """Advances dt_s (a whole number of physics steps; less at the end) with the hand pulling
-        to hand_target_m (device frame [m], each component in [-0.2, 0.2]) or, when None, to the
-        scenario's operator script. Returns the State."""
-        n = self.physics_steps_of(dt_s)
-        self.set_hand_target(hand_target_m)
-        if self._run.done:
-            raise RuntimeError("the run has reached its end (t = %g s)" % self._run.t_s)
-        self._run.step(n)
-        return self.state()
+        to hand_target_m (device frame [m], 3 values each in [-0.2, 0.2]) or, when None, to the
+        scenario's operator script. Returns the State. ValueError on a bad dt_s or target (the
+        run is then unchanged), RuntimeError once the run has reached its end."""
+        return self._run.step_state(self.physics_steps_of(dt_s), hand_target_m)
 
     def set_hand_target(self, hand_target_m):
-        """The hand's target from now on (None: the script's)."""
+        """The hand's target from now on (None: the script's); ValueError on a bad target."""
         if hand_target_m is None:
             self._run.clear_hand_target()
             return
@@ -145,7 +137,8 @@ class Sim:
                              % (hand_target_m,))
 
     def state(self):
-        return State(self._run.state())
+        """The State now (a copy; its arrays are made when read)."""
+        return self._run.state()
 
     def run(self):
         """Flies to the end with the scripted hand and returns the summary (summary.json as a dict)."""

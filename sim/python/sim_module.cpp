@@ -6,18 +6,22 @@
 //   Run(scenario, log_path=None, log_rate_hz=100.0)            (ValueError on a bad rate, OSError on the log)
 //     .step(n_physics_steps) -> steps taken   .run_to_end()    (both release the GIL)
 //     .set_hand_target(x, y, z) -> bool       .clear_hand_target()
-//     .state() -> dict of NumPy arrays (NED world, device frame, SI; units in the names)
+//     .step_state(n_physics_steps, hand_target_m=None) -> State   (the hand's target, then step)
+//     .state() -> State: NumPy arrays on access (NED world, device frame, SI; units in the names)
 //     .finish() -> summary.json's text         (closes the log)
 //
 // The GIL is released inside a Run (a mutex keeps one caller at a time in it); distinct Runs
 // share nothing, so several step in parallel threads.
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
+#include <pybind11/eigen.h>
 #include <pybind11/stl.h>
 
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <algorithm>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <stdexcept>
@@ -60,37 +64,72 @@ py::array_t<double> vec(const Vec3& v) {
   return a;
 }
 
+/// The state's attributes, each with its name (frame and unit in it) and its conversion; the
+/// one list behind both State's properties and State.as_dict().
+using Field = std::pair<const char*, std::function<py::object(const RunState&)>>;
+const std::vector<Field>& stateFields() {
+  static const std::vector<Field> f = {
+      {"t_s", [](const RunState& s) { return py::cast(s.t_s); }},
+      {"physics_steps", [](const RunState& s) { return py::cast(s.physics_steps); }},
+      {"done", [](const RunState& s) { return py::cast(s.done); }},
+      {"uav_pos_ned_m", [](const RunState& s) { return py::object(rows(s.pos_ned_m)); }},
+      {"uav_vel_ned_mps", [](const RunState& s) { return py::object(rows(s.vel_ned_mps)); }},
+      {"uav_rpy_rad", [](const RunState& s) { return py::object(rows(s.rpy_rad)); }},
+      {"est_pos_ned_m", [](const RunState& s) { return py::object(rows(s.est_pos_ned_m)); }},
+      {"est_vel_ned_mps", [](const RunState& s) { return py::object(rows(s.est_vel_ned_mps)); }},
+      {"est_rpy_rad", [](const RunState& s) { return py::object(rows(s.est_rpy_rad)); }},
+      {"vp_pos_ned_m", [](const RunState& s) { return py::object(rows(s.vp_pos_ned_m)); }},
+      {"vp_vel_ned_mps", [](const RunState& s) { return py::object(rows(s.vp_vel_ned_mps)); }},
+      {"obstacle_distance_m",
+       [](const RunState& s) {
+         return py::object(py::array_t<double>(static_cast<py::ssize_t>(s.obstacle_distance_m.size()),
+                                               s.obstacle_distance_m.data()));
+       }},
+      {"taken_over",
+       [](const RunState& s) {
+         py::array_t<bool> a(static_cast<py::ssize_t>(s.taken_over.size()));
+         for (std::size_t i = 0; i < s.taken_over.size(); ++i) a.mutable_at(static_cast<py::ssize_t>(i)) = s.taken_over[i];
+         return py::object(a);
+       }},
+      {"safe_modes", [](const RunState& s) { return py::cast(s.safe_mode); }},
+      {"device_q_m", [](const RunState& s) { return py::object(vec(s.q_m)); }},
+      {"device_qdot_mps", [](const RunState& s) { return py::object(vec(s.qdot_mps)); }},
+      {"device_tau_N", [](const RunState& s) { return py::object(vec(s.tau_N)); }},
+      {"hand_force_N", [](const RunState& s) { return py::object(vec(s.hand_force_N)); }},
+      {"hand_target_m", [](const RunState& s) { return py::object(vec(s.hand_target_m)); }},
+      {"E_J", [](const RunState& s) { return py::cast(s.E_J); }},
+      {"centroid_ned_m", [](const RunState& s) { return py::object(vec(s.centroid_ned_m)); }},
+      {"centroid_vel_ned_mps", [](const RunState& s) { return py::object(vec(s.centroid_vel_ned_mps)); }},
+      {"min_obstacle_distance_m", [](const RunState& s) { return py::cast(s.min_obstacle_distance_m); }},
+      {"min_north_m", [](const RunState& s) { return py::cast(s.min_north_m); }},
+      {"contacts_uav_uav", [](const RunState& s) { return py::cast(s.uav_uav_contacts); }},
+      {"contacts_uav_obstacle", [](const RunState& s) { return py::cast(s.uav_obstacle_contacts); }},
+      {"separations", [](const RunState& s) { return py::cast(s.separations); }},
+      {"max_edge_error_m", [](const RunState& s) { return py::cast(s.max_edge_error_m); }},
+      {"takeovers", [](const RunState& s) { return py::cast(s.takeovers); }},
+  };
+  return f;
+}
+
 py::dict stateDict(const RunState& s) {
   py::dict d;
-  d["t_s"] = s.t_s;
-  d["physics_steps"] = s.physics_steps;
-  d["done"] = s.done;
-  d["uav_pos_ned_m"] = rows(s.pos_ned_m);
-  d["uav_vel_ned_mps"] = rows(s.vel_ned_mps);
-  d["uav_rpy_rad"] = rows(s.rpy_rad);
-  d["est_pos_ned_m"] = rows(s.est_pos_ned_m);
-  d["est_vel_ned_mps"] = rows(s.est_vel_ned_mps);
-  d["est_rpy_rad"] = rows(s.est_rpy_rad);
-  d["vp_pos_ned_m"] = rows(s.vp_pos_ned_m);
-  d["vp_vel_ned_mps"] = rows(s.vp_vel_ned_mps);
-  d["obstacle_distance_m"] = py::array_t<double>(static_cast<py::ssize_t>(s.obstacle_distance_m.size()),
-                                                 s.obstacle_distance_m.data());
-  py::array_t<bool> taken(static_cast<py::ssize_t>(s.taken_over.size()));
-  for (std::size_t i = 0; i < s.taken_over.size(); ++i) taken.mutable_at(static_cast<py::ssize_t>(i)) = s.taken_over[i];
-  d["taken_over"] = taken;
-  d["safe_modes"] = s.safe_mode;
-  d["device_q_m"] = vec(s.q_m);
-  d["device_qdot_mps"] = vec(s.qdot_mps);
-  d["device_tau_N"] = vec(s.tau_N);
-  d["hand_force_N"] = vec(s.hand_force_N);
-  d["hand_target_m"] = vec(s.hand_target_m);
-  d["E_J"] = s.E_J;
-  d["contacts_uav_uav"] = s.uav_uav_contacts;
-  d["contacts_uav_obstacle"] = s.uav_obstacle_contacts;
-  d["separations"] = s.separations;
-  d["max_edge_error_m"] = s.max_edge_error_m;
-  d["takeovers"] = s.takeovers;
+  for (const Field& f : stateFields()) d[f.first] = f.second(s);
   return d;
+}
+
+/// The operator's observation of swarm_teleop.envs (python/swarm_teleop/envs.py says what each
+/// entry is): 17 float32 and the centroid's distance to the goal [m], without a Python temporary.
+py::tuple operatorObservation(const RunState& s, const Vec3& goal_ned_m, double obstacle_cap_m) {
+  py::array_t<float> a(17);
+  auto m = a.mutable_unchecked<1>();
+  const Vec3 c = s.centroid_ned_m - goal_ned_m;
+  const Vec3* parts[] = {&s.q_m, &s.qdot_mps, &s.tau_N, &c, &s.centroid_vel_ned_mps};
+  py::ssize_t k = 0;
+  for (const Vec3* v : parts)
+    for (int i = 0; i < 3; ++i) m(k++) = static_cast<float>((*v)[i]);
+  m(k++) = static_cast<float>(std::min(s.min_obstacle_distance_m, obstacle_cap_m));
+  m(k++) = static_cast<float>(s.max_edge_error_m);
+  return py::make_tuple(a, c.norm());
 }
 
 /// A run with its log file (opened here, closed by finish() or on destruction).
@@ -127,6 +166,33 @@ class PyRun {
     if (finished_) throw std::runtime_error("the run is finished (finish() was called)");
     return run_->step(n);
   }
+  /// step(n) and state() in one call, the hand's target set first (None: the script's).
+  RunState stepState(long long n, const py::object& target) {
+    if (n < 1) throw py::value_error("n_physics_steps must be >= 1");
+    const bool scripted = target.is_none();
+    Vec3 q = Vec3::Zero();
+    if (!scripted) {
+      std::vector<double> seq;
+      try {
+        seq = target.cast<std::vector<double>>();
+      } catch (const py::cast_error&) {
+        throw py::value_error("hand_target_m: expected 3 numbers (x, y, z) [m], device frame");
+      }
+      if (seq.size() != 3) throw py::value_error("hand_target_m: expected 3 values (x, y, z) [m], device frame");
+      q = Vec3(seq[0], seq[1], seq[2]);
+    }
+    py::gil_scoped_release unlocked;
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (finished_) throw std::runtime_error("the run is finished (finish() was called)");
+    if (run_->done()) throw std::runtime_error("the run has reached its end (t = " + std::to_string(run_->t_s()) + " s)");
+    if (scripted) {
+      run_->clearHandTarget();
+    } else if (!run_->setHandTarget(q)) {
+      throw py::value_error("hand_target_m: expected 3 finite values, each in [-0.2, 0.2] m (device frame)");
+    }
+    run_->step(n);
+    return run_->state();
+  }
   void runToEnd() {
     py::gil_scoped_release unlocked;
     std::lock_guard<std::mutex> lock(mutex_);
@@ -156,14 +222,10 @@ class PyRun {
     std::lock_guard<std::mutex> lock(mutex_);
     run_->clearHandTarget();
   }
-  py::dict state() {
-    RunState s;
-    {
-      py::gil_scoped_release unlocked;
-      std::lock_guard<std::mutex> lock(mutex_);
-      s = run_->state();
-    }
-    return stateDict(s);
+  RunState state() {
+    py::gil_scoped_release unlocked;
+    std::lock_guard<std::mutex> lock(mutex_);
+    return run_->state();
   }
   bool done() {
     py::gil_scoped_release unlocked;
@@ -210,10 +272,31 @@ PYBIND11_MODULE(_sim, m) {
   m.def("load_scenario", &loadScenario, py::arg("file"), py::arg("overrides") = std::vector<std::string>{},
         py::arg("plant_files") = std::vector<std::string>{},
         "Loads and validates a scenario as scenario_runner does; ValueError naming the key.");
+  auto state = py::class_<RunState>(m, "State",
+                                    "The run's state between steps (a copy). Per-UAV arrays are (N, 3) or (N,) in id "
+                                    "order; NED world frame, device frame as the master maps it; units in the names.");
+  for (const Field& f : stateFields()) {
+    const auto get = f.second;
+    state.def_property_readonly(f.first, [get](const RunState& s) { return get(s); });
+  }
+  state.def("as_dict", &stateDict, "Every attribute in a dict.")
+      .def("keys", [](const RunState&) {
+        std::vector<std::string> k;
+        for (const Field& f : stateFields()) k.emplace_back(f.first);
+        return k;
+      })
+      .def("__getitem__", [](const RunState& s, const std::string& key) {
+        for (const Field& f : stateFields())
+          if (key == f.first) return f.second(s);
+        throw py::key_error(key);
+      });
+  m.def("operator_observation", &operatorObservation, py::arg("state"), py::arg("goal_ned_m"),
+        py::arg("obstacle_cap_m"), "(observation (17,) float32, centroid's distance to the goal [m]), swarm_teleop.envs");
   py::class_<PyRun>(m, "Run")
       .def(py::init<const Scenario&, const py::object&, double>(), py::arg("scenario"),
            py::arg("log_path") = py::none(), py::arg("log_rate_hz") = 100.0)
       .def("step", &PyRun::step, py::arg("n_physics_steps"))
+      .def("step_state", &PyRun::stepState, py::arg("n_physics_steps"), py::arg("hand_target_m") = py::none())
       .def("run_to_end", &PyRun::runToEnd)
       .def("finish", &PyRun::finish)
       .def("set_hand_target", &PyRun::setHandTarget, py::arg("x_m"), py::arg("y_m"), py::arg("z_m"))

@@ -440,6 +440,14 @@ RunState Runner::state() const {
     r.taken_over[k] = uavs_[k].taken_over;
     r.takeovers += uavs_[k].taken_over;
   }
+  r.min_obstacle_distance_m = std::numeric_limits<double>::infinity();
+  r.min_north_m = std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k < n; ++k) {
+    r.centroid_ned_m += r.pos_ned_m[k] / static_cast<double>(n);
+    r.centroid_vel_ned_mps += r.vel_ned_mps[k] / static_cast<double>(n);
+    r.min_obstacle_distance_m = std::min(r.min_obstacle_distance_m, r.obstacle_distance_m[k]);
+    r.min_north_m = std::min(r.min_north_m, r.pos_ned_m[k].x());
+  }
   for (const auto& e : sc_.formation.edges)
     r.max_edge_error_m = std::max(r.max_edge_error_m,
                                   std::abs((r.pos_ned_m[e.i] - r.pos_ned_m[e.j]).norm() - e.desired_m));

@@ -41,6 +41,13 @@ struct RunState {
   core::Vec3 hand_target_m = core::Vec3::Zero();  ///< where the hand pulls (override or script)
   double E_J = 0.0;                           ///< PSPM's reservoir E(k)
 
+  // The team as one body: its centroid and mean velocity (means over the UAVs, truth), the
+  // nearest obstacle of any UAV (min of obstacle_distance_m), and its rear (min North).
+  core::Vec3 centroid_ned_m = core::Vec3::Zero();
+  core::Vec3 centroid_vel_ned_mps = core::Vec3::Zero();
+  double min_obstacle_distance_m = 0.0;
+  double min_north_m = 0.0;
+
   // Running figures (so far).
   std::uint64_t uav_uav_contacts = 0, uav_obstacle_contacts = 0;  ///< contact events
   std::uint64_t separations = 0;             ///< separation episodes (an edge of G beyond d_s)
