@@ -181,3 +181,6 @@ def register_envs():
         if env_id not in gym.registry:
             gym.register(id=env_id, entry_point="swarm_teleop.envs:TeleopEnv", kwargs=kwargs,
                          max_episode_steps=None, disable_env_checker=False)
+
+
+register_envs()

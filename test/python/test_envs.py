@@ -99,3 +99,14 @@ def test_random_operator_never_crashes_the_team():
     print("random operator: %d episodes, %d steps, %d contacts, %d separations, %d through"
           % (done, steps, contacts, separations, through))
     assert (contacts, separations) == (0, 0)
+
+
+def test_registered_whichever_is_imported_first_and_the_package_imports_neither():
+    import subprocess
+    import sys
+    code = {"package alone": "import sys, swarm_teleop; print('gymnasium' in sys.modules, 'numpy' in sys.modules)",
+            "package first": "import swarm_teleop, gymnasium as gym; gym.make('%s'); print('ok')" % IDS[0],
+            "gymnasium first": "import gymnasium as gym, swarm_teleop; gym.make('%s'); print('ok')" % IDS[1]}
+    out = {k: subprocess.run([sys.executable, "-c", c], check=True, capture_output=True, text=True).stdout.strip()
+           for k, c in code.items()}
+    assert out == {"package alone": "False False", "package first": "ok", "gymnasium first": "ok"}
