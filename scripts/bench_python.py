@@ -9,7 +9,8 @@ square_passage.yaml; 64 UAVs: swarm.yaml with uavs.count=64):
            runner's own time;
   python   the same run stepped from Python at 50 Hz (Sim.step(0.02) with the scripted hand, the
            State returned at every step), as an agent drives it;
-and the overhead (python - runner) / runner. Then TeleopPassage-v0 (4 UAVs) stepped with a
+and the overhead (python - runner) / runner. Then the throughput of 2 runs in 2 Python threads
+against 1 (every CPU; the GIL is released while a run steps). Then TeleopPassage-v0 (4 UAVs) stepped with a
 pushing operator and with a uniformly random one (NumPy's generator: Box.sample() alone costs
 about 30 us a step): simulated seconds per wall second. Every
 figure is the best of --repeats runs (the machine's noise only adds time). Prints figures;
@@ -49,6 +50,23 @@ def python_time(sim_args):
     return w, s.t_s
 
 
+def threads_time(sim_args, n):
+    """n runs of sim_args in n threads (the GIL released while they step): the wall time."""
+    import threading
+    from swarm_teleop import Sim
+    sims = [Sim(*sim_args[0], **sim_args[1]) for _ in range(n)]
+    threads = [threading.Thread(target=s._run.run_to_end) for s in sims]
+    t = time.perf_counter()
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join()
+    w = time.perf_counter() - t
+    for s in sims:
+        s.close()
+    return w
+
+
 def env_time(policy, seed):
     import gymnasium as gym
     env = gym.make("swarm_teleop/TeleopPassage-v0")
@@ -71,6 +89,8 @@ def main():
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--duration", type=float, default=20.0, help="simulated seconds per run [s]")
     ap.add_argument("--cpu", type=int, default=0, help="the CPU to pin to (-1: none)")
+    ap.add_argument("--no-threads", dest="threads_cpus", action="store_false",
+                    help="skip the threads figure (2 runs in 2 threads, on every CPU)")
     a = ap.parse_args()
     if a.cpu >= 0:
         os.sched_setaffinity(0, {a.cpu})
@@ -90,6 +110,15 @@ def main():
         n = int(label.split()[0])
         print("bench_python: %-26s runner %.3f s (%.0f UAV-s per wall-s), python at 50 Hz %.3f s: overhead %+.1f %%"
               % (label, best_r, n * t / best_r, best_p, 100.0 * (best_p - best_r) / best_r), flush=True)
+    cpus = sorted(os.sched_getaffinity(0)) if a.cpu < 0 else [a.cpu]
+    if a.threads_cpus:
+        os.sched_setaffinity(0, set(range(os.cpu_count())))
+        args = ((scenario("square_passage.yaml"),), {"overrides": {"duration_s": a.duration}, "log_rate_hz": 0})
+        one = min(threads_time(args, 1) for _ in range(a.repeats))
+        two = min(threads_time(args, 2) for _ in range(a.repeats))
+        print("bench_python: threads: 1 run in 1 thread %.3f s, 2 runs in 2 threads %.3f s: %.2f x the throughput"
+              " (%d CPUs)" % (one, two, 2 * one / two, os.cpu_count()), flush=True)
+        os.sched_setaffinity(0, set(cpus))
     rng = np.random.default_rng(1)
     push = np.array([0.035, 0.0, 0.0], dtype=np.float32)
     for label, policy in (("pushing operator", lambda env: push),
