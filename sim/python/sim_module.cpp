@@ -161,10 +161,7 @@ class PyRun {
 
   long long step(long long n) {
     if (n < 1) throw py::value_error("n_physics_steps must be >= 1");
-    py::gil_scoped_release unlocked;  // other Python threads run meanwhile
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (finished_) throw std::runtime_error("the run is finished (finish() was called)");
-    return run_->step(n);
+    return locked([&] { return running().step(n); });
   }
   /// step(n) and state() in one call, the hand's target set first (None: the script's).
   RunState stepState(long long n, const py::object& target) {
@@ -181,66 +178,62 @@ class PyRun {
       if (seq.size() != 3) throw py::value_error("hand_target_m: expected 3 values (x, y, z) [m], device frame");
       q = Vec3(seq[0], seq[1], seq[2]);
     }
-    py::gil_scoped_release unlocked;
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (finished_) throw std::runtime_error("the run is finished (finish() was called)");
-    if (run_->done()) throw std::runtime_error("the run has reached its end (t = " + std::to_string(run_->t_s()) + " s)");
-    if (scripted) {
-      run_->clearHandTarget();
-    } else if (!run_->setHandTarget(q)) {
-      throw py::value_error("hand_target_m: expected 3 finite values, each in [-0.2, 0.2] m (device frame)");
-    }
-    run_->step(n);
-    return run_->state();
+    return locked([&] {
+      ScenarioRun& run = running();
+      if (run.done()) throw std::runtime_error("the run has reached its end (t = " + std::to_string(run.t_s()) + " s)");
+      if (scripted) {
+        run.clearHandTarget();
+      } else if (!run.setHandTarget(q)) {
+        throw py::value_error("hand_target_m: expected 3 finite values, each in [-0.2, 0.2] m (device frame)");
+      }
+      run.step(n);
+      return run.state();
+    });
   }
   void runToEnd() {
-    py::gil_scoped_release unlocked;
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (finished_) throw std::runtime_error("the run is finished (finish() was called)");
-    run_->runToEnd();
+    locked([&] { running().runToEnd(); });
   }
   std::string finish() {
-    swarm_teleop::sim::RunSummary summary;
-    {
-      py::gil_scoped_release unlocked;
-      std::lock_guard<std::mutex> lock(mutex_);
-      if (finished_) throw std::runtime_error("finish() was already called");
+    const swarm_teleop::sim::RunSummary summary = locked([&] {
+      auto s = running().finish();
       finished_ = true;
-      summary = run_->finish();
-    }
-    const bool log_ok = closeLog();
-    if (!log_ok) throw std::runtime_error("error writing " + path_);
+      return s;
+    });
+    if (!closeLog()) throw std::runtime_error("error writing " + path_);
     return swarm_teleop::sim::summaryJson(scenario_, summary);
   }
   bool setHandTarget(double x, double y, double z) {
-    py::gil_scoped_release unlocked;
-    std::lock_guard<std::mutex> lock(mutex_);
-    return run_->setHandTarget(Vec3(x, y, z));
+    return locked([&] { return run_->setHandTarget(Vec3(x, y, z)); });
   }
   void clearHandTarget() {
-    py::gil_scoped_release unlocked;
-    std::lock_guard<std::mutex> lock(mutex_);
-    run_->clearHandTarget();
+    locked([&] { run_->clearHandTarget(); });
   }
   RunState state() {
-    py::gil_scoped_release unlocked;
-    std::lock_guard<std::mutex> lock(mutex_);
-    return run_->state();
+    return locked([&] { return run_->state(); });
   }
   bool done() {
-    py::gil_scoped_release unlocked;
-    std::lock_guard<std::mutex> lock(mutex_);
-    return run_->done();
+    return locked([&] { return run_->done(); });
   }
   double t_s() {
-    py::gil_scoped_release unlocked;
-    std::lock_guard<std::mutex> lock(mutex_);
-    return run_->t_s();
+    return locked([&] { return run_->t_s(); });
   }
   double duration_s() const { return run_->duration_s(); }
   double physicsPeriod_s() const { return run_->physicsPeriod_s(); }
 
  private:
+  /// f() with the GIL released (other Python threads run meanwhile) and this run's lock held
+  /// (one caller at a time inside it).
+  template <typename F>
+  auto locked(F&& f) -> decltype(f()) {
+    py::gil_scoped_release unlocked;
+    std::lock_guard<std::mutex> lock(mutex_);
+    return f();
+  }
+  /// The run, which may still be stepped (else std::runtime_error).
+  ScenarioRun& running() {
+    if (finished_) throw std::runtime_error("the run is finished (finish() was called)");
+    return *run_;
+  }
   bool closeLog() {
     if (!log_) return true;
     const bool ok = std::fclose(log_) == 0;
