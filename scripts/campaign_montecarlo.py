@@ -46,223 +46,25 @@ import argparse
 import json
 import math
 import os
-import random
-import shutil
-import subprocess
 import sys
-import threading
 import time
-from concurrent.futures import ThreadPoolExecutor, as_completed
-
-OPERATORS = ("steady", "hurried", "erratic", "into_wall", "let_go")
-# Seeds that failed an earlier bar: the 16 runs whose first contact was between two UAVs that are
-# not neighbours in G (eq. (11) alone), 589 (an obstacle contact) and 916 (a separation), both
-# with the operator's hand released under a 200-240 ms delay (docs/reliability.md).
-REGRESSION_SEEDS = (11, 12, 44, 48, 50, 76, 181, 250, 419, 504, 527, 588, 589, 784, 795, 916, 931, 984)
-HALF_EDGE = 0.06  # device.half_edge_m: targets stay inside the device's cube
 
 
-def formation(rng):
-    kind = rng.choice(("square", "tetrahedron", "ring", "ring", "grid", "grid"))
-    if kind in ("square", "tetrahedron"):
-        edge = rng.uniform(1.6, 2.4)
-        n = 4
-        f = {"type": kind, "edge_m": round(edge, 3)}
-        width = edge * (1.4 if kind == "square" else 1.2)
-    else:
-        n = rng.choice((5, 6, 8, 9, 12, 16)) if kind == "grid" else rng.choice((5, 6, 8, 10, 12, 16))
-        spacing = rng.uniform(1.6, 2.4)
-        f = {"type": kind, "spacing_m": round(spacing, 3)}
-        if kind == "ring":  # edges to the first and second neighbours: the second up to 2 x spacing
-            width = spacing / math.sin(math.pi / n)
-            f["separation_distance_m"] = round(max(4.0, 3.2 * spacing), 3)
-        else:
-            cols = math.ceil(math.sqrt(n))
-            width = spacing * (cols - 1) * math.sqrt(2)
-    return n, f, width
+def _import_package():
+    """swarm_teleop from the environment (install/setup.sh sourced), else from this tree's install space."""
+    try:
+        import swarm_teleop.montecarlo  # noqa: F401
+    except ImportError:
+        here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+        site = os.path.join(here, "install", "swarm_teleop", "lib", "python3", "dist-packages")
+        sys.path.insert(0, site)
+        os.environ["PYTHONPATH"] = site + (":" + os.environ["PYTHONPATH"] if os.environ.get("PYTHONPATH") else "")
 
 
-def obstacle_field(rng, start, width):
-    """The wall (maybe) and 0-6 more obstacles, none within reach of the start formation."""
-    obs = [{"type": "plane", "point_ned_m": [0, 0, 0], "normal_ned": [0, 0, -1]}]
-    wall = rng.random() < 0.5
-    gap_c = 0.0
-    if wall:
-        gap = min(18.0, max(2.5, width * rng.uniform(1.2, 2.0)))
-        gap_c = rng.uniform(-1.0, 1.0) * min(2.0, 11.5 - gap / 2)  # the gap strictly inside the wall
-        obs.append({"type": "wall_with_gap", "north_m": 0.0, "thickness_m": 0.2, "half_length_m": 12.0,
-                    "height_m": 5.0, "gap_center_east_m": round(gap_c, 3), "gap_width_m": round(gap, 3)})
-    clear_r = width / 2 + 2.5  # keep the start formation and its first metres free
-    for _ in range(rng.randint(0, 6)):
-        for _attempt in range(20):
-            n, e = rng.uniform(-12.0 if not wall else 2.5, 16.0), rng.uniform(-9.0, 9.0)
-            if math.hypot(n - start[0], e - start[1]) < clear_r + 1.5:
-                continue
-            if wall and abs(n) < 2.5:
-                continue
-            kind = rng.choice(("cylinder", "sphere", "box"))
-            if kind == "cylinder":
-                obs.append({"type": "cylinder", "center_ned_m": [round(n, 3), round(e, 3), 0.0],
-                            "radius_m": round(rng.uniform(0.2, 0.8), 3), "z_min_ned_m": -5.0, "z_max_ned_m": 0.0})
-            elif kind == "sphere":
-                obs.append({"type": "sphere", "center_ned_m": [round(n, 3), round(e, 3), round(-rng.uniform(1.0, 3.0), 3)],
-                            "radius_m": round(rng.uniform(0.3, 1.0), 3)})
-            else:
-                obs.append({"type": "box", "center_ned_m": [round(n, 3), round(e, 3), -2.5],
-                            "half_extents_m": [round(rng.uniform(0.2, 1.0), 3), round(rng.uniform(0.2, 1.0), 3), 2.5],
-                            "yaw_deg": round(rng.uniform(-90, 90), 1)})
-            break
-    return obs, wall, gap_c
-
-
-def operator_script(rng, kind, duration, start_east, gap_c, wall):
-    """Keyframes {t_s, target_m (device frame: x N, y E, z D), hold, released}."""
-    def tgt(x, y, z=0.0):
-        c = 0.95 * HALF_EDGE
-        return [round(max(-c, min(c, v)), 4) for v in (x, y, z)]
-    aim_y = max(-0.02, min(0.02, 0.004 * (gap_c - start_east)))  # toward the gap, gently
-    t0 = rng.uniform(0.5, 2.0)
-    if kind == "steady":
-        x = rng.uniform(0.02, 0.04)
-        tr = rng.uniform(0.55, 0.8) * duration
-        return [{"t_s": 0.0, "target_m": tgt(0, 0)}, {"t_s": round(t0, 3), "target_m": tgt(x, aim_y), "hold": True},
-                {"t_s": round(tr, 3), "target_m": tgt(0, 0), "hold": True}]
-    if kind == "hurried":
-        tr = rng.uniform(0.4, 0.7) * duration
-        return [{"t_s": 0.0, "target_m": tgt(0, 0)}, {"t_s": round(t0, 3), "target_m": tgt(HALF_EDGE, aim_y), "hold": True},
-                {"t_s": round(tr, 3), "target_m": tgt(0, 0), "hold": True}]
-    if kind == "erratic":
-        keys, t = [{"t_s": 0.0, "target_m": tgt(0, 0)}], t0
-        while t < duration - 1.0:
-            keys.append({"t_s": round(t, 3), "target_m": tgt(rng.uniform(-0.02, 0.055), rng.uniform(-0.045, 0.045),
-                                                             rng.uniform(-0.015, 0.015)), "hold": rng.random() < 0.5})
-            t += rng.uniform(0.4, 2.0)
-        keys.append({"t_s": round(t, 3), "target_m": tgt(0, 0), "hold": True})
-        return keys
-    if kind == "into_wall":  # beside the gap (or anywhere into the field) and keep pushing
-        side = rng.choice((-1.0, 1.0))
-        y = side * rng.uniform(0.015, 0.04) if wall else rng.uniform(-0.04, 0.04)
-        return [{"t_s": 0.0, "target_m": tgt(0, 0)}, {"t_s": round(t0, 3), "target_m": tgt(rng.uniform(0.035, 0.057), y), "hold": True}]
-    # let_go: push, then the hand leaves the device (f = 0) until the end
-    x = rng.uniform(0.025, 0.05)
-    tl = rng.uniform(0.3, 0.7) * duration
-    return [{"t_s": 0.0, "target_m": tgt(0, 0)}, {"t_s": round(t0, 3), "target_m": tgt(x, aim_y), "hold": True},
-            {"t_s": round(tl, 3), "target_m": tgt(x, aim_y), "released": True}]
-
-
-def network(rng):
-    if rng.random() < 0.5:
-        return "nominal", {}
-    loss = rng.choice((0.0, rng.uniform(0.0, 0.3)))
-    net = {"delay_ms": round(rng.uniform(0, 300), 1), "jitter_ms": round(rng.uniform(0, 60), 1), "loss": round(loss, 3),
-           "reorder": round(rng.choice((0.0, rng.uniform(0, 0.25))), 3),
-           "duplicate": round(rng.choice((0.0, rng.uniform(0, 0.25))), 3)}
-    if loss > 0 and rng.random() < 0.5:
-        net["burst_len"] = round(rng.uniform(2, 30), 1)
-    if rng.random() < 0.25:
-        net["outage_at_s"] = round(rng.uniform(2, 15), 2)
-        net["outage_s"] = round(rng.uniform(0.1, 2.0), 2)
-    return "impaired", net
-
-
-def draw(seed, duration, obstacle_margin=None):
-    """The scenario of one run, from its seed alone."""
-    rng = random.Random(seed)
-    n, f, width = formation(rng)
-    d_sep = f.pop("separation_distance_m", None)
-    start = [round(-(width / 2 + rng.uniform(4.0, 6.0)), 3), round(rng.uniform(-2.0, 2.0), 3), round(-rng.uniform(1.5, 2.5), 3)]
-    obs, wall, gap_c = obstacle_field(rng, start, width)
-    op = rng.choice(OPERATORS)
-    script = operator_script(rng, op, duration, start[1], gap_c, wall)
-    comm, net = network(rng)
-    gust = []
-    if rng.random() < 0.3:
-        gust = [{"start_s": round(rng.uniform(2, duration - 4), 2), "duration_s": round(rng.uniform(0.5, 3.0), 2),
-                 "amplitude_ned_N": [round(rng.uniform(-1, 1), 3), round(rng.uniform(-1, 1), 3), 0.0]}]
-    k_imu, k_mocap = rng.uniform(0.5, 3.0), rng.uniform(0.5, 3.0)
-    sc = {
-        "name": "montecarlo_%d" % seed,
-        "description": "Monte Carlo run %d: %d UAVs (%s), %s operator, %s communication" % (seed, n, f["type"], op, comm),
-        "duration_s": duration, "seed": seed,
-        "uavs": {"count": n, "formation": f, "start_ned_m": start, "yaw_deg": round(rng.uniform(-45, 45), 1)},
-        "obstacles": obs,
-        "operator": {"script": script},
-        "plant": {"imu": {"accel_noise_std_mps2": round(0.05 * k_imu, 4), "gyro_noise_std_rps": round(0.003 * k_imu, 5)},
-                  "mocap": {"position_noise_std_m": round(0.0005 * k_mocap, 6),
-                            "attitude_noise_std_deg": round(0.1 * k_mocap, 4),
-                            "dropout": round(rng.choice((0.0, rng.uniform(0.0, 0.1))), 3)},
-                  "wind": {"mean_force_ned_N": [round(rng.uniform(-0.5, 0.5), 3), round(rng.uniform(-0.5, 0.5), 3), 0.0],
-                           "turbulence_std_N": round(rng.uniform(0.0, 0.4), 3), "gusts": gust}},
-        "report": {"pass_line_north_m": 0.6},
-    }
-    # Proposition 1 with saturated potentials needs g_max >= N_t u_bar (core/inter_vp_potential.hpp,
-    # core/obstacle_potential.hpp): u_bar = lambda |q|max, the device's cube diagonal at most.
-    u_bar = 20.0 * HALF_EDGE * math.sqrt(3.0)
-    g_max = round(max(10.0, 1.1 * n * u_bar), 1)
-    sc["vp"] = {"max_inter_vp_action_mps": g_max, "max_obstacle_action_mps": g_max, "max_proximity_action_mps": g_max}
-    sc["pspm"] = {"zoh_compensation": True}
-    if obstacle_margin is not None:
-        sc["vp"]["obstacle_margin_m"] = obstacle_margin
-    if d_sep is not None:
-        sc["vp"]["separation_distance_m"] = d_sep
-    if net:
-        sc["network"] = net
-    meta = {"seed": seed, "num_uavs": n, "formation": f["type"], "operator": op, "comm": comm, "wall": wall,
-            "obstacles": len(obs) - 1, "network": net}
-    return sc, meta
-
-
-def fly(runner, scenario, out, log_rate=0, overrides=()):
-    os.makedirs(out, exist_ok=True)
-    path = os.path.join(out, "scenario.yaml")
-    with open(path, "w") as f:  # JSON is YAML: the runner reads it as is
-        json.dump(scenario, f, indent=1)
-    cmd = [runner, "--scenario", path, "--out", out, "--quiet", "--log-rate", str(log_rate)]
-    for o in overrides:
-        cmd += ["--set", o]
-    p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=1800)
-    if p.returncode != 0:
-        raise RuntimeError("%s: exit %d: %s" % (" ".join(cmd), p.returncode, p.stderr.strip()[-800:]))
-    with open(os.path.join(out, "summary.json")) as f:
-        return json.load(f), cmd
-
-
-def outcome(meta, s):
-    """One run's line of results.jsonl: what was drawn and what happened."""
-    takeovers = {}
-    for t in s["takeovers"]:
-        takeovers[t["reason"]] = takeovers.get(t["reason"], 0) + 1
-    return dict(meta, collisions=s["collisions"], uav_uav_contacts=s["uav_uav_contacts"],
-                uav_obstacle_contacts=s["uav_obstacle_contacts"], separations=s["separations"],
-                contacts_by_kind=s["contacts_by_kind"], first_contacts=s["contact_events"][:4],
-                min_interdistance_m=s["min_interdistance_m"], non_g_pairs=s["non_g_pairs"],
-                min_non_g_interdistance_m=s["min_non_g_interdistance_m"],
-                non_g_approaches_m=[a["m"] for a in s["non_g_approaches"]],
-                closest_non_g_pair=(s["non_g_approaches"] or [None])[0],
-                proximity_active_vp_steps=s["proximity"]["active_vp_steps"],
-                min_obstacle_clearance_m=s["min_obstacle_clearance_m"], max_tracking_error_m=s["max_tracking_error_m"],
-                min_E_J=s["min_energy_reservoir_J"], passivity_margin_J=s["master_passivity"]["margin_J"],
-                passivity_violations=s["master_passivity"]["violations"],
-                max_attitude_error_deg=s["max_attitude_error_deg"], max_mocap_innovation_m=s["max_mocap_innovation_m"],
-                takeovers=takeovers, uavs_past_line=s.get("uavs_past_line"), wall_s=s["wall_time_s"],
-                sim_s=s["sim_time_s"])
-
-
-def failures_of(r):
-    """What breaks the bar in one run (empty: it holds)."""
-    why = []
-    if r["uav_uav_contacts"]:
-        why.append("%d UAV-UAV contacts" % r["uav_uav_contacts"])
-    if r["uav_obstacle_contacts"]:
-        why.append("%d obstacle contacts" % r["uav_obstacle_contacts"])
-    if r["separations"]:
-        why.append("%d separations" % r["separations"])
-    if r["min_E_J"] < 0:
-        why.append("E(k) %.4f J < 0" % r["min_E_J"])
-    if r["passivity_violations"]:
-        why.append("(17) broken at %d master steps" % r["passivity_violations"])
-    return why
-
+_import_package()
+from swarm_teleop.campaign import Results, dashboard_of, open_client, run_seeds  # noqa: E402
+from swarm_teleop.montecarlo import (OPERATORS, REGRESSION_SEEDS, draw, failures_of, fly_in_process,  # noqa: E402
+                                     outcome, run_seed)
 
 def pct(v, q):
     v = sorted(v)
@@ -290,11 +92,10 @@ def report(rows, settings, wall, jobs):
     imp = [r for r in rows if r["comm"] != "nominal"]
     seeds = sorted(r["seed"] for r in rows)
     lines = ["# Monte Carlo safety campaign", "",
-             "%d runs (seeds %d-%d), %.0f s simulated each, %d nominal communication, %d impaired; obstacle margin r_c %s; "
-             "this invocation %.0f s wall on %d jobs." % (
-                 len(rows), seeds[0], seeds[-1], settings["duration_s"], len(nom), len(imp),
-                 ("%.2f m" % settings["obstacle_margin_m"]) if settings["obstacle_margin_m"] else "the default (0.35 m)",
-                 wall, jobs), ""]
+             "%d runs (seeds %d-%d), %.0f s simulated each, %d nominal communication, %d impaired; obstacle margin r_c %s."
+             % (len(rows), seeds[0], seeds[-1], settings["duration_s"], len(nom), len(imp),
+                ("%.2f m" % settings["obstacle_margin_m"]) if settings["obstacle_margin_m"] else "the default (0.35 m)"),
+             "", "This invocation: %.0f s wall on %d workers." % (wall, jobs), ""]
     if settings["overrides"]:
         lines += ["Overrides of every run: %s." % ", ".join("`%s`" % o for o in settings["overrides"]), ""]
     lines += ["The bar, in every run: no UAV-UAV contact, no obstacle contact (the floor included), no separation, "
@@ -350,15 +151,19 @@ def report(rows, settings, wall, jobs):
                 op, len(rs), count(failures_of, rs), count(lambda r: r["collisions"], rs), count(lambda r: r["separations"], rs),
                 count(lambda r: r["takeovers"], rs), min(r["min_obstacle_clearance_m"] for r in rs),
                 min(r["min_interdistance_m"] for r in rs), max(r["max_tracking_error_m"] for r in rs)))
-    lines += ["", "| by team size | runs | failing the bar | min clearance [m] | min inter-UAV [m] | min non-G [m] | max tracking [m] | wall per run [s] |",
-              "|---|---:|---:|---:|---:|---:|---:|---:|"]
-    for n in sorted({r["num_uavs"] for r in rows}):
+    lines += ["", "| by team size | runs | failing the bar | min clearance [m] | min inter-UAV [m] | min non-G [m] | max tracking [m] |",
+              "|---|---:|---:|---:|---:|---:|---:|"]
+    sizes = sorted({r["num_uavs"] for r in rows})
+    for n in sizes:
         rs = [r for r in rows if r["num_uavs"] == n]
         ng = [r["min_non_g_interdistance_m"] for r in rs if finite(r["min_non_g_interdistance_m"])]
-        lines.append("| %d | %d | %d | %.3f | %.3f | %s | %.3f | %.2f |" % (
+        lines.append("| %d | %d | %d | %.3f | %.3f | %s | %.3f |" % (
             n, len(rs), count(failures_of, rs), min(r["min_obstacle_clearance_m"] for r in rs),
             min(r["min_interdistance_m"] for r in rs), ("%.3f" % min(ng)) if ng else "-",
-            max(r["max_tracking_error_m"] for r in rs), sum(r["wall_s"] for r in rs) / len(rs)))
+            max(r["max_tracking_error_m"] for r in rs)))
+    lines += ["", "Mean wall time per run by team size: %s." % ", ".join(
+        "%d UAVs %.2f s" % (n, sum(r["wall_s"] for r in rows if r["num_uavs"] == n) /
+                            sum(1 for r in rows if r["num_uavs"] == n)) for n in sizes)]
     reasons = {}
     for r in rows:
         for k, v in r["takeovers"].items():
@@ -428,58 +233,17 @@ def plot(rows, path):
 NON_G_TRACK_M = 2.0  # FlightFigures::kNonGTrack_m: the closest approaches are tracked within it
 
 
-class Results:
-    """results.jsonl: one line per run, appended as runs finish (flushed and synced), so that a
-    campaign stopped at any point loses nothing; load() gives the runs already there."""
-
-    def __init__(self, path, settings, fresh):
-        self.path, self.settings = path, settings
-        self.lock = threading.Lock()
-        if fresh and os.path.exists(path):
-            os.remove(path)
-
-    def load(self):
-        """The runs already in the file with these settings; a line of other settings is an error.
-        A last line cut short by a kill (no newline) is cut off the file: its run is flown again."""
-        done = {}
-        if not os.path.exists(self.path):
-            return done
-        with open(self.path, "rb+") as f:
-            data = f.read()
-            end = data.rfind(b"\n") + 1
-            if end < len(data):
-                print("campaign_montecarlo: %s: its last line was cut short, dropped (its run is flown again)" % self.path)
-                f.truncate(end)
-        with open(self.path) as f:
-            for n, line in enumerate(f, 1):
-                line = line.strip()
-                if not line:
-                    continue
-                try:
-                    r = json.loads(line)
-                except ValueError:
-                    raise SystemExit("campaign_montecarlo: %s:%d: not a JSON line; fix or remove the file" % (self.path, n))
-                if r.get("settings") != self.settings:
-                    raise SystemExit("campaign_montecarlo: %s holds runs of other settings (%s; now %s): use another --out, "
-                                     "or --fresh to start over" % (self.path, r.get("settings"), self.settings))
-                done[r["seed"]] = r
-        return done
-
-    def append(self, row):
-        with self.lock:
-            with open(self.path, "a") as f:
-                f.write(json.dumps(row, sort_keys=True) + "\n")
-                f.flush()
-                os.fsync(f.fileno())
-
-
 def parse_args():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--runner", required=True)
+    ap.add_argument("--runner", default=None, help="accepted for compatibility: runs fly in-process (swarm_teleop.Sim)")
     ap.add_argument("--runs", type=int, default=1000)
     ap.add_argument("--first-seed", type=int, default=1)
     ap.add_argument("--regression", action="store_true", help="also fly REGRESSION_SEEDS")
-    ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
+                    help="worker processes of the local cluster (default: one per core)")
+    ap.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
+                    help="run on the Dask scheduler there (its workers) instead of a local cluster")
+    ap.add_argument("--retries", type=int, default=1, help="times a run that raised (e.g. timed out) is flown again")
     ap.add_argument("--duration", type=float, default=25.0)
     ap.add_argument("--out", default="out/campaign_montecarlo")
     ap.add_argument("--fresh", action="store_true", help="forget the runs already in DIR/results.jsonl")
@@ -490,19 +254,31 @@ def parse_args():
                     help="vp.obstacle_margin_m r_c of every run [m]; 0 (default) = the library default, 0.35 m: the "
                          "0.25 m body + 0.1 m for the VP-UAV tracking error")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                    help="an override for every run, passed to scenario_runner --set (repeatable), e.g. "
-                         "vp.proximity=false")
+                    help="an override for every run, as scenario_runner --set (repeatable), e.g. vp.proximity=false")
     return ap.parse_args()
+
+
+def replay(a, margin):
+    sc, meta = draw(a.replay, a.duration, margin)
+    out = os.path.join(a.out, "replay_%d" % a.replay)
+    os.makedirs(out, exist_ok=True)
+    with open(os.path.join(out, "scenario.yaml"), "w") as f:  # JSON is YAML
+        json.dump(sc, f, indent=1)
+    s = fly_in_process(sc, a.set, log_path=os.path.join(out, "log.csv"))
+    with open(os.path.join(out, "summary.json"), "w") as f:
+        json.dump(s, f, indent=1)
+    print("campaign_montecarlo: seed %d: %s" % (a.replay, sc["description"]))
+    print("  scenario_runner --scenario %s --out %s --log-rate 100%s" % (
+        os.path.join(out, "scenario.yaml"), out, "".join(" --set " + o for o in a.set)))
+    print(json.dumps(outcome(meta, s), indent=1))
+    return 0
 
 
 def main():
     a = parse_args()
-    if not os.access(a.runner, os.X_OK):
-        print("campaign_montecarlo: %s is not an executable scenario_runner (make build)" % a.runner, file=sys.stderr)
-        return 2
-    if a.runs < 0 or a.jobs < 1 or not 1.0 <= a.duration <= 600.0 or (a.runs == 0 and not a.regression):
-        print("campaign_montecarlo: --runs must be >= 1 (or 0 with --regression), --jobs >= 1, --duration in [1, 600] s",
-              file=sys.stderr)
+    if a.runs < 0 or a.jobs < 1 or a.retries < 0 or not 1.0 <= a.duration <= 600.0 or (a.runs == 0 and not a.regression):
+        print("campaign_montecarlo: --runs must be >= 1 (or 0 with --regression), --jobs >= 1, --retries >= 0, "
+              "--duration in [1, 600] s", file=sys.stderr)
         return 2
     if a.obstacle_margin != 0 and not 0.05 <= a.obstacle_margin < 1.0:
         print("campaign_montecarlo: --obstacle-margin must be 0 or in [0.05, 1) m", file=sys.stderr)
@@ -510,63 +286,39 @@ def main():
     margin = a.obstacle_margin or None
     os.makedirs(a.out, exist_ok=True)
     if a.replay is not None:
-        sc, meta = draw(a.replay, a.duration, margin)
-        out = os.path.join(a.out, "replay_%d" % a.replay)
-        s, cmd = fly(a.runner, sc, out, log_rate=100, overrides=a.set)
-        print("campaign_montecarlo: seed %d: %s" % (a.replay, sc["description"]))
-        print("  " + " ".join(cmd))
-        print(json.dumps(outcome(meta, s), indent=1))
-        return 0
+        return replay(a, margin)
     seeds = list(range(a.first_seed, a.first_seed + a.runs))
     if a.regression:
         seeds += [s for s in REGRESSION_SEEDS if s not in seeds]
     settings = {"duration_s": a.duration, "obstacle_margin_m": a.obstacle_margin, "overrides": a.set}
-    results = Results(os.path.join(a.out, "results.jsonl"), settings, a.fresh)
+    results = Results(os.path.join(a.out, "results.jsonl"), settings, a.fresh, name="campaign_montecarlo")
     done = results.load()
     todo = [s for s in seeds if s not in done]
     if done:
         print("campaign_montecarlo: %d of the %d seeds already in %s, %d to fly" % (len(seeds) - len(todo), len(seeds),
                                                                                  results.path, len(todo)), flush=True)
     t0 = time.time()
-    state = {"done": 0}
-    tmp = os.path.join(a.out, "runs")
-    errors = []
-
-    def one(seed):
-        sc, meta = draw(seed, a.duration, margin)
-        out = os.path.join(tmp, str(seed))
+    errors, workers = [], a.jobs
+    if todo:
+        client, cluster = open_client(a.scheduler, a.jobs, name="campaign_montecarlo")
         try:
-            s, _ = fly(a.runner, sc, out, overrides=a.set)
-        except (RuntimeError, subprocess.TimeoutExpired, OSError, ValueError) as e:
-            return seed, None, str(e)[-300:]
-        shutil.rmtree(out, ignore_errors=True)
-        row = dict(outcome(meta, s), settings=settings)
-        results.append(row)
-        return seed, row, None
-
-    with ThreadPoolExecutor(max_workers=a.jobs) as ex:
-        futures = [ex.submit(one, s) for s in todo]
-        for fut in as_completed(futures):
-            seed, row, err = fut.result()
-            if err:
-                print("campaign_montecarlo: ERROR seed %d: %s" % (seed, err), flush=True)
-                errors.append((seed, err))
-                continue
-            done[seed] = row
-            state["done"] += 1
-            d = state["done"]
-            if d == len(todo) or d % max(1, len(todo) // 50) == 0:
-                el = time.time() - t0
-                print("campaign_montecarlo: %5d / %d runs, %6.0f s elapsed, ETA %6.0f s, %d failing the bar so far" % (
-                    d, len(todo), el, el / d * (len(todo) - d),
-                    sum(1 for r in done.values() if failures_of(r))), flush=True)
-    shutil.rmtree(tmp, ignore_errors=True)
+            workers = len(client.scheduler_info()["workers"])
+            print("campaign_montecarlo: %d runs on %s (%d workers)%s" % (
+                len(todo), a.scheduler or "a local cluster", workers,
+                ", dashboard %s" % dashboard_of(client) if dashboard_of(client) else ""), flush=True)
+            rows, errors = run_seeds(client, run_seed, todo, settings, results, label="campaign_montecarlo",
+                                     retries=a.retries, bad=failures_of)
+            done.update(rows)
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
     wall = time.time() - t0
-    rows = [done[s] for s in seeds if s in done]
+    rows = [done[s] for s in sorted(seeds) if s in done]
     if not rows:
         print("campaign_montecarlo: no run completed", file=sys.stderr)
         return 1
-    md = report(rows, settings, wall, a.jobs)
+    md = report(rows, settings, wall, workers)
     for path in [os.path.join(a.out, "report.md")] + ([a.report] if a.report else []):
         with open(path, "w") as f:
             f.write(md)
@@ -577,7 +329,7 @@ def main():
     for r in fails:
         print("campaign_montecarlo: FAILED seed %d (%s): %s" % (r["seed"], r["comm"], "; ".join(failures_of(r))))
     for seed, err in errors:
-        print("campaign_montecarlo: FAILED seed %d: the runner did not complete: %s" % (seed, err))
+        print("campaign_montecarlo: FAILED seed %d: the run did not complete: %s" % (seed, err))
     print("campaign_montecarlo: %d runs, %d fail the bar, %d errors, %.0f s; %s" % (
         len(rows), len(fails), len(errors), wall, os.path.join(a.out, "report.md")))
     return 1 if fails or errors else 0
