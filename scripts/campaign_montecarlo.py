@@ -46,6 +46,7 @@ import argparse
 import json
 import math
 import os
+import signal
 import sys
 import time
 
@@ -276,6 +277,7 @@ def replay(a, margin):
 
 def main():
     a = parse_args()
+    signal.signal(signal.SIGINT, signal.default_int_handler)  # Ctrl-C stops, even where SIGINT came ignored
     if a.runs < 0 or a.jobs < 1 or a.retries < 0 or not 1.0 <= a.duration <= 600.0 or (a.runs == 0 and not a.regression):
         print("campaign_montecarlo: --runs must be >= 1 (or 0 with --regression), --jobs >= 1, --retries >= 0, "
               "--duration in [1, 600] s", file=sys.stderr)
@@ -309,6 +311,10 @@ def main():
             rows, errors = run_seeds(client, run_seed, todo, settings, results, label="campaign_montecarlo",
                                      retries=a.retries, bad=failures_of)
             done.update(rows)
+        except KeyboardInterrupt:
+            print("campaign_montecarlo: interrupted; %d runs are in %s: the same command resumes"
+                  % (len(results.load()), results.path), flush=True)
+            return 130
         finally:
             client.close()
             if cluster is not None:
