@@ -280,6 +280,9 @@ if(CATKIN_ENABLE_TESTING)
   catkin_run_tests_target(script test_flight_recording test_flight_recording.xml
     COMMAND "/usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/scripts/test_flight_recording.py ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_flight_recording.xml")
 
+  # The Monte Carlo campaign on a Dask cluster across the multi-host bed, a worker killed partway.
+  catkin_run_tests_target(script test_campaign_cluster test_campaign_cluster.xml
+    COMMAND "bash ${PROJECT_SOURCE_DIR}/test/scripts/test_campaign_cluster.sh ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_campaign_cluster.xml")
   # The Python module and the Gymnasium environments (test/python, pytest) on the install space.
   catkin_run_tests_target(script test_python test_python.xml
     COMMAND "bash ${PROJECT_SOURCE_DIR}/test/scripts/test_python.sh ${PROJECT_SOURCE_DIR} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/test_python.xml")

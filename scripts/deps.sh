@@ -26,6 +26,8 @@ PKGS=(
   python3-yaml iproute2 procps python3-nav-msgs
   # the Python module (pybind11) and its tests; python3-venv for the project's .venv (Gymnasium)
   pybind11-dev python3-dev python3-pytest python3-venv
+  # the campaigns' engine (Dask distributed: a local cluster, or a scheduler and workers elsewhere)
+  python3-dask python3-distributed
 )
 # make fuzz only (scripts/fuzz.sh): clang with libFuzzer and the sanitizers.
 if [ "${1:-}" = "--fuzz" ]; then
