@@ -30,7 +30,7 @@ bed_up "$prefix" 2 || junit_fail "$xml" $suite bed "bed_up failed"
 env_sh=". '$src/install/setup.sh' >/dev/null"
 sched=tcp://$(bed_addr gs):8786
 t0=$(date +%s.%N)
-bed_exec "$prefix" gs bash -c "$env_sh; exec dask scheduler --host $(bed_addr gs) --port 8786 --no-dashboard" \
+bed_exec "$prefix" gs env DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES=2 bash -c "$env_sh; exec dask scheduler --host $(bed_addr gs) --port 8786 --no-dashboard" \
   > "$out/scheduler.log" 2>&1 &
 for h in uav1 uav2; do
   bed_exec "$prefix" "$h" bash -c "$env_sh; cd /tmp; exec dask worker $sched --host $(bed_addr $h) --nthreads 1 --no-nanny \
