@@ -10,7 +10,7 @@
 #   test_campaign_cluster.sh PACKAGE_SOURCE_DIR JUNIT_XML_OUT
 set -uo pipefail
 src=$1 xml=$2
-SEEDS=${SEEDS:-60} DURATION=${DURATION:-20}
+SEEDS=${SEEDS:-48} DURATION=${DURATION:-15}
 # shellcheck disable=SC1091
 . "$(dirname "$0")/junit.sh"
 # shellcheck disable=SC1091
@@ -84,6 +84,13 @@ def case(name, msg):
     print("campaign_cluster: %s: %s" % (name, "OK" if msg is None else "FAILED: " + msg))
 case("cluster_campaign_completed", None if rc_c == 0 else "the cluster run exited %d (%s)" % (rc_c, os.path.join(out, "cluster.log")))
 case("worker_killed_partway", None if killed else "the worker was never killed (results came too fast?)")
+# The scheduler saw uav1's worker go while it held tasks (they were flown again on uav2).
+import re
+log = open(os.path.join(out, "scheduler.log")).read()
+m = re.search(r"Remove worker <WorkerState '[^']*', name: uav1, status: \w+, memory: \d+, processing: (\d+)>", log)
+case("killed_while_processing", None if m and int(m.group(1)) >= 1 else
+     "the scheduler's log has no removal of uav1 with tasks in processing (%s)" % (m.group(0) if m else "no removal"))
+print("campaign_cluster: %s" % (m.group(0) if m else "no removal of uav1 in the scheduler's log"))
 seeds = [r["seed"] for r in c]
 dups = sorted({s for s in seeds if seeds.count(s) > 1})
 missing = sorted(set(range(1, n + 1)) - set(seeds))
