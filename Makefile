@@ -62,12 +62,12 @@ bench: build
 # The Monte Carlo campaign's runs (seeds 1..CAMPAIGN_RUNS); resumable: the same command again
 # flies only the seeds not yet in out/campaign_montecarlo/results.jsonl.
 CAMPAIGN_RUNS ?= 10000
-# CAMPAIGN_SCHEDULER=tcp://HOST:PORT runs the Monte Carlo runs on that Dask scheduler's workers
+# CAMPAIGN_SCHEDULER=tcp://HOST:PORT runs both campaigns' flights on that Dask scheduler's workers
 # (docs/deployment.md), else on a local cluster of one worker process per core.
 CAMPAIGN_SCHEDULER ?=
 campaign: build
-	@rc=0; $(PY) scripts/campaign_network.py --runner install/swarm_teleop/lib/swarm_teleop/scenario_runner \
-	  --out out/campaign_network --plot out/campaign_network/reliability_network.png; rc=$$?; \
+	@rc=0; $(PY) scripts/campaign_network.py --out out/campaign_network --plot out/campaign_network/reliability_network.png \
+	  $(if $(CAMPAIGN_SCHEDULER),--scheduler $(CAMPAIGN_SCHEDULER)); rc=$$?; \
 	$(PY) scripts/campaign_montecarlo.py --runs $(CAMPAIGN_RUNS) --out out/campaign_montecarlo \
 	  $(if $(CAMPAIGN_SCHEDULER),--scheduler $(CAMPAIGN_SCHEDULER)) || rc=1; exit $$rc
 

@@ -51,21 +51,14 @@ import sys
 import time
 
 
-def _import_package():
-    """swarm_teleop from the environment (install/setup.sh sourced), else from this tree's install space."""
-    try:
-        import swarm_teleop.montecarlo  # noqa: F401
-    except ImportError:
-        here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-        site = os.path.join(here, "install", "swarm_teleop", "lib", "python3", "dist-packages")
-        sys.path.insert(0, site)
-        os.environ["PYTHONPATH"] = site + (":" + os.environ["PYTHONPATH"] if os.environ.get("PYTHONPATH") else "")
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import swarm_teleop_path  # noqa: E402
 
-
-_import_package()
+swarm_teleop_path.ensure()
 from swarm_teleop.campaign import Results, dashboard_of, open_client, run_seeds  # noqa: E402
 from swarm_teleop.montecarlo import (OPERATORS, REGRESSION_SEEDS, draw, failures_of, fly_in_process,  # noqa: E402
                                      outcome, run_seed)
+
 
 def pct(v, q):
     v = sorted(v)

@@ -1,9 +1,15 @@
 #!/usr/bin/python3
 """Imperfect-communication campaign: the scenario runner over a grid of master <-> UAV link
-impairments (docs/reliability.md). Python 3 standard library; matplotlib for the plot only.
+impairments (docs/reliability.md). Dask distributed and PyYAML; matplotlib for the plot only.
 
-    campaign_network.py --runner PATH [--quick] [--scenarios a,b] [--jobs N] [--out DIR]
-                        [--plot FILE] [--table FILE]
+    campaign_network.py [--quick] [--scenarios a,b] [--jobs N | --scheduler tcp://HOST:PORT]
+                        [--out DIR] [--plot FILE] [--table FILE]
+
+The flights are Dask tasks (swarm_teleop.network_grid.fly_case, in-process through
+swarm_teleop.Sim): on a local cluster of one worker process per core, or on the workers of the
+scheduler given (docs/deployment.md). Each scenario's reference flies first; its haptic-force
+trace goes to the workers of the other flights, which return only their summary and their force
+error against it.
 
 The grid (each direction of every UAV's link, config network.*, sim/.../network_link.hpp):
   delay      0, 100, 250, 500 ms one way, with jitter of a fifth of it (0, 20, 50, 100 ms)
@@ -36,15 +42,22 @@ Prints a progress line with an ETA; writes DIR/results.json and DIR/table.md (an
 --table copies). Exit status: 0 when every invariant held, 1 when one did not, 2 on usage.
 """
 import argparse
-import csv
 import itertools
 import json
 import math
 import os
-import subprocess
+import signal
 import sys
 import time
-from concurrent.futures import ThreadPoolExecutor
+
+import yaml
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import swarm_teleop_path  # noqa: E402
+
+swarm_teleop_path.ensure()
+from swarm_teleop.campaign import dashboard_of, open_client  # noqa: E402
+from swarm_teleop.network_grid import fly_case, force_error  # noqa: E402,F401  (force_error: the test's checker)
 
 DELAYS_MS = (0, 100, 250, 500)
 LOSS = (("none", {}), ("iid25", {"network.loss": 0.25}),
@@ -79,45 +92,6 @@ def case_name(c):
                                  "_starved" if c["reservoir"] == "starved" else "")
 
 
-def run_case(runner, scenario_file, out, sets):
-    cmd = [runner, "--scenario", scenario_file, "--out", out, "--quiet", "--log-rate", "100"]
-    for k, v in sorted(sets.items()):
-        cmd += ["--set", "%s=%s" % (k, v)]
-    p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=900)
-    if p.returncode != 0:
-        raise RuntimeError("%s: exit %d: %s" % (" ".join(cmd), p.returncode, p.stderr.strip()[-500:]))
-    with open(os.path.join(out, "summary.json")) as f:
-        return json.load(f)
-
-
-def read_tau(out):
-    """(t, tau) rows of log.csv; the log is dropped after reading (it is large)."""
-    path = os.path.join(out, "log.csv")
-    rows = []
-    with open(path) as f:
-        r = csv.reader(f)
-        head = next(r)
-        it, ix = head.index("t"), head.index("tau_0")
-        for row in r:
-            rows.append((float(row[it]), float(row[ix]), float(row[ix + 1]), float(row[ix + 2])))
-    os.remove(path)
-    return rows
-
-
-def force_error(rows, ref):
-    """RMS |tau - tau_ref| [N] over the common samples, and the RMS of |tau_ref| [N]."""
-    n = min(len(rows), len(ref))
-    if n == 0:
-        return float("nan"), float("nan")
-    se = sr = 0.0
-    for a, b in zip(rows[:n], ref[:n]):
-        if abs(a[0] - b[0]) > 1e-6:
-            raise RuntimeError("log rows not on the same time grid: %g vs %g" % (a[0], b[0]))
-        se += sum((a[k] - b[k]) ** 2 for k in (1, 2, 3))
-        sr += sum(b[k] ** 2 for k in (1, 2, 3))
-    return math.sqrt(se / n), math.sqrt(sr / n)
-
-
 def check(c, s, bound17):
     """The invariants of one flight: a list of failure messages (empty: held). bound17: assert
     (17) (the compensated PSPM), else only report it."""
@@ -143,60 +117,97 @@ def check(c, s, bound17):
     return bad
 
 
+def is_reference(c):
+    return (c["delay_ms"] == 0 and c["loss"] == "none" and c["misorder"] == "none" and c["outage"] == "none"
+            and c["reservoir"] == "default")
+
+
+def fly_all(client, scenarios, jobs, progress):
+    """Every flight of jobs [(scenario name, case, zoh)] as Dask tasks: the reference of each
+    scenario first, its trace then handed (worker to worker) to the other flights of the paper's
+    PSPM, which return their force error against it. Returns [(name, case, zoh, summary, force
+    error RMS [N], reference RMS [N])] in the order of jobs."""
+    from dask.distributed import as_completed
+    ref_case = {name: next(c for n, c, z in jobs if n == name and not z and is_reference(c)) for name in scenarios}
+    refs = {name: client.submit(fly_case, scenarios[name], dict(c["sets"], **{"pspm.zoh_compensation": "false"}), None,
+                                True, key="network-ref-%s" % name, pure=False, retries=1)
+            for name, c in ref_case.items()}
+    futs, index = [], {}
+    for k, (name, c, zoh) in enumerate(jobs):
+        if not zoh and c is ref_case[name]:
+            f = refs[name]
+        else:
+            sets = dict(c["sets"], **{"pspm.zoh_compensation": "true" if zoh else "false"})
+            f = client.submit(fly_case, scenarios[name], sets, None if zoh else refs[name], False,
+                              key="network-%s-%s%s" % (name, case_name(c), "-zoh" if zoh else ""), pure=False, retries=1)
+        futs.append(f)
+        index[f.key] = k
+    outs, t0 = [None] * len(jobs), time.time()
+    for d, f in enumerate(as_completed(futs), 1):
+        k = index[f.key]
+        name, c, zoh = jobs[k]
+        r = f.result()
+        if "trace" in r:
+            err, ref_rms = force_error(r["trace"], r["trace"])
+        else:
+            err, ref_rms = r.get("force_error_rms_N", float("nan")), r.get("force_ref_rms_N", float("nan"))
+        outs[k] = (name, c, zoh, r["summary"], err, ref_rms)
+        el = time.time() - t0
+        progress("campaign_network: %3d / %d  %-28s %-50s %5.0f s elapsed, ETA %4.0f s" % (
+            d, len(jobs), name, case_name(c) + (" zoh" if zoh else ""), el, el / d * (len(jobs) - d)))
+    return outs
+
+
 def main():
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--runner", required=True)
+    ap.add_argument("--runner", default=None, help="accepted for compatibility: flights fly in-process (swarm_teleop.Sim)")
     ap.add_argument("--quick", action="store_true", help="18 cases of square_passage (make test)")
     ap.add_argument("--scenarios", default=None, help="comma-separated names in config/scenarios")
-    ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
+                    help="worker processes of the local cluster (default: one per core)")
+    ap.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
+                    help="run on the Dask scheduler there (its workers) instead of a local cluster")
     ap.add_argument("--out", default="out/campaign_network")
     ap.add_argument("--plot", default=None, help="also write the plot here (PNG)")
     ap.add_argument("--table", default=None, help="also write the Markdown table here")
     a = ap.parse_args()
-    if not os.access(a.runner, os.X_OK):
-        print("campaign_network: %s is not an executable scenario_runner (make build)" % a.runner, file=sys.stderr)
-        return 2
     src = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     names = a.scenarios.split(",") if a.scenarios else (["square_passage"] if a.quick else list(SCENARIOS))
+    scenarios = {}
     for n in names:
-        if not os.path.isfile(os.path.join(src, "config/scenarios", n + ".yaml")):
+        path = os.path.join(src, "config/scenarios", n + ".yaml")
+        if not os.path.isfile(path):
             print("campaign_network: no scenario config/scenarios/%s.yaml" % n, file=sys.stderr)
             return 2
+        with open(path) as f:
+            scenarios[n] = yaml.safe_load(f)
     os.makedirs(a.out, exist_ok=True)
     grid = list(cases(a.quick))
     jobs = [(n, c, z) for n in names for c in grid for z in (False, True)]
     t0 = time.time()
-    done = [0]
-    results = {}
-
-    def one(job):
-        name, c, zoh = job
-        out = os.path.join(a.out, name, case_name(c) + ("_zoh" if zoh else ""))
-        sets = dict(c["sets"], **{"pspm.zoh_compensation": "true" if zoh else "false"})
-        s = run_case(a.runner, os.path.join(src, "config/scenarios", name + ".yaml"), out, sets)
-        rows = read_tau(out)
-        done[0] += 1
-        el = time.time() - t0
-        eta = el / done[0] * (len(jobs) - done[0])
-        print("campaign_network: %3d / %d  %-28s %-50s %5.0f s elapsed, ETA %4.0f s" % (
-            done[0], len(jobs), name, case_name(c) + (" zoh" if zoh else ""), el, eta), flush=True)
-        return name, c, zoh, s, rows
-
-    with ThreadPoolExecutor(max_workers=max(1, a.jobs)) as ex:
-        outs = list(ex.map(one, jobs))
-    refs, comp = {}, {}
-    for name, c, zoh, s, rows in outs:
+    client, cluster = open_client(a.scheduler, a.jobs, name="campaign_network")
+    try:
+        print("campaign_network: %d flights on %s (%d workers)%s" % (
+            len(jobs), a.scheduler or "a local cluster", len(client.scheduler_info()["workers"]),
+            ", dashboard %s" % dashboard_of(client) if dashboard_of(client) else ""), flush=True)
+        outs = fly_all(client, scenarios, jobs, lambda m: print(m, flush=True))
+    except KeyboardInterrupt:
+        print("campaign_network: interrupted (the grid is written only when complete)", flush=True)
+        return 130
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    comp, results = {}, {}
+    for name, c, zoh, s, err, ref_rms in outs:
         if zoh:
             comp[(name, case_name(c))] = s
-        elif (c["delay_ms"] == 0 and c["loss"] == "none" and c["misorder"] == "none" and c["outage"] == "none"
-              and c["reservoir"] == "default"):
-            refs[name] = rows
     failures = 0
-    for name, c, zoh, s, rows in outs:
+    for name, c, zoh, s, err, ref_rms in outs:
         if zoh:
             continue
         z = comp[(name, case_name(c))]
-        err, ref_rms = force_error(rows, refs[name])
         bad = check(c, s, False) + ["compensated PSPM: " + b for b in check(c, z, True)]
         failures += bool(bad)
         results.setdefault(name, []).append({
