@@ -163,7 +163,7 @@ def report(rows, settings, wall, jobs):
         for k, v in r["takeovers"].items():
             reasons[k] = reasons.get(k, 0) + v
     lines += ["", "Takeovers by reason: %s." % (", ".join("%s %d" % kv for kv in sorted(reasons.items())) or "none")]
-    lines += ["", "Worst seeds (replay: `scripts/campaign_montecarlo.py --runner RUNNER --replay SEED`):", "",
+    lines += ["", "Worst seeds (replay: `scripts/campaign_montecarlo.py --replay SEED`):", "",
               "| by | seed | value | UAVs | formation | operator | communication |", "|---|---:|---:|---:|---|---|---|"]
     for label, key, rev in (("min clearance [m]", "min_obstacle_clearance_m", False), ("min inter-UAV [m]", "min_interdistance_m", False),
                             ("min non-G pair [m]", "min_non_g_interdistance_m", False), ("max tracking [m]", "max_tracking_error_m", True)):
