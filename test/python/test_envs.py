@@ -75,29 +75,38 @@ def test_vector_env_of_two():
     envs.close()
 
 
+def random_episodes(first_seed, n):
+    """n episodes of a uniformly random operator, one process: (contacts, separations, through, steps)."""
+    import gymnasium as gym_  # in the pool's worker process
+    import swarm_teleop  # noqa: F401
+    env = gym_.make(IDS[0], randomize=True)
+    rng = np.random.default_rng(first_seed)
+    contacts = separations = through = steps = 0
+    for k in range(n):
+        env.reset(seed=first_seed + k)
+        while True:
+            obs, r, term, trunc, info = env.step(rng.uniform(-0.06, 0.06, 3))
+            steps += 1
+            if term or trunc:
+                break
+        contacts += info["contacts"]
+        separations += info["separations"]
+        through += info["through"]
+    env.close()
+    return contacts, separations, through, steps
+
+
 def test_random_operator_never_crashes_the_team():
-    """200 episodes of a uniformly random operator (a new hand target in the device's cube every
-    20 ms), to the end: 0 contacts, 0 separations."""
-    n_envs, episodes = 2, 200
-    envs = gym.vector.AsyncVectorEnv([lambda: gym.make(IDS[0], randomize=True) for _ in range(n_envs)],
-                                     autoreset_mode=gym.vector.AutoresetMode.SAME_STEP)
-    envs.action_space.seed(2026)
-    envs.reset(seed=[1000 + k for k in range(n_envs)])
-    done, contacts, separations, through, steps = 0, 0, 0, 0, 0
-    while done < episodes:
-        obs, r, term, trunc, info = envs.step(envs.action_space.sample())
-        steps += 1
-        ended = term | trunc
-        if ended.any():
-            fin = info["final_info"]
-            for k in np.flatnonzero(ended):
-                contacts += int(fin["contacts"][k])
-                separations += int(fin["separations"][k])
-                through += bool(fin["through"][k])
-                done += 1
-    envs.close()
-    print("random operator: %d episodes, %d steps, %d contacts, %d separations, %d through"
-          % (done, steps, contacts, separations, through))
+    """200 episodes of a uniformly random operator (a new hand target anywhere in the device's
+    cube every 20 ms, randomised starts and gaps, 30 s each; two processes of 100), to the end:
+    0 contacts, 0 separations."""
+    import multiprocessing
+    with multiprocessing.get_context("spawn").Pool(2) as pool:
+        parts = pool.starmap(random_episodes, [(1000, 100), (2000, 100)])
+    contacts, separations, through, steps = (sum(p[i] for p in parts) for i in range(4))
+    print("random operator: 200 episodes, %d steps, %d contacts, %d separations, %d through"
+          % (steps, contacts, separations, through))
+    assert steps >= 200 * 1500 * 0.5  # the episodes ran (most to the 30 s end)
     assert (contacts, separations) == (0, 0)
 
 
