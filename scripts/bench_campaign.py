@@ -47,7 +47,8 @@ def dask(workers, seeds, duration):
     results = Results(os.path.join(tmp, "results.jsonl"), settings, True, name="bench_campaign")
     client, cluster = open_client(None, workers)
     try:
-        client.submit(sum, [1]).result()  # the cluster up and a first task through
+        client.run(__import__, "swarm_teleop.sim")  # every worker up, the native module loaded
+        client.run(__import__, "swarm_teleop.montecarlo")
         t = time.perf_counter()
         rows, errors = run_seeds(client, run_seed, seeds, settings, results, label="bench", progress=lambda m: None)
         w = time.perf_counter() - t
