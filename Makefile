@@ -59,8 +59,8 @@ bench: build
 	@. install/setup.sh && python3 scripts/bench_python.py --repeats 7
 	@bash scripts/bench_multihost.sh
 
-# The Monte Carlo campaign's runs (seeds 1..CAMPAIGN_RUNS); resumable: the same command again
-# flies only the seeds not yet in out/campaign_montecarlo/results.jsonl.
+# The network grid, then the Monte Carlo campaign's runs (seeds 1..CAMPAIGN_RUNS); both resumable:
+# the same command again flies only the flights and seeds not yet in out/campaign_*/results.jsonl.
 CAMPAIGN_RUNS ?= 10000
 # CAMPAIGN_SCHEDULER=tcp://HOST:PORT runs both campaigns' flights on that Dask scheduler's workers
 # (docs/deployment.md), else on a local cluster of one worker process per core.

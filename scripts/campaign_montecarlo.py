@@ -57,7 +57,7 @@ import swarm_teleop_path  # noqa: E402
 swarm_teleop_path.ensure()
 from swarm_teleop.campaign import Results, dashboard_of, open_client, run_seeds  # noqa: E402
 from swarm_teleop.montecarlo import (OPERATORS, REGRESSION_SEEDS, draw, failures_of, fly_in_process,  # noqa: E402
-                                     outcome, run_seed)
+                                     largest_first, outcome, run_seed)
 
 
 def pct(v, q):
@@ -295,13 +295,13 @@ def main():
     t0 = time.time()
     errors, workers = [], a.jobs
     if todo:
-        client, cluster = open_client(a.scheduler, a.jobs, name="campaign_montecarlo")
+        client, cluster = open_client(a.scheduler, a.jobs)
         try:
             workers = len(client.scheduler_info()["workers"])
             print("campaign_montecarlo: %d runs on %s (%d workers)%s" % (
                 len(todo), a.scheduler or "a local cluster", workers,
                 ", dashboard %s" % dashboard_of(client) if dashboard_of(client) else ""), flush=True)
-            rows, errors = run_seeds(client, run_seed, todo, settings, results, label="campaign_montecarlo",
+            rows, errors = run_seeds(client, run_seed, largest_first(todo, settings), settings, results, label="campaign_montecarlo",
                                      retries=a.retries, bad=failures_of)
             done.update(rows)
         except KeyboardInterrupt:

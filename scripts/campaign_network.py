@@ -3,7 +3,7 @@
 impairments (docs/reliability.md). Dask distributed and PyYAML; matplotlib for the plot only.
 
     campaign_network.py [--quick] [--scenarios a,b] [--jobs N | --scheduler tcp://HOST:PORT]
-                        [--out DIR] [--plot FILE] [--table FILE]
+                        [--out DIR] [--fresh] [--plot FILE] [--table FILE]
 
 The flights are Dask tasks (swarm_teleop.network_grid.fly_case, in-process through
 swarm_teleop.Sim): on a local cluster of one worker process per core, or on the workers of the
@@ -38,8 +38,12 @@ and reports how the task degrades: the time at which every UAV is past the gap (
 and the haptic force's error against the reference's, RMS over the run of |tau(t) - tau_ref(t)|
 (log.csv at 100 Hz), also relative to the RMS of tau_ref. It also checks that each impairment
 really happened (lost / reordered / duplicated / outage counts > 0 where asked).
-Prints a progress line with an ETA; writes DIR/results.json and DIR/table.md (and --plot,
---table copies). Exit status: 0 when every invariant held, 1 when one did not, 2 on usage.
+Every flight's row goes to DIR/results.jsonl as it lands (keyed by its name, scenario/case[/zoh]);
+the same command again flies only the flights not yet there (--fresh starts over), so an
+interrupted grid resumes. Prints a progress line with an ETA; once every flight is in, writes
+DIR/results.json and DIR/table.md from that file (and --plot, --table copies). Exit status: 0
+when every invariant held, 1 when one did not (or a flight did not complete), 2 on usage,
+130 when interrupted.
 """
 import argparse
 import itertools
@@ -56,7 +60,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import swarm_teleop_path  # noqa: E402
 
 swarm_teleop_path.ensure()
-from swarm_teleop.campaign import dashboard_of, open_client  # noqa: E402
+from swarm_teleop.campaign import Results, dashboard_of, open_client  # noqa: E402
 from swarm_teleop.network_grid import fly_case, force_error  # noqa: E402,F401  (force_error: the test's checker)
 
 DELAYS_MS = (0, 100, 250, 500)
@@ -122,18 +126,29 @@ def is_reference(c):
             and c["reservoir"] == "default")
 
 
-def fly_all(client, scenarios, jobs, progress):
-    """Every flight of jobs [(scenario name, case, zoh)] as Dask tasks: the reference of each
-    scenario first, its trace then handed (worker to worker) to the other flights of the paper's
-    PSPM, which return their force error against it. Returns [(name, case, zoh, summary, force
-    error RMS [N], reference RMS [N])] in the order of jobs."""
+def flight_name(name, c, zoh):
+    """The key of a flight in results.jsonl: scenario/case, /zoh for the compensated PSPM."""
+    return "%s/%s%s" % (name, case_name(c), "/zoh" if zoh else "")
+
+
+SETTINGS = {"campaign": "network_grid"}  # results.jsonl's rows: a flight's name says everything else
+
+
+def fly_all(client, scenarios, jobs, done, results, progress):
+    """The flights of jobs [(scenario name, case, zoh)] not yet in done, as Dask tasks, each row
+    appended to results as it comes. The reference of each scenario flies first (again, if it is
+    done but a flight of the paper's PSPM still needs its trace: it is deterministic); its trace
+    is handed (worker to worker) to the other flights of the paper's PSPM, which return their
+    force error against it. Returns [(flight name, error)] of the flights that did not complete."""
     from dask.distributed import as_completed
+    todo = [(n, c, z) for n, c, z in jobs if flight_name(n, c, z) not in done]
     ref_case = {name: next(c for n, c, z in jobs if n == name and not z and is_reference(c)) for name in scenarios}
+    needs_ref = {n for n, c, z in todo if not z}
     refs = {name: client.submit(fly_case, scenarios[name], dict(c["sets"], **{"pspm.zoh_compensation": "false"}), None,
                                 True, key="network-ref-%s" % name, pure=False, retries=1)
-            for name, c in ref_case.items()}
+            for name, c in ref_case.items() if name in needs_ref}
     futs, index = [], {}
-    for k, (name, c, zoh) in enumerate(jobs):
+    for name, c, zoh in todo:
         if not zoh and c is ref_case[name]:
             f = refs[name]
         else:
@@ -141,21 +156,31 @@ def fly_all(client, scenarios, jobs, progress):
             f = client.submit(fly_case, scenarios[name], sets, None if zoh else refs[name], False,
                               key="network-%s-%s%s" % (name, case_name(c), "-zoh" if zoh else ""), pure=False, retries=1)
         futs.append(f)
-        index[f.key] = k
-    outs, t0 = [None] * len(jobs), time.time()
+        index[f.key] = (name, c, zoh)
+    errors, t0 = [], time.time()
     for d, f in enumerate(as_completed(futs), 1):
-        k = index[f.key]
-        name, c, zoh = jobs[k]
-        r = f.result()
+        name, c, zoh = index[f.key]
+        key = flight_name(name, c, zoh)
+        try:
+            r = f.result()
+        except Exception as e:  # raised twice, or its workers died (KilledWorker), or its reference failed
+            errors.append((key, "%s: %s" % (type(e).__name__, str(e)[-300:])))
+            progress("campaign_network: ERROR %s: %s" % (key, errors[-1][1]))
+            continue
         if "trace" in r:
             err, ref_rms = force_error(r["trace"], r["trace"])
         else:
-            err, ref_rms = r.get("force_error_rms_N", float("nan")), r.get("force_ref_rms_N", float("nan"))
-        outs[k] = (name, c, zoh, r["summary"], err, ref_rms)
+            err, ref_rms = r.get("force_error_rms_N"), r.get("force_ref_rms_N")
+        row = {"flight": key, "scenario": name, "case": case_name(c), "zoh": zoh, "sets": c["sets"],
+               "summary": r["summary"], "force_error_rms_N": err, "force_ref_rms_N": ref_rms, "settings": SETTINGS}
+        results.append(row)
+        done[key] = row
         el = time.time() - t0
         progress("campaign_network: %3d / %d  %-28s %-50s %5.0f s elapsed, ETA %4.0f s" % (
-            d, len(jobs), name, case_name(c) + (" zoh" if zoh else ""), el, el / d * (len(jobs) - d)))
-    return outs
+            d, len(todo), name, case_name(c) + (" zoh" if zoh else ""), el, el / d * (len(todo) - d)))
+    for name, f in refs.items():  # a reference flown again only for its trace is not a row of its own
+        f.release()
+    return errors
 
 
 def main():
@@ -169,9 +194,13 @@ def main():
     ap.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
                     help="run on the Dask scheduler there (its workers) instead of a local cluster")
     ap.add_argument("--out", default="out/campaign_network")
+    ap.add_argument("--fresh", action="store_true", help="forget the flights already in DIR/results.jsonl")
     ap.add_argument("--plot", default=None, help="also write the plot here (PNG)")
     ap.add_argument("--table", default=None, help="also write the Markdown table here")
     a = ap.parse_args()
+    if a.jobs < 1:
+        print("campaign_network: --jobs must be >= 1", file=sys.stderr)
+        return 2
     src = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     names = a.scenarios.split(",") if a.scenarios else (["square_passage"] if a.quick else list(SCENARIOS))
     scenarios = {}
@@ -185,29 +214,66 @@ def main():
     os.makedirs(a.out, exist_ok=True)
     grid = list(cases(a.quick))
     jobs = [(n, c, z) for n in names for c in grid for z in (False, True)]
-    t0 = time.time()
-    client, cluster = open_client(a.scheduler, a.jobs, name="campaign_network")
-    try:
-        print("campaign_network: %d flights on %s (%d workers)%s" % (
-            len(jobs), a.scheduler or "a local cluster", len(client.scheduler_info()["workers"]),
-            ", dashboard %s" % dashboard_of(client) if dashboard_of(client) else ""), flush=True)
-        outs = fly_all(client, scenarios, jobs, lambda m: print(m, flush=True))
-    except KeyboardInterrupt:
-        print("campaign_network: interrupted (the grid is written only when complete)", flush=True)
-        return 130
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
-    comp, results = {}, {}
-    for name, c, zoh, s, err, ref_rms in outs:
-        if zoh:
-            comp[(name, case_name(c))] = s
-    failures = 0
-    for name, c, zoh, s, err, ref_rms in outs:
+    results = Results(os.path.join(a.out, "results.jsonl"), SETTINGS, a.fresh, name="campaign_network", key="flight")
+    done = results.load()
+    left = sum(1 for n, c, z in jobs if flight_name(n, c, z) not in done)
+    if left < len(jobs):
+        print("campaign_network: %d of the %d flights already in %s, %d to fly" % (len(jobs) - left, len(jobs),
+                                                                                results.path, left), flush=True)
+    t0, errors = time.time(), []
+    if left:
+        client, cluster = open_client(a.scheduler, a.jobs)
+        try:
+            print("campaign_network: %d flights on %s (%d workers)%s" % (
+                left, a.scheduler or "a local cluster", len(client.scheduler_info()["workers"]),
+                ", dashboard %s" % dashboard_of(client) if dashboard_of(client) else ""), flush=True)
+            errors = fly_all(client, scenarios, jobs, done, results, lambda m: print(m, flush=True))
+        except KeyboardInterrupt:
+            print("campaign_network: interrupted; %d of the %d flights are in %s: the same command resumes"
+                  % (len(results.load()), len(jobs), results.path), flush=True)
+            return 130
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    if errors:
+        for key, err in errors:
+            print("campaign_network: FAILED %s: the flight did not complete: %s" % (key, err))
+        print("campaign_network: %d of %d flights did not complete; the same command flies them again"
+              % (len(errors), len(jobs)))
+        return 1
+    summary = grid_summary(a.quick, names, jobs, done)
+    summary["wall_s"] = time.time() - t0
+    with open(os.path.join(a.out, "results.json"), "w") as f:
+        json.dump(summary, f, indent=1)
+    md = table(summary)
+    with open(os.path.join(a.out, "table.md"), "w") as f:
+        f.write(md)
+    if a.table:
+        with open(a.table, "w") as f:
+            f.write(md)
+    if a.plot:
+        plot(summary, a.plot)
+    print(md)
+    print("campaign_network: %d cases (%d flights), %d failed, %.0f s; paper's PSPM below (17) by its sampled-data "
+          "leak in %d cases; %s" % (summary["cases"], len(jobs), summary["cases_failed"], summary["wall_s"],
+                                    summary["paper_pspm_cases_below_17"], os.path.join(a.out, "results.json")))
+    for name in summary["results"]:
+        for r in summary["results"][name]:
+            for b in r["failures"]:
+                print("campaign_network: FAILED %s %s: %s" % (name, r["case"], b))
+    return 1 if summary["cases_failed"] else 0
+
+
+def grid_summary(quick, names, jobs, rows):
+    """results.json's content (without its wall time) from the rows of results.jsonl: per scenario,
+    each case's flight of the paper's PSPM with its compensated twin, checked."""
+    results, failures = {}, 0
+    for name, c, zoh in jobs:
         if zoh:
             continue
-        z = comp[(name, case_name(c))]
+        row, z = rows[flight_name(name, c, False)], rows[flight_name(name, c, True)]["summary"]
+        s, err, ref_rms = row["summary"], row["force_error_rms_N"], row["force_ref_rms_N"]
         bad = check(c, s, False) + ["compensated PSPM: " + b for b in check(c, z, True)]
         failures += bool(bad)
         results.setdefault(name, []).append({
@@ -226,28 +292,8 @@ def main():
     for name in results:
         results[name].sort(key=lambda r: (r["delay_ms"], r["loss"], r["misorder"], r["outage"], r["reservoir"]))
     paper_viol = sum(1 for rs in results.values() for r in rs if r["passivity_violations"])
-    summary = {"quick": a.quick, "scenarios": names, "cases": len(jobs) // 2, "flights": len(jobs),
-               "cases_failed": failures, "paper_pspm_cases_below_17": paper_viol,
-               "wall_s": time.time() - t0, "results": results}
-    with open(os.path.join(a.out, "results.json"), "w") as f:
-        json.dump(summary, f, indent=1)
-    md = table(summary)
-    with open(os.path.join(a.out, "table.md"), "w") as f:
-        f.write(md)
-    if a.table:
-        with open(a.table, "w") as f:
-            f.write(md)
-    if a.plot:
-        plot(summary, a.plot)
-    print(md)
-    print("campaign_network: %d cases (%d flights), %d failed, %.0f s; paper's PSPM below (17) by its sampled-data "
-          "leak in %d cases; %s" % (summary["cases"], len(jobs), failures, summary["wall_s"], paper_viol,
-                                    os.path.join(a.out, "results.json")))
-    for name in results:
-        for r in results[name]:
-            for b in r["failures"]:
-                print("campaign_network: FAILED %s %s: %s" % (name, r["case"], b))
-    return 1 if failures else 0
+    return {"quick": quick, "scenarios": names, "cases": len(jobs) // 2, "flights": len(jobs),
+            "cases_failed": failures, "paper_pspm_cases_below_17": paper_viol, "results": results}
 
 
 def table(summary):

@@ -21,12 +21,13 @@ ALLOWED_FAILURES = 2  # worker deaths a task survives (then: KilledWorker, the s
 
 
 class Results:
-    """results.jsonl: one line per run, keyed by its seed, appended as runs finish (flushed and
-    synced), so that a campaign stopped at any point loses nothing; load() gives the runs already
-    there, so that the same command again resumes."""
+    """results.jsonl: one line per run, keyed by its field `key` (the seed of a Monte Carlo run,
+    the flight's name in the network grid), appended as runs finish (flushed and synced), so that
+    a campaign stopped at any point loses nothing; load() gives the runs already there, so that
+    the same command again resumes."""
 
-    def __init__(self, path, settings, fresh, name="campaign"):
-        self.path, self.settings, self.name = path, settings, name
+    def __init__(self, path, settings, fresh, name="campaign", key="seed"):
+        self.path, self.settings, self.name, self.key = path, settings, name, key
         self.lock = threading.Lock()
         if fresh and os.path.exists(path):
             os.remove(path)
@@ -55,7 +56,10 @@ class Results:
                 if r.get("settings") != self.settings:
                     raise SystemExit("%s: %s holds runs of other settings (%s; now %s): use another --out, or --fresh "
                                      "to start over" % (self.name, self.path, r.get("settings"), self.settings))
-                done[r["seed"]] = r
+                if self.key not in r:
+                    raise SystemExit("%s: %s:%d: a line without its %r; fix or remove the file"
+                                     % (self.name, self.path, n, self.key))
+                done[r[self.key]] = r
         return done
 
     def append(self, row):
@@ -66,7 +70,7 @@ class Results:
                 os.fsync(f.fileno())
 
 
-def open_client(scheduler=None, workers=None, name="campaign"):
+def open_client(scheduler=None, workers=None):
     """A Dask client: of the scheduler at `scheduler` (tcp://HOST:PORT), or of a new local
     cluster of `workers` single-threaded worker processes (default: one per core). Returns
     (client, cluster or None); the caller closes both."""

@@ -239,6 +239,15 @@ def fly_runner(runner, scenario, out, log_rate=0, overrides=(), timeout_s=1800):
         return json.load(f), cmd
 
 
+def largest_first(seeds, settings):
+    """The seeds in the order a campaign hands them out: the largest teams first (a run's cost
+    grows with its team, 4 to 16 UAVs), so that no worker is left with a large run at the end
+    while the others idle (longest processing time first). ~0.1 ms per seed (its draw)."""
+    margin = settings["obstacle_margin_m"] or None
+    size = {s: draw(s, settings["duration_s"], margin)[1]["num_uavs"] for s in seeds}
+    return sorted(seeds, key=lambda s: (-size[s], s))
+
+
 def run_seed(seed, settings):
     """One campaign task: the seed's run, drawn, flown in-process, and its results.jsonl row
     (self-contained: the seed, what was drawn, the outcome and the campaign's settings)."""

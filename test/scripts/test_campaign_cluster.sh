@@ -6,7 +6,9 @@
 # the bridge. SEEDS seeds are flown; when a third of them are in results.jsonl, the worker of
 # uav1 is killed with SIGKILL, and its tasks must be flown again on uav2's. The results must
 # equal those of a one-worker local run of the same seeds, every seed once, none missing; the
-# reports equal apart from the wall times. The bed is torn down at the end, also on failure.
+# reports equal apart from the wall times. So must those of a local 2-worker run interrupted
+# with Ctrl-C (SIGINT to its process group) halfway, then resumed by the same command. The bed
+# is torn down at the end, also on failure.
 #   test_campaign_cluster.sh PACKAGE_SOURCE_DIR JUNIT_XML_OUT
 set -uo pipefail
 src=$1 xml=$2
@@ -66,9 +68,25 @@ tail -3 "$out/cluster.log"
 # The reference: the same seeds on one local worker.
 ( set +u; . "$src/install/setup.sh" >/dev/null; cd /tmp && "${campaign[@]}" --jobs 1 --out "$out/one" ) > "$out/one.log" 2>&1; rc_one=$?
 tail -1 "$out/one.log"
-python3 - "$out" "$SEEDS" "$rc_cluster" "$rc_one" "$killed" "$xml" "$t_cluster" <<'PY'
+# Interrupted and resumed: the same seeds on a local cluster of 2 workers, Ctrl-C (SIGINT to the
+# whole process group, as a terminal sends it) when half of them are in, then the same command.
+( set +u; . "$src/install/setup.sh" >/dev/null; cd /tmp && exec setsid "${campaign[@]}" --jobs 2 --out "$out/resumed" ) \
+  > "$out/interrupted.log" 2>&1 &
+first=$!
+for _ in $(seq 3000); do
+  [ "$(cat "$out/resumed/results.jsonl" 2>/dev/null | wc -l)" -ge $((SEEDS / 2)) ] && break
+  kill -0 $first 2>/dev/null || break
+  sleep 0.1
+done
+kill -INT -- -$first 2>/dev/null
+timeout 120 tail --pid=$first -f /dev/null; wait $first; rc_int=$?
+( set +u; . "$src/install/setup.sh" >/dev/null; cd /tmp && "${campaign[@]}" --jobs 2 --out "$out/resumed" ) > "$out/resumed.log" 2>&1; rc_res=$?
+echo "campaign_cluster: interrupted run exit $rc_int: $(grep 'interrupted' "$out/interrupted.log" | tail -1)"
+echo "campaign_cluster: resumed run exit $rc_res: $(grep 'already in' "$out/resumed.log")"
+python3 - "$out" "$SEEDS" "$rc_cluster" "$rc_one" "$killed" "$xml" "$t_cluster" "$rc_int" "$rc_res" <<'PY'
 import json, os, sys
 out, n, rc_c, rc_1, killed, xml, t = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4]), sys.argv[5], sys.argv[6], sys.argv[7]
+rc_int, rc_res = int(sys.argv[8]), int(sys.argv[9])
 def rows(d):
     p = os.path.join(out, d, "results.jsonl")
     lines = [json.loads(l) for l in open(p)] if os.path.exists(p) else []
@@ -100,6 +118,19 @@ diff = [s for s in range(1, n + 1) if by(c).get(s) != by(o).get(s)]
 case("results_equal_one_worker", None if rc_1 == 0 and len(o) == n and not diff else "one-worker exit %d, %d rows; differing seeds %s" % (rc_1, len(o), diff[:10]))
 rc_, ro = report("cluster"), report("one")
 case("reports_equal_apart_from_wall_times", None if rc_ and rc_ == ro else "report.md differs (or is missing)")
+# Interrupted (exit 130, part of the seeds in the file) and resumed (only the others flown).
+r = rows("resumed")
+ilog, rlog = open(os.path.join(out, "interrupted.log")).read(), open(os.path.join(out, "resumed.log")).read()
+import re
+m = re.search(r"(\d+) of the %d seeds already in" % n, rlog)
+case("interrupt_then_resume", None if rc_int == 130 and "the same command resumes" in ilog and m and 0 < int(m.group(1)) < n
+     and rc_res == 0 else "interrupted run exit %d (130 expected), resumed run exit %d, resumed from %s seeds" % (
+         rc_int, rc_res, m.group(1) if m else "no"))
+seeds_r = [x["seed"] for x in r]
+diff_r = [s for s in range(1, n + 1) if by(r).get(s) != by(o).get(s)]
+case("resumed_results_equal_one_worker", None if len(r) == n and len(set(seeds_r)) == n and not diff_r else
+     "%d rows, %d seeds; differing from the one-worker run: %s" % (len(r), len(set(seeds_r)), diff_r[:10]))
+case("resumed_report_equal", None if report("resumed") and report("resumed") == ro else "report.md of the resumed run differs")
 def esc(s):
     return s.replace("&", "&amp;").replace("<", "&lt;").replace('"', "&quot;")
 with open(xml, "w") as f:

@@ -13,7 +13,12 @@ Plus:
     campaign reaches PSPM's regime, at 0 and at 500 ms);
   * checker_flags_violations: the campaign's own checker, fed summaries with E < 0, a (17)
     violation, a collision, a separation and an impairment that did not happen, flags each
-    (the assertions above can fail).
+    (the assertions above can fail);
+  * resumed_grid_identical: a copy of results.jsonl without three flights of the paper's PSPM,
+    and with a last line cut short (as a kill leaves it), is completed by the same command: it
+    flies those three (and the reference again, for the trace they need, not as a row of its
+    own), every flight's row is there once, and table.md and results.json are those of the
+    whole run (results.json apart from its wall time).
 Python 3 standard library only.
 """
 import copy
@@ -96,7 +101,45 @@ def main():
             return "with bound17 false, (17) must be reported, not flagged"
         return ("not flagged: %s" % bad_ones) if bad_ones else None
 
-    run_checks(cases, (("degradation_is_measured", degradation), ("checker_flags_violations", checker)))
+    def resumed():
+        src_rows = os.path.join(out, "results.jsonl")
+        if not os.path.isfile(res_path) or not os.path.isfile(src_rows):
+            return "no complete grid to resume from"
+        with open(src_rows) as f:
+            lines = f.read().splitlines()
+        ref = "square_passage/" + cn.case_name(next(c for c in cn.cases(True) if cn.is_reference(c)))
+        paper = [l for l in lines if json.loads(l)["flight"] != ref and not json.loads(l)["zoh"]]
+        dropped = paper[-3:]
+        keep = [l for l in lines if l not in dropped]
+        if len(lines) != 36 or len(dropped) != 3 or ref not in {json.loads(l)["flight"] for l in keep}:
+            return "results.jsonl of the whole grid: %d rows, the reference %s" % (len(lines), ref)
+        part = os.path.join(out, "resumed")
+        os.makedirs(part)
+        with open(os.path.join(part, "results.jsonl"), "w") as f:
+            f.write("\n".join(keep) + "\n" + dropped[0][:len(dropped[0]) // 2])  # a line cut short
+        q = subprocess.run([sys.executable, os.path.join(src, "scripts/campaign_network.py"), "--quick", "--out", part],
+                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=600)
+        print(q.stdout[-1500:])
+        if q.returncode != p.returncode:
+            return "the resumed grid exited %d, the whole one %d" % (q.returncode, p.returncode)
+        if "%d of the 36 flights already in" % len(keep) not in q.stdout or "last line was cut short" not in q.stdout:
+            return "the resumed grid did not report %d flights already there and the cut line" % len(keep)
+        with open(os.path.join(part, "results.jsonl")) as f:
+            flights = [json.loads(l)["flight"] for l in f]
+        if len(flights) != 36 or len(set(flights)) != 36:
+            return "results.jsonl of the resumed grid has %d rows, %d flights" % (len(flights), len(set(flights)))
+        for name in ("table.md",):
+            with open(os.path.join(out, name)) as a, open(os.path.join(part, name)) as b:
+                if a.read() != b.read():
+                    return "%s of the resumed grid differs from the whole run's" % name
+        with open(res_path) as a, open(os.path.join(part, "results.json")) as b:
+            ra, rb = json.load(a), json.load(b)
+        ra.pop("wall_s")
+        rb.pop("wall_s")
+        return None if json.dumps(ra, sort_keys=True) == json.dumps(rb, sort_keys=True) else "results.json of the resumed grid differs from the whole run's"
+
+    run_checks(cases, (("degradation_is_measured", degradation), ("checker_flags_violations", checker),
+                       ("resumed_grid_identical", resumed)))
     failures = write_suite("network_campaign", cases, xml_out, t0)
     shutil.rmtree(out, ignore_errors=True)
     return 1 if failures else 0
