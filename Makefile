@@ -4,7 +4,8 @@
 #   make test    deps + build + every test; prints "N passed, N failed"
 #   make demo    deps + build + the main job (see README.md)
 #   make bench   deps + build + the scenario-runner benchmark, the Python module's and the Gymnasium
-#                environment's (scripts/bench_python.py), then the wall-clock flight over the
+#                environment's (scripts/bench_python.py), the campaign's throughput on Dask
+#                (scripts/bench_campaign.py), then the wall-clock flight over the
 #                multi-host bed (CPU per process and host, hop latencies; root); prints figures,
 #                never fails on time
 #   make bench-flight  the ROS flight beside cyclictest: latency, CPU, memory (needs make build; root)
@@ -57,6 +58,7 @@ demo: build
 bench: build
 	@bash scripts/bench_runner.sh install/swarm_teleop/lib/swarm_teleop/scenario_runner
 	@. install/setup.sh && python3 scripts/bench_python.py --repeats 7
+	@. install/setup.sh && python3 scripts/bench_campaign.py --runs 40 --repeats 5
 	@bash scripts/bench_multihost.sh
 
 # The network grid, then the Monte Carlo campaign's runs (seeds 1..CAMPAIGN_RUNS); both resumable:
