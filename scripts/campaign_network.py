@@ -46,6 +46,7 @@ when every invariant held, 1 when one did not (or a flight did not complete), 2 
 130 when interrupted.
 """
 import argparse
+import hashlib
 import itertools
 import json
 import math
@@ -131,7 +132,12 @@ def flight_name(name, c, zoh):
     return "%s/%s%s" % (name, case_name(c), "/zoh" if zoh else "")
 
 
-SETTINGS = {"campaign": "network_grid"}  # results.jsonl's rows: a flight's name says everything else
+SETTINGS = {"campaign": "network_grid"}  # results.jsonl's rows: a flight's name and its scenario's digest say the rest
+
+
+def scenario_digest(scenario):
+    """SHA-1 of a scenario (its YAML as loaded): a row flown with another file is not reused."""
+    return hashlib.sha1(json.dumps(scenario, sort_keys=True).encode()).hexdigest()
 
 
 def fly_all(client, scenarios, jobs, done, results, progress):
@@ -172,7 +178,8 @@ def fly_all(client, scenarios, jobs, done, results, progress):
         else:
             err, ref_rms = r.get("force_error_rms_N"), r.get("force_ref_rms_N")
         row = {"flight": key, "scenario": name, "case": case_name(c), "zoh": zoh, "sets": c["sets"],
-               "summary": r["summary"], "force_error_rms_N": err, "force_ref_rms_N": ref_rms, "settings": SETTINGS}
+               "summary": r["summary"], "force_error_rms_N": err, "force_ref_rms_N": ref_rms, "settings": SETTINGS,
+               "scenario_sha1": scenario_digest(scenarios[name])}
         results.append(row)
         done[key] = row
         el = time.time() - t0
@@ -215,7 +222,14 @@ def main():
     grid = list(cases(a.quick))
     jobs = [(n, c, z) for n in names for c in grid for z in (False, True)]
     results = Results(os.path.join(a.out, "results.jsonl"), SETTINGS, a.fresh, name="campaign_network", key="flight")
+    digest = {n: scenario_digest(sc) for n, sc in scenarios.items()}
     done = results.load()
+    stale = sorted({r["scenario"] for r in done.values() if r["scenario"] in digest
+                    and r.get("scenario_sha1") != digest[r["scenario"]]})
+    if stale:
+        print("campaign_network: %s holds flights of another config/scenarios/%s.yaml: --fresh to start over, or "
+              "another --out" % (results.path, ".yaml, ".join(stale)), file=sys.stderr)
+        return 2
     left = sum(1 for n, c, z in jobs if flight_name(n, c, z) not in done)
     if left < len(jobs):
         print("campaign_network: %d of the %d flights already in %s, %d to fly" % (len(jobs) - left, len(jobs),

@@ -18,7 +18,8 @@ Plus:
     and with a last line cut short (as a kill leaves it), is completed by the same command: it
     flies those three (and the reference again, for the trace they need, not as a row of its
     own), every flight's row is there once, and table.md and results.json are those of the
-    whole run (results.json apart from its wall time).
+    whole run (results.json apart from its wall time); a row of another scenario file (its
+    digest changed) is refused, exit 2.
 Python 3 standard library only.
 """
 import copy
@@ -136,7 +137,21 @@ def main():
             ra, rb = json.load(a), json.load(b)
         ra.pop("wall_s")
         rb.pop("wall_s")
-        return None if json.dumps(ra, sort_keys=True) == json.dumps(rb, sort_keys=True) else "results.json of the resumed grid differs from the whole run's"
+        if json.dumps(ra, sort_keys=True) != json.dumps(rb, sort_keys=True):
+            return "results.json of the resumed grid differs from the whole run's"
+        other = os.path.join(out, "other_scenario")  # a row flown with another scenario file is not reused
+        os.makedirs(other)
+        with open(os.path.join(other, "results.jsonl"), "w") as f:
+            for k, l in enumerate(lines):
+                r = json.loads(l)
+                if k == 5:
+                    r["scenario_sha1"] = "0" * 40
+                f.write(json.dumps(r, sort_keys=True) + "\n")
+        q = subprocess.run([sys.executable, os.path.join(src, "scripts/campaign_network.py"), "--quick", "--out", other],
+                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=600)
+        if q.returncode != 2 or "holds flights of another config/scenarios/square_passage.yaml" not in q.stdout:
+            return "a row of another scenario file was not refused (exit %d): %s" % (q.returncode, q.stdout[-300:])
+        return None
 
     run_checks(cases, (("degradation_is_measured", degradation), ("checker_flags_violations", checker),
                        ("resumed_grid_identical", resumed)))
