@@ -301,7 +301,10 @@ def main():
             print("campaign_montecarlo: %d runs on %s (%d workers)%s" % (
                 len(todo), a.scheduler or "a local cluster", workers,
                 ", dashboard %s" % dashboard_of(client) if dashboard_of(client) else ""), flush=True)
-            rows, errors = run_seeds(client, run_seed, largest_first(todo, settings), settings, results, label="campaign_montecarlo",
+            if len(todo) > 20000:
+                print("campaign_montecarlo: ordering the %d seeds by team size (largest first)" % len(todo), flush=True)
+            order = largest_first(todo, settings)
+            rows, errors = run_seeds(client, run_seed, order, settings, results, label="campaign_montecarlo",
                                      retries=a.retries, bad=failures_of)
             done.update(rows)
         except KeyboardInterrupt:
