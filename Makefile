@@ -63,15 +63,16 @@ bench: build
 
 # The network grid, then the Monte Carlo campaign's runs (seeds 1..CAMPAIGN_RUNS); both resumable:
 # the same command again flies only the flights and seeds not yet in out/campaign_*/results.jsonl.
+# Ctrl-C stops the whole target (exit 130; the Monte Carlo runs do not start after an interrupted grid).
 CAMPAIGN_RUNS ?= 10000
 # CAMPAIGN_SCHEDULER=tcp://HOST:PORT runs both campaigns' flights on that Dask scheduler's workers
 # (docs/deployment.md), else on a local cluster of one worker process per core.
 CAMPAIGN_SCHEDULER ?=
 campaign: build
-	@rc=0; $(PY) scripts/campaign_network.py --out out/campaign_network --plot out/campaign_network/reliability_network.png \
-	  $(if $(CAMPAIGN_SCHEDULER),--scheduler $(CAMPAIGN_SCHEDULER)); rc=$$?; \
+	@$(PY) scripts/campaign_network.py --out out/campaign_network --plot out/campaign_network/reliability_network.png \
+	  $(if $(CAMPAIGN_SCHEDULER),--scheduler $(CAMPAIGN_SCHEDULER)); rc=$$?; [ $$rc -ne 130 ] || exit 130; \
 	$(PY) scripts/campaign_montecarlo.py --runs $(CAMPAIGN_RUNS) --out out/campaign_montecarlo \
-	  $(if $(CAMPAIGN_SCHEDULER),--scheduler $(CAMPAIGN_SCHEDULER)) || rc=1; exit $$rc
+	  $(if $(CAMPAIGN_SCHEDULER),--scheduler $(CAMPAIGN_SCHEDULER)) || { r=$$?; [ $$r -eq 130 ] && exit 130; rc=1; }; exit $$rc
 
 fuzz: build
 	@bash scripts/deps.sh --fuzz

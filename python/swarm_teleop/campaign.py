@@ -14,6 +14,7 @@ up to `retries` times; after that the seed is reported as an error. Each seed is
 """
 import json
 import os
+import signal
 import threading
 import time
 
@@ -80,8 +81,16 @@ def open_client(scheduler=None, workers=None):
     if scheduler:
         return Client(scheduler, timeout="30s"), None
     n = workers or os.cpu_count() or 1
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                           dashboard_address="127.0.0.1:0", silence_logs=40)
+    # The worker processes start with SIGINT ignored: Ctrl-C reaches the whole process group, and
+    # it is the client's to stop the campaign (it closes the cluster), not each worker's traceback.
+    main = threading.current_thread() is threading.main_thread()
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    try:
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                               dashboard_address="127.0.0.1:0", silence_logs=40)
+    finally:
+        if main:
+            signal.signal(signal.SIGINT, old)
     return Client(cluster), cluster
 
 
