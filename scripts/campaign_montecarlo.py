@@ -89,7 +89,7 @@ def report(rows, settings, wall, jobs):
              "%d runs (seeds %d-%d), %.0f s simulated each, %d nominal communication, %d impaired; obstacle margin r_c %s."
              % (len(rows), seeds[0], seeds[-1], settings["duration_s"], len(nom), len(imp),
                 ("%.2f m" % settings["obstacle_margin_m"]) if settings["obstacle_margin_m"] else "the default (0.35 m)"),
-             "", "This invocation: %.0f s wall on %d workers." % (wall, jobs), ""]
+             "", "This invocation: %.0f s wall on %d worker%s." % (wall, jobs, "" if jobs == 1 else "s"), ""]
     if settings["overrides"]:
         lines += ["Overrides of every run: %s." % ", ".join("`%s`" % o for o in settings["overrides"]), ""]
     lines += ["The bar, in every run: no UAV-UAV contact, no obstacle contact (the floor included), no separation, "

@@ -93,7 +93,8 @@ def rows(d):
     return lines
 def report(d):
     p = os.path.join(out, d, "report.md")
-    return [l for l in open(p) if "wall" not in l] if os.path.exists(p) else None
+    wall = ("This invocation:", "Mean wall time per run")  # the report's only wall-time lines
+    return [l for l in open(p) if not l.startswith(wall)] if os.path.exists(p) else None
 c, o = rows("cluster"), rows("one")
 strip = lambda r: {k: v for k, v in r.items() if k != "wall_s"}
 cases = []
