@@ -12,7 +12,7 @@
 #   test_campaign_cluster.sh PACKAGE_SOURCE_DIR JUNIT_XML_OUT
 set -uo pipefail
 src=$1 xml=$2
-SEEDS=${SEEDS:-48} DURATION=${DURATION:-15}
+SEEDS=${SEEDS:-60} DURATION=${DURATION:-15}
 # shellcheck disable=SC1091
 . "$(dirname "$0")/junit.sh"
 # shellcheck disable=SC1091
