@@ -140,12 +140,13 @@ def scenario_digest(scenario):
     return hashlib.sha1(json.dumps(scenario, sort_keys=True).encode()).hexdigest()
 
 
-def fly_all(client, scenarios, jobs, done, results, progress):
+def fly_all(client, scenarios, digest, jobs, done, results, progress):
     """The flights of jobs [(scenario name, case, zoh)] not yet in done, as Dask tasks, each row
     appended to results as it comes. The reference of each scenario flies first (again, if it is
     done but a flight of the paper's PSPM still needs its trace: it is deterministic); its trace
     is handed (worker to worker) to the other flights of the paper's PSPM, which return their
-    force error against it. Returns [(flight name, error)] of the flights that did not complete."""
+    force error against it. digest: each scenario's scenario_digest, kept in its rows. Returns
+    [(flight name, error)] of the flights that did not complete."""
     from dask.distributed import as_completed
     todo = [(n, c, z) for n, c, z in jobs if flight_name(n, c, z) not in done]
     ref_case = {name: next(c for n, c, z in jobs if n == name and not z and is_reference(c)) for name in scenarios}
@@ -179,13 +180,13 @@ def fly_all(client, scenarios, jobs, done, results, progress):
             err, ref_rms = r.get("force_error_rms_N"), r.get("force_ref_rms_N")
         row = {"flight": key, "scenario": name, "case": case_name(c), "zoh": zoh, "sets": c["sets"],
                "summary": r["summary"], "force_error_rms_N": err, "force_ref_rms_N": ref_rms, "settings": SETTINGS,
-               "scenario_sha1": scenario_digest(scenarios[name])}
+               "scenario_sha1": digest[name]}
         results.append(row)
         done[key] = row
         el = time.time() - t0
         progress("campaign_network: %3d / %d  %-28s %-50s %5.0f s elapsed, ETA %4.0f s" % (
             d, len(todo), name, case_name(c) + (" zoh" if zoh else ""), el, el / d * (len(todo) - d)))
-    for name, f in refs.items():  # a reference flown again only for its trace is not a row of its own
+    for f in refs.values():  # the traces are no longer needed on the workers
         f.release()
     return errors
 
@@ -241,7 +242,7 @@ def main():
             print("campaign_network: %d flights on %s (%d workers)%s" % (
                 left, a.scheduler or "a local cluster", len(client.scheduler_info()["workers"]),
                 ", dashboard %s" % dashboard_of(client) if dashboard_of(client) else ""), flush=True)
-            errors = fly_all(client, scenarios, jobs, done, results, lambda m: print(m, flush=True))
+            errors = fly_all(client, scenarios, digest, jobs, done, results, lambda m: print(m, flush=True))
         except KeyboardInterrupt:
             print("campaign_network: interrupted; %d of the %d flights are in %s: the same command resumes"
                   % (len(results.load()), len(jobs), results.path), flush=True)
