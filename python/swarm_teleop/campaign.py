@@ -121,15 +121,16 @@ def run_seeds(client, task, seeds, settings, results, label="campaign", retries=
         try:
             row = fut.result()
         except Exception as e:  # the task raised `retries` + 1 times, or its workers died (KilledWorker)
+            row = None
             errors.append((seed, "%s: %s" % (type(e).__name__, str(e)[-300:])))
             progress("%s: ERROR seed %d: %s" % (label, seed, errors[-1][1]))
-            continue
         finally:
             fut.release()
-        results.append(row)
-        rows[seed] = row
-        failing += bool(bad(row))
-        d = len(rows) + len(errors)
+        if row is not None:
+            results.append(row)
+            rows[seed] = row
+            failing += bool(bad(row))
+        d = len(rows) + len(errors)  # the progress line also when the last task to end is an error
         if d == n or d % every == 0:
             el = time.time() - t0
             progress("%s: %5d / %d runs, %6.0f s elapsed, ETA %6.0f s, %d failing the bar so far, %d errors"

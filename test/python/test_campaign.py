@@ -1,17 +1,19 @@
 """swarm_teleop.campaign, the campaigns' engine on Dask: on a local cluster of 2 worker processes,
 a task that raises (as a run past its wall-time limit does) is run again, a bounded number of
 times; one that keeps raising is reported as an error with its seed and written nowhere; every
-other seed is in results.jsonl once. Results (the streamed file) resumes, drops a line cut short
+other seed is in results.jsonl once. A task that kills its worker each time is reported
+(KilledWorker) after ALLOWED_FAILURES + 1 deaths, and the restarted workers fly on. Results (the streamed file) resumes, drops a line cut short
 and refuses a file of other settings. fly_in_process gives up a run past its limit.
 (test_campaign_cluster kills a worker; test_montecarlo_campaign flies the real campaign.)"""
 import json
 import os
+import signal
 import sys
 
 import cloudpickle
 import pytest
 
-from swarm_teleop.campaign import Results, open_client, run_seeds
+from swarm_teleop.campaign import ALLOWED_FAILURES, Results, open_client, run_seeds
 from swarm_teleop.montecarlo import draw, fly_in_process
 
 cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the workers need not import this file
@@ -55,6 +57,27 @@ def test_a_raising_task_is_retried_then_reported_with_its_seed(client, tmp_path)
     assert sorted(written) == [1, 2, 3, 4, 6, 7, 8]  # each once, the error nowhere
     assert sorted(Results(str(tmp_path / "results.jsonl"), settings, False).load()) == sorted(written)
     assert lines[-1].startswith("t:     8 / 8 runs") and "1 errors" in lines[-1]
+
+
+def deadly_task(seed, settings):
+    """A task that kills its worker process (as a segfault or the OOM killer would), each time."""
+    with open(os.path.join(settings["dir"], "attempts_%d" % seed), "a") as f:
+        f.write("x\n")
+    os.kill(os.getpid(), signal.SIGKILL)
+
+
+def test_a_task_that_kills_its_workers_is_reported_after_the_allowed_deaths(client, tmp_path):
+    settings = {"dir": str(tmp_path), "flaky": [], "broken": []}
+    results = Results(str(tmp_path / "results.jsonl"), settings, True)
+    rows, errors = run_seeds(client, deadly_task, [7], settings, results, label="t", retries=0,
+                             progress=lambda m: None)
+    assert rows == {} and [s for s, _ in errors] == [7]
+    assert errors[0][1].startswith("KilledWorker"), errors[0][1]
+    assert len(open(tmp_path / "attempts_7").readlines()) == ALLOWED_FAILURES + 1
+    assert not os.path.exists(tmp_path / "results.jsonl") or not open(tmp_path / "results.jsonl").read()
+    # the nannies restarted the workers: the cluster flies on
+    rows, errors = run_seeds(client, attempt_task, [1, 2, 3], settings, results, label="t", progress=lambda m: None)
+    assert sorted(rows) == [1, 2, 3] and not errors
 
 
 def test_no_retries_means_one_attempt(client, tmp_path):
