@@ -55,7 +55,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import swarm_teleop_path  # noqa: E402
 
 swarm_teleop_path.ensure()
-from swarm_teleop.campaign import Results, dashboard_of, open_client, run_seeds  # noqa: E402
+from swarm_teleop.campaign import Results, run_seeds, session  # noqa: E402
 from swarm_teleop.montecarlo import (OPERATORS, REGRESSION_SEEDS, draw, failures_of, fly_in_process,  # noqa: E402
                                      largest_first, outcome, run_seed)
 
@@ -295,26 +295,19 @@ def main():
     t0 = time.time()
     errors, workers = [], a.jobs
     if todo:
-        client, cluster = open_client(a.scheduler, a.jobs)
         try:
-            workers = len(client.scheduler_info()["workers"])
-            print("campaign_montecarlo: %d runs on %s (%d workers)%s" % (
-                len(todo), a.scheduler or "a local cluster", workers,
-                ", dashboard %s" % dashboard_of(client) if dashboard_of(client) else ""), flush=True)
-            if len(todo) > 20000:
-                print("campaign_montecarlo: ordering the %d seeds by team size (largest first)" % len(todo), flush=True)
-            order = largest_first(todo, settings)
-            rows, errors = run_seeds(client, run_seed, order, settings, results, label="campaign_montecarlo",
-                                     retries=a.retries, bad=failures_of)
+            with session("campaign_montecarlo", a.scheduler, a.jobs, "%d runs" % len(todo)) as (client, workers):
+                if len(todo) > 20000:
+                    print("campaign_montecarlo: ordering the %d seeds by team size (largest first)" % len(todo),
+                          flush=True)
+                order = largest_first(todo, settings)
+                rows, errors = run_seeds(client, run_seed, order, settings, results, label="campaign_montecarlo",
+                                         retries=a.retries, bad=failures_of)
             done.update(rows)
         except KeyboardInterrupt:
             print("campaign_montecarlo: interrupted; %d runs are in %s: the same command resumes"
                   % (len(results.load()), results.path), flush=True)
             return 130
-        finally:
-            client.close()
-            if cluster is not None:
-                cluster.close()
     wall = time.time() - t0
     rows = [done[s] for s in sorted(seeds) if s in done]
     if not rows:

@@ -61,7 +61,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import swarm_teleop_path  # noqa: E402
 
 swarm_teleop_path.ensure()
-from swarm_teleop.campaign import Results, dashboard_of, open_client  # noqa: E402
+from swarm_teleop.campaign import Results, session  # noqa: E402
 from swarm_teleop.network_grid import fly_case, force_error  # noqa: E402,F401  (force_error: the test's checker)
 
 DELAYS_MS = (0, 100, 250, 500)
@@ -140,15 +140,14 @@ def scenario_digest(scenario):
     return hashlib.sha1(json.dumps(scenario, sort_keys=True).encode()).hexdigest()
 
 
-def fly_all(client, scenarios, digest, jobs, done, results, progress):
-    """The flights of jobs [(scenario name, case, zoh)] not yet in done, as Dask tasks, each row
-    appended to results as it comes. The reference of each scenario flies first (again, if it is
+def fly_all(client, scenarios, digest, jobs, todo, done, results, progress):
+    """The flights todo of jobs [(scenario name, case, zoh)], those not yet in done, as Dask
+    tasks, each row appended to results as it comes. The reference of each scenario flies first (again, if it is
     done but a flight of the paper's PSPM still needs its trace: it is deterministic); its trace
     is handed (worker to worker) to the other flights of the paper's PSPM, which return their
     force error against it. digest: each scenario's scenario_digest, kept in its rows. Returns
     [(flight name, error)] of the flights that did not complete."""
     from dask.distributed import as_completed
-    todo = [(n, c, z) for n, c, z in jobs if flight_name(n, c, z) not in done]
     ref_case = {name: next(c for n, c, z in jobs if n == name and not z and is_reference(c)) for name in scenarios}
     needs_ref = {n for n, c, z in todo if not z}
     refs = {name: client.submit(fly_case, scenarios[name], dict(c["sets"], **{"pspm.zoh_compensation": "false"}), None,
@@ -231,26 +230,19 @@ def main():
         print("campaign_network: %s holds flights of another config/scenarios/%s.yaml: --fresh to start over, or "
               "another --out" % (results.path, ".yaml, ".join(stale)), file=sys.stderr)
         return 2
-    left = sum(1 for n, c, z in jobs if flight_name(n, c, z) not in done)
-    if left < len(jobs):
-        print("campaign_network: %d of the %d flights already in %s, %d to fly" % (len(jobs) - left, len(jobs),
-                                                                                results.path, left), flush=True)
+    todo = [(n, c, z) for n, c, z in jobs if flight_name(n, c, z) not in done]
+    if len(todo) < len(jobs):
+        print("campaign_network: %d of the %d flights already in %s, %d to fly" % (len(jobs) - len(todo), len(jobs),
+                                                                                results.path, len(todo)), flush=True)
     t0, errors = time.time(), []
-    if left:
-        client, cluster = open_client(a.scheduler, a.jobs)
+    if todo:
         try:
-            print("campaign_network: %d flights on %s (%d workers)%s" % (
-                left, a.scheduler or "a local cluster", len(client.scheduler_info()["workers"]),
-                ", dashboard %s" % dashboard_of(client) if dashboard_of(client) else ""), flush=True)
-            errors = fly_all(client, scenarios, digest, jobs, done, results, lambda m: print(m, flush=True))
+            with session("campaign_network", a.scheduler, a.jobs, "%d flights" % len(todo)) as (client, _):
+                errors = fly_all(client, scenarios, digest, jobs, todo, done, results, lambda m: print(m, flush=True))
         except KeyboardInterrupt:
             print("campaign_network: interrupted; %d of the %d flights are in %s: the same command resumes"
-                  % (len(results.load()), len(jobs), results.path), flush=True)
+                  % (len(done), len(jobs), results.path), flush=True)
             return 130
-        finally:
-            client.close()
-            if cluster is not None:
-                cluster.close()
     if errors:
         for key, err in errors:
             print("campaign_network: FAILED %s: the flight did not complete: %s" % (key, err))

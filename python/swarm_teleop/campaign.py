@@ -3,8 +3,8 @@ of a local cluster (one per core, the default) or of a real one (`dask scheduler
 `dask worker` processes on other machines), with every result streamed to results.jsonl as it
 finishes (docs/deployment.md, "Campaigns on a cluster").
 
-    client, cluster = open_client(scheduler=None, workers=None)
-    rows, errors = run_seeds(client, task, seeds, settings, results, label="montecarlo")
+    with session("montecarlo", scheduler=None, workers=None, what="%d runs" % len(seeds)) as (client, n):
+        rows, errors = run_seeds(client, task, seeds, settings, results, label="montecarlo")
 
 task(seed, settings) -> row is a function of an importable module (the workers import it by
 name) that returns the seed's self-contained row. Only that row comes back. A task whose worker
@@ -12,6 +12,7 @@ dies is computed again on another worker, up to ALLOWED_FAILURES times (the sche
 distributed.scheduler.allowed-failures); a task that raises (e.g. its run timed out) is retried
 up to `retries` times; after that the seed is reported as an error. Each seed is written once.
 """
+import contextlib
 import json
 import os
 import signal
@@ -92,6 +93,24 @@ def open_client(scheduler=None, workers=None):
         if main:
             signal.signal(signal.SIGINT, old)
     return Client(cluster), cluster
+
+
+@contextlib.contextmanager
+def session(label, scheduler, workers, what):
+    """open_client(scheduler, workers), a line naming the cluster, its workers and its dashboard
+    ("label: what on ..."), and the client and its cluster closed at the end, also on Ctrl-C.
+    Yields (client, number of workers)."""
+    client, cluster = open_client(scheduler, workers)
+    try:
+        n = len(client.scheduler_info()["workers"])
+        dash = dashboard_of(client)
+        print("%s: %s on %s (%d workers)%s" % (label, what, scheduler or "a local cluster", n,
+                                               ", dashboard %s" % dash if dash else ""), flush=True)
+        yield client, n
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
 
 
 def dashboard_of(client):
